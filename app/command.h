@@ -1,0 +1,42 @@
+// The subcommand boundary of the `relief` executable.
+//
+// Each subcommand lives in its own app/cmd_*.cc and offers one Add*Command
+// function that declares its flags on the parent CLI11 app and returns the
+// function main() calls when that subcommand was chosen. Errors the user can
+// fix (bad flags, unreadable or invalid files, values out of range) are
+// thrown as UsageError and become exit status 2 with a one-line message;
+// anything else becomes exit status 1.
+#ifndef RELIEF_APP_COMMAND_H_
+#define RELIEF_APP_COMMAND_H_
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace relief::app {
+
+/// A user or data error: exit status 2, message printed as `relief: <what>`.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A registered subcommand: its CLI11 node and the function that runs it
+/// (returns the exit status).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+// One per subcommand file.
+Command AddRenderCommand(CLI::App& parent);
+Command AddStatsCommand(CLI::App& parent);
+
+}  // namespace relief::app
+
+#endif  // RELIEF_APP_COMMAND_H_

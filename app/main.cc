@@ -1,0 +1,52 @@
+// relief: one executable, one subcommand per job (SPEC §6).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <vector>
+
+#include "app/command.h"
+#include "app/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Relief: stimuli, experiments and analysis for perceived surface "
+      "roughness and 2.5D texture mapping (Pont, Sen & Hanrahan 2007)."};
+  app.name("relief");
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(relief::app::kVersion));
+
+  std::vector<relief::app::Command> commands = {
+      relief::app::AddRenderCommand(app),
+      relief::app::AddStatsCommand(app),
+  };
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+
+  for (const relief::app::Command& command : commands) {
+    if (!command.app->parsed()) continue;
+    try {
+      return command.run();
+    } catch (const relief::app::UsageError& e) {
+      std::fprintf(stderr, "relief %s: %s\n", command.app->get_name().c_str(),
+                   e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "relief %s: internal error: %s\n",
+                   command.app->get_name().c_str(), e.what());
+      return 1;
+    }
+  }
+  return 1;
+}

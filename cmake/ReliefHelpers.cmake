@@ -1,0 +1,58 @@
+# Shared build settings and the helpers every folder uses.
+
+# relief_set_warnings(TARGET): the project's warning set, errors under RELIEF_WERROR.
+function(relief_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
+                         -Wno-missing-field-initializers)
+  if(RELIEF_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+if(RELIEF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# relief_add_library(NAME ALIAS SOURCES... [DEPS ...] [PRIVATE_DEPS ...])
+# One library per folder; public headers are included as "folder/file.h"
+# from the repository root.
+function(relief_add_library name alias)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  add_library(${alias} ALIAS ${name})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}
+                                            ${PROJECT_BINARY_DIR}/generated)
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  relief_set_warnings(${name})
+endfunction()
+
+# relief_add_test(NAME SOURCES... [LIBS ...] [XVFB] [LABELS ...] [TIMEOUT s])
+# A GoogleTest executable registered with CTest. XVFB runs it under
+# xvfb-run so that it gets an X display with Mesa's llvmpipe.
+function(relief_add_test name)
+  cmake_parse_arguments(ARG "XVFB" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock
+                                        GTest::gtest_main)
+  relief_set_warnings(${name})
+  target_compile_definitions(${name} PRIVATE
+    RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RELIEF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(ARG_XVFB)
+    add_test(NAME ${name}
+             COMMAND xvfb-run -a -s "-screen 0 1920x1080x24"
+                     $<TARGET_FILE:${name}>)
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT
+                         "LIBGL_ALWAYS_SOFTWARE=1;GALLIUM_DRIVER=llvmpipe")
+  else()
+    add_test(NAME ${name} COMMAND ${name})
+  endif()
+  set(timeout 600)
+  if(ARG_TIMEOUT)
+    set(timeout ${ARG_TIMEOUT})
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout}
+                       LABELS "${ARG_LABELS}")
+endfunction()

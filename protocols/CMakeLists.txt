@@ -1,0 +1,1 @@
+# protocols: filled in by its issue.

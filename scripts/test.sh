@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The whole test suite, as CI runs it: installs what is missing, builds the
+# release tree and the AddressSanitizer/UBSan tree (warnings as errors), and
+# runs every test in both through CTest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+./scripts/setup.sh
+jobs=$(nproc)
+
+echo "== release build"
+./scripts/build.sh
+echo "== release tests"
+ctest --test-dir build/release --output-on-failure -j "$jobs"
+
+echo "== sanitizer build"
+cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DRELIEF_WERROR=ON -DRELIEF_SANITIZE=ON -DRELIEF_BUILD_BENCH=OFF >/dev/null
+cmake --build build/asan -j "$jobs"
+echo "== sanitizer tests"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:suppressions=$PWD/tests/asan.supp
+export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+ctest --test-dir build/asan --output-on-failure -j "$jobs" -LE no-sanitizer
+echo "== all tests passed"

@@ -1,0 +1,1 @@
+# stimuli/gl: filled in by its issue.

@@ -1,0 +1,2 @@
+// placeholder translation unit until the stimuli sources land.
+namespace relief {}

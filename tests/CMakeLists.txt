@@ -1,0 +1,2 @@
+# One subfolder per library; each registers its tests with relief_add_test.
+add_subdirectory(stimuli)
