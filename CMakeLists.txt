@@ -20,7 +20,6 @@ include(ReliefHelpers)
 # Every dependency, found once here (Debian 12 packages, see scripts/setup.sh).
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
-find_package(OpenImageIO 2.4 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 find_package(tinyobjloader CONFIG REQUIRED)
@@ -31,6 +30,9 @@ find_package(Ceres 2.1 CONFIG REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(glfw3 3.3 CONFIG REQUIRED)
 find_package(OpenGL REQUIRED)
+# OpenImageIO through pkg-config: Debian's CMake config of OIIO 2.4 names
+# an OpenCV include folder that only exists with libopencv-dev installed.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO>=2.4)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)

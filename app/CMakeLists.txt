@@ -4,6 +4,8 @@ add_executable(relief
   main.cc
   cmd_render.cc
   cmd_stats.cc
+  render_flags.cc
+  util.cc
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)

@@ -1,0 +1,54 @@
+// The scene and shading flags of `relief render`, shared with the other
+// subcommands that render (stimuli, figures, view).
+#ifndef RELIEF_APP_RENDER_FLAGS_H_
+#define RELIEF_APP_RENDER_FLAGS_H_
+
+#include <string>
+
+#include "stimuli/renderer.h"
+#include "stimuli/texture.h"
+
+namespace CLI {
+class App;
+}
+
+namespace relief::app {
+
+struct RenderFlags {
+  std::string texture = "builtin:plaster";
+  std::string object = "plane";
+  std::string mode = "2.5d";
+  double s = 0.09;
+  double theta = 40.0;
+  double phi = 0.0;
+  std::string size;  // WxH; empty = default
+  std::string fiducial = "median";
+  std::string profile = "paper";
+  double roughness = stimuli::kDefaultRoughness;
+  std::string camera = "orthographic";
+  double fov = 30.0;
+  std::string mapping = "orthographic";
+  double texture_scale = 1.0;
+  std::string offset;  // X,Y texels
+  std::string rotate;  // X,Y degrees
+  double background = 0.5;
+  int supersample = 1;
+  int threads = 0;
+  bool linear = false;
+  std::string backend = "cpu";
+};
+
+/// Declares the flags on `app`, bound to `flags`.
+void AddRenderFlags(CLI::App* app, RenderFlags* flags);
+
+/// Resolves the flags to renderer options; throws UsageError with a
+/// one-line reason naming the flag and value when anything is invalid.
+stimuli::RenderOptions ToRenderOptions(const RenderFlags& flags);
+
+/// Loads the texture named by the flags (sRGB-decoded with --linear);
+/// throws UsageError on failure.
+stimuli::TexturePtr LoadFlagTexture(const RenderFlags& flags);
+
+}  // namespace relief::app
+
+#endif  // RELIEF_APP_RENDER_FLAGS_H_

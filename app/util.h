@@ -1,0 +1,41 @@
+// Helpers shared by the subcommands: flag parsing and safe file writing.
+#ifndef RELIEF_APP_UTIL_H_
+#define RELIEF_APP_UTIL_H_
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "stimuli/statistics.h"
+
+namespace relief::app {
+
+/// Parses "WxH" (positive integers); throws UsageError naming `flag`.
+void ParseSize(const std::string& text, const std::string& flag, int* width,
+               int* height);
+
+/// Parses "X,Y" (finite numbers); throws UsageError naming `flag`.
+void ParsePair(const std::string& text, const std::string& flag, double* x,
+               double* y);
+
+/// Parses a comma-separated list of finite numbers, each `lo:hi:step` range
+/// expanded (inclusive); throws UsageError naming `flag`.
+std::vector<double> ParseNumberList(const std::string& text,
+                                    const std::string& flag);
+
+/// Writes `content` to `path` through a temporary file in the same folder
+/// and a rename, so that no partial file is ever left. Throws UsageError
+/// naming the path on failure.
+void WriteFileAtomic(const std::string& path, const std::string& content);
+
+/// The statistics as JSON: numbers, `null` (with a note) where undefined.
+nlohmann::json StatisticsJson(const stimuli::ImageStatistics& stats);
+
+/// Prints a warning once per process (`relief: warning: ...` on stderr).
+void WarnOnce(const std::string& message);
+
+}  // namespace relief::app
+
+#endif  // RELIEF_APP_UTIL_H_

@@ -1,0 +1,396 @@
+#include "stimuli/internal/geometry.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include <glm/geometric.hpp>
+#include <glm/mat3x3.hpp>
+#include <glm/vec2.hpp>
+
+namespace relief::stimuli::internal {
+
+namespace {
+
+using glm::dvec2;
+using glm::dvec3;
+
+constexpr double kCylinderRadius = 0.8;
+constexpr double kCylinderHalfHeight = 0.9;
+constexpr double kSphereRadius = 0.9;
+constexpr double kTorusMajor = 0.6;
+constexpr double kTorusMinor = 0.3;
+
+struct Surface {
+  dvec3 p{0.0};   // object space
+  dvec3 n{0.0};   // object space, unit
+  dvec2 uv{0.0};  // v up
+};
+
+double Wrap01(double a) { return a / (2 * M_PI) + 0.5; }
+
+bool IntersectPlane(const dvec3& o, const dvec3& d, Surface* s) {
+  if (std::abs(d.z) < 1e-15) return false;
+  const double t = -o.z / d.z;
+  if (!(t > 0)) return false;
+  s->p = o + t * d;
+  s->n = dvec3(0, 0, d.z < 0 ? 1.0 : -1.0);
+  s->uv = dvec2((s->p.x + 2.0) / 4.0, (s->p.y + 1.0) / 2.0);
+  return true;
+}
+
+// Smallest t > 0 of a t^2 + 2 b t + c = 0, or -1.
+double NearestRoot(double a, double b, double c) {
+  const double disc = b * b - a * c;
+  if (disc < 0 || a == 0) return -1;
+  const double sq = std::sqrt(disc);
+  // Numerically stable pair of roots.
+  const double q = b > 0 ? -(b + sq) : -(b - sq);
+  double t0 = q / a, t1 = q != 0 ? c / q : t0;
+  if (t0 > t1) std::swap(t0, t1);
+  if (t0 > 1e-12) return t0;
+  if (t1 > 1e-12) return t1;
+  return -1;
+}
+
+bool IntersectSphere(const dvec3& o, const dvec3& d, Surface* s) {
+  const double r = kSphereRadius;
+  const double t = NearestRoot(glm::dot(d, d), glm::dot(o, d),
+                               glm::dot(o, o) - r * r);
+  if (t < 0) return false;
+  s->p = o + t * d;
+  s->n = glm::normalize(s->p);
+  s->uv = dvec2(Wrap01(std::atan2(s->n.x, s->n.z)),
+                std::asin(std::clamp(s->n.y, -1.0, 1.0)) / M_PI + 0.5);
+  return true;
+}
+
+bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s) {
+  const double r = kCylinderRadius, h = kCylinderHalfHeight;
+  double best = std::numeric_limits<double>::infinity();
+  // Side.
+  {
+    const double a = d.x * d.x + d.z * d.z;
+    const double b = o.x * d.x + o.z * d.z;
+    const double c = o.x * o.x + o.z * o.z - r * r;
+    const double disc = b * b - a * c;
+    if (a > 0 && disc >= 0) {
+      const double sq = std::sqrt(disc);
+      for (double t : {(-b - sq) / a, (-b + sq) / a}) {
+        if (t > 1e-12 && t < best && std::abs(o.y + t * d.y) <= h) {
+          best = t;
+          s->p = o + t * d;
+          s->n = glm::normalize(dvec3(s->p.x, 0, s->p.z));
+          s->uv = dvec2(Wrap01(std::atan2(s->p.x, s->p.z)),
+                        (s->p.y / h + 1.0) / 2.0);
+        }
+      }
+    }
+  }
+  // Caps.
+  if (std::abs(d.y) > 1e-15) {
+    for (double side : {1.0, -1.0}) {
+      const double t = (side * h - o.y) / d.y;
+      if (!(t > 1e-12 && t < best)) continue;
+      const dvec3 p = o + t * d;
+      if (p.x * p.x + p.z * p.z > r * r) continue;
+      best = t;
+      s->p = p;
+      s->n = dvec3(0, side, 0);
+      s->uv = dvec2(0.5 + 0.5 * p.x / r, 0.5 + 0.5 * p.z / r);
+    }
+  }
+  return std::isfinite(best);
+}
+
+double TorusDistance(const dvec3& p) {
+  const double q = std::sqrt(p.x * p.x + p.y * p.y) - kTorusMajor;
+  return std::sqrt(q * q + p.z * p.z) - kTorusMinor;
+}
+
+bool IntersectTorus(const dvec3& o, const dvec3& d_in, Surface* s) {
+  const dvec3 d = glm::normalize(d_in);
+  // Enter the bounding sphere, then sphere-trace the signed distance.
+  const double bound = kTorusMajor + kTorusMinor + 1e-6;
+  const double b = glm::dot(o, d);
+  const double c = glm::dot(o, o) - bound * bound;
+  const double disc = b * b - c;
+  if (disc < 0) return false;
+  const double sq = std::sqrt(disc);
+  double t = std::max(-b - sq, 0.0);
+  const double t_end = -b + sq;
+  bool hit = false;
+  for (int i = 0; i < 1000 && t <= t_end; ++i) {
+    const double dist = TorusDistance(o + t * d);
+    if (dist < 1e-10) {
+      hit = true;
+      break;
+    }
+    t += dist;
+  }
+  if (!hit) return false;
+  s->p = o + t * d;
+  const dvec3& p = s->p;
+  const double rho = std::sqrt(p.x * p.x + p.y * p.y);
+  const dvec3 ring = rho > 0 ? dvec3(p.x / rho, p.y / rho, 0) : dvec3(1, 0, 0);
+  s->n = glm::normalize(p - kTorusMajor * ring);
+  s->uv = dvec2(Wrap01(std::atan2(p.y, p.x)),
+                Wrap01(std::atan2(p.z, rho - kTorusMajor)));
+  return true;
+}
+
+bool IntersectAnalytic(ObjectKind kind, const dvec3& o, const dvec3& d,
+                       Surface* s) {
+  switch (kind) {
+    case ObjectKind::kPlane:
+      return IntersectPlane(o, d, s);
+    case ObjectKind::kCylinder:
+      return IntersectCylinder(o, d, s);
+    case ObjectKind::kSphere:
+      return IntersectSphere(o, d, s);
+    case ObjectKind::kTorus:
+      return IntersectTorus(o, d, s);
+    case ObjectKind::kMesh:
+      return false;
+  }
+  return false;
+}
+
+glm::dmat3 Rotation(const SceneOptions& scene) {
+  const double ax = scene.rotate_x_deg * M_PI / 180.0;
+  const double ay = scene.rotate_y_deg * M_PI / 180.0;
+  const glm::dmat3 rx(1, 0, 0, 0, std::cos(ax), std::sin(ax), 0, -std::sin(ax),
+                      std::cos(ax));
+  const glm::dmat3 ry(std::cos(ay), 0, -std::sin(ay), 0, 1, 0, std::sin(ay), 0,
+                      std::cos(ay));
+  return ry * rx;  // object to world: first about x, then about y
+}
+
+// Maps the texture onto an object-space point: the wrapped texel index.
+struct TexelMapper {
+  Mapping mapping;
+  double aspect;
+  int tw, th;
+  double per_unit;  // texels per object-space unit (orthographic mapping)
+  double scale, ox, oy;
+
+  static int64_t WrapIndex(double coord, int n) {
+    const double f = std::floor(coord);
+    const double m = f - n * std::floor(f / n);
+    return std::clamp<int64_t>(static_cast<int64_t>(m), 0, n - 1);
+  }
+
+  uint32_t operator()(const Surface& s) const {
+    double x, y;
+    if (mapping == Mapping::kOrthographic) {
+      x = (s.p.x + aspect) * per_unit + ox;
+      y = (1.0 - s.p.y) * per_unit + oy;
+    } else {
+      x = s.uv.x * tw / scale + ox;
+      y = (1.0 - s.uv.y) * th / scale + oy;
+    }
+    return uint32_t(WrapIndex(y, th) * tw + WrapIndex(x, tw));
+  }
+};
+
+struct Frame {
+  int w, h;
+  std::vector<uint8_t> hit;
+  std::vector<float> nx, ny, nz;
+  std::vector<uint32_t> texel;
+  explicit Frame(int width, int height)
+      : w(width),
+        h(height),
+        hit(size_t(width) * height, 0),
+        nx(hit.size()),
+        ny(hit.size()),
+        nz(hit.size()),
+        texel(hit.size()) {}
+  void Set(size_t i, const dvec3& n_world, uint32_t t) {
+    hit[i] = 1;
+    nx[i] = float(n_world.x);
+    ny[i] = float(n_world.y);
+    nz[i] = float(n_world.z);
+    texel[i] = t;
+  }
+};
+
+// Camera: world position of the sample centre on the z = 0 plane.
+struct Camera {
+  CameraKind kind;
+  int w, h;
+  double aspect, distance;
+  dvec2 PlanePoint(double sx, double sy) const {
+    return dvec2(((sx / w) * 2.0 - 1.0) * aspect, 1.0 - (sy / h) * 2.0);
+  }
+  void Ray(double sx, double sy, dvec3* o, dvec3* d) const {
+    const dvec2 q = PlanePoint(sx, sy);
+    if (kind == CameraKind::kOrthographic) {
+      *o = dvec3(q.x, q.y, 10.0);
+      *d = dvec3(0, 0, -1);
+    } else {
+      *o = dvec3(0, 0, distance);
+      *d = glm::normalize(dvec3(q.x, q.y, -distance));
+    }
+  }
+};
+
+// A unit world normal that faces the viewer; degenerate or non-finite
+// normals become the direction toward the viewer.
+dvec3 FacingNormal(dvec3 n, const dvec3& ray_dir) {
+  const double len = glm::length(n);
+  if (!(len > 1e-20) || !std::isfinite(len)) return -ray_dir;
+  n /= len;
+  if (glm::dot(n, ray_dir) > 0) n = -n;
+  return n;
+}
+
+void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
+                   const TexelMapper& mapper, Frame* frame) {
+  const size_t nv = mesh.positions.size();
+  std::vector<dvec3> world(nv);
+  std::vector<double> sx(nv), sy(nv), w(nv);
+  for (size_t i = 0; i < nv; ++i) {
+    world[i] = rot * dvec3(mesh.positions[i]);
+    const dvec3& p = world[i];
+    double x = p.x, y = p.y;
+    if (cam.kind == CameraKind::kPerspective) {
+      w[i] = cam.distance - p.z;  // distance along the view axis
+      x = p.x * cam.distance / w[i];
+      y = p.y * cam.distance / w[i];
+    } else {
+      w[i] = 10.0 - p.z;
+    }
+    sx[i] = (x / cam.aspect + 1.0) * 0.5 * cam.w;
+    sy[i] = (1.0 - y) * 0.5 * cam.h;
+  }
+  std::vector<double> depth(size_t(frame->w) * frame->h,
+                            std::numeric_limits<double>::infinity());
+  const bool persp = cam.kind == CameraKind::kPerspective;
+  for (size_t f = 0; f + 2 < mesh.indices.size(); f += 3) {
+    const uint32_t i0 = mesh.indices[f], i1 = mesh.indices[f + 1],
+                   i2 = mesh.indices[f + 2];
+    if (persp && (w[i0] <= 1e-6 || w[i1] <= 1e-6 || w[i2] <= 1e-6)) continue;
+    const double area = (sx[i1] - sx[i0]) * (sy[i2] - sy[i0]) -
+                        (sx[i2] - sx[i0]) * (sy[i1] - sy[i0]);
+    if (std::abs(area) < 1e-18) continue;
+    const int x0 = std::max(0, int(std::floor(std::min({sx[i0], sx[i1], sx[i2]}))));
+    const int x1 = std::min(frame->w - 1,
+                            int(std::ceil(std::max({sx[i0], sx[i1], sx[i2]}))));
+    const int y0 = std::max(0, int(std::floor(std::min({sy[i0], sy[i1], sy[i2]}))));
+    const int y1 = std::min(frame->h - 1,
+                            int(std::ceil(std::max({sy[i0], sy[i1], sy[i2]}))));
+    for (int py = y0; py <= y1; ++py) {
+      for (int px = x0; px <= x1; ++px) {
+        const double cx = px + 0.5, cy = py + 0.5;
+        double b0 = ((sx[i1] - cx) * (sy[i2] - cy) - (sx[i2] - cx) * (sy[i1] - cy)) / area;
+        double b1 = ((sx[i2] - cx) * (sy[i0] - cy) - (sx[i0] - cx) * (sy[i2] - cy)) / area;
+        double b2 = 1.0 - b0 - b1;
+        if (b0 < 0 || b1 < 0 || b2 < 0) continue;
+        if (persp) {  // perspective-correct weights
+          b0 /= w[i0];
+          b1 /= w[i1];
+          b2 /= w[i2];
+          const double sum = b0 + b1 + b2;
+          b0 /= sum;
+          b1 /= sum;
+          b2 /= sum;
+        }
+        const double z = b0 * w[i0] + b1 * w[i1] + b2 * w[i2];
+        const size_t idx = size_t(py) * frame->w + px;
+        if (!(z < depth[idx])) continue;
+        depth[idx] = z;
+        Surface s;
+        s.p = b0 * dvec3(mesh.positions[i0]) + b1 * dvec3(mesh.positions[i1]) +
+              b2 * dvec3(mesh.positions[i2]);
+        s.n = b0 * dvec3(mesh.normals[i0]) + b1 * dvec3(mesh.normals[i1]) +
+              b2 * dvec3(mesh.normals[i2]);
+        s.uv = b0 * dvec2(mesh.uvs[i0]) + b1 * dvec2(mesh.uvs[i1]) +
+               b2 * dvec2(mesh.uvs[i2]);
+        dvec3 o{0.0}, d{0.0};
+        cam.Ray(cx, cy, &o, &d);
+        frame->Set(idx, FacingNormal(rot * s.n, d), mapper(s));
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::string GeometryKey(const SceneOptions& scene, int width, int height,
+                        int texture_width, int texture_height) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "%d|%s|%dx%d|%d|%.17g|%d|%.17g|%.17g|%.17g|%.17g|%.17g|%d|%dx%d",
+                int(scene.object), scene.mesh_path.c_str(), width, height,
+                int(scene.camera), scene.fov_deg, int(scene.mapping),
+                scene.texture_scale, scene.offset_x, scene.offset_y,
+                scene.rotate_x_deg, scene.rotate_y_deg, scene.supersample,
+                texture_width, texture_height);
+  return buf;
+}
+
+std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
+                                            int width, int height,
+                                            int texture_width,
+                                            int texture_height,
+                                            const Mesh* mesh) {
+  const int ss = scene.supersample;
+  Frame frame(width * ss, height * ss);
+  Camera cam{scene.camera, frame.w, frame.h, double(width) / height,
+             1.0 / std::tan(scene.fov_deg * M_PI / 360.0)};
+  TexelMapper mapper{scene.mapping,
+                     cam.aspect,
+                     texture_width,
+                     texture_height,
+                     0.5 * texture_height / scene.texture_scale,
+                     scene.texture_scale,
+                     scene.offset_x,
+                     scene.offset_y};
+  const glm::dmat3 rot = Rotation(scene);
+  const glm::dmat3 inv = glm::transpose(rot);
+
+  if (scene.object == ObjectKind::kMesh) {
+    if (mesh) RasterizeMesh(*mesh, rot, cam, mapper, &frame);
+  } else {
+    tbb::parallel_for(0, frame.h, [&](int py) {
+      for (int px = 0; px < frame.w; ++px) {
+        dvec3 o{0.0}, d{0.0};
+        cam.Ray(px + 0.5, py + 0.5, &o, &d);
+        Surface s;
+        if (!IntersectAnalytic(scene.object, inv * o, inv * d, &s)) continue;
+        frame.Set(size_t(py) * frame.w + px, FacingNormal(rot * s.n, d),
+                  mapper(s));
+      }
+    });
+  }
+
+  auto g = std::make_shared<GBuffer>();
+  g->width = frame.w;
+  g->height = frame.h;
+  for (int py = 0; py < frame.h; ++py) {
+    const size_t row = size_t(py) * frame.w;
+    int px = 0;
+    while (px < frame.w) {
+      if (!frame.hit[row + px]) {
+        ++px;
+        continue;
+      }
+      Span span{py, px, 0, g->texel.size()};
+      while (px < frame.w && frame.hit[row + px]) {
+        g->nx.push_back(frame.nx[row + px]);
+        g->ny.push_back(frame.ny[row + px]);
+        g->nz.push_back(frame.nz[row + px]);
+        g->texel.push_back(frame.texel[row + px]);
+        ++span.count;
+        ++px;
+      }
+      g->spans.push_back(span);
+    }
+  }
+  return g;
+}
+
+}  // namespace relief::stimuli::internal

@@ -1,0 +1,202 @@
+#include "stimuli/renderer.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+#include "stimuli/internal/geometry.h"
+#include "stimuli/internal/kernels.h"
+#include "stimuli/mesh.h"
+#include "stimuli/tables.h"
+
+namespace relief::stimuli {
+
+bool RenderOptions::IsValid(std::string* why) const {
+  if (!scene.IsValid(why) || !shading.IsValid(why)) return false;
+  if (threads < 0 || threads > 1024) {
+    *why = "threads = " + std::to_string(threads) + " is outside [0, 1024]";
+    return false;
+  }
+  return true;
+}
+
+std::vector<float> RenderResult::Gray() const {
+  if (channels == 1) return pixels;
+  std::vector<float> gray(size_t(width) * height);
+  for (size_t i = 0; i < gray.size(); ++i) {
+    gray[i] = float(Luma709(pixels[3 * i], pixels[3 * i + 1], pixels[3 * i + 2]));
+  }
+  return gray;
+}
+
+struct Renderer::Impl {
+  std::mutex mutex;
+  std::string geometry_key;
+  std::shared_ptr<const internal::GBuffer> gbuffer;
+};
+
+Renderer::Renderer() : impl_(std::make_unique<Impl>()) {}
+Renderer::~Renderer() = default;
+
+void Renderer::ResolveSize(const SceneOptions& scene, const Texture& texture,
+                           int* width, int* height) {
+  if (scene.width > 0 && scene.height > 0) {
+    *width = scene.width;
+    *height = scene.height;
+  } else if (scene.object == ObjectKind::kPlane) {
+    *width = texture.width();
+    *height = texture.height();
+  } else {
+    *width = 512;
+    *height = 512;
+  }
+}
+
+bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
+                      RenderResult* result, std::string* error) {
+  if (!options.IsValid(error)) return false;
+  const SceneOptions& scene = options.scene;
+  int width, height;
+  ResolveSize(scene, *texture, &width, &height);
+  if (int64_t{width} * height * scene.supersample * scene.supersample >
+      (int64_t{1} << 28)) {
+    *error = "size " + std::to_string(width) + "x" + std::to_string(height) +
+             " with supersample " + std::to_string(scene.supersample) +
+             " exceeds 2^28 samples";
+    return false;
+  }
+
+  // Geometry: reused when only light, mode or background changed.
+  std::shared_ptr<const internal::GBuffer> g;
+  {
+    const std::string key = internal::GeometryKey(
+        scene, width, height, texture->width(), texture->height());
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    if (impl_->gbuffer && impl_->geometry_key == key) {
+      g = impl_->gbuffer;
+    } else {
+      std::shared_ptr<const Mesh> mesh;
+      if (scene.object == ObjectKind::kMesh) {
+        mesh = LoadObjMesh(scene.mesh_path, error);
+        if (!mesh) return false;
+      }
+      g = internal::BuildGBuffer(scene, width, height, texture->width(),
+                                 texture->height(), mesh.get());
+      impl_->gbuffer = g;
+      impl_->geometry_key = key;
+    }
+  }
+
+  const std::shared_ptr<const ShadingTables> tables =
+      GetShadingTables(texture, options.shading);
+  internal::KernelTables kt;
+  kt.t = tables->t.data();
+  kt.ab = tables->ab.data();
+  kt.black_cos = tables->black_cos.data();
+  kt.skip_cos = tables->skip_cos;
+
+  const glm::dvec3 l = LightDirection(scene.theta_deg, scene.phi_deg);
+  const bool color = texture->is_color();
+  const int nch = color ? 3 : 1;
+  const int ss = scene.supersample;
+  const float bg = float(scene.background);
+
+  result->width = width;
+  result->height = height;
+  result->channels = nch;
+  result->format = texture->format();
+  result->warnings = tables->warnings;
+
+  // Shade into the sample grid: the output itself without supersampling.
+  std::vector<float> grid_storage;
+  float* grid;
+  if (ss == 1) {
+    result->pixels.assign(size_t(width) * height * nch, bg);
+    grid = result->pixels.data();
+  } else {
+    grid_storage.assign(size_t(g->width) * g->height * nch, bg);
+    grid = grid_storage.data();
+  }
+
+  auto shade_spans = [&](size_t begin, size_t end) {
+    std::vector<float> gray;
+    for (size_t s = begin; s < end; ++s) {
+      const internal::Span& span = g->spans[s];
+      internal::KernelInput in{g->nx.data() + span.first,
+                               g->ny.data() + span.first,
+                               g->nz.data() + span.first,
+                               g->texel.data() + span.first,
+                               size_t(span.count),
+                               float(l.x),
+                               float(l.y),
+                               float(l.z)};
+      float* row = grid + (size_t(span.row) * g->width + span.x0) * nch;
+      if (!color) {
+        internal::ShadeRun(tables->mode, kt, in, row);
+      } else {
+        gray.resize(span.count);
+        internal::ShadeRun(tables->mode, kt, in, gray.data());
+        internal::ColorizeRun(tables->color_gain.data(), in.texel, gray.data(),
+                              in.count, row);
+      }
+    }
+  };
+  auto run = [&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, g->spans.size(), 16),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        shade_spans(r.begin(), r.end());
+                      });
+  };
+  if (options.threads == 1) {
+    shade_spans(0, g->spans.size());
+  } else if (options.threads > 1) {
+    tbb::task_arena arena(options.threads);
+    arena.execute(run);
+  } else {
+    run();
+  }
+
+  // Coverage, mask and (with supersampling) the box-filtered pixels.
+  const size_t npix = size_t(width) * height;
+  result->coverage.assign(npix, 0.0f);
+  result->mask.assign(npix, 0);
+  std::vector<uint16_t> hits(npix, 0);
+  for (const internal::Span& span : g->spans) {
+    const int py = span.row / ss;
+    for (int x = span.x0; x < span.x0 + span.count; ++x) {
+      ++hits[size_t(py) * width + x / ss];
+    }
+  }
+  const int per_pixel = ss * ss;
+  result->object_pixels = 0;
+  for (size_t i = 0; i < npix; ++i) {
+    result->coverage[i] = float(hits[i]) / per_pixel;
+    result->mask[i] = hits[i] == per_pixel;
+    result->object_pixels += result->mask[i];
+  }
+  if (ss > 1) {
+    result->pixels.assign(npix * nch, 0.0f);
+    const float inv = 1.0f / per_pixel;
+    tbb::parallel_for(0, height, [&](int py) {
+      for (int px = 0; px < width; ++px) {
+        for (int c = 0; c < nch; ++c) {
+          double sum = 0;
+          for (int sy = 0; sy < ss; ++sy) {
+            const float* src =
+                grid + ((size_t(py) * ss + sy) * g->width + size_t(px) * ss) * nch;
+            for (int sx = 0; sx < ss; ++sx) sum += src[sx * nch + c];
+          }
+          result->pixels[(size_t(py) * width + px) * nch + c] =
+              float(sum) * inv;
+        }
+      }
+    });
+  }
+  return true;
+}
+
+}  // namespace relief::stimuli

@@ -1,0 +1,155 @@
+#include "stimuli/tables.h"
+
+#include <cmath>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <tuple>
+
+#include "stimuli/internal/text.h"
+
+namespace relief::stimuli {
+
+namespace {
+
+// Evaluates `per_value` once per distinct stored level of an integer gray
+// texture (a lookup table over t), or once per texel otherwise.
+template <typename Fn>
+void ForEachTexelValue(const Texture& texture, Fn&& per_value,
+                       std::vector<float>* out, int stride) {
+  const std::vector<double>& gray = texture.gray();
+  const size_t n = gray.size();
+  out->resize(n * stride);
+  const bool lut = !texture.is_color() &&
+                   texture.format() != SampleFormat::kFloat;
+  if (lut) {
+    const int levels = texture.format() == SampleFormat::kUInt8 ? 256 : 65536;
+    const double scale = levels - 1;
+    std::vector<float> table(size_t(levels) * stride);
+    std::vector<char> done(levels, 0);
+    for (size_t i = 0; i < n; ++i) {
+      const long k = std::lround(gray[i] * scale);
+      if (k < 0 || k >= levels || double(k) / scale != gray[i]) {
+        per_value(gray[i], out->data() + i * stride);
+        continue;
+      }
+      if (!done[k]) {
+        per_value(gray[i], table.data() + size_t(k) * stride);
+        done[k] = 1;
+      }
+      for (int c = 0; c < stride; ++c) {
+        (*out)[i * stride + c] = table[size_t(k) * stride + c];
+      }
+    }
+    return;
+  }
+  for (size_t i = 0; i < n; ++i) per_value(gray[i], out->data() + i * stride);
+}
+
+}  // namespace
+
+std::shared_ptr<const ShadingTables> BuildShadingTables(
+    const Texture& texture, const ShadingParams& params) {
+  auto tables = std::make_shared<ShadingTables>();
+  tables->mode = params.mode;
+  tables->width = texture.width();
+  tables->height = texture.height();
+  const std::vector<double>& gray = texture.gray();
+
+  switch (params.mode) {
+    case Mode::kWarp:
+    case Mode::kDiffuse:
+      tables->skip_cos = params.mode == Mode::kWarp ? -2.0f : 0.0f;
+      tables->t.assign(gray.begin(), gray.end());
+      break;
+    case Mode::kBlackshot: {
+      tables->skip_cos = 0.0f;
+      tables->t.assign(gray.begin(), gray.end());
+      const double alpha = params.roughness;
+      ForEachTexelValue(
+          texture,
+          [&](double t, float* out) {
+            const double rank = texture.RankAtOrBelow(t);
+            // Clipped where f(theta) > rank, i.e. theta > SmithInverse(rank).
+            *out = rank >= 1.0 ? -2.0f
+                               : static_cast<float>(
+                                     std::cos(SmithInverse(rank, alpha)));
+          },
+          &tables->black_cos, 1);
+      break;
+    }
+    case Mode::k25D: {
+      const double m = ResolveFiducial(texture, params.fiducial);
+      tables->fiducial = m;
+      tables->fiducial_usable = m > kMinFiducial;
+      if (!tables->fiducial_usable) {
+        tables->warnings.push_back(
+            texture.name() + ": fiducial m = " + internal::FormatNumber(m) +
+            " <= 1e-6 has no usable value; 2.5d degrades to diffuse "
+            "(Delta = 0)");
+      }
+      const double max_delta = tables->fiducial_usable ? MaxDelta(params.s) : 0;
+      // theta >= 90 deg + max Delta is certainly dark; one float step lower
+      // so that rounding never skips a lit pixel.
+      tables->skip_cos =
+          std::nextafter(static_cast<float>(-std::sin(max_delta)), -2.0f);
+      ForEachTexelValue(
+          texture,
+          [&](double t, float* out) {
+            const double d = Delta(t, m, params.s, params.profile);
+            out[0] = static_cast<float>(t * std::cos(d));
+            out[1] = static_cast<float>(t * std::sin(d));
+          },
+          &tables->ab, 2);
+      break;
+    }
+  }
+  if (texture.is_color()) {
+    const std::vector<float>& rgb = texture.rgb();
+    tables->color_gain.resize(rgb.size());
+    for (size_t i = 0; i < gray.size(); ++i) {
+      for (int c = 0; c < 3; ++c) {
+        tables->color_gain[3 * i + c] =
+            gray[i] > 0 ? static_cast<float>(rgb[3 * i + c] / gray[i]) : 0.0f;
+      }
+    }
+  }
+  return tables;
+}
+
+std::shared_ptr<const ShadingTables> GetShadingTables(
+    const TexturePtr& texture, const ShadingParams& params) {
+  using Key = std::tuple<uint64_t, int, double, int, int, double, double>;
+  static std::mutex mutex;
+  static std::map<Key, std::shared_ptr<const ShadingTables>> cache;
+  static std::deque<Key> order;  // oldest first
+  constexpr size_t kMaxEntries = 32;
+  // Only the parameters a mode depends on are part of its key.
+  const bool is25d = params.mode == Mode::k25D;
+  const bool isblack = params.mode == Mode::kBlackshot;
+  const Key key{texture->id(),
+                static_cast<int>(params.mode),
+                is25d ? params.s : 0.0,
+                is25d ? static_cast<int>(params.profile) : 0,
+                is25d ? static_cast<int>(params.fiducial.kind) : 0,
+                is25d ? params.fiducial.value : 0.0,
+                isblack ? params.roughness : 0.0};
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+  }
+  auto tables = BuildShadingTables(*texture, params);
+  std::lock_guard<std::mutex> lock(mutex);
+  auto [it, inserted] = cache.emplace(key, tables);
+  if (inserted) {
+    order.push_back(key);
+    if (order.size() > kMaxEntries) {
+      cache.erase(order.front());
+      order.pop_front();
+    }
+  }
+  return it->second;
+}
+
+}  // namespace relief::stimuli

@@ -1,0 +1,295 @@
+#include "stimuli/texture.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numeric>
+
+#include "stimuli/image_io.h"
+#include "stimuli/internal/text.h"
+
+namespace relief::stimuli {
+
+struct Texture::Cache {
+  std::once_flag once;
+  std::vector<double> sorted;
+  double mean = 0;
+};
+
+namespace {
+
+std::atomic<uint64_t> next_texture_id{1};
+
+bool ValidSize(int width, int height, std::string* error) {
+  if (width <= 0 || height <= 0) {
+    *error = "texture size " + std::to_string(width) + "x" +
+             std::to_string(height) + " is empty";
+    return false;
+  }
+  return true;
+}
+
+std::string DescribeTexel(const std::string& name, int64_t index, int width,
+                          double value) {
+  return name + ": texel (" + std::to_string(index % width) + ", " +
+         std::to_string(index / width) + ") has value " +
+         internal::FormatNumber(value) + ", outside [0, 1]";
+}
+
+}  // namespace
+
+Texture::~Texture() = default;
+
+std::shared_ptr<const Texture> Texture::FromGray(std::string name, int width,
+                                                 int height,
+                                                 std::vector<double> gray,
+                                                 SampleFormat format,
+                                                 std::string* error) {
+  return Make(std::move(name), width, height, std::move(gray), {}, format,
+              error);
+}
+
+std::shared_ptr<Texture> Texture::Make(std::string name, int width, int height,
+                                       std::vector<double> gray,
+                                       std::vector<float> rgb,
+                                       SampleFormat format,
+                                       std::string* error) {
+  if (!ValidSize(width, height, error)) return nullptr;
+  if (gray.size() != size_t(width) * size_t(height)) {
+    *error = name + ": expected " + std::to_string(size_t(width) * height) +
+             " gray values, got " + std::to_string(gray.size());
+    return nullptr;
+  }
+  for (size_t i = 0; i < gray.size(); ++i) {
+    const double v = gray[i];
+    if (!(v >= 0.0 && v <= 1.0)) {
+      *error = DescribeTexel(name, int64_t(i), width, v);
+      return nullptr;
+    }
+  }
+  std::shared_ptr<Texture> texture(new Texture());
+  texture->name_ = std::move(name);
+  texture->width_ = width;
+  texture->height_ = height;
+  texture->format_ = format;
+  texture->id_ = next_texture_id++;
+  texture->gray_ = std::move(gray);
+  texture->rgb_ = std::move(rgb);
+  texture->cache_ = std::make_unique<Cache>();
+  return texture;
+}
+
+std::shared_ptr<const Texture> Texture::FromRgb(std::string name, int width,
+                                                int height,
+                                                const std::vector<double>& rgb,
+                                                SampleFormat format,
+                                                std::string* error) {
+  if (!ValidSize(width, height, error)) return nullptr;
+  const size_t n = size_t(width) * size_t(height);
+  if (rgb.size() != 3 * n) {
+    *error = name + ": expected " + std::to_string(3 * n) +
+             " RGB values, got " + std::to_string(rgb.size());
+    return nullptr;
+  }
+  std::vector<double> gray(n);
+  for (size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      const double v = rgb[3 * i + c];
+      if (!(v >= 0.0 && v <= 1.0)) {
+        *error = DescribeTexel(name, int64_t(i), width, v);
+        return nullptr;
+      }
+    }
+    gray[i] = Luma709(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]);
+  }
+  return Make(std::move(name), width, height, std::move(gray),
+              std::vector<float>(rgb.begin(), rgb.end()), format, error);
+}
+
+const Texture::Cache& Texture::cache() const {
+  std::call_once(cache_->once, [this] {
+    Cache& c = *cache_;
+    c.sorted = gray_;
+    if (format_ != SampleFormat::kFloat && !is_color()) {
+      // Integer gray samples: a counting sort is exact and linear.
+      const int levels = format_ == SampleFormat::kUInt8 ? 256 : 65536;
+      const double scale = levels - 1;
+      std::vector<int64_t> counts(levels, 0);
+      bool exact = true;
+      for (double v : gray_) {
+        const long k = std::lround(v * scale);
+        if (double(k) / scale != v) {
+          exact = false;
+          break;
+        }
+        ++counts[k];
+      }
+      if (exact) {
+        size_t i = 0;
+        for (int k = 0; k < levels; ++k) {
+          std::fill_n(c.sorted.begin() + i, counts[k], double(k) / scale);
+          i += counts[k];
+        }
+      } else {
+        std::sort(c.sorted.begin(), c.sorted.end());
+      }
+    } else {
+      std::sort(c.sorted.begin(), c.sorted.end());
+    }
+    // Pairwise-free but compensated summation keeps the mean exact enough.
+    long double sum = 0;
+    for (double v : gray_) sum += v;
+    c.mean = double(sum / gray_.size());
+  });
+  return *cache_;
+}
+
+double Texture::Median() const { return Quantile(0.5); }
+
+double Texture::Mean() const { return cache().mean; }
+
+double Texture::Quantile(double p) const {
+  const std::vector<double>& s = cache().sorted;
+  p = std::clamp(p, 0.0, 1.0);
+  const double h = (s.size() - 1) * p;
+  const size_t lo = static_cast<size_t>(std::floor(h));
+  if (lo + 1 >= s.size()) return s.back();
+  return s[lo] + (h - lo) * (s[lo + 1] - s[lo]);
+}
+
+double Texture::RankAtOrBelow(double t) const {
+  const std::vector<double>& s = cache().sorted;
+  const size_t count = std::upper_bound(s.begin(), s.end(), t) - s.begin();
+  if (count == 0) return -1.0;
+  if (s.size() == 1) return 0.0;
+  return double(count - 1) / double(s.size() - 1);
+}
+
+// ---------------------------------------------------------------------------
+// Loading.
+
+namespace {
+
+struct BuiltinRegistry {
+  std::mutex mutex;
+  std::map<std::string, TexturePtr (*)(std::string*)> generators;
+};
+
+BuiltinRegistry& Registry() {
+  static BuiltinRegistry registry;
+  return registry;
+}
+
+double SrgbToLinear(double v) {
+  return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+}
+
+TexturePtr LoadImageFile(const std::string& path,
+                         const TextureLoadOptions& options,
+                         std::string* error) {
+  ImageData image;
+  ImageReadLimits limits;
+  limits.max_pixels = options.max_texels;
+  limits.max_dimension = options.max_dimension;
+  if (!ReadImage(path, limits, &image, error)) return nullptr;
+  const int nch = image.channels;
+  const size_t n = size_t(image.width) * image.height;
+  // Gray, gray+alpha, RGB, RGBA: the colour channels come first.
+  const int color_channels = nch >= 3 ? 3 : 1;
+  std::vector<double>& v = image.values;
+  for (size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < color_channels; ++c) {
+      double& x = v[i * nch + c];
+      if (!(x >= 0.0 && x <= 1.0)) {
+        *error = DescribeTexel(path, int64_t(i), image.width, x);
+        return nullptr;
+      }
+      if (options.decode_srgb && image.format != SampleFormat::kFloat) {
+        x = SrgbToLinear(x);
+      }
+    }
+  }
+  if (color_channels == 3) {
+    std::vector<double> rgb(3 * n);
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) rgb[3 * i + c] = v[i * nch + c];
+    }
+    return Texture::FromRgb(path, image.width, image.height, rgb, image.format,
+                            error);
+  }
+  std::vector<double> gray(n);
+  for (size_t i = 0; i < n; ++i) gray[i] = v[i * nch];
+  return Texture::FromGray(path, image.width, image.height, std::move(gray),
+                           image.format, error);
+}
+
+}  // namespace
+
+std::vector<std::string> BuiltinTextureNames() {
+  BuiltinRegistry& registry = Registry();
+  std::lock_guard<std::mutex> lock(registry.mutex);
+  std::vector<std::string> names;
+  for (const auto& [name, generator] : registry.generators) {
+    names.push_back(name);
+  }
+  return names;
+}
+
+void RegisterBuiltinTexture(const std::string& name,
+                            TexturePtr (*generate)(std::string* error)) {
+  BuiltinRegistry& registry = Registry();
+  std::lock_guard<std::mutex> lock(registry.mutex);
+  registry.generators[name] = generate;
+}
+
+namespace internal {
+void RegisterCoreBuiltinTextures();
+}  // namespace internal
+
+TexturePtr LoadTexture(const std::string& source,
+                       const TextureLoadOptions& options, std::string* error) {
+  static std::mutex cache_mutex;
+  static std::map<std::string, TexturePtr> cache;
+  static std::once_flag builtins_once;
+  std::call_once(builtins_once, internal::RegisterCoreBuiltinTextures);
+
+  const std::string key =
+      source + (options.decode_srgb ? "\x01srgb" : "\x01stored");
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex);
+    auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+  }
+  TexturePtr texture;
+  const std::string prefix = "builtin:";
+  if (source.rfind(prefix, 0) == 0) {
+    const std::string name = source.substr(prefix.size());
+    TexturePtr (*generate)(std::string*) = nullptr;
+    {
+      BuiltinRegistry& registry = Registry();
+      std::lock_guard<std::mutex> lock(registry.mutex);
+      auto it = registry.generators.find(name);
+      if (it != registry.generators.end()) generate = it->second;
+    }
+    if (!generate) {
+      std::string known;
+      for (const std::string& n : BuiltinTextureNames()) {
+        known += (known.empty() ? "" : ", ") + prefix + n;
+      }
+      *error = "unknown built-in texture '" + source + "' (known: " + known +
+               ")";
+      return nullptr;
+    }
+    texture = generate(error);
+  } else {
+    texture = LoadImageFile(source, options, error);
+  }
+  if (!texture) return nullptr;
+  std::lock_guard<std::mutex> lock(cache_mutex);
+  cache.emplace(key, texture);
+  return texture;
+}
+
+}  // namespace relief::stimuli

@@ -1,2 +1,0 @@
-// placeholder translation unit until the stimuli sources land.
-namespace relief {}
