@@ -48,7 +48,7 @@ int RunRender(const RenderCommandFlags& f) {
   nlohmann::json stats_json;
   if (!f.stats.empty()) {
     const stimuli::ImageStatistics stats =
-        stimuli::ComputeStatistics(result.Gray(), result.mask, stats_options);
+        stimuli::ComputeStatistics(result.Gray(), result.mask(), stats_options);
     stats_json = StatisticsJson(stats);
     stats_json["image"] = f.out;
     stats_json["texture"] = f.render.texture;
@@ -71,7 +71,7 @@ int RunRender(const RenderCommandFlags& f) {
   }
   if (!f.mask.empty()) {
     if (!stimuli::WriteImage(f.mask, result.width, result.height, 1,
-                             result.coverage.data(),
+                             result.coverage->fraction.data(),
                              stimuli::SampleFormat::kUInt8, &why)) {
       throw UsageError(why);
     }

@@ -1,1 +1,6 @@
-# Google Benchmark executables (names contain "bench") and the studies of docs/PERFORMANCE.md.
+# Google Benchmark executables (names contain "bench") and the studies of
+# docs/PERFORMANCE.md.
+add_executable(relief_render_bench render_bench.cc)
+target_link_libraries(relief_render_bench PRIVATE relief::stimuli
+                                                  benchmark::benchmark)
+relief_set_warnings(relief_render_bench)

@@ -12,6 +12,7 @@ relief_add_library(relief_stimuli relief::stimuli
     texture.cc
     internal/geometry.cc
     internal/kernels.cc
+    internal/kernels_avx2.cc
     internal/text.cc
   DEPS
     glm::glm
@@ -20,6 +21,9 @@ relief_add_library(relief_stimuli relief::stimuli
     TBB::tbb
     tinyobjloader::tinyobjloader
 )
-# The kernels vectorize sqrt only without errno semantics.
+# The scalar kernels keep IEEE semantics but need no errno; the AVX2 kernels
+# are compiled for AVX2 + FMA and only run after a runtime CPU check.
 set_source_files_properties(internal/kernels.cc PROPERTIES
-  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+  COMPILE_OPTIONS "-fno-math-errno")
+set_source_files_properties(internal/kernels_avx2.cc PROPERTIES
+  COMPILE_OPTIONS "-mavx2;-mfma;-fno-math-errno")

@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 
 #include "stimuli/internal/geometry.h"
 #include "stimuli/internal/kernels.h"
@@ -34,10 +33,30 @@ std::vector<float> RenderResult::Gray() const {
 }
 
 struct Renderer::Impl {
-  std::mutex mutex;
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;
+  std::vector<float> grid;  // supersampled shading buffer, reused
 };
+
+namespace {
+
+// Sets every sample of the grid that no span covers to the background.
+void FillBackground(const internal::GBuffer& g, int nch, float bg,
+                    float* grid) {
+  size_t s = 0;
+  for (int row = 0; row < g.height; ++row) {
+    float* line = grid + size_t(row) * g.width * nch;
+    int x = 0;
+    while (s < g.spans.size() && g.spans[s].row == row) {
+      std::fill(line + size_t(x) * nch, line + size_t(g.spans[s].x0) * nch, bg);
+      x = g.spans[s].x0 + g.spans[s].count;
+      ++s;
+    }
+    std::fill(line + size_t(x) * nch, line + size_t(g.width) * nch, bg);
+  }
+}
+
+}  // namespace
 
 Renderer::Renderer() : impl_(std::make_unique<Impl>()) {}
 Renderer::~Renderer() = default;
@@ -75,7 +94,6 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   {
     const std::string key = internal::GeometryKey(
         scene, width, height, texture->width(), texture->height());
-    std::lock_guard<std::mutex> lock(impl_->mutex);
     if (impl_->gbuffer && impl_->geometry_key == key) {
       g = impl_->gbuffer;
     } else {
@@ -111,16 +129,21 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   result->format = texture->format();
   result->warnings = tables->warnings;
 
+  result->coverage = g->coverage;
+
   // Shade into the sample grid: the output itself without supersampling.
-  std::vector<float> grid_storage;
+  // Only the gaps between spans take the background.
+  std::vector<float>& grid_storage = impl_->grid;
   float* grid;
+  const size_t grid_size = size_t(g->width) * g->height * nch;
   if (ss == 1) {
-    result->pixels.assign(size_t(width) * height * nch, bg);
+    result->pixels.resize(grid_size);
     grid = result->pixels.data();
   } else {
-    grid_storage.assign(size_t(g->width) * g->height * nch, bg);
+    grid_storage.resize(grid_size);
     grid = grid_storage.data();
   }
+  FillBackground(*g, nch, bg, grid);
 
   auto shade_spans = [&](size_t begin, size_t end) {
     std::vector<float> gray;
@@ -160,24 +183,9 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
     run();
   }
 
-  // Coverage, mask and (with supersampling) the box-filtered pixels.
+  // With supersampling, the box-filtered pixels.
   const size_t npix = size_t(width) * height;
-  result->coverage.assign(npix, 0.0f);
-  result->mask.assign(npix, 0);
-  std::vector<uint16_t> hits(npix, 0);
-  for (const internal::Span& span : g->spans) {
-    const int py = span.row / ss;
-    for (int x = span.x0; x < span.x0 + span.count; ++x) {
-      ++hits[size_t(py) * width + x / ss];
-    }
-  }
   const int per_pixel = ss * ss;
-  result->object_pixels = 0;
-  for (size_t i = 0; i < npix; ++i) {
-    result->coverage[i] = float(hits[i]) / per_pixel;
-    result->mask[i] = hits[i] == per_pixel;
-    result->object_pixels += result->mask[i];
-  }
   if (ss > 1) {
     result->pixels.assign(npix * nch, 0.0f);
     const float inv = 1.0f / per_pixel;

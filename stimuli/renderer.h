@@ -28,6 +28,17 @@ struct RenderOptions {
   bool IsValid(std::string* why) const;
 };
 
+/// Which output pixels see the object.
+struct PixelCoverage {
+  /// Fraction of each pixel's samples that see the object (0 or 1 without
+  /// supersampling).
+  std::vector<float> fraction;
+  /// 1 for pixels whose every sample sees the object: the mask of
+  /// statistics.
+  std::vector<uint8_t> mask;
+  int64_t object_pixels = 0;
+};
+
 struct RenderResult {
   int width = 0;
   int height = 0;
@@ -37,21 +48,22 @@ struct RenderResult {
   /// Row-major, channels interleaved, unquantised values in [0, 1]; pixels
   /// outside the object hold the background level.
   std::vector<float> pixels;
-  /// Fraction of each pixel's samples that see the object (0 or 1 without
-  /// supersampling).
-  std::vector<float> coverage;
-  /// Pixels whose every sample sees the object: the mask of statistics.
-  std::vector<uint8_t> mask;
-  int64_t object_pixels = 0;
+  /// Which pixels see the object; shared with the cached geometry.
+  std::shared_ptr<const PixelCoverage> coverage;
   /// One-line warnings for the user (each reported once per process by
   /// the app).
   std::vector<std::string> warnings;
+
+  const std::vector<uint8_t>& mask() const { return coverage->mask; }
 
   /// Gray value of every pixel (the pixels themselves, or Rec. 709 luma of
   /// RGB).
   std::vector<float> Gray() const;
 };
 
+/// Renders scenes, keeping the last geometry and work buffers for the next
+/// render. One Renderer per thread: Render is not for concurrent calls on
+/// the same object.
 class Renderer {
  public:
   Renderer();

@@ -9,10 +9,13 @@ namespace relief::stimuli::formula {
 
 using glm::clamp;
 using glm::max;
+using glm::step;
 using std::sqrt;
 
 #define RELIEF_FN inline
+#define RELIEF_FLOAT float
 #include "stimuli/shading_formula.inc"
+#undef RELIEF_FLOAT
 #undef RELIEF_FN
 
 }  // namespace relief::stimuli::formula

@@ -390,6 +390,23 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
       g->spans.push_back(span);
     }
   }
+  // Coverage of the output pixels.
+  auto cov = std::make_shared<PixelCoverage>();
+  const size_t npix = size_t(width) * height;
+  cov->fraction.assign(npix, 0.0f);
+  cov->mask.assign(npix, 0);
+  std::vector<uint16_t> hits(npix, 0);
+  for (const Span& span : g->spans) {
+    const size_t row = size_t(span.row / ss) * width;
+    for (int x = span.x0; x < span.x0 + span.count; ++x) ++hits[row + x / ss];
+  }
+  const int per_pixel = ss * ss;
+  for (size_t i = 0; i < npix; ++i) {
+    cov->fraction[i] = float(hits[i]) / per_pixel;
+    cov->mask[i] = hits[i] == per_pixel;
+    cov->object_pixels += cov->mask[i];
+  }
+  g->coverage = cov;
   return g;
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "stimuli/mesh.h"
+#include "stimuli/renderer.h"
 #include "stimuli/scene.h"
 
 namespace relief::stimuli::internal {
@@ -31,6 +32,8 @@ struct GBuffer {
   std::vector<float> nx, ny, nz;
   std::vector<uint32_t> texel;  // row-major texel index, wrapped
   size_t samples() const { return texel.size(); }
+  /// Per output pixel (width / supersample x height / supersample).
+  std::shared_ptr<const PixelCoverage> coverage;
 };
 
 /// The geometry fields of `scene` that a GBuffer depends on, as a key.

@@ -1,100 +1,66 @@
 #include "stimuli/internal/kernels.h"
 
 #include <algorithm>
-#include <cstring>
+#include <cstdlib>
 
 #include "stimuli/internal/formula.h"
-
-// Kernels are compiled for AVX2+FMA and for the baseline; the loader picks
-// the best one the CPU supports.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define RELIEF_MULTIVERSION \
-  __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define RELIEF_MULTIVERSION
-#endif
+#include "stimuli/internal/kernels_simd.h"
 
 namespace relief::stimuli::internal {
 
+bool UseAvx2Kernels() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool use = __builtin_cpu_supports("avx2") &&
+                          __builtin_cpu_supports("fma") &&
+                          std::getenv("RELIEF_NO_SIMD") == nullptr;
+  return use;
+#else
+  return false;
+#endif
+}
+
 namespace {
 
-constexpr size_t kBlock = 64;
-
-// cos(theta) of each sample in [0, n), clamped to [-1, 1]; returns the
-// largest.
-inline float Cosines(const KernelInput& in, size_t begin, size_t n, float* c) {
-  float most = -2.0f;
-  for (size_t k = 0; k < n; ++k) {
-    const size_t i = begin + k;
-    float v = in.nx[i] * in.lx + in.ny[i] * in.ly + in.nz[i] * in.lz;
-    v = std::clamp(v, -1.0f, 1.0f);
-    c[k] = v;
-    most = std::max(most, v);
-  }
-  return most;
+inline float Cosine(const KernelInput& in, size_t i) {
+  return std::clamp(in.nx[i] * in.lx + in.ny[i] * in.ly + in.nz[i] * in.lz,
+                    -1.0f, 1.0f);
 }
 
-RELIEF_MULTIVERSION
-void WarpRun(const KernelTables& tb, const KernelInput& in, float* out) {
-  const float* __restrict t = tb.t;
-  const uint32_t* __restrict texel = in.texel;
-  for (size_t i = 0; i < in.count; ++i) out[i] = t[texel[i]];
+// The scalar kernels, from sample `begin` to the end of the run. A sample at
+// or below skip_cos is certainly 0 and is not evaluated.
+void WarpScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
+                float* out) {
+  for (size_t i = begin; i < in.count; ++i) out[i] = tb.t[in.texel[i]];
 }
 
-RELIEF_MULTIVERSION
-void DiffuseRun(const KernelTables& tb, const KernelInput& in, float* out) {
-  const float* __restrict t = tb.t;
-  alignas(64) float c[kBlock];
-  for (size_t b = 0; b < in.count; b += kBlock) {
-    const size_t n = std::min(kBlock, in.count - b);
-    if (!(Cosines(in, b, n, c) > tb.skip_cos)) {
-      std::memset(out + b, 0, n * sizeof(float));
-      continue;
-    }
-    const uint32_t* __restrict texel = in.texel + b;
-    float* __restrict o = out + b;
-    for (size_t k = 0; k < n; ++k) {
-      o[k] = formula::ReliefDiffuse(t[texel[k]], c[k]);
-    }
+void DiffuseScalar(const KernelTables& tb, const KernelInput& in,
+                   size_t begin, float* out) {
+  for (size_t i = begin; i < in.count; ++i) {
+    const float c = Cosine(in, i);
+    out[i] = c > tb.skip_cos ? formula::ReliefDiffuse(tb.t[in.texel[i]], c)
+                             : 0.0f;
   }
 }
 
-RELIEF_MULTIVERSION
-void BlackshotRun(const KernelTables& tb, const KernelInput& in, float* out) {
-  const float* __restrict t = tb.t;
-  const float* __restrict bc = tb.black_cos;
-  alignas(64) float c[kBlock];
-  for (size_t b = 0; b < in.count; b += kBlock) {
-    const size_t n = std::min(kBlock, in.count - b);
-    if (!(Cosines(in, b, n, c) > tb.skip_cos)) {
-      std::memset(out + b, 0, n * sizeof(float));
-      continue;
-    }
-    const uint32_t* __restrict texel = in.texel + b;
-    float* __restrict o = out + b;
-    for (size_t k = 0; k < n; ++k) {
-      const uint32_t j = texel[k];
-      o[k] = formula::ReliefBlackshot(t[j], bc[j], c[k]);
-    }
+void BlackshotScalar(const KernelTables& tb, const KernelInput& in,
+                     size_t begin, float* out) {
+  for (size_t i = begin; i < in.count; ++i) {
+    const float c = Cosine(in, i);
+    const uint32_t j = in.texel[i];
+    out[i] = c > tb.skip_cos
+                 ? formula::ReliefBlackshot(tb.t[j], tb.black_cos[j], c)
+                 : 0.0f;
   }
 }
 
-RELIEF_MULTIVERSION
-void Shade25DRun(const KernelTables& tb, const KernelInput& in, float* out) {
-  const float* __restrict ab = tb.ab;
-  alignas(64) float c[kBlock];
-  for (size_t b = 0; b < in.count; b += kBlock) {
-    const size_t n = std::min(kBlock, in.count - b);
-    if (!(Cosines(in, b, n, c) > tb.skip_cos)) {
-      std::memset(out + b, 0, n * sizeof(float));
-      continue;
-    }
-    const uint32_t* __restrict texel = in.texel + b;
-    float* __restrict o = out + b;
-    for (size_t k = 0; k < n; ++k) {
-      const uint32_t j = texel[k];
-      o[k] = formula::Relief25D(ab[2 * j], ab[2 * j + 1], c[k]);
-    }
+void Shade25DScalar(const KernelTables& tb, const KernelInput& in,
+                    size_t begin, float* out) {
+  for (size_t i = begin; i < in.count; ++i) {
+    const float c = Cosine(in, i);
+    const uint32_t j = in.texel[i];
+    out[i] = c > tb.skip_cos
+                 ? formula::Relief25D(tb.ab[2 * j], tb.ab[2 * j + 1], c)
+                 : 0.0f;
   }
 }
 
@@ -102,18 +68,24 @@ void Shade25DRun(const KernelTables& tb, const KernelInput& in, float* out) {
 
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out) {
+  const bool simd = UseAvx2Kernels();
+  size_t done = 0;
   switch (mode) {
     case Mode::kWarp:
-      WarpRun(tables, in, out);
+      if (simd) done = WarpRunAvx2(tables, in, out);
+      WarpScalar(tables, in, done, out);
       return;
     case Mode::kDiffuse:
-      DiffuseRun(tables, in, out);
+      if (simd) done = DiffuseRunAvx2(tables, in, out);
+      DiffuseScalar(tables, in, done, out);
       return;
     case Mode::kBlackshot:
-      BlackshotRun(tables, in, out);
+      if (simd) done = BlackshotRunAvx2(tables, in, out);
+      BlackshotScalar(tables, in, done, out);
       return;
     case Mode::k25D:
-      Shade25DRun(tables, in, out);
+      if (simd) done = Shade25DRunAvx2(tables, in, out);
+      Shade25DScalar(tables, in, done, out);
       return;
   }
 }

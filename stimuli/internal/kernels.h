@@ -6,31 +6,15 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "stimuli/internal/kernel_types.h"
 #include "stimuli/shading.h"
 
 namespace relief::stimuli::internal {
 
-/// The inputs of one run of `count` samples.
-struct KernelInput {
-  const float* nx;
-  const float* ny;
-  const float* nz;
-  const uint32_t* texel;
-  size_t count;
-  float lx, ly, lz;  // unit direction to the light
-};
-
-/// The per-texel tables a kernel reads (see stimuli/tables.h).
-struct KernelTables {
-  const float* t = nullptr;          // warp, diffuse, blackshot
-  const float* ab = nullptr;         // 2.5d, interleaved
-  const float* black_cos = nullptr;  // blackshot
-  float skip_cos = -2.0f;            // certainly dark at or below
-};
-
-/// Writes the gray value of each sample to out[0 .. count). Blocks of
+/// Writes the gray value of each sample to out[0 .. count). Groups of
 /// samples whose cos(theta) are all <= skip_cos are set to 0 without
-/// evaluating the model or reading the texture.
+/// evaluating the model or reading the texture. Uses the AVX2 kernels when
+/// the CPU has them, the scalar ones otherwise (and for the tail).
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out);
 
