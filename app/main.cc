@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    // One line, exit status 2 (SPEC §6).
+    std::fprintf(stderr, "relief: %s (see relief --help)\n", e.what());
     return 2;
   }
 

@@ -1,9 +1,12 @@
 #include "stimuli/image_io.h"
 
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <mutex>
 #include <cmath>
 #include <filesystem>
 #include <system_error>
@@ -13,6 +16,42 @@
 namespace relief::stimuli {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Points stderr at /dev/null for its lifetime, so that image libraries
+// that print their own diagnostics (libpng does) leave the one-line error
+// to us. Process-wide, so it is held only around the calls into the
+// image library and serialized.
+class QuietStderr {
+ public:
+  QuietStderr() : lock_(Mutex()) {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  static std::mutex& Mutex() {
+    static std::mutex mutex;
+    return mutex;
+  }
+  std::lock_guard<std::mutex> lock_;
+  int saved_ = -1;
+};
+
+}  // namespace
 
 bool ReadImage(const std::string& path, const ImageReadLimits& limits,
                ImageData* image, std::string* error) {
@@ -25,7 +64,12 @@ bool ReadImage(const std::string& path, const ImageReadLimits& limits,
     *error = path + ": is a directory, not an image";
     return false;
   }
-  auto in = OIIO::ImageInput::open(path);
+  // Stored values, not premultiplied by alpha; and libpng's own messages
+  // kept off stderr (the error comes back as one line instead).
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  QuietStderr quiet;
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) {
     std::string why = internal::OneLine(OIIO::geterror());
     if (why.empty()) why = "not a readable image";

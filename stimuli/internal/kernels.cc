@@ -90,6 +90,24 @@ void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
   }
 }
 
+void ShadeRunScalar(Mode mode, const KernelTables& tables,
+                    const KernelInput& in, float* out) {
+  switch (mode) {
+    case Mode::kWarp:
+      WarpScalar(tables, in, 0, out);
+      return;
+    case Mode::kDiffuse:
+      DiffuseScalar(tables, in, 0, out);
+      return;
+    case Mode::kBlackshot:
+      BlackshotScalar(tables, in, 0, out);
+      return;
+    case Mode::k25D:
+      Shade25DScalar(tables, in, 0, out);
+      return;
+  }
+}
+
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,
                  size_t count, float* out) {
   for (size_t i = 0; i < count; ++i) {

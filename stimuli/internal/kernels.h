@@ -18,6 +18,10 @@ namespace relief::stimuli::internal {
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out);
 
+/// The same with the scalar kernels only (tests and benchmarks).
+void ShadeRunScalar(Mode mode, const KernelTables& tables,
+                    const KernelInput& in, float* out);
+
 /// Expands gray values to RGB: out[3i + c] = gain[3 texel_i + c] * gray[i].
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,
                  size_t count, float* out);

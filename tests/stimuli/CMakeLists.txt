@@ -1,1 +1,24 @@
-# stimuli tests
+add_library(relief_test_util STATIC test_util.cc)
+target_link_libraries(relief_test_util PUBLIC PkgConfig::OIIO)
+target_include_directories(relief_test_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(relief_test_util PUBLIC
+  RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RELIEF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+relief_set_warnings(relief_test_util)
+
+relief_add_test(stimuli_test
+  SOURCES
+    renderer_test.cc
+    shading_test.cc
+    statistics_test.cc
+    texture_test.cc
+  LIBS relief::stimuli relief_test_util
+)
+target_compile_definitions(stimuli_test PRIVATE
+  RELIEF_PLASTER_HASH=8022038156717293357ull)
+
+relief_add_test(stimuli_cli_test
+  SOURCES cli_test.cc
+  LIBS relief::stimuli relief_test_util nlohmann_json::nlohmann_json
+)
+add_dependencies(stimuli_cli_test relief)

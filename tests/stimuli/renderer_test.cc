@@ -1,0 +1,378 @@
+// The CPU renderer: the plane contract against the direct formula, golden
+// images, every object, skipping, supersampling, colour, threads, meshes,
+// and the scalar kernels against the vectorized ones.
+#include "stimuli/renderer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "stimuli/image_io.h"
+#include "stimuli/internal/kernels.h"
+#include "stimuli/internal/kernels_simd.h"
+#include "stimuli/mesh.h"
+#include "stimuli/tables.h"
+#include "tests/stimuli/test_util.h"
+
+namespace relief::stimuli {
+namespace {
+
+TexturePtr Plaster() {
+  std::string error;
+  auto t = LoadTexture("builtin:plaster", {}, &error);
+  EXPECT_TRUE(t) << error;
+  return t;
+}
+
+RenderResult RenderOk(const TexturePtr& texture, const RenderOptions& o) {
+  Renderer renderer;
+  RenderResult r;
+  std::string error;
+  EXPECT_TRUE(renderer.Render(texture, o, &r, &error)) << error;
+  return r;
+}
+
+// A texture with values above 2m and near m, the hard cases of the paper's
+// equation: every 8-bit level, repeated in a 64 x 64 image.
+TexturePtr AllLevels() {
+  std::vector<double> v(64 * 64);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = ((i * 7) % 256) / 255.0;
+  // Skew the median low so that many texels exceed 2m.
+  for (size_t i = 0; i < v.size(); i += 3) v[i] = 0.1;
+  std::string error;
+  return Texture::FromGray("levels", 64, 64, v, SampleFormat::kUInt8, &error);
+}
+
+TEST(PlaneContractTest, EveryModeMatchesTheDirectFormula) {
+  for (const TexturePtr& texture : {Plaster(), AllLevels()}) {
+    for (Mode mode :
+         {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+      for (double theta : {0.0, 10.0, 40.0, 80.0, 89.0, 90.0, 95.0, 120.0,
+                           179.0, 180.0}) {
+        for (double s : {0.0, 0.09, 0.5}) {
+          RenderOptions o;
+          o.scene.theta_deg = theta;
+          o.scene.phi_deg = 33;
+          o.shading.mode = mode;
+          o.shading.s = s;
+          const RenderResult r = RenderOk(texture, o);
+          ASSERT_EQ(r.width, texture->width());
+          ASSERT_EQ(r.height, texture->height());
+          ASSERT_EQ(r.coverage->object_pixels, texture->texel_count());
+          const double th = theta * M_PI / 180;
+          const double f = SmithShadowFraction(th, o.shading.roughness);
+          for (int64_t i = 0; i < texture->texel_count(); ++i) {
+            const double t = texture->gray()[i];
+            const double ref = ShadeDirect(*texture, o.shading, t, th);
+            if (mode == Mode::kBlackshot &&
+                std::abs(f - texture->RankAtOrBelow(t)) < 1e-6) {
+              continue;  // a clipping tie within float rounding
+            }
+            ASSERT_NEAR(r.pixels[i], ref, 0.5 / 255)
+                << ModeName(mode) << " theta=" << theta << " texel " << i;
+            // Quantised: at most one gray level from the exact value.
+            ASSERT_LE(std::abs(std::lround(255 * double(r.pixels[i])) -
+                               std::lround(255 * ref)),
+                      1);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(PlaneContractTest, WarpIsTheTextureExactly) {
+  auto texture = Plaster();
+  RenderOptions o;
+  o.shading.mode = Mode::kWarp;
+  const RenderResult r = RenderOk(texture, o);
+  for (int64_t i = 0; i < texture->texel_count(); ++i) {
+    ASSERT_EQ(r.pixels[i], float(texture->gray()[i])) << i;
+  }
+  // An integer offset shifts texels and keeps the contract.
+  o.scene.offset_x = 3;
+  o.scene.offset_y = 1;
+  ASSERT_TRUE(o.scene.IsPlaneContract());
+  const RenderResult shifted = RenderOk(texture, o);
+  const int w = texture->width();
+  EXPECT_EQ(shifted.pixels[0], float(texture->gray()[1 * w + 3]));
+}
+
+TEST(PlaneContractTest, SupersamplingKeepsItExact) {
+  auto texture = Plaster();
+  RenderOptions o;
+  o.shading.mode = Mode::k25D;
+  o.scene.theta_deg = 70;
+  const RenderResult one = RenderOk(texture, o);
+  o.scene.supersample = 3;
+  const RenderResult three = RenderOk(texture, o);
+  ASSERT_EQ(one.pixels.size(), three.pixels.size());
+  for (size_t i = 0; i < one.pixels.size(); ++i) {
+    ASSERT_NEAR(one.pixels[i], three.pixels[i], 1e-6) << i;
+  }
+}
+
+// Golden images: 8-bit PNGs of the plane contract on the 64 x 64 corner of
+// the plaster texture, committed under tests/stimuli/golden and verified
+// here against the renderer; they were produced by this renderer and each
+// is also checked against the direct formula above.
+TEST(GoldenTest, PlaneContractImages) {
+  auto plaster = Plaster();
+  std::vector<double> corner(64 * 64);
+  for (int y = 0; y < 64; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      corner[y * 64 + x] = plaster->gray()[y * 512 + x];
+    }
+  }
+  std::string error;
+  auto texture = Texture::FromGray("corner", 64, 64, corner,
+                                   SampleFormat::kUInt8, &error);
+  ASSERT_TRUE(texture) << error;
+  const std::string dir = std::string(RELIEF_SOURCE_DIR) + "/tests/stimuli/golden";
+  for (Mode mode : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+    for (int theta : {40, 80}) {
+      RenderOptions o;
+      o.shading.mode = mode;
+      o.scene.theta_deg = theta;
+      const RenderResult r = RenderOk(texture, o);
+      const std::string name = dir + "/plane_" + std::string(ModeName(mode)) +
+                               "_" + std::to_string(theta) + ".png";
+      if (std::getenv("RELIEF_UPDATE_GOLDEN")) {
+        ASSERT_TRUE(WriteImage(name, 64, 64, 1, r.pixels.data(),
+                               SampleFormat::kUInt8, &error))
+            << error;
+      }
+      ImageData golden;
+      ASSERT_TRUE(ReadImage(name, {}, &golden, &error)) << error;
+      ASSERT_EQ(golden.width, 64);
+      for (size_t i = 0; i < r.pixels.size(); ++i) {
+        ASSERT_EQ(std::lround(255 * r.pixels[i]),
+                  std::lround(255 * golden.values[i]))
+            << name << " pixel " << i;
+      }
+    }
+  }
+}
+
+TEST(ObjectTest, EveryObjectRenders) {
+  auto texture = Plaster();
+  for (ObjectKind kind : {ObjectKind::kPlane, ObjectKind::kCylinder,
+                          ObjectKind::kSphere, ObjectKind::kTorus}) {
+    for (CameraKind cam : {CameraKind::kOrthographic, CameraKind::kPerspective}) {
+      for (Mapping mapping : {Mapping::kOrthographic, Mapping::kUv}) {
+        RenderOptions o;
+        o.scene.object = kind;
+        o.scene.camera = cam;
+        o.scene.mapping = mapping;
+        o.scene.width = 96;
+        o.scene.height = 64;
+        o.scene.rotate_x_deg = 20;
+        o.scene.theta_deg = 50;
+        const RenderResult r = RenderOk(texture, o);
+        ASSERT_EQ(r.pixels.size(), 96u * 64u);
+        EXPECT_GT(r.coverage->object_pixels, 500) << ObjectName(kind);
+        for (float v : r.pixels) {
+          ASSERT_TRUE(std::isfinite(v));
+          ASSERT_GE(v, 0.0f);
+          ASSERT_LE(v, 1.0f);
+        }
+      }
+    }
+  }
+}
+
+TEST(ObjectTest, SphereGeometry) {
+  // Light from the viewer: the centre pixel's normal is the view axis, so
+  // diffuse equals t there; the corner is background.
+  std::vector<double> v(16 * 16, 0.6);
+  std::string error;
+  auto flat = Texture::FromGray("flat", 16, 16, v, SampleFormat::kUInt8, &error);
+  RenderOptions o;
+  o.scene.object = ObjectKind::kSphere;
+  o.scene.width = 101;
+  o.scene.height = 101;
+  o.scene.theta_deg = 0;
+  o.scene.background = 0.25;
+  o.shading.mode = Mode::kDiffuse;
+  const RenderResult r = RenderOk(flat, o);
+  EXPECT_NEAR(r.pixels[50 * 101 + 50], 0.6, 1e-6);
+  EXPECT_EQ(r.pixels[0], 0.25f);
+  EXPECT_EQ(r.mask()[0], 0);
+  // Sphere radius 0.9 of the half-height 1: the object covers pi 0.9^2 / 4
+  // of the view.
+  EXPECT_NEAR(double(r.coverage->object_pixels) / (101 * 101),
+              M_PI * 0.81 / 4, 0.01);
+  // A pixel at x = 0.5 (world) has n.z = sqrt(1 - (0.5/0.9)^2).
+  const int px = int(std::lround((0.5 + 1) / 2 * 101 - 0.5));
+  const double x = ((px + 0.5) / 101 * 2 - 1);
+  EXPECT_NEAR(r.pixels[50 * 101 + px], 0.6 * std::sqrt(1 - (x / 0.9) * (x / 0.9)),
+              2e-3);
+}
+
+TEST(SkipTest, CertainlyDarkPixelsAreZero) {
+  // Cylinder lit from +x at 90 degrees: the left half faces away.
+  auto texture = Plaster();
+  for (Mode mode : {Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+    RenderOptions o;
+    o.scene.object = ObjectKind::kCylinder;
+    o.scene.width = 200;
+    o.scene.height = 100;
+    o.scene.theta_deg = 90;
+    o.shading.mode = mode;
+    o.shading.s = 0.2;
+    const RenderResult r = RenderOk(texture, o);
+    for (int y = 0; y < 100; ++y) {
+      for (int x = 0; x < 200; ++x) {
+        const size_t i = size_t(y) * 200 + x;
+        if (!r.mask()[i]) continue;
+        const double wx = ((x + 0.5) / 200 * 2 - 1) * 2;  // aspect 2
+        const double nx = wx / 0.8;
+        // cos(theta) = nx; certainly dark below -sin(max Delta) for 2.5d.
+        const double limit =
+            mode == Mode::k25D ? -std::sin(MaxDelta(0.2)) : 0.0;
+        if (nx < limit - 1e-3) {
+          ASSERT_EQ(r.pixels[i], 0.0f) << ModeName(mode) << " x=" << x;
+        }
+      }
+    }
+  }
+}
+
+TEST(ColorTest, ChannelsScaleByTheGrayRatio) {
+  std::string error;
+  std::vector<double> rgb = {0.8, 0.4, 0.2, 0.1, 0.5, 0.9};
+  auto texture = Texture::FromRgb("rgb", 2, 1, rgb, SampleFormat::kUInt8, &error);
+  ASSERT_TRUE(texture) << error;
+  RenderOptions o;
+  o.shading.mode = Mode::k25D;
+  o.scene.theta_deg = 60;
+  const RenderResult r = RenderOk(texture, o);
+  ASSERT_EQ(r.channels, 3);
+  for (int i = 0; i < 2; ++i) {
+    const double t = texture->gray()[i];
+    const double tp = ShadeDirect(*texture, o.shading, t, M_PI / 3);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(r.pixels[3 * i + c], rgb[3 * i + c] * tp / t, 1e-6);
+    }
+  }
+  const std::vector<float> gray = r.Gray();
+  EXPECT_NEAR(gray[0], ShadeDirect(*texture, o.shading, texture->gray()[0],
+                                   M_PI / 3),
+              1e-6);
+}
+
+TEST(ThreadsTest, OneThreadEqualsAll) {
+  auto texture = Plaster();
+  RenderOptions o;
+  o.scene.object = ObjectKind::kTorus;
+  o.scene.width = 300;
+  o.scene.height = 200;
+  o.shading.mode = Mode::k25D;
+  o.threads = 1;
+  const RenderResult a = RenderOk(texture, o);
+  o.threads = 0;
+  const RenderResult b = RenderOk(texture, o);
+  EXPECT_EQ(a.pixels, b.pixels);
+}
+
+TEST(KernelTest, ScalarEqualsVectorized) {
+  if (!internal::UseAvx2Kernels()) GTEST_SKIP() << "no AVX2 on this CPU";
+  auto texture = Plaster();
+  const size_t n = 1003;
+  std::vector<float> nx(n), ny(n), nz(n);
+  std::vector<uint32_t> texel(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double a = i * 0.013, b = i * 0.0071;
+    nx[i] = float(std::sin(a) * std::cos(b));
+    ny[i] = float(std::sin(a) * std::sin(b));
+    nz[i] = float(std::cos(a));
+    texel[i] = uint32_t((i * 7919) % texture->texel_count());
+  }
+  const glm::dvec3 l = LightDirection(70, 20);
+  internal::KernelInput in{nx.data(), ny.data(), nz.data(), texel.data(), n,
+                           float(l.x), float(l.y), float(l.z)};
+  for (Mode mode : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+    ShadingParams p;
+    p.mode = mode;
+    auto tables = GetShadingTables(texture, p);
+    internal::KernelTables kt{tables->t.data(), tables->ab.data(),
+                              tables->black_cos.data(), tables->skip_cos};
+    std::vector<float> simd(n), scalar(n);
+    internal::ShadeRun(mode, kt, in, simd.data());
+    internal::ShadeRunScalar(mode, kt, in, scalar.data());
+    for (size_t i = 0; i < n; ++i) {
+      ASSERT_NEAR(simd[i], scalar[i], 2e-7) << ModeName(mode) << " " << i;
+    }
+  }
+}
+
+TEST(MeshTest, ObjCubeAndTessellatedSphere) {
+  relief::testing::TempDir dir;
+  {
+    std::ofstream obj(dir.File("cube.obj"));
+    obj << "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\n"
+           "v -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+           "f 1 2 3 4\nf 5 8 7 6\nf 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
+  }
+  auto texture = Plaster();
+  RenderOptions o;
+  o.scene.object = ObjectKind::kMesh;
+  o.scene.mesh_path = dir.File("cube.obj");
+  o.scene.width = 128;
+  o.scene.height = 128;
+  o.scene.theta_deg = 0;
+  o.shading.mode = Mode::kDiffuse;
+  RenderResult r = RenderOk(texture, o);
+  // Seen face-on, the cube (half-diagonal scaled to 0.9) is a square of
+  // side 2 * 0.9 / sqrt(3) out of the view's 2.
+  const double side = 0.9 / std::sqrt(3.0);
+  EXPECT_NEAR(double(r.coverage->object_pixels) / (128 * 128), side * side,
+              0.01);
+  // Tessellated sphere written as OBJ against the analytic sphere.
+  Mesh sphere = TessellateObject(ObjectKind::kSphere, 96);
+  {
+    std::ofstream obj(dir.File("sphere.obj"));
+    for (const auto& p : sphere.positions) {
+      obj << "v " << p.x << " " << p.y << " " << p.z << "\n";
+    }
+    for (size_t i = 0; i < sphere.indices.size(); i += 3) {
+      obj << "f " << sphere.indices[i] + 1 << " " << sphere.indices[i + 1] + 1
+          << " " << sphere.indices[i + 2] + 1 << "\n";
+    }
+  }
+  o.scene.mesh_path = dir.File("sphere.obj");
+  r = RenderOk(texture, o);
+  o.scene.object = ObjectKind::kSphere;
+  const RenderResult analytic = RenderOk(texture, o);
+  EXPECT_NEAR(double(r.coverage->object_pixels),
+              double(analytic.coverage->object_pixels),
+              0.01 * analytic.coverage->object_pixels);
+  // Unreadable mesh: an error naming it.
+  o.scene.object = ObjectKind::kMesh;
+  o.scene.mesh_path = dir.File("none.obj");
+  Renderer renderer;
+  std::string error;
+  EXPECT_FALSE(renderer.Render(texture, o, &r, &error));
+  EXPECT_NE(error.find("none.obj"), std::string::npos);
+}
+
+TEST(ValidationTest, BadSceneValues) {
+  auto texture = Plaster();
+  Renderer renderer;
+  RenderResult r;
+  std::string error;
+  RenderOptions o;
+  o.scene.theta_deg = std::nan("");
+  EXPECT_FALSE(renderer.Render(texture, o, &r, &error));
+  EXPECT_NE(error.find("theta"), std::string::npos);
+  o.scene.theta_deg = 181;
+  EXPECT_FALSE(renderer.Render(texture, o, &r, &error));
+  o.scene.theta_deg = 40;
+  o.shading.s = 1.5;
+  EXPECT_FALSE(renderer.Render(texture, o, &r, &error));
+  EXPECT_NE(error.find("1.5"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace relief::stimuli
