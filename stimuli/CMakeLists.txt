@@ -13,6 +13,7 @@ relief_add_library(relief_stimuli relief::stimuli
     internal/geometry.cc
     internal/kernels.cc
     internal/kernels_avx2.cc
+    internal/kernels_avx512.cc
     internal/text.cc
   DEPS
     glm::glm
@@ -21,9 +22,15 @@ relief_add_library(relief_stimuli relief::stimuli
     TBB::tbb
     tinyobjloader::tinyobjloader
 )
-# The scalar kernels keep IEEE semantics but need no errno; the AVX2 kernels
-# are compiled for AVX2 + FMA and only run after a runtime CPU check.
+# The scalar kernels keep IEEE semantics but need no errno; the AVX2 and
+# AVX-512 kernels are compiled for their instruction sets and only run after
+# a runtime CPU check (internal/kernels.cc).
 set_source_files_properties(internal/kernels.cc PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno")
 set_source_files_properties(internal/kernels_avx2.cc PROPERTIES
-  COMPILE_OPTIONS "-mavx2;-mfma;-fno-math-errno")
+  COMPILE_OPTIONS "-mavx2;-mfma;-mf16c;-fno-math-errno")
+set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
+  COMPILE_OPTIONS
+  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;-Wno-maybe-uninitialized")
+# (GCC 12's AVX-512 intrinsic headers start from _mm512_undefined_ps(), which
+# -Wmaybe-uninitialized flags falsely in every caller.)

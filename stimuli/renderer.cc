@@ -113,7 +113,7 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
       GetShadingTables(texture, options.shading);
   internal::KernelTables kt;
   kt.t = tables->t.data();
-  kt.ab = tables->ab.data();
+  kt.ab_half = tables->ab_half.data();
   kt.black_cos = tables->black_cos.data();
   kt.skip_cos = tables->skip_cos;
 

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <tuple>
 
+#include "stimuli/internal/half.h"
 #include "stimuli/internal/text.h"
 
 namespace relief::stimuli {
@@ -14,9 +15,9 @@ namespace {
 
 // Evaluates `per_value` once per distinct stored level of an integer gray
 // texture (a lookup table over t), or once per texel otherwise.
-template <typename Fn>
+template <typename T, typename Fn>
 void ForEachTexelValue(const Texture& texture, Fn&& per_value,
-                       std::vector<float>* out, int stride) {
+                       std::vector<T>* out, int stride) {
   const std::vector<double>& gray = texture.gray();
   const size_t n = gray.size();
   out->resize(n * stride);
@@ -25,7 +26,7 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
   if (lut) {
     const int levels = texture.format() == SampleFormat::kUInt8 ? 256 : 65536;
     const double scale = levels - 1;
-    std::vector<float> table(size_t(levels) * stride);
+    std::vector<T> table(size_t(levels) * stride);
     std::vector<char> done(levels, 0);
     for (size_t i = 0; i < n; ++i) {
       const long k = std::lround(gray[i] * scale);
@@ -101,6 +102,17 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
             out[1] = static_cast<float>(t * std::sin(d));
           },
           &tables->ab, 2);
+      // The binary16 copy, rounded from the double values (not from the
+      // floats, which would round twice).
+      tables->ab_half.resize(gray.size());
+      ForEachTexelValue(
+          texture,
+          [&](double t, uint32_t* out) {
+            const double d = Delta(t, m, params.s, params.profile);
+            *out = uint32_t(internal::DoubleToHalf(t * std::cos(d))) |
+                   uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
+          },
+          &tables->ab_half, 1);
       break;
     }
   }

@@ -6,7 +6,8 @@
 //                   where cos(theta) < black_cos, i.e. where Smith's
 //                   shadowed fraction f(theta) exceeds the texel's rank
 //                   (t < Q(f(theta)) of SPEC §1)
-//   2.5d:           A = t cos Delta(t), B = t sin Delta(t), signed
+//   2.5d:           A = t cos Delta(t), B = t sin Delta(t), signed, as
+//                   float and as packed binary16
 //
 // Colour textures add each channel's gain c/t (0 where t = 0). Tables are
 // cached per (texture, mode, s, profile, fiducial, roughness) and only the
@@ -38,6 +39,10 @@ struct ShadingTables {
   std::vector<float> t;
   /// (A, B) per texel, interleaved (2.5d).
   std::vector<float> ab;
+  /// The same as binary16, one word per texel: A in the low 16 bits, B in
+  /// the high (what the CPU kernels read: one 32-bit gather per pixel, as
+  /// diffuse's t; within 0.09/255 of the double values).
+  std::vector<uint32_t> ab_half;
   /// Threshold cosine per texel (blackshot).
   std::vector<float> black_cos;
   /// Interleaved channel gains c/t (colour textures only).

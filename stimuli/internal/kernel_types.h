@@ -1,5 +1,5 @@
 // Plain data passed to the shading kernels (no includes with inline code,
-// so that the AVX2 translation unit can use it safely).
+// so that the AVX2 and AVX-512 translation units can use it safely).
 #ifndef RELIEF_STIMULI_INTERNAL_KERNEL_TYPES_H_
 #define RELIEF_STIMULI_INTERNAL_KERNEL_TYPES_H_
 
@@ -21,10 +21,13 @@ struct KernelInput {
 /// The per-texel tables a kernel reads (see stimuli/tables.h).
 struct KernelTables {
   const float* t = nullptr;          // warp, diffuse, blackshot
-  const float* ab = nullptr;         // 2.5d, interleaved
+  const uint32_t* ab_half = nullptr;  // 2.5d: A | B << 16, binary16
   const float* black_cos = nullptr;  // blackshot
   float skip_cos = -2.0f;            // certainly dark at or below
 };
+
+/// Instruction sets the kernels are written for, slowest first.
+enum class Isa { kScalar = 0, kAvx2 = 1, kAvx512 = 2 };
 
 }  // namespace relief::stimuli::internal
 

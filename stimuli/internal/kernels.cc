@@ -2,21 +2,36 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 
 #include "stimuli/internal/formula.h"
+#include "stimuli/internal/half.h"
 #include "stimuli/internal/kernels_simd.h"
 
 namespace relief::stimuli::internal {
 
-bool UseAvx2Kernels() {
+Isa BestIsa() {
+  static const Isa best = [] {
+    Isa isa = Isa::kScalar;
 #if defined(__x86_64__) && defined(__GNUC__)
-  static const bool use = __builtin_cpu_supports("avx2") &&
-                          __builtin_cpu_supports("fma") &&
-                          std::getenv("RELIEF_NO_SIMD") == nullptr;
-  return use;
-#else
-  return false;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+        __builtin_cpu_supports("f16c")) {
+      isa = Isa::kAvx2;
+    }
+    if (isa == Isa::kAvx2 && __builtin_cpu_supports("avx512f") &&
+        __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("avx512vl")) {
+      isa = Isa::kAvx512;
+    }
 #endif
+    if (const char* cap = std::getenv("RELIEF_ISA")) {
+      if (std::strcmp(cap, "scalar") == 0) isa = Isa::kScalar;
+      if (std::strcmp(cap, "avx2") == 0) isa = std::min(isa, Isa::kAvx2);
+    }
+    return isa;
+  }();
+  return best;
 }
 
 namespace {
@@ -57,55 +72,58 @@ void Shade25DScalar(const KernelTables& tb, const KernelInput& in,
                     size_t begin, float* out) {
   for (size_t i = begin; i < in.count; ++i) {
     const float c = Cosine(in, i);
-    const uint32_t j = in.texel[i];
-    out[i] = c > tb.skip_cos
-                 ? formula::Relief25D(tb.ab[2 * j], tb.ab[2 * j + 1], c)
-                 : 0.0f;
+    if (!(c > tb.skip_cos)) {
+      out[i] = 0.0f;
+      continue;
+    }
+    const uint32_t word = tb.ab_half[in.texel[i]];
+    out[i] = formula::Relief25D(HalfToFloat(uint16_t(word & 0xffff)),
+                                HalfToFloat(uint16_t(word >> 16)), c);
   }
 }
 
 }  // namespace
 
-void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
-              float* out) {
-  const bool simd = UseAvx2Kernels();
+void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
+                 const KernelInput& in, float* out) {
   size_t done = 0;
+  const bool wide = isa == Isa::kAvx512;
+  const bool simd = isa != Isa::kScalar;
   switch (mode) {
     case Mode::kWarp:
-      if (simd) done = WarpRunAvx2(tables, in, out);
+      if (simd) {
+        done = wide ? WarpRunAvx512(tables, in, out)
+                    : WarpRunAvx2(tables, in, out);
+      }
       WarpScalar(tables, in, done, out);
       return;
     case Mode::kDiffuse:
-      if (simd) done = DiffuseRunAvx2(tables, in, out);
+      if (simd) {
+        done = wide ? DiffuseRunAvx512(tables, in, out)
+                    : DiffuseRunAvx2(tables, in, out);
+      }
       DiffuseScalar(tables, in, done, out);
       return;
     case Mode::kBlackshot:
-      if (simd) done = BlackshotRunAvx2(tables, in, out);
+      if (simd) {
+        done = wide ? BlackshotRunAvx512(tables, in, out)
+                    : BlackshotRunAvx2(tables, in, out);
+      }
       BlackshotScalar(tables, in, done, out);
       return;
     case Mode::k25D:
-      if (simd) done = Shade25DRunAvx2(tables, in, out);
+      if (simd) {
+        done = wide ? Shade25DRunAvx512(tables, in, out)
+                    : Shade25DRunAvx2(tables, in, out);
+      }
       Shade25DScalar(tables, in, done, out);
       return;
   }
 }
 
-void ShadeRunScalar(Mode mode, const KernelTables& tables,
-                    const KernelInput& in, float* out) {
-  switch (mode) {
-    case Mode::kWarp:
-      WarpScalar(tables, in, 0, out);
-      return;
-    case Mode::kDiffuse:
-      DiffuseScalar(tables, in, 0, out);
-      return;
-    case Mode::kBlackshot:
-      BlackshotScalar(tables, in, 0, out);
-      return;
-    case Mode::k25D:
-      Shade25DScalar(tables, in, 0, out);
-      return;
-  }
+void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
+              float* out) {
+  ShadeRunIsa(BestIsa(), mode, tables, in, out);
 }
 
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,

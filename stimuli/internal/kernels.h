@@ -18,9 +18,16 @@ namespace relief::stimuli::internal {
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out);
 
-/// The same with the scalar kernels only (tests and benchmarks).
-void ShadeRunScalar(Mode mode, const KernelTables& tables,
-                    const KernelInput& in, float* out);
+/// The best instruction set of this CPU (AVX-512 needs F, BW, DQ, VL;
+/// AVX2 needs FMA and F16C), capped by the environment variable
+/// RELIEF_ISA=scalar|avx2|avx512 when it is set.
+Isa BestIsa();
+
+/// ShadeRun with a given instruction set (which the CPU must have; tests
+/// and benchmarks compare them). All give the same values up to float
+/// rounding of the same formula.
+void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
+                 const KernelInput& in, float* out);
 
 /// Expands gray values to RGB: out[3i + c] = gain[3 texel_i + c] * gray[i].
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,

@@ -1,8 +1,8 @@
-// The shading kernels for AVX2 + FMA, eight samples at a time, through the
-// same shared formulas (shading_formula.inc) on an 8-wide float type. This
-// file is compiled with -mavx2 -mfma and only called after a runtime CPU
-// check (kernels.cc); it includes nothing whose inline functions other
-// files share.
+// The shading kernels for AVX2 + FMA + F16C, eight samples at a time,
+// through the same shared formulas (shading_formula.inc) on an 8-wide float
+// type. This file is compiled with -mavx2 -mfma -mf16c and only called after
+// a runtime CPU check (kernels.cc); it includes nothing whose inline
+// functions other files share.
 #include <immintrin.h>
 
 #include <cstddef>
@@ -57,26 +57,31 @@ inline bool AnyLit(__m256 c, float skip_cos) {
              _mm256_cmp_ps(c, _mm256_set1_ps(skip_cos), _CMP_GT_OQ)) != 0;
 }
 
+// Eight floats by index (the masked form, all lanes on, avoids GCC 12's
+// false "uninitialized" warning on the plain gather's undefined source).
+inline __m256 Gather(const float* table, __m256i idx) {
+  return _mm256_mask_i32gather_ps(_mm256_setzero_ps(), table, idx,
+                                  _mm256_castsi256_ps(_mm256_set1_epi32(-1)),
+                                  4);
+}
+
 inline __m256i Index8(const KernelInput& in, size_t i) {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(in.texel + i));
 }
 
-// (A, B) pairs of eight texels: two 4 x 64-bit gathers, then deinterleaved.
-inline void GatherAB(const float* ab, __m256i idx, __m256* a, __m256* b) {
-  // The masked form (all lanes on) avoids GCC 12's false "uninitialized"
-  // warning on the plain gather's undefined source.
-  const double* pairs = reinterpret_cast<const double*>(ab);
-  const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-  const __m256 lo = _mm256_castpd_ps(_mm256_mask_i32gather_pd(
-      _mm256_setzero_pd(), pairs, _mm256_castsi256_si128(idx), all, 8));
-  const __m256 hi = _mm256_castpd_ps(_mm256_mask_i32gather_pd(
-      _mm256_setzero_pd(), pairs, _mm256_extracti128_si256(idx, 1), all, 8));
-  // lo = A0 B0 A1 B1 | A2 B2 A3 B3, hi = A4 B4 A5 B5 | A6 B6 A7 B7.
-  const __m256 as = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(2, 0, 2, 0));
-  const __m256 bs = _mm256_shuffle_ps(lo, hi, _MM_SHUFFLE(3, 1, 3, 1));
-  // as = A0 A1 A4 A5 | A2 A3 A6 A7: swap the middle 64-bit lanes.
-  *a = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(as), 0xD8));
-  *b = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(bs), 0xD8));
+// (A, B) of eight texels from their packed binary16 words: one gather.
+inline void GatherAB(const uint32_t* ab_half, __m256i idx, __m256* a,
+                     __m256* b) {
+  const __m256i g = _mm256_mask_i32gather_epi32(
+      _mm256_setzero_si256(), reinterpret_cast<const int*>(ab_half), idx,
+      _mm256_set1_epi32(-1), 4);
+  const __m256i lo = _mm256_and_si256(g, _mm256_set1_epi32(0xffff));
+  const __m256i hi = _mm256_srli_epi32(g, 16);
+  // Per 128-bit lane: A0..A3 B0..B3 | A4..A7 B4..B7, then A0..A7 | B0..B7.
+  const __m256i packed =
+      _mm256_permute4x64_epi64(_mm256_packus_epi32(lo, hi), 0xD8);
+  *a = _mm256_cvtph_ps(_mm256_castsi256_si128(packed));
+  *b = _mm256_cvtph_ps(_mm256_extracti128_si256(packed, 1));
 }
 
 }  // namespace
@@ -84,7 +89,7 @@ inline void GatherAB(const float* ab, __m256i idx, __m256* a, __m256* b) {
 size_t WarpRunAvx2(const KernelTables& tb, const KernelInput& in, float* out) {
   size_t i = 0;
   for (; i + 8 <= in.count; i += 8) {
-    _mm256_storeu_ps(out + i, _mm256_i32gather_ps(tb.t, Index8(in, i), 4));
+    _mm256_storeu_ps(out + i, Gather(tb.t, Index8(in, i)));
   }
   return i;
 }
@@ -98,7 +103,7 @@ size_t DiffuseRunAvx2(const KernelTables& tb, const KernelInput& in,
       _mm256_storeu_ps(out + i, _mm256_setzero_ps());
       continue;
     }
-    const __m256 t = _mm256_i32gather_ps(tb.t, Index8(in, i), 4);
+    const __m256 t = Gather(tb.t, Index8(in, i));
     _mm256_storeu_ps(out + i, ReliefDiffuse(t, c).v);
   }
   return i;
@@ -114,8 +119,8 @@ size_t BlackshotRunAvx2(const KernelTables& tb, const KernelInput& in,
       continue;
     }
     const __m256i idx = Index8(in, i);
-    const __m256 t = _mm256_i32gather_ps(tb.t, idx, 4);
-    const __m256 bc = _mm256_i32gather_ps(tb.black_cos, idx, 4);
+    const __m256 t = Gather(tb.t, idx);
+    const __m256 bc = Gather(tb.black_cos, idx);
     _mm256_storeu_ps(out + i, ReliefBlackshot(t, bc, c).v);
   }
   return i;
@@ -131,7 +136,7 @@ size_t Shade25DRunAvx2(const KernelTables& tb, const KernelInput& in,
       continue;
     }
     __m256 a, b;
-    GatherAB(tb.ab, Index8(in, i), &a, &b);
+    GatherAB(tb.ab_half, Index8(in, i), &a, &b);
     _mm256_storeu_ps(out + i, Relief25D(a, b, c).v);
   }
   return i;

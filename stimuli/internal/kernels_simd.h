@@ -1,7 +1,8 @@
-// The AVX2 + FMA kernels (kernels_avx2.cc). Each processes the largest
-// multiple of eight samples from the start of the run and returns how many
-// it did; the caller finishes the rest with the scalar kernel. Call only on
-// CPUs with AVX2 and FMA.
+// The vectorized kernels: AVX2 + FMA + F16C (kernels_avx2.cc, eight samples
+// at a time) and AVX-512 (kernels_avx512.cc, sixteen). Each processes the
+// largest multiple of its width from the start of the run and returns how
+// many samples it did; the caller finishes the rest with the scalar kernel.
+// Call only on CPUs that have the instructions (see BestIsa()).
 #ifndef RELIEF_STIMULI_INTERNAL_KERNELS_SIMD_H_
 #define RELIEF_STIMULI_INTERNAL_KERNELS_SIMD_H_
 
@@ -20,9 +21,14 @@ size_t BlackshotRunAvx2(const KernelTables& tables, const KernelInput& in,
 size_t Shade25DRunAvx2(const KernelTables& tables, const KernelInput& in,
                        float* out);
 
-/// True when this CPU runs the AVX2 + FMA kernels (and the environment
-/// variable RELIEF_NO_SIMD is unset).
-bool UseAvx2Kernels();
+size_t WarpRunAvx512(const KernelTables& tables, const KernelInput& in,
+                     float* out);
+size_t DiffuseRunAvx512(const KernelTables& tables, const KernelInput& in,
+                        float* out);
+size_t BlackshotRunAvx512(const KernelTables& tables, const KernelInput& in,
+                          float* out);
+size_t Shade25DRunAvx512(const KernelTables& tables, const KernelInput& in,
+                         float* out);
 
 }  // namespace relief::stimuli::internal
 

@@ -252,14 +252,15 @@ TEST(ColorTest, ChannelsScaleByTheGrayRatio) {
   for (int i = 0; i < 2; ++i) {
     const double t = texture->gray()[i];
     const double tp = ShadeDirect(*texture, o.shading, t, M_PI / 3);
+    // Within the binary16 precision of the 2.5D tables (0.1/255).
     for (int c = 0; c < 3; ++c) {
-      EXPECT_NEAR(r.pixels[3 * i + c], rgb[3 * i + c] * tp / t, 1e-6);
+      EXPECT_NEAR(r.pixels[3 * i + c], rgb[3 * i + c] * tp / t, 0.1 / 255);
     }
   }
   const std::vector<float> gray = r.Gray();
   EXPECT_NEAR(gray[0], ShadeDirect(*texture, o.shading, texture->gray()[0],
                                    M_PI / 3),
-              1e-6);
+              0.1 / 255);
 }
 
 TEST(ThreadsTest, OneThreadEqualsAll) {
@@ -276,10 +277,9 @@ TEST(ThreadsTest, OneThreadEqualsAll) {
   EXPECT_EQ(a.pixels, b.pixels);
 }
 
-TEST(KernelTest, ScalarEqualsVectorized) {
-  if (!internal::UseAvx2Kernels()) GTEST_SKIP() << "no AVX2 on this CPU";
+TEST(KernelTest, EveryInstructionSetAgrees) {
   auto texture = Plaster();
-  const size_t n = 1003;
+  const size_t n = 1003;  // not a multiple of 8 or 16: tails run scalar
   std::vector<float> nx(n), ny(n), nz(n);
   std::vector<uint32_t> texel(n);
   for (size_t i = 0; i < n; ++i) {
@@ -292,17 +292,23 @@ TEST(KernelTest, ScalarEqualsVectorized) {
   const glm::dvec3 l = LightDirection(70, 20);
   internal::KernelInput in{nx.data(), ny.data(), nz.data(), texel.data(), n,
                            float(l.x), float(l.y), float(l.z)};
+  const internal::Isa best = internal::BestIsa();
   for (Mode mode : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
     ShadingParams p;
     p.mode = mode;
     auto tables = GetShadingTables(texture, p);
-    internal::KernelTables kt{tables->t.data(), tables->ab.data(),
+    internal::KernelTables kt{tables->t.data(), tables->ab_half.data(),
                               tables->black_cos.data(), tables->skip_cos};
-    std::vector<float> simd(n), scalar(n);
-    internal::ShadeRun(mode, kt, in, simd.data());
-    internal::ShadeRunScalar(mode, kt, in, scalar.data());
-    for (size_t i = 0; i < n; ++i) {
-      ASSERT_NEAR(simd[i], scalar[i], 2e-7) << ModeName(mode) << " " << i;
+    std::vector<float> scalar(n);
+    internal::ShadeRunIsa(internal::Isa::kScalar, mode, kt, in, scalar.data());
+    for (internal::Isa isa : {internal::Isa::kAvx2, internal::Isa::kAvx512}) {
+      if (int(isa) > int(best)) continue;
+      std::vector<float> simd(n);
+      internal::ShadeRunIsa(isa, mode, kt, in, simd.data());
+      for (size_t i = 0; i < n; ++i) {
+        ASSERT_NEAR(simd[i], scalar[i], 2e-7)
+            << ModeName(mode) << " isa " << int(isa) << " sample " << i;
+      }
     }
   }
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "stimuli/internal/formula.h"
+#include "stimuli/internal/half.h"
 #include "stimuli/tables.h"
 #include "stimuli/texture.h"
 
@@ -159,6 +160,12 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
                 case Mode::k25D:
                   got = formula::Relief25D(tables->ab[2 * v],
                                            tables->ab[2 * v + 1], c);
+                  // The binary16 copy the CPU kernels read.
+                  ASSERT_NEAR(
+                      formula::Relief25D(
+                          internal::HalfToFloat(tables->ab_half[v] & 0xffff),
+                          internal::HalfToFloat(tables->ab_half[v] >> 16), c),
+                      ref, 0.1 / 255);
                   break;
               }
               ASSERT_TRUE(std::isfinite(ref) && std::isfinite(got));
@@ -202,6 +209,29 @@ TEST(SweepTest, FiducialRange) {
         }
       }
     }
+  }
+}
+
+TEST(HalfTest, RoundTripAndRounding) {
+  // Every finite half converts to float and back exactly.
+  for (uint32_t h = 0; h < 0x10000; ++h) {
+    if (((h >> 10) & 0x1f) == 0x1f) continue;  // inf, NaN
+    const float f = internal::HalfToFloat(uint16_t(h));
+    ASSERT_EQ(internal::DoubleToHalf(f), h == 0x8000 ? 0x8000 : h) << h;
+  }
+  EXPECT_EQ(internal::DoubleToHalf(1.0), 0x3c00);
+  EXPECT_EQ(internal::DoubleToHalf(-2.0), 0xc000);
+  EXPECT_EQ(internal::DoubleToHalf(65504.0), 0x7bff);
+  EXPECT_EQ(internal::HalfToFloat(0x0001), std::ldexp(1.0f, -24));
+  // Ties go to even: 1 + 2^-11 is halfway between 1 and 1 + 2^-10.
+  EXPECT_EQ(internal::DoubleToHalf(1.0 + std::ldexp(1.0, -11)), 0x3c00);
+  EXPECT_EQ(internal::DoubleToHalf(1.0 + 3 * std::ldexp(1.0, -11)), 0x3c02);
+  // Nearest: the error is at most half a unit in the last place.
+  for (int i = 0; i <= 10000; ++i) {
+    const double x = -1.0 + 2.0 * i / 10000;
+    const float back = internal::HalfToFloat(internal::DoubleToHalf(x));
+    ASSERT_LE(std::abs(back - x), std::ldexp(std::max(std::abs(x), 6.1e-5), -11))
+        << x;
   }
 }
 
