@@ -59,14 +59,58 @@ double SigmoidDensity(Family family, double x, double alpha, double beta) {
     case Family::kWeibull: {
       if (x <= 0) return 0.0;
       const double u = std::pow(x / alpha, beta);
+      // u * exp(-u) underflows to 0 long before u overflows; guard inf * 0.
+      if (!(u < 700.0)) return 0.0;
       return beta / x * u * std::exp(-u);
     }
     case Family::kGumbel: {
-      const double u = std::exp((x - alpha) / beta);
+      const double z = (x - alpha) / beta;
+      if (z > 6.5) return 0.0;  // exp(-exp(6.5)) < 1e-290
+      const double u = std::exp(z);
       return u * std::exp(-u) / beta;
     }
   }
   return 0.0;
+}
+
+SigmoidAtThreshold EvaluateAtThreshold(Family family, double x,
+                                       double threshold, double beta) {
+  SigmoidAtThreshold out;
+  const double alpha = AlphaForThreshold(family, threshold, beta);
+  out.f = SigmoidF(family, x, alpha, beta);
+  // dF/dalpha and dF/dbeta at fixed alpha, then the chain rule through
+  // alpha(threshold, beta).
+  double df_dalpha = 0.0;
+  double df_dbeta_alpha = 0.0;
+  double dalpha_dthreshold = 1.0;
+  double dalpha_dbeta = 0.0;
+  const double lnln2 = std::log(std::log(2.0));
+  switch (family) {
+    case Family::kNormal:
+    case Family::kLogistic:
+    case Family::kGumbel: {
+      const double z = (x - alpha) / beta;
+      const double density = SigmoidDensity(family, x, alpha, beta) * beta;
+      df_dalpha = -density / beta;
+      df_dbeta_alpha = -density * z / beta;
+      if (family == Family::kGumbel) dalpha_dbeta = -lnln2;
+      break;
+    }
+    case Family::kWeibull: {
+      dalpha_dthreshold = alpha / threshold;
+      dalpha_dbeta = alpha * lnln2 / (beta * beta);
+      if (x > 0) {
+        const double w = std::pow(x / alpha, beta);
+        const double e = w < 700.0 ? std::exp(-w) : 0.0;
+        df_dalpha = e == 0.0 ? 0.0 : -e * beta * w / alpha;
+        df_dbeta_alpha = e == 0.0 ? 0.0 : e * w * std::log(x / alpha);
+      }
+      break;
+    }
+  }
+  out.df_dthreshold = df_dalpha * dalpha_dthreshold;
+  out.df_dbeta = df_dbeta_alpha + df_dalpha * dalpha_dbeta;
+  return out;
 }
 
 namespace {
@@ -94,12 +138,10 @@ double InverseNormalCdf(double p) {
     const double q = p - 0.5;
     const double r = q * q;
     x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) *
-        q /
-        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+        q / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
   } else {
     const double q = std::sqrt(-2 * std::log(1 - p));
-    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q +
-          c[5]) /
+    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
         ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
   }
   const double e = 0.5 * std::erfc(-x / M_SQRT2) - p;
@@ -108,8 +150,7 @@ double InverseNormalCdf(double p) {
 }
 }  // namespace
 
-double ThresholdAt(Family family, double alpha, double beta,
-                   double criterion) {
+double ThresholdAt(Family family, double alpha, double beta, double criterion) {
   const double p = criterion;
   switch (family) {
     case Family::kNormal:

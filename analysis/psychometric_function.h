@@ -52,6 +52,18 @@ double SlopeAtThreshold(Family family, double alpha, double beta);
 /// threshold must be > 0.
 double AlphaForThreshold(Family family, double threshold, double beta);
 
+/// F at x and its partial derivatives with respect to the threshold (the x
+/// where F = 0.5) and to beta at a fixed threshold: the parameterisation the
+/// fits use. Requires threshold > 0 for weibull and beta > 0; finite values
+/// for any finite x.
+struct SigmoidAtThreshold {
+  double f = 0.0;
+  double df_dthreshold = 0.0;
+  double df_dbeta = 0.0;
+};
+SigmoidAtThreshold EvaluateAtThreshold(Family family, double x,
+                                       double threshold, double beta);
+
 /// The tan-power threshold law of SPEC §5: kappa * tan(theta)^(-k), with
 /// theta in degrees, in (0, 90).
 inline double TanPowerThreshold(double kappa, double k, double theta_deg) {
