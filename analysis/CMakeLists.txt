@@ -4,8 +4,16 @@ relief_add_library(relief_analysis relief::analysis
     psychometric_fit.cc
     internal/mle.cc
     internal/replicates.cc
+    paired_scaling.cc
+    data_input.cc
+    plots.cc
+    analyse.cc
+    report.cc
   PRIVATE_DEPS
     Ceres::ceres
     TBB::tbb
     Boost::headers
+    PkgConfig::PLPLOT
+    plplot  # the C library under plplot-c++ (plgDevs)
+    nlohmann_json::nlohmann_json
 )

@@ -597,7 +597,25 @@ class ModelBuilder {
       if (m_pos >= 1) unit[0] = (sy + sx) / m_pos;
       starts.push_back(unit);
     }
+    // The independent spreads can be far off (a curve whose threshold falls
+    // between two levels fits a step): add starts over a range of spreads.
+    const size_t base_starts = starts.size();
+    for (size_t s = 0; s < base_starts; ++s) {
+      for (int i = 0; i < 5; ++i) {
+        std::vector<double> alt = starts[s];
+        const double lo = part->problem.lower[m.spread()];
+        const double hi = part->problem.upper[m.spread()];
+        // From 1/50 of the level span up to the span (weibull: shape 1..10).
+        alt[m.spread()] =
+            o_.family == Family::kWeibull
+                ? std::log(1.0) + i * (std::log(10.0) / 4)
+                : std::clamp(lo + std::log(2.0) + (hi - lo) * (0.35 + 0.07 * i),
+                             lo, hi);
+        starts.push_back(alt);
+      }
+    }
     Solve(o_, part.get(), starts);
+    retry_starts_ = starts;
     parts_.push_back(std::move(part));
   }
 
@@ -620,13 +638,18 @@ class ModelBuilder {
         }
         MleResult best;
         bool have = false;
-        for (const auto& s : starts) {
+        auto attempt = [&](const std::vector<double>& s) {
           MleResult r = internal::Maximize(sim, s, o_.max_iterations);
           if (!have || (r.converged && r.loglik > best.loglik) ||
               (!best.converged && r.converged)) {
             best = std::move(r);
             have = true;
           }
+        };
+        for (const auto& s : starts) attempt(s);
+        // The other starts of the original fit, only when needed.
+        for (size_t s = 0; !best.converged && s < retry_starts_.size(); ++s) {
+          attempt(retry_starts_[s]);
         }
         if (!best.converged) {
           rep.ok = false;
@@ -648,6 +671,7 @@ class ModelBuilder {
   const Bounds& b_;
   ThetaModel model_ = ThetaModel::kIndependent;
   std::vector<std::unique_ptr<Part>> parts_;
+  std::vector<std::vector<double>> retry_starts_;  // shared and tanpower
 };
 
 void FillBand(const PsychometricFitOptions& o, const Part& part, int local,
@@ -742,6 +766,11 @@ ModelFit Report(const PsychometricFitOptions& o, ThetaModel model,
     if (!part.result.converged) {
       fit.converged = false;
       part_warnings.push_back("fit did not converge: " + part.result.message);
+    }
+    if (part.result.ridge) {
+      part_warnings.push_back(
+          "the likelihood keeps rising toward an asymptote (a flat ridge, as "
+          "with separated data): estimates are points on it");
     }
     for (int j = 0; j < m.num_parameters(); ++j) {
       if (part.result.at_bound[j]) {

@@ -25,6 +25,7 @@
 #include <string_view>
 #include <vector>
 
+#include "analysis/estimate.h"
 #include "analysis/psychometric_function.h"
 
 namespace relief::analysis {
@@ -87,16 +88,6 @@ struct PsychometricFitOptions {
   int band_points = 101;
 
   bool IsValid(std::string* why) const;
-};
-
-/// A reported number: value, standard error, bootstrap interval. Any of them
-/// may be missing (undefined); never NaN.
-struct Estimate {
-  std::optional<double> value;
-  std::optional<double> se;
-  std::optional<double> lo;
-  std::optional<double> hi;
-  bool free = false;  // estimated (as opposed to fixed or derived-from-fixed)
 };
 
 struct CurveFit {

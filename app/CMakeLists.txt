@@ -4,9 +4,11 @@ add_executable(relief
   main.cc
   cmd_render.cc
   cmd_stats.cc
+  cmd_analyse.cc
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(relief PRIVATE relief::analysis)
 target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY

@@ -155,6 +155,7 @@ struct InnerResult {
   double loglik = -std::numeric_limits<double>::infinity();
   bool converged = false;
   int iterations = 0;
+  bool ridge = false;
   std::string message;
 };
 
@@ -201,8 +202,17 @@ InnerResult FitAtRho(const MleProblem& problem, std::vector<double> p,
     out.converged = summary.termination_type == ceres::CONVERGENCE ||
                     summary.termination_type == ceres::USER_SUCCESS;
     out.iterations = static_cast<int>(summary.iterations.size());
+    const auto& its = summary.iterations;
+    if (summary.termination_type == ceres::NO_CONVERGENCE && its.size() > 20 &&
+        std::fabs(its.back().cost - its[its.size() - 21].cost) <
+            1e-7 * (1.0 + its.back().cost)) {
+      // Out of iterations while the cost creeps toward an asymptote (the
+      // supremum lies at infinity along a ridge, as with separated data):
+      // the likelihood is as good as it gets; say so.
+      out.converged = true;
+      out.ridge = true;
+    }
     if (!out.converged) out.message = summary.message;
-  } else {
     out.converged = true;
   }
   out.p = p;
@@ -471,6 +481,7 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
   out.converged = best.converged && std::isfinite(best.loglik);
   out.iterations = best.iterations;
   out.message = best.message;
+  out.ridge = best.ridge;
   if (out.converged) Polish(problem, &out.p, &out.loglik);
   out.at_bound = AtBound(problem, out.p);
   return out;

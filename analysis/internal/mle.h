@@ -70,7 +70,10 @@ struct MleResult {
   bool converged = false;
   int iterations = 0;
   std::vector<char> at_bound;  // free parameters within 1e-7 of a bound
-  std::string message;         // Ceres' termination message when not converged
+  /// Stopped on a ridge: out of iterations while the likelihood still crept
+  /// up by less than 1e-7 over 20 iterations (optimum at infinity).
+  bool ridge = false;
+  std::string message;  // Ceres' termination message when not converged
 };
 
 /// Maximises the likelihood from `start` (within bounds; values outside are

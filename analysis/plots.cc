@@ -1,0 +1,290 @@
+#include "analysis/plots.h"
+
+#include <plstream.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <memory>
+
+namespace relief::analysis {
+namespace {
+
+struct Rgb {
+  int r, g, b;
+};
+// Colour-blind friendly (Okabe-Ito).
+constexpr Rgb kPalette[] = {{0, 114, 178},   {213, 94, 0},  {0, 158, 115},
+                            {204, 121, 167}, {230, 159, 0}, {86, 180, 233},
+                            {120, 120, 120}, {240, 228, 66}};
+constexpr int kNumColors = 8;
+constexpr int kFirstColor = 2;              // cmap0 index of palette entry 0
+constexpr int kFirstBand = 2 + kNumColors;  // translucent twins
+
+// PLplot treats '#' as its escape character.
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '#') out += '#';
+    out += c;
+  }
+  return out;
+}
+
+void SetColours(plstream& pls) {
+  pls.scmap0n(2 + 2 * kNumColors);
+  pls.scol0(0, 255, 255, 255);
+  pls.scol0(1, 0, 0, 0);
+  for (int i = 0; i < kNumColors; ++i) {
+    pls.scol0(kFirstColor + i, kPalette[i].r, kPalette[i].g, kPalette[i].b);
+    pls.scol0a(kFirstBand + i, kPalette[i].r, kPalette[i].g, kPalette[i].b,
+               0.18);
+  }
+}
+
+// Draws with `draw` on a PNG and an SVG page.
+bool Render(const std::string& stem, const std::function<void(plstream&)>& draw,
+            std::string* error) {
+  if (!PlottingAvailable()) {
+    *error = "PLplot's cairo devices are not available";
+    return false;
+  }
+  for (const char* dev : {"pngcairo", "svgcairo"}) {
+    const std::string file =
+        stem + (std::strcmp(dev, "pngcairo") == 0 ? ".png" : ".svg");
+    auto pls = std::make_unique<plstream>();
+    pls->sdev(dev);
+    pls->sfnam(file.c_str());
+    pls->spage(0, 0, 1000, 680, 0, 0);
+    SetColours(*pls);
+    pls->init();
+    pls->schr(0, 1.1);
+    pls->adv(0);
+    draw(*pls);
+    pls.reset();  // closes and writes the file
+    FILE* f = std::fopen(file.c_str(), "rb");
+    if (!f) {
+      *error = file + ": the plot was not written";
+      return false;
+    }
+    std::fclose(f);
+  }
+  return true;
+}
+
+void Range(const std::vector<double>& v, double* lo, double* hi) {
+  for (double x : v) {
+    if (std::isfinite(x)) {
+      *lo = std::min(*lo, x);
+      *hi = std::max(*hi, x);
+    }
+  }
+}
+
+void Pad(double* lo, double* hi, double frac) {
+  if (!(*hi > *lo)) {
+    const double c = std::isfinite(*lo) ? *lo : 0.0;
+    *lo = c - 0.5;
+    *hi = c + 0.5;
+    return;
+  }
+  const double d = (*hi - *lo) * frac;
+  *lo -= d;
+  *hi += d;
+}
+
+void Frame(plstream& pls, double x0, double x1, double y0, double y1,
+           const std::string& xl, const std::string& yl,
+           const std::string& title, const std::string& note, bool x_numbers) {
+  pls.vpor(0.09, 0.74, 0.13, 0.91);
+  pls.wind(x0, x1, y0, y1);
+  pls.col0(1);
+  pls.width(1.0);
+  pls.box(x_numbers ? "bcnst" : "bc", 0, 0, "bcnstv", 0, 0);
+  pls.lab(Escape(xl).c_str(), Escape(yl).c_str(), Escape(title).c_str());
+  if (!note.empty()) {
+    pls.schr(0, 0.8);
+    pls.mtex("b", 5.2, 0.0, 0.0, Escape(note).c_str());
+    pls.schr(0, 1.1);
+  }
+}
+
+void Legend(plstream& pls, const std::vector<std::string>& labels,
+            const std::vector<int>& colours, bool symbols, bool lines) {
+  const int n = static_cast<int>(labels.size());
+  if (n == 0) return;
+  std::vector<PLINT> opt(
+      n, (lines ? PL_LEGEND_LINE : 0) | (symbols ? PL_LEGEND_SYMBOL : 0));
+  std::vector<const char*> text(n);
+  std::vector<const char*> sym(n, "●");
+  std::vector<std::string> escaped(n);
+  for (int i = 0; i < n; ++i) {
+    escaped[i] = Escape(labels[i]);
+    text[i] = escaped[i].c_str();
+  }
+  std::vector<PLINT> col(colours.begin(), colours.end());
+  std::vector<PLINT> styles(n, 1);
+  std::vector<PLFLT> widths(n, 2.0);
+  std::vector<PLFLT> scales(n, 1.0);
+  std::vector<PLINT> numbers(n, 1);
+  PLFLT w = 0, h = 0;
+  pls.col0(1);
+  pls.legend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_TOP, 0.02,
+             0.0, 0.06, 0, 1, 1, n, 1, n, opt.data(), 0.8, 0.9, 2.0, 0.0,
+             col.data(), text.data(), nullptr, nullptr, nullptr, nullptr,
+             col.data(), styles.data(), widths.data(), col.data(),
+             scales.data(), numbers.data(), sym.data());
+}
+
+void Dot(plstream& pls, double x, double y, double scale) {
+  pls.schr(0, scale);
+  pls.string(1, &x, &y, "●");
+  pls.schr(0, 1.1);
+}
+
+}  // namespace
+
+bool PlottingAvailable() {
+  static const bool available = [] {
+    const char* menu_storage[128];
+    const char* name_storage[128];
+    const char** menus = menu_storage;
+    const char** names = name_storage;
+    int n = 128;
+    plgDevs(&menus, &names, &n);
+    bool png = false, svg = false;
+    for (int i = 0; i < n; ++i) {
+      png = png || std::strcmp(names[i], "pngcairo") == 0;
+      svg = svg || std::strcmp(names[i], "svgcairo") == 0;
+    }
+    return png && svg;
+  }();
+  return available;
+}
+
+bool WriteCurvePlot(const CurvePlot& plot, const std::string& stem,
+                    std::string* error) {
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0;
+  int nmax = 1;
+  for (const CurveSeries& s : plot.series) {
+    Range(s.x, &x0, &x1);
+    Range(s.fit_x, &x0, &x1);
+    for (int n : s.n) nmax = std::max(nmax, n);
+  }
+  Pad(&x0, &x1, 0.02);
+  return Render(
+      stem,
+      [&](plstream& pls) {
+        Frame(pls, x0, x1, -0.02, 1.02, plot.x_label, plot.y_label, plot.title,
+              plot.note, true);
+        std::vector<std::string> labels;
+        std::vector<int> colours;
+        for (size_t i = 0; i < plot.series.size(); ++i) {
+          const CurveSeries& s = plot.series[i];
+          const int c = static_cast<int>(i % kNumColors);
+          if (s.fit_x.size() >= 2 && s.band_lo.size() == s.fit_x.size()) {
+            std::vector<double> px(s.fit_x), py(s.band_lo);
+            for (size_t j = s.fit_x.size(); j-- > 0;) {
+              px.push_back(s.fit_x[j]);
+              py.push_back(s.band_hi[j]);
+            }
+            pls.col0(kFirstBand + c);
+            pls.fill(static_cast<PLINT>(px.size()), px.data(), py.data());
+          }
+          pls.col0(kFirstColor + c);
+          pls.width(2.0);
+          if (s.fit_x.size() >= 2) {
+            pls.line(static_cast<PLINT>(s.fit_x.size()), s.fit_x.data(),
+                     s.fit_y.data());
+          }
+          for (size_t j = 0; j < s.x.size(); ++j) {
+            Dot(pls, s.x[j], s.proportion[j],
+                0.5 + 1.6 * std::sqrt(static_cast<double>(s.n[j]) / nmax));
+          }
+          labels.push_back(s.label);
+          colours.push_back(kFirstColor + c);
+        }
+        Legend(pls, labels, colours, true, true);
+      },
+      error);
+}
+
+bool WriteThresholdPlot(const ThresholdPlot& plot, const std::string& stem,
+                        std::string* error) {
+  double x0 = 0, x1 = 90;
+  double y0 = std::numeric_limits<double>::infinity(), y1 = -y0;
+  Range(plot.threshold, &y0, &y1);
+  for (size_t i = 0; i < plot.lo.size(); ++i) {
+    if (plot.lo[i]) Range({*plot.lo[i]}, &y0, &y1);
+    if (plot.hi[i]) Range({*plot.hi[i]}, &y0, &y1);
+  }
+  Range(plot.fit_threshold, &y0, &y1);
+  Pad(&y0, &y1, 0.05);
+  return Render(
+      stem,
+      [&](plstream& pls) {
+        Frame(pls, x0, x1, y0, y1, "illumination angle θ (degrees)",
+              plot.y_label, plot.title, plot.note, true);
+        std::vector<std::string> labels = {"independent fits"};
+        std::vector<int> colours = {kFirstColor};
+        pls.col0(kFirstColor);
+        pls.width(1.5);
+        for (size_t i = 0; i < plot.theta_deg.size(); ++i) {
+          if (plot.lo[i] && plot.hi[i]) {
+            double x = plot.theta_deg[i], lo = *plot.lo[i], hi = *plot.hi[i];
+            pls.erry(1, &x, &lo, &hi);
+          }
+          Dot(pls, plot.theta_deg[i], plot.threshold[i], 1.4);
+        }
+        if (plot.fit_theta_deg.size() >= 2) {
+          pls.col0(kFirstColor + 1);
+          pls.width(2.0);
+          pls.line(static_cast<PLINT>(plot.fit_theta_deg.size()),
+                   plot.fit_theta_deg.data(), plot.fit_threshold.data());
+          labels.push_back(plot.fit_label);
+          colours.push_back(kFirstColor + 1);
+        }
+        Legend(pls, labels, colours, false, true);
+      },
+      error);
+}
+
+bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
+                    std::string* error) {
+  const int m = static_cast<int>(plot.items.size());
+  double y0 = std::numeric_limits<double>::infinity(), y1 = -y0;
+  Range(plot.value, &y0, &y1);
+  for (int i = 0; i < m; ++i) {
+    if (plot.lo[i]) Range({*plot.lo[i]}, &y0, &y1);
+    if (plot.hi[i]) Range({*plot.hi[i]}, &y0, &y1);
+  }
+  Pad(&y0, &y1, 0.08);
+  return Render(
+      stem,
+      [&](plstream& pls) {
+        Frame(pls, -0.5, m - 0.5, y0, y1, "item", plot.y_label, plot.title,
+              plot.note, false);
+        pls.col0(1);
+        for (int i = 0; i < m; ++i) {
+          pls.ptex(i, y0 - 0.045 * (y1 - y0), 1, 0, 0.5,
+                   Escape(plot.items[i]).c_str());
+        }
+        pls.col0(kFirstColor);
+        pls.width(1.5);
+        for (int i = 0; i < m; ++i) {
+          double x = i;
+          if (plot.lo[i] && plot.hi[i]) {
+            double lo = *plot.lo[i], hi = *plot.hi[i];
+            pls.erry(1, &x, &lo, &hi);
+          }
+          Dot(pls, x, plot.value[i], 1.4);
+        }
+        Legend(pls, {"scale value"}, {kFirstColor}, true, false);
+      },
+      error);
+}
+
+}  // namespace relief::analysis
