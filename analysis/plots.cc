@@ -98,27 +98,28 @@ void Pad(double* lo, double* hi, double frac) {
 void Frame(plstream& pls, double x0, double x1, double y0, double y1,
            const std::string& xl, const std::string& yl,
            const std::string& title, const std::string& note, bool x_numbers) {
-  pls.vpor(0.09, 0.74, 0.13, 0.91);
+  pls.vpor(0.11, 0.76, 0.19, 0.91);
   pls.wind(x0, x1, y0, y1);
   pls.col0(1);
   pls.width(1.0);
   pls.box(x_numbers ? "bcnst" : "bc", 0, 0, "bcnstv", 0, 0);
   pls.lab(Escape(xl).c_str(), Escape(yl).c_str(), Escape(title).c_str());
   if (!note.empty()) {
-    pls.schr(0, 0.8);
-    pls.mtex("b", 5.2, 0.0, 0.0, Escape(note).c_str());
+    pls.schr(0, 0.75);
+    pls.mtex("b", 8.0, 0.0, 0.0, Escape(note).c_str());
     pls.schr(0, 1.1);
   }
 }
 
 void Legend(plstream& pls, const std::vector<std::string>& labels,
-            const std::vector<int>& colours, bool symbols, bool lines) {
+            const std::vector<int>& colours, bool symbols, bool lines,
+            bool inside = false) {
   const int n = static_cast<int>(labels.size());
   if (n == 0) return;
   std::vector<PLINT> opt(
       n, (lines ? PL_LEGEND_LINE : 0) | (symbols ? PL_LEGEND_SYMBOL : 0));
   std::vector<const char*> text(n);
-  std::vector<const char*> sym(n, "●");
+  std::vector<const char*> sym(n, "•");
   std::vector<std::string> escaped(n);
   for (int i = 0; i < n; ++i) {
     escaped[i] = Escape(labels[i]);
@@ -132,17 +133,31 @@ void Legend(plstream& pls, const std::vector<std::string>& labels,
   PLFLT w = 0, h = 0;
   pls.col0(1);
   pls.legend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-             PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_TOP, 0.02,
-             0.0, 0.06, 0, 1, 1, n, 1, n, opt.data(), 0.8, 0.9, 2.0, 0.0,
-             col.data(), text.data(), nullptr, nullptr, nullptr, nullptr,
-             col.data(), styles.data(), widths.data(), col.data(),
+             inside ? PL_POSITION_RIGHT | PL_POSITION_TOP | PL_POSITION_INSIDE
+                    : PL_POSITION_RIGHT | PL_POSITION_OUTSIDE,
+             0.02, inside ? 0.02 : 0.0, 0.06, 0, 1, 1, n, 1, n, opt.data(), 0.8,
+             0.9, 2.0, 0.0, col.data(), text.data(), nullptr, nullptr, nullptr,
+             nullptr, col.data(), styles.data(), widths.data(), col.data(),
              scales.data(), numbers.data(), sym.data());
 }
 
+// A filled disc of `scale` x 2 mm radius centred exactly on (x, y).
 void Dot(plstream& pls, double x, double y, double scale) {
-  pls.schr(0, scale);
-  pls.string(1, &x, &y, "●");
-  pls.schr(0, 1.1);
+  PLFLT sx0, sx1, sy0, sy1, vx0, vx1, vy0, vy1, wx0, wx1, wy0, wy1;
+  pls.gspa(sx0, sx1, sy0, sy1);
+  pls.gvpd(vx0, vx1, vy0, vy1);
+  pls.gvpw(wx0, wx1, wy0, wy1);
+  const double mm_x = (sx1 - sx0) * (vx1 - vx0) / (wx1 - wx0);
+  const double mm_y = (sy1 - sy0) * (vy1 - vy0) / (wy1 - wy0);
+  const double r = 2.0 * scale;
+  constexpr int kSides = 24;
+  PLFLT px[kSides], py[kSides];
+  for (int i = 0; i < kSides; ++i) {
+    const double a = 2 * M_PI * i / kSides;
+    px[i] = x + r * std::cos(a) / mm_x;
+    py[i] = y + r * std::sin(a) / mm_y;
+  }
+  pls.fill(kSides, px, py);
 }
 
 }  // namespace
@@ -202,7 +217,7 @@ bool WriteCurvePlot(const CurvePlot& plot, const std::string& stem,
           }
           for (size_t j = 0; j < s.x.size(); ++j) {
             Dot(pls, s.x[j], s.proportion[j],
-                0.5 + 1.6 * std::sqrt(static_cast<double>(s.n[j]) / nmax));
+                0.3 + 0.9 * std::sqrt(static_cast<double>(s.n[j]) / nmax));
           }
           labels.push_back(s.label);
           colours.push_back(kFirstColor + c);
@@ -247,7 +262,7 @@ bool WriteThresholdPlot(const ThresholdPlot& plot, const std::string& stem,
           labels.push_back(plot.fit_label);
           colours.push_back(kFirstColor + 1);
         }
-        Legend(pls, labels, colours, false, true);
+        Legend(pls, labels, colours, true, true, true);
       },
       error);
 }
@@ -269,8 +284,7 @@ bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
               plot.note, false);
         pls.col0(1);
         for (int i = 0; i < m; ++i) {
-          pls.ptex(i, y0 - 0.045 * (y1 - y0), 1, 0, 0.5,
-                   Escape(plot.items[i]).c_str());
+          pls.mtex("b", 1.5, (i + 0.5) / m, 0.5, Escape(plot.items[i]).c_str());
         }
         pls.col0(kFirstColor);
         pls.width(1.5);
@@ -282,7 +296,7 @@ bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
           }
           Dot(pls, x, plot.value[i], 1.4);
         }
-        Legend(pls, {"scale value"}, {kFirstColor}, true, false);
+        Legend(pls, {"scale value"}, {kFirstColor}, true, false, true);
       },
       error);
 }

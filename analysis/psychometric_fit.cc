@@ -633,9 +633,6 @@ class ModelBuilder {
         MleProblem sim;
         Simulate(*part, rng, &sim);
         std::vector<std::vector<double>> starts = {part->result.p};
-        if (model_ == ThetaModel::kIndependent) {
-          starts.push_back(GridStart(o_, *part->model, sim, b_));
-        }
         MleResult best;
         bool have = false;
         auto attempt = [&](const std::vector<double>& s) {
@@ -647,6 +644,9 @@ class ModelBuilder {
           }
         };
         for (const auto& s : starts) attempt(s);
+        if (!best.converged && model_ == ThetaModel::kIndependent) {
+          attempt(GridStart(o_, *part->model, sim, b_));
+        }
         // The other starts of the original fit, only when needed.
         for (size_t s = 0; !best.converged && s < retry_starts_.size(); ++s) {
           attempt(retry_starts_[s]);

@@ -450,8 +450,9 @@ class Writer {
   }
 
   std::string XLabel() const {
-    return s_->input.kind == InputKind::kTrialLog ? o_.input.x_column
-                                                  : std::string("x");
+    if (s_->input.kind != InputKind::kTrialLog) return "x";
+    if (o_.input.x_column == "s") return "s (2.5D magnitude)";
+    return o_.input.x_column;
   }
 
   std::string BandNote(const ModelFit& m) const {
@@ -460,14 +461,14 @@ class Writer {
     if (m.bootstrap_ok > 0) {
       std::snprintf(buf, sizeof buf,
                     "%s model, %s; band: %.0f%% pointwise parametric bootstrap "
-                    "(%d replicates); point area proportional to trials",
+                    "(%d replicates); dot area ~ trials",
                     std::string(ThetaModelName(m.model)).c_str(),
                     std::string(FamilyName(fo.family)).c_str(),
                     100 * fo.ci_level, m.bootstrap_ok);
     } else {
       std::snprintf(buf, sizeof buf,
                     "%s model, %s; band: %.0f%% pointwise Wald (observed "
-                    "information); point area proportional to trials",
+                    "information); dot area ~ trials",
                     std::string(ThetaModelName(m.model)).c_str(),
                     std::string(FamilyName(fo.family)).c_str(),
                     100 * fo.ci_level);

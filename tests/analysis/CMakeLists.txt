@@ -1,4 +1,19 @@
 # analysis tests
+relief_add_test(psychometric_function_test
+  SOURCES psychometric_function_test.cc
+  LIBS relief::analysis)
 relief_add_test(psychometric_fit_test
   SOURCES psychometric_fit_test.cc
   LIBS relief::analysis)
+# 500 data sets x 100 bootstrap replicates: the long one, kept in CI.
+relief_add_test(bootstrap_coverage_test
+  SOURCES bootstrap_coverage_test.cc
+  LIBS relief::analysis
+  LABELS slow)
+relief_add_test(paired_scaling_test
+  SOURCES paired_scaling_test.cc
+  LIBS relief::analysis)
+relief_add_test(analyse_test
+  SOURCES analyse_test.cc
+  LIBS relief::analysis)
+add_dependencies(analyse_test relief)
