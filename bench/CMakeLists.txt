@@ -1,1 +1,4 @@
 # Google Benchmark executables (names contain "bench") and the studies of docs/PERFORMANCE.md.
+add_executable(analysis_bench analysis_bench.cc)
+target_link_libraries(analysis_bench PRIVATE relief::analysis benchmark::benchmark)
+relief_set_warnings(analysis_bench)
