@@ -460,14 +460,14 @@ class Writer {
     char buf[200];
     if (m.bootstrap_ok > 0) {
       std::snprintf(buf, sizeof buf,
-                    "%s model, %s; band: %.0f%% pointwise parametric bootstrap "
+                    "%s model, %s; %.0f%% pointwise bootstrap band "
                     "(%d replicates); dot area ~ trials",
                     std::string(ThetaModelName(m.model)).c_str(),
                     std::string(FamilyName(fo.family)).c_str(),
                     100 * fo.ci_level, m.bootstrap_ok);
     } else {
       std::snprintf(buf, sizeof buf,
-                    "%s model, %s; band: %.0f%% pointwise Wald (observed "
+                    "%s model, %s; %.0f%% pointwise Wald band (observed "
                     "information); dot area ~ trials",
                     std::string(ThetaModelName(m.model)).c_str(),
                     std::string(FamilyName(fo.family)).c_str(),
