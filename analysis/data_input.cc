@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
+#include <cctype>
 #include <sstream>
 
 namespace relief::analysis {
@@ -146,11 +146,19 @@ bool Lower(std::string s, std::string_view needle) {
 }
 
 // The observer of a trial-log file: sub-<id> in its name, else its stem.
+// (No std::regex: GCC 12's sanitizer build warns inside it.)
 std::string ObserverFromPath(const std::string& path) {
   const std::string name = fs::path(path).filename().string();
-  static const std::regex sub("(^|_)sub-([A-Za-z0-9]+)");
-  std::smatch m;
-  if (std::regex_search(name, m, sub)) return m[2].str();
+  for (size_t at = name.find("sub-"); at != std::string::npos;
+       at = name.find("sub-", at + 1)) {
+    if (at != 0 && name[at - 1] != '_') continue;
+    size_t end = at + 4;
+    while (end < name.size() &&
+           std::isalnum(static_cast<unsigned char>(name[end]))) {
+      ++end;
+    }
+    if (end > at + 4) return name.substr(at + 4, end - at - 4);
+  }
   return fs::path(path).stem().string();
 }
 
