@@ -45,7 +45,7 @@ TEST(PsychometricFit, BootstrapCoverageOver500DataSets) {
     o.seed = i + 1;
     CurveData c{std::nullopt,
                 Simulate(Family::kWeibull, t, beta, 0.5, 0.0, xs, 60, rng)};
-    const CurveFit& f = FitPsychometric(o, {c}).models[0].curves[0];
+    const CurveFit f = FitPsychometric(o, {c}).models[0].curves[0];
     covered_t += f.threshold.lo && *f.threshold.lo <= t && t <= *f.threshold.hi;
     covered_s += f.slope.lo && *f.slope.lo <= slope && slope <= *f.slope.hi;
   }
