@@ -4,11 +4,13 @@ add_executable(relief
   main.cc
   cmd_render.cc
   cmd_stats.cc
+  cmd_analyse.cc
   render_flags.cc
   util.cc
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(relief PRIVATE relief::analysis)
 target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY

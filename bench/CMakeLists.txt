@@ -4,3 +4,8 @@ add_executable(relief_render_bench render_bench.cc)
 target_link_libraries(relief_render_bench PRIVATE relief::stimuli
                                                   benchmark::benchmark)
 relief_set_warnings(relief_render_bench)
+
+add_executable(analysis_bench analysis_bench.cc)
+target_link_libraries(analysis_bench PRIVATE relief::analysis
+                                             benchmark::benchmark)
+relief_set_warnings(analysis_bench)
