@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "app/command.h"
+#include "app/util.h"
 #include "stimuli/image_io.h"
 #include "stimuli/statistics.h"
 #include "stimuli/texture.h"
@@ -16,6 +17,7 @@ namespace {
 struct StatsFlags {
   std::vector<std::string> images;
   double black_level = 2.0 / 255.0;
+  std::string json;
 };
 
 int RunStats(const StatsFlags& f) {
@@ -26,6 +28,7 @@ int RunStats(const StatsFlags& f) {
   std::printf("file\tpixels\tmean\tsd\tp5\tp50\tp95\tcontrast\tblackshot\n");
   std::fflush(stdout);
   int failures = 0;
+  nlohmann::json all = nlohmann::json::array();
   for (const std::string& path : f.images) {
     stimuli::ImageData image;
     if (!stimuli::ReadImage(path, stimuli::ImageReadLimits{}, &image, &why)) {
@@ -59,7 +62,13 @@ int RunStats(const StatsFlags& f) {
                 stimuli::FormatStatistic(st.contrast).c_str(),
                 stimuli::FormatStatistic(st.blackshot).c_str());
     std::fflush(stdout);
+    if (!f.json.empty()) {
+      nlohmann::json j = StatisticsJson(st);
+      j["file"] = path;
+      all.push_back(std::move(j));
+    }
   }
+  if (!f.json.empty()) WriteFileAtomic(f.json, all.dump(2) + "\n");
   return failures > 0 ? 2 : 0;
 }
 
@@ -76,6 +85,9 @@ Command AddStatsCommand(CLI::App& parent) {
   app->add_option("--black-level", flags->black_level,
                   "gray level at or below which a pixel is blackshot")
       ->capture_default_str();
+  app->add_option("--json", flags->json,
+                  "also write every image's statistics with its 256-bin "
+                  "histogram, skewness, kurtosis and bimodality as JSON");
   app->footer(
       "contrast = (p95 - p5) / (2 p50), n/a when p50 = 0. Unreadable files are "
       "reported on stderr (exit status 2); the others are still printed.");

@@ -28,11 +28,16 @@ function(relief_add_library name alias)
   relief_set_warnings(${name})
 endfunction()
 
-# relief_add_test(NAME SOURCES... [LIBS ...] [XVFB] [LABELS ...] [TIMEOUT s])
+# relief_add_test(NAME SOURCES... [LIBS ...] [XVFB] [FULL_LEAK_STACKS]
+#                 [LABELS ...] [TIMEOUT s])
 # A GoogleTest executable registered with CTest. XVFB runs it under
 # xvfb-run so that it gets an X display with Mesa's llvmpipe.
+# FULL_LEAK_STACKS (sanitizer builds): unwind malloc stacks fully, so that
+# leaks inside system libraries built without frame pointers (OpenImageIO's
+# PNG error path) are recognised by tests/lsan.supp. It is slow, so only
+# tests that exercise those paths ask for it.
 function(relief_add_test name)
-  cmake_parse_arguments(ARG "XVFB" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "XVFB;FULL_LEAK_STACKS" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock
                                         GTest::gtest_main)
@@ -44,10 +49,14 @@ function(relief_add_test name)
     add_test(NAME ${name}
              COMMAND xvfb-run -a -s "-screen 0 1920x1080x24"
                      $<TARGET_FILE:${name}>)
-    set_tests_properties(${name} PROPERTIES ENVIRONMENT
-                         "LIBGL_ALWAYS_SOFTWARE=1;GALLIUM_DRIVER=llvmpipe")
+    set_property(TEST ${name} APPEND PROPERTY ENVIRONMENT
+                 "LIBGL_ALWAYS_SOFTWARE=1" "GALLIUM_DRIVER=llvmpipe")
   else()
     add_test(NAME ${name} COMMAND ${name})
+  endif()
+  if(ARG_FULL_LEAK_STACKS AND RELIEF_SANITIZE)
+    set_property(TEST ${name} APPEND PROPERTY ENVIRONMENT
+      "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
   endif()
   set(timeout 600)
   if(ARG_TIMEOUT)

@@ -17,7 +17,7 @@ cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DRELIEF_WERROR=ON -DRELIEF_SANITIZE=ON -DRELIEF_BUILD_BENCH=OFF >/dev/null
 cmake --build build/asan -j "$jobs"
 echo "== sanitizer tests"
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir build/asan --output-on-failure -j "$jobs" -LE no-sanitizer

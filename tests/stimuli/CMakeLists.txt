@@ -13,6 +13,7 @@ relief_add_test(stimuli_test
     statistics_test.cc
     texture_test.cc
   LIBS relief::stimuli relief_test_util
+  FULL_LEAK_STACKS
 )
 target_compile_definitions(stimuli_test PRIVATE
   RELIEF_PLASTER_HASH=8022038156717293357ull)

@@ -108,7 +108,8 @@ TEST(StatsCliTest, TsvColumnsAlphaMaskAndBadFiles) {
   testing::WriteTestImage(dir.File("ga.png"), 3, 1, 2,
                           {0.2, 1.0, 0.4, 1.0, 0.9, 0.0}, "uint8");
   const auto r = RunRelief("stats " + dir.File("ga.png") + " " +
-                           dir.File("missing.png"));
+                           dir.File("missing.png") + " --json " +
+                           dir.File("s.json"));
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(CountLines(r.err), 1) << r.err;
   std::istringstream lines(r.out);
@@ -123,6 +124,13 @@ TEST(StatsCliTest, TsvColumnsAlphaMaskAndBadFiles) {
   ASSERT_EQ(cells.size(), 9u);
   EXPECT_EQ(cells[1], "2");
   EXPECT_DOUBLE_EQ(std::stod(cells[2]), (51 + 102) / 2.0 / 255);
+  // The JSON has the readable file with its histogram.
+  std::ifstream in(dir.File("s.json"));
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j.size(), 1u);
+  EXPECT_EQ(j[0]["pixels"], 2);
+  EXPECT_EQ(j[0]["histogram"]["counts"][51], 1);
+  EXPECT_EQ(j[0]["histogram"]["counts"][102], 1);
 }
 
 struct BadCase {
@@ -157,7 +165,11 @@ TEST_P(BadInputTest, ExitTwoOneLineNoOutput) {
   for (size_t p; (p = args.find("{dir}")) != std::string::npos;) {
     args.replace(p, 5, dir.path().string());
   }
-  const auto r = RunRelief(args);
+  // A truncated PNG takes OpenImageIO's error path, which leaks inside the
+  // library; under AddressSanitizer full malloc stacks let tests/lsan.supp
+  // recognise it (slow, so only for these cases).
+  const bool truncated = args.find("trunc.png") != std::string::npos;
+  const auto r = RunRelief(args, truncated ? "fast_unwind_on_malloc=0" : "");
   EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
   EXPECT_EQ(CountLines(r.err), 1) << args << "\n" << r.err;
   EXPECT_EQ(Listing(dir), before) << "files left behind by " << args;

@@ -84,13 +84,20 @@ std::string PngHeader(uint32_t width, uint32_t height) {
   return png;
 }
 
-CommandResult RunRelief(const std::string& args) {
+CommandResult RunRelief(const std::string& args,
+                        const std::string& asan_options) {
   static int counter = 0;
   const std::string base = std::filesystem::temp_directory_path() /
                            ("relief-cmd-" + std::to_string(::getpid()) + "-" +
                             std::to_string(counter++));
-  const std::string cmd = std::string(RELIEF_BINARY_DIR) + "/relief " + args +
-                          " >" + base + ".out 2>" + base + ".err";
+  std::string env;
+  if (!asan_options.empty()) {
+    const char* current = std::getenv("ASAN_OPTIONS");
+    env = "ASAN_OPTIONS='" + std::string(current ? current : "") + ":" +
+          asan_options + "' ";
+  }
+  const std::string cmd = env + std::string(RELIEF_BINARY_DIR) + "/relief " +
+                          args + " >" + base + ".out 2>" + base + ".err";
   const int raw = std::system(cmd.c_str());
   CommandResult r;
   if (WIFEXITED(raw)) {

@@ -45,8 +45,11 @@ struct CommandResult {
   std::string out;     // stdout
   std::string err;     // stderr
 };
-/// Runs the relief binary with `args` (shell-quoted by the caller).
-CommandResult RunRelief(const std::string& args);
+/// Runs the relief binary with `args` (shell-quoted by the caller);
+/// `asan_options` is appended to ASAN_OPTIONS for that process (no effect
+/// outside sanitizer builds).
+CommandResult RunRelief(const std::string& args,
+                        const std::string& asan_options = "");
 
 }  // namespace relief::testing
 
