@@ -49,19 +49,18 @@ void BM_RenderCylinder1024(benchmark::State& state, Mode mode) {
     benchmark::ClobberMemory();
   }
   const double pixels = 1024.0 * 1024.0;
-  state.counters["ns_per_pixel"] =
-      benchmark::Counter(pixels * state.iterations(),
-                         benchmark::Counter::kIsRate |
-                             benchmark::Counter::kInvert);
+  state.counters["ns_per_pixel"] = benchmark::Counter(
+      pixels * state.iterations(),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["object_fraction"] =
       double(result.coverage->object_pixels) / pixels;
 }
 
-#define RELIEF_MODE_BENCH(name, mode)                                  \
-  BENCHMARK_CAPTURE(BM_RenderCylinder1024, name, mode)                 \
-      ->ArgNames({"threads", "theta"})                                 \
-      ->ArgsProduct({{1, 0}, {0, 40, 60}})                             \
-      ->Unit(benchmark::kMillisecond)                                  \
+#define RELIEF_MODE_BENCH(name, mode)                  \
+  BENCHMARK_CAPTURE(BM_RenderCylinder1024, name, mode) \
+      ->ArgNames({"threads", "theta"})                 \
+      ->ArgsProduct({{1, 0}, {0, 40, 60}})             \
+      ->Unit(benchmark::kMillisecond)                  \
       ->UseRealTime()
 
 RELIEF_MODE_BENCH(warp, Mode::kWarp);

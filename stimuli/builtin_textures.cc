@@ -3,8 +3,8 @@
 // user's. 8-bit, 512 x 512, tileable.
 //
 //   builtin:plaster   a plaster-like relief: saturated multi-scale Gaussian
-//                     height fields with sparse pits, Lambertian-shaded from the
-//                     upper left (elevation 50 deg) with a little albedo
+//                     height fields with sparse pits, Lambertian-shaded from
+//                     the upper left (elevation 50 deg) with a little albedo
 //                     variation, scaled to a median of 0.55.
 //   builtin:gaussian  the gray values of a Gaussian random field
 //                     (correlation sigma 3 texels), 0.5 +- 0.13 sd; a

@@ -5,10 +5,10 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <mutex>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <system_error>
 
 #include "stimuli/internal/text.h"
@@ -194,7 +194,9 @@ bool WriteImage(const std::string& path, int width, int height, int channels,
   std::vector<uint16_t> words;
   std::vector<float> floats;
   const void* data = nullptr;
-  auto clamp01 = [](float v) { return std::isnan(v) ? 0.0f : std::clamp(v, 0.0f, 1.0f); };
+  auto clamp01 = [](float v) {
+    return std::isnan(v) ? 0.0f : std::clamp(v, 0.0f, 1.0f);
+  };
   if (type == OIIO::TypeDesc::UINT8) {
     bytes.resize(n);
     for (size_t i = 0; i < n; ++i) {
@@ -204,7 +206,8 @@ bool WriteImage(const std::string& path, int width, int height, int channels,
   } else if (type == OIIO::TypeDesc::UINT16) {
     words.resize(n);
     for (size_t i = 0; i < n; ++i) {
-      words[i] = static_cast<uint16_t>(std::lround(65535.0 * clamp01(pixels[i])));
+      words[i] =
+          static_cast<uint16_t>(std::lround(65535.0 * clamp01(pixels[i])));
     }
     data = words.data();
   } else {
@@ -219,15 +222,17 @@ bool WriteImage(const std::string& path, int width, int height, int channels,
     *error = path + ": folder " + dir.string() + " does not exist";
     return false;
   }
-  const fs::path temp = dir / ("." + target.stem().string() + ".partial-" +
-                               std::to_string(::getpid()) + target.extension().string());
+  const fs::path temp =
+      dir / ("." + target.stem().string() + ".partial-" +
+             std::to_string(::getpid()) + target.extension().string());
   auto out = OIIO::ImageOutput::create(temp.string());
-  OIIO::ImageSpec spec(width, height, channels,
-                       type == OIIO::TypeDesc::HALF ? OIIO::TypeDesc::HALF : type);
+  OIIO::ImageSpec spec(
+      width, height, channels,
+      type == OIIO::TypeDesc::HALF ? OIIO::TypeDesc::HALF : type);
   const OIIO::TypeDesc in_type =
       type == OIIO::TypeDesc::HALF ? OIIO::TypeDesc::FLOAT : type;
-  bool ok = out && out->open(temp.string(), spec) &&
-            out->write_image(in_type, data);
+  bool ok =
+      out && out->open(temp.string(), spec) && out->write_image(in_type, data);
   if (out) ok = out->close() && ok;
   if (!ok) {
     std::string why = out ? internal::OneLine(out->geterror())

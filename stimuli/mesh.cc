@@ -16,8 +16,8 @@ namespace relief::stimuli {
 
 namespace {
 
-std::shared_ptr<const Mesh> ReadObj(const std::string& path,
-                                    std::string* error, size_t max_triangles) {
+std::shared_ptr<const Mesh> ReadObj(const std::string& path, std::string* error,
+                                    size_t max_triangles) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     *error = path + ": no such mesh file";
@@ -214,7 +214,8 @@ Mesh TessellateObject(ObjectKind kind, int segments) {
         add({r * n.x, h * (2 * v - 1), r * n.z}, n, {u, v});
       });
       for (float side : {1.0f, -1.0f}) {
-        const uint32_t centre = add({0, side * h, 0}, {0, side, 0}, {0.5f, 0.5f});
+        const uint32_t centre =
+            add({0, side * h, 0}, {0, side, 0}, {0.5f, 0.5f});
         const uint32_t first = uint32_t(mesh.positions.size());
         for (int i = 0; i <= segments; ++i) {
           const float phi = 2 * pi * float(i) / segments;

@@ -40,7 +40,8 @@ void ConvolvePeriodic(std::vector<double>& field, int width, int height,
   std::vector<double> line(n), out(n);
   for (int j = 0; j < lines; ++j) {
     for (int i = 0; i < n; ++i) {
-      line[i] = rows ? field[size_t(j) * width + i] : field[size_t(i) * width + j];
+      line[i] =
+          rows ? field[size_t(j) * width + i] : field[size_t(i) * width + j];
     }
     for (int i = 0; i < n; ++i) {
       double sum = 0;

@@ -27,7 +27,8 @@ std::vector<float> RenderResult::Gray() const {
   if (channels == 1) return pixels;
   std::vector<float> gray(size_t(width) * height);
   for (size_t i = 0; i < gray.size(); ++i) {
-    gray[i] = float(Luma709(pixels[3 * i], pixels[3 * i + 1], pixels[3 * i + 2]));
+    gray[i] =
+        float(Luma709(pixels[3 * i], pixels[3 * i + 1], pixels[3 * i + 2]));
   }
   return gray;
 }
@@ -195,7 +196,8 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
           double sum = 0;
           for (int sy = 0; sy < ss; ++sy) {
             const float* src =
-                grid + ((size_t(py) * ss + sy) * g->width + size_t(px) * ss) * nch;
+                grid +
+                ((size_t(py) * ss + sy) * g->width + size_t(px) * ss) * nch;
             for (int sx = 0; sx < ss; ++sx) sum += src[sx * nch + c];
           }
           result->pixels[(size_t(py) * width + px) * nch + c] =

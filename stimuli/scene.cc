@@ -62,7 +62,8 @@ bool SceneOptions::IsValid(std::string* why) const {
   if (!Finite(theta_deg, "theta", why) || !Finite(phi_deg, "phi", why) ||
       !Finite(fov_deg, "fov", why) ||
       !Finite(texture_scale, "texture scale", why) ||
-      !Finite(offset_x, "offset x", why) || !Finite(offset_y, "offset y", why) ||
+      !Finite(offset_x, "offset x", why) ||
+      !Finite(offset_y, "offset y", why) ||
       !Finite(rotate_x_deg, "rotate x", why) ||
       !Finite(rotate_y_deg, "rotate y", why) ||
       !Finite(background, "background", why)) {
@@ -99,8 +100,8 @@ bool SceneOptions::IsValid(std::string* why) const {
     return false;
   }
   if (supersample < 1 || supersample > 16) {
-    *why = "supersample = " + std::to_string(supersample) +
-           " is outside [1, 16]";
+    *why =
+        "supersample = " + std::to_string(supersample) + " is outside [1, 16]";
     return false;
   }
   if (object == ObjectKind::kMesh && mesh_path.empty()) {

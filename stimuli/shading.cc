@@ -40,8 +40,7 @@ std::optional<Profile> ParseProfile(std::string_view name) {
   return std::nullopt;
 }
 
-std::optional<Fiducial> ParseFiducial(std::string_view text,
-                                      std::string* why) {
+std::optional<Fiducial> ParseFiducial(std::string_view text, std::string* why) {
   Fiducial f;
   if (text == "median") return f;
   if (text == "mean") {
@@ -49,10 +48,11 @@ std::optional<Fiducial> ParseFiducial(std::string_view text,
     return f;
   }
   double v = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  const auto [ptr, ec] =
+      std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || ptr != text.data() + text.size()) {
-    *why = "fiducial '" + std::string(text) +
-           "' is not median, mean or a number";
+    *why =
+        "fiducial '" + std::string(text) + "' is not median, mean or a number";
     return std::nullopt;
   }
   if (!(v >= 0.0 && v <= 1.0)) {

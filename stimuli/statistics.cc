@@ -91,8 +91,7 @@ ImageStatistics Compute(const std::vector<T>& values,
     st.skewness = g1;
     st.kurtosis = g2;
     const double G1 = g1 * std::sqrt(n * (n - 1)) / (n - 2);
-    const double G2 =
-        (n - 1) / ((n - 2) * (n - 3)) * ((n + 1) * g2 + 6.0);
+    const double G2 = (n - 1) / ((n - 2) * (n - 3)) * ((n + 1) * g2 + 6.0);
     const double denom = G2 + 3.0 * (n - 1) * (n - 1) / ((n - 2) * (n - 3));
     if (denom > 0) st.bimodality = (G1 * G1 + 1.0) / denom;
   } else {

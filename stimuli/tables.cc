@@ -21,8 +21,8 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
   const std::vector<double>& gray = texture.gray();
   const size_t n = gray.size();
   out->resize(n * stride);
-  const bool lut = !texture.is_color() &&
-                   texture.format() != SampleFormat::kFloat;
+  const bool lut =
+      !texture.is_color() && texture.format() != SampleFormat::kFloat;
   if (lut) {
     const int levels = texture.format() == SampleFormat::kUInt8 ? 256 : 65536;
     const double scale = levels - 1;
@@ -72,9 +72,10 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
           [&](double t, float* out) {
             const double rank = texture.RankAtOrBelow(t);
             // Clipped where f(theta) > rank, i.e. theta > SmithInverse(rank).
-            *out = rank >= 1.0 ? -2.0f
-                               : static_cast<float>(
-                                     std::cos(SmithInverse(rank, alpha)));
+            *out =
+                rank >= 1.0
+                    ? -2.0f
+                    : static_cast<float>(std::cos(SmithInverse(rank, alpha)));
           },
           &tables->black_cos, 1);
       break;

@@ -278,8 +278,8 @@ TexturePtr LoadTexture(const std::string& source,
       for (const std::string& n : BuiltinTextureNames()) {
         known += (known.empty() ? "" : ", ") + prefix + n;
       }
-      *error = "unknown built-in texture '" + source + "' (known: " + known +
-               ")";
+      *error =
+          "unknown built-in texture '" + source + "' (known: " + known + ")";
       return nullptr;
     }
     texture = generate(error);

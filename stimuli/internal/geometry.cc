@@ -58,8 +58,8 @@ double NearestRoot(double a, double b, double c) {
 
 bool IntersectSphere(const dvec3& o, const dvec3& d, Surface* s) {
   const double r = kSphereRadius;
-  const double t = NearestRoot(glm::dot(d, d), glm::dot(o, d),
-                               glm::dot(o, o) - r * r);
+  const double t =
+      NearestRoot(glm::dot(d, d), glm::dot(o, d), glm::dot(o, o) - r * r);
   if (t < 0) return false;
   s->p = o + t * d;
   s->n = glm::normalize(s->p);
@@ -277,17 +277,23 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
     const double area = (sx[i1] - sx[i0]) * (sy[i2] - sy[i0]) -
                         (sx[i2] - sx[i0]) * (sy[i1] - sy[i0]);
     if (std::abs(area) < 1e-18) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({sx[i0], sx[i1], sx[i2]}))));
+    const int x0 =
+        std::max(0, int(std::floor(std::min({sx[i0], sx[i1], sx[i2]}))));
     const int x1 = std::min(frame->w - 1,
                             int(std::ceil(std::max({sx[i0], sx[i1], sx[i2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({sy[i0], sy[i1], sy[i2]}))));
+    const int y0 =
+        std::max(0, int(std::floor(std::min({sy[i0], sy[i1], sy[i2]}))));
     const int y1 = std::min(frame->h - 1,
                             int(std::ceil(std::max({sy[i0], sy[i1], sy[i2]}))));
     for (int py = y0; py <= y1; ++py) {
       for (int px = x0; px <= x1; ++px) {
         const double cx = px + 0.5, cy = py + 0.5;
-        double b0 = ((sx[i1] - cx) * (sy[i2] - cy) - (sx[i2] - cx) * (sy[i1] - cy)) / area;
-        double b1 = ((sx[i2] - cx) * (sy[i0] - cy) - (sx[i0] - cx) * (sy[i2] - cy)) / area;
+        double b0 =
+            ((sx[i1] - cx) * (sy[i2] - cy) - (sx[i2] - cx) * (sy[i1] - cy)) /
+            area;
+        double b1 =
+            ((sx[i2] - cx) * (sy[i0] - cy) - (sx[i0] - cx) * (sy[i2] - cy)) /
+            area;
         double b2 = 1.0 - b0 - b1;
         if (b0 < 0 || b1 < 0 || b2 < 0) continue;
         if (persp) {  // perspective-correct weights
@@ -323,12 +329,13 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
 std::string GeometryKey(const SceneOptions& scene, int width, int height,
                         int texture_width, int texture_height) {
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%d|%s|%dx%d|%d|%.17g|%d|%.17g|%.17g|%.17g|%.17g|%.17g|%d|%dx%d",
-                int(scene.object), scene.mesh_path.c_str(), width, height,
-                int(scene.camera), scene.fov_deg, int(scene.mapping),
-                scene.texture_scale, scene.offset_x, scene.offset_y,
-                scene.rotate_x_deg, scene.rotate_y_deg, scene.supersample,
-                texture_width, texture_height);
+  std::snprintf(
+      buf, sizeof buf,
+      "%d|%s|%dx%d|%d|%.17g|%d|%.17g|%.17g|%.17g|%.17g|%.17g|%d|%dx%d",
+      int(scene.object), scene.mesh_path.c_str(), width, height,
+      int(scene.camera), scene.fov_deg, int(scene.mapping), scene.texture_scale,
+      scene.offset_x, scene.offset_y, scene.rotate_x_deg, scene.rotate_y_deg,
+      scene.supersample, texture_width, texture_height);
   return buf;
 }
 

@@ -18,7 +18,7 @@ inline uint16_t DoubleToHalf(double x) {
   const double a = std::fabs(x);
   if (a >= 65504.0) return sign | 0x7bff;
   int e = 0;
-  std::frexp(a, &e);  // a = m 2^e, m in [0.5, 1)
+  std::frexp(a, &e);     // a = m 2^e, m in [0.5, 1)
   int exponent = e - 1;  // a in [2^exponent, 2^(exponent + 1))
   if (a == 0.0 || exponent < -14) {
     // Subnormal (or zero): units of 2^-24; 1024 units is the smallest normal.

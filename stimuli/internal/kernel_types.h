@@ -20,10 +20,10 @@ struct KernelInput {
 
 /// The per-texel tables a kernel reads (see stimuli/tables.h).
 struct KernelTables {
-  const float* t = nullptr;          // warp, diffuse, blackshot
+  const float* t = nullptr;           // warp, diffuse, blackshot
   const uint32_t* ab_half = nullptr;  // 2.5d: A | B << 16, binary16
-  const float* black_cos = nullptr;  // blackshot
-  float skip_cos = -2.0f;            // certainly dark at or below
+  const float* black_cos = nullptr;   // blackshot
+  float skip_cos = -2.0f;             // certainly dark at or below
 };
 
 /// Instruction sets the kernels are written for, slowest first.

@@ -48,12 +48,12 @@ void WarpScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
   for (size_t i = begin; i < in.count; ++i) out[i] = tb.t[in.texel[i]];
 }
 
-void DiffuseScalar(const KernelTables& tb, const KernelInput& in,
-                   size_t begin, float* out) {
+void DiffuseScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
+                   float* out) {
   for (size_t i = begin; i < in.count; ++i) {
     const float c = Cosine(in, i);
-    out[i] = c > tb.skip_cos ? formula::ReliefDiffuse(tb.t[in.texel[i]], c)
-                             : 0.0f;
+    out[i] =
+        c > tb.skip_cos ? formula::ReliefDiffuse(tb.t[in.texel[i]], c) : 0.0f;
   }
 }
 
@@ -68,8 +68,8 @@ void BlackshotScalar(const KernelTables& tb, const KernelInput& in,
   }
 }
 
-void Shade25DScalar(const KernelTables& tb, const KernelInput& in,
-                    size_t begin, float* out) {
+void Shade25DScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
+                    float* out) {
   for (size_t i = begin; i < in.count; ++i) {
     const float c = Cosine(in, i);
     if (!(c > tb.skip_cos)) {

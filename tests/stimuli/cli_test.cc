@@ -37,8 +37,8 @@ std::vector<std::string> Listing(const TempDir& dir) {
 TEST(RenderCliTest, DefaultsWriteImageStatsAndMask) {
   TempDir dir;
   const auto r = RunRelief("render --object cylinder --size 64x48 --out " +
-                           dir.File("c.png") + " --stats " + dir.File("c.json") +
-                           " --mask " + dir.File("m.png"));
+                           dir.File("c.png") + " --stats " +
+                           dir.File("c.json") + " --mask " + dir.File("m.png"));
   ASSERT_EQ(r.status, 0) << r.err;
   stimuli::ImageData img;
   std::string error;
@@ -62,8 +62,9 @@ TEST(RenderCliTest, DefaultsWriteImageStatsAndMask) {
 
 TEST(RenderCliTest, UndefinedContrastIsNull) {
   TempDir dir;
-  const auto r = RunRelief("render --mode diffuse --theta 180 --out " +
-                           dir.File("d.png") + " --stats " + dir.File("d.json"));
+  const auto r =
+      RunRelief("render --mode diffuse --theta 180 --out " + dir.File("d.png") +
+                " --stats " + dir.File("d.json"));
   ASSERT_EQ(r.status, 0) << r.err;
   std::ifstream in(dir.File("d.json"));
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -107,16 +108,17 @@ TEST(StatsCliTest, TsvColumnsAlphaMaskAndBadFiles) {
   // Gray + alpha: only the opaque pixels count.
   testing::WriteTestImage(dir.File("ga.png"), 3, 1, 2,
                           {0.2, 1.0, 0.4, 1.0, 0.9, 0.0}, "uint8");
-  const auto r = RunRelief("stats " + dir.File("ga.png") + " " +
-                           dir.File("missing.png") + " --json " +
-                           dir.File("s.json"));
+  const auto r =
+      RunRelief("stats " + dir.File("ga.png") + " " + dir.File("missing.png") +
+                " --json " + dir.File("s.json"));
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(CountLines(r.err), 1) << r.err;
   std::istringstream lines(r.out);
   std::string header, row;
   std::getline(lines, header);
   std::getline(lines, row);
-  EXPECT_EQ(header, "file\tpixels\tmean\tsd\tp5\tp50\tp95\tcontrast\tblackshot");
+  EXPECT_EQ(header,
+            "file\tpixels\tmean\tsd\tp5\tp50\tp95\tcontrast\tblackshot");
   std::vector<std::string> cells;
   std::stringstream ss(row);
   std::string cell;
@@ -153,10 +155,9 @@ TEST_P(BadInputTest, ExitTwoOneLineNoOutput) {
                       testing::PngHeader(1000000, 1000000));
   testing::WriteTestImage(dir.File("nan.exr"), 2, 2, 1,
                           {0.5, std::nan(""), 0.5, 0.5}, "float");
-  testing::WriteTestImage(dir.File("inf.exr"), 2, 2, 1,
-                          {0.5, std::numeric_limits<double>::infinity(), 0.5,
-                           0.5},
-                          "float");
+  testing::WriteTestImage(
+      dir.File("inf.exr"), 2, 2, 1,
+      {0.5, std::numeric_limits<double>::infinity(), 0.5, 0.5}, "float");
   testing::WriteTestImage(dir.File("neg.exr"), 2, 2, 1, {0.5, -1.0, 0.5, 0.5},
                           "float");
   const std::vector<std::string> before = Listing(dir);
@@ -178,9 +179,11 @@ TEST_P(BadInputTest, ExitTwoOneLineNoOutput) {
 INSTANTIATE_TEST_SUITE_P(
     Corpus, BadInputTest,
     ::testing::Values(
-        BadCase{"missing", "render --texture {dir}/missing.png --out {dir}/o.png"},
+        BadCase{"missing",
+                "render --texture {dir}/missing.png --out {dir}/o.png"},
         BadCase{"text", "render --texture {dir}/text.png --out {dir}/o.png"},
-        BadCase{"truncated", "render --texture {dir}/trunc.png --out {dir}/o.png"},
+        BadCase{"truncated",
+                "render --texture {dir}/trunc.png --out {dir}/o.png"},
         BadCase{"zero", "render --texture {dir}/zero.png --out {dir}/o.png"},
         BadCase{"huge", "render --texture {dir}/huge.png --out {dir}/o.png"},
         BadCase{"nan", "render --texture {dir}/nan.exr --out {dir}/o.png"},

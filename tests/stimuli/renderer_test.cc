@@ -48,8 +48,8 @@ TEST(PlaneContractTest, EveryModeMatchesTheDirectFormula) {
   for (const TexturePtr& texture : {Plaster(), AllLevels()}) {
     for (Mode mode :
          {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
-      for (double theta : {0.0, 10.0, 40.0, 80.0, 89.0, 90.0, 95.0, 120.0,
-                           179.0, 180.0}) {
+      for (double theta :
+           {0.0, 10.0, 40.0, 80.0, 89.0, 90.0, 95.0, 120.0, 179.0, 180.0}) {
         for (double s : {0.0, 0.09, 0.5}) {
           RenderOptions o;
           o.scene.theta_deg = theta;
@@ -126,11 +126,13 @@ TEST(GoldenTest, PlaneContractImages) {
     }
   }
   std::string error;
-  auto texture = Texture::FromGray("corner", 64, 64, corner,
-                                   SampleFormat::kUInt8, &error);
+  auto texture =
+      Texture::FromGray("corner", 64, 64, corner, SampleFormat::kUInt8, &error);
   ASSERT_TRUE(texture) << error;
-  const std::string dir = std::string(RELIEF_SOURCE_DIR) + "/tests/stimuli/golden";
-  for (Mode mode : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+  const std::string dir =
+      std::string(RELIEF_SOURCE_DIR) + "/tests/stimuli/golden";
+  for (Mode mode :
+       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
     for (int theta : {40, 80}) {
       RenderOptions o;
       o.shading.mode = mode;
@@ -159,7 +161,8 @@ TEST(ObjectTest, EveryObjectRenders) {
   auto texture = Plaster();
   for (ObjectKind kind : {ObjectKind::kPlane, ObjectKind::kCylinder,
                           ObjectKind::kSphere, ObjectKind::kTorus}) {
-    for (CameraKind cam : {CameraKind::kOrthographic, CameraKind::kPerspective}) {
+    for (CameraKind cam :
+         {CameraKind::kOrthographic, CameraKind::kPerspective}) {
       for (Mapping mapping : {Mapping::kOrthographic, Mapping::kUv}) {
         RenderOptions o;
         o.scene.object = kind;
@@ -187,7 +190,8 @@ TEST(ObjectTest, SphereGeometry) {
   // diffuse equals t there; the corner is background.
   std::vector<double> v(16 * 16, 0.6);
   std::string error;
-  auto flat = Texture::FromGray("flat", 16, 16, v, SampleFormat::kUInt8, &error);
+  auto flat =
+      Texture::FromGray("flat", 16, 16, v, SampleFormat::kUInt8, &error);
   RenderOptions o;
   o.scene.object = ObjectKind::kSphere;
   o.scene.width = 101;
@@ -201,13 +205,13 @@ TEST(ObjectTest, SphereGeometry) {
   EXPECT_EQ(r.mask()[0], 0);
   // Sphere radius 0.9 of the half-height 1: the object covers pi 0.9^2 / 4
   // of the view.
-  EXPECT_NEAR(double(r.coverage->object_pixels) / (101 * 101),
-              M_PI * 0.81 / 4, 0.01);
+  EXPECT_NEAR(double(r.coverage->object_pixels) / (101 * 101), M_PI * 0.81 / 4,
+              0.01);
   // A pixel at x = 0.5 (world) has n.z = sqrt(1 - (0.5/0.9)^2).
   const int px = int(std::lround((0.5 + 1) / 2 * 101 - 0.5));
   const double x = ((px + 0.5) / 101 * 2 - 1);
-  EXPECT_NEAR(r.pixels[50 * 101 + px], 0.6 * std::sqrt(1 - (x / 0.9) * (x / 0.9)),
-              2e-3);
+  EXPECT_NEAR(r.pixels[50 * 101 + px],
+              0.6 * std::sqrt(1 - (x / 0.9) * (x / 0.9)), 2e-3);
 }
 
 TEST(SkipTest, CertainlyDarkPixelsAreZero) {
@@ -242,7 +246,8 @@ TEST(SkipTest, CertainlyDarkPixelsAreZero) {
 TEST(ColorTest, ChannelsScaleByTheGrayRatio) {
   std::string error;
   std::vector<double> rgb = {0.8, 0.4, 0.2, 0.1, 0.5, 0.9};
-  auto texture = Texture::FromRgb("rgb", 2, 1, rgb, SampleFormat::kUInt8, &error);
+  auto texture =
+      Texture::FromRgb("rgb", 2, 1, rgb, SampleFormat::kUInt8, &error);
   ASSERT_TRUE(texture) << error;
   RenderOptions o;
   o.shading.mode = Mode::k25D;
@@ -258,8 +263,8 @@ TEST(ColorTest, ChannelsScaleByTheGrayRatio) {
     }
   }
   const std::vector<float> gray = r.Gray();
-  EXPECT_NEAR(gray[0], ShadeDirect(*texture, o.shading, texture->gray()[0],
-                                   M_PI / 3),
+  EXPECT_NEAR(gray[0],
+              ShadeDirect(*texture, o.shading, texture->gray()[0], M_PI / 3),
               0.1 / 255);
 }
 
@@ -290,10 +295,11 @@ TEST(KernelTest, EveryInstructionSetAgrees) {
     texel[i] = uint32_t((i * 7919) % texture->texel_count());
   }
   const glm::dvec3 l = LightDirection(70, 20);
-  internal::KernelInput in{nx.data(), ny.data(), nz.data(), texel.data(), n,
-                           float(l.x), float(l.y), float(l.z)};
+  internal::KernelInput in{nx.data(), ny.data(),  nz.data(),  texel.data(),
+                           n,         float(l.x), float(l.y), float(l.z)};
   const internal::Isa best = internal::BestIsa();
-  for (Mode mode : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+  for (Mode mode :
+       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
     ShadingParams p;
     p.mode = mode;
     auto tables = GetShadingTables(texture, p);

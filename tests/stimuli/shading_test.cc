@@ -40,11 +40,10 @@ std::vector<double> EdgeThetas() {
 
 TEST(DeltaTest, PaperProfileHandValues) {
   const double m = 0.5, s = 0.09;
-  EXPECT_EQ(Delta(m, m, s, Profile::kPaper), 0.0);  // sign(0) = 0
+  EXPECT_EQ(Delta(m, m, s, Profile::kPaper), 0.0);                // sign(0) = 0
   EXPECT_DOUBLE_EQ(Delta(0.0, m, s, Profile::kPaper), -s * kPi);  // acos(-1)
   EXPECT_DOUBLE_EQ(Delta(1.0, m, s, Profile::kPaper), 0.0);  // t = 2m: acos(1)
-  EXPECT_DOUBLE_EQ(Delta(0.25, m, s, Profile::kPaper),
-                   -s * std::acos(-0.5));
+  EXPECT_DOUBLE_EQ(Delta(0.25, m, s, Profile::kPaper), -s * std::acos(-0.5));
   EXPECT_DOUBLE_EQ(Delta(0.75, m, s, Profile::kPaper), s * std::acos(0.5));
   // Just below and above m: the jump of the paper's equation.
   EXPECT_NEAR(Delta(m - 1e-9, m, s, Profile::kPaper), -s * kPi / 2, 1e-8);
@@ -127,10 +126,11 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
   std::vector<double> gray(256);
   for (int v = 0; v < 256; ++v) gray[v] = v / 255.0;
   std::string error;
-  auto texture = Texture::FromGray("ramp", 256, 1, gray, SampleFormat::kUInt8,
-                                   &error);
+  auto texture =
+      Texture::FromGray("ramp", 256, 1, gray, SampleFormat::kUInt8, &error);
   ASSERT_TRUE(texture) << error;
-  for (Mode mode : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+  for (Mode mode :
+       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
     for (double s : {0.0, 1e-6, 0.09, 1.0}) {
       for (Profile profile : {Profile::kPaper, Profile::kSmooth}) {
         for (double roughness : {0.05, 0.3, 1.0}) {
@@ -230,7 +230,8 @@ TEST(HalfTest, RoundTripAndRounding) {
   for (int i = 0; i <= 10000; ++i) {
     const double x = -1.0 + 2.0 * i / 10000;
     const float back = internal::HalfToFloat(internal::DoubleToHalf(x));
-    ASSERT_LE(std::abs(back - x), std::ldexp(std::max(std::abs(x), 6.1e-5), -11))
+    ASSERT_LE(std::abs(back - x),
+              std::ldexp(std::max(std::abs(x), 6.1e-5), -11))
         << x;
   }
 }
@@ -292,8 +293,8 @@ TEST(ParamsTest, Validation) {
   ShadingParams p;
   std::string why;
   EXPECT_TRUE(p.IsValid(&why));
-  for (double s : {-0.01, 1.01, std::nan(""),
-                   std::numeric_limits<double>::infinity()}) {
+  for (double s :
+       {-0.01, 1.01, std::nan(""), std::numeric_limits<double>::infinity()}) {
     p.s = s;
     EXPECT_FALSE(p.IsValid(&why));
     EXPECT_NE(why.find("s ="), std::string::npos) << why;

@@ -17,8 +17,8 @@ namespace relief::stimuli {
 namespace {
 
 TEST(StatisticsTest, HandValues) {
-  const std::vector<double> v = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7,
-                                 0.8, 0.9, 1.0};
+  const std::vector<double> v = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5,
+                                 0.6, 0.7, 0.8, 0.9, 1.0};
   const ImageStatistics st = ComputeStatistics(v, {}, {});
   EXPECT_EQ(st.pixels, 11);
   EXPECT_DOUBLE_EQ(*st.mean, 0.5);
@@ -42,8 +42,8 @@ TEST(StatisticsTest, MaskSelectsObjectPixels) {
 }
 
 TEST(StatisticsTest, UndefinedValuesAreNullNotNaN) {
-  const ImageStatistics zero = ComputeStatistics(std::vector<double>(10, 0.0),
-                                                 {}, {});
+  const ImageStatistics zero =
+      ComputeStatistics(std::vector<double>(10, 0.0), {}, {});
   EXPECT_FALSE(zero.contrast);
   EXPECT_EQ(FormatStatistic(zero.contrast), "n/a");
   EXPECT_FALSE(zero.notes.empty());
@@ -79,7 +79,8 @@ TEST(StatisticsTest, FormatRoundTrips) {
 // ties and a mask: agreement to 1e-12.
 TEST(StatisticsTest, AgreesWithNumpy) {
   if (std::system("/usr/bin/python3 -c 'import numpy' 2>/dev/null") != 0) {
-    GTEST_SKIP() << "python3-numpy not installed (scripts/setup.sh installs it)";
+    GTEST_SKIP()
+        << "python3-numpy not installed (scripts/setup.sh installs it)";
   }
   relief::testing::TempDir dir;
   std::vector<double> v;

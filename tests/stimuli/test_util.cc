@@ -58,7 +58,8 @@ uint32_t Crc32(const std::string& data) {
   uint32_t crc = 0xffffffffu;
   for (unsigned char c : data) {
     crc ^= c;
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    for (int k = 0; k < 8; ++k)
+      crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
   }
   return crc ^ 0xffffffffu;
 }

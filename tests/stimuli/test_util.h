@@ -41,9 +41,9 @@ std::string ReadBytes(const std::string& path);
 std::string PngHeader(uint32_t width, uint32_t height);
 
 struct CommandResult {
-  int status = -1;     // exit status, or 128 + signal
-  std::string out;     // stdout
-  std::string err;     // stderr
+  int status = -1;  // exit status, or 128 + signal
+  std::string out;  // stdout
+  std::string err;  // stderr
 };
 /// Runs the relief binary with `args` (shell-quoted by the caller);
 /// `asan_options` is appended to ASAN_OPTIONS for that process (no effect

@@ -67,10 +67,10 @@ TEST(TextureStatsTest, CountingSortMatchesSort) {
 
 TEST(TextureTest, RejectsBadValues) {
   std::string error;
-  for (double bad : {-0.1, 1.5, std::nan(""),
-                     std::numeric_limits<double>::infinity()}) {
-    EXPECT_FALSE(Texture::FromGray("x", 2, 1, {0.5, bad}, SampleFormat::kFloat,
-                                   &error));
+  for (double bad :
+       {-0.1, 1.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    EXPECT_FALSE(
+        Texture::FromGray("x", 2, 1, {0.5, bad}, SampleFormat::kFloat, &error));
     EXPECT_NE(error.find("(1, 0)"), std::string::npos) << error;
   }
   EXPECT_FALSE(Texture::FromGray("x", 0, 0, {}, SampleFormat::kFloat, &error));
@@ -178,9 +178,10 @@ TEST(BadInputTest, ZeroAndAbsurdDimensions) {
 
 TEST(BadInputTest, NonFiniteAndNegativeFloatTexels) {
   TempDir dir;
-  for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(),
-                     -0.25}) {
-    const std::string path = dir.File("bad" + std::to_string(int(bad)) + ".exr");
+  for (double bad :
+       {std::nan(""), std::numeric_limits<double>::infinity(), -0.25}) {
+    const std::string path =
+        dir.File("bad" + std::to_string(int(bad)) + ".exr");
     WriteTestImage(path, 2, 2, 1, {0.5, 0.5, bad, 0.5}, "float");
     ExpectOneLineError(path, "(0, 1)");
   }
