@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "stimuli/image_io.h"
 #include "stimuli/internal/kernels.h"
@@ -314,6 +316,54 @@ TEST(KernelTest, EveryInstructionSetAgrees) {
       for (size_t i = 0; i < n; ++i) {
         ASSERT_NEAR(simd[i], scalar[i], 2e-7)
             << ModeName(mode) << " isa " << int(isa) << " sample " << i;
+      }
+    }
+  }
+}
+
+// Degenerate, denormal and non-finite normals (which the geometry pass
+// never produces, but kernels must survive): finite, in [0, 1], on every
+// instruction set.
+TEST(KernelTest, DegenerateNormalsStayInRange) {
+  auto texture = Plaster();
+  const float denorm = std::numeric_limits<float>::denorm_min();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::vector<std::array<float, 3>> normals = {
+      {0, 0, 0},          {denorm, denorm, denorm}, {0, 0, -denorm},
+      {nan, 0, 1},        {inf, 0, 0},              {-inf, 0, 0},
+      {1e30f, 1e30f, 0},  {0, 0, 1},                {0, 0, -1},
+      {1, 0, 0},          {0.6f, 0.0f, 0.8f},       {-0.0f, -0.0f, -0.0f}};
+  const size_t n = normals.size() * 4;  // > 16 so the vector kernels run
+  std::vector<float> nx(n), ny(n), nz(n);
+  std::vector<uint32_t> texel(n);
+  for (size_t i = 0; i < n; ++i) {
+    nx[i] = normals[i % normals.size()][0];
+    ny[i] = normals[i % normals.size()][1];
+    nz[i] = normals[i % normals.size()][2];
+    texel[i] = uint32_t(i * 31);
+  }
+  const internal::Isa best = internal::BestIsa();
+  for (double theta : {0.0, 90.0, 180.0}) {
+    const glm::dvec3 l = LightDirection(theta, 0);
+    internal::KernelInput in{nx.data(), ny.data(), nz.data(), texel.data(), n,
+                             float(l.x), float(l.y), float(l.z)};
+    for (Mode mode :
+         {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+      ShadingParams p;
+      p.mode = mode;
+      p.s = 1.0;
+      auto tables = GetShadingTables(texture, p);
+      internal::KernelTables kt{tables->t.data(), tables->ab_half.data(),
+                                tables->black_cos.data(), tables->skip_cos};
+      for (int isa = 0; isa <= int(best); ++isa) {
+        std::vector<float> out(n, -1.0f);
+        internal::ShadeRunIsa(internal::Isa(isa), mode, kt, in, out.data());
+        for (size_t i = 0; i < n; ++i) {
+          ASSERT_TRUE(std::isfinite(out[i])) << ModeName(mode) << " " << i;
+          ASSERT_GE(out[i], 0.0f);
+          ASSERT_LE(out[i], 1.0f);
+        }
       }
     }
   }
