@@ -4,9 +4,12 @@ add_executable(relief
   main.cc
   cmd_render.cc
   cmd_stats.cc
+  cmd_protocol.cc
+  cmd_simulate.cc
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(relief PRIVATE relief::protocols)
 target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY

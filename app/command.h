@@ -36,6 +36,8 @@ struct Command {
 // One per subcommand file.
 Command AddRenderCommand(CLI::App& parent);
 Command AddStatsCommand(CLI::App& parent);
+Command AddProtocolCommand(CLI::App& parent);
+Command AddSimulateCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

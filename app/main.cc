@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   std::vector<relief::app::Command> commands = {
       relief::app::AddRenderCommand(app),
       relief::app::AddStatsCommand(app),
+      relief::app::AddProtocolCommand(app),
+      relief::app::AddSimulateCommand(app),
   };
 
   try {

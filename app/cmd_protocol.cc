@@ -1,0 +1,62 @@
+// relief protocol check FILE: validates a protocol (SPEC §4, §6).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "app/command.h"
+#include "protocols/protocol.h"
+#include "protocols/trial_list.h"
+
+namespace relief::app {
+namespace {
+
+// Prints every problem as FILE:LINE: key: what is wrong; exit status 2.
+int Check(const std::string& file) {
+  const protocols::LoadResult result = protocols::LoadProtocol(file);
+  if (!result.ok()) {
+    for (const protocols::Diagnostic& d : result.diagnostics) {
+      std::fprintf(stderr, "%s\n", d.ToString().c_str());
+    }
+    return 2;
+  }
+  const protocols::Protocol& p = *result.protocol;
+  const size_t conditions = protocols::Conditions(p).size();
+  const size_t trials =
+      protocols::GenerateTrialList(p, p.experiment.seed).trials.size();
+  std::string design(protocols::DesignName(p.design));
+  if (p.design == protocols::DesignType::kStaircase) {
+    design +=
+        " (" + std::string(protocols::StaircaseMethodName(p.staircase.method)) +
+        ", " + std::to_string(protocols::Tracks(p).size()) + " staircases)";
+  }
+  std::printf(
+      "%s: ok: task %s, %s design, %zu conditions, %zu trials%s in %d "
+      "block%s\n",
+      file.c_str(), p.experiment.task.c_str(), design.c_str(), conditions,
+      trials, p.design == protocols::DesignType::kStaircase ? " at most" : "",
+      p.blocks, p.blocks == 1 ? "" : "s");
+  return 0;
+}
+
+}  // namespace
+
+Command AddProtocolCommand(CLI::App& parent) {
+  Command command;
+  command.app = parent.add_subcommand("protocol", "Work with protocol files");
+  command.app->require_subcommand(1);
+  CLI::App* check = command.app->add_subcommand(
+      "check",
+      "Validate a protocol: every problem is printed as FILE:LINE: key: what "
+      "is wrong (exit status 2)");
+  auto file = std::make_shared<std::string>();
+  check->add_option("FILE", *file, "Protocol TOML file")->required();
+  command.run = [check, file]() -> int {
+    if (check->parsed()) return Check(*file);
+    throw UsageError("expected a subcommand: check");
+  };
+  return command;
+}
+
+}  // namespace relief::app

@@ -1,0 +1,130 @@
+// relief simulate PROTOCOL --model SPEC --observers N --data DIR: simulated
+// observers, headless (SPEC §4).
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/command.h"
+#include "app/version.h"
+#include "protocols/observers.h"
+#include "protocols/protocol.h"
+#include "protocols/session.h"
+#include "protocols/simulate.h"
+
+namespace relief::app {
+namespace {
+
+struct SimulateFlags {
+  std::string protocol;
+  std::string model;
+  int observers = 1;
+  std::string data = "data";
+  int session = 0;  // 0: default
+  bool resume = false;
+  bool quiet = false;
+};
+
+std::string ObserverLabel(int index) {
+  char label[32];
+  std::snprintf(label, sizeof(label), "sim%02d", index);
+  return label;
+}
+
+int Run(const SimulateFlags& flags) {
+  const protocols::ModelParse model =
+      protocols::ParseObserverModel(flags.model);
+  if (!model.model) throw UsageError("--model: " + model.error);
+  const protocols::LoadResult loaded = protocols::LoadProtocol(flags.protocol);
+  if (!loaded.ok()) {
+    for (const protocols::Diagnostic& d : loaded.diagnostics) {
+      std::fprintf(stderr, "%s\n", d.ToString().c_str());
+    }
+    return 2;
+  }
+  const protocols::Protocol& protocol = *loaded.protocol;
+  for (int i = 1; i <= flags.observers; ++i) {
+    protocols::SimulateOptions options;
+    options.observer_index = i;
+    options.session.observer = ObserverLabel(i);
+    options.session.data_dir = flags.data;
+    options.session.software_version = kVersion;
+    if (flags.session > 0) options.session.session = flags.session;
+    if (flags.resume) {
+      // Continue the batch: resume each observer's unfinished session, skip
+      // finished ones, start the observers that have none.
+      const std::vector<int> existing =
+          protocols::ExistingSessions(flags.data, options.session.observer);
+      const int target = flags.session > 0
+                             ? flags.session
+                             : (existing.empty() ? 0 : existing.back());
+      const bool exists =
+          target > 0 &&
+          std::find(existing.begin(), existing.end(), target) != existing.end();
+      if (exists &&
+          protocols::SessionCompleted(flags.data, options.session.observer,
+                                      target, protocol.experiment.task)) {
+        if (!flags.quiet) {
+          std::printf("%s ses-%d: already complete\n",
+                      options.session.observer.c_str(), target);
+        }
+        continue;
+      }
+      options.session.resume = exists;
+    }
+    const protocols::SimulateSummary summary =
+        protocols::SimulateSession(protocol, *model.model, options);
+    if (!summary.error.empty()) {
+      if (summary.input_error) throw UsageError(summary.error);
+      std::fprintf(stderr, "relief simulate: %s\n", summary.error.c_str());
+      return 1;
+    }
+    if (!flags.quiet) {
+      std::printf("%s ses-%d run %d: %d trials (%d this run), %s -> %s\n",
+                  options.session.observer.c_str(), summary.session,
+                  summary.run, summary.trials_total, summary.trials_this_run,
+                  summary.completed ? "completed" : "stopped",
+                  summary.paths.log_tsv.c_str());
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command AddSimulateCommand(CLI::App& parent) {
+  Command command;
+  command.app = parent.add_subcommand(
+      "simulate",
+      "Run a protocol with simulated observers sim01..simN, headless, "
+      "writing the same files as relief run");
+  auto flags = std::make_shared<SimulateFlags>();
+  CLI::App* app = command.app;
+  app->add_option("PROTOCOL", flags->protocol, "Protocol TOML file")
+      ->required();
+  app->add_option("--model", flags->model,
+                  "Observer model MODEL:key=value,..., e.g. "
+                  "psychometric:family=weibull,kappa=0.05,k=1,beta=3,"
+                  "lapse=0.02,seed=7 (see protocols/README.md)")
+      ->required();
+  app->add_option("--observers", flags->observers,
+                  "Number of simulated observers (sim01..simN)")
+      ->check(CLI::Range(1, 999))
+      ->capture_default_str();
+  app->add_option("--data", flags->data, "Data folder")->capture_default_str();
+  app->add_option("--session", flags->session,
+                  "Session number (default: the next free one; with "
+                  "--resume, the latest)")
+      ->check(CLI::Range(1, 1000000));
+  app->add_flag("--resume", flags->resume,
+                "Continue each observer's unfinished session where it "
+                "stopped (refused if the protocol changed)");
+  app->add_flag("--quiet", flags->quiet, "Print nothing on success");
+  command.run = [flags]() -> int { return Run(*flags); };
+  return command;
+}
+
+}  // namespace relief::app

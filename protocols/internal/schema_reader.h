@@ -1,0 +1,118 @@
+// Typed, line-aware reading of TOML tables for the protocol schema: every
+// getter checks the type and range of one key, records a Diagnostic naming
+// the file, line and dotted key when something is wrong, and marks the key as
+// known, so that Finish() can report every key the schema does not know.
+#ifndef RELIEF_PROTOCOLS_INTERNAL_SCHEMA_READER_H_
+#define RELIEF_PROTOCOLS_INTERNAL_SCHEMA_READER_H_
+
+#include <toml++/toml.h>
+
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "protocols/protocol.h"
+
+namespace relief::protocols::internal {
+
+/// A closed or open numeric interval for range checks; NaN never passes.
+struct Range {
+  double lo = -1e300;
+  double hi = 1e300;
+  bool lo_open = false;
+  bool hi_open = false;
+  bool Contains(double x) const;
+  std::string ToString() const;  // "[0, 1]", "(0, 90]", "> 0", ...
+};
+
+/// Collects diagnostics for one file.
+class DiagnosticSink {
+ public:
+  DiagnosticSink(std::string file, std::vector<Diagnostic>* out)
+      : file_(std::move(file)), out_(out) {}
+  void Add(int line, std::string key, std::string message);
+  const std::string& file() const { return file_; }
+  size_t count() const { return out_->size(); }
+
+ private:
+  std::string file_;
+  std::vector<Diagnostic>* out_;
+};
+
+/// One TOML table of the schema (possibly absent).
+class TableReader {
+ public:
+  /// `table` may be null (the table is absent); `path` is its dotted name
+  /// ("" for the root); `line` the line used for problems of absent keys.
+  TableReader(DiagnosticSink* sink, const toml::table* table, std::string path,
+              int line);
+
+  bool present() const { return table_ != nullptr; }
+  int line() const { return line_; }
+  /// Whether `key` is present (does not mark it as known).
+  bool Has(const std::string& key) const;
+  /// The line of `key` if present, else the table's line.
+  int LineOf(const std::string& key) const;
+  /// "path.key".
+  std::string KeyPath(const std::string& key) const;
+
+  /// Reports `message` about `key` at its line.
+  void Error(const std::string& key, const std::string& message);
+  /// Reports a required key that is absent.
+  void Missing(const std::string& key);
+  /// Marks `key` as known; if present, reports it as not applicable with
+  /// `reason` (e.g. "only used by staircase designs").
+  void Forbid(const std::string& key, const std::string& reason);
+  /// Marks `key` as known without reading it.
+  void Accept(const std::string& key);
+
+  std::optional<std::string> String(const std::string& key);
+  std::optional<bool> Bool(const std::string& key);
+  /// A TOML integer or float within `range`.
+  std::optional<double> Number(const std::string& key, const Range& range);
+  /// A TOML integer within [lo, hi].
+  std::optional<int64_t> Integer(const std::string& key, int64_t lo,
+                                 int64_t hi);
+  /// An array of numbers (or one number when `allow_scalar`), each within
+  /// `range`, with [min_size, max_size] elements, distinct if asked.
+  std::optional<std::vector<double>> NumberList(const std::string& key,
+                                                const Range& range,
+                                                bool allow_scalar,
+                                                size_t min_size,
+                                                size_t max_size, bool distinct);
+  /// An array of strings (or one string when `allow_scalar`).
+  std::optional<std::vector<std::string>> StringList(const std::string& key,
+                                                     bool allow_scalar,
+                                                     size_t min_size,
+                                                     size_t max_size,
+                                                     bool distinct);
+  /// The raw node (marks the key as known); null if absent.
+  const toml::node* Node(const std::string& key);
+  /// A sub-table; reports a type error if `key` is present but not a table.
+  TableReader Table(const std::string& key);
+
+  /// Reports every key of the table that no getter asked for.
+  void Finish();
+
+ private:
+  std::optional<double> ToNumber(const toml::node& node, const std::string& key,
+                                 int line);
+
+  DiagnosticSink* sink_;
+  const toml::table* table_;
+  std::string path_;
+  int line_;
+  std::set<std::string> known_;
+};
+
+/// The 1-based line where `node` starts (at least 1).
+int LineOf(const toml::node& node);
+
+/// The TOML type of a node in words ("a string", "an integer", ...).
+std::string TypeName(const toml::node& node);
+
+}  // namespace relief::protocols::internal
+
+#endif  // RELIEF_PROTOCOLS_INTERNAL_SCHEMA_READER_H_

@@ -1,0 +1,653 @@
+#include "protocols/session.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+
+#include "protocols/internal/check.h"
+#include "protocols/internal/durable_file.h"
+#include "protocols/internal/text.h"
+#include "protocols/procedures.h"
+
+namespace relief::protocols {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+// Columns of the log that the runner measured (not derived from the list).
+const std::vector<std::string> kOutcomeColumns = {
+    "response", "chose_test",     "response_time", "onset",
+    "run",      "dropped_frames", "test_contrast", "reference_contrast"};
+
+std::string UtcNow() {
+  const std::time_t now =
+      std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+bool IsLabel(const std::string& s) {
+  return !s.empty() && s.size() <= 64 &&
+         std::all_of(s.begin(), s.end(), [](char c) {
+           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                  (c >= '0' && c <= '9');
+         });
+}
+
+std::string ResolveAsset(const Protocol& p, const std::string& name,
+                         bool is_mesh) {
+  if (!is_mesh && name.rfind("builtin:", 0) == 0) return "";
+  if (is_mesh) {
+    const auto& builtin = BuiltinObjects();
+    if (std::find(builtin.begin(), builtin.end(), name) != builtin.end()) {
+      return "";
+    }
+  }
+  fs::path path(name);
+  if (path.is_relative()) path = fs::path(p.directory) / path;
+  return path.lexically_normal().string();
+}
+
+StimulusSpec MakeSpec(const Protocol& p, const Condition& c, Mode mode,
+                      double s, const Offset& offset) {
+  StimulusSpec spec;
+  spec.mode = mode;
+  spec.texture = c.texture;
+  spec.texture_file = ResolveAsset(p, c.texture, false);
+  spec.object = c.object;
+  spec.object_file = ResolveAsset(p, c.object, true);
+  spec.s = mode == Mode::kTwoHalfD ? s : 0.0;
+  spec.theta_deg = c.theta_deg;
+  spec.phi_deg = c.phi_deg;
+  spec.width_px = p.stimulus.width_px;
+  spec.height_px = p.stimulus.height_px;
+  spec.size_source = p.stimulus.size_source;
+  spec.width_deg = p.stimulus.width_deg;
+  spec.height_deg = p.stimulus.height_deg;
+  spec.offset_x = offset.x;
+  spec.offset_y = offset.y;
+  spec.texture_scale = p.stimulus.texture_scale;
+  spec.fiducial = p.stimulus.fiducial;
+  spec.profile = p.stimulus.profile;
+  spec.roughness = p.stimulus.roughness;
+  spec.background = p.display.background;
+  if (mode == Mode::kPhysical) {
+    spec.surface_preset = p.reference_preset;
+    spec.surface_seed = p.reference_surface_seed;
+  }
+  return spec;
+}
+
+std::string SessionLabel(const std::string& observer, int session) {
+  return "session " + std::to_string(session) + " of observer " + observer;
+}
+
+}  // namespace
+
+bool SessionOptions::IsValid(std::string* why) const {
+  auto fail = [why](std::string what) {
+    if (why) *why = std::move(what);
+    return false;
+  };
+  if (!IsLabel(observer)) {
+    return fail(
+        "observer id must be 1 to 64 letters or digits (a BIDS "
+        "label), got '" +
+        observer + "'");
+  }
+  if (session && (*session < 1 || *session > 1000000)) {
+    return fail("session must be a number from 1 to 1000000, got " +
+                std::to_string(*session));
+  }
+  if (data_dir.empty()) return fail("the data folder must not be empty");
+  if (refresh_hz && !(*refresh_hz >= 1 && *refresh_hz <= 1000)) {
+    return fail("refresh rate must be in [1, 1000] Hz");
+  }
+  return true;
+}
+
+std::vector<int> ExistingSessions(const std::string& data_dir,
+                                  const std::string& observer) {
+  std::vector<int> out;
+  std::error_code ec;
+  const fs::path dir = fs::path(data_dir) / ("sub-" + observer);
+  if (!fs::is_directory(dir, ec)) return out;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("ses-", 0) != 0 || !entry.is_directory(ec)) continue;
+    const auto n = internal::ParseInteger(name.substr(4));
+    if (n && *n >= 1 && *n <= 1000000 && std::to_string(*n) == name.substr(4)) {
+      out.push_back(static_cast<int>(*n));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool SessionCompleted(const std::string& data_dir, const std::string& observer,
+                      int session, const std::string& task) {
+  const SessionPaths paths =
+      MakeSessionPaths(data_dir, observer, session, task);
+  std::string text, error;
+  if (!internal::ReadWholeFile(paths.session_json, &text, &error)) return false;
+  const Json j = Json::parse(text, nullptr, false);
+  return j.is_object() && j.value("status", "") == "completed";
+}
+
+struct Session::State {
+  Protocol protocol;
+  SessionOptions options;
+  SessionPaths paths;
+  int session = 0;
+  int run = 1;
+  TrialList list;
+  std::vector<Condition> conditions;
+  std::vector<Track> tracks;
+  std::vector<std::unique_ptr<AdaptiveProcedure>> procedures;
+  double refresh_hz = 60;
+  Json json;
+  internal::DurableAppender log;
+
+  size_t cursor = 0;  // next slot to consider
+  int trials_done = 0;
+  int trials_replayed = 0;
+  int last_block = -1;  // block of the last logged trial; -1: none
+  int trials_in_block = 0;
+  int break_shown_at = -1;  // trials_done when the last break was shown
+  bool instructions_shown = false;
+  bool finished = false;
+  std::optional<Trial> pending;
+
+  // Moves the cursor past slots of staircases that have ended.
+  void SkipEnded() {
+    while (cursor < list.trials.size()) {
+      const PlannedTrial& t = list.trials[cursor];
+      if (t.practice || t.track < 0 ||
+          procedures[static_cast<size_t>(t.track)]->Next()) {
+        return;
+      }
+      ++cursor;
+    }
+  }
+
+  Trial BuildTrial(const PlannedTrial& planned) const {
+    const Condition& c = conditions[static_cast<size_t>(planned.condition - 1)];
+    Trial t;
+    t.number = trials_done + 1;
+    t.slot = planned.slot;
+    t.block = planned.block;
+    t.practice = planned.practice;
+    t.design = protocol.design;
+    t.condition = planned.condition;
+    std::optional<double> s = planned.s;
+    if (!planned.practice && planned.track >= 0) {
+      t.staircase = tracks[static_cast<size_t>(planned.track)].id;
+      s = procedures[static_cast<size_t>(planned.track)]->Next();
+      RELIEF_CHECK(s.has_value(), "a trial of an ended staircase");
+    }
+    const bool test_2_5d = c.test_mode == Mode::kTwoHalfD;
+    const bool reference_2_5d = c.reference_mode == Mode::kTwoHalfD;
+    if (protocol.design == DesignType::kPaired) {
+      t.s = (test_2_5d || reference_2_5d) ? s : std::nullopt;
+      if (reference_2_5d) t.reference_s = s;
+    } else {
+      t.s = test_2_5d ? s : std::nullopt;
+      if (reference_2_5d) t.reference_s = protocol.reference_s;
+    }
+    const double test_s = test_2_5d ? t.s.value_or(0) : 0;
+    const double reference_s = reference_2_5d ? t.reference_s.value_or(0) : 0;
+    t.test = MakeSpec(protocol, c, c.test_mode, test_s, planned.test_offset);
+    t.reference = MakeSpec(protocol, c, c.reference_mode, reference_s,
+                           planned.reference_offset);
+    t.layout = protocol.layout;
+    t.test_interval = planned.test_interval;
+    const TimingSettings& tm = protocol.timing;
+    t.timing.refresh_hz = refresh_hz;
+    t.timing.fixation_frames = tm.fixation.Frames(refresh_hz);
+    t.timing.stimulus_frames =
+        tm.stimulus ? tm.stimulus->Frames(refresh_hz) : 0;
+    t.timing.isi_frames =
+        protocol.layout == Layout::kSequential ? tm.isi.Frames(refresh_hz) : 0;
+    t.timing.iti_frames = tm.iti.Frames(refresh_hz);
+    t.timing.response_timeout_frames =
+        tm.response_timeout ? tm.response_timeout->Frames(refresh_hz) : 0;
+    t.keys = {protocol.response.keys[0], protocol.response.keys[1]};
+    return t;
+  }
+
+  // Books a logged trial: staircases, counters, cursor.
+  void Apply(const Trial& t, std::optional<bool> chose_test) {
+    const PlannedTrial& planned = list.trials[cursor];
+    if (!planned.practice && planned.track >= 0 && chose_test && t.s) {
+      procedures[static_cast<size_t>(planned.track)]->AddResponse(*t.s,
+                                                                  *chose_test);
+    }
+    ++trials_done;
+    ++cursor;
+    if (t.block != last_block) {
+      last_block = t.block;
+      trials_in_block = 0;
+    }
+    ++trials_in_block;
+  }
+
+  std::string WriteJson() {
+    json["trials_logged"] = trials_done;
+    return internal::AtomicWriteFile(paths.session_json, json.dump(2) + "\n");
+  }
+
+  Json RunEntry() const {
+    Json r;
+    r["run"] = run;
+    r["started"] = UtcNow();
+    r["ended"] = nullptr;
+    r["status"] = "running";
+    r["first_trial"] = trials_done + 1;
+    r["software_version"] = options.software_version;
+    r["renderer"] = options.renderer;
+    r["screen"] = options.screen;
+    r["refresh_hz"] = refresh_hz;
+    return r;
+  }
+};
+
+Session::Session(std::unique_ptr<State> state) : state_(std::move(state)) {}
+Session::~Session() = default;
+
+const Protocol& Session::protocol() const { return state_->protocol; }
+const TrialList& Session::trial_list() const { return state_->list; }
+const SessionPaths& Session::paths() const { return state_->paths; }
+int Session::session_number() const { return state_->session; }
+int Session::run() const { return state_->run; }
+int Session::trials_done() const { return state_->trials_done; }
+int Session::trials_replayed() const { return state_->trials_replayed; }
+bool Session::finished() const { return state_->finished; }
+
+SessionOpen Session::Open(const Protocol& protocol,
+                          const SessionOptions& options) {
+  SessionOpen out;
+  std::string why;
+  if (!options.IsValid(&why)) {
+    out.error = why;
+    return out;
+  }
+  auto state = std::make_unique<State>();
+  State& s = *state;
+  s.protocol = protocol;
+  s.options = options;
+  s.conditions = Conditions(protocol);
+  s.tracks = Tracks(protocol);
+  for (const Track& track : s.tracks) {
+    s.procedures.push_back(MakeProcedure(protocol, track.start));
+  }
+  s.refresh_hz = options.refresh_hz.value_or(protocol.display.refresh_hz);
+  const std::string& task = protocol.experiment.task;
+  const std::vector<int> existing =
+      ExistingSessions(options.data_dir, options.observer);
+
+  if (options.resume) {
+    if (options.session) {
+      s.session = *options.session;
+    } else if (!existing.empty()) {
+      s.session = existing.back();
+    } else {
+      out.error = "observer " + options.observer + " has no session under " +
+                  options.data_dir + " to resume";
+      return out;
+    }
+    s.paths =
+        MakeSessionPaths(options.data_dir, options.observer, s.session, task);
+    const std::string label = SessionLabel(options.observer, s.session);
+    std::string text, error;
+    if (!fs::exists(s.paths.session_json)) {
+      out.error = "no " + label + " under " + options.data_dir +
+                  " to resume (missing " + s.paths.session_json + ")";
+      return out;
+    }
+    if (!internal::ReadWholeFile(s.paths.session_json, &text, &error)) {
+      out.error = error;
+      return out;
+    }
+    s.json = Json::parse(text, nullptr, false);
+    if (!s.json.is_object() || !s.json.contains("protocol") ||
+        !s.json["protocol"].is_object() || !s.json.contains("runs") ||
+        !s.json["runs"].is_array() || !s.json.contains("trial_list_seed") ||
+        !s.json["trial_list_seed"].is_number_unsigned()) {
+      out.error = s.paths.session_json + ": not a relief session file";
+      return out;
+    }
+    const std::string then = s.json["protocol"].value("sha256", "");
+    if (then != protocol.sha256) {
+      out.error = "cannot resume " + label + ": the protocol " + protocol.file +
+                  " changed since the session began (sha256 " +
+                  then.substr(0, 12) + "... then, " +
+                  protocol.sha256.substr(0, 12) +
+                  "... now); start a new session instead";
+      return out;
+    }
+    if (s.json.value("status", "") == "completed") {
+      out.error = "cannot resume " + label + ": it is already complete";
+      return out;
+    }
+    const std::string model_then =
+        s.json["observer_model"].is_string()
+            ? s.json["observer_model"].get<std::string>()
+            : "";
+    if (model_then != options.observer_model) {
+      out.error = "cannot resume " + label +
+                  ": it began with observer model '" + model_then + "', not '" +
+                  options.observer_model + "'";
+      return out;
+    }
+    // Leftovers of an atomic write that a kill interrupted.
+    std::error_code ec;
+    fs::remove(s.paths.session_json + ".tmp", ec);
+    const uint64_t seed = s.json["trial_list_seed"].get<uint64_t>();
+    if (!internal::ReadWholeFile(s.paths.trial_list_tsv, &text, &error)) {
+      out.error = error;
+      return out;
+    }
+    TrialListParse parsed = ParseTrialList(text, protocol, seed);
+    if (!parsed.list) {
+      out.error = s.paths.trial_list_tsv + ": " + parsed.error;
+      return out;
+    }
+    s.list = std::move(*parsed.list);
+    size_t removed = 0;
+    error = internal::TruncateTornLine(s.paths.log_tsv, &removed);
+    if (!error.empty()) {
+      out.error = error;
+      return out;
+    }
+    if (!internal::ReadWholeFile(s.paths.log_tsv, &text, &error)) {
+      out.error = error;
+      return out;
+    }
+    LogRead log = ParseLog(text);
+    if (!log.table) {
+      out.error = s.paths.log_tsv + ": " + log.error;
+      return out;
+    }
+    if (log.table->header != LogColumns()) {
+      out.error = s.paths.log_tsv + ": unexpected header";
+      return out;
+    }
+    // Replay every logged trial through the same state machine.
+    int max_run = 0;
+    for (const Json& r : s.json["runs"]) {
+      if (r.is_object() && r.contains("run") && r["run"].is_number_integer()) {
+        max_run = std::max(max_run, r["run"].get<int>());
+      }
+    }
+    const std::vector<std::string>& columns = LogColumns();
+    for (size_t row = 0; row < log.table->rows.size(); ++row) {
+      const std::vector<std::string>& fields = log.table->rows[row];
+      const std::string where =
+          s.paths.log_tsv + ": line " + std::to_string(row + 2);
+      s.SkipEnded();
+      if (s.cursor >= s.list.trials.size()) {
+        out.error = where + ": more trials than the trial list has";
+        return out;
+      }
+      const Trial trial = s.BuildTrial(s.list.trials[s.cursor]);
+      const std::vector<std::string> expected =
+          internal::Split(FormatLogRow(trial, TrialOutcome{}), '\t');
+      for (size_t c = 0; c < columns.size(); ++c) {
+        if (std::find(kOutcomeColumns.begin(), kOutcomeColumns.end(),
+                      columns[c]) != kOutcomeColumns.end()) {
+          continue;
+        }
+        std::string want = expected[c];
+        if (!want.empty() && want.back() == '\n') want.pop_back();
+        if (fields[c] != want) {
+          out.error = where + ": column " + columns[c] + " is '" + fields[c] +
+                      "' but the trial list gives '" + want + "'";
+          return out;
+        }
+      }
+      const std::string& chose = log.table->Get(row, "chose_test");
+      const std::string& key = log.table->Get(row, "response");
+      std::optional<bool> chose_test;
+      if (chose == "1" || chose == "0") {
+        chose_test = chose == "1";
+        const std::string& want = trial.keys[static_cast<size_t>(
+            *chose_test ? trial.test_interval : 1 - trial.test_interval)];
+        if (key != want) {
+          out.error = where + ": response '" + key +
+                      "' does not give chose_test " + chose;
+          return out;
+        }
+      } else if (chose != "n/a" || key != "n/a") {
+        out.error = where + ": bad chose_test '" + chose + "'";
+        return out;
+      }
+      const auto run_number =
+          internal::ParseInteger(log.table->Get(row, "run"));
+      if (!run_number || *run_number < 1) {
+        out.error = where + ": bad run '" + log.table->Get(row, "run") + "'";
+        return out;
+      }
+      max_run = std::max(max_run, static_cast<int>(*run_number));
+      s.Apply(trial, chose_test);
+    }
+    s.trials_replayed = s.trials_done;
+    s.run = max_run + 1;
+    for (Json& r : s.json["runs"]) {
+      if (r.is_object() && r.value("status", "") == "running") {
+        r["status"] = "interrupted";
+      }
+    }
+    s.json["status"] = "running";
+    s.json["runs"].push_back(s.RunEntry());
+    error = s.WriteJson();
+    if (!error.empty()) {
+      out.error = error;
+      return out;
+    }
+    error = s.log.Open(s.paths.log_tsv);
+    if (!error.empty()) {
+      out.error = error;
+      return out;
+    }
+    out.session.reset(new Session(std::move(state)));
+    return out;
+  }
+
+  // A new session.
+  s.session =
+      options.session.value_or(existing.empty() ? 1 : existing.back() + 1);
+  s.paths =
+      MakeSessionPaths(options.data_dir, options.observer, s.session, task);
+  const std::string label = SessionLabel(options.observer, s.session);
+  std::error_code ec;
+  if (fs::exists(s.paths.session_dir, ec)) {
+    out.error = label + " already exists under " + options.data_dir +
+                " (resume it with --resume, or choose another --session)";
+    return out;
+  }
+  fs::create_directories(s.paths.subject_dir, ec);
+  if (ec) {
+    out.error = "cannot create " + s.paths.subject_dir + ": " + ec.message();
+    return out;
+  }
+  // Stage everything in a hidden folder, then rename it into place whole.
+  const std::string staged_dir =
+      s.paths.subject_dir + "/.ses-" + std::to_string(s.session) + ".partial";
+  fs::remove_all(staged_dir, ec);
+  auto staged = [&](const std::string& path) {
+    return staged_dir + path.substr(s.paths.session_dir.size());
+  };
+  fs::create_directories(staged(s.paths.beh_dir), ec);
+  if (ec) {
+    out.error =
+        "cannot create " + staged(s.paths.beh_dir) + ": " + ec.message();
+    return out;
+  }
+  const uint64_t seed =
+      SessionSeed(protocol.experiment.seed, options.observer, s.session);
+  s.list = GenerateTrialList(protocol, seed);
+  s.json = Json::object();
+  s.json["Name"] = "relief session";
+  s.json["schema"] = 1;
+  s.json["task"] = task;
+  s.json["observer"] = options.observer;
+  s.json["session"] = s.session;
+  s.json["status"] = "running";
+  s.json["software"] = {{"name", "relief"},
+                        {"version", options.software_version}};
+  s.json["protocol"] = {{"file", protocol.file},
+                        {"directory", protocol.directory},
+                        {"sha256", protocol.sha256},
+                        {"text", protocol.text}};
+  s.json["design"] = std::string(DesignName(protocol.design));
+  s.json["seed"] = protocol.experiment.seed;
+  s.json["trial_list_seed"] = seed;
+  s.json["trials_planned"] = s.list.trials.size();
+  s.json["observer_model"] = options.observer_model.empty()
+                                 ? Json(nullptr)
+                                 : Json(options.observer_model);
+  s.json["started"] = UtcNow();
+  s.json["ended"] = nullptr;
+  s.json["trials_logged"] = 0;
+  s.json["runs"] = Json::array({s.RunEntry()});
+  const std::pair<std::string, std::string> files[] = {
+      {s.paths.trial_list_tsv, FormatTrialList(s.list, protocol)},
+      {s.paths.sidecar_json, SidecarJson(protocol)},
+      {s.paths.log_tsv, LogHeader()},
+      {s.paths.session_json, s.json.dump(2) + "\n"}};
+  for (const auto& [path, content] : files) {
+    const std::string error = internal::AtomicWriteFile(staged(path), content);
+    if (!error.empty()) {
+      fs::remove_all(staged_dir, ec);
+      out.error = error;
+      return out;
+    }
+  }
+  std::string error = internal::SyncDirectory(staged_dir);
+  if (error.empty() &&
+      std::rename(staged_dir.c_str(), s.paths.session_dir.c_str()) != 0) {
+    error = "cannot rename " + staged_dir + " to " + s.paths.session_dir +
+            ": " + std::strerror(errno);
+  }
+  if (error.empty()) error = internal::SyncDirectory(s.paths.subject_dir);
+  if (!error.empty()) {
+    fs::remove_all(staged_dir, ec);
+    out.error = error;
+    return out;
+  }
+  error = s.log.Open(s.paths.log_tsv);
+  if (!error.empty()) {
+    out.error = error;
+    return out;
+  }
+  out.session.reset(new Session(std::move(state)));
+  return out;
+}
+
+Event Session::Next() {
+  State& s = *state_;
+  Event e;
+  e.trials_planned = static_cast<int>(s.list.trials.size());
+  e.trials_done = s.trials_done;
+  if (s.pending) {
+    e.kind = EventKind::kTrial;
+    e.trial = s.pending;
+    return e;
+  }
+  if (!s.finished) s.SkipEnded();
+  if (s.finished || s.cursor >= s.list.trials.size()) {
+    e.kind = EventKind::kFinished;
+    e.text = s.protocol.instructions.end_text;
+    if (!s.finished) {
+      s.finished = true;
+      const std::string now = UtcNow();
+      s.json["status"] = "completed";
+      s.json["ended"] = now;
+      Json& run = s.json["runs"].back();
+      run["status"] = "completed";
+      run["ended"] = now;
+      e.error = s.WriteJson();
+      s.log.Close();
+    }
+    return e;
+  }
+  if (!s.instructions_shown) {
+    s.instructions_shown = true;
+    e.kind = EventKind::kInstructions;
+    e.text = s.protocol.instructions.text;
+    return e;
+  }
+  const PlannedTrial& planned = s.list.trials[s.cursor];
+  if (s.last_block >= 0 && s.break_shown_at != s.trials_done) {
+    const bool new_block = planned.block != s.last_block;
+    const bool every = s.protocol.break_every > 0 && !new_block &&
+                       s.trials_in_block % s.protocol.break_every == 0;
+    if (new_block || every) {
+      s.break_shown_at = s.trials_done;
+      e.kind = EventKind::kBreak;
+      e.text = s.last_block == 0 ? s.protocol.instructions.practice_end_text
+                                 : s.protocol.instructions.break_text;
+      return e;
+    }
+  }
+  s.pending = s.BuildTrial(planned);
+  e.kind = EventKind::kTrial;
+  e.trial = s.pending;
+  return e;
+}
+
+std::string Session::Record(const Response& response) {
+  State& s = *state_;
+  if (!s.pending) return "no trial is waiting for a response";
+  const Trial& trial = *s.pending;
+  TrialOutcome outcome;
+  if (response.key) {
+    if (*response.key == trial.keys[static_cast<size_t>(trial.test_interval)]) {
+      outcome.chose_test = true;
+    } else if (*response.key ==
+               trial.keys[static_cast<size_t>(1 - trial.test_interval)]) {
+      outcome.chose_test = false;
+    } else {
+      return "key '" + *response.key + "' is not a response key ('" +
+             trial.keys[0] + "', '" + trial.keys[1] + "')";
+    }
+    outcome.key = response.key;
+    outcome.response_time_s = response.response_time_s;
+  }
+  outcome.onset_s = response.onset_s;
+  outcome.run = s.run;
+  outcome.dropped_frames = response.dropped_frames;
+  outcome.test_contrast = response.test_contrast;
+  outcome.reference_contrast = response.reference_contrast;
+  const std::string error = s.log.Append(FormatLogRow(trial, outcome));
+  if (!error.empty()) return error;
+  s.Apply(trial, outcome.chose_test);
+  s.pending.reset();
+  return "";
+}
+
+std::string Session::Quit() {
+  State& s = *state_;
+  if (s.finished) return "";
+  const std::string now = UtcNow();
+  s.json["status"] = "quit";
+  Json& run = s.json["runs"].back();
+  run["status"] = "quit";
+  run["ended"] = now;
+  s.log.Close();
+  s.finished = true;
+  return s.WriteJson();
+}
+
+}  // namespace relief::protocols

@@ -1,0 +1,106 @@
+// The stimulus of one trial interval as plain data: what the renderer
+// (relief::stimuli) must draw, and a stable content hash that names it.
+//
+// A StimulusSpec is display-independent and renderer-independent. The
+// renderer maps it onto its own scene description; the data log records its
+// hash, so two intervals with the same hash are the same image and need to
+// be rendered only once.
+#ifndef RELIEF_PROTOCOLS_STIMULUS_SPEC_H_
+#define RELIEF_PROTOCOLS_STIMULUS_SPEC_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace relief::protocols {
+
+/// The shading modes of SPEC §1, plus `physical`: the SPEC §3 rough-surface
+/// reference rendered at the trial's θ (planes only).
+enum class Mode { kWarp, kDiffuse, kBlackshot, kTwoHalfD, kPhysical };
+
+/// "warp", "diffuse", "blackshot", "2.5d", "physical".
+std::string_view ModeName(Mode mode);
+/// Parses a mode name exactly as written above; nullopt if unknown.
+std::optional<Mode> ParseMode(std::string_view name);
+
+/// The 2½D Δ(t) profile (SPEC §1): the paper's (default) or the smooth one.
+enum class Profile { kPaper, kSmooth };
+std::string_view ProfileName(Profile profile);
+
+/// The fiducial gray value m of 2½D shading: the texture's median (default),
+/// its mean, or a given value in (0, 1].
+struct Fiducial {
+  enum class Kind { kMedian, kMean, kValue };
+  Kind kind = Kind::kMedian;
+  double value = 0;  // used when kind == kValue
+  /// "median", "mean" or the value's shortest decimal text.
+  std::string ToString() const;
+  bool operator==(const Fiducial&) const = default;
+};
+
+/// How the stimulus size in pixels was obtained.
+enum class SizeSource { kPixels, kDegrees };
+
+/// One interval's stimulus.
+struct StimulusSpec {
+  /// Shading mode.
+  Mode mode = Mode::kDiffuse;
+  /// Texture as written in the protocol: "builtin:NAME" or a path relative
+  /// to the protocol's folder. Unused by `physical`.
+  std::string texture;
+  /// The texture file resolved to an absolute path ("" for built-ins). Not
+  /// part of the hash: moving a protocol folder does not rename stimuli.
+  std::string texture_file;
+  /// "plane", "cylinder", "sphere", "torus" or an OBJ mesh path as written
+  /// in the protocol.
+  std::string object;
+  /// The mesh file resolved to an absolute path ("" for built-in objects).
+  /// Not part of the hash.
+  std::string object_file;
+  /// 2½D magnitude in [0, 1]; 0 unless mode == kTwoHalfD.
+  double s = 0;
+  /// Light angle from the view axis, degrees, [0, 90].
+  double theta_deg = 0;
+  /// Light azimuth in the image plane, degrees (0 = from +x, the right).
+  double phi_deg = 0;
+  /// Rendered size in pixels, each >= 1.
+  int width_px = 512;
+  int height_px = 512;
+  /// Where the size came from; with kDegrees, the size in degrees of visual
+  /// angle that gave the pixels (width, height).
+  SizeSource size_source = SizeSource::kPixels;
+  double width_deg = 0;
+  double height_deg = 0;
+  /// Offset of the texture patch in texels (x right, y down in file order);
+  /// textures repeat, so the renderer takes them modulo the texture size.
+  int offset_x = 0;
+  int offset_y = 0;
+  /// Texture-scale factor (> 0): texels per object unit relative to the
+  /// renderer's default mapping.
+  double texture_scale = 1;
+  /// 2½D fiducial and profile (used by kTwoHalfD only).
+  Fiducial fiducial;
+  Profile profile = Profile::kPaper;
+  /// Blackshot roughness α (SPEC §1, > 0; used by kBlackshot only).
+  double roughness = 0.3;
+  /// Gray level in [0, 1] of pixels outside the object.
+  double background = 0.5;
+  /// The SPEC §3 surface of a `physical` stimulus: preset ("low" or
+  /// "high") and the height field's seed. Unused by other modes.
+  std::string surface_preset;
+  uint64_t surface_seed = 0;
+
+  /// The canonical text of the fields that change the image, one
+  /// `key=value` line each in a fixed order, numbers in their shortest
+  /// round-trip decimal form. Fields a mode ignores are left out (e.g. θ and
+  /// φ for `warp`, s for everything but `2.5d`), so that identical images
+  /// have identical text.
+  std::string CanonicalText() const;
+  /// The first 16 hex digits of the SHA-256 of CanonicalText().
+  std::string ContentHash() const;
+};
+
+}  // namespace relief::protocols
+
+#endif  // RELIEF_PROTOCOLS_STIMULUS_SPEC_H_
