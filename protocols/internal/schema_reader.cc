@@ -27,6 +27,13 @@ size_t EditDistance(const std::string& a, const std::string& b) {
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
+// A number as written in TOML, including nan and inf.
+std::string Describe(double x) {
+  if (std::isnan(x)) return "nan";
+  if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+  return FormatNumber(x);
+}
+
 }  // namespace
 
 bool Range::Contains(double x) const {
@@ -216,7 +223,7 @@ std::optional<std::vector<double>> TableReader::NumberList(
         !std::isfinite(element.as_floating_point()->get())) {
       sink_->Add(line, KeyPath(element_key),
                  "must be in " + range.ToString() + ", got " +
-                     FormatNumber(element.as_floating_point()->get()));
+                     Describe(element.as_floating_point()->get()));
       ok = false;
       return;
     }

@@ -9,8 +9,14 @@ namespace relief::protocols::internal {
 std::string FormatNumber(double x) {
   if (!std::isfinite(x)) return "n/a";
   if (x == 0) return "0";  // also for -0
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), x);
+  char buffer[400];
+  // Plain decimals for the magnitudes a lab uses (no "6e+05"); the shortest
+  // round-trip form either way.
+  const double magnitude = std::fabs(x);
+  const auto result = (magnitude >= 1e-4 && magnitude < 1e15)
+                          ? std::to_chars(buffer, buffer + sizeof(buffer), x,
+                                          std::chars_format::fixed)
+                          : std::to_chars(buffer, buffer + sizeof(buffer), x);
   return std::string(buffer, result.ptr);
 }
 

@@ -9,8 +9,10 @@
 
 namespace relief::protocols::internal {
 
-/// The shortest decimal text that reads back as exactly `x` (std::to_chars);
-/// "n/a" for NaN or infinities (never written as numbers).
+/// The shortest decimal text that reads back as exactly `x` (std::to_chars),
+/// in plain notation for magnitudes in [1e-4, 1e15) ("600000", "0.09"),
+/// scientific otherwise; "n/a" for NaN or infinities (never written as
+/// numbers).
 std::string FormatNumber(double x);
 
 /// `x` or "n/a" when empty.

@@ -1,0 +1,360 @@
+// End-to-end tests of `relief protocol check` and `relief simulate` through
+// the executable, including sessions killed with SIGKILL at many moments.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "protocols/data_log.h"
+#include "protocols/internal/random.h"
+#include "protocols/session.h"
+#include "tests/protocols/test_util.h"
+
+namespace relief::protocols {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ExamplesDir;
+using testing::ReadFile;
+using testing::TempDir;
+using testing::WriteFile;
+
+const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const char* const kModel =
+    "psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7";
+
+struct RunResult {
+  int status = -1;  // exit status; -SIGNAL when killed
+  std::string out;
+  std::string err;
+};
+
+// Runs relief with `args`; with kill_after_us >= 0, sends SIGKILL after that
+// many microseconds (if it is still running).
+RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
+                 long kill_after_us = -1) {
+  const std::string out_path = dir / "stdout.txt";
+  const std::string err_path = dir / "stderr.txt";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kRelief.c_str()));
+    for (const std::string& a : args)
+      argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(kRelief.c_str(), argv.data());
+    _exit(127);
+  }
+  RunResult result;
+  if (kill_after_us >= 0) {
+    std::this_thread::sleep_for(std::chrono::microseconds(kill_after_us));
+    kill(pid, SIGKILL);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  result.out = ReadFile(out_path);
+  result.err = ReadFile(err_path);
+  return result;
+}
+
+LogTable ReadLog(const std::string& path) {
+  LogRead r = ParseLog(ReadFile(path));
+  EXPECT_TRUE(r.table.has_value()) << path << ": " << r.error;
+  return r.table.value_or(LogTable{});
+}
+
+TEST(ProtocolCheckCliTest, ExamplesPass) {
+  TempDir dir;
+  for (const auto& entry : fs::directory_iterator(ExamplesDir())) {
+    if (entry.path().extension() != ".toml") continue;
+    const RunResult r =
+        Relief({"protocol", "check", entry.path().string()}, dir);
+    EXPECT_EQ(r.status, 0) << entry.path() << "\n" << r.err;
+    EXPECT_NE(r.out.find(": ok: "), std::string::npos) << r.out;
+  }
+}
+
+TEST(ProtocolCheckCliTest, ProblemsAreFileLineKeyLinesWithStatus2) {
+  TempDir dir;
+  const std::string path = dir / "bad.toml";
+  WriteFile(path,
+            "[experiment]\ntask = \"t\"\nseed = 1\n[design]\ntype = "
+            "\"constant\"\nrepetitions = 0\n[factors]\ns = [0.1]\ntheta_deg = "
+            "[30]\nobject = \"plane\"\ntexture = \"grass.png\"\ncolour = 3\n");
+  const RunResult r = Relief({"protocol", "check", path}, dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, path +
+                       ":6: design.repetitions: must be an integer in [1, "
+                       "10000], got 0\n" +
+                       path + ":11: factors.texture: texture file not found: " +
+                       dir.path() + "/grass.png\n" + path +
+                       ":12: factors.colour: unknown key\n");
+  WriteFile(path, "[experiment\n");
+  const RunResult syntax = Relief({"protocol", "check", path}, dir);
+  EXPECT_EQ(syntax.status, 2);
+  EXPECT_EQ(syntax.err.rfind(path + ":1: toml: syntax error", 0), 0u)
+      << syntax.err;
+  const RunResult missing =
+      Relief({"protocol", "check", dir / "none.toml"}, dir);
+  EXPECT_EQ(missing.status, 2);
+  EXPECT_NE(missing.err.find("none.toml: file: cannot read"),
+            std::string::npos);
+  EXPECT_EQ(Relief({"protocol"}, dir).status, 2);
+}
+
+TEST(SimulateCliTest, WritesTheDocumentedFilesForEveryObserver) {
+  TempDir dir;
+  const std::string data = dir / "data";
+  const std::string protocol = ExamplesDir() + "/roughness-2afc.toml";
+  const RunResult r = Relief({"simulate", protocol, "--model", kModel,
+                              "--observers", "3", "--data", data},
+                             dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* observer : {"sim01", "sim02", "sim03"}) {
+    SCOPED_TRACE(observer);
+    const SessionPaths p = MakeSessionPaths(data, observer, 1, "roughness2afc");
+    const LogTable log = ReadLog(p.log_tsv);
+    EXPECT_EQ(log.header, LogColumns());
+    ASSERT_EQ(log.rows.size(), 248u);
+    int chose = 0, high_s = 0, high_chose = 0;
+    for (size_t i = 0; i < log.rows.size(); ++i) {
+      EXPECT_EQ(log.Get(i, "trial"), std::to_string(i + 1));
+      EXPECT_EQ(log.Get(i, "design"), "constant");
+      EXPECT_EQ(log.Get(i, "object"), "cylinder");
+      EXPECT_EQ(log.Get(i, "test_mode"), "2.5d");
+      EXPECT_EQ(log.Get(i, "reference_mode"), "diffuse");
+      EXPECT_EQ(log.Get(i, "test_contrast"), "n/a");  // nothing rendered
+      EXPECT_EQ(log.Get(i, "test_hash").size(), 16u);
+      const std::string& c = log.Get(i, "chose_test");
+      ASSERT_TRUE(c == "0" || c == "1");
+      chose += c == "1";
+      if (log.Get(i, "s") == "0.12" && log.Get(i, "practice") == "0") {
+        ++high_s;
+        high_chose += c == "1";
+      }
+    }
+    // The simulated observer sees s = 0.12 at every theta (threshold at
+    // most 0.05 / tan 20 = 0.137, alpha below 0.16): mostly "test".
+    EXPECT_GT(high_chose, high_s * 6 / 10);
+    const nlohmann::json sidecar =
+        nlohmann::json::parse(ReadFile(p.sidecar_json));
+    for (const std::string& column : LogColumns()) {
+      EXPECT_TRUE(sidecar.contains(column)) << column;
+    }
+    const nlohmann::json session =
+        nlohmann::json::parse(ReadFile(p.session_json));
+    EXPECT_EQ(session["status"], "completed");
+    EXPECT_EQ(session["observer_model"], kModel);
+    EXPECT_EQ(session["protocol"]["text"], ReadFile(protocol));
+    EXPECT_EQ(session["software"]["name"], "relief");
+    EXPECT_TRUE(fs::exists(p.trial_list_tsv));
+  }
+  // Observers differ (their own orders and responses).
+  EXPECT_NE(
+      ReadFile(MakeSessionPaths(data, "sim01", 1, "roughness2afc").log_tsv),
+      ReadFile(MakeSessionPaths(data, "sim02", 1, "roughness2afc").log_tsv));
+  // A second batch gets session 2; a resume of a finished batch does nothing.
+  EXPECT_EQ(
+      Relief({"simulate", protocol, "--model", kModel, "--data", data}, dir)
+          .status,
+      0);
+  EXPECT_TRUE(
+      fs::exists(MakeSessionPaths(data, "sim01", 2, "roughness2afc").log_tsv));
+  const RunResult again =
+      Relief({"simulate", protocol, "--model", kModel, "--observers", "3",
+              "--data", data, "--resume"},
+             dir);
+  EXPECT_EQ(again.status, 0) << again.err;
+  EXPECT_NE(again.out.find("sim01 ses-2: already complete"), std::string::npos)
+      << again.out;
+  EXPECT_NE(again.out.find("sim02 ses-1: already complete"), std::string::npos);
+}
+
+TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
+  TempDir dir;
+  const std::string protocol = ExamplesDir() + "/roughness-2afc.toml";
+  const std::string data = dir / "data";
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"simulate", protocol, "--model", "psychometric:alpha=0.1", "--data",
+        data},
+       "--model: the psychometric model needs beta="},
+      {{"simulate", protocol, "--model",
+        "psychometric:beta=3,alpha=0.1,gamma=1", "--data", data},
+       "unknown key 'gamma'"},
+      {{"simulate", protocol, "--model", "contrast:noise=0.1", "--data", data},
+       "no renderer"},
+      {{"simulate", protocol, "--model", kModel, "--observers", "0", "--data",
+        data},
+       "--observers"},
+      {{"simulate", dir / "none.toml", "--model", kModel, "--data", data},
+       "none.toml: file: cannot read"},
+      {{"simulate", protocol, "--data", data}, "--model"},
+  };
+  for (const Case& c : cases) {
+    const RunResult r = Relief(c.args, dir);
+    EXPECT_EQ(r.status, 2) << c.message << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+  }
+  // Nothing was written by the refused runs.
+  EXPECT_FALSE(fs::exists(data));
+  // A session folder in the way of --session is refused, not overwritten.
+  ASSERT_EQ(
+      Relief({"simulate", protocol, "--model", kModel, "--data", data}, dir)
+          .status,
+      0);
+  const RunResult clash = Relief({"simulate", protocol, "--model", kModel,
+                                  "--data", data, "--session", "1"},
+                                 dir);
+  EXPECT_EQ(clash.status, 2);
+  EXPECT_NE(clash.err.find("already exists"), std::string::npos) << clash.err;
+  // Resuming after the protocol changed is refused (a session left running,
+  // as a kill at its last moment would leave it).
+  const std::string copy = dir / "copy.toml";
+  WriteFile(copy, ReadFile(protocol));
+  ASSERT_EQ(
+      Relief({"simulate", copy, "--model", kModel, "--data", dir / "d2"}, dir)
+          .status,
+      0);
+  const std::string json_path =
+      MakeSessionPaths(dir / "d2", "sim01", 1, "roughness2afc").session_json;
+  nlohmann::json j = nlohmann::json::parse(ReadFile(json_path));
+  j["status"] = "running";
+  WriteFile(json_path, j.dump());
+  WriteFile(copy, ReadFile(protocol) + "\n# edited\n");
+  const RunResult changed = Relief(
+      {"simulate", copy, "--model", kModel, "--data", dir / "d2", "--resume"},
+      dir);
+  EXPECT_EQ(changed.status, 2) << changed.out;
+  EXPECT_NE(changed.err.find("changed since the session began"),
+            std::string::npos)
+      << changed.err;
+  EXPECT_EQ(changed.err.find('\n'), changed.err.size() - 1) << changed.err;
+}
+
+// Kills `relief simulate` with SIGKILL at many moments (several times per
+// session), resumes, and compares the completed logs with an uninterrupted
+// run: no finished trial lost or duplicated, every column equal but the
+// timing ones.
+void KillAndResume(const std::string& protocol_text, const std::string& task,
+                   int rounds, uint64_t seed) {
+  TempDir dir;
+  const std::string protocol = dir / "protocol.toml";
+  WriteFile(protocol, protocol_text);
+  const std::vector<std::string> observers = {"sim01", "sim02"};
+  const std::string reference = dir / "reference";
+  const auto start = std::chrono::steady_clock::now();
+  const RunResult full = Relief({"simulate", protocol, "--model", kModel,
+                                 "--observers", "2", "--data", reference},
+                                dir);
+  const long duration_us =
+      static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(
+                            std::chrono::steady_clock::now() - start)
+                            .count());
+  ASSERT_EQ(full.status, 0) << full.err;
+  std::vector<LogTable> want;
+  for (const std::string& o : observers) {
+    want.push_back(ReadLog(MakeSessionPaths(reference, o, 1, task).log_tsv));
+  }
+  const std::vector<std::string> timing = TimingColumns();
+  auto same_row = [&](const LogTable& a, size_t ra, const LogTable& b,
+                      size_t rb) {
+    for (size_t c = 0; c < a.header.size(); ++c) {
+      if (a.header[c] == "onset" || a.header[c] == "run") continue;
+      if (a.rows[ra][c] != b.rows[rb][c]) return false;
+    }
+    return true;
+  };
+  internal::Rng rng(seed);
+  int kills_that_landed = 0;
+  int kills_mid_session = 0;  // left a log with some but not all trials
+  for (int round = 0; round < rounds; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    const std::string data = dir / ("data" + std::to_string(round));
+    const int kills = 1 + static_cast<int>(rng.Below(4));
+    for (int k = 0; k < kills; ++k) {
+      const long delay =
+          static_cast<long>(rng.Below(static_cast<uint64_t>(duration_us) + 1));
+      std::vector<std::string> args = {"simulate", protocol,      "--model",
+                                       kModel,     "--observers", "2",
+                                       "--data",   data,          "--quiet"};
+      if (k > 0) args.push_back("--resume");
+      const RunResult r = Relief(args, dir, delay);
+      if (r.status == -SIGKILL) ++kills_that_landed;
+      ASSERT_TRUE(r.status == 0 || r.status == -SIGKILL) << r.err;
+      // After every kill what is logged is a prefix of the reference (a torn
+      // last line aside).
+      for (size_t i = 0; i < observers.size(); ++i) {
+        const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
+        if (!fs::exists(p.log_tsv)) continue;
+        std::string text = ReadFile(p.log_tsv);
+        text.resize(text.rfind('\n') + 1);
+        const LogTable got = ParseLog(text).table.value_or(LogTable{});
+        ASSERT_LE(got.rows.size(), want[i].rows.size());
+        if (r.status == -SIGKILL && !got.rows.empty() &&
+            got.rows.size() < want[i].rows.size()) {
+          ++kills_mid_session;
+        }
+        for (size_t row = 0; row < got.rows.size(); ++row) {
+          ASSERT_TRUE(same_row(want[i], row, got, row))
+              << observers[i] << " row " << row + 1;
+        }
+      }
+    }
+    const RunResult finish =
+        Relief({"simulate", protocol, "--model", kModel, "--observers", "2",
+                "--data", data, "--resume"},
+               dir);
+    ASSERT_EQ(finish.status, 0) << finish.err;
+    for (size_t i = 0; i < observers.size(); ++i) {
+      const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
+      const LogTable got = ReadLog(p.log_tsv);
+      ASSERT_EQ(got.rows.size(), want[i].rows.size()) << observers[i];
+      for (size_t row = 0; row < got.rows.size(); ++row) {
+        ASSERT_TRUE(same_row(want[i], row, got, row))
+            << observers[i] << " row " << row + 1;
+      }
+      const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
+      EXPECT_EQ(j["status"], "completed");
+      EXPECT_EQ(ExistingSessions(data, observers[i]), std::vector<int>{1});
+      // No staged folders or temporary files left behind.
+      for (const auto& entry : fs::recursive_directory_iterator(data)) {
+        const std::string name = entry.path().filename().string();
+        EXPECT_EQ(name.find(".partial"), std::string::npos) << entry.path();
+        EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
+      }
+    }
+    fs::remove_all(data);
+  }
+  // The delays span an uninterrupted run, so many kills land while one runs
+  // (how many depends on the machine's load).
+  EXPECT_GT(kills_that_landed, rounds / 4);
+  std::printf("%d kills landed, %d of them mid-session\n", kills_that_landed,
+              kills_mid_session);
+}
+
+TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeConstant) {
+  KillAndResume(testing::SmallConstantProtocol(), "small", 30, 1);
+}
+
+TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
+  KillAndResume(testing::SmallStaircaseProtocol(), "stairs", 30, 2);
+}
+
+}  // namespace
+}  // namespace relief::protocols
