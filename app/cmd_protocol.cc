@@ -23,8 +23,9 @@ int Check(const std::string& file) {
   }
   const protocols::Protocol& p = *result.protocol;
   const size_t conditions = protocols::Conditions(p).size();
-  const size_t trials =
+  const size_t planned =
       protocols::GenerateTrialList(p, p.experiment.seed).trials.size();
+  const size_t practice = static_cast<size_t>(p.practice.trials);
   std::string design(protocols::DesignName(p.design));
   if (p.design == protocols::DesignType::kStaircase) {
     design +=
@@ -32,11 +33,11 @@ int Check(const std::string& file) {
         ", " + std::to_string(protocols::Tracks(p).size()) + " staircases)";
   }
   std::printf(
-      "%s: ok: task %s, %s design, %zu conditions, %zu trials%s in %d "
-      "block%s\n",
+      "%s: ok: task %s, %s design, %zu conditions, %s%zu trials + %zu "
+      "practice in %d block%s\n",
       file.c_str(), p.experiment.task.c_str(), design.c_str(), conditions,
-      trials, p.design == protocols::DesignType::kStaircase ? " at most" : "",
-      p.blocks, p.blocks == 1 ? "" : "s");
+      p.design == protocols::DesignType::kStaircase ? "at most " : "",
+      planned - practice, practice, p.blocks, p.blocks == 1 ? "" : "s");
   return 0;
 }
 

@@ -944,6 +944,15 @@ class SchemaParser {
                            ? 0.0
                            : 0.5;
     }
+    if (type_ == DesignType::kStaircase && method_known_ &&
+        p_->staircase.method == StaircaseMethod::kQuest &&
+        p_->guess_rate + p_->staircase.quest_lapse >= 1) {
+      sink_->Add(design.LineOf("guess_rate"), "design.guess_rate",
+                 "the guess rate (" + FormatNumber(p_->guess_rate) +
+                     ") plus staircase.quest.lapse (" +
+                     FormatNumber(p_->staircase.quest_lapse) +
+                     ") must be below 1");
+    }
     const FactorLevels& f = p_->factors;
     size_t combos = std::max<size_t>(1, f.theta_deg.size()) *
                     std::max<size_t>(1, f.phi_deg.size()) *

@@ -114,6 +114,7 @@ bool SessionOptions::IsValid(std::string* why) const {
   if (refresh_hz && !(*refresh_hz >= 1 && *refresh_hz <= 1000)) {
     return fail("refresh rate must be in [1, 1000] Hz");
   }
+  if (lock_wait_ms < 0) return fail("lock_wait_ms must be >= 0");
   return true;
 }
 
@@ -364,6 +365,12 @@ SessionOpen Session::Open(const Protocol& protocol,
       return out;
     }
     s.list = std::move(*parsed.list);
+    // Lock the log before reading it, so no other writer can append to it.
+    error = s.log.Open(s.paths.log_tsv, options.lock_wait_ms);
+    if (!error.empty()) {
+      out.error = "cannot resume " + label + ": " + error;
+      return out;
+    }
     size_t removed = 0;
     error = internal::TruncateTornLine(s.paths.log_tsv, &removed);
     if (!error.empty()) {
@@ -451,11 +458,6 @@ SessionOpen Session::Open(const Protocol& protocol,
     s.json["status"] = "running";
     s.json["runs"].push_back(s.RunEntry());
     error = s.WriteJson();
-    if (!error.empty()) {
-      out.error = error;
-      return out;
-    }
-    error = s.log.Open(s.paths.log_tsv);
     if (!error.empty()) {
       out.error = error;
       return out;

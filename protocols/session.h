@@ -56,6 +56,9 @@ struct SessionOptions {
   /// The refresh rate trial frames are computed for (measured by the
   /// runner, Hz); default: the protocol's display.refresh_hz.
   std::optional<double> refresh_hz;
+  /// How long Open() waits for another process to release the session's
+  /// log (one just killed may take a moment), in milliseconds, >= 0.
+  int lock_wait_ms = 3000;
   bool IsValid(std::string* why) const;
 };
 

@@ -1,13 +1,16 @@
 #include "protocols/internal/durable_file.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 namespace relief::protocols::internal {
 namespace {
@@ -86,12 +89,23 @@ bool ReadWholeFile(const std::string& path, std::string* content,
 
 DurableAppender::~DurableAppender() { Close(); }
 
-std::string DurableAppender::Open(const std::string& path) {
+std::string DurableAppender::Open(const std::string& path, int lock_wait_ms) {
   Close();
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) return Errno("cannot open for appending", path);
   path_ = path;
-  return "";
+  for (int waited = 0;; waited += 10) {
+    if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return "";
+    if (errno != EWOULDBLOCK && errno != EINTR) {
+      const std::string error = Errno("cannot lock", path);
+      Close();
+      return error;
+    }
+    if (waited >= lock_wait_ms) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  Close();
+  return path + " is in use by another process";
 }
 
 std::string DurableAppender::Append(std::string_view bytes) {

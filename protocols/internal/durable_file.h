@@ -30,8 +30,11 @@ class DurableAppender {
   DurableAppender(const DurableAppender&) = delete;
   DurableAppender& operator=(const DurableAppender&) = delete;
 
-  /// Opens an existing file for appending. Returns "" or an error.
-  std::string Open(const std::string& path);
+  /// Opens an existing file for appending and takes an exclusive advisory
+  /// lock on it (flock), so that two processes never write one log; waits
+  /// up to `lock_wait_ms` for a process that is exiting (e.g. one just
+  /// killed) to let go. Returns "" or an error.
+  std::string Open(const std::string& path, int lock_wait_ms = 3000);
   /// Appends `bytes` in full, then fsyncs. Returns "" or an error.
   std::string Append(std::string_view bytes);
   bool is_open() const { return fd_ >= 0; }

@@ -348,12 +348,25 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
               kills_mid_session);
 }
 
+std::string Lengthen(std::string text, const std::string& from,
+                     const std::string& to) {
+  text.replace(text.find(from), from.size(), to);
+  return text;
+}
+
 TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeConstant) {
-  KillAndResume(testing::SmallConstantProtocol(), "small", 30, 1);
+  // 2 practice + 6 conditions x 16 repetitions.
+  KillAndResume(Lengthen(testing::SmallConstantProtocol(), "repetitions = 4",
+                         "repetitions = 16"),
+                "small", 30, 1);
 }
 
 TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
-  KillAndResume(testing::SmallStaircaseProtocol(), "stairs", 30, 2);
+  // 4 staircases of up to 30 trials, ending on 3 reversals after 12.
+  KillAndResume(Lengthen(Lengthen(testing::SmallStaircaseProtocol(),
+                                  "max_trials = 12", "max_trials = 30"),
+                         "min_trials = 4", "min_trials = 12"),
+                "stairs", 30, 2);
 }
 
 }  // namespace

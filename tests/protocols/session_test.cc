@@ -249,6 +249,26 @@ TEST(SessionTest, ResumeRefusesAChangedProtocolOrModel) {
   EXPECT_EQ(resumed.trials_this_run, 21);
 }
 
+TEST(SessionTest, OneSessionHasOneWriterAtATime) {
+  TempDir dir;
+  const Protocol p = Load(testing::SmallConstantProtocol());
+  SessionOptions o;
+  o.data_dir = dir.path();
+  o.observer = "p01";
+  SessionOpen first = Session::Open(p, o);
+  ASSERT_NE(first.session, nullptr) << first.error;
+  o.resume = true;
+  o.lock_wait_ms = 50;
+  const SessionOpen second = Session::Open(p, o);
+  EXPECT_EQ(second.session, nullptr);
+  EXPECT_NE(second.error.find("in use by another process"), std::string::npos)
+      << second.error;
+  first.session.reset();  // the writer goes away: now it can be resumed
+  const SessionOpen third = Session::Open(p, o);
+  EXPECT_NE(third.session, nullptr) << third.error;
+  EXPECT_EQ(third.session->run(), 2);
+}
+
 TEST(SessionTest, ResumeRefusesALogThatContradictsItsTrialList) {
   TempDir dir;
   const Protocol p = Load(testing::SmallConstantProtocol());
