@@ -56,8 +56,8 @@ int Run(const SimulateFlags& flags) {
     if (flags.resume) {
       // Continue the batch: resume each observer's unfinished session, skip
       // finished ones, start the observers that have none.
-      const std::vector<int> existing =
-          protocols::ExistingSessions(flags.data, options.session.observer);
+      const std::vector<int> existing = protocols::ExistingSessions(
+          flags.data, options.session.observer, protocol.experiment.task);
       const int target = flags.session > 0
                              ? flags.session
                              : (existing.empty() ? 0 : existing.back());

@@ -970,10 +970,20 @@ class SchemaParser {
                        std::to_string(p_->blocks) + ")");
       }
     } else {
-      combos *= std::max<size_t>(1, f.s.size());
       if (type_ == DesignType::kPaired) {
-        const size_t n = p_->paired_modes.size();
-        combos *= n * (n - 1) / 2;
+        // Pairs with a 2.5d item are crossed with the s levels.
+        const std::vector<Mode>& m = p_->paired_modes;
+        size_t pairs = 0;
+        for (size_t i = 0; i < m.size(); ++i) {
+          for (size_t j = i + 1; j < m.size(); ++j) {
+            const bool has_2_5d =
+                m[i] == Mode::kTwoHalfD || m[j] == Mode::kTwoHalfD;
+            pairs += has_2_5d ? std::max<size_t>(1, f.s.size()) : 1;
+          }
+        }
+        combos *= pairs;
+      } else {
+        combos *= std::max<size_t>(1, f.s.size());
       }
       per_condition = static_cast<size_t>(p_->repetitions);
       if (p_->repetitions % p_->blocks != 0) {

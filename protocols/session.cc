@@ -119,7 +119,8 @@ bool SessionOptions::IsValid(std::string* why) const {
 }
 
 std::vector<int> ExistingSessions(const std::string& data_dir,
-                                  const std::string& observer) {
+                                  const std::string& observer,
+                                  const std::string& task) {
   std::vector<int> out;
   std::error_code ec;
   const fs::path dir = fs::path(data_dir) / ("sub-" + observer);
@@ -128,9 +129,17 @@ std::vector<int> ExistingSessions(const std::string& data_dir,
     const std::string name = entry.path().filename().string();
     if (name.rfind("ses-", 0) != 0 || !entry.is_directory(ec)) continue;
     const auto n = internal::ParseInteger(name.substr(4));
-    if (n && *n >= 1 && *n <= 1000000 && std::to_string(*n) == name.substr(4)) {
-      out.push_back(static_cast<int>(*n));
+    if (!n || *n < 1 || *n > 1000000 || std::to_string(*n) != name.substr(4)) {
+      continue;
     }
+    if (!task.empty() &&
+        !fs::exists(
+            MakeSessionPaths(data_dir, observer, static_cast<int>(*n), task)
+                .session_json,
+            ec)) {
+      continue;
+    }
+    out.push_back(static_cast<int>(*n));
   }
   std::sort(out.begin(), out.end());
   return out;
@@ -298,13 +307,15 @@ SessionOpen Session::Open(const Protocol& protocol,
       ExistingSessions(options.data_dir, options.observer);
 
   if (options.resume) {
+    const std::vector<int> of_task =
+        ExistingSessions(options.data_dir, options.observer, task);
     if (options.session) {
       s.session = *options.session;
-    } else if (!existing.empty()) {
-      s.session = existing.back();
+    } else if (!of_task.empty()) {
+      s.session = of_task.back();
     } else {
-      out.error = "observer " + options.observer + " has no session under " +
-                  options.data_dir + " to resume";
+      out.error = "observer " + options.observer + " has no session of task " +
+                  task + " under " + options.data_dir + " to resume";
       return out;
     }
     s.paths =

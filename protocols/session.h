@@ -43,7 +43,7 @@ struct SessionOptions {
   /// BIDS subject label, [A-Za-z0-9]+ (e.g. "sim01", "p07").
   std::string observer;
   /// Session number >= 1. Default: the next free number for the observer
-  /// (new sessions) or its highest existing one (resume).
+  /// (new sessions) or its latest session of the protocol's task (resume).
   std::optional<int> session;
   bool resume = false;
   /// Provenance, written to the session JSON.
@@ -137,9 +137,13 @@ class Session {
   std::unique_ptr<State> state_;
 };
 
-/// Session numbers of `observer` under `data_dir` (folders ses-N), sorted.
+/// Session numbers of `observer` under `data_dir` (folders ses-N), sorted;
+/// with `task`, only the sessions that hold that task's session file. New
+/// sessions take the next number after all of them (sessions are numbered
+/// per observer, across tasks); resume defaults to the latest of the task.
 std::vector<int> ExistingSessions(const std::string& data_dir,
-                                  const std::string& observer);
+                                  const std::string& observer,
+                                  const std::string& task = "");
 
 /// Whether session `session` of `observer` is marked completed.
 bool SessionCompleted(const std::string& data_dir, const std::string& observer,

@@ -89,25 +89,26 @@ std::vector<Condition> Conditions(const Protocol& p) {
   } else {
     for (double s : p.factors.s) s_levels.emplace_back(s);
   }
+  const std::vector<std::optional<double>> no_s = {std::nullopt};
   std::vector<Condition> out;
   for (const auto& [test, reference] : pairs) {
+    // In paired designs s only matters to pairs with a 2.5d item.
+    const bool has_2_5d =
+        test == Mode::kTwoHalfD || reference == Mode::kTwoHalfD;
+    const std::vector<std::optional<double>>& levels =
+        (p.design == DesignType::kPaired && !has_2_5d) ? no_s : s_levels;
     for (const std::string& object : p.factors.object) {
       for (const std::string& texture : p.factors.texture) {
         for (double theta : p.factors.theta_deg) {
           for (double phi : p.factors.phi_deg) {
-            for (const std::optional<double>& s : s_levels) {
+            for (const std::optional<double>& s : levels) {
               Condition c;
               c.index = static_cast<int>(out.size()) + 1;
               c.object = object;
               c.texture = texture;
               c.theta_deg = theta;
               c.phi_deg = phi;
-              // In paired designs s only matters when a 2.5d item is shown.
-              const bool has_2_5d =
-                  test == Mode::kTwoHalfD || reference == Mode::kTwoHalfD;
-              c.s = (p.design == DesignType::kPaired && !has_2_5d)
-                        ? std::nullopt
-                        : s;
+              c.s = s;
               c.test_mode = test;
               c.reference_mode = reference;
               out.push_back(c);

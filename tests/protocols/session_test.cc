@@ -201,6 +201,20 @@ TEST(SessionTest, SessionsAreNumberedAndNeverOverwritten) {
   EXPECT_TRUE(second.completed);
   EXPECT_EQ(second.session, 2);
   EXPECT_EQ(ExistingSessions(dir.path(), "sim01"), (std::vector<int>{1, 2}));
+  // Another task of the same observer takes the next number; resume finds
+  // the latest session of its own task.
+  const Protocol stairs = Load(testing::SmallStaircaseProtocol());
+  const SimulateSummary other = Simulate(stairs, dir.path(), false, 3);
+  EXPECT_EQ(other.session, 3);
+  EXPECT_EQ(ExistingSessions(dir.path(), "sim01", "stairs"),
+            std::vector<int>{3});
+  EXPECT_EQ(ExistingSessions(dir.path(), "sim01", "small"),
+            (std::vector<int>{1, 2}));
+  const SimulateSummary more = Simulate(p, dir.path());
+  EXPECT_EQ(more.session, 4);
+  const SimulateSummary resumed = Simulate(stairs, dir.path(), true);
+  EXPECT_EQ(resumed.session, 3);
+  EXPECT_TRUE(resumed.completed) << resumed.error;
   // Different sessions, different orders.
   EXPECT_NE(
       ReadFile(
@@ -240,7 +254,8 @@ TEST(SessionTest, ResumeRefusesAChangedProtocolOrModel) {
       << other_model.error;
   const SimulateSummary nobody =
       Simulate(p, dir.path(), true, -1, kModel, "sim02");
-  EXPECT_NE(nobody.error.find("no session"), std::string::npos);
+  EXPECT_NE(nobody.error.find("no session of task small"), std::string::npos)
+      << nobody.error;
   // The refusals changed nothing: the right resume still works.
   const SimulateSummary resumed = Simulate(p, dir.path(), true);
   EXPECT_EQ(resumed.error, "");

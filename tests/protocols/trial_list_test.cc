@@ -81,6 +81,33 @@ TEST(TrialListTest, PairedConditionsPairEveryTwoModesOnce) {
   EXPECT_EQ(pairs.size(), 6u);
 }
 
+TEST(TrialListTest, PairsWithout25dAreNotCrossedWithS) {
+  LoadResult r = ParseProtocol(R"(
+[experiment]
+task = "p"
+seed = 1
+[design]
+type = "paired"
+repetitions = 1
+[paired]
+modes = ["physical", "2.5d", "diffuse"]
+[factors]
+s = [0.05, 0.1]
+theta_deg = 30
+object = "plane"
+texture = "builtin:gaussian"
+)",
+                               "/tmp/p.toml");
+  ASSERT_TRUE(r.ok());
+  const std::vector<Condition> c = Conditions(*r.protocol);
+  // physical-2.5d x 2 s, physical-diffuse once, 2.5d-diffuse x 2 s.
+  ASSERT_EQ(c.size(), 5u);
+  EXPECT_EQ(c[2].test_mode, Mode::kPhysical);
+  EXPECT_EQ(c[2].reference_mode, Mode::kDiffuse);
+  EXPECT_FALSE(c[2].s.has_value());
+  EXPECT_EQ(c[4].s, 0.1);
+}
+
 TEST(TrialListTest, EveryConditionGetsItsRepetitionsBalancedOverSides) {
   for (const char* name : {"roughness-2afc.toml", "modes-paired.toml"}) {
     SCOPED_TRACE(name);
