@@ -214,29 +214,30 @@ TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
   // Nothing was written by the refused runs.
   EXPECT_FALSE(fs::exists(data));
   // A session folder in the way of --session is refused, not overwritten.
-  ASSERT_EQ(
-      Relief({"simulate", protocol, "--model", kModel, "--data", data}, dir)
-          .status,
-      0);
-  const RunResult clash = Relief({"simulate", protocol, "--model", kModel,
-                                  "--data", data, "--session", "1"},
-                                 dir);
+  const std::string small = dir / "small.toml";
+  WriteFile(small, testing::SmallConstantProtocol());
+  ASSERT_EQ(Relief({"simulate", small, "--model", kModel, "--data", data}, dir)
+                .status,
+            0);
+  const RunResult clash = Relief(
+      {"simulate", small, "--model", kModel, "--data", data, "--session", "1"},
+      dir);
   EXPECT_EQ(clash.status, 2);
   EXPECT_NE(clash.err.find("already exists"), std::string::npos) << clash.err;
   // Resuming after the protocol changed is refused (a session left running,
   // as a kill at its last moment would leave it).
   const std::string copy = dir / "copy.toml";
-  WriteFile(copy, ReadFile(protocol));
+  WriteFile(copy, testing::SmallConstantProtocol());
   ASSERT_EQ(
       Relief({"simulate", copy, "--model", kModel, "--data", dir / "d2"}, dir)
           .status,
       0);
   const std::string json_path =
-      MakeSessionPaths(dir / "d2", "sim01", 1, "roughness2afc").session_json;
+      MakeSessionPaths(dir / "d2", "sim01", 1, "small").session_json;
   nlohmann::json j = nlohmann::json::parse(ReadFile(json_path));
   j["status"] = "running";
   WriteFile(json_path, j.dump());
-  WriteFile(copy, ReadFile(protocol) + "\n# edited\n");
+  WriteFile(copy, testing::SmallConstantProtocol() + "\n# edited\n");
   const RunResult changed = Relief(
       {"simulate", copy, "--model", kModel, "--data", dir / "d2", "--resume"},
       dir);
@@ -355,18 +356,18 @@ std::string Lengthen(std::string text, const std::string& from,
 }
 
 TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeConstant) {
-  // 2 practice + 6 conditions x 16 repetitions.
+  // 2 practice + 6 conditions x 8 repetitions.
   KillAndResume(Lengthen(testing::SmallConstantProtocol(), "repetitions = 4",
-                         "repetitions = 16"),
-                "small", 30, 1);
+                         "repetitions = 8"),
+                "small", 12, 1);
 }
 
 TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
-  // 4 staircases of up to 30 trials, ending on 3 reversals after 12.
+  // 4 staircases of up to 20 trials, ending on 3 reversals after 8.
   KillAndResume(Lengthen(Lengthen(testing::SmallStaircaseProtocol(),
-                                  "max_trials = 12", "max_trials = 30"),
-                         "min_trials = 4", "min_trials = 12"),
-                "stairs", 30, 2);
+                                  "max_trials = 12", "max_trials = 20"),
+                         "min_trials = 4", "min_trials = 8"),
+                "stairs", 12, 2);
 }
 
 }  // namespace

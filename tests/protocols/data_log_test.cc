@@ -65,6 +65,14 @@ TEST(DataLogTest, SidecarDescribesEveryColumn) {
   EXPECT_TRUE(j["condition"]["Levels"].contains("4"));
 }
 
+TEST(DataLogTest, TheReadmeDocumentsEveryColumn) {
+  const std::string readme =
+      testing::ReadFile(testing::ExamplesDir() + "/README.md");
+  for (const std::string& name : LogColumns()) {
+    EXPECT_NE(readme.find("`" + name + "`"), std::string::npos) << name;
+  }
+}
+
 TEST(DataLogTest, RowsHaveOneFieldPerColumnAndNaForMissing) {
   Trial t;
   t.number = 3;

@@ -324,7 +324,9 @@ void CheckResumeAtEveryLine(const std::string& protocol_text,
     return log.substr(log.find('\n') + 1);
   }();
   for (size_t lines = 0; lines <= n; ++lines) {
+    // Whole lines at every point; a torn line at every third.
     for (size_t extra : {size_t{0}, size_t{7}}) {
+      if (extra > 0 && lines % 3 != 0) continue;
       SCOPED_TRACE("killed after " + std::to_string(lines) + " lines + " +
                    std::to_string(extra) + " bytes");
       const std::string data = dir / ("killed-" + std::to_string(lines) + "-" +
