@@ -2,17 +2,23 @@ configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/app/version.h @ONLY)
 
 add_executable(relief
   main.cc
-  cmd_render.cc
-  cmd_stats.cc
   cmd_analyse.cc
+  cmd_protocol.cc
+  cmd_render.cc
+  cmd_simulate.cc
+  cmd_stats.cc
   render_flags.cc
   util.cc
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(relief PRIVATE relief::analysis)
-target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
-                                     nlohmann_json::nlohmann_json)
+target_link_libraries(relief PRIVATE
+  relief::analysis
+  relief::protocols
+  relief::stimuli
+  CLI11::CLI11
+  nlohmann_json::nlohmann_json
+)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})
 relief_set_warnings(relief)

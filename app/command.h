@@ -37,6 +37,8 @@ struct Command {
 Command AddRenderCommand(CLI::App& parent);
 Command AddStatsCommand(CLI::App& parent);
 Command AddAnalyseCommand(CLI::App& parent);
+Command AddProtocolCommand(CLI::App& parent);
+Command AddSimulateCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

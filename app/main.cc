@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
       relief::app::AddRenderCommand(app),
       relief::app::AddStatsCommand(app),
       relief::app::AddAnalyseCommand(app),
+      relief::app::AddProtocolCommand(app),
+      relief::app::AddSimulateCommand(app),
   };
 
   try {

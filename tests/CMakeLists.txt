@@ -1,3 +1,4 @@
 # One subfolder per library; each registers its tests with relief_add_test.
 add_subdirectory(stimuli)
 add_subdirectory(analysis)
+add_subdirectory(protocols)
