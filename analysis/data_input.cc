@@ -363,6 +363,11 @@ bool ReadInputs(const InputOptions& options,
     }
   };
   int skipped_response = 0, skipped_x = 0, skipped_theta = 0;
+  int skipped_practice = 0;
+  // Practice trials (practice = 1 in relief's trial logs) are not data.
+  auto is_practice = [](const Table& t, const std::vector<std::string>& row) {
+    return t.Has("practice") && row[t.Column("practice")] == "1";
+  };
   bool condition_columns_set = false;
 
   for (const std::string& path : files) {
@@ -407,6 +412,10 @@ bool ReadInputs(const InputOptions& options,
         std::string a, b;
         int aw = 0, bw = 0;
         if (paired_log) {
+          if (is_practice(t, row)) {
+            ++skipped_practice;
+            continue;
+          }
           a = row[t.Column("test_mode")];
           b = row[t.Column("reference_mode")];
           const std::string& c = row[t.Column("chose_test")];
@@ -530,6 +539,10 @@ bool ReadInputs(const InputOptions& options,
         note_observer(observer);
         collector.Add(observer, cond, theta, p, false);
       } else {
+        if (is_practice(t, row)) {
+          ++skipped_practice;
+          continue;
+        }
         const std::string& c = row[t.Column("chose_test")];
         if (IsMissing(c)) {
           ++skipped_response;
@@ -560,6 +573,10 @@ bool ReadInputs(const InputOptions& options,
         collector.Add(observer, cond, theta, p, true);
       }
     }
+  }
+  if (skipped_practice > 0) {
+    out->warnings.push_back(std::to_string(skipped_practice) +
+                            " practice trials (practice = 1) excluded");
   }
   if (skipped_response > 0) {
     out->warnings.push_back(std::to_string(skipped_response) +

@@ -102,6 +102,28 @@ TEST(DataInput, TrialLogsGroupByObserverAngleAndColumns) {
   EXPECT_NE(error.find("'nope' missing"), std::string::npos) << error;
 }
 
+TEST(DataInput, PracticeTrialsAreExcluded) {
+  const fs::path dir = Scratch("practice");
+  const std::string path = Write(
+      dir / "sub-03_ses-1_task-rough_beh.tsv",
+      "trial\tpractice\ts\ttheta_deg\tchose_test\n"
+      "1\t1\t0.12\t40\t1\n2\t1\t0.0\t40\t0\n"
+      "3\t0\t0.12\t40\t0\n4\t0\t0.12\t40\t1\n");
+  InputData d;
+  std::string error;
+  ASSERT_TRUE(ReadInputs({}, {path}, &d, &error)) << error;
+  ASSERT_EQ(d.groups.size(), 1u);
+  ASSERT_EQ(d.groups[0].curves.size(), 1u);
+  ASSERT_EQ(d.groups[0].curves[0].points.size(), 1u);  // s = 0 was practice
+  EXPECT_EQ(d.groups[0].curves[0].points[0].n, 2);
+  EXPECT_EQ(d.groups[0].curves[0].points[0].k, 1);
+  bool noted = false;
+  for (const std::string& w : d.warnings) {
+    noted |= w.find("2 practice trials") != std::string::npos;
+  }
+  EXPECT_TRUE(noted);
+}
+
 TEST(DataInput, PairedTrialLog) {
   const fs::path dir = Scratch("paired");
   const std::string path =
