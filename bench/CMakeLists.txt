@@ -4,3 +4,8 @@ add_executable(relief_render_bench render_bench.cc)
 target_link_libraries(relief_render_bench PRIVATE relief::stimuli
                                                   benchmark::benchmark)
 relief_set_warnings(relief_render_bench)
+
+add_executable(relief_reference_bench reference_bench.cc)
+target_link_libraries(relief_reference_bench PRIVATE relief::stimuli
+                                                     benchmark::benchmark)
+relief_set_warnings(relief_reference_bench)

@@ -1,18 +1,23 @@
 relief_add_library(relief_stimuli relief::stimuli
   SOURCES
     builtin_textures.cc
+    calibration.cc
     image_io.cc
     mesh.cc
     random_field.cc
+    reference.cc
     renderer.cc
+    rough_surface.cc
     scene.cc
     shading.cc
     statistics.cc
     tables.cc
     texture.cc
+    internal/fft.cc
     internal/geometry.cc
     internal/kernels.cc
     internal/kernels_avx2.cc
+    internal/shadow.cc
     internal/text.cc
   DEPS
     glm::glm

@@ -3,17 +3,21 @@
 // user's. 8-bit, 512 x 512, tileable.
 //
 //   builtin:plaster   a plaster-like relief: saturated multi-scale Gaussian
-//                     height fields with sparse pits, Lambertian-shaded from the
-//                     upper left (elevation 50 deg) with a little albedo
+//                     height fields with sparse pits, Lambertian-shaded from
+//                     the upper left (elevation 50 deg) with a little albedo
 //                     variation, scaled to a median of 0.55.
-//   builtin:gaussian  the gray values of a Gaussian random field
-//                     (correlation sigma 3 texels), 0.5 +- 0.13 sd; a
-//                     stand-in for the rendered rough-surface presets.
+//   builtin:gaussian-low, builtin:gaussian-high
+//                     the physical reference's presets (stimuli/reference.h,
+//                     docs/REFERENCE.md) rendered at 40 degrees: the inputs
+//                     of the 2D and 2.5D sets of the paper's Figure 3.
+//   builtin:gaussian  an alias of builtin:gaussian-low (the same texture
+//                     object); it used to be a stand-in Gaussian field.
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "stimuli/random_field.h"
+#include "stimuli/reference.h"
 #include "stimuli/texture.h"
 
 namespace relief::stimuli::internal {
@@ -73,19 +77,25 @@ TexturePtr Plaster(std::string* error) {
                            SampleFormat::kUInt8, error);
 }
 
-TexturePtr Gaussian(std::string* error) {
-  const int n = kSize;
-  std::vector<double> f = PeriodicGaussianField(n, n, 3.0, 21);
-  for (double& v : f) v = 0.5 + 0.13 * v;
-  return Texture::FromGray("builtin:gaussian", n, n, Quantize8(f),
-                           SampleFormat::kUInt8, error);
+TexturePtr GaussianLow(std::string* error) {
+  return GenerateReferenceBuiltin(SurfacePreset::kLow, error);
+}
+
+TexturePtr GaussianHigh(std::string* error) {
+  return GenerateReferenceBuiltin(SurfacePreset::kHigh, error);
+}
+
+TexturePtr GaussianAlias(std::string* error) {
+  return LoadTexture("builtin:gaussian-low", {}, error);
 }
 
 }  // namespace
 
 void RegisterCoreBuiltinTextures() {
   RegisterBuiltinTexture("plaster", Plaster);
-  RegisterBuiltinTexture("gaussian", Gaussian);
+  RegisterBuiltinTexture("gaussian", GaussianAlias);
+  RegisterBuiltinTexture("gaussian-low", GaussianLow);
+  RegisterBuiltinTexture("gaussian-high", GaussianHigh);
 }
 
 }  // namespace relief::stimuli::internal

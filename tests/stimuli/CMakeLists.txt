@@ -22,3 +22,14 @@ relief_add_test(stimuli_cli_test
   LIBS relief::stimuli relief_test_util nlohmann_json::nlohmann_json
 )
 add_dependencies(stimuli_cli_test relief)
+
+relief_add_test(reference_test
+  SOURCES
+    calibration_test.cc
+    reference_test.cc
+    rough_surface_test.cc
+  LIBS relief::stimuli
+)
+target_compile_definitions(reference_test PRIVATE
+  RELIEF_GAUSSIAN_LOW_HASH=5363880494085683673ull
+  RELIEF_GAUSSIAN_HIGH_HASH=13274174926724598419ull)

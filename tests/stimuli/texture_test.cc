@@ -67,10 +67,10 @@ TEST(TextureStatsTest, CountingSortMatchesSort) {
 
 TEST(TextureTest, RejectsBadValues) {
   std::string error;
-  for (double bad : {-0.1, 1.5, std::nan(""),
-                     std::numeric_limits<double>::infinity()}) {
-    EXPECT_FALSE(Texture::FromGray("x", 2, 1, {0.5, bad}, SampleFormat::kFloat,
-                                   &error));
+  for (double bad :
+       {-0.1, 1.5, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    EXPECT_FALSE(
+        Texture::FromGray("x", 2, 1, {0.5, bad}, SampleFormat::kFloat, &error));
     EXPECT_NE(error.find("(1, 0)"), std::string::npos) << error;
   }
   EXPECT_FALSE(Texture::FromGray("x", 0, 0, {}, SampleFormat::kFloat, &error));
@@ -178,9 +178,10 @@ TEST(BadInputTest, ZeroAndAbsurdDimensions) {
 
 TEST(BadInputTest, NonFiniteAndNegativeFloatTexels) {
   TempDir dir;
-  for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(),
-                     -0.25}) {
-    const std::string path = dir.File("bad" + std::to_string(int(bad)) + ".exr");
+  for (double bad :
+       {std::nan(""), std::numeric_limits<double>::infinity(), -0.25}) {
+    const std::string path =
+        dir.File("bad" + std::to_string(int(bad)) + ".exr");
     WriteTestImage(path, 2, 2, 1, {0.5, 0.5, bad, 0.5}, "float");
     ExpectOneLineError(path, "(0, 1)");
   }
@@ -200,9 +201,12 @@ TEST(BuiltinTest, DeterministicAndCached) {
   }
   EXPECT_EQ(hash, RELIEF_PLASTER_HASH) << "new hash " << hash;
   EXPECT_NEAR(plaster->Median(), 0.549, 0.01);
+  // builtin:gaussian is an alias of the physical reference's low preset at
+  // 40 degrees (tests/stimuli/reference_test.cc covers its content).
   auto gaussian = LoadTexture("builtin:gaussian", {}, &error);
   ASSERT_TRUE(gaussian) << error;
-  EXPECT_NEAR(gaussian->Mean(), 0.5, 0.01);
+  EXPECT_EQ(gaussian, LoadTexture("builtin:gaussian-low", {}, &error));
+  EXPECT_NEAR(gaussian->Median(), 0.61, 0.02);
   EXPECT_FALSE(LoadTexture("builtin:nothing", {}, &error));
   EXPECT_NE(error.find("builtin:plaster"), std::string::npos) << error;
 }
