@@ -2,15 +2,23 @@ configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/app/version.h @ONLY)
 
 add_executable(relief
   main.cc
+  calibration_fit.cc
+  cmd_calibrate.cc
+  cmd_figures.cc
+  cmd_reference.cc
   cmd_render.cc
   cmd_stats.cc
+  figure_plots.cc
+  reference_flags.cc
   render_flags.cc
   util.cc
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
-                                     nlohmann_json::nlohmann_json)
+                                     nlohmann_json::nlohmann_json
+                                     Ceres::ceres PkgConfig::PLPLOT
+                                     PkgConfig::CAIRO)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})
 relief_set_warnings(relief)

@@ -36,6 +36,9 @@ struct Command {
 // One per subcommand file.
 Command AddRenderCommand(CLI::App& parent);
 Command AddStatsCommand(CLI::App& parent);
+Command AddReferenceCommand(CLI::App& parent);
+Command AddCalibrateCommand(CLI::App& parent);
+Command AddFiguresCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
   std::vector<relief::app::Command> commands = {
       relief::app::AddRenderCommand(app),
       relief::app::AddStatsCommand(app),
+      relief::app::AddReferenceCommand(app),
+      relief::app::AddCalibrateCommand(app),
+      relief::app::AddFiguresCommand(app),
   };
 
   try {

@@ -33,3 +33,9 @@ relief_add_test(reference_test
 target_compile_definitions(reference_test PRIVATE
   RELIEF_GAUSSIAN_LOW_HASH=5363880494085683673ull
   RELIEF_GAUSSIAN_HIGH_HASH=13274174926724598419ull)
+
+relief_add_test(reference_cli_test
+  SOURCES reference_cli_test.cc
+  LIBS relief::stimuli relief_test_util nlohmann_json::nlohmann_json
+)
+add_dependencies(reference_cli_test relief)
