@@ -56,7 +56,8 @@ struct MethodSet {
 
 struct SurfaceSet {
   std::string surface;  // low, high
-  std::string source;   // the 40-degree texture
+  std::string source;   // the 40-degree texture's name
+  stimuli::TexturePtr texture;
   MethodSet methods[3];
   std::vector<double> shadowed;  // of the reference, per theta
 };
@@ -74,7 +75,8 @@ SurfaceSet MakeSurfaceSet(const FiguresFlags& f, const std::string& preset,
   SurfaceSet set;
   set.surface = preset;
   ReferenceSetup setup = MakeReferenceSetup(f.reference, preset);
-  const stimuli::TexturePtr texture = FortyDegreeTexture(setup, &set.source);
+  set.texture = FortyDegreeTexture(setup, &set.source);
+  const stimuli::TexturePtr& texture = set.texture;
   set.methods[0].method = "reference";
   set.methods[0].title = "reference";
   set.methods[1].method = "2d";
@@ -506,20 +508,9 @@ int RunFigures(const FiguresFlags& f) {
         "paper_s_contrast\tfitted_s\tfitted_s_se\n";
     std::string error;
     for (const SurfaceSet& set : sets) {
-      const stimuli::TexturePtr texture =
-          stimuli::LoadTexture(set.source, {}, &error);
-      // Only the built-in textures can be loaded by name; others are
-      // rendered again (the same bits).
-      stimuli::TexturePtr tex = texture;
-      if (!tex) {
-        ReferenceSetup setup = MakeReferenceSetup(f.reference, set.surface);
-        std::string source;
-        tex = FortyDegreeTexture(setup, &source);
-      }
-      const stimuli::PlaneStatistics plane(tex);
+      const stimuli::PlaneStatistics plane(set.texture);
       CalibrationOptions options;
       options.shading = shading;
-      std::vector<double> ref_all;
       for (size_t i = 0; i < thetas.size(); ++i) {
         const auto& c = set.methods[0].stats[i].contrast;
         if (c) {

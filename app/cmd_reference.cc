@@ -135,7 +135,7 @@ Command AddReferenceCommand(CLI::App& parent) {
                   "blackshot")
       ->capture_default_str();
   app->footer(
-      "Writes <surface>_theta<deg>.<ext>, stats.tsv (one row per angle: the "
+      "Writes <preset>_theta<deg>.<ext>, stats.tsv (one row per angle: the "
       "SPEC §1 statistics of the unquantised image; shadowed = the fraction "
       "of surface samples in attached or cast shadow, smith = Smith's "
       "f(theta) for alpha = sqrt(2) x the RMS slope along the light's "

@@ -8,9 +8,11 @@
 namespace relief::app {
 
 void AddRenderFlags(CLI::App* app, RenderFlags* f) {
-  app->add_option("--texture", f->texture,
-                  "texture: an image file (8/16-bit or float, gray or RGB) or "
-                  "builtin:NAME (plaster, gaussian)")
+  app->add_option(
+         "--texture", f->texture,
+         "texture: an image file (8/16-bit or float, gray or RGB) or "
+         "builtin:NAME (plaster, gaussian-low, gaussian-high, gaussian = "
+         "gaussian-low)")
       ->capture_default_str();
   app->add_option("--object", f->object,
                   "plane, cylinder, sphere, torus, or an OBJ file")

@@ -230,10 +230,9 @@ const Prepared* ReferenceRenderer::Impl::Get(const ReferenceOptions& options,
   if (!options.IsValid(error)) return nullptr;
   const int size = field->size();
   const int ss = options.supersample;
-  if (int64_t(size) * ss * int64_t(size) * ss > (int64_t{1} << 26) ||
-      size * ss > 8192) {
+  if (int64_t(size) * ss * int64_t(size) * ss > (int64_t{1} << 24)) {
     *error = "size " + std::to_string(size) + " with supersample " +
-             std::to_string(ss) + " exceeds 2^26 samples";
+             std::to_string(ss) + " exceeds 4096 x 4096 samples";
     return nullptr;
   }
   if (!prepared || prepared->supersample != ss) {

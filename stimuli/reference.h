@@ -108,7 +108,7 @@ class ReferenceRenderer {
   const HeightField& field() const;
 
   /// Renders under `options`; false and a one-line `error` for invalid
-  /// options or a sample grid above 2^26 samples.
+  /// options or more than 4096 x 4096 samples (size x supersample).
   bool Render(const ReferenceOptions& options, ReferenceResult* result,
               std::string* error);
 
