@@ -404,8 +404,10 @@ int RunFigures(const FiguresFlags& f) {
                  "orthographically projected plaster texture, "
                  "one light (\u03b8 = " +
                      Num(f.figure1_theta) +
-                     "\u00b0, \u03c6 = " + Num(f.figure1_phi) +
-                     "\u00b0), tilted " + Num(f.figure1_tilt) + "\u00b0",
+                     "\u00b0, \u03c6 = " + Num(f.figure1_phi) + "\u00b0)" +
+                     (f.figure1_tilt != 0
+                          ? ", tilted " + Num(f.figure1_tilt) + "\u00b0"
+                          : std::string()),
                  20, 0, true);
           for (int k = 0; k < 4; ++k) {
             const double x = gap + k * (cell + gap);

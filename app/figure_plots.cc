@@ -175,7 +175,7 @@ void FigureCanvas::LinePlot(double x, double y, double w, double h,
     pls.width(s.width);
     pls.line(int(s.x.size()), s.x.data(), s.y.data());
     if (s.marker >= 0) {
-      pls.ssym(0, 2.2 * ts);
+      pls.ssym(0, 1.5 * ts);
       pls.poin(int(s.x.size()), s.x.data(), s.y.data(), s.marker);
     }
   }
@@ -186,7 +186,7 @@ void FigureCanvas::LinePlot(double x, double y, double w, double h,
   }
   if (axes.legend > 0 && !entries.empty()) {
     pls.schr(0, 0.8 * ts);
-    pls.ssym(0, 2.2 * ts);
+    pls.ssym(0, 1.5 * ts);
     const double dx = axes.xmax - axes.xmin, dy = axes.ymax - axes.ymin;
     // About 1.5 text heights per entry (text of ~12 units at scale 1).
     const double row = dy * 16.0 * axes.text_scale / h;
