@@ -4,9 +4,15 @@ add_executable(relief
   main.cc
   cmd_analyse.cc
   cmd_protocol.cc
+  calibration_fit.cc
+  cmd_calibrate.cc
+  cmd_figures.cc
+  cmd_reference.cc
   cmd_render.cc
   cmd_simulate.cc
   cmd_stats.cc
+  figure_plots.cc
+  reference_flags.cc
   render_flags.cc
   util.cc
 )
@@ -18,6 +24,9 @@ target_link_libraries(relief PRIVATE
   relief::stimuli
   CLI11::CLI11
   nlohmann_json::nlohmann_json
+  Ceres::ceres
+  PkgConfig::PLPLOT
+  PkgConfig::CAIRO
 )
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})

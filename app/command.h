@@ -39,6 +39,9 @@ Command AddStatsCommand(CLI::App& parent);
 Command AddAnalyseCommand(CLI::App& parent);
 Command AddProtocolCommand(CLI::App& parent);
 Command AddSimulateCommand(CLI::App& parent);
+Command AddReferenceCommand(CLI::App& parent);
+Command AddCalibrateCommand(CLI::App& parent);
+Command AddFiguresCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
       relief::app::AddAnalyseCommand(app),
       relief::app::AddProtocolCommand(app),
       relief::app::AddSimulateCommand(app),
+      relief::app::AddReferenceCommand(app),
+      relief::app::AddCalibrateCommand(app),
+      relief::app::AddFiguresCommand(app),
   };
 
   try {

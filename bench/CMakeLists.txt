@@ -9,3 +9,8 @@ add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE relief::analysis
                                              benchmark::benchmark)
 relief_set_warnings(analysis_bench)
+
+add_executable(relief_reference_bench reference_bench.cc)
+target_link_libraries(relief_reference_bench PRIVATE relief::stimuli
+                                                     benchmark::benchmark)
+relief_set_warnings(relief_reference_bench)

@@ -201,9 +201,12 @@ TEST(BuiltinTest, DeterministicAndCached) {
   }
   EXPECT_EQ(hash, RELIEF_PLASTER_HASH) << "new hash " << hash;
   EXPECT_NEAR(plaster->Median(), 0.549, 0.01);
+  // builtin:gaussian is an alias of the physical reference's low preset at
+  // 40 degrees (tests/stimuli/reference_test.cc covers its content).
   auto gaussian = LoadTexture("builtin:gaussian", {}, &error);
   ASSERT_TRUE(gaussian) << error;
-  EXPECT_NEAR(gaussian->Mean(), 0.5, 0.01);
+  EXPECT_EQ(gaussian, LoadTexture("builtin:gaussian-low", {}, &error));
+  EXPECT_NEAR(gaussian->Median(), 0.61, 0.02);
   EXPECT_FALSE(LoadTexture("builtin:nothing", {}, &error));
   EXPECT_NE(error.find("builtin:plaster"), std::string::npos) << error;
 }
