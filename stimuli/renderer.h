@@ -19,6 +19,12 @@
 
 namespace relief::stimuli {
 
+/// The version of what this renderer draws: bump it whenever a change makes
+/// some render differ (by a single bit of a pixel) from before, so that
+/// stimulus sets that cache renders by their inputs (`relief stimuli`)
+/// render them again.
+inline constexpr int kRendererVersion = 1;
+
 struct RenderOptions {
   SceneOptions scene;
   ShadingParams shading;

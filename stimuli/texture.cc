@@ -227,7 +227,20 @@ TexturePtr LoadImageFile(const std::string& path,
 
 }  // namespace
 
+namespace internal {
+void RegisterCoreBuiltinTextures();
+}  // namespace internal
+
+namespace {
+// The core's built-ins are registered on first use of the registry.
+void EnsureCoreBuiltins() {
+  static std::once_flag once;
+  std::call_once(once, internal::RegisterCoreBuiltinTextures);
+}
+}  // namespace
+
 std::vector<std::string> BuiltinTextureNames() {
+  EnsureCoreBuiltins();
   BuiltinRegistry& registry = Registry();
   std::lock_guard<std::mutex> lock(registry.mutex);
   std::vector<std::string> names;
@@ -244,16 +257,11 @@ void RegisterBuiltinTexture(const std::string& name,
   registry.generators[name] = generate;
 }
 
-namespace internal {
-void RegisterCoreBuiltinTextures();
-}  // namespace internal
-
 TexturePtr LoadTexture(const std::string& source,
                        const TextureLoadOptions& options, std::string* error) {
   static std::mutex cache_mutex;
   static std::map<std::string, TexturePtr> cache;
-  static std::once_flag builtins_once;
-  std::call_once(builtins_once, internal::RegisterCoreBuiltinTextures);
+  EnsureCoreBuiltins();
 
   const std::string key =
       source + (options.decode_srgb ? "\x01srgb" : "\x01stored");
