@@ -1,5 +1,7 @@
 # relief::protocols — protocol schema and parser, trial lists, adaptive
-# procedures, data logs, the session engine and simulated observers.
+# procedures, data logs, the session engine, simulated observers, and the
+# mapping of stimuli onto the renderer (relief::stimuli) with stimulus-set
+# generation.
 relief_add_library(relief_protocols relief::protocols
   SOURCES
     data_log.cc
@@ -12,11 +14,17 @@ relief_add_library(relief_protocols relief::protocols
     protocol.cc
     session.cc
     simulate.cc
+    stimulus_generate.cc
+    stimulus_manifest.cc
+    stimulus_render.cc
+    stimulus_set.cc
     stimulus_spec.cc
     trial_list.cc
   DEPS
     relief::analysis
+    relief::stimuli
   PRIVATE_DEPS
+    TBB::tbb
     tomlplusplus::tomlplusplus
     nlohmann_json::nlohmann_json
 )

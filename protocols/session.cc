@@ -14,6 +14,7 @@
 #include "protocols/internal/durable_file.h"
 #include "protocols/internal/text.h"
 #include "protocols/procedures.h"
+#include "protocols/stimulus_set.h"
 
 namespace relief::protocols {
 
@@ -43,50 +44,6 @@ bool IsLabel(const std::string& s) {
            return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
                   (c >= '0' && c <= '9');
          });
-}
-
-std::string ResolveAsset(const Protocol& p, const std::string& name,
-                         bool is_mesh) {
-  if (!is_mesh && name.rfind("builtin:", 0) == 0) return "";
-  if (is_mesh) {
-    const auto& builtin = BuiltinObjects();
-    if (std::find(builtin.begin(), builtin.end(), name) != builtin.end()) {
-      return "";
-    }
-  }
-  fs::path path(name);
-  if (path.is_relative()) path = fs::path(p.directory) / path;
-  return path.lexically_normal().string();
-}
-
-StimulusSpec MakeSpec(const Protocol& p, const Condition& c, Mode mode,
-                      double s, const Offset& offset) {
-  StimulusSpec spec;
-  spec.mode = mode;
-  spec.texture = c.texture;
-  spec.texture_file = ResolveAsset(p, c.texture, false);
-  spec.object = c.object;
-  spec.object_file = ResolveAsset(p, c.object, true);
-  spec.s = mode == Mode::kTwoHalfD ? s : 0.0;
-  spec.theta_deg = c.theta_deg;
-  spec.phi_deg = c.phi_deg;
-  spec.width_px = p.stimulus.width_px;
-  spec.height_px = p.stimulus.height_px;
-  spec.size_source = p.stimulus.size_source;
-  spec.width_deg = p.stimulus.width_deg;
-  spec.height_deg = p.stimulus.height_deg;
-  spec.offset_x = offset.x;
-  spec.offset_y = offset.y;
-  spec.texture_scale = p.stimulus.texture_scale;
-  spec.fiducial = p.stimulus.fiducial;
-  spec.profile = p.stimulus.profile;
-  spec.roughness = p.stimulus.roughness;
-  spec.background = p.display.background;
-  if (mode == Mode::kPhysical) {
-    spec.surface_preset = p.reference_preset;
-    spec.surface_seed = p.reference_surface_seed;
-  }
-  return spec;
 }
 
 std::string SessionLabel(const std::string& observer, int session) {
@@ -206,20 +163,14 @@ struct Session::State {
       s = procedures[static_cast<size_t>(planned.track)]->Next();
       RELIEF_CHECK(s.has_value(), "a trial of an ended staircase");
     }
-    const bool test_2_5d = c.test_mode == Mode::kTwoHalfD;
-    const bool reference_2_5d = c.reference_mode == Mode::kTwoHalfD;
-    if (protocol.design == DesignType::kPaired) {
-      t.s = (test_2_5d || reference_2_5d) ? s : std::nullopt;
-      if (reference_2_5d) t.reference_s = s;
-    } else {
-      t.s = test_2_5d ? s : std::nullopt;
-      if (reference_2_5d) t.reference_s = protocol.reference_s;
-    }
-    const double test_s = test_2_5d ? t.s.value_or(0) : 0;
-    const double reference_s = reference_2_5d ? t.reference_s.value_or(0) : 0;
-    t.test = MakeSpec(protocol, c, c.test_mode, test_s, planned.test_offset);
-    t.reference = MakeSpec(protocol, c, c.reference_mode, reference_s,
-                           planned.reference_offset);
+    const IntervalLevels levels = LevelsOfTrial(protocol, c, s);
+    t.s = levels.test_s;
+    t.reference_s = levels.reference_s;
+    t.test = MakeStimulusSpec(protocol, c, c.test_mode, t.s.value_or(0),
+                              planned.test_offset);
+    t.reference =
+        MakeStimulusSpec(protocol, c, c.reference_mode,
+                         t.reference_s.value_or(0), planned.reference_offset);
     t.layout = protocol.layout;
     t.test_interval = planned.test_interval;
     const TimingSettings& tm = protocol.timing;

@@ -7,6 +7,9 @@ relief_add_test(protocols_test
     procedures_test.cc
     protocol_test.cc
     session_test.cc
+    stimulus_manifest_test.cc
+    stimulus_render_test.cc
+    stimulus_set_test.cc
     stimulus_spec_test.cc
     trial_list_test.cc
   LIBS relief::protocols nlohmann_json::nlohmann_json

@@ -1,0 +1,485 @@
+#include "protocols/stimulus_manifest.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "protocols/internal/durable_file.h"
+#include "protocols/internal/sha256.h"
+#include "protocols/internal/text.h"
+
+namespace relief::protocols {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+namespace {
+
+const std::string kNa = "n/a";
+
+std::string G17(double x) {
+  return stimuli::FormatStatistic(std::optional<double>(x));
+}
+
+std::string JoinInts(const std::vector<int>& v) {
+  if (v.empty()) return kNa;
+  std::string out;
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i > 0) out += ',';
+    out += std::to_string(v[i]);
+  }
+  return out;
+}
+
+std::string JoinStrings(const std::vector<std::string>& v) {
+  if (v.empty()) return kNa;
+  std::string out;
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i > 0) out += ',';
+    out += v[i];
+  }
+  return out;
+}
+
+std::string FiducialText(const Fiducial& f) {
+  return f.kind == Fiducial::Kind::kValue ? G17(f.value) : f.ToString();
+}
+
+// The columns before the statistics.
+ManifestRow Description(int index, const std::string& file,
+                        const std::string& input_hash,
+                        const StimulusItem& item) {
+  const StimulusSpec& s = item.spec;
+  const bool physical = s.mode == Mode::kPhysical;
+  const bool two_half_d = s.mode == Mode::kTwoHalfD;
+  const bool lit = s.mode != Mode::kWarp;
+  return {std::to_string(index),
+          internal::TsvField(file),
+          item.hash,
+          input_hash,
+          std::string(ModeName(s.mode)),
+          physical ? kNa : internal::TsvField(s.texture),
+          internal::TsvField(s.object),
+          two_half_d ? G17(s.s) : kNa,
+          lit ? G17(s.theta_deg) : kNa,
+          lit ? G17(s.phi_deg) : kNa,
+          std::to_string(s.width_px),
+          std::to_string(s.height_px),
+          std::to_string(s.offset_x),
+          std::to_string(s.offset_y),
+          physical ? kNa : G17(s.texture_scale),
+          two_half_d ? FiducialText(s.fiducial) : kNa,
+          two_half_d ? std::string(ProfileName(s.profile)) : kNa,
+          s.mode == Mode::kBlackshot ? G17(s.roughness) : kNa,
+          G17(s.background),
+          physical ? internal::TsvField(s.surface_preset) : kNa,
+          physical ? std::to_string(s.surface_seed) : kNa,
+          JoinInts(item.conditions),
+          JoinStrings(item.roles),
+          JoinInts(item.slots)};
+}
+
+std::string JoinRow(const std::vector<std::string>& fields) {
+  std::string out;
+  for (size_t i = 0; i < fields.size(); ++i) {
+    if (i > 0) out += '\t';
+    out += fields[i];
+  }
+  out += '\n';
+  return out;
+}
+
+// "manifest-shard-I-of-N.tsv" -> shard; nullopt for other names.
+std::optional<Shard> ShardOfFileName(const std::string& name) {
+  const std::string prefix = "manifest-shard-";
+  const std::string suffix = ".tsv";
+  if (name.size() <= prefix.size() + suffix.size() ||
+      name.compare(0, prefix.size(), prefix) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return std::nullopt;
+  }
+  const std::string middle =
+      name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  const size_t of = middle.find("-of-");
+  if (of == std::string::npos) return std::nullopt;
+  std::string why;
+  const std::optional<Shard> shard =
+      ParseShard(middle.substr(0, of) + "/" + middle.substr(of + 4), &why);
+  if (!shard || ManifestFileName(*shard) != name) return std::nullopt;
+  return shard;
+}
+
+bool SameBytes(const fs::path& a, const fs::path& b) {
+  std::string x, y, error;
+  return internal::ReadWholeFile(a.string(), &x, &error) &&
+         internal::ReadWholeFile(b.string(), &y, &error) && x == y;
+}
+
+}  // namespace
+
+const std::vector<std::string>& ManifestColumns() {
+  static const std::vector<std::string> kColumns = {"index",
+                                                    "file",
+                                                    "stimulus_hash",
+                                                    "input_hash",
+                                                    "mode",
+                                                    "texture",
+                                                    "object",
+                                                    "s",
+                                                    "theta_deg",
+                                                    "phi_deg",
+                                                    "width_px",
+                                                    "height_px",
+                                                    "offset_x",
+                                                    "offset_y",
+                                                    "texture_scale",
+                                                    "fiducial",
+                                                    "profile",
+                                                    "roughness",
+                                                    "background",
+                                                    "surface_preset",
+                                                    "surface_seed",
+                                                    "conditions",
+                                                    "roles",
+                                                    "slots",
+                                                    "pixels",
+                                                    "mean",
+                                                    "sd",
+                                                    "p5",
+                                                    "p50",
+                                                    "p95",
+                                                    "contrast",
+                                                    "blackshot"};
+  return kColumns;
+}
+
+size_t FirstStatisticsColumn() {
+  static const size_t kFirst = static_cast<size_t>(
+      std::find(ManifestColumns().begin(), ManifestColumns().end(), "pixels") -
+      ManifestColumns().begin());
+  return kFirst;
+}
+
+std::string StimulusFileName(const StimulusItem& item,
+                             const std::string& extension) {
+  const StimulusSpec& s = item.spec;
+  std::string name(ModeName(s.mode));
+  if (s.mode == Mode::kTwoHalfD) name += "_s" + internal::FormatNumber(s.s);
+  if (s.mode != Mode::kWarp) {
+    name += "_th" + internal::FormatNumber(s.theta_deg);
+    if (s.phi_deg != 0) name += "_ph" + internal::FormatNumber(s.phi_deg);
+  }
+  name += "_" + item.hash + "." + extension;
+  return name;
+}
+
+ManifestRow MakeManifestRow(int index, const std::string& file,
+                            const std::string& input_hash,
+                            const StimulusItem& item,
+                            const stimuli::ImageStatistics& st) {
+  ManifestRow row = Description(index, file, input_hash, item);
+  const std::vector<std::string> stats = {
+      std::to_string(st.pixels),
+      stimuli::FormatStatistic(st.mean),
+      stimuli::FormatStatistic(st.sd),
+      stimuli::FormatStatistic(st.p5),
+      stimuli::FormatStatistic(st.p50),
+      stimuli::FormatStatistic(st.p95),
+      stimuli::FormatStatistic(st.contrast),
+      stimuli::FormatStatistic(st.blackshot)};
+  row.insert(row.end(), stats.begin(), stats.end());
+  return row;
+}
+
+ManifestRow RedescribeRow(const ManifestRow& row, int index,
+                          const std::string& file,
+                          const std::string& input_hash,
+                          const StimulusItem& item) {
+  ManifestRow out = Description(index, file, input_hash, item);
+  out.insert(out.end(),
+             row.begin() + static_cast<std::ptrdiff_t>(FirstStatisticsColumn()),
+             row.end());
+  return out;
+}
+
+std::string FormatManifest(const std::vector<ManifestRow>& rows) {
+  std::string out = JoinRow(ManifestColumns());
+  for (const ManifestRow& row : rows) out += JoinRow(row);
+  return out;
+}
+
+bool ParseManifest(std::string_view text, std::vector<ManifestRow>* rows,
+                   std::string* error) {
+  rows->clear();
+  std::vector<std::string> lines = internal::Split(text, '\n');
+  if (!lines.empty() && lines.back().empty()) lines.pop_back();
+  if (lines.empty() || internal::Split(lines[0], '\t') != ManifestColumns()) {
+    *error = "line 1: not the header of this version's manifest";
+    return false;
+  }
+  for (size_t i = 1; i < lines.size(); ++i) {
+    ManifestRow row = internal::Split(lines[i], '\t');
+    if (row.size() != ManifestColumns().size()) {
+      *error = "line " + std::to_string(i + 1) + ": expected " +
+               std::to_string(ManifestColumns().size()) + " fields, got " +
+               std::to_string(row.size());
+      return false;
+    }
+    rows->push_back(std::move(row));
+  }
+  return true;
+}
+
+const std::string& ManifestValue(const ManifestRow& row,
+                                 const std::string& column) {
+  static const std::string kEmpty;
+  const auto& columns = ManifestColumns();
+  const auto it = std::find(columns.begin(), columns.end(), column);
+  if (it == columns.end()) return kEmpty;
+  const size_t i = static_cast<size_t>(it - columns.begin());
+  return i < row.size() ? row[i] : kEmpty;
+}
+
+std::string FormatManifestInfo(const ManifestInfo& info) {
+  Json j;
+  Json generator = Json::object();
+  for (const auto& [key, value] : info.generator) generator[key] = value;
+  j["generator"] = generator;
+  j["fingerprint"] = info.fingerprint;
+  j["shard"] = {{"index", info.shard.index}, {"count", info.shard.count}};
+  j["stimuli_total"] = info.stimuli_total;
+  j["stimuli_in_shard"] = info.stimuli_in_shard;
+  j["rows"] = info.rows;
+  j["complete"] = info.complete;
+  j["manifest_sha256"] = info.manifest_sha256;
+  j["software_version"] = info.software_version;
+  return j.dump(2) + "\n";
+}
+
+bool ParseManifestInfo(std::string_view text, ManifestInfo* info,
+                       std::string* error) {
+  const Json j = Json::parse(text, nullptr, false);
+  auto fail = [error](const std::string& what) {
+    *error = what;
+    return false;
+  };
+  if (!j.is_object()) return fail("not a JSON object");
+  try {
+    ManifestInfo out;
+    for (const auto& [key, value] : j.at("generator").items()) {
+      out.generator.emplace_back(key, value.get<std::string>());
+    }
+    out.fingerprint = j.at("fingerprint").get<std::string>();
+    out.shard.index = j.at("shard").at("index").get<int>();
+    out.shard.count = j.at("shard").at("count").get<int>();
+    if (!out.shard.IsValid(error)) return false;
+    out.stimuli_total = j.at("stimuli_total").get<int>();
+    out.stimuli_in_shard = j.at("stimuli_in_shard").get<int>();
+    out.rows = j.at("rows").get<int>();
+    out.complete = j.at("complete").get<bool>();
+    out.manifest_sha256 = j.at("manifest_sha256").get<std::string>();
+    out.software_version = j.at("software_version").get<std::string>();
+    *info = std::move(out);
+  } catch (const Json::exception& e) {
+    return fail(std::string("missing or wrong key: ") + e.what());
+  }
+  return true;
+}
+
+std::string ManifestFileName(const Shard& shard) {
+  if (shard.whole()) return "manifest.tsv";
+  return "manifest-shard-" + std::to_string(shard.index) + "-of-" +
+         std::to_string(shard.count) + ".tsv";
+}
+
+std::string ManifestInfoFileName(const Shard& shard) {
+  std::string name = ManifestFileName(shard);
+  return name.substr(0, name.size() - 4) + ".json";
+}
+
+MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
+                                 const std::string& out_dir) {
+  MergeSummary summary;
+  auto fail = [&summary](const std::string& what, bool input = true) {
+    summary.error = what;
+    summary.input_error = input;
+    return summary;
+  };
+  struct ShardTable {
+    fs::path dir;
+    fs::path tsv;
+    std::string text;
+    ManifestInfo info;
+    std::vector<ManifestRow> rows;
+  };
+  if (dirs.empty()) return fail("--merge needs at least one folder");
+  std::map<int, ShardTable> shards;  // by shard index
+  std::optional<ShardTable> first;
+  for (const std::string& dir : dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return fail(dir + ": not a folder");
+    std::vector<fs::path> tables;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+      if (ShardOfFileName(e.path().filename().string())) {
+        tables.push_back(e.path());
+      }
+    }
+    if (ec) return fail(dir + ": cannot list: " + ec.message());
+    if (tables.empty()) {
+      return fail(dir + ": no shard manifest (manifest-shard-I-of-N.tsv)");
+    }
+    std::sort(tables.begin(), tables.end());
+    for (const fs::path& tsv : tables) {
+      const std::string name = tsv.string();
+      const Shard shard = *ShardOfFileName(tsv.filename().string());
+      const fs::path json = tsv.parent_path() / ManifestInfoFileName(shard);
+      ShardTable t;
+      t.dir = dir;
+      t.tsv = tsv;
+      std::string json_text, error;
+      if (!internal::ReadWholeFile(name, &t.text, &error)) return fail(error);
+      if (!internal::ReadWholeFile(json.string(), &json_text, &error)) {
+        return fail(json.string() + ": missing sidecar (rerun that shard)");
+      }
+      if (!ParseManifestInfo(json_text, &t.info, &error)) {
+        return fail(json.string() + ": " + error);
+      }
+      if (t.info.shard.index != shard.index ||
+          t.info.shard.count != shard.count) {
+        return fail(json.string() + ": says shard " +
+                    std::to_string(t.info.shard.index) + "/" +
+                    std::to_string(t.info.shard.count));
+      }
+      if (internal::Sha256Hex(t.text) != t.info.manifest_sha256) {
+        return fail(name +
+                    ": does not match its sidecar (an interrupted run? rerun "
+                    "that shard)");
+      }
+      if (!ParseManifest(t.text, &t.rows, &error)) {
+        return fail(name + ": " + error);
+      }
+      if (!t.info.complete ||
+          static_cast<int>(t.rows.size()) != t.info.stimuli_in_shard) {
+        return fail(name + ": incomplete (" + std::to_string(t.rows.size()) +
+                    " of " + std::to_string(t.info.stimuli_in_shard) +
+                    " stimuli; rerun that shard)");
+      }
+      if (!first) {
+        first = t;
+      } else {
+        if (t.info.fingerprint != first->info.fingerprint ||
+            t.info.generator != first->info.generator ||
+            t.info.stimuli_total != first->info.stimuli_total) {
+          return fail(name + ": another stimulus set than " +
+                      first->tsv.string() + " (generator fingerprint differs)");
+        }
+        if (t.info.shard.count != first->info.shard.count) {
+          return fail(name + ": shard of " +
+                      std::to_string(t.info.shard.count) + ", but " +
+                      first->tsv.string() + " is a shard of " +
+                      std::to_string(first->info.shard.count));
+        }
+      }
+      const auto it = shards.find(shard.index);
+      if (it != shards.end()) {
+        if (it->second.text != t.text) {
+          return fail(name + ": shard " + std::to_string(shard.index) +
+                      " also in " + it->second.tsv.string() +
+                      " with other rows");
+        }
+        continue;  // the same table twice (e.g. a folder given twice)
+      }
+      shards.emplace(shard.index, std::move(t));
+    }
+  }
+  const int count = first->info.shard.count;
+  for (int i = 1; i <= count; ++i) {
+    if (shards.find(i) == shards.end()) {
+      return fail("shard " + std::to_string(i) + "/" + std::to_string(count) +
+                  " is missing");
+    }
+  }
+  struct Placed {
+    long long index;
+    const ManifestRow* row;
+    const fs::path* dir;
+  };
+  std::vector<Placed> placed;
+  for (const auto& [index, t] : shards) {
+    for (const ManifestRow& row : t.rows) {
+      const auto n = internal::ParseInteger(row[0]);
+      if (!n) return fail(t.tsv.string() + ": bad index " + row[0]);
+      placed.push_back({*n, &row, &t.dir});
+    }
+  }
+  std::sort(placed.begin(), placed.end(),
+            [](const Placed& a, const Placed& b) { return a.index < b.index; });
+  const int total = first->info.stimuli_total;
+  if (static_cast<int>(placed.size()) != total) {
+    return fail("the shards hold " + std::to_string(placed.size()) +
+                " stimuli, the set has " + std::to_string(total));
+  }
+  for (size_t i = 0; i < placed.size(); ++i) {
+    if (placed[i].index != static_cast<long long>(i) + 1) {
+      return fail("the shards do not cover stimulus " + std::to_string(i + 1) +
+                  " exactly once");
+    }
+  }
+
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (!fs::is_directory(out_dir, ec)) {
+    return fail("--out " + out_dir + ": cannot create the folder");
+  }
+  const fs::path staging = fs::path(out_dir) / ".relief-merge.partial";
+  std::vector<ManifestRow> rows;
+  rows.reserve(placed.size());
+  for (const Placed& p : placed) {
+    const std::string& file = (*p.row)[1];
+    const fs::path src = *p.dir / file;
+    const fs::path dst = fs::path(out_dir) / file;
+    if (!fs::exists(src, ec)) {
+      return fail(src.string() + ": listed in its manifest but missing");
+    }
+    const bool same_place = fs::equivalent(src, dst, ec);
+    if (!same_place && !(fs::exists(dst, ec) && SameBytes(src, dst))) {
+      fs::create_directories(staging, ec);
+      const fs::path temp = staging / file;
+      fs::copy_file(src, temp, fs::copy_options::overwrite_existing, ec);
+      if (!ec) fs::rename(temp, dst, ec);
+      if (ec) {
+        fs::remove_all(staging, ec);
+        return fail(dst.string() + ": cannot write: " + ec.message(), false);
+      }
+      ++summary.copied;
+    }
+    rows.push_back(*p.row);
+  }
+  fs::remove_all(staging, ec);
+
+  ManifestInfo info = first->info;
+  info.shard = Shard{};
+  info.stimuli_in_shard = total;
+  info.rows = total;
+  info.complete = true;
+  const std::string text = FormatManifest(rows);
+  info.manifest_sha256 = internal::Sha256Hex(text);
+  const std::string tsv_path =
+      (fs::path(out_dir) / ManifestFileName(Shard{})).string();
+  std::string error = internal::AtomicWriteFile(tsv_path, text);
+  if (error.empty()) {
+    error = internal::AtomicWriteFile(
+        (fs::path(out_dir) / ManifestInfoFileName(Shard{})).string(),
+        FormatManifestInfo(info));
+  }
+  if (!error.empty()) return fail(error, false);
+  summary.shards = count;
+  summary.rows = total;
+  summary.manifest_path = tsv_path;
+  return summary;
+}
+
+}  // namespace relief::protocols

@@ -1,0 +1,288 @@
+#include "protocols/stimulus_render.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "protocols/internal/sha256.h"
+#include "stimuli/scene.h"
+#include "stimuli/texture.h"
+
+namespace relief::protocols {
+
+namespace {
+
+class CpuBackend : public ImageBackend {
+ public:
+  bool Render(const stimuli::TexturePtr& texture,
+              const stimuli::RenderOptions& options,
+              stimuli::RenderResult* result, std::string* error) override {
+    return renderer_.Render(texture, options, result, error);
+  }
+
+ private:
+  stimuli::Renderer renderer_;
+};
+
+// The one place where `physical` stimuli (SPEC §3 rough surfaces at the
+// trial's theta) will be rendered, once the reference renderer is in this
+// build: from spec.surface_preset, spec.surface_seed, theta_deg, phi_deg,
+// the size and the offset, into `out->image`.
+bool RenderPhysical(const StimulusSpec& spec, RenderedStimulus* out,
+                    std::string* error) {
+  (void)spec;
+  (void)out;
+  *error = std::string(kPhysicalUnavailable);
+  return false;
+}
+
+}  // namespace
+
+std::optional<stimuli::Mode> ToRendererMode(Mode mode) {
+  switch (mode) {
+    case Mode::kWarp:
+      return stimuli::Mode::kWarp;
+    case Mode::kDiffuse:
+      return stimuli::Mode::kDiffuse;
+    case Mode::kBlackshot:
+      return stimuli::Mode::kBlackshot;
+    case Mode::kTwoHalfD:
+      return stimuli::Mode::k25D;
+    case Mode::kPhysical:
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+stimuli::Profile ToRendererProfile(Profile profile) {
+  return profile == Profile::kSmooth ? stimuli::Profile::kSmooth
+                                     : stimuli::Profile::kPaper;
+}
+
+stimuli::Fiducial ToRendererFiducial(const Fiducial& fiducial) {
+  stimuli::Fiducial out;
+  switch (fiducial.kind) {
+    case Fiducial::Kind::kMedian:
+      out.kind = stimuli::Fiducial::Kind::kMedian;
+      break;
+    case Fiducial::Kind::kMean:
+      out.kind = stimuli::Fiducial::Kind::kMean;
+      break;
+    case Fiducial::Kind::kValue:
+      out.kind = stimuli::Fiducial::Kind::kValue;
+      out.value = fiducial.value;
+      break;
+  }
+  return out;
+}
+
+Profile FromRendererProfile(stimuli::Profile profile) {
+  return profile == stimuli::Profile::kSmooth ? Profile::kSmooth
+                                              : Profile::kPaper;
+}
+
+Fiducial FromRendererFiducial(const stimuli::Fiducial& fiducial) {
+  Fiducial out;
+  switch (fiducial.kind) {
+    case stimuli::Fiducial::Kind::kMedian:
+      out.kind = Fiducial::Kind::kMedian;
+      break;
+    case stimuli::Fiducial::Kind::kMean:
+      out.kind = Fiducial::Kind::kMean;
+      break;
+    case stimuli::Fiducial::Kind::kValue:
+      out.kind = Fiducial::Kind::kValue;
+      out.value = fiducial.value;
+      break;
+  }
+  return out;
+}
+
+bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
+                 std::string* error) {
+  const std::optional<stimuli::Mode> mode = ToRendererMode(spec.mode);
+  if (!mode) {
+    *error = std::string(kPhysicalUnavailable);
+    return false;
+  }
+  MappedStimulus m;
+  m.texture_source =
+      spec.texture_file.empty() ? spec.texture : spec.texture_file;
+  stimuli::SceneOptions& sc = m.options.scene;
+  const std::optional<stimuli::ObjectKind> object =
+      stimuli::ParseObject(spec.object);
+  if (!object) {
+    *error = "object '" + spec.object +
+             "' is not plane, cylinder, sphere, torus or an .obj file";
+    return false;
+  }
+  sc.object = *object;
+  if (sc.object == stimuli::ObjectKind::kMesh) {
+    sc.mesh_path = spec.object_file.empty() ? spec.object : spec.object_file;
+  }
+  sc.width = spec.width_px;
+  sc.height = spec.height_px;
+  sc.texture_scale = spec.texture_scale;
+  sc.offset_x = spec.offset_x;
+  sc.offset_y = spec.offset_y;
+  sc.background = spec.background;
+  sc.theta_deg = spec.theta_deg;
+  sc.phi_deg = spec.phi_deg;
+  stimuli::ShadingParams& sh = m.options.shading;
+  sh.mode = *mode;
+  sh.s = spec.s;
+  sh.profile = ToRendererProfile(spec.profile);
+  sh.fiducial = ToRendererFiducial(spec.fiducial);
+  sh.roughness = spec.roughness;
+  m.options.threads = 0;
+  if (!m.options.IsValid(error)) return false;
+  *mapped = std::move(m);
+  return true;
+}
+
+std::unique_ptr<ImageBackend> MakeCpuBackend() {
+  return std::make_unique<CpuBackend>();
+}
+
+StimulusRenderer::StimulusRenderer(StimulusRendererOptions options)
+    : options_(std::move(options)) {
+  if (!options_.backend) options_.backend = MakeCpuBackend;
+}
+
+StimulusRenderer::~StimulusRenderer() = default;
+
+std::unique_ptr<ImageBackend> StimulusRenderer::Acquire() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!idle_.empty()) {
+      std::unique_ptr<ImageBackend> backend = std::move(idle_.back());
+      idle_.pop_back();
+      return backend;
+    }
+  }
+  return options_.backend();
+}
+
+void StimulusRenderer::Release(std::unique_ptr<ImageBackend> backend) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  idle_.push_back(std::move(backend));
+}
+
+bool StimulusRenderer::Render(const StimulusSpec& spec, RenderedStimulus* out,
+                              std::string* error) {
+  if (spec.mode == Mode::kPhysical) {
+    if (!RenderPhysical(spec, out, error)) return false;
+  } else {
+    MappedStimulus mapped;
+    if (!MapStimulus(spec, &mapped, error)) return false;
+    mapped.options.threads = options_.threads_per_render;
+    const stimuli::TexturePtr texture =
+        stimuli::LoadTexture(mapped.texture_source, {}, error);
+    if (!texture) return false;
+    std::unique_ptr<ImageBackend> backend = Acquire();
+    if (!backend) {
+      *error = "the renderer backend could not be created";
+      return false;
+    }
+    const bool ok =
+        backend->Render(texture, mapped.options, &out->image, error);
+    Release(std::move(backend));
+    if (!ok) return false;
+  }
+  out->statistics = stimuli::ComputeStatistics(
+      out->image.Gray(), out->image.mask(), stimuli::StatisticsOptions{});
+  return true;
+}
+
+RenderedContrast::RenderedContrast(StimulusRenderer* renderer)
+    : renderer_(renderer) {}
+
+std::optional<double> RenderedContrast::Contrast(const StimulusSpec& spec) {
+  const std::string hash = spec.ContentHash();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = cache_.find(hash);
+    if (it != cache_.end()) return it->second;
+  }
+  RenderedStimulus rendered;
+  std::string error;
+  std::optional<double> contrast;
+  const bool ok = renderer_->Render(spec, &rendered, &error);
+  if (ok) contrast = rendered.statistics.contrast;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (cache_.emplace(hash, contrast).second && ok) ++renders_;
+  if (!ok && first_error_.empty()) first_error_ = error;
+  return contrast;
+}
+
+int RenderedContrast::renders() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return renders_;
+}
+
+std::string RenderedContrast::first_error() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return first_error_;
+}
+
+bool FileFingerprint(const std::string& path, std::string* fingerprint,
+                     std::string* error) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    *error = path + ": cannot read: not a file";
+    return false;
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream bytes;
+  if (in) bytes << in.rdbuf();
+  if (!in || in.bad()) {
+    *error = path + ": cannot read";
+    return false;
+  }
+  const std::string content = bytes.str();
+  *fingerprint = "bytes=" + std::to_string(content.size()) +
+                 " sha256=" + internal::Sha256Hex(content);
+  return true;
+}
+
+StimulusInputHasher::StimulusInputHasher(std::string context)
+    : context_(std::move(context)) {}
+
+bool StimulusInputHasher::Fingerprint(const std::string& path, std::string* out,
+                                      std::string* error) {
+  const auto it = fingerprints_.find(path);
+  if (it != fingerprints_.end()) {
+    *out = it->second;
+    return true;
+  }
+  if (!FileFingerprint(path, out, error)) return false;
+  fingerprints_.emplace(path, *out);
+  return true;
+}
+
+bool StimulusInputHasher::Hash(const StimulusSpec& spec, std::string* hash,
+                               std::string* error) {
+  std::string text = spec.CanonicalText();
+  text += "renderer_version=" + std::to_string(stimuli::kRendererVersion) +
+          "\nmapping_version=" + std::to_string(kStimulusMappingVersion) +
+          "\n" + context_ + "\n";
+  std::string fingerprint;
+  if (spec.mode != Mode::kPhysical && !spec.texture_file.empty()) {
+    if (!Fingerprint(spec.texture_file, &fingerprint, error)) return false;
+    text += "texture_file=" + fingerprint + "\n";
+  }
+  const std::string mesh =
+      spec.object_file.empty()
+          ? (stimuli::ParseObject(spec.object) == stimuli::ObjectKind::kMesh
+                 ? spec.object
+                 : std::string())
+          : spec.object_file;
+  if (!mesh.empty()) {
+    if (!Fingerprint(mesh, &fingerprint, error)) return false;
+    text += "object_file=" + fingerprint + "\n";
+  }
+  *hash = internal::Sha256Hex(text).substr(0, 16);
+  return true;
+}
+
+}  // namespace relief::protocols

@@ -1,0 +1,267 @@
+#include "protocols/stimulus_render.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "stimuli/image_io.h"
+#include "tests/protocols/test_util.h"
+
+namespace relief::protocols {
+namespace {
+
+using testing::TempDir;
+using testing::WriteFile;
+
+StimulusSpec Spec(Mode mode) {
+  StimulusSpec s;
+  s.mode = mode;
+  s.texture = "builtin:plaster";
+  s.object = "plane";
+  s.width_px = 48;
+  s.height_px = 32;
+  s.theta_deg = 40;
+  return s;
+}
+
+TEST(StimulusRenderTest, MapsEveryField) {
+  StimulusSpec s = Spec(Mode::kTwoHalfD);
+  s.texture = "textures/t.png";
+  s.texture_file = "/abs/textures/t.png";
+  s.object = "meshes/bunny.obj";
+  s.object_file = "/abs/meshes/bunny.obj";
+  s.s = 0.07;
+  s.theta_deg = 63.5;
+  s.phi_deg = -30;
+  s.width_px = 300;
+  s.height_px = 200;
+  s.offset_x = 17;
+  s.offset_y = 1023;
+  s.texture_scale = 2.5;
+  s.fiducial = {Fiducial::Kind::kValue, 0.4};
+  s.profile = Profile::kSmooth;
+  s.roughness = 0.7;
+  s.background = 0.25;
+  MappedStimulus m;
+  std::string error;
+  ASSERT_TRUE(MapStimulus(s, &m, &error)) << error;
+  EXPECT_EQ(m.texture_source, "/abs/textures/t.png");
+  const stimuli::SceneOptions& sc = m.options.scene;
+  EXPECT_EQ(sc.object, stimuli::ObjectKind::kMesh);
+  EXPECT_EQ(sc.mesh_path, "/abs/meshes/bunny.obj");
+  EXPECT_EQ(sc.width, 300);
+  EXPECT_EQ(sc.height, 200);
+  EXPECT_EQ(sc.theta_deg, 63.5);
+  EXPECT_EQ(sc.phi_deg, -30);
+  EXPECT_EQ(sc.offset_x, 17);
+  EXPECT_EQ(sc.offset_y, 1023);
+  EXPECT_EQ(sc.texture_scale, 2.5);
+  EXPECT_EQ(sc.background, 0.25);
+  // What a spec does not say keeps the renderer's defaults.
+  EXPECT_EQ(sc.camera, stimuli::CameraKind::kOrthographic);
+  EXPECT_EQ(sc.mapping, stimuli::Mapping::kOrthographic);
+  EXPECT_EQ(sc.rotate_x_deg, 0);
+  EXPECT_EQ(sc.rotate_y_deg, 0);
+  EXPECT_EQ(sc.supersample, 1);
+  const stimuli::ShadingParams& sh = m.options.shading;
+  EXPECT_EQ(sh.mode, stimuli::Mode::k25D);
+  EXPECT_EQ(sh.s, 0.07);
+  EXPECT_EQ(sh.profile, stimuli::Profile::kSmooth);
+  EXPECT_EQ(sh.fiducial.kind, stimuli::Fiducial::Kind::kValue);
+  EXPECT_EQ(sh.fiducial.value, 0.4);
+  EXPECT_EQ(sh.roughness, 0.7);
+  EXPECT_EQ(m.options.threads, 0);
+
+  // Built-ins: the texture name itself; built-in objects.
+  StimulusSpec b = Spec(Mode::kBlackshot);
+  b.object = "torus";
+  ASSERT_TRUE(MapStimulus(b, &m, &error)) << error;
+  EXPECT_EQ(m.texture_source, "builtin:plaster");
+  EXPECT_EQ(m.options.scene.object, stimuli::ObjectKind::kTorus);
+  EXPECT_EQ(m.options.scene.mesh_path, "");
+  EXPECT_EQ(m.options.shading.mode, stimuli::Mode::kBlackshot);
+}
+
+TEST(StimulusRenderTest, EnumsConvertBothWays) {
+  EXPECT_EQ(ToRendererMode(Mode::kWarp), stimuli::Mode::kWarp);
+  EXPECT_EQ(ToRendererMode(Mode::kDiffuse), stimuli::Mode::kDiffuse);
+  EXPECT_EQ(ToRendererMode(Mode::kBlackshot), stimuli::Mode::kBlackshot);
+  EXPECT_EQ(ToRendererMode(Mode::kTwoHalfD), stimuli::Mode::k25D);
+  EXPECT_EQ(ToRendererMode(Mode::kPhysical), std::nullopt);
+  for (Profile p : {Profile::kPaper, Profile::kSmooth}) {
+    EXPECT_EQ(FromRendererProfile(ToRendererProfile(p)), p);
+    EXPECT_EQ(stimuli::ProfileName(ToRendererProfile(p)), ProfileName(p));
+  }
+  for (const Fiducial& f : {Fiducial{Fiducial::Kind::kMedian, 0},
+                            Fiducial{Fiducial::Kind::kMean, 0},
+                            Fiducial{Fiducial::Kind::kValue, 0.3}}) {
+    EXPECT_EQ(FromRendererFiducial(ToRendererFiducial(f)), f);
+  }
+}
+
+TEST(StimulusRenderTest, PhysicalAndBadValuesAreErrorsNotImages) {
+  MappedStimulus m;
+  std::string error;
+  StimulusSpec p = Spec(Mode::kPhysical);
+  p.surface_preset = "high";
+  EXPECT_FALSE(MapStimulus(p, &m, &error));
+  EXPECT_EQ(error, kPhysicalUnavailable);
+  StimulusRenderer renderer;
+  RenderedStimulus out;
+  error.clear();
+  EXPECT_FALSE(renderer.Render(p, &out, &error));
+  EXPECT_EQ(error, kPhysicalUnavailable);
+  EXPECT_TRUE(out.image.pixels.empty());
+
+  StimulusSpec bad = Spec(Mode::kTwoHalfD);
+  bad.s = 1.5;
+  EXPECT_FALSE(MapStimulus(bad, &m, &error));
+  EXPECT_NE(error.find("s = 1.5"), std::string::npos) << error;
+  bad = Spec(Mode::kDiffuse);
+  bad.object = "cube";
+  EXPECT_FALSE(MapStimulus(bad, &m, &error));
+  EXPECT_NE(error.find("cube"), std::string::npos) << error;
+  bad = Spec(Mode::kDiffuse);
+  bad.texture = "builtin:nothing";
+  EXPECT_FALSE(renderer.Render(bad, &out, &error));
+  EXPECT_NE(error.find("builtin:nothing"), std::string::npos) << error;
+}
+
+TEST(StimulusRenderTest, RendersWhatTheRendererRendersWithStatistics) {
+  StimulusSpec s = Spec(Mode::kTwoHalfD);
+  s.object = "cylinder";
+  s.offset_x = 5;
+  s.offset_y = 700;  // beyond the texture: it repeats
+  MappedStimulus m;
+  std::string error;
+  ASSERT_TRUE(MapStimulus(s, &m, &error)) << error;
+  stimuli::Renderer direct;
+  stimuli::RenderResult expected;
+  ASSERT_TRUE(direct.Render(stimuli::LoadTexture("builtin:plaster", {}, &error),
+                            m.options, &expected, &error))
+      << error;
+  StimulusRenderer renderer;
+  RenderedStimulus out;
+  ASSERT_TRUE(renderer.Render(s, &out, &error)) << error;
+  EXPECT_EQ(out.image.pixels, expected.pixels);
+  const stimuli::ImageStatistics st =
+      stimuli::ComputeStatistics(expected.Gray(), expected.mask(), {});
+  EXPECT_EQ(out.statistics.pixels, st.pixels);
+  EXPECT_GT(out.statistics.pixels, 0);
+  EXPECT_LT(out.statistics.pixels, 48 * 32);  // the cylinder's mask
+  EXPECT_EQ(out.statistics.contrast, st.contrast);
+  EXPECT_EQ(out.statistics.p50, st.p50);
+}
+
+TEST(StimulusRenderTest, ConcurrentRendersEqualSerialOnes) {
+  std::vector<StimulusSpec> specs;
+  for (Mode mode :
+       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::kTwoHalfD}) {
+    for (double theta : {20.0, 70.0}) {
+      StimulusSpec s = Spec(mode);
+      s.object = theta > 30 ? "sphere" : "plane";
+      s.theta_deg = theta;
+      specs.push_back(s);
+    }
+  }
+  StimulusRenderer serial;
+  std::vector<std::vector<float>> expected;
+  std::string error;
+  for (const StimulusSpec& s : specs) {
+    RenderedStimulus out;
+    ASSERT_TRUE(serial.Render(s, &out, &error)) << error;
+    expected.push_back(out.image.pixels);
+  }
+  StimulusRenderer shared;
+  std::vector<std::thread> threads;
+  std::vector<int> mismatches(4, 0);
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int round = 0; round < 3; ++round) {
+        for (size_t i = 0; i < specs.size(); ++i) {
+          const size_t k = (i + static_cast<size_t>(t)) % specs.size();
+          RenderedStimulus out;
+          std::string e;
+          if (!shared.Render(specs[k], &out, &e) ||
+              out.image.pixels != expected[k]) {
+            ++mismatches[static_cast<size_t>(t)];
+          }
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(mismatches, std::vector<int>(4, 0));
+}
+
+TEST(StimulusRenderTest, ContrastIsMeasuredOncePerDistinctStimulus) {
+  StimulusRenderer renderer;
+  RenderedContrast measure(&renderer);
+  StimulusSpec a = Spec(Mode::kTwoHalfD);
+  StimulusSpec b = Spec(Mode::kDiffuse);
+  RenderedStimulus out;
+  std::string error;
+  ASSERT_TRUE(renderer.Render(a, &out, &error)) << error;
+  const std::optional<double> ca = measure.Contrast(a);
+  ASSERT_TRUE(ca.has_value());
+  EXPECT_EQ(*ca, *out.statistics.contrast);
+  EXPECT_EQ(measure.Contrast(a), ca);
+  StimulusSpec a_again = a;
+  a_again.texture_file = "";  // not part of the hash
+  EXPECT_EQ(measure.Contrast(a_again), ca);
+  EXPECT_TRUE(measure.Contrast(b).has_value());
+  EXPECT_NE(measure.Contrast(b), ca);
+  EXPECT_EQ(measure.renders(), 2);
+  EXPECT_EQ(measure.first_error(), "");
+  StimulusSpec physical = Spec(Mode::kPhysical);
+  EXPECT_EQ(measure.Contrast(physical), std::nullopt);
+  EXPECT_EQ(measure.first_error(), kPhysicalUnavailable);
+  EXPECT_EQ(measure.renders(), 2);
+}
+
+TEST(StimulusRenderTest, InputHashCoversFileBytesVersionsAndContext) {
+  TempDir dir;
+  const std::string texture = dir / "t.png";
+  std::vector<float> pixels(16 * 16, 0.25f);
+  std::string error;
+  ASSERT_TRUE(stimuli::WriteImage(texture, 16, 16, 1, pixels.data(),
+                                  stimuli::SampleFormat::kUInt8, &error));
+  StimulusSpec s = Spec(Mode::kDiffuse);
+  s.texture = "t.png";
+  s.texture_file = texture;
+  std::string h1, h2, h3, h4;
+  {
+    StimulusInputHasher hasher("backend=cpu");
+    ASSERT_TRUE(hasher.Hash(s, &h1, &error)) << error;
+    EXPECT_EQ(h1.size(), 16u);
+    // Computed once per file: a change is seen by a new hasher only.
+    pixels[3] = 0.5f;
+    ASSERT_TRUE(stimuli::WriteImage(texture, 16, 16, 1, pixels.data(),
+                                    stimuli::SampleFormat::kUInt8, &error));
+    ASSERT_TRUE(hasher.Hash(s, &h2, &error));
+    EXPECT_EQ(h1, h2);
+  }
+  StimulusInputHasher hasher("backend=cpu");
+  ASSERT_TRUE(hasher.Hash(s, &h3, &error));
+  EXPECT_NE(h1, h3);
+  StimulusInputHasher gl("backend=gl");
+  ASSERT_TRUE(gl.Hash(s, &h4, &error));
+  EXPECT_NE(h3, h4);
+  // The spec's own fields count; the resolved path does not.
+  StimulusSpec other = s;
+  other.theta_deg = 41;
+  ASSERT_TRUE(hasher.Hash(other, &h4, &error));
+  EXPECT_NE(h3, h4);
+  std::string fingerprint;
+  ASSERT_TRUE(FileFingerprint(texture, &fingerprint, &error));
+  EXPECT_EQ(fingerprint.rfind("bytes=", 0), 0u);
+  EXPECT_NE(fingerprint.find(" sha256="), std::string::npos);
+  // A missing file is an error naming it.
+  s.texture_file = dir / "none.png";
+  EXPECT_FALSE(hasher.Hash(s, &h4, &error));
+  EXPECT_NE(error.find("none.png"), std::string::npos);
+  EXPECT_FALSE(FileFingerprint(dir.path(), &fingerprint, &error));
+}
+
+}  // namespace
+}  // namespace relief::protocols
