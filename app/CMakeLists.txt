@@ -2,11 +2,14 @@ configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/app/version.h @ONLY)
 
 add_executable(relief
   main.cc
+  backend.cc
   cmd_analyse.cc
   cmd_protocol.cc
   cmd_render.cc
   cmd_simulate.cc
   cmd_stats.cc
+  cmd_stimuli.cc
+  progress.cc
   render_flags.cc
   util.cc
 )

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 
+#include "app/backend.h"
 #include "app/command.h"
 #include "app/render_flags.h"
 #include "app/util.h"
@@ -33,15 +34,12 @@ int RunRender(const RenderCommandFlags& f) {
   stats_options.black_level = f.black_level;
   std::string why;
   if (!stats_options.IsValid(&why)) throw UsageError("--black-level: " + why);
-  if (f.render.backend == "gl") {
-    throw UsageError(
-        "--backend gl is not available in this build; use --backend cpu");
-  }
+  const std::unique_ptr<protocols::ImageBackend> renderer =
+      BackendFor(f.render.backend)();
   const stimuli::TexturePtr texture = LoadFlagTexture(f.render);
 
-  stimuli::Renderer renderer;
   stimuli::RenderResult result;
-  if (!renderer.Render(texture, options, &result, &why)) throw UsageError(why);
+  if (!renderer->Render(texture, options, &result, &why)) throw UsageError(why);
   for (const std::string& w : result.warnings) WarnOnce(w);
 
   // Statistics from the unquantised values, before any encoding.

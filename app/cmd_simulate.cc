@@ -14,6 +14,10 @@
 #include "protocols/protocol.h"
 #include "protocols/session.h"
 #include "protocols/simulate.h"
+#include "protocols/stimulus_render.h"
+#include "protocols/stimulus_set.h"
+#include "stimuli/renderer.h"
+#include "stimuli/texture.h"
 
 namespace relief::app {
 namespace {
@@ -27,6 +31,40 @@ struct SimulateFlags {
   bool resume = false;
   bool quiet = false;
 };
+
+// Refuses (UsageError) a protocol whose stimuli cannot be rendered in this
+// build (`physical`, a missing built-in texture, an unreadable file), before
+// any session is written.
+void CheckRenderable(const std::string& file,
+                     const protocols::Protocol& protocol) {
+  std::vector<protocols::StimulusItem> items;
+  std::string why;
+  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
+    throw UsageError(why);
+  }
+  std::vector<std::string> textures;
+  for (const protocols::StimulusItem& item : items) {
+    protocols::MappedStimulus mapped;
+    if (!protocols::MapStimulus(item.spec, &mapped, &why)) {
+      throw UsageError("--model contrast: " + file + ": " + why);
+    }
+    if (std::find(textures.begin(), textures.end(), mapped.texture_source) ==
+        textures.end()) {
+      textures.push_back(mapped.texture_source);
+    }
+  }
+  for (const std::string& texture : textures) {
+    if (!stimuli::LoadTexture(texture, {}, &why)) {
+      throw UsageError("--model contrast: " + file + ": " + why);
+    }
+  }
+}
+
+std::string RendererDescription() {
+  return "relief::stimuli cpu renderer, version " +
+         std::to_string(stimuli::kRendererVersion) + ", mapping version " +
+         std::to_string(protocols::kStimulusMappingVersion);
+}
 
 std::string ObserverLabel(int index) {
   char label[32];
@@ -46,8 +84,20 @@ int Run(const SimulateFlags& flags) {
     return 2;
   }
   const protocols::Protocol& protocol = *loaded.protocol;
+  // The image-computable observer looks at rendered stimuli: the renderer
+  // measures each distinct one once, shared by every observer. A
+  // psychometric observer renders nothing.
+  std::unique_ptr<protocols::StimulusRenderer> renderer;
+  std::unique_ptr<protocols::RenderedContrast> measure;
+  if (model.model->kind == protocols::ObserverModel::Kind::kContrast) {
+    CheckRenderable(flags.protocol, protocol);
+    renderer = std::make_unique<protocols::StimulusRenderer>();
+    measure = std::make_unique<protocols::RenderedContrast>(renderer.get());
+  }
   for (int i = 1; i <= flags.observers; ++i) {
     protocols::SimulateOptions options;
+    options.measure = measure.get();
+    if (measure) options.session.renderer = RendererDescription();
     options.observer_index = i;
     options.session.observer = ObserverLabel(i);
     options.session.data_dir = flags.data;
@@ -77,6 +127,13 @@ int Run(const SimulateFlags& flags) {
     }
     const protocols::SimulateSummary summary =
         protocols::SimulateSession(protocol, *model.model, options);
+    if (measure && !measure->first_error().empty()) {
+      // Every stimulus was checked before the run; a render that fails now
+      // is a fault of ours.
+      std::fprintf(stderr, "relief simulate: cannot render a stimulus: %s\n",
+                   measure->first_error().c_str());
+      return 1;
+    }
     if (!summary.error.empty()) {
       if (summary.input_error) throw UsageError(summary.error);
       std::fprintf(stderr, "relief simulate: %s\n", summary.error.c_str());

@@ -39,6 +39,7 @@ Command AddStatsCommand(CLI::App& parent);
 Command AddAnalyseCommand(CLI::App& parent);
 Command AddProtocolCommand(CLI::App& parent);
 Command AddSimulateCommand(CLI::App& parent);
+Command AddStimuliCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

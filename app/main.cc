@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
       relief::app::AddAnalyseCommand(app),
       relief::app::AddProtocolCommand(app),
       relief::app::AddSimulateCommand(app),
+      relief::app::AddStimuliCommand(app),
   };
 
   try {

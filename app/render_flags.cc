@@ -7,7 +7,7 @@
 
 namespace relief::app {
 
-void AddRenderFlags(CLI::App* app, RenderFlags* f) {
+void AddStimulusFlags(CLI::App* app, RenderFlags* f) {
   app->add_option("--texture", f->texture,
                   "texture: an image file (8/16-bit or float, gray or RGB) or "
                   "builtin:NAME (plaster, gaussian)")
@@ -39,6 +39,17 @@ void AddRenderFlags(CLI::App* app, RenderFlags* f) {
                   "blackshot: Beckmann roughness alpha of Smith's shadowing, "
                   "in (0, 10]")
       ->capture_default_str();
+  app->add_option("--texture-scale", f->texture_scale,
+                  "draw the texture this many times larger (> 0)")
+      ->capture_default_str();
+  app->add_option("--offset", f->offset, "texture offset X,Y in texels");
+  app->add_option("--background", f->background,
+                  "gray level outside the object, in [0, 1]")
+      ->capture_default_str();
+}
+
+void AddRenderFlags(CLI::App* app, RenderFlags* f) {
+  AddStimulusFlags(app, f);
   app->add_option("--camera", f->camera, "orthographic or perspective")
       ->capture_default_str();
   app->add_option("--fov", f->fov,
@@ -47,15 +58,8 @@ void AddRenderFlags(CLI::App* app, RenderFlags* f) {
   app->add_option("--mapping", f->mapping,
                   "texture mapping: orthographic (projected along z) or uv")
       ->capture_default_str();
-  app->add_option("--texture-scale", f->texture_scale,
-                  "draw the texture this many times larger (> 0)")
-      ->capture_default_str();
-  app->add_option("--offset", f->offset, "texture offset X,Y in texels");
   app->add_option("--rotate", f->rotate,
                   "object rotation X,Y in degrees (about x, then y)");
-  app->add_option("--background", f->background,
-                  "gray level outside the object, in [0, 1]")
-      ->capture_default_str();
   app->add_option("--supersample", f->supersample,
                   "N x N samples per pixel, N in [1, 16]")
       ->capture_default_str();

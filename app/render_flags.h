@@ -41,6 +41,12 @@ struct RenderFlags {
 /// Declares the flags on `app`, bound to `flags`.
 void AddRenderFlags(CLI::App* app, RenderFlags* flags);
 
+/// Declares the subset that a protocol's stimulus can express (and that
+/// `relief stimuli --grid` takes): --texture, --object, --mode, --s,
+/// --theta, --phi, --size, --fiducial, --profile, --roughness,
+/// --texture-scale, --offset, --background.
+void AddStimulusFlags(CLI::App* app, RenderFlags* flags);
+
 /// Resolves the flags to renderer options; throws UsageError with a
 /// one-line reason naming the flag and value when anything is invalid.
 stimuli::RenderOptions ToRenderOptions(const RenderFlags& flags);

@@ -1,0 +1,624 @@
+// relief stimuli: every distinct stimulus of a protocol, or of a parameter
+// grid, rendered once into a folder with a manifest; reruns render only what
+// changed; shards split a set across machines and merge back (SPEC §6, §7).
+#include <signal.h>
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "app/backend.h"
+#include "app/command.h"
+#include "app/progress.h"
+#include "app/render_flags.h"
+#include "app/util.h"
+#include "app/version.h"
+#include "protocols/protocol.h"
+#include "protocols/stimulus_generate.h"
+#include "protocols/stimulus_manifest.h"
+#include "protocols/stimulus_render.h"
+#include "protocols/stimulus_set.h"
+#include "stimuli/renderer.h"
+#include "stimuli/texture.h"
+
+namespace relief::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct StimuliFlags {
+  std::string protocol;
+  std::string grid;
+  RenderFlags render;  // the values of every grid cell unless the grid varies
+  std::string out;
+  std::string observer;
+  int session = 1;
+  std::string levels;
+  std::string format = "png";
+  bool force = false;
+  int jobs = 0;
+  std::string backend = "cpu";
+  std::string shard = "1/1";
+  std::vector<std::string> merge;
+  bool quiet = false;
+};
+
+// The grid's keys, in the order they are documented.
+const std::vector<std::string> kGridKeys = {
+    "mode",          "s",        "theta",    "phi",       "texture",
+    "object",        "size",     "fiducial", "profile",   "roughness",
+    "texture_scale", "offset_x", "offset_y", "background"};
+const std::vector<std::string> kNumericKeys = {
+    "s",        "theta",    "phi",       "roughness", "texture_scale",
+    "offset_x", "offset_y", "background"};
+// The flags of the grid's base values (only with --grid).
+const std::vector<std::string> kGridFlags = {
+    "--texture",       "--object", "--mode",      "--s",       "--theta",
+    "--phi",           "--size",   "--fiducial",  "--profile", "--roughness",
+    "--texture-scale", "--offset", "--background"};
+
+bool Contains(const std::vector<std::string>& v, const std::string& x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
+
+std::string Join(const std::vector<std::string>& v, const std::string& sep) {
+  std::string out;
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i > 0) out += sep;
+    out += v[i];
+  }
+  return out;
+}
+
+// The shortest text that reads back as `x`.
+std::string Shortest(double x) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+std::vector<std::string> SplitOn(const std::string& text, char sep) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  while (true) {
+    const size_t end = text.find(sep, start);
+    parts.push_back(text.substr(start, end - start));
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return parts;
+}
+
+// --- Signals: the first SIGINT or SIGTERM asks the run to stop cleanly (the
+// manifest is written, no new render starts); a second one kills as usual.
+
+std::atomic<bool> g_cancel{false};
+
+extern "C" void OnStopSignal(int) { g_cancel.store(true); }
+
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction action {};
+    action.sa_handler = OnStopSignal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+// --- The grid.
+
+struct GridAxis {
+  std::string key;
+  std::string part;                 // as written, for messages
+  std::vector<std::string> values;  // canonical text of each value
+};
+
+// Sets grid key `key` of `f` to `value` (canonical text).
+void ApplyGridValue(const std::string& key, const std::string& value,
+                    RenderFlags* f) {
+  auto number = [&value] { return std::stod(value); };
+  if (key == "mode") f->mode = value;
+  if (key == "s") f->s = number();
+  if (key == "theta") f->theta = number();
+  if (key == "phi") f->phi = number();
+  if (key == "texture") f->texture = value;
+  if (key == "object") f->object = value;
+  if (key == "size") f->size = value;
+  if (key == "fiducial") f->fiducial = value;
+  if (key == "profile") f->profile = value;
+  if (key == "roughness") f->roughness = number();
+  if (key == "texture_scale") f->texture_scale = number();
+  if (key == "background") f->background = number();
+  if (key == "offset_x" || key == "offset_y") {
+    double x = 0, y = 0;
+    if (!f->offset.empty()) ParsePair(f->offset, "--offset", &x, &y);
+    (key == "offset_x" ? x : y) = number();
+    f->offset = Shortest(x) + "," + Shortest(y);
+  }
+}
+
+// A whole number of texels for an offset; throws naming `name`.
+int WholeTexels(double v, const std::string& name) {
+  if (!(std::fabs(v) <= 1e9) || v != std::floor(v)) {
+    throw UsageError(name + " " + Shortest(v) +
+                     " is not a whole number of texels in [-1e9, 1e9]");
+  }
+  return static_cast<int>(v);
+}
+
+// The spec of a grid cell (or of the flags alone). `prefix` starts the names
+// in messages ("--" for flags, "" inside the grid). The size is 0 x 0 when
+// not given (resolved later). Throws UsageError.
+protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
+                                    const std::string& prefix) {
+  protocols::StimulusSpec spec;
+  const std::optional<protocols::Mode> mode = protocols::ParseMode(f.mode);
+  if (!mode || *mode == protocols::Mode::kPhysical) {
+    throw UsageError(prefix + "mode '" + f.mode +
+                     "' is not warp, diffuse, blackshot or 2.5d");
+  }
+  spec.mode = *mode;
+  if (f.texture.empty()) throw UsageError(prefix + "texture is empty");
+  spec.texture = f.texture;
+  if (f.texture.rfind("builtin:", 0) == 0) {
+    const std::vector<std::string> names = stimuli::BuiltinTextureNames();
+    if (!Contains(names, f.texture.substr(8))) {
+      throw UsageError(prefix + "texture '" + f.texture +
+                       "' is not a built-in texture of this build (builtin:" +
+                       Join(names, ", builtin:") + ")");
+    }
+  } else {
+    spec.texture_file = fs::absolute(f.texture).lexically_normal().string();
+  }
+  const std::optional<stimuli::ObjectKind> object =
+      stimuli::ParseObject(f.object);
+  if (!object) {
+    throw UsageError(prefix + "object '" + f.object +
+                     "' is not plane, cylinder, sphere, torus or an .obj file");
+  }
+  spec.object = f.object;
+  if (*object == stimuli::ObjectKind::kMesh) {
+    spec.object_file = fs::absolute(f.object).lexically_normal().string();
+  }
+  spec.s = spec.mode == protocols::Mode::kTwoHalfD ? f.s : 0.0;
+  if (!(f.s >= 0 && f.s <= 1)) {
+    throw UsageError(prefix + "s = " + Shortest(f.s) + " is outside [0, 1]");
+  }
+  spec.theta_deg = f.theta;
+  spec.phi_deg = f.phi;
+  spec.width_px = 0;
+  spec.height_px = 0;
+  if (!f.size.empty()) {
+    ParseSize(f.size, prefix + "size", &spec.width_px, &spec.height_px);
+  }
+  if (!f.offset.empty()) {
+    double x = 0, y = 0;
+    ParsePair(f.offset, prefix + "offset", &x, &y);
+    spec.offset_x = WholeTexels(x, prefix + "offset");
+    spec.offset_y = WholeTexels(y, prefix + "offset");
+  }
+  spec.texture_scale = f.texture_scale;
+  std::string why;
+  const std::optional<stimuli::Fiducial> fiducial =
+      stimuli::ParseFiducial(f.fiducial, &why);
+  if (!fiducial) {
+    throw UsageError(prefix.empty() ? why : prefix + "fiducial: " + why);
+  }
+  spec.fiducial = protocols::FromRendererFiducial(*fiducial);
+  const std::optional<stimuli::Profile> profile =
+      stimuli::ParseProfile(f.profile);
+  if (!profile) {
+    throw UsageError(prefix + "profile '" + f.profile +
+                     "' is not paper or smooth");
+  }
+  spec.profile = protocols::FromRendererProfile(*profile);
+  spec.roughness = f.roughness;
+  spec.background = f.background;
+  // Everything else the renderer checks (naming the value).
+  protocols::StimulusSpec sized = spec;
+  if (sized.width_px == 0) sized.width_px = sized.height_px = 1;
+  protocols::MappedStimulus mapped;
+  if (!protocols::MapStimulus(sized, &mapped, &why)) throw UsageError(why);
+  return spec;
+}
+
+// Parses --grid: KEY=VALUES;KEY=VALUES..., VALUES comma-separated, numbers
+// also as lo:hi:step. Every value is checked on the base flags, so that an
+// error names the part it is in.
+std::vector<GridAxis> ParseGrid(const std::string& text,
+                                const RenderFlags& base) {
+  std::vector<GridAxis> axes;
+  std::vector<std::string> parts = SplitOn(text, ';');
+  if (parts.size() > 1 && parts.back().empty()) parts.pop_back();
+  for (const std::string& part : parts) {
+    const std::string where = "--grid '" + part + "'";
+    const size_t eq = part.find('=');
+    if (part.empty()) throw UsageError("--grid: an empty part (';;')");
+    if (eq == std::string::npos) {
+      throw UsageError(
+          where + ": not KEY=VALUES (keys: " + Join(kGridKeys, ", ") + ")");
+    }
+    GridAxis axis;
+    axis.key = part.substr(0, eq);
+    axis.part = part;
+    const std::string values = part.substr(eq + 1);
+    if (!Contains(kGridKeys, axis.key)) {
+      throw UsageError(where + ": unknown key '" + axis.key +
+                       "' (keys: " + Join(kGridKeys, ", ") + ")");
+    }
+    for (const GridAxis& a : axes) {
+      if (a.key == axis.key) {
+        throw UsageError(where + ": key '" + axis.key + "' given twice");
+      }
+    }
+    if (values.empty()) throw UsageError(where + ": no values");
+    if (Contains(kNumericKeys, axis.key)) {
+      for (double v : ParseNumberList(values, "--grid " + axis.key)) {
+        axis.values.push_back(Shortest(v));
+      }
+    } else {
+      axis.values = SplitOn(values, ',');
+    }
+    for (const std::string& v : axis.values) {
+      if (v.empty()) throw UsageError(where + ": an empty value");
+      if (std::count(axis.values.begin(), axis.values.end(), v) > 1) {
+        throw UsageError(where + ": value '" + v + "' given twice");
+      }
+      RenderFlags f = base;
+      ApplyGridValue(axis.key, v, &f);
+      try {
+        SpecOfFlags(f, "");
+      } catch (const UsageError& e) {
+        throw UsageError(where + ": " + e.what());
+      }
+    }
+    axes.push_back(std::move(axis));
+  }
+  return axes;
+}
+
+// The canonical text of the grid: KEY=V,V;... with numbers in shortest form.
+std::string GridText(const std::vector<GridAxis>& axes) {
+  std::vector<std::string> parts;
+  for (const GridAxis& a : axes)
+    parts.push_back(a.key + "=" + Join(a.values, ","));
+  return Join(parts, ";");
+}
+
+// The size a spec without one gets: the texture's for the plane (the plane
+// contract), 512 x 512 otherwise.
+void ResolveSize(protocols::StimulusSpec* spec) {
+  if (spec->width_px > 0) return;
+  protocols::StimulusSpec sized = *spec;
+  sized.width_px = sized.height_px = 1;
+  protocols::MappedStimulus mapped;
+  std::string why;
+  if (!protocols::MapStimulus(sized, &mapped, &why)) throw UsageError(why);
+  mapped.options.scene.width = mapped.options.scene.height = 0;
+  if (mapped.options.scene.object == stimuli::ObjectKind::kPlane) {
+    const stimuli::TexturePtr texture =
+        stimuli::LoadTexture(mapped.texture_source, {}, &why);
+    if (!texture) throw UsageError(why);
+    stimuli::Renderer::ResolveSize(mapped.options.scene, *texture,
+                                   &spec->width_px, &spec->height_px);
+  } else {
+    spec->width_px = spec->height_px = 512;
+  }
+}
+
+// The stimuli of --grid: the cells of the product of its axes (the first
+// key outermost), each on the base flags; cells that draw the same image
+// share it.
+std::vector<protocols::StimulusItem> GridStimuli(
+    const std::vector<GridAxis>& axes, const RenderFlags& base) {
+  size_t cells = 1;
+  for (const GridAxis& a : axes) {
+    cells *= a.values.size();
+    if (cells > 1000000) {
+      throw UsageError("--grid: more than 1000000 cells");
+    }
+  }
+  protocols::StimulusCollector collector;
+  std::vector<size_t> at(axes.size(), 0);
+  for (size_t cell = 1; cell <= cells; ++cell) {
+    RenderFlags f = base;
+    for (size_t k = 0; k < axes.size(); ++k) {
+      ApplyGridValue(axes[k].key, axes[k].values[at[k]], &f);
+    }
+    protocols::StimulusSpec spec = SpecOfFlags(f, "--grid cell: ");
+    ResolveSize(&spec);
+    collector.Add(spec, static_cast<int>(cell), "", 0);
+    // The odometer: the last axis turns fastest.
+    for (size_t k = axes.size(); k-- > 0;) {
+      if (++at[k] < axes[k].values.size()) break;
+      at[k] = 0;
+    }
+  }
+  return collector.Take();
+}
+
+// --- The protocol.
+
+std::vector<protocols::StimulusItem> ProtocolItems(
+    const StimuliFlags& flags, const protocols::Protocol& protocol) {
+  protocols::StimulusSetOptions options;
+  options.observer = flags.observer;
+  options.session = flags.session;
+  if (!flags.levels.empty()) {
+    if (protocol.design != protocols::DesignType::kStaircase) {
+      throw UsageError(
+          "--levels is for staircase designs; " + flags.protocol + " is a " +
+          std::string(protocols::DesignName(protocol.design)) + " design");
+    }
+    options.staircase_levels = ParseNumberList(flags.levels, "--levels");
+  }
+  std::vector<protocols::StimulusItem> items;
+  std::string why;
+  if (!protocols::ProtocolStimuli(protocol, options, &items, &why)) {
+    throw UsageError(why);
+  }
+  for (const protocols::StimulusItem& item : items) {
+    protocols::MappedStimulus mapped;
+    if (!protocols::MapStimulus(item.spec, &mapped, &why)) {
+      throw UsageError(flags.protocol + ": " + why);
+    }
+  }
+  return items;
+}
+
+int RunMerge(const StimuliFlags& flags) {
+  const std::string out = flags.out.empty() ? flags.merge.front() : flags.out;
+  const protocols::MergeSummary summary =
+      protocols::MergeShardManifests(flags.merge, out);
+  if (!summary.error.empty()) {
+    if (summary.input_error) throw UsageError("--merge: " + summary.error);
+    std::fprintf(stderr, "relief stimuli: --merge: %s\n",
+                 summary.error.c_str());
+    return 1;
+  }
+  if (!flags.quiet) {
+    std::printf("%d shards, %d stimuli (%d images copied) -> %s\n",
+                summary.shards, summary.rows, summary.copied,
+                summary.manifest_path.c_str());
+  }
+  return 0;
+}
+
+int Run(CLI::App* app, const StimuliFlags& flags) {
+  const bool merging = !flags.merge.empty();
+  const bool gridding = !flags.grid.empty();
+  const bool protocol_given = !flags.protocol.empty();
+  if (merging + gridding + protocol_given != 1) {
+    throw UsageError(
+        "give a PROTOCOL, --grid SPEC or --merge DIR... (exactly one)");
+  }
+  if (!gridding) {
+    for (const std::string& name : kGridFlags) {
+      if (app->get_option(name)->count() > 0) {
+        throw UsageError(name + " is only used with --grid");
+      }
+    }
+  }
+  if (!protocol_given) {
+    for (const char* name : {"--observer", "--session", "--levels"}) {
+      if (app->get_option(name)->count() > 0) {
+        throw UsageError(std::string(name) + " is only used with a PROTOCOL");
+      }
+    }
+  } else if (app->get_option("--session")->count() > 0 &&
+             flags.observer.empty()) {
+    throw UsageError("--session needs --observer");
+  }
+  if (merging) {
+    for (const char* name :
+         {"--force", "--jobs", "--backend", "--shard", "--format"}) {
+      if (app->get_option(name)->count() > 0) {
+        throw UsageError(std::string(name) + " is not used with --merge");
+      }
+    }
+    return RunMerge(flags);
+  }
+  if (flags.out.empty()) throw UsageError("--out DIR is required");
+
+  protocols::GenerateOptions options;
+  std::string why;
+  const std::optional<protocols::Shard> shard =
+      protocols::ParseShard(flags.shard, &why);
+  if (!shard) throw UsageError(why);
+  options.shard = *shard;
+  options.backend = BackendFor(flags.backend);
+  options.backend_name = flags.backend;
+  options.out_dir = flags.out;
+  options.format = flags.format;
+  options.force = flags.force;
+  options.jobs = flags.jobs;
+  options.software_version = std::string(kVersion);
+  if (!options.IsValid(&why)) throw UsageError(why);
+
+  std::vector<protocols::StimulusItem> items;
+  if (gridding) {
+    SpecOfFlags(flags.render, "--");  // the base values, named as flags
+    const std::vector<GridAxis> axes = ParseGrid(flags.grid, flags.render);
+    items = GridStimuli(axes, flags.render);
+    const RenderFlags& b = flags.render;
+    options.generator = {{"source", "grid"},
+                         {"grid", GridText(axes)},
+                         {"texture", b.texture},
+                         {"object", b.object},
+                         {"mode", b.mode},
+                         {"s", Shortest(b.s)},
+                         {"theta", Shortest(b.theta)},
+                         {"phi", Shortest(b.phi)},
+                         {"size", b.size.empty() ? "default" : b.size},
+                         {"fiducial", b.fiducial},
+                         {"profile", b.profile},
+                         {"roughness", Shortest(b.roughness)},
+                         {"texture_scale", Shortest(b.texture_scale)},
+                         {"offset", b.offset.empty() ? "0,0" : b.offset},
+                         {"background", Shortest(b.background)}};
+  } else {
+    const protocols::LoadResult loaded =
+        protocols::LoadProtocol(flags.protocol);
+    if (!loaded.ok()) {
+      for (const protocols::Diagnostic& d : loaded.diagnostics) {
+        std::fprintf(stderr, "%s\n", d.ToString().c_str());
+      }
+      return 2;
+    }
+    const protocols::Protocol& protocol = *loaded.protocol;
+    items = ProtocolItems(flags, protocol);
+    std::vector<std::string> levels;
+    for (double v : protocols::StaircaseCandidateLevels(
+             protocol, flags.levels.empty()
+                           ? std::vector<double>{}
+                           : ParseNumberList(flags.levels, "--levels"))) {
+      levels.push_back(Shortest(v));
+    }
+    options.generator = {
+        {"source", "protocol"},
+        {"protocol_sha256", protocol.sha256},
+        {"task", protocol.experiment.task},
+        {"policy", flags.observer.empty() ? "conditions" : "session"},
+        {"observer", flags.observer.empty() ? "n/a" : flags.observer},
+        {"session",
+         flags.observer.empty() ? "n/a" : std::to_string(flags.session)},
+        {"staircase_levels", levels.empty() ? "n/a" : Join(levels, ",")}};
+  }
+
+  ProgressBar bar("relief stimuli");
+  options.progress = [&bar](const protocols::GenerateProgress& p) {
+    bar.Update(p.done, p.to_render, p.elapsed_s);
+  };
+  g_cancel.store(false);
+  options.cancel = &g_cancel;
+  protocols::GenerateSummary summary;
+  {
+    StopSignals signals;
+    summary = protocols::GenerateStimuli(items, options);
+  }
+  bar.Finish();
+  for (const std::string& w : summary.warnings) WarnOnce(w);
+  if (!summary.error.empty()) {
+    if (summary.input_error) throw UsageError(summary.error);
+    std::fprintf(stderr, "relief stimuli: %s\n", summary.error.c_str());
+    return 1;
+  }
+  std::string scope = std::to_string(summary.total) + " stimuli";
+  if (!options.shard.whole()) {
+    scope += ", shard " + flags.shard + ": " + std::to_string(summary.in_shard);
+  }
+  if (summary.cancelled) {
+    std::fprintf(stderr,
+                 "relief stimuli: interrupted: %d rendered, %d of %d done; %s "
+                 "lists them; run again to complete\n",
+                 summary.rendered, summary.rendered + summary.up_to_date,
+                 summary.in_shard, summary.manifest_path.c_str());
+    return 130;
+  }
+  if (!flags.quiet) {
+    std::printf("%s (%s): %d rendered, %d up to date, in %.3f s -> %s\n",
+                flags.out.c_str(), scope.c_str(), summary.rendered,
+                summary.up_to_date, summary.seconds,
+                summary.manifest_path.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command AddStimuliCommand(CLI::App& parent) {
+  auto flags = std::make_shared<StimuliFlags>();
+  CLI::App* app = parent.add_subcommand(
+      "stimuli",
+      "Render every distinct stimulus of a protocol (or of a parameter grid) "
+      "once into a folder, with manifest.tsv; reruns render only what "
+      "changed.");
+  app->add_option("PROTOCOL", flags->protocol, "protocol TOML file");
+  app->add_option("--out", flags->out,
+                  "output folder (created if missing); with --merge, where "
+                  "the merged manifest goes (default: the first folder)");
+  app->add_option("--grid", flags->grid,
+                  "a parameter grid instead of a protocol: KEY=V,V,...;"
+                  "KEY=...; numbers also as lo:hi:step, e.g. "
+                  "'mode=diffuse,2.5d;s=0,0.05,0.09;theta=10:80:10'. Keys: " +
+                      Join(kGridKeys, ", ") +
+                      "; the other values come from the flags below");
+  AddStimulusFlags(app, &flags->render);
+  app->add_option("--observer", flags->observer,
+                  "generate the exact stimuli (texture offsets included) of "
+                  "this observer's session instead of each condition at "
+                  "offset 0,0");
+  app->add_option("--session", flags->session,
+                  "with --observer: the session number")
+      ->capture_default_str();
+  app->add_option("--levels", flags->levels,
+                  "staircase designs: more s levels of the test, e.g. "
+                  "0:0.3:0.01 (besides the levels known before any response)");
+  app->add_option("--format", flags->format,
+                  "image file extension: png, tif, exr, ... (the texture's "
+                  "bit depth is kept where the format allows)")
+      ->capture_default_str();
+  app->add_flag("--force", flags->force,
+                "render every stimulus, also those that are up to date");
+  app->add_option("--jobs", flags->jobs,
+                  "concurrent renders, and the most threads they use (0 = "
+                  "all cores)")
+      ->capture_default_str();
+  app->add_option("--backend", flags->backend, "cpu or gl")
+      ->capture_default_str();
+  app->add_option("--shard", flags->shard,
+                  "render only shard I of N of the set (I/N, e.g. 2/3); it "
+                  "writes manifest-shard-I-of-N.tsv; merge the shards with "
+                  "--merge")
+      ->capture_default_str();
+  app->add_option("--merge", flags->merge,
+                  "merge the shard manifests in these folders into one "
+                  "manifest.tsv (refused unless they are all the shards of one "
+                  "set)")
+      ->expected(1, -1);
+  app->add_flag("--quiet", flags->quiet, "print nothing on success");
+  app->footer(
+      "What a protocol generates. Without --observer: every condition's test "
+      "and reference at texture offset 0,0, and the practice trials' levels. "
+      "With --observer ID [--session N]: every interval of that session's "
+      "trial list (generated from the protocol's seed, the observer and the "
+      "session, as relief run and relief simulate do), with its offsets; the "
+      "stimulus hashes then equal the test_hash and reference_hash of that "
+      "session's log. Staircases choose s at run time: their tests are "
+      "generated at the levels known before any response (each staircase's "
+      "first level, the practice levels, and for QUEST placed at the mode "
+      "every grid point), plus --levels. Stimuli that draw the same image "
+      "(the same content hash) are rendered once.\n"
+      "Skip what is done: a stimulus whose file exists with the same input "
+      "hash (spec, texture and mesh file bytes, renderer version, backend, "
+      "format) in a manifest of DIR is not rendered again. Interrupted runs "
+      "(Ctrl-C, kill) leave only whole images and a manifest of what is done; "
+      "run again to complete.\n"
+      "Exit status: 0 success, 2 bad input, 1 internal error, 130 "
+      "interrupted. See protocols/README.md, \"Generating stimuli\".");
+  return {app, [app, flags] { return Run(app, *flags); }};
+}
+
+}  // namespace relief::app

@@ -1,0 +1,11 @@
+# `relief stimuli` end to end through the executable: skip what is done,
+# shards and merge, equality with `relief render`, interruptions, bad input,
+# the progress bar, and the contrast observer of `relief simulate`.
+relief_add_test(stimuli_cmd_cli_test
+  SOURCES cli_test.cc ${PROJECT_SOURCE_DIR}/app/progress.cc
+  LIBS relief::protocols relief::stimuli
+  LABELS stimuli_cmd
+  TIMEOUT 600
+  FULL_LEAK_STACKS
+)
+add_dependencies(stimuli_cmd_cli_test relief)
