@@ -35,8 +35,8 @@ struct SimulateFlags {
 // Refuses (UsageError) a protocol whose stimuli cannot be rendered in this
 // build (`physical`, a missing built-in texture, an unreadable file), before
 // any session is written.
-void CheckRenderable(const std::string& file,
-                     const protocols::Protocol& protocol) {
+void RequireRenderable(const std::string& file,
+                       const protocols::Protocol& protocol) {
   std::vector<protocols::StimulusItem> items;
   std::string why;
   if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
@@ -44,12 +44,13 @@ void CheckRenderable(const std::string& file,
   }
   std::vector<std::string> textures;
   for (const protocols::StimulusItem& item : items) {
-    protocols::MappedStimulus mapped;
-    if (!protocols::MapStimulus(item.spec, &mapped, &why)) {
+    if (!protocols::CheckRenderable(item.spec, &why)) {
       throw UsageError("--model contrast: " + file + ": " + why);
     }
-    if (std::find(textures.begin(), textures.end(), mapped.texture_source) ==
-        textures.end()) {
+    protocols::MappedStimulus mapped;
+    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
+        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
+            textures.end()) {
       textures.push_back(mapped.texture_source);
     }
   }
@@ -90,7 +91,7 @@ int Run(const SimulateFlags& flags) {
   std::unique_ptr<protocols::StimulusRenderer> renderer;
   std::unique_ptr<protocols::RenderedContrast> measure;
   if (model.model->kind == protocols::ObserverModel::Kind::kContrast) {
-    CheckRenderable(flags.protocol, protocol);
+    RequireRenderable(flags.protocol, protocol);
     renderer = std::make_unique<protocols::StimulusRenderer>();
     measure = std::make_unique<protocols::RenderedContrast>(renderer.get());
   }

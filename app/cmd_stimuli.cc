@@ -380,8 +380,7 @@ std::vector<protocols::StimulusItem> ProtocolItems(
     throw UsageError(why);
   }
   for (const protocols::StimulusItem& item : items) {
-    protocols::MappedStimulus mapped;
-    if (!protocols::MapStimulus(item.spec, &mapped, &why)) {
+    if (!protocols::CheckRenderable(item.spec, &why)) {
       throw UsageError(flags.protocol + ": " + why);
     }
   }
@@ -589,9 +588,9 @@ Command AddStimuliCommand(CLI::App& parent) {
   app->add_option("--backend", flags->backend, "cpu or gl")
       ->capture_default_str();
   app->add_option("--shard", flags->shard,
-                  "render only shard I of N of the set (I/N, e.g. 2/3); it "
-                  "writes manifest-shard-I-of-N.tsv; merge the shards with "
-                  "--merge")
+                  "render only shard I of N of the set (I/N, e.g. 2/3: the "
+                  "stimuli whose content hash is I-1 modulo N); it writes "
+                  "manifest-shard-I-of-N.tsv; merge the shards with --merge")
       ->capture_default_str();
   app->add_option("--merge", flags->merge,
                   "merge the shard manifests in these folders into one "
@@ -601,21 +600,21 @@ Command AddStimuliCommand(CLI::App& parent) {
   app->add_flag("--quiet", flags->quiet, "print nothing on success");
   app->footer(
       "What a protocol generates. Without --observer: every condition's test "
-      "and reference at texture offset 0,0, and the practice trials' levels. "
-      "With --observer ID [--session N]: every interval of that session's "
-      "trial list (generated from the protocol's seed, the observer and the "
-      "session, as relief run and relief simulate do), with its offsets; the "
-      "stimulus hashes then equal the test_hash and reference_hash of that "
-      "session's log. Staircases choose s at run time: their tests are "
-      "generated at the levels known before any response (each staircase's "
-      "first level, the practice levels, and for QUEST placed at the mode "
-      "every grid point), plus --levels. Stimuli that draw the same image "
-      "(the same content hash) are rendered once.\n"
+      "and reference at texture offset 0,0, then the practice trials' tests "
+      "and references at the practice levels. With --observer ID [--session "
+      "N]: every interval of that session's trial list, with its offsets "
+      "(generated from the protocol's seed, the observer and the session, as "
+      "relief run and relief simulate do); the stimulus hashes then equal the "
+      "test_hash and reference_hash of that session's log. Staircases choose "
+      "s at run time: their tests are generated at the levels known before "
+      "any response (each staircase's first level and, for QUEST placed at "
+      "the mode, every grid point), plus --levels. Stimuli that draw the same "
+      "image (the same content hash) are rendered once.\n"
       "Skip what is done: a stimulus whose file exists with the same input "
       "hash (spec, texture and mesh file bytes, renderer version, backend, "
-      "format) in a manifest of DIR is not rendered again. Interrupted runs "
-      "(Ctrl-C, kill) leave only whole images and a manifest of what is done; "
-      "run again to complete.\n"
+      "format) in a manifest in DIR is not rendered again. An image under its "
+      "final name is always whole; after an interruption (Ctrl-C: clean "
+      "stop; kill) run again to complete the set.\n"
       "Exit status: 0 success, 2 bad input, 1 internal error, 130 "
       "interrupted. See protocols/README.md, \"Generating stimuli\".");
   return {app, [app, flags] { return Run(app, *flags); }};

@@ -150,9 +150,7 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
   std::string why;
   if (!options.IsValid(&why)) return fail(why, true);
   for (const StimulusItem& item : items) {
-    if (item.spec.mode == Mode::kPhysical) {
-      return fail(std::string(kPhysicalUnavailable), true);
-    }
+    if (!CheckRenderable(item.spec, &why)) return fail(why, true);
   }
 
   // The output folder and the locked staging folder.

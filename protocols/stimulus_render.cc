@@ -24,16 +24,21 @@ class CpuBackend : public ImageBackend {
   stimuli::Renderer renderer_;
 };
 
-// The one place where `physical` stimuli (SPEC §3 rough surfaces at the
-// trial's theta) will be rendered, once the reference renderer is in this
-// build: from spec.surface_preset, spec.surface_seed, theta_deg, phi_deg,
-// the size and the offset, into `out->image`.
-bool RenderPhysical(const StimulusSpec& spec, RenderedStimulus* out,
-                    std::string* error) {
+// `physical` stimuli (SPEC §3 rough surfaces at the trial's theta) are
+// checked and rendered here, and only here, once the reference renderer is
+// in this build: from spec.surface_preset, spec.surface_seed, theta_deg,
+// phi_deg, the size and the offset, into `out->image` (statistics are
+// computed by the caller, as for every mode).
+bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
   (void)spec;
-  (void)out;
   *error = std::string(kPhysicalUnavailable);
   return false;
+}
+
+bool RenderPhysical(const StimulusSpec& spec, RenderedStimulus* out,
+                    std::string* error) {
+  (void)out;
+  return CheckPhysical(spec, error);
 }
 
 }  // namespace
@@ -138,6 +143,12 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   if (!m.options.IsValid(error)) return false;
   *mapped = std::move(m);
   return true;
+}
+
+bool CheckRenderable(const StimulusSpec& spec, std::string* error) {
+  if (spec.mode == Mode::kPhysical) return CheckPhysical(spec, error);
+  MappedStimulus mapped;
+  return MapStimulus(spec, &mapped, error);
 }
 
 std::unique_ptr<ImageBackend> MakeCpuBackend() {

@@ -69,6 +69,13 @@ struct MappedStimulus {
 bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
                  std::string* error);
 
+/// Whether `spec` can be rendered in this build (reads no file): the checks
+/// of MapStimulus for texture-mapped modes; for `physical`, whether the
+/// rough-surface reference is in this build (it is not: false with
+/// kPhysicalUnavailable). Commands check a whole set with it before they
+/// render or write anything.
+bool CheckRenderable(const StimulusSpec& spec, std::string* error);
+
 /// A renderer backend: draws a texture under RenderOptions. One instance is
 /// used by one thread at a time.
 class ImageBackend {

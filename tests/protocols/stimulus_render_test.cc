@@ -106,6 +106,10 @@ TEST(StimulusRenderTest, PhysicalAndBadValuesAreErrorsNotImages) {
   p.surface_preset = "high";
   EXPECT_FALSE(MapStimulus(p, &m, &error));
   EXPECT_EQ(error, kPhysicalUnavailable);
+  error.clear();
+  EXPECT_FALSE(CheckRenderable(p, &error));
+  EXPECT_EQ(error, kPhysicalUnavailable);
+  EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp), &error));
   StimulusRenderer renderer;
   RenderedStimulus out;
   error.clear();
@@ -117,6 +121,7 @@ TEST(StimulusRenderTest, PhysicalAndBadValuesAreErrorsNotImages) {
   bad.s = 1.5;
   EXPECT_FALSE(MapStimulus(bad, &m, &error));
   EXPECT_NE(error.find("s = 1.5"), std::string::npos) << error;
+  EXPECT_FALSE(CheckRenderable(bad, &error));
   bad = Spec(Mode::kDiffuse);
   bad.object = "cube";
   EXPECT_FALSE(MapStimulus(bad, &m, &error));
