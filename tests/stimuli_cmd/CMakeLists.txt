@@ -6,6 +6,5 @@ relief_add_test(stimuli_cmd_cli_test
   LIBS relief::protocols relief::stimuli
   LABELS stimuli_cmd
   TIMEOUT 600
-  FULL_LEAK_STACKS
 )
 add_dependencies(stimuli_cmd_cli_test relief)

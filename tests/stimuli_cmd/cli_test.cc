@@ -469,7 +469,13 @@ TEST(StimuliCliTest, InterruptedRunsLeaveNoPartialFilesAndRerunsComplete) {
     const RunResult r = Relief(with_out(out), dir, full_ms * k / 9, signal);
     if (r.status == 0) continue;  // finished first: nothing to check
     ++interrupted;
-    EXPECT_EQ(r.status, signal == SIGINT ? 130 : -SIGKILL) << r.err;
+    // SIGINT stops cleanly (130) once relief stimuli runs; one that comes
+    // during start-up, before it has written anything, kills it.
+    if (signal == SIGINT) {
+      EXPECT_TRUE(r.status == 130 || r.status == -SIGINT) << r.status << r.err;
+    } else {
+      EXPECT_EQ(r.status, -SIGKILL) << r.err;
+    }
     // Every file under its final name is whole: equal to the reference.
     for (const auto& [name, bytes] : Files(out)) {
       if (name.find(".partial") != std::string::npos) {
