@@ -9,3 +9,11 @@ add_executable(analysis_bench analysis_bench.cc)
 target_link_libraries(analysis_bench PRIVATE relief::analysis
                                              benchmark::benchmark)
 relief_set_warnings(analysis_bench)
+
+# relief stimuli throughput: first run against rerun (docs/PERFORMANCE.md).
+add_executable(relief_stimuli_bench stimuli_bench.cc)
+target_link_libraries(relief_stimuli_bench PRIVATE relief::protocols
+                                                   benchmark::benchmark)
+target_compile_definitions(relief_stimuli_bench PRIVATE
+  RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+relief_set_warnings(relief_stimuli_bench)
