@@ -131,14 +131,17 @@ class StopSignals {
 
 struct GridAxis {
   std::string key;
-  std::string part;                 // as written, for messages
   std::vector<std::string> values;  // canonical text of each value
 };
 
 // Sets grid key `key` of `f` to `value` (canonical text).
 void ApplyGridValue(const std::string& key, const std::string& value,
                     RenderFlags* f) {
-  auto number = [&value] { return std::stod(value); };
+  auto number = [&value] {
+    double v = 0;  // canonical text: always a number for numeric keys
+    std::from_chars(value.data(), value.data() + value.size(), v);
+    return v;
+  };
   if (key == "mode") f->mode = value;
   if (key == "s") f->s = number();
   if (key == "theta") f->theta = number();
@@ -262,7 +265,6 @@ std::vector<GridAxis> ParseGrid(const std::string& text,
     }
     GridAxis axis;
     axis.key = part.substr(0, eq);
-    axis.part = part;
     const std::string values = part.substr(eq + 1);
     if (!Contains(kGridKeys, axis.key)) {
       throw UsageError(where + ": unknown key '" + axis.key +
