@@ -2,6 +2,7 @@ configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/app/version.h @ONLY)
 
 add_executable(relief
   main.cc
+  backend.cc
   cmd_analyse.cc
   cmd_protocol.cc
   calibration_fit.cc
@@ -13,6 +14,8 @@ add_executable(relief
   cmd_stats.cc
   figure_plots.cc
   reference_flags.cc
+  cmd_stimuli.cc
+  progress.cc
   render_flags.cc
   util.cc
 )

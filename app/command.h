@@ -42,6 +42,7 @@ Command AddSimulateCommand(CLI::App& parent);
 Command AddReferenceCommand(CLI::App& parent);
 Command AddCalibrateCommand(CLI::App& parent);
 Command AddFiguresCommand(CLI::App& parent);
+Command AddStimuliCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

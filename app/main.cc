@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
       relief::app::AddReferenceCommand(app),
       relief::app::AddCalibrateCommand(app),
       relief::app::AddFiguresCommand(app),
+      relief::app::AddStimuliCommand(app),
   };
 
   try {

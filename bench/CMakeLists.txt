@@ -14,3 +14,11 @@ add_executable(relief_reference_bench reference_bench.cc)
 target_link_libraries(relief_reference_bench PRIVATE relief::stimuli
                                                      benchmark::benchmark)
 relief_set_warnings(relief_reference_bench)
+
+# relief stimuli throughput: first run against rerun (docs/PERFORMANCE.md).
+add_executable(relief_stimuli_bench stimuli_bench.cc)
+target_link_libraries(relief_stimuli_bench PRIVATE relief::protocols
+                                                   benchmark::benchmark)
+target_compile_definitions(relief_stimuli_bench PRIVATE
+  RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+relief_set_warnings(relief_stimuli_bench)
