@@ -4,7 +4,14 @@
 #include <fstream>
 #include <sstream>
 
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <tuple>
+
 #include "protocols/internal/sha256.h"
+#include "stimuli/reference.h"
+#include "stimuli/rough_surface.h"
 #include "stimuli/scene.h"
 #include "stimuli/texture.h"
 
@@ -25,20 +32,120 @@ class CpuBackend : public ImageBackend {
 };
 
 // `physical` stimuli (SPEC §3 rough surfaces at the trial's theta) are
-// checked and rendered here, and only here, once the reference renderer is
-// in this build: from spec.surface_preset, spec.surface_seed, theta_deg,
-// phi_deg, the size and the offset, into `out->image` (statistics are
-// computed by the caller, as for every mode).
+// checked and rendered here, and only here: the preset's height field
+// (seeded by spec.surface_seed) rendered by stimuli::ReferenceRenderer with
+// the built-in textures' options (stimuli::BuiltinReferenceOptions) at the
+// spec's theta and phi, one pixel per texel, and the spec's patch cut from
+// it at its offset (the field is periodic). Fields and renders are cached
+// per (preset, seed) and (preset, seed, theta, phi): a protocol's physical
+// references are few and reused across trials.
+constexpr double kMaxPhysicalTheta = 89.5;
+
 bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
-  (void)spec;
-  *error = std::string(kPhysicalUnavailable);
-  return false;
+  if (spec.object != "plane") {
+    *error = "physical stimuli are planes only (object '" + spec.object + "')";
+    return false;
+  }
+  if (!stimuli::ParsePreset(spec.surface_preset)) {
+    *error = "physical stimulus: surface preset '" + spec.surface_preset +
+             "' is not low or high";
+    return false;
+  }
+  if (!(spec.theta_deg >= 0 && spec.theta_deg <= kMaxPhysicalTheta) ||
+      !std::isfinite(spec.phi_deg)) {
+    std::ostringstream os;
+    os << "physical stimulus: theta " << spec.theta_deg
+       << " degrees is outside [0, " << kMaxPhysicalTheta
+       << "] (the reference's march grows as cot theta shrinks)";
+    *error = os.str();
+    return false;
+  }
+  if (spec.width_px < 1 || spec.height_px < 1 || spec.width_px > 16384 ||
+      spec.height_px > 16384) {
+    *error = "physical stimulus: size " + std::to_string(spec.width_px) + "x" +
+             std::to_string(spec.height_px) + " is outside [1, 16384]";
+    return false;
+  }
+  return true;
+}
+
+struct PhysicalCache {
+  std::mutex mutex;
+  std::map<std::pair<int, uint64_t>, std::shared_ptr<const stimuli::HeightField>>
+      fields;
+  std::map<std::tuple<int, uint64_t, double, double>,
+           std::shared_ptr<const stimuli::ReferenceResult>>
+      renders;
+};
+
+PhysicalCache& Physical() {
+  static PhysicalCache cache;
+  return cache;
+}
+
+std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
+    stimuli::SurfacePreset preset, uint64_t seed, double theta, double phi,
+    std::string* error) {
+  PhysicalCache& cache = Physical();
+  // One render at a time: each is multi-threaded, and a render computed by
+  // another caller meanwhile is then found in the cache.
+  std::lock_guard<std::mutex> lock(cache.mutex);
+  const auto key = std::make_tuple(int(preset), seed, theta, phi);
+  if (auto it = cache.renders.find(key); it != cache.renders.end()) {
+    return it->second;
+  }
+  std::shared_ptr<const stimuli::HeightField>& field =
+      cache.fields[{int(preset), seed}];
+  if (!field) {
+    stimuli::SurfaceParams params = stimuli::PresetSurface(preset);
+    params.seed = seed;
+    field = stimuli::HeightField::Generate(params, error);
+    if (!field) {
+      cache.fields.erase({int(preset), seed});
+      return nullptr;
+    }
+  }
+  stimuli::ReferenceRenderer renderer(field);
+  stimuli::ReferenceOptions options = stimuli::BuiltinReferenceOptions();
+  options.theta_deg = theta;
+  options.phi_deg = phi;
+  auto result = std::make_shared<stimuli::ReferenceResult>();
+  if (!renderer.Render(options, result.get(), error)) return nullptr;
+  cache.renders.emplace(key, result);
+  return result;
 }
 
 bool RenderPhysical(const StimulusSpec& spec, RenderedStimulus* out,
                     std::string* error) {
-  (void)out;
-  return CheckPhysical(spec, error);
+  if (!CheckPhysical(spec, error)) return false;
+  const stimuli::SurfacePreset preset =
+      *stimuli::ParsePreset(spec.surface_preset);
+  const std::shared_ptr<const stimuli::ReferenceResult> ref = PhysicalRender(
+      preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, error);
+  if (!ref) return false;
+  const int w = spec.width_px, h = spec.height_px, n = ref->width;
+  stimuli::RenderResult& image = out->image;
+  image.width = w;
+  image.height = h;
+  image.channels = 1;
+  image.format = stimuli::SampleFormat::kUInt8;
+  image.warnings.clear();
+  image.pixels.resize(size_t(w) * h);
+  auto wrap = [](int64_t v, int m) { return int((v % m + m) % m); };
+  for (int y = 0; y < h; ++y) {
+    const int sy = wrap(int64_t(y) + spec.offset_y, ref->height);
+    for (int x = 0; x < w; ++x) {
+      const int sx = wrap(int64_t(x) + spec.offset_x, n);
+      image.pixels[size_t(y) * w + x] = ref->pixels[size_t(sy) * n + sx];
+    }
+  }
+  // The surface fills the image.
+  auto coverage = std::make_shared<stimuli::PixelCoverage>();
+  coverage->fraction.assign(image.pixels.size(), 1.0f);
+  coverage->mask.assign(image.pixels.size(), 1);
+  coverage->object_pixels = int64_t(image.pixels.size());
+  image.coverage = coverage;
+  return true;
 }
 
 }  // namespace
@@ -107,7 +214,7 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
                  std::string* error) {
   const std::optional<stimuli::Mode> mode = ToRendererMode(spec.mode);
   if (!mode) {
-    *error = std::string(kPhysicalUnavailable);
+    *error = std::string(kPhysicalNotTextured);
     return false;
   }
   MappedStimulus m;

@@ -6,7 +6,11 @@
 //
 // The mapping, field by field (StimulusSpec -> stimuli::RenderOptions):
 //   mode          warp/diffuse/blackshot/2.5d -> ShadingParams::mode;
-//                 physical -> RenderPhysical() (not in this build: an error)
+//                 physical -> the rough-surface reference (stimuli/
+//                 reference.h): surface_preset's field seeded by
+//                 surface_seed, rendered with BuiltinReferenceOptions() at
+//                 theta_deg and phi_deg, one pixel per texel; the
+//                 width_px x height_px patch at offset_x/_y (periodic)
 //   texture       texture_file when set (the resolved path), else texture
 //                 ("builtin:NAME"), loaded with LoadTexture, values as stored
 //   object        plane/cylinder/sphere/torus, or a mesh: object_file when
@@ -39,11 +43,13 @@ namespace relief::protocols {
 
 /// Bumped whenever this mapping changes the image of some spec (it is part
 /// of every stimulus's input hash, with stimuli::kRendererVersion).
-inline constexpr int kStimulusMappingVersion = 1;
+inline constexpr int kStimulusMappingVersion = 2;  // 2: physical stimuli
 
-/// The message for `physical` stimuli in this build.
-inline constexpr std::string_view kPhysicalUnavailable =
-    "physical stimuli need the rough-surface reference, not in this build";
+/// MapStimulus's message for `physical` stimuli, which are rendered by the
+/// rough-surface reference (StimulusRenderer), not through a texture.
+inline constexpr std::string_view kPhysicalNotTextured =
+    "physical stimuli are rendered by the rough-surface reference, not "
+    "through a texture";
 
 /// protocols' enums as the renderer's (protocols predates stimuli and keeps
 /// its own: it also knows `physical`, which the texture renderer does not).
@@ -64,16 +70,15 @@ struct MappedStimulus {
 };
 
 /// Maps `spec` (reads no file). Returns false and a one-line `error` for
-/// `physical` (kPhysicalUnavailable), an unknown object, or values the
+/// `physical` (kPhysicalNotTextured), an unknown object, or values the
 /// renderer rejects (naming the value). `options.threads` is 0.
 bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
                  std::string* error);
 
-/// Whether `spec` can be rendered in this build (reads no file): the checks
-/// of MapStimulus for texture-mapped modes; for `physical`, whether the
-/// rough-surface reference is in this build (it is not: false with
-/// kPhysicalUnavailable). Commands check a whole set with it before they
-/// render or write anything.
+/// Whether `spec` can be rendered (reads no file): the checks of MapStimulus
+/// for texture-mapped modes; for `physical`, a plane, a known surface preset
+/// (low or high), theta in [0, 89.5] degrees and a valid size. Commands
+/// check a whole set with it before they render or write anything.
 bool CheckRenderable(const StimulusSpec& spec, std::string* error);
 
 /// A renderer backend: draws a texture under RenderOptions. One instance is
@@ -121,8 +126,7 @@ class StimulusRenderer {
   StimulusRenderer& operator=(const StimulusRenderer&) = delete;
 
   /// Renders `spec` and computes its statistics. False and a one-line
-  /// `error` (the texture or mesh that cannot be read, `physical`, invalid
-  /// values).
+  /// `error` (the texture or mesh that cannot be read, invalid values).
   bool Render(const StimulusSpec& spec, RenderedStimulus* out,
               std::string* error);
 

@@ -2,6 +2,8 @@
 // the executable, including sessions killed with SIGKILL at many moments.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
+#include <map>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -182,6 +184,42 @@ TEST(SimulateCliTest, WritesTheDocumentedFilesForEveryObserver) {
   EXPECT_NE(again.out.find("sim02 ses-1: already complete"), std::string::npos);
 }
 
+// The image-computable observer against the physical reference: the
+// reference images are the rough-surface renders, measured and logged.
+TEST(SimulateCliTest, ContrastObserverAgainstThePhysicalReference) {
+  TempDir dir;
+  const std::string data = dir / "data";
+  const RunResult r =
+      Relief({"simulate", ExamplesDir() + "/quest-physical.toml", "--model",
+              "contrast:noise=0.1,seed=3,realtime=false", "--data", data},
+             dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const LogTable log = ReadLog(
+      MakeSessionPaths(data, "sim01", 1, "questphysical").log_tsv);
+  ASSERT_EQ(log.rows.size(), 90u);
+  // Patches are at random offsets, so each trial's reference differs; the
+  // mean contrast per angle follows the surface.
+  std::map<std::string, std::pair<double, int>> contrast_by_theta;
+  for (size_t i = 0; i < log.rows.size(); ++i) {
+    EXPECT_EQ(log.Get(i, "reference_mode"), "physical");
+    const std::string& c = log.Get(i, "reference_contrast");
+    ASSERT_NE(c, "n/a");
+    ASSERT_GT(std::stod(c), 0.0);
+    ASSERT_NE(log.Get(i, "test_contrast"), "n/a");
+    auto& [sum, count] = contrast_by_theta[log.Get(i, "theta_deg")];
+    sum += std::stod(c);
+    ++count;
+  }
+  ASSERT_EQ(contrast_by_theta.size(), 3u);
+  auto mean = [&](const char* theta) {
+    const auto& [sum, count] = contrast_by_theta[theta];
+    return sum / count;
+  };
+  // The reference's contrast rises toward grazing light.
+  EXPECT_LT(mean("30"), mean("50"));
+  EXPECT_LT(mean("50"), mean("70"));
+}
+
 TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
   TempDir dir;
   const std::string protocol = ExamplesDir() + "/roughness-2afc.toml";
@@ -197,9 +235,6 @@ TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
       {{"simulate", protocol, "--model",
         "psychometric:beta=3,alpha=0.1,gamma=1", "--data", data},
        "unknown key 'gamma'"},
-      {{"simulate", ExamplesDir() + "/quest-physical.toml", "--model",
-        "contrast:noise=0.1", "--data", data},
-       "physical stimuli need the rough-surface reference, not in this build"},
       {{"simulate", protocol, "--model", kModel, "--observers", "0", "--data",
         data},
        "--observers"},

@@ -303,8 +303,10 @@ TEST(StimulusGenerateTest, BadInputIsAnInputError) {
   EXPECT_TRUE(GenerateStimuli(items, o).input_error);
   std::vector<StimulusItem> physical = items;
   physical[0].spec.mode = Mode::kPhysical;
+  physical[0].spec.surface_preset = "low";
+  physical[0].spec.object = "sphere";  // physical stimuli are planes only
   s = GenerateStimuli(physical, Options(dir / "out3"));
-  EXPECT_EQ(s.error, kPhysicalUnavailable);
+  EXPECT_NE(s.error.find("planes only"), std::string::npos) << s.error;
   EXPECT_FALSE(fs::exists(dir / "out3"));
 }
 

@@ -5,6 +5,8 @@
 #include <thread>
 
 #include "stimuli/image_io.h"
+#include "stimuli/rough_surface.h"
+#include "stimuli/texture.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {
@@ -99,23 +101,71 @@ TEST(StimulusRenderTest, EnumsConvertBothWays) {
   }
 }
 
-TEST(StimulusRenderTest, PhysicalAndBadValuesAreErrorsNotImages) {
+TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
+  // The low preset with its own seed at 40 degrees is builtin:gaussian-low
+  // (8-bit): the physical stimulus is its patch at the offset, unquantised.
+  StimulusSpec p = Spec(Mode::kPhysical);
+  p.surface_preset = "low";
+  p.surface_seed = stimuli::PresetSurface(stimuli::SurfacePreset::kLow).seed;
+  p.theta_deg = 40;
+  p.offset_x = 500;  // wraps around the 512-texel field
+  p.offset_y = 7;
+  std::string error;
+  ASSERT_TRUE(CheckRenderable(p, &error)) << error;
+  MappedStimulus m;
+  EXPECT_FALSE(MapStimulus(p, &m, &error));  // not a texture mapping
+  EXPECT_EQ(error, kPhysicalNotTextured);
+  StimulusRenderer renderer;
+  RenderedStimulus out;
+  ASSERT_TRUE(renderer.Render(p, &out, &error)) << error;
+  ASSERT_EQ(out.image.width, 48);
+  ASSERT_EQ(out.image.height, 32);
+  EXPECT_EQ(out.image.coverage->object_pixels, 48 * 32);
+  const stimuli::TexturePtr low =
+      stimuli::LoadTexture("builtin:gaussian-low", {}, &error);
+  ASSERT_TRUE(low) << error;
+  for (int y = 0; y < 32; ++y) {
+    for (int x = 0; x < 48; ++x) {
+      const double texel =
+          low->gray()[size_t(y + 7) * 512 + size_t((x + 500) % 512)];
+      ASSERT_NEAR(out.image.pixels[size_t(y) * 48 + x], texel, 0.5 / 255 + 1e-7)
+          << x << "," << y;
+    }
+  }
+  EXPECT_TRUE(out.statistics.contrast.has_value());
+  // Another angle is another image; the same spec again comes from the
+  // cache and is identical.
+  RenderedStimulus again;
+  ASSERT_TRUE(renderer.Render(p, &again, &error)) << error;
+  EXPECT_EQ(again.image.pixels, out.image.pixels);
+  p.theta_deg = 70;
+  RenderedStimulus grazing;
+  ASSERT_TRUE(renderer.Render(p, &grazing, &error)) << error;
+  EXPECT_NE(grazing.image.pixels, out.image.pixels);
+  EXPECT_GT(*grazing.statistics.contrast, *out.statistics.contrast);
+}
+
+TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
   MappedStimulus m;
   std::string error;
   StimulusSpec p = Spec(Mode::kPhysical);
   p.surface_preset = "high";
-  EXPECT_FALSE(MapStimulus(p, &m, &error));
-  EXPECT_EQ(error, kPhysicalUnavailable);
-  error.clear();
+  p.object = "cylinder";
   EXPECT_FALSE(CheckRenderable(p, &error));
-  EXPECT_EQ(error, kPhysicalUnavailable);
-  EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp), &error));
+  EXPECT_NE(error.find("planes only"), std::string::npos) << error;
+  p.object = "plane";
+  p.surface_preset = "medium";
+  EXPECT_FALSE(CheckRenderable(p, &error));
+  EXPECT_NE(error.find("'medium'"), std::string::npos) << error;
+  p.surface_preset = "high";
+  p.theta_deg = 89.9;
+  EXPECT_FALSE(CheckRenderable(p, &error));
+  EXPECT_NE(error.find("89.9"), std::string::npos) << error;
   StimulusRenderer renderer;
   RenderedStimulus out;
-  error.clear();
   EXPECT_FALSE(renderer.Render(p, &out, &error));
-  EXPECT_EQ(error, kPhysicalUnavailable);
   EXPECT_TRUE(out.image.pixels.empty());
+  EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp), &error));
 
   StimulusSpec bad = Spec(Mode::kTwoHalfD);
   bad.s = 1.5;
@@ -219,8 +269,9 @@ TEST(StimulusRenderTest, ContrastIsMeasuredOncePerDistinctStimulus) {
   EXPECT_EQ(measure.renders(), 2);
   EXPECT_EQ(measure.first_error(), "");
   StimulusSpec physical = Spec(Mode::kPhysical);
+  physical.object = "cylinder";  // physical stimuli are planes only
   EXPECT_EQ(measure.Contrast(physical), std::nullopt);
-  EXPECT_EQ(measure.first_error(), kPhysicalUnavailable);
+  EXPECT_NE(measure.first_error().find("planes only"), std::string::npos);
   EXPECT_EQ(measure.renders(), 2);
 }
 
