@@ -9,7 +9,7 @@ add_executable(relief
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
+target_link_libraries(relief PRIVATE relief::stimuli relief::stimuli_gl CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})

@@ -7,6 +7,8 @@
 #include "app/command.h"
 #include "app/render_flags.h"
 #include "app/util.h"
+#include "stimuli/gl/context.h"
+#include "stimuli/gl/renderer.h"
 #include "stimuli/image_io.h"
 #include "stimuli/renderer.h"
 #include "stimuli/statistics.h"
@@ -23,6 +25,27 @@ struct RenderCommandFlags {
   double black_level = 2.0 / 255.0;
 };
 
+// --backend gl: an offscreen OpenGL 3.3 context (EGL, or a hidden GLFW
+// window; stimuli/gl/context.h) and the GL renderer, read back into the
+// same RenderResult as the CPU renderer's. No context: exit 2; bad input:
+// exit 2; a GL failure after that: exit 1.
+void RenderWithGl(const stimuli::TexturePtr& texture,
+                  const stimuli::RenderOptions& options,
+                  stimuli::RenderResult* result) {
+  std::string why;
+  const auto context = stimuli::gl::OffscreenContext::Create({}, &why);
+  if (!context) throw UsageError("no OpenGL 3.3 context: " + why);
+  const auto renderer = stimuli::gl::GlRenderer::Create(&why);
+  if (!renderer) throw UsageError("no OpenGL 3.3 context: " + why);
+  const stimuli::gl::GlRenderOptions gl_options;
+  if (!renderer->CheckInput(texture, options, gl_options, &why)) {
+    throw UsageError(why);
+  }
+  if (!renderer->Render(texture, options, gl_options, result, &why)) {
+    throw std::runtime_error("OpenGL (" + context->renderer() + "): " + why);
+  }
+}
+
 double LinearToSrgb(double v) {
   return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
 }
@@ -33,15 +56,17 @@ int RunRender(const RenderCommandFlags& f) {
   stats_options.black_level = f.black_level;
   std::string why;
   if (!stats_options.IsValid(&why)) throw UsageError("--black-level: " + why);
-  if (f.render.backend == "gl") {
-    throw UsageError(
-        "--backend gl is not available in this build; use --backend cpu");
-  }
   const stimuli::TexturePtr texture = LoadFlagTexture(f.render);
 
-  stimuli::Renderer renderer;
   stimuli::RenderResult result;
-  if (!renderer.Render(texture, options, &result, &why)) throw UsageError(why);
+  if (f.render.backend == "gl") {
+    RenderWithGl(texture, options, &result);
+  } else {
+    stimuli::Renderer renderer;
+    if (!renderer.Render(texture, options, &result, &why)) {
+      throw UsageError(why);
+    }
+  }
   for (const std::string& w : result.warnings) WarnOnce(w);
 
   // Statistics from the unquantised values, before any encoding.

@@ -1,0 +1,31 @@
+# cmake -DIN=file -DOUT=header -DNAME=identifier -P embed_text.cmake
+# Writes a C++ header that holds the text of IN, unchanged, as the raw string
+# literal relief::stimuli::gl::internal::NAME.
+file(READ "${IN}" text)
+set(delimiter "relief_embedded")
+string(FIND "${text}" ")${delimiter}\"" clash)
+if(NOT clash EQUAL -1)
+  message(FATAL_ERROR "${IN} contains the raw-string delimiter ${delimiter}")
+endif()
+file(RELATIVE_PATH source "${CMAKE_CURRENT_LIST_DIR}/../.." "${IN}")
+set(content "// Generated at build time from ${source} by stimuli/gl/embed_text.cmake.
+// Do not edit; edit the source file.
+#ifndef RELIEF_GENERATED_${NAME}_
+#define RELIEF_GENERATED_${NAME}_
+
+namespace relief::stimuli::gl::internal {
+
+inline constexpr char ${NAME}[] = R\"${delimiter}(${text})${delimiter}\";
+
+}  // namespace relief::stimuli::gl::internal
+
+#endif  // RELIEF_GENERATED_${NAME}_
+")
+# Rewrite only on change, so that dependants are not rebuilt needlessly.
+if(EXISTS "${OUT}")
+  file(READ "${OUT}" old)
+  if(old STREQUAL content)
+    return()
+  endif()
+endif()
+file(WRITE "${OUT}" "${content}")
