@@ -1,2 +1,3 @@
 # One subfolder per library; each registers its tests with relief_add_test.
 add_subdirectory(stimuli)
+add_subdirectory(gl)

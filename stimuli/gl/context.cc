@@ -9,8 +9,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <map>
-#include <mutex>
 #include <vector>
 
 namespace relief::stimuli::gl {
@@ -86,17 +84,10 @@ bool HasExtension(const char* list, const char* name) {
   return false;
 }
 
-// eglTerminate ends a display for every user in the process; displays are
-// shared between contexts and terminated when the last one goes.
-std::mutex& DisplayMutex() {
-  static std::mutex mutex;
-  return mutex;
-}
-std::map<EGLDisplay, int>& DisplayUsers() {
-  static std::map<EGLDisplay, int> users;
-  return users;
-}
-
+// EGL displays stay initialised for the life of the process: eglTerminate
+// would end a display for every context in the process at once, and Mesa
+// unloads its driver then (which also hides the driver's own allocations
+// from leak checkers' suppressions).
 // glfwTerminate destroys every window; it runs when the last GLFW-backed
 // context goes.
 int glfw_users = 0;
@@ -126,34 +117,18 @@ struct OffscreenContext::Impl {
       if (surface != EGL_NO_SURFACE) eglDestroySurface(display, surface);
       eglDestroyContext(display, context);
     }
-    if (display != EGL_NO_DISPLAY) ReleaseDisplay(display);
     if (window != nullptr) {
       glfwDestroyWindow(window);
       if (--glfw_users == 0) glfwTerminate();
     }
   }
 
-  static void ReleaseDisplay(EGLDisplay d) {
-    std::lock_guard<std::mutex> lock(DisplayMutex());
-    auto it = DisplayUsers().find(d);
-    if (it != DisplayUsers().end() && --it->second == 0) {
-      DisplayUsers().erase(it);
-      eglTerminate(d);
-      eglReleaseThread();
-    }
-  }
-
   // Creates a 3.3 core context on `d` and makes it current.
   bool InitEglDisplay(EGLDisplay d, std::string* why) {
-    {
-      std::lock_guard<std::mutex> lock(DisplayMutex());
-      EGLint major = 0, minor = 0;
-      if (DisplayUsers()[d] == 0 && !eglInitialize(d, &major, &minor)) {
-        DisplayUsers().erase(d);
-        *why = "eglInitialize: " + EglErrorName(eglGetError());
-        return false;
-      }
-      ++DisplayUsers()[d];
+    EGLint major = 0, minor = 0;  // a no-op on an initialised display
+    if (!eglInitialize(d, &major, &minor)) {
+      *why = "eglInitialize: " + EglErrorName(eglGetError());
+      return false;
     }
     display = d;
     if (!eglBindAPI(EGL_OPENGL_API)) {
@@ -210,7 +185,6 @@ struct OffscreenContext::Impl {
       if (surface != EGL_NO_SURFACE) eglDestroySurface(display, surface);
       eglDestroyContext(display, context);
     }
-    if (display != EGL_NO_DISPLAY) ReleaseDisplay(display);
     display = EGL_NO_DISPLAY;
     context = EGL_NO_CONTEXT;
     surface = EGL_NO_SURFACE;

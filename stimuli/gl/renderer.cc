@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include <glm/mat3x3.hpp>
@@ -38,6 +39,11 @@ std::optional<Filter> ParseFilter(std::string_view name) {
 }
 
 bool GlRenderOptions::IsValid(std::string* why) const {
+  if (!(max_anisotropy >= 1.0f && max_anisotropy <= 64.0f)) {
+    *why = "max anisotropy = " + std::to_string(max_anisotropy) +
+           " is outside [1, 64]";
+    return false;
+  }
   if (tessellation_segments < 3 || tessellation_segments > 4096) {
     *why = "tessellation segments = " + std::to_string(tessellation_segments) +
            " is outside [3, 4096]";
@@ -147,7 +153,8 @@ constexpr int kTileSamples = 2048;
 
 struct Locations {
   GLint viewport, aspect, perspective, distance, rot, inv_rot, light, skip_cos,
-      mapping, per_unit, scale, tex_size, offset_frac, offset_int, tile;
+      mapping, per_unit, scale, tex_size, offset_frac, offset_int, tile,
+      axis_texels;
 };
 
 struct ProgramEntry {
@@ -195,6 +202,53 @@ struct MeshEntry {
   GLsizei index_count = 0;
 };
 
+// The texel index along one axis for each sample column (or row) of an
+// unrotated orthographic view, computed in double exactly as
+// stimuli/internal/geometry.cc does (PlanePoint, then TexelMapper).
+struct AxisTable {
+  std::tuple<int, double, double, double, int, bool> key{-1, 0, 0, 0, 0, false};
+  GlTexture texture;
+};
+
+int64_t WrapIndex(double coord, int n) {
+  const double f = std::floor(coord);
+  const double m = f - n * std::floor(f / n);
+  return std::clamp<int64_t>(static_cast<int64_t>(m), 0, n - 1);
+}
+
+// columns: x = (q.x + aspect) per_unit + ox, q.x = ((X + .5) / n 2 - 1) aspect;
+// rows: y = (1 - q.y) per_unit + oy, q.y = 1 - ((Y + .5) / n) 2.
+void PrepareAxisTable(AxisTable* table, bool columns, int n, double aspect,
+                      double per_unit, double offset, int texels) {
+  const auto key =
+      std::make_tuple(n, aspect, per_unit, offset, texels, columns);
+  if (table->texture && table->key == key) return;
+  const int width = std::min(n, 4096), height = (n + 4095) / 4096;
+  std::vector<int32_t> index(size_t(width) * height, 0);
+  for (int i = 0; i < n; ++i) {
+    const double sample = i + 0.5;
+    double coord;
+    if (columns) {
+      const double qx = ((sample / n) * 2.0 - 1.0) * aspect;
+      coord = (qx + aspect) * per_unit + offset;
+    } else {
+      const double qy = 1.0 - (sample / n) * 2.0;
+      coord = (1.0 - qy) * per_unit + offset;
+    }
+    index[i] = int32_t(WrapIndex(coord, texels));
+  }
+  if (!table->texture) table->texture = internal::MakeTexture();
+  glBindTexture(GL_TEXTURE_2D, table->texture.get());
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_R32I, width, height, 0, GL_RED_INTEGER,
+               GL_INT, index.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glBindTexture(GL_TEXTURE_2D, 0);
+  table->key = key;
+}
+
 glm::dmat3 Rotation(const SceneOptions& scene) {
   // As stimuli/internal/geometry.cc: about x first, then about y.
   const double ax = scene.rotate_x_deg * M_PI / 180.0;
@@ -217,7 +271,7 @@ void SetMat3(GLint loc, const glm::dmat3& m) {
 // Uploads level 0 (and, with `mips`, the whole chain) of a float texture.
 void UploadFloatTexture(GLuint tex, GLenum internal_format, GLenum format,
                         int channels, int w, int h, const float* data,
-                        bool mips, float anisotropy) {
+                        bool mips) {
   glBindTexture(GL_TEXTURE_2D, tex);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
   glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
@@ -240,9 +294,6 @@ void UploadFloatTexture(GLuint tex, GLenum internal_format, GLenum format,
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
-  if (mips && anisotropy > 1.0f) {
-    glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT, anisotropy);
-  }
   glBindTexture(GL_TEXTURE_2D, 0);
 }
 
@@ -262,9 +313,10 @@ struct GlRenderer::Impl {
   std::map<const Mesh*, MeshEntry> meshes;
   std::map<std::pair<int, int>, std::shared_ptr<const Mesh>> tessellations;
   std::unique_ptr<GlTarget> tile_target;
+  AxisTable col_table, row_table;
   GlCounters counters;
   GLint max_texture_size = 0;
-  float anisotropy = 1.0f;
+  float max_anisotropy = 1.0f;  // 1: the GL has no anisotropic filtering
   uint64_t clock = 0;
 
   bool GetProgram(const ProgramKey& key, const ProgramEntry** out,
@@ -287,13 +339,19 @@ struct GlRenderer::Impl {
           loc("u_distance"),    loc("u_rot"),        loc("u_inv_rot"),
           loc("u_light"),       loc("u_skip_cos"),   loc("u_mapping"),
           loc("u_per_unit"),    loc("u_scale"),      loc("u_tex_size"),
-          loc("u_offset_frac"), loc("u_offset_int"), loc("u_tile")};
+          loc("u_offset_frac"), loc("u_offset_int"), loc("u_tile"),
+          loc("u_axis_texels")};
       glUseProgram(p);
       const std::pair<const char*, int> samplers[] = {
-          {"u_t", internal::kUnitT},         {"u_ab", internal::kUnitAB},
-          {"u_black", internal::kUnitBlack}, {"u_gain", internal::kUnitGain},
-          {"u_t_rgb", internal::kUnitTRgb},  {"u_a_rgb", internal::kUnitARgb},
-          {"u_b_rgb", internal::kUnitBRgb}};
+          {"u_t", internal::kUnitT},
+          {"u_ab", internal::kUnitAB},
+          {"u_black", internal::kUnitBlack},
+          {"u_gain", internal::kUnitGain},
+          {"u_t_rgb", internal::kUnitTRgb},
+          {"u_a_rgb", internal::kUnitARgb},
+          {"u_b_rgb", internal::kUnitBRgb},
+          {"u_col_texel", internal::kUnitColTexel},
+          {"u_row_texel", internal::kUnitRowTexel}};
       for (const auto& [name, unit] : samplers) glUniform1i(loc(name), unit);
       glUseProgram(0);
       if (!internal::CheckGlError("GL program " + internal::ProgramName(key),
@@ -352,12 +410,11 @@ struct GlRenderer::Impl {
       const bool first = !e.t;
       if (first) e.t = internal::MakeTexture();
       UploadFloatTexture(e.t.get(), GL_R32F, GL_RED, 1, w, h,
-                         base_tables()->t.data(), want_t_mips && !color,
-                         anisotropy);
+                         base_tables()->t.data(), want_t_mips && !color);
       if (color && first) {
         e.gain = internal::MakeTexture();
         UploadFloatTexture(e.gain.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                           base_tables()->color_gain.data(), false, anisotropy);
+                           base_tables()->color_gain.data(), false);
       }
       if (color && want_t_mips) {
         const std::vector<float>& t = base_tables()->t;
@@ -368,7 +425,7 @@ struct GlRenderer::Impl {
         }
         e.t_rgb = internal::MakeTexture();
         UploadFloatTexture(e.t_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                           rgb.data(), true, anisotropy);
+                           rgb.data(), true);
       }
       if (want_t_mips) {
         e.t_mipmapped = true;
@@ -395,8 +452,7 @@ struct GlRenderer::Impl {
           if (fresh) e.ab_tables = GetShadingTables(texture, shading);
           if (!e.ab) e.ab = internal::MakeTexture();
           UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h,
-                             e.ab_tables->ab.data(), mipmap && !color,
-                             anisotropy);
+                             e.ab_tables->ab.data(), mipmap && !color);
           e.ab_mipmapped = mipmap;
           e.ab_key = key;
           if (mipmap && color) {
@@ -412,9 +468,9 @@ struct GlRenderer::Impl {
             e.a_rgb = internal::MakeTexture();
             e.b_rgb = internal::MakeTexture();
             UploadFloatTexture(e.a_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                               a.data(), true, anisotropy);
+                               a.data(), true);
             UploadFloatTexture(e.b_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                               b.data(), true, anisotropy);
+                               b.data(), true);
           }
           if (mipmap) ++counters.mipmap_uploads;
           if (fresh) ++counters.table_uploads;
@@ -428,8 +484,7 @@ struct GlRenderer::Impl {
           e.black_tables = GetShadingTables(texture, shading);
           if (!e.black) e.black = internal::MakeTexture();
           UploadFloatTexture(e.black.get(), GL_R32F, GL_RED, 1, w, h,
-                             e.black_tables->black_cos.data(), false,
-                             anisotropy);
+                             e.black_tables->black_cos.data(), false);
           e.black_roughness = shading.roughness;
           ++counters.table_uploads;
         }
@@ -650,6 +705,35 @@ struct GlRenderer::Impl {
     glUniform2i(loc.offset_int, int(fx - tw * std::floor(fx / tw)),
                 int(fy - th * std::floor(fy / th)));
 
+    // Exact texel columns / rows where a coordinate depends on one axis.
+    const bool raycast =
+        key.surface != Surface::kMesh && key.surface != Surface::kPlaneContract;
+    const bool ortho = scene.camera == CameraKind::kOrthographic &&
+                       scene.mapping == Mapping::kOrthographic;
+    const bool by_column = raycast && ortho && scene.rotate_y_deg == 0.0;
+    const bool by_row = raycast && ortho && scene.rotate_x_deg == 0.0;
+    const double per_unit = 0.5 * texture->height() / scene.texture_scale;
+    if (by_column) {
+      PrepareAxisTable(&col_table, true, region.full_w, aspect, per_unit,
+                       scene.offset_x, texture->width());
+    }
+    if (by_row) {
+      PrepareAxisTable(&row_table, false, region.full_h, aspect, per_unit,
+                       scene.offset_y, texture->height());
+    }
+    glUniform2i(loc.axis_texels, by_column, by_row);
+
+    if (key.mipmap && max_anisotropy > 1.0f) {
+      const float a = std::clamp(gl.max_anisotropy, 1.0f, max_anisotropy);
+      for (const GlTexture* t :
+           {&tex->t, &tex->ab, &tex->t_rgb, &tex->a_rgb, &tex->b_rgb}) {
+        if (!*t) continue;
+        glBindTexture(GL_TEXTURE_2D, t->get());
+        glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT, a);
+      }
+      glBindTexture(GL_TEXTURE_2D, 0);
+    }
+
     auto bind = [](int unit, const GlTexture& t) {
       glActiveTexture(GLenum(GL_TEXTURE0 + unit));
       glBindTexture(GL_TEXTURE_2D, t.get());
@@ -661,6 +745,8 @@ struct GlRenderer::Impl {
     bind(internal::kUnitTRgb, tex->t_rgb);
     bind(internal::kUnitARgb, tex->a_rgb);
     bind(internal::kUnitBRgb, tex->b_rgb);
+    bind(internal::kUnitColTexel, col_table.texture);
+    bind(internal::kUnitRowTexel, row_table.texture);
     glActiveTexture(GL_TEXTURE0);
 
     if (mesh) {
@@ -695,7 +781,7 @@ std::unique_ptr<GlRenderer> GlRenderer::Create(std::string* error) {
       epoxy_has_gl_extension("GL_ARB_texture_filter_anisotropic")) {
     GLfloat max_aniso = 1.0f;
     glGetFloatv(GL_MAX_TEXTURE_MAX_ANISOTROPY_EXT, &max_aniso);
-    impl->anisotropy = std::min(8.0f, max_aniso);
+    impl->max_anisotropy = std::max(1.0f, max_aniso);
   }
   if (!internal::CheckGlError("creating the GL renderer", error)) {
     return nullptr;

@@ -66,6 +66,11 @@ enum class Geometry {
 
 struct GlRenderOptions {
   Filter filter = Filter::kNearest;
+  /// Filter::kMipmap: anisotropic filtering up to this ratio, in [1, 64]
+  /// (clamped to what the GL offers; 1 = off, the default). The driver's
+  /// anisotropic filter need not be a box (Mesa's is not), so it is not
+  /// the exact area average of the tables that trilinear filtering is.
+  float max_anisotropy = 1.0f;
   Geometry geometry = Geometry::kRayCast;
   /// Subdivisions of Geometry::kTessellated, in [3, 4096].
   int tessellation_segments = 512;

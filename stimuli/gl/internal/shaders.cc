@@ -126,6 +126,14 @@ uniform sampler2D u_gain;
 uniform sampler2D u_t_rgb;
 uniform sampler2D u_a_rgb;
 uniform sampler2D u_b_rgb;
+// Unrotated axes of an orthographic view with the orthographic mapping: the
+// texel column of each sample column (x) and the texel row of each sample
+// row (y) were computed on the CPU in double, exactly as the CPU renderer
+// does, so that coordinates that fall exactly on a texel edge are decided
+// the same way (with "nice" sizes whole columns do).
+uniform ivec2 u_axis_texels;
+uniform isampler2D u_col_texel;
+uniform isampler2D u_row_texel;
 
 #ifdef RELIEF_SURFACE_MESH
 in vec3 v_position;
@@ -168,22 +176,49 @@ float RayStart() { return u_perspective == 0 ? -10.0 : 0.0; }
 
 float Wrap01(float a) { return a / (2.0 * kPi) + 0.5; }
 
+// atan2 to a few float ulps. GLSL's atan and asin are approximations of
+// unspecified accuracy (Mesa's asin is off by up to 4e-4 rad, 0.07 texels
+// of a 512-texel UV map), which would move texels away from the CPU's.
+float AtanUnit(float z) {  // |z| <= tan(pi / 8): the series to z^15
+  float z2 = z * z;
+  float p = -1.0 / 15.0;
+  p = p * z2 + 1.0 / 13.0;
+  p = p * z2 - 1.0 / 11.0;
+  p = p * z2 + 1.0 / 9.0;
+  p = p * z2 - 1.0 / 7.0;
+  p = p * z2 + 1.0 / 5.0;
+  p = p * z2 - 1.0 / 3.0;
+  return z + z * z2 * p;
+}
+float Atan2(float y, float x) {
+  float ax = abs(x), ay = abs(y);
+  float hi = max(ax, ay), lo = min(ax, ay);
+  if (hi == 0.0) return 0.0;
+  float a = lo / hi;  // in [0, 1]
+  float r = a > 0.41421356 ? 0.25 * kPi + AtanUnit((a - 1.0) / (a + 1.0))
+                           : AtanUnit(a);
+  if (ay > ax) r = 0.5 * kPi - r;
+  if (x < 0.0) r = kPi - r;
+  return y < 0.0 ? -r : r;
+}
+
 // The parametric UVs (v up) of a point of part `part` of the object.
 vec2 ObjectUv(vec3 p, int part) {
 #if defined(RELIEF_SURFACE_PLANE)
   return vec2((p.x + 2.0) / 4.0, (p.y + 1.0) / 2.0);
 #elif defined(RELIEF_SURFACE_SPHERE)
-  vec3 n = normalize(p);
-  return vec2(Wrap01(atan(n.x, n.z)), asin(clamp(n.y, -1.0, 1.0)) / kPi + 0.5);
+  // asin(n.y) of n = p / |p|, as an arctangent without cancellation.
+  return vec2(Wrap01(Atan2(p.x, p.z)),
+              Atan2(p.y, sqrt(p.x * p.x + p.z * p.z)) / kPi + 0.5);
 #elif defined(RELIEF_SURFACE_CYLINDER)
   if (part == 0) {
-    return vec2(Wrap01(atan(p.x, p.z)), (p.y / kCylinderHalfHeight + 1.0) / 2.0);
+    return vec2(Wrap01(Atan2(p.x, p.z)), (p.y / kCylinderHalfHeight + 1.0) / 2.0);
   }
   return vec2(0.5 + 0.5 * p.x / kCylinderRadius,
               0.5 + 0.5 * p.z / kCylinderRadius);
 #elif defined(RELIEF_SURFACE_TORUS)
   float rho = sqrt(p.x * p.x + p.y * p.y);
-  return vec2(Wrap01(atan(p.y, p.x)), Wrap01(atan(p.z, rho - kTorusMajor)));
+  return vec2(Wrap01(Atan2(p.y, p.x)), Wrap01(Atan2(p.z, rho - kTorusMajor)));
 #else
   return vec2(0.0);
 #endif
@@ -344,6 +379,11 @@ ivec2 TexelOf(vec2 coord) {
                WrapIndex(i.y + u_offset_int.y, u_tex_size.y));
 }
 
+int AxisTexel(isampler2D table, int i) {
+  i = clamp(i, 0, 4096 * textureSize(table, 0).y - 1);
+  return texelFetch(table, ivec2(i & 4095, i >> 12), 0).r;
+}
+
 #if defined(RELIEF_MIPMAP) && !defined(RELIEF_SURFACE_MESH) && \
     !defined(RELIEF_SURFACE_PLANE_CONTRACT)
 // The change of the texel coordinate toward the neighbouring sample `delta`,
@@ -404,6 +444,8 @@ void main() {
   n_world = FacingNormal(u_rot * n_obj, ray_d);
   vec2 mapped = MapCoord(p, ObjectUv(p, part));
   texel = TexelOf(mapped);
+  if (u_axis_texels.x != 0) texel.x = AxisTexel(u_col_texel, int(s.x));
+  if (u_axis_texels.y != 0) texel.y = AxisTexel(u_row_texel, int(s.y));
 #ifdef RELIEF_MIPMAP
   coord = mapped;
   grad_x = CoordDelta(s, vec2(1.0, 0.0), p, n_obj, part);

@@ -44,13 +44,15 @@ std::string FragmentSource(const ProgramKey& key);
 
 /// Texture units of the samplers, fixed for every program.
 enum TextureUnit : int {
-  kUnitT = 0,      // R32F t (mip-mapped for kMipmap)
-  kUnitAB = 1,     // RG32F A, B
-  kUnitBlack = 2,  // R32F blackshot threshold cosine
-  kUnitGain = 3,   // RGB32F colour gains c / t
-  kUnitTRgb = 4,   // RGB32F gain * t, mip-mapped (colour, kMipmap)
-  kUnitARgb = 5,   // RGB32F gain * A, mip-mapped (colour 2.5d, kMipmap)
-  kUnitBRgb = 6,   // RGB32F gain * B, mip-mapped (colour 2.5d, kMipmap)
+  kUnitT = 0,         // R32F t (mip-mapped for kMipmap)
+  kUnitAB = 1,        // RG32F A, B
+  kUnitBlack = 2,     // R32F blackshot threshold cosine
+  kUnitGain = 3,      // RGB32F colour gains c / t
+  kUnitTRgb = 4,      // RGB32F gain * t, mip-mapped (colour, kMipmap)
+  kUnitARgb = 5,      // RGB32F gain * A, mip-mapped (colour 2.5d, kMipmap)
+  kUnitBRgb = 6,      // RGB32F gain * B, mip-mapped (colour 2.5d, kMipmap)
+  kUnitColTexel = 7,  // R32I texel column per sample column
+  kUnitRowTexel = 8,  // R32I texel row per sample row
 };
 
 }  // namespace relief::stimuli::gl::internal
