@@ -9,8 +9,11 @@ add_executable(relief
 )
 target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
                                           ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(relief PRIVATE relief::stimuli relief::stimuli_gl CLI11::CLI11
+target_link_libraries(relief PRIVATE relief::stimuli CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})
 relief_set_warnings(relief)
+# Issue 4: relief view and relief render --backend gl.
+target_sources(relief PRIVATE cmd_view.cc viewer.cc)
+target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY PkgConfig::IMGUI)

@@ -36,6 +36,7 @@ struct Command {
 // One per subcommand file.
 Command AddRenderCommand(CLI::App& parent);
 Command AddStatsCommand(CLI::App& parent);
+Command AddViewCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

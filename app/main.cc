@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   std::vector<relief::app::Command> commands = {
       relief::app::AddRenderCommand(app),
       relief::app::AddStatsCommand(app),
+      relief::app::AddViewCommand(app),
   };
 
   try {

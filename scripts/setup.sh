@@ -13,7 +13,7 @@ packages=(
   libtomlplusplus-dev nlohmann-json3-dev libcli11-dev
   libimgui-dev libtinyobjloader-dev
   libplplot-dev plplot-driver-cairo libcairo2-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libx11-dev
   xvfb xauth xdotool x11-apps imagemagick
   python3 python3-numpy python3-scipy
 )

@@ -1,5 +1,6 @@
 relief_add_library(relief_stimuli relief::stimuli
   SOURCES
+    builtin_meshes.cc
     builtin_textures.cc
     image_io.cc
     mesh.cc

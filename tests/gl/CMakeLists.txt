@@ -35,3 +35,13 @@ relief_add_test(gl_cli_test
   LABELS gl
 )
 add_dependencies(gl_cli_test relief)
+
+# relief view under Xvfb, driven with xdotool (keys, mouse drags), its
+# screenshots checked against CPU renders, and its exits.
+relief_add_test(gl_view_test
+  SOURCES view_e2e_test.cc
+  LIBS relief::stimuli relief_test_util PkgConfig::X11
+  XVFB
+  LABELS gl
+)
+add_dependencies(gl_view_test relief)

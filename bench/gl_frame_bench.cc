@@ -1,0 +1,168 @@
+// GL frame time (issue 4, SPEC §7): the same scene drawn in `diffuse` (the
+// plain Lambertian shader, t max(cos theta, 0) and nothing else) and in
+// `2.5d` (the A/B shader), alternately in one run, at 1920 x 1080 into an
+// RGBA8 offscreen target like a window's, timed with GPU timer queries
+// (GL_TIME_ELAPSED; an offscreen context has no vsync). Each iteration
+// draws one frame of each; the counters are the medians over the
+// iterations:
+//   diffuse_ms, 2.5d_ms   GPU time of one frame
+//   ratio                 2.5d_ms / diffuse_ms (target <= 1.05)
+//   fps_diffuse, fps_2.5d 1000 / ms
+//   diffuse_wall_ms, 2.5d_wall_ms, wall_ratio
+//                         the same from CPU wall time around
+//                         glFinish-bracketed frames: a cross-check, and
+//                         the measure that counts on Mesa's llvmpipe, whose
+//                         timer queries do not cover its rasterizer threads
+// 40 iterations (80 frames) per scene; repeat with
+// --benchmark_repetitions=N to see the spread.
+// Scenes: the plane filling the screen (the cheapest geometry, so shading
+// dominates), the ray-cast sphere, and the rasterized built-in knot; each
+// with exact nearest texels and with mip-mapped tables.
+//
+//   relief_gl_frame_bench --benchmark_counters_tabular=true
+//
+// prints the GL renderer string first. docs/PERFORMANCE.md, "GL frame time".
+#include <benchmark/benchmark.h>
+#include <epoxy/gl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stimuli/builtin_meshes.h"
+#include "stimuli/gl/context.h"
+#include "stimuli/gl/renderer.h"
+#include "stimuli/gl/timer.h"
+#include "stimuli/texture.h"
+
+namespace {
+
+namespace gl = relief::stimuli::gl;
+using relief::stimuli::Mode;
+using relief::stimuli::ObjectKind;
+
+struct Gl {
+  std::unique_ptr<gl::OffscreenContext> context;
+  std::unique_ptr<gl::GlRenderer> renderer;
+  std::unique_ptr<gl::GlTarget> target;
+  std::unique_ptr<gl::GpuTimer> timer;
+  relief::stimuli::TexturePtr texture;
+  std::string error;
+};
+
+Gl& Shared() {
+  static Gl* g = [] {
+    auto* s = new Gl;  // lives until exit, with its context
+    s->context = gl::OffscreenContext::Create({}, &s->error);
+    if (!s->context) return s;
+    s->renderer = gl::GlRenderer::Create(&s->error);
+    s->target =
+        gl::GlTarget::Create(1920, 1080, gl::TargetFormat::kUnorm8, &s->error);
+    s->timer = gl::GpuTimer::Create(1, &s->error);
+    s->texture = relief::stimuli::LoadTexture("builtin:plaster", {}, &s->error);
+    std::printf("GL: %s | %s | %s\n", s->context->renderer().c_str(),
+                s->context->version().c_str(),
+                s->context->description().c_str());
+    return s;
+  }();
+  return *g;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
+                    gl::Filter filter) {
+  Gl& g = Shared();
+  if (!g.renderer || !g.target || !g.timer || !g.texture) {
+    state.SkipWithError(("no GL: " + g.error).c_str());
+    return;
+  }
+  relief::stimuli::RenderOptions options[2];
+  for (int m = 0; m < 2; ++m) {
+    relief::stimuli::RenderOptions& o = options[m];
+    o.scene.object = object;
+    o.scene.width = 1920;
+    o.scene.height = 1080;
+    o.scene.theta_deg = 40;
+    o.scene.phi_deg = 30;
+    if (object != ObjectKind::kPlane) {
+      o.scene.rotate_x_deg = 20;
+      o.scene.rotate_y_deg = 30;
+    }
+    if (object == ObjectKind::kMesh) o.scene.mesh_path = "builtin:knot";
+    o.shading.mode = m == 0 ? Mode::kDiffuse : Mode::k25D;
+    o.shading.s = 0.09;
+  }
+  gl::GlRenderOptions gl_options;
+  gl_options.filter = filter;
+  std::string error;
+  if (object == ObjectKind::kMesh) {
+    gl_options.mesh = relief::stimuli::BuiltinMesh("knot", &error);
+  }
+  // Warm up: programs compiled, tables uploaded.
+  for (int m = 0; m < 2; ++m) {
+    for (int k = 0; k < 2; ++k) {
+      if (!g.renderer->Draw(g.texture, options[m], gl_options, g.target.get(),
+                            &error)) {
+        state.SkipWithError(error.c_str());
+        return;
+      }
+    }
+  }
+  glFinish();
+  std::vector<double> gpu[2], wall[2];
+  for (auto _ : state) {
+    double total = 0;
+    for (int m = 0; m < 2; ++m) {
+      glFinish();
+      const auto t0 = std::chrono::steady_clock::now();
+      g.timer->Begin();
+      g.renderer->Draw(g.texture, options[m], gl_options, g.target.get(),
+                       &error);
+      g.timer->End();
+      glFinish();
+      const auto t1 = std::chrono::steady_clock::now();
+      const double seconds = g.timer->Wait();
+      gpu[m].push_back(seconds * 1e3);
+      wall[m].push_back(
+          std::chrono::duration<double, std::milli>(t1 - t0).count());
+      total += seconds;
+    }
+    state.SetIterationTime(total);
+  }
+  const double d = Median(gpu[0]), a = Median(gpu[1]);
+  state.counters["diffuse_ms"] = d;
+  state.counters["2.5d_ms"] = a;
+  state.counters["ratio"] = d > 0 ? a / d : 0;
+  state.counters["fps_diffuse"] = d > 0 ? 1e3 / d : 0;
+  state.counters["fps_2.5d"] = a > 0 ? 1e3 / a : 0;
+  const double wd = Median(wall[0]), wa = Median(wall[1]);
+  state.counters["diffuse_wall_ms"] = wd;
+  state.counters["2.5d_wall_ms"] = wa;
+  state.counters["wall_ratio"] = wd > 0 ? wa / wd : 0;
+}
+
+#define RELIEF_GL_BENCH(name, object, filter)             \
+  BENCHMARK_CAPTURE(BM_GlFrame1080, name, object, filter) \
+      ->UseManualTime()                                   \
+      ->Unit(benchmark::kMillisecond)                     \
+      ->Iterations(40)
+
+RELIEF_GL_BENCH(plane / nearest, ObjectKind::kPlane, gl::Filter::kNearest);
+RELIEF_GL_BENCH(plane / mipmap, ObjectKind::kPlane, gl::Filter::kMipmap);
+RELIEF_GL_BENCH(sphere / nearest, ObjectKind::kSphere, gl::Filter::kNearest);
+RELIEF_GL_BENCH(sphere / mipmap, ObjectKind::kSphere, gl::Filter::kMipmap);
+RELIEF_GL_BENCH(knot / nearest, ObjectKind::kMesh, gl::Filter::kNearest);
+RELIEF_GL_BENCH(knot / mipmap, ObjectKind::kMesh, gl::Filter::kMipmap);
+
+}  // namespace
+
+BENCHMARK_MAIN();
