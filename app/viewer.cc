@@ -23,6 +23,7 @@
 #include "app/command.h"
 #include "app/util.h"
 #include "stimuli/builtin_meshes.h"
+#include "stimuli/gl/context.h"
 #include "stimuli/gl/timer.h"
 #include "stimuli/image_io.h"
 #include "stimuli/mesh.h"
@@ -258,6 +259,7 @@ void Viewer::Open() {
                      (description ? description : "no window"));
   }
   glfwMakeContextCurrent(window_);
+  gl::KeepGlDriverLoaded();
   glfwSwapInterval(vsync_ ? 1 : 0);
   glfwSetWindowUserPointer(window_, this);
   std::string why;

@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
+#include <link.h>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
@@ -283,6 +284,7 @@ struct OffscreenContext::Impl {
       return finish(false);
     }
     description = "hidden GLFW window";
+    KeepGlDriverLoaded();
     return finish(true);
   }
 };
@@ -343,6 +345,24 @@ const std::string& OffscreenContext::renderer() const {
   return impl_->renderer;
 }
 const std::string& OffscreenContext::version() const { return impl_->version; }
+
+void KeepGlDriverLoaded() {
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void*) {
+        const std::string name = info->dlpi_name ? info->dlpi_name : "";
+        const bool driver = name.find("_dri.so") != std::string::npos ||
+                            name.find("libgallium") != std::string::npos ||
+                            name.find("libGLX_mesa") != std::string::npos ||
+                            name.find("libEGL_mesa") != std::string::npos ||
+                            name.find("libglapi") != std::string::npos;
+        if (driver) {
+          // RTLD_NOLOAD: only marks an already loaded library.
+          dlopen(name.c_str(), RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE);
+        }
+        return 0;
+      },
+      nullptr);
+}
 
 std::string CurrentGlRenderer() { return GlString(GL_RENDERER); }
 std::string CurrentGlVersion() { return GlString(GL_VERSION); }

@@ -61,6 +61,14 @@ class OffscreenContext {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Keeps the OpenGL driver libraries loaded so far (Mesa's *_dri.so,
+/// libgallium, the GLX/EGL vendor libraries) resident until the process
+/// exits. Mesa unloads its driver when GLFW closes its X display; the
+/// driver's global allocations then look leaked to LeakSanitizer and cannot
+/// be attributed to it (tests/lsan.supp suppresses them by module). Call it
+/// after a context exists; harmless otherwise.
+void KeepGlDriverLoaded();
+
 /// GL_RENDERER and GL_VERSION of the context current on this thread (which
 /// must exist: epoxy cannot resolve GL functions without one).
 std::string CurrentGlRenderer();

@@ -45,3 +45,16 @@ relief_add_test(gl_view_test
   LABELS gl
 )
 add_dependencies(gl_view_test relief)
+
+# Under AddressSanitizer, llvmpipe's JIT registers exception frames with
+# libgcc while holding libgcc's unwinder lock and allocating; ASan's slow
+# unwinder (fast_unwind_on_malloc=0, as scripts/test.sh sets it) then takes
+# the same lock inside malloc and the process deadlocks. The GL tests (and
+# the relief processes they start) use the frame-pointer unwinder instead;
+# project code keeps full stacks (-fno-omit-frame-pointer).
+if(RELIEF_SANITIZE)
+  foreach(test gl_renderer_test gl_renderer_glfw_test gl_cli_test gl_view_test)
+    set_property(TEST ${test} APPEND PROPERTY ENVIRONMENT
+      "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=1")
+  endforeach()
+endif()

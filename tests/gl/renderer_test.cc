@@ -590,15 +590,25 @@ TEST(FilterTest, Names) {
 }
 
 // The parity study behind the numbers of docs/GL.md: every object and mode
-// over a theta sweep at 512 x 512, ray cast and tessellated. Slow; run with
+// at 512 x 512 over theta = 0, 20, ..., 180 in three views (orthographic,
+// rotated 30,40; UV mapping, rotated -50,70; perspective, rotated 10,20),
+// ray cast and tessellated (512 segments). Slow; run with
 //   gl_renderer_test --gtest_also_run_disabled_tests
 //     --gtest_filter='*ParityStudy*'
 TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
   ASSERT_NE(Gl(), nullptr);
   const TexturePtr plaster = Plaster();
-  std::printf("%-9s %-10s %-12s %7s %9s %9s %10s %10s\n", "object", "mode",
-              "geometry", "renders", "pixels", "max/255", "min<=2/255",
-              "all<=2/255");
+  struct View {
+    double rx, ry;
+    Mapping mapping;
+    CameraKind camera;
+  };
+  const View views[] = {
+      {30, 40, Mapping::kOrthographic, CameraKind::kOrthographic},
+      {-50, 70, Mapping::kUv, CameraKind::kOrthographic},
+      {10, 20, Mapping::kOrthographic, CameraKind::kPerspective}};
+  std::printf("%-9s %-10s %-9s %7s %9s %9s %11s %11s\n", "object", "mode",
+              "geometry", "renders", "pixels", "max/255", "worst<=2", "all<=2");
   for (ObjectKind object :
        {ObjectKind::kCylinder, ObjectKind::kSphere, ObjectKind::kTorus}) {
     for (Mode mode : kModes) {
@@ -609,25 +619,29 @@ TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
         int renders = 0;
         int64_t pixels = 0, ok = 0;
         double worst = 0, min_within = 1;
-        for (double theta = 0; theta <= 180; theta += 20) {
-          RenderOptions o;
-          o.scene.object = object;
-          o.scene.width = 512;
-          o.scene.height = 512;
-          o.scene.rotate_x_deg = 30;
-          o.scene.rotate_y_deg = 40;
-          o.scene.theta_deg = theta;
-          o.scene.phi_deg = 30;
-          o.shading.mode = mode;
-          const Parity p =
-              CompareRenders(OnGl(plaster, o, g), Cpu(plaster, o), 2);
-          ++renders;
-          pixels += p.compared;
-          ok += int64_t(std::llround(p.within_2 * p.compared));
-          worst = std::max(worst, p.max_float);
-          min_within = std::min(min_within, p.within_2);
+        for (const View& v : views) {
+          for (double theta = 0; theta <= 180; theta += 20) {
+            RenderOptions o;
+            o.scene.object = object;
+            o.scene.width = 512;
+            o.scene.height = 512;
+            o.scene.rotate_x_deg = v.rx;
+            o.scene.rotate_y_deg = v.ry;
+            o.scene.mapping = v.mapping;
+            o.scene.camera = v.camera;
+            o.scene.theta_deg = theta;
+            o.scene.phi_deg = 30;
+            o.shading.mode = mode;
+            const Parity p =
+                CompareRenders(OnGl(plaster, o, g), Cpu(plaster, o), 2);
+            ++renders;
+            pixels += p.compared;
+            ok += int64_t(std::llround(p.within_2 * p.compared));
+            worst = std::max(worst, p.max_float);
+            min_within = std::min(min_within, p.within_2);
+          }
         }
-        std::printf("%-9s %-10s %-12s %7d %9lld %9.3f %10.6f %10.6f\n",
+        std::printf("%-9s %-10s %-9s %7d %9lld %9.3f %11.6f %11.6f\n",
                     std::string(ObjectName(object)).c_str(),
                     std::string(ModeName(mode)).c_str(),
                     geometry == Geometry::kRayCast ? "ray-cast" : "tess-512",
