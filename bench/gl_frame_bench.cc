@@ -5,14 +5,17 @@
 // (GL_TIME_ELAPSED; an offscreen context has no vsync). Each iteration
 // draws one frame of each; the counters are the medians over the
 // iterations:
-//   diffuse_ms, 2.5d_ms   GPU time of one frame
-//   ratio                 2.5d_ms / diffuse_ms (target <= 1.05)
-//   fps_diffuse, fps_2.5d 1000 / ms
-//   diffuse_wall_ms, 2.5d_wall_ms, wall_ratio
-//                         the same from CPU wall time around
-//                         glFinish-bracketed frames: a cross-check, and
-//                         the measure that counts on Mesa's llvmpipe, whose
-//                         timer queries do not cover its rasterizer threads
+//   gpu_diffuse_ms, gpu_2.5d_ms   GPU time of one frame (timer queries)
+//   gpu_ratio                     the median of 2.5d / diffuse time of
+//                                 the two frames of each iteration
+//                                 (target <= 1.05)
+//   wall_diffuse_ms, wall_2.5d_ms, wall_ratio
+//                                 the same from CPU wall time around
+//                                 glFinish-bracketed frames: a cross-check
+//                                 on a GPU, and the measure that counts on
+//                                 Mesa's llvmpipe, whose timer queries do
+//                                 not cover its rasterizer threads
+//   fps_diffuse, fps_2.5d         1000 / wall ms
 // 40 iterations (80 frames) per scene; repeat with
 // --benchmark_repetitions=N to see the spread.
 // Scenes: the plane filling the screen (the cheapest geometry, so shading
@@ -78,6 +81,17 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// The median over iterations of 2.5d time / diffuse time within the same
+// iteration: adjacent frames, so that a load that drifts over the run (a
+// shared machine) cancels.
+double PairedRatio(const std::vector<double> (&t)[2]) {
+  std::vector<double> r;
+  for (size_t i = 0; i < t[0].size() && i < t[1].size(); ++i) {
+    if (t[0][i] > 0) r.push_back(t[1][i] / t[0][i]);
+  }
+  return Median(r);
+}
+
 void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
                     gl::Filter filter) {
   Gl& g = Shared();
@@ -119,9 +133,13 @@ void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
   }
   glFinish();
   std::vector<double> gpu[2], wall[2];
+  int64_t iteration = 0;
   for (auto _ : state) {
     double total = 0;
-    for (int m = 0; m < 2; ++m) {
+    // Alternate which mode goes first, so that neither always follows.
+    const int first = int(iteration++ % 2);
+    for (int k = 0; k < 2; ++k) {
+      const int m = k ^ first;
       glFinish();
       const auto t0 = std::chrono::steady_clock::now();
       g.timer->Begin();
@@ -139,15 +157,15 @@ void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
     state.SetIterationTime(total);
   }
   const double d = Median(gpu[0]), a = Median(gpu[1]);
-  state.counters["diffuse_ms"] = d;
-  state.counters["2.5d_ms"] = a;
-  state.counters["ratio"] = d > 0 ? a / d : 0;
-  state.counters["fps_diffuse"] = d > 0 ? 1e3 / d : 0;
-  state.counters["fps_2.5d"] = a > 0 ? 1e3 / a : 0;
+  state.counters["gpu_diffuse_ms"] = d;
+  state.counters["gpu_2.5d_ms"] = a;
+  state.counters["gpu_ratio"] = PairedRatio(gpu);
   const double wd = Median(wall[0]), wa = Median(wall[1]);
-  state.counters["diffuse_wall_ms"] = wd;
-  state.counters["2.5d_wall_ms"] = wa;
-  state.counters["wall_ratio"] = wd > 0 ? wa / wd : 0;
+  state.counters["wall_diffuse_ms"] = wd;
+  state.counters["wall_2.5d_ms"] = wa;
+  state.counters["wall_ratio"] = PairedRatio(wall);
+  state.counters["fps_diffuse"] = wd > 0 ? 1e3 / wd : 0;
+  state.counters["fps_2.5d"] = wa > 0 ? 1e3 / wa : 0;
 }
 
 #define RELIEF_GL_BENCH(name, object, filter)             \
@@ -156,12 +174,12 @@ void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
       ->Unit(benchmark::kMillisecond)                     \
       ->Iterations(40)
 
-RELIEF_GL_BENCH(plane / nearest, ObjectKind::kPlane, gl::Filter::kNearest);
-RELIEF_GL_BENCH(plane / mipmap, ObjectKind::kPlane, gl::Filter::kMipmap);
-RELIEF_GL_BENCH(sphere / nearest, ObjectKind::kSphere, gl::Filter::kNearest);
-RELIEF_GL_BENCH(sphere / mipmap, ObjectKind::kSphere, gl::Filter::kMipmap);
-RELIEF_GL_BENCH(knot / nearest, ObjectKind::kMesh, gl::Filter::kNearest);
-RELIEF_GL_BENCH(knot / mipmap, ObjectKind::kMesh, gl::Filter::kMipmap);
+RELIEF_GL_BENCH(plane_nearest, ObjectKind::kPlane, gl::Filter::kNearest);
+RELIEF_GL_BENCH(plane_mipmap, ObjectKind::kPlane, gl::Filter::kMipmap);
+RELIEF_GL_BENCH(sphere_nearest, ObjectKind::kSphere, gl::Filter::kNearest);
+RELIEF_GL_BENCH(sphere_mipmap, ObjectKind::kSphere, gl::Filter::kMipmap);
+RELIEF_GL_BENCH(knot_nearest, ObjectKind::kMesh, gl::Filter::kNearest);
+RELIEF_GL_BENCH(knot_mipmap, ObjectKind::kMesh, gl::Filter::kMipmap);
 
 }  // namespace
 

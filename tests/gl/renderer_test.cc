@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "stimuli/gl/internal/gl_objects.h"
+#include "stimuli/builtin_meshes.h"
 #include "stimuli/gl/internal/shaders.h"
 #include "stimuli/mesh.h"
 #include "stimuli/shading.h"
@@ -609,10 +610,19 @@ TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
       {10, 20, Mapping::kOrthographic, CameraKind::kPerspective}};
   std::printf("%-9s %-10s %-9s %7s %9s %9s %11s %11s\n", "object", "mode",
               "geometry", "renders", "pixels", "max/255", "worst<=2", "all<=2");
-  for (ObjectKind object :
-       {ObjectKind::kCylinder, ObjectKind::kSphere, ObjectKind::kTorus}) {
+  // The built-in knot as an OBJ file: a mesh, rasterized by both.
+  relief::testing::TempDir dir;
+  std::string error;
+  ASSERT_TRUE(WriteObjMesh(*BuiltinMesh("knot", &error), dir.File("knot.obj"),
+                           &error))
+      << error;
+  for (ObjectKind object : {ObjectKind::kCylinder, ObjectKind::kSphere,
+                            ObjectKind::kTorus, ObjectKind::kMesh}) {
     for (Mode mode : kModes) {
       for (Geometry geometry : {Geometry::kRayCast, Geometry::kTessellated}) {
+        if (object == ObjectKind::kMesh && geometry == Geometry::kTessellated) {
+          continue;
+        }
         GlRenderOptions g;
         g.geometry = geometry;
         g.tessellation_segments = 512;
@@ -623,6 +633,7 @@ TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
           for (double theta = 0; theta <= 180; theta += 20) {
             RenderOptions o;
             o.scene.object = object;
+            o.scene.mesh_path = dir.File("knot.obj");
             o.scene.width = 512;
             o.scene.height = 512;
             o.scene.rotate_x_deg = v.rx;
@@ -644,7 +655,9 @@ TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
         std::printf("%-9s %-10s %-9s %7d %9lld %9.3f %11.6f %11.6f\n",
                     std::string(ObjectName(object)).c_str(),
                     std::string(ModeName(mode)).c_str(),
-                    geometry == Geometry::kRayCast ? "ray-cast" : "tess-512",
+                    object == ObjectKind::kMesh       ? "obj-knot"
+                    : geometry == Geometry::kRayCast ? "ray-cast"
+                                                     : "tess-512",
                     renders, static_cast<long long>(pixels), worst, min_within,
                     double(ok) / pixels);
       }
