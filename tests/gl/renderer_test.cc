@@ -14,8 +14,8 @@
 #include <random>
 #include <sstream>
 
-#include "stimuli/gl/internal/gl_objects.h"
 #include "stimuli/builtin_meshes.h"
+#include "stimuli/gl/internal/gl_objects.h"
 #include "stimuli/gl/internal/shaders.h"
 #include "stimuli/mesh.h"
 #include "stimuli/shading.h"
@@ -613,8 +613,8 @@ TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
   // The built-in knot as an OBJ file: a mesh, rasterized by both.
   relief::testing::TempDir dir;
   std::string error;
-  ASSERT_TRUE(WriteObjMesh(*BuiltinMesh("knot", &error), dir.File("knot.obj"),
-                           &error))
+  ASSERT_TRUE(
+      WriteObjMesh(*BuiltinMesh("knot", &error), dir.File("knot.obj"), &error))
       << error;
   for (ObjectKind object : {ObjectKind::kCylinder, ObjectKind::kSphere,
                             ObjectKind::kTorus, ObjectKind::kMesh}) {
@@ -655,7 +655,7 @@ TEST(ParityStudy, DISABLED_ObjectsModesThetaSweep512) {
         std::printf("%-9s %-10s %-9s %7d %9lld %9.3f %11.6f %11.6f\n",
                     std::string(ObjectName(object)).c_str(),
                     std::string(ModeName(mode)).c_str(),
-                    object == ObjectKind::kMesh       ? "obj-knot"
+                    object == ObjectKind::kMesh      ? "obj-knot"
                     : geometry == Geometry::kRayCast ? "ray-cast"
                                                      : "tess-512",
                     renders, static_cast<long long>(pixels), worst, min_within,
