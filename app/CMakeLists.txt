@@ -34,3 +34,6 @@ target_link_libraries(relief PRIVATE
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})
 relief_set_warnings(relief)
+# Issue 4: relief view and relief render --backend gl.
+target_sources(relief PRIVATE cmd_view.cc viewer.cc)
+target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY PkgConfig::IMGUI)

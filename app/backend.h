@@ -10,10 +10,14 @@
 
 namespace relief::app {
 
-/// The factory of backend `name`: "cpu" (relief::stimuli's renderer). "gl"
-/// (relief::stimuli_gl) is not in this build: UsageError, as for any other
-/// name.
+/// The factory of backend `name`: "cpu" (relief::stimuli's renderer) or "gl"
+/// (relief::stimuli_gl, offscreen; a context is made on first use, and its
+/// absence is an error of Render). Any other name: UsageError.
 protocols::BackendFactory BackendFor(const std::string& name);
+
+/// True when every backend of `name` must be used by one thread (GL
+/// contexts are current on one thread at a time): render serially.
+bool BackendIsSerial(const std::string& name);
 
 }  // namespace relief::app
 

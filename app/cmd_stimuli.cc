@@ -454,7 +454,8 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   options.out_dir = flags.out;
   options.format = flags.format;
   options.force = flags.force;
-  options.jobs = flags.jobs;
+  // A GL context serves one thread at a time: one job.
+  options.jobs = BackendIsSerial(flags.backend) ? 1 : flags.jobs;
   options.software_version = std::string(kVersion);
   if (!options.IsValid(&why)) throw UsageError(why);
 
@@ -587,7 +588,8 @@ Command AddStimuliCommand(CLI::App& parent) {
                   "concurrent renders, and the most threads they use (0 = "
                   "all cores)")
       ->capture_default_str();
-  app->add_option("--backend", flags->backend, "cpu or gl")
+  app->add_option("--backend", flags->backend,
+                  "cpu or gl (offscreen OpenGL 3.3; renders with one job)")
       ->capture_default_str();
   app->add_option("--shard", flags->shard,
                   "render only shard I of N of the set (I/N, e.g. 2/3: the "

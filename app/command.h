@@ -43,6 +43,7 @@ Command AddReferenceCommand(CLI::App& parent);
 Command AddCalibrateCommand(CLI::App& parent);
 Command AddFiguresCommand(CLI::App& parent);
 Command AddStimuliCommand(CLI::App& parent);
+Command AddViewCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

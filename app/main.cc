@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       relief::app::AddCalibrateCommand(app),
       relief::app::AddFiguresCommand(app),
       relief::app::AddStimuliCommand(app),
+      relief::app::AddViewCommand(app),
   };
 
   try {

@@ -22,3 +22,10 @@ target_link_libraries(relief_stimuli_bench PRIVATE relief::protocols
 target_compile_definitions(relief_stimuli_bench PRIVATE
   RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 relief_set_warnings(relief_stimuli_bench)
+
+# GL frame time, diffuse against 2.5d (issue 4; docs/PERFORMANCE.md).
+add_executable(relief_gl_frame_bench gl_frame_bench.cc)
+target_link_libraries(relief_gl_frame_bench PRIVATE relief::stimuli_gl
+                                                    PkgConfig::EPOXY
+                                                    benchmark::benchmark)
+relief_set_warnings(relief_gl_frame_bench)

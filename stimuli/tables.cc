@@ -95,17 +95,9 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       // so that rounding never skips a lit pixel.
       tables->skip_cos =
           std::nextafter(static_cast<float>(-std::sin(max_delta)), -2.0f);
-      ForEachTexelValue(
-          texture,
-          [&](double t, float* out) {
-            const double d = Delta(t, m, params.s, params.profile);
-            out[0] = static_cast<float>(t * std::cos(d));
-            out[1] = static_cast<float>(t * std::sin(d));
-          },
-          &tables->ab, 2);
-      // The binary16 copy, rounded from the double values (not from the
-      // floats, which would round twice).
-      tables->ab_half.resize(gray.size());
+      // A and B rounded once, from the double values, to binary16; the
+      // float copy holds the same values (every renderer reads the same
+      // numbers: the CPU kernels the packed words, GL the floats).
       ForEachTexelValue(
           texture,
           [&](double t, uint32_t* out) {
@@ -114,6 +106,13 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
                    uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
           },
           &tables->ab_half, 1);
+      tables->ab.resize(2 * gray.size());
+      for (size_t i = 0; i < gray.size(); ++i) {
+        tables->ab[2 * i] =
+            internal::HalfToFloat(uint16_t(tables->ab_half[i] & 0xffff));
+        tables->ab[2 * i + 1] =
+            internal::HalfToFloat(uint16_t(tables->ab_half[i] >> 16));
+      }
       break;
     }
   }

@@ -7,7 +7,7 @@
 //                   shadowed fraction f(theta) exceeds the texel's rank
 //                   (t < Q(f(theta)) of SPEC §1)
 //   2.5d:           A = t cos Delta(t), B = t sin Delta(t), signed, as
-//                   float and as packed binary16
+//                   packed binary16 (and the same values as float)
 //
 // Colour textures add each channel's gain c/t (0 where t = 0). Tables are
 // cached per (texture, mode, s, profile, fiducial, roughness) and only the
@@ -37,12 +37,13 @@ struct ShadingTables {
   float skip_cos = -2.0f;
   /// t per texel (warp, diffuse, blackshot).
   std::vector<float> t;
-  /// (A, B) per texel, interleaved (2.5d).
-  std::vector<float> ab;
-  /// The same as binary16, one word per texel: A in the low 16 bits, B in
-  /// the high (what the CPU kernels read: one 32-bit gather per pixel, as
-  /// diffuse's t; within 0.09/255 of the double values).
+  /// (A, B) per texel as binary16, one word per texel: A in the low 16
+  /// bits, B in the high, rounded once from the double values (what the
+  /// CPU kernels read: one 32-bit gather per pixel, as diffuse's t; within
+  /// 0.09/255 of the double formula).
   std::vector<uint32_t> ab_half;
+  /// The same values widened to float, interleaved (for GL textures).
+  std::vector<float> ab;
   /// Threshold cosine per texel (blackshot).
   std::vector<float> black_cos;
   /// Interleaved channel gains c/t (colour textures only).

@@ -397,8 +397,6 @@ TEST(StimuliCliTest, BadInputIsOneLineAndStatus2) {
       {{"stimuli", protocol, "--out", out, "--shard", "x"}, "--shard 'x'"},
       {{"stimuli", protocol, "--out", dir / "file/sub"}, "--out"},
       {{"stimuli", protocol, "--out", "/proc/relief-nope"}, "--out"},
-      {{"stimuli", protocol, "--out", out, "--backend", "gl"},
-       "--backend gl is not available in this build"},
       {{"stimuli", protocol, "--out", out, "--backend", "vulkan"},
        "--backend 'vulkan'"},
       {{"stimuli", protocol, "--out", out, "--format", "xyz"}, "--format xyz"},
@@ -414,8 +412,6 @@ TEST(StimuliCliTest, BadInputIsOneLineAndStatus2) {
       {{"stimuli", "--out", out}, "exactly one"},
       {{"stimuli", protocol}, "--out DIR is required"},
       {{"stimuli", dir / "none.toml", "--out", out}, "none.toml: file: cannot"},
-      {{"stimuli", ExamplesDir() + "/quest-physical.toml", "--out", out},
-       "physical stimuli need the rough-surface reference, not in this build"},
       {{"stimuli", "--merge", dir / "nothing"}, "--merge"},
       {{"stimuli", "--merge", out, "--force"}, "--force is not used"},
   };
@@ -600,17 +596,8 @@ TEST(SimulateContrastCliTest, TheContrastObserverJudgesRenderedStimuli) {
   LogRead plog = ParseLog(
       ReadFile(MakeSessionPaths(dir / "data3", "sim01", 1, "small").log_tsv));
   EXPECT_EQ(plog.table->Get(0, "test_contrast"), "n/a");
-  // Physical stimuli: refused before anything is written.
-  const RunResult physical =
-      Relief({"simulate", ExamplesDir() + "/quest-physical.toml", "--model",
-              "contrast:noise=0.1", "--data", dir / "data4"},
-             dir);
-  EXPECT_EQ(physical.status, 2);
-  EXPECT_NE(physical.err.find("physical stimuli need the rough-surface "
-                              "reference, not in this build"),
-            std::string::npos)
-      << physical.err;
-  EXPECT_FALSE(fs::exists(dir / "data4"));
+  // Physical stimuli are measured by the same observer: see
+  // SimulateCliTest.ContrastObserverAgainstThePhysicalReference.
 }
 
 }  // namespace
