@@ -14,3 +14,9 @@ add_executable(relief_reference_bench reference_bench.cc)
 target_link_libraries(relief_reference_bench PRIVATE relief::stimuli
                                                      benchmark::benchmark)
 relief_set_warnings(relief_reference_bench)
+
+# The run-time-against-error study (docs/PERFORMANCE.md).
+add_executable(relief_tradeoff tradeoff.cc tradeoff_errors.cc tradeoff_plot.cc)
+target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
+                                              PkgConfig::PLPLOT plplot)
+relief_set_warnings(relief_tradeoff)

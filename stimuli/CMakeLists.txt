@@ -7,6 +7,7 @@ relief_add_library(relief_stimuli relief::stimuli
     random_field.cc
     reference.cc
     renderer.cc
+    normal_map.cc
     rough_surface.cc
     scene.cc
     shading.cc

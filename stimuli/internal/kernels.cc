@@ -1,6 +1,7 @@
 #include "stimuli/internal/kernels.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 
@@ -32,6 +33,31 @@ Isa BestIsa() {
     return isa;
   }();
   return best;
+}
+
+namespace {
+std::atomic<int> active_cap{int(Isa::kAvx512)};
+}  // namespace
+
+Isa ActiveIsa() {
+  return Isa(
+      std::min(int(BestIsa()), active_cap.load(std::memory_order_relaxed)));
+}
+
+void SetActiveIsa(Isa isa) {
+  active_cap.store(int(isa), std::memory_order_relaxed);
+}
+
+const char* IsaName(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar:
+      return "scalar";
+    case Isa::kAvx2:
+      return "avx2";
+    case Isa::kAvx512:
+      return "avx512";
+  }
+  return "scalar";
 }
 
 namespace {
@@ -123,7 +149,7 @@ void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
 
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out) {
-  ShadeRunIsa(BestIsa(), mode, tables, in, out);
+  ShadeRunIsa(ActiveIsa(), mode, tables, in, out);
 }
 
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,

@@ -13,8 +13,9 @@ namespace relief::stimuli::internal {
 
 /// Writes the gray value of each sample to out[0 .. count). Groups of
 /// samples whose cos(theta) are all <= skip_cos are set to 0 without
-/// evaluating the model or reading the texture. Uses the AVX2 kernels when
-/// the CPU has them, the scalar ones otherwise (and for the tail).
+/// evaluating the model or reading the texture. Uses the kernels of
+/// ActiveIsa() (the best the CPU has unless capped), the scalar ones for
+/// the tail.
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out);
 
@@ -22,6 +23,19 @@ void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
 /// AVX2 needs FMA and F16C), capped by the environment variable
 /// RELIEF_ISA=scalar|avx2|avx512 when it is set.
 Isa BestIsa();
+
+/// The instruction set ShadeRun (and so the renderer) uses: BestIsa(),
+/// or lower after SetActiveIsa().
+Isa ActiveIsa();
+
+/// Caps the instruction set of ShadeRun at `isa` (the lower of it and
+/// BestIsa()) for the rest of the process, or until the next call: for
+/// benchmarks and tests that compare instruction sets through the whole
+/// renderer in one run. Not to be called while a render is running.
+void SetActiveIsa(Isa isa);
+
+/// "scalar", "avx2", "avx512".
+const char* IsaName(Isa isa);
 
 /// ShadeRun with a given instruction set (which the CPU must have; tests
 /// and benchmarks compare them). All give the same values up to float

@@ -27,6 +27,7 @@ add_dependencies(stimuli_cli_test relief)
 relief_add_test(reference_test
   SOURCES
     calibration_test.cc
+    normal_map_test.cc
     reference_test.cc
     rough_surface_test.cc
   LIBS relief::stimuli
