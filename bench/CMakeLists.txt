@@ -20,3 +20,12 @@ add_executable(relief_tradeoff tradeoff.cc tradeoff_errors.cc tradeoff_plot.cc)
 target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
                                               PkgConfig::PLPLOT plplot)
 relief_set_warnings(relief_tradeoff)
+
+# Every cost ratio of SPEC §7 in one run (docs/PERFORMANCE.md "Cost
+# ratios"); the GL and `relief stimuli` cases are added in cost_gl.cc and
+# cost_stimuli.cc.
+add_executable(relief_cost_bench cost_bench.cc cost_gl.cc cost_stimuli.cc)
+target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
+                                                relief::analysis
+                                                benchmark::benchmark)
+relief_set_warnings(relief_cost_bench)

@@ -3,40 +3,16 @@
 // of 1,000 parametric-bootstrap replicates.
 #include <benchmark/benchmark.h>
 
-#include <random>
-
 #include "analysis/psychometric_fit.h"
+#include "bench/analysis_data.h"
 
 namespace relief::analysis {
 namespace {
 
-std::vector<CurveData> DataSet() {
-  std::mt19937_64 rng(1);
-  std::vector<CurveData> curves;
-  const int per_point = 2000 / 28 + 1;  // 72 x 28 = 2,016 trials
-  for (double th : {20.0, 40.0, 60.0, 80.0}) {
-    const double t = TanPowerThreshold(0.05, 1.0, th);
-    CurveData c{th, {}};
-    for (double f : {0.3, 0.55, 0.8, 1.0, 1.25, 1.6, 2.2}) {
-      const double x = f * t;
-      const double p =
-          Psi(Family::kWeibull, x, AlphaForThreshold(Family::kWeibull, t, 3.0),
-              3.0, 0.5, 0.02);
-      std::binomial_distribution<int> bin(per_point, p);
-      c.points.push_back({x, per_point, bin(rng)});
-    }
-    curves.push_back(c);
-  }
-  return curves;
-}
+std::vector<CurveData> DataSet() { return bench::FitDataSet(); }
 
 PsychometricFitOptions Options(ThetaModel model) {
-  PsychometricFitOptions o;
-  o.family = Family::kWeibull;
-  o.guess = {false, 0.5, 0.0, 0.5};
-  o.lapse = {true, 0.0, 0.0, 0.06};
-  o.models = {model};
-  return o;
+  return bench::FitOptions(model);
 }
 
 // Note: shared and tanpower include the independent fits they start from.

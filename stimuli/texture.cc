@@ -257,7 +257,7 @@ TexturePtr LoadTexture(const std::string& source,
 
   const std::string key =
       source + (options.decode_srgb ? "\x01srgb" : "\x01stored");
-  {
+  if (options.use_cache) {
     std::lock_guard<std::mutex> lock(cache_mutex);
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
@@ -287,6 +287,7 @@ TexturePtr LoadTexture(const std::string& source,
     texture = LoadImageFile(source, options, error);
   }
   if (!texture) return nullptr;
+  if (!options.use_cache) return texture;
   std::lock_guard<std::mutex> lock(cache_mutex);
   cache.emplace(key, texture);
   return texture;

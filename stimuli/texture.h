@@ -36,6 +36,9 @@ struct TextureLoadOptions {
   int64_t max_texels = int64_t{1} << 28;
   /// Largest accepted width or height.
   int max_dimension = 1 << 16;
+  /// Keep the texture for later loads of the same source (and take it
+  /// from there). False loads anew and keeps nothing (fuzzing, tests).
+  bool use_cache = true;
 };
 
 class Texture {
@@ -112,7 +115,8 @@ using TexturePtr = std::shared_ptr<const Texture>;
 /// channels: gray, gray+alpha, RGB, RGBA). Returns nullptr and a one-line
 /// `error` naming the file and what is wrong for missing, unreadable,
 /// truncated, zero-size, oversized or non-finite/negative/above-1 inputs.
-/// Results are cached per (source, options) for the life of the process.
+/// Results are cached per (source, decode_srgb) for the life of the
+/// process unless options.use_cache is false.
 TexturePtr LoadTexture(const std::string& source,
                        const TextureLoadOptions& options, std::string* error);
 

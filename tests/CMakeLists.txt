@@ -2,3 +2,4 @@
 add_subdirectory(stimuli)
 add_subdirectory(analysis)
 add_subdirectory(protocols)
+add_subdirectory(stress)

@@ -55,6 +55,25 @@ inline float HalfToFloat(uint16_t h) {
   return value;
 }
 
+/// HalfToFloat for finite halves (exponent < 31), without branches, for the
+/// scalar kernels: equal to HalfToFloat for every finite half, subnormals
+/// and signed zeros included.
+inline float HalfToFloatFinite(uint32_t h) {
+  const uint32_t magnitude = h & 0x7fffu;
+  // Normal: rebias the exponent (15 -> 127) in place; subnormal: m 2^-24.
+  const uint32_t normal_bits = (magnitude << 13) + (112u << 23);
+  float normal;
+  std::memcpy(&normal, &normal_bits, sizeof normal);
+  const float subnormal = float(magnitude) * 0x1p-24f;
+  const float value = magnitude < 0x400u ? subnormal : normal;
+  uint32_t bits;
+  std::memcpy(&bits, &value, sizeof bits);
+  bits |= (h & 0x8000u) << 16;
+  float out;
+  std::memcpy(&out, &bits, sizeof out);
+  return out;
+}
+
 }  // namespace relief::stimuli::internal
 
 #endif  // RELIEF_STIMULI_INTERNAL_HALF_H_

@@ -103,8 +103,8 @@ void Shade25DScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
       continue;
     }
     const uint32_t word = tb.ab_half[in.texel[i]];
-    out[i] = formula::Relief25D(HalfToFloat(uint16_t(word & 0xffff)),
-                                HalfToFloat(uint16_t(word >> 16)), c);
+    out[i] = formula::Relief25D(HalfToFloatFinite(word & 0xffff),
+                                HalfToFloatFinite(word >> 16), c);
   }
 }
 
@@ -156,9 +156,12 @@ void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,
                  size_t count, float* out) {
   for (size_t i = 0; i < count; ++i) {
     const float* g = gain + 3 * size_t(texel[i]);
-    out[3 * i] = g[0] * gray[i];
-    out[3 * i + 1] = g[1] * gray[i];
-    out[3 * i + 2] = g[2] * gray[i];
+    // c t'/t <= c <= 1 exactly, but the float gain times a t' rounded
+    // above t (binary16 A, float t) can exceed 1 by a few ulps for
+    // saturated colours: clamped.
+    out[3 * i] = std::min(g[0] * gray[i], 1.0f);
+    out[3 * i + 1] = std::min(g[1] * gray[i], 1.0f);
+    out[3 * i + 2] = std::min(g[2] * gray[i], 1.0f);
   }
 }
 

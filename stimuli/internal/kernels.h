@@ -43,7 +43,8 @@ const char* IsaName(Isa isa);
 void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
                  const KernelInput& in, float* out);
 
-/// Expands gray values to RGB: out[3i + c] = gain[3 texel_i + c] * gray[i].
+/// Expands gray values to RGB: out[3i + c] = min(gain[3 texel_i + c] *
+/// gray[i], 1).
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,
                  size_t count, float* out);
 

@@ -69,17 +69,22 @@ inline __m256i Index8(const KernelInput& in, size_t i) {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(in.texel + i));
 }
 
-// (A, B) of eight texels from their packed binary16 words: one gather.
+// (A, B) of eight texels from their packed binary16 words: one gather, one
+// in-lane byte shuffle that puts each 128-bit lane's four A halves before
+// its four B halves, one cross-lane permute that joins the lanes' A and B,
+// and the two conversions.
 inline void GatherAB(const uint32_t* ab_half, __m256i idx, __m256* a,
                      __m256* b) {
   const __m256i g = _mm256_mask_i32gather_epi32(
       _mm256_setzero_si256(), reinterpret_cast<const int*>(ab_half), idx,
       _mm256_set1_epi32(-1), 4);
-  const __m256i lo = _mm256_and_si256(g, _mm256_set1_epi32(0xffff));
-  const __m256i hi = _mm256_srli_epi32(g, 16);
-  // Per 128-bit lane: A0..A3 B0..B3 | A4..A7 B4..B7, then A0..A7 | B0..B7.
-  const __m256i packed =
-      _mm256_permute4x64_epi64(_mm256_packus_epi32(lo, hi), 0xD8);
+  // Per lane: A0..A3 B0..B3 (bytes 0,1 4,5 8,9 12,13, then 2,3 6,7 ...).
+  const __m256i split = _mm256_shuffle_epi8(
+      g,
+      _mm256_setr_epi8(0, 1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15, 0,
+                       1, 4, 5, 8, 9, 12, 13, 2, 3, 6, 7, 10, 11, 14, 15));
+  // A0..A3 A4..A7 | B0..B3 B4..B7.
+  const __m256i packed = _mm256_permute4x64_epi64(split, 0xD8);
   *a = _mm256_cvtph_ps(_mm256_castsi256_si128(packed));
   *b = _mm256_cvtph_ps(_mm256_extracti128_si256(packed, 1));
 }

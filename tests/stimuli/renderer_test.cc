@@ -270,6 +270,36 @@ TEST(ColorTest, ChannelsScaleByTheGrayRatio) {
               0.1 / 255);
 }
 
+// Saturated colours: a channel of 1 with a small luma has a large gain
+// c/t, and 2.5D's binary16 A rounds t up by up to 2^-11 relative; the
+// product stayed above 1 (1.0002 for pure red) until ColorizeRun clamped
+// it (found by tests/stress).
+TEST(ColorTest, SaturatedColoursStayAtMostOne) {
+  std::string error;
+  const std::vector<double> rgb = {1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1,     0,
+                                   0, 1, 1, 1, 0, 1, 1, 1, 1, 1, 0.999, 1};
+  auto texture =
+      Texture::FromRgb("saturated", 8, 1, rgb, SampleFormat::kFloat, &error);
+  ASSERT_TRUE(texture) << error;
+  for (Mode mode :
+       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+    for (double s : {0.0, 0.09, 1.0}) {
+      for (double theta : {0.0, 30.0, 89.0}) {
+        RenderOptions o;
+        o.shading.mode = mode;
+        o.shading.s = s;
+        o.scene.theta_deg = theta;
+        const RenderResult r = RenderOk(texture, o);
+        for (size_t i = 0; i < r.pixels.size(); ++i) {
+          ASSERT_LE(r.pixels[i], 1.0f)
+              << ModeName(mode) << " s " << s << " theta " << theta << " " << i;
+          ASSERT_GE(r.pixels[i], 0.0f);
+        }
+      }
+    }
+  }
+}
+
 TEST(ThreadsTest, OneThreadEqualsAll) {
   auto texture = Plaster();
   RenderOptions o;
@@ -330,10 +360,12 @@ TEST(KernelTest, DegenerateNormalsStayInRange) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   const std::vector<std::array<float, 3>> normals = {
-      {0, 0, 0},          {denorm, denorm, denorm}, {0, 0, -denorm},
-      {nan, 0, 1},        {inf, 0, 0},              {-inf, 0, 0},
-      {1e30f, 1e30f, 0},  {0, 0, 1},                {0, 0, -1},
-      {1, 0, 0},          {0.6f, 0.0f, 0.8f},       {-0.0f, -0.0f, -0.0f}};
+      {0, 0, 0},          {denorm, denorm, denorm},
+      {0, 0, -denorm},    {nan, 0, 1},
+      {inf, 0, 0},        {-inf, 0, 0},
+      {1e30f, 1e30f, 0},  {0, 0, 1},
+      {0, 0, -1},         {1, 0, 0},
+      {0.6f, 0.0f, 0.8f}, {-0.0f, -0.0f, -0.0f}};
   const size_t n = normals.size() * 4;  // > 16 so the vector kernels run
   std::vector<float> nx(n), ny(n), nz(n);
   std::vector<uint32_t> texel(n);
@@ -346,8 +378,8 @@ TEST(KernelTest, DegenerateNormalsStayInRange) {
   const internal::Isa best = internal::BestIsa();
   for (double theta : {0.0, 90.0, 180.0}) {
     const glm::dvec3 l = LightDirection(theta, 0);
-    internal::KernelInput in{nx.data(), ny.data(), nz.data(), texel.data(), n,
-                             float(l.x), float(l.y), float(l.z)};
+    internal::KernelInput in{nx.data(), ny.data(),  nz.data(),  texel.data(),
+                             n,         float(l.x), float(l.y), float(l.z)};
     for (Mode mode :
          {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
       ShadingParams p;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -218,6 +219,9 @@ TEST(HalfTest, RoundTripAndRounding) {
     if (((h >> 10) & 0x1f) == 0x1f) continue;  // inf, NaN
     const float f = internal::HalfToFloat(uint16_t(h));
     ASSERT_EQ(internal::DoubleToHalf(f), h == 0x8000 ? 0x8000 : h) << h;
+    // The scalar kernels' branchless conversion: the same bits.
+    const float g = internal::HalfToFloatFinite(h);
+    ASSERT_EQ(std::memcmp(&f, &g, sizeof f), 0) << h;
   }
   EXPECT_EQ(internal::DoubleToHalf(1.0), 0x3c00);
   EXPECT_EQ(internal::DoubleToHalf(-2.0), 0xc000);

@@ -140,6 +140,27 @@ TEST(LoadTest, SrgbDecodeOption) {
               1e-12);
 }
 
+// Without the cache a file is read anew each time (what the image fuzzer
+// needs, as it rewrites one file for every input).
+TEST(LoadTest, WithoutTheCacheAFileIsReadAgain) {
+  TempDir dir;
+  const std::string path = dir.File("c.png");
+  WriteTestImage(path, 1, 1, 1, {0.2}, "uint8");
+  std::string error;
+  TextureLoadOptions options;
+  options.use_cache = false;
+  auto a = LoadTexture(path, options, &error);
+  ASSERT_TRUE(a) << error;
+  WriteTestImage(path, 1, 1, 1, {0.6}, "uint8");
+  auto b = LoadTexture(path, options, &error);
+  ASSERT_TRUE(b) << error;
+  EXPECT_NE(a.get(), b.get());
+  EXPECT_DOUBLE_EQ(b->gray()[0], 153 / 255.0);
+  auto c = LoadTexture(path, {}, &error);  // cached from now on
+  auto d = LoadTexture(path, {}, &error);
+  EXPECT_EQ(c.get(), d.get());
+}
+
 // Each bad file: nullptr, and a single line naming the file.
 void ExpectOneLineError(const std::string& path, const std::string& needle) {
   std::string error;
