@@ -13,6 +13,7 @@ option(RELIEF_WERROR "Treat warnings as errors" OFF)
 option(RELIEF_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(RELIEF_BUILD_TESTS "Build the tests" ON)
 option(RELIEF_BUILD_BENCH "Build the benchmarks" ON)
+option(RELIEF_FUZZ "Build only the libFuzzer targets of tests/fuzz (clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(ReliefHelpers)
@@ -42,6 +43,22 @@ if(RELIEF_BUILD_TESTS OR RELIEF_BUILD_BENCH)
 endif()
 if(RELIEF_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)
+endif()
+
+# The fuzzing tree (scripts/fuzz.sh): the libraries the fuzz targets need,
+# instrumented for libFuzzer, ASan and UBSan, and the targets; nothing else.
+if(RELIEF_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RELIEF_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(stimuli)
+  add_subdirectory(analysis)
+  add_subdirectory(protocols)
+  add_subdirectory(tests/fuzz)
+  return()
 endif()
 
 add_subdirectory(stimuli)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it: installs what is missing, builds the
-# release tree and the AddressSanitizer/UBSan tree (warnings as errors), and
-# runs every test in both through CTest.
+# release tree and the AddressSanitizer/UBSan tree (warnings as errors), runs
+# every test in both through CTest, then the fuzz targets briefly (their seed
+# corpora and 10 s each, in a clang tree of their own: scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
@@ -21,4 +22,6 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ctest --test-dir build/asan --output-on-failure -j "$jobs" -LE no-sanitizer
+echo "== fuzzing"
+./scripts/fuzz.sh --ci
 echo "== all tests passed"

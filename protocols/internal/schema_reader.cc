@@ -56,7 +56,9 @@ std::string Range::ToString() const {
 }
 
 void DiagnosticSink::Add(int line, std::string key, std::string message) {
-  out_->push_back({file_, line, std::move(key), std::move(message)});
+  // One line each, whatever the file holds (TOML's own messages quote the
+  // offending characters, newlines included; quoted keys may hold any).
+  out_->push_back({file_, line, OneLine(key), OneLine(message)});
 }
 
 int LineOf(const toml::node& node) {

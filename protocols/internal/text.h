@@ -29,6 +29,11 @@ std::vector<std::string> Split(std::string_view text, char sep);
 /// Replaces tabs, newlines and carriage returns by spaces (TSV fields).
 std::string TsvField(std::string_view text);
 
+/// `text` on one line: newline, carriage return and tab written as \n, \r,
+/// \t, other control characters as \xNN (diagnostics quote the user's
+/// text, which may hold any of them).
+std::string OneLine(std::string_view text);
+
 }  // namespace relief::protocols::internal
 
 #endif  // RELIEF_PROTOCOLS_INTERNAL_TEXT_H_

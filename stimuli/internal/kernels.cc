@@ -1,5 +1,9 @@
 #include "stimuli/internal/kernels.h"
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <cpuid.h>
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
@@ -15,8 +19,13 @@ Isa BestIsa() {
   static const Isa best = [] {
     Isa isa = Isa::kScalar;
 #if defined(__x86_64__) && defined(__GNUC__)
+    // F16C from CPUID itself: clang's __builtin_cpu_supports does not know
+    // "f16c" (the AVX2 check covers the OS's support of the AVX state).
+    unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+    const bool f16c =
+        __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C);
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-        __builtin_cpu_supports("f16c")) {
+        f16c) {
       isa = Isa::kAvx2;
     }
     if (isa == Isa::kAvx2 && __builtin_cpu_supports("avx512f") &&

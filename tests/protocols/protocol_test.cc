@@ -336,6 +336,27 @@ TEST(ProtocolTest, EveryExampleProtocolPassesCheck) {
 
 // Mutates the examples in many ways: the parser never crashes, and every
 // problem it reports has a line and a key.
+// Found by tests/fuzz/protocol_fuzzer: TOML's syntax errors quote the
+// offending characters, a newline included, and quoted keys may hold
+// control characters; every diagnostic is still one line.
+TEST(ProtocolTest, DiagnosticsAreOneLineWhateverTheFileHolds) {
+  for (const std::string& text :
+       {std::string("schema = i\n[experimentiti_ms]\ntask = \"x\"\n\n"),
+        Base(0, "", "\"a\\nb\\u0001\" = 1\n"),
+        std::string("schema = 1\n[\"x\\ty\"]\n")}) {
+    const LoadResult r = ParseProtocol(text, "p.toml");
+    ASSERT_FALSE(r.ok()) << text;
+    for (const Diagnostic& d : r.diagnostics) {
+      EXPECT_EQ(d.ToString().find_first_of("\n\r\t"), std::string::npos)
+          << d.ToString();
+    }
+  }
+  const LoadResult r = ParseProtocol(Base(0, "", "\"a\\nb\" = 1\n"), "p.toml");
+  ASSERT_FALSE(r.diagnostics.empty());
+  EXPECT_NE(r.diagnostics[0].ToString().find("a\\nb"), std::string::npos)
+      << r.diagnostics[0].ToString();
+}
+
 TEST(ProtocolTest, MutatedProtocolsNeverCrashAndAlwaysNameALine) {
   const std::vector<std::string> tokens = {"-1",
                                            "0",

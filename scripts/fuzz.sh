@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets of tests/fuzz with clang in build/fuzz (only
+# the libraries they need, with ASan and UBSan) and runs each one
+# (docs/PERFORMANCE.md "Fuzzing").
+#
+#   scripts/fuzz.sh              60 s per target (FUZZ_SECONDS to change)
+#   scripts/fuzz.sh --ci         CI: replay the seed corpus, then 10 s each
+#   scripts/fuzz.sh TARGET...    only these targets
+#
+# New inputs that cover new code go to build/fuzz/corpus/<target> (kept
+# between runs, not committed); crashes to build/fuzz/artifacts/, and the
+# script exits non-zero. Turn a crash into a regression test next to the
+# code it belongs to, and add the input to tests/fuzz/corpus/<target>/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+seconds=${FUZZ_SECONDS:-60}
+ci=0
+targets=()
+for arg in "$@"; do
+  case "$arg" in
+    --ci) ci=1; seconds=${FUZZ_SECONDS:-10} ;;
+    -*) echo "fuzz.sh: unknown option $arg" >&2; exit 2 ;;
+    *) targets+=("$arg") ;;
+  esac
+done
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(protocol_fuzzer trial_log_fuzzer table_fuzzer image_fuzzer)
+fi
+
+CC=clang CXX=clang++ cmake -S . -B build/fuzz -G Ninja \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRELIEF_FUZZ=ON \
+  -DRELIEF_BUILD_TESTS=OFF -DRELIEF_BUILD_BENCH=OFF >/dev/null
+cmake --build build/fuzz -j "$(nproc)" --target "${targets[@]}"
+
+# Leaks in system libraries are known (tests/lsan.supp); UB is fatal.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+mkdir -p build/fuzz/artifacts
+status=0
+for t in "${targets[@]}"; do
+  bin=build/fuzz/tests/fuzz/$t
+  seeds=tests/fuzz/corpus/$t
+  work=build/fuzz/corpus/$t
+  mkdir -p "$work"
+  # OpenImageIO keeps a per-thread error string that LSan reports as a
+  # leak; only full malloc stacks reach the frames tests/lsan.supp names.
+  asan=$ASAN_OPTIONS
+  if [ "$t" = image_fuzzer ]; then asan=$asan:fast_unwind_on_malloc=0; fi
+  common=(-rss_limit_mb=2048 -timeout=20 -max_len=65536
+          -artifact_prefix="build/fuzz/artifacts/$t-" -print_final_stats=1)
+  echo "== $t: replaying $(ls "$seeds" | wc -l) seeds"
+  if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -runs=0 "$seeds" 2>"build/fuzz/$t.replay.log"; then
+    echo "fuzz.sh: $t failed on its seed corpus (build/fuzz/$t.replay.log)" >&2
+    tail -30 "build/fuzz/$t.replay.log" >&2
+    status=1
+    continue
+  fi
+  echo "== $t: fuzzing for ${seconds} s"
+  if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -max_total_time="$seconds" \
+      "$work" "$seeds" \
+      2>"build/fuzz/$t.log"; then
+    echo "fuzz.sh: $t found a crash (build/fuzz/$t.log, build/fuzz/artifacts/)" >&2
+    tail -40 "build/fuzz/$t.log" >&2
+    status=1
+    continue
+  fi
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build/fuzz/$t.log" |
+    tr '\n' ' '
+  echo
+done
+exit $status
