@@ -37,8 +37,17 @@ def main(path):
           f"{ctx.get('best_isa', '?')}; load at start "
           f"{ctx.get('loadavg_at_start', '?')}; {ctx.get('date', '')}")
     print()
-    rows = [b for b in data["benchmarks"]
-            if b.get("run_type", "iteration") == "iteration"]
+    # With --benchmark_repetitions, the median of the repetitions (of each
+    # counter); otherwise the single run.
+    medians = [b for b in data["benchmarks"]
+               if b.get("run_type") == "aggregate"
+               and b.get("aggregate_name") == "median"]
+    for b in medians:
+        b["name"] = b.get("run_name", b["name"])
+    have = {b["name"] for b in medians}
+    rows = medians + [b for b in data["benchmarks"]
+                      if b.get("run_type", "iteration") == "iteration"
+                      and b.get("run_name", b["name"]) not in have]
     errors = [b for b in rows if b.get("error_occurred")]
 
     ratio = {}
