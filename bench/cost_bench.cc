@@ -8,16 +8,20 @@
 //       the CPU's best kernels; counter ns_per_pixel (per image pixel).
 //   BM_Ratio25D/<object>/isa:<0 scalar|1 avx2|2 avx512>/threads:<n>/theta:<deg>
 //       diffuse and 2.5d (s = 0.09) rendered alternately in every iteration
-//       (the order swapped each time, so that load hits both alike) with
-//       the given kernels through the whole renderer; counters
+//       (the order swapped each time) with the given kernels through the
+//       whole renderer. Each render is timed in CPU time (of the thread
+//       with one thread, of the process with all), so that time slices
+//       other processes take on a shared machine do not count; counters
 //       diffuse_ns_per_pixel and 25d_ns_per_pixel (medians over the
-//       iterations) and ratio = their quotient (target <= 1.05), ratio_best
-//       of the fastest iterations. Objects: the plane (every pixel lit for
-//       theta < 90) and the cylinder.
+//       iterations), ratio = their quotient (target <= 1.05), ratio_best of
+//       the fastest iterations, and ratio_wall of wall-clock medians.
+//       Objects: the plane (every pixel lit for theta < 90) and the
+//       cylinder.
 //   BM_ShadowSpeedup/<preset>/theta:<deg>
 //       the physical reference's shadow test, brute force and fast
-//       alternately, 1024 x 1024 field, one sample per pixel, one thread;
-//       counters brute_ns_per_sample, fast_ns_per_sample, speedup.
+//       alternately, 1024 x 1024 field, one sample per pixel, one thread
+//       (thread CPU time); counters brute_ns_per_sample, fast_ns_per_sample,
+//       speedup.
 //   BM_Fit/<model>, BM_Bootstrap1000/<model>/threads:<n>
 //       the analysis on 2,016 trials (bench/analysis_data.h).
 //   BM_GlFrame/..., BM_GlRatio25D/...   bench/cost_gl.cc
@@ -28,6 +32,8 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -79,6 +85,14 @@ double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// CPU seconds of the calling thread or of the whole process.
+double CpuSeconds(bool process) {
+  timespec ts{};
+  clock_gettime(process ? CLOCK_PROCESS_CPUTIME_ID : CLOCK_THREAD_CPUTIME_ID,
+                &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 double Min(const std::vector<double>& v) {
@@ -146,28 +160,29 @@ void BM_Ratio25D(benchmark::State& state, stimuli::ObjectKind object) {
     stimuli::internal::SetActiveIsa(Isa::kAvx512);
     return;
   }
-  auto time = [&](const stimuli::RenderOptions& o) {
-    const auto t0 = Clock::now();
+  const bool process = threads != 1;
+  std::vector<double> td, t25, wd, w25;
+  auto time = [&](const stimuli::RenderOptions& o, std::vector<double>* cpu,
+                  std::vector<double>* wall) {
+    const auto w0 = Clock::now();
+    const double c0 = CpuSeconds(process);
     renderer.Render(texture, o, &result, &error);
     benchmark::DoNotOptimize(result.pixels.data());
     benchmark::ClobberMemory();
-    return std::chrono::duration<double>(Clock::now() - t0).count();
+    cpu->push_back(CpuSeconds(process) - c0);
+    wall->push_back(std::chrono::duration<double>(Clock::now() - w0).count());
   };
-  std::vector<double> td, t25;
   bool swap = false;
   for (auto _ : state) {
-    double a, b;
     if (swap) {
-      b = time(shade25);
-      a = time(diffuse);
+      time(shade25, &t25, &w25);
+      time(diffuse, &td, &wd);
     } else {
-      a = time(diffuse);
-      b = time(shade25);
+      time(diffuse, &td, &wd);
+      time(shade25, &t25, &w25);
     }
     swap = !swap;
-    td.push_back(a);
-    t25.push_back(b);
-    state.SetIterationTime(a + b);
+    state.SetIterationTime(td.back() + t25.back());
   }
   stimuli::internal::SetActiveIsa(Isa::kAvx512);
   const double md = Median(td), m25 = Median(t25);
@@ -175,6 +190,7 @@ void BM_Ratio25D(benchmark::State& state, stimuli::ObjectKind object) {
   state.counters["25d_ns_per_pixel"] = 1e9 * m25 / kPixels;
   state.counters["ratio"] = md > 0 ? m25 / md : 0;
   state.counters["ratio_best"] = Min(td) > 0 ? Min(t25) / Min(td) : 0;
+  state.counters["ratio_wall"] = Median(wd) > 0 ? Median(w25) / Median(wd) : 0;
   state.counters["object_fraction"] =
       double(result.coverage->object_pixels) / kPixels;
   state.SetLabel(stimuli::internal::IsaName(isa));
@@ -226,10 +242,12 @@ void BM_ShadowSpeedup(benchmark::State& state, stimuli::SurfacePreset preset) {
     return;
   }
   auto time = [&](const stimuli::ReferenceOptions& o) {
-    const auto t0 = Clock::now();
+    // One thread: ReferenceRenderer runs it in an arena of its own, so the
+    // process's CPU time is that thread's.
+    const double c0 = CpuSeconds(true);
     renderer->Shadows(o, &result, &error);
     benchmark::DoNotOptimize(result.shadow.data());
-    return std::chrono::duration<double>(Clock::now() - t0).count();
+    return CpuSeconds(true) - c0;
   };
   std::vector<double> tb, tf;
   for (auto _ : state) {
