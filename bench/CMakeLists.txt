@@ -29,3 +29,18 @@ target_link_libraries(relief_gl_frame_bench PRIVATE relief::stimuli_gl
                                                     PkgConfig::EPOXY
                                                     benchmark::benchmark)
 relief_set_warnings(relief_gl_frame_bench)
+
+# The run-time-against-error study (docs/PERFORMANCE.md).
+add_executable(relief_tradeoff tradeoff.cc tradeoff_errors.cc tradeoff_plot.cc)
+target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
+                                              PkgConfig::PLPLOT plplot)
+relief_set_warnings(relief_tradeoff)
+
+# Every cost ratio of SPEC §7 in one run (docs/PERFORMANCE.md "Cost
+# ratios"); the GL and `relief stimuli` cases are added in cost_gl.cc and
+# cost_stimuli.cc.
+add_executable(relief_cost_bench cost_bench.cc cost_gl.cc cost_stimuli.cc)
+target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
+                                                relief::analysis
+                                                benchmark::benchmark)
+relief_set_warnings(relief_cost_bench)

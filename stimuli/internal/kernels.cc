@@ -1,6 +1,11 @@
 #include "stimuli/internal/kernels.h"
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <cpuid.h>
+#endif
+
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 
@@ -14,8 +19,13 @@ Isa BestIsa() {
   static const Isa best = [] {
     Isa isa = Isa::kScalar;
 #if defined(__x86_64__) && defined(__GNUC__)
+    // F16C from CPUID itself: clang's __builtin_cpu_supports does not know
+    // "f16c" (the AVX2 check covers the OS's support of the AVX state).
+    unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+    const bool f16c =
+        __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C);
     if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
-        __builtin_cpu_supports("f16c")) {
+        f16c) {
       isa = Isa::kAvx2;
     }
     if (isa == Isa::kAvx2 && __builtin_cpu_supports("avx512f") &&
@@ -32,6 +42,31 @@ Isa BestIsa() {
     return isa;
   }();
   return best;
+}
+
+namespace {
+std::atomic<int> active_cap{int(Isa::kAvx512)};
+}  // namespace
+
+Isa ActiveIsa() {
+  return Isa(
+      std::min(int(BestIsa()), active_cap.load(std::memory_order_relaxed)));
+}
+
+void SetActiveIsa(Isa isa) {
+  active_cap.store(int(isa), std::memory_order_relaxed);
+}
+
+const char* IsaName(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar:
+      return "scalar";
+    case Isa::kAvx2:
+      return "avx2";
+    case Isa::kAvx512:
+      return "avx512";
+  }
+  return "scalar";
 }
 
 namespace {
@@ -77,8 +112,8 @@ void Shade25DScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
       continue;
     }
     const uint32_t word = tb.ab_half[in.texel[i]];
-    out[i] = formula::Relief25D(HalfToFloat(uint16_t(word & 0xffff)),
-                                HalfToFloat(uint16_t(word >> 16)), c);
+    out[i] = formula::Relief25D(HalfToFloatFinite(word & 0xffff),
+                                HalfToFloatFinite(word >> 16), c);
   }
 }
 
@@ -123,16 +158,19 @@ void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
 
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,
               float* out) {
-  ShadeRunIsa(BestIsa(), mode, tables, in, out);
+  ShadeRunIsa(ActiveIsa(), mode, tables, in, out);
 }
 
 void ColorizeRun(const float* gain, const uint32_t* texel, const float* gray,
                  size_t count, float* out) {
   for (size_t i = 0; i < count; ++i) {
     const float* g = gain + 3 * size_t(texel[i]);
-    out[3 * i] = g[0] * gray[i];
-    out[3 * i + 1] = g[1] * gray[i];
-    out[3 * i + 2] = g[2] * gray[i];
+    // c t'/t <= c <= 1 exactly, but the float gain times a t' rounded
+    // above t (binary16 A, float t) can exceed 1 by a few ulps for
+    // saturated colours: clamped.
+    out[3 * i] = std::min(g[0] * gray[i], 1.0f);
+    out[3 * i + 1] = std::min(g[1] * gray[i], 1.0f);
+    out[3 * i + 2] = std::min(g[2] * gray[i], 1.0f);
   }
 }
 
