@@ -1,13 +1,13 @@
 #include "analysis/data_input.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <cctype>
 #include <sstream>
 
 namespace relief::analysis {

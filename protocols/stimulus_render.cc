@@ -71,7 +71,8 @@ bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
 
 struct PhysicalCache {
   std::mutex mutex;
-  std::map<std::pair<int, uint64_t>, std::shared_ptr<const stimuli::HeightField>>
+  std::map<std::pair<int, uint64_t>,
+           std::shared_ptr<const stimuli::HeightField>>
       fields;
   std::map<std::tuple<int, uint64_t, double, double>,
            std::shared_ptr<const stimuli::ReferenceResult>>

@@ -104,11 +104,10 @@ TEST(DataInput, TrialLogsGroupByObserverAngleAndColumns) {
 
 TEST(DataInput, PracticeTrialsAreExcluded) {
   const fs::path dir = Scratch("practice");
-  const std::string path = Write(
-      dir / "sub-03_ses-1_task-rough_beh.tsv",
-      "trial\tpractice\ts\ttheta_deg\tchose_test\n"
-      "1\t1\t0.12\t40\t1\n2\t1\t0.0\t40\t0\n"
-      "3\t0\t0.12\t40\t0\n4\t0\t0.12\t40\t1\n");
+  const std::string path = Write(dir / "sub-03_ses-1_task-rough_beh.tsv",
+                                 "trial\tpractice\ts\ttheta_deg\tchose_test\n"
+                                 "1\t1\t0.12\t40\t1\n2\t1\t0.0\t40\t0\n"
+                                 "3\t0\t0.12\t40\t0\n4\t0\t0.12\t40\t1\n");
   InputData d;
   std::string error;
   ASSERT_TRUE(ReadInputs({}, {path}, &d, &error)) << error;

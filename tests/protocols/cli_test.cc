@@ -3,10 +3,10 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 
-#include <map>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <map>
 
 #include <chrono>
 #include <cstdio>
@@ -194,8 +194,8 @@ TEST(SimulateCliTest, ContrastObserverAgainstThePhysicalReference) {
               "contrast:noise=0.1,seed=3,realtime=false", "--data", data},
              dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const LogTable log = ReadLog(
-      MakeSessionPaths(data, "sim01", 1, "questphysical").log_tsv);
+  const LogTable log =
+      ReadLog(MakeSessionPaths(data, "sim01", 1, "questphysical").log_tsv);
   ASSERT_EQ(log.rows.size(), 90u);
   // Patches are at random offsets, so each trial's reference differs; the
   // mean contrast per angle follows the surface.
