@@ -37,3 +37,12 @@ relief_set_warnings(relief)
 # Issue 4: relief view and relief render --backend gl.
 target_sources(relief PRIVATE cmd_view.cc viewer.cc)
 target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY PkgConfig::IMGUI)
+# Issue 5: relief run, the experiment runner. Its display-free arithmetic
+# (display transfer, frame timing, key names) is a library of its own, so
+# that tests link it without the window.
+add_library(relief_presentation STATIC presentation.cc)
+target_include_directories(relief_presentation PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(relief_presentation PUBLIC relief::protocols PRIVATE glfw)
+relief_set_warnings(relief_presentation)
+target_sources(relief PRIVATE cmd_run.cc runner.cc)
+target_link_libraries(relief PRIVATE relief_presentation)

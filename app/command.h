@@ -44,6 +44,7 @@ Command AddCalibrateCommand(CLI::App& parent);
 Command AddFiguresCommand(CLI::App& parent);
 Command AddStimuliCommand(CLI::App& parent);
 Command AddViewCommand(CLI::App& parent);
+Command AddRunCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

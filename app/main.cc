@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
       relief::app::AddStatsCommand(app),
       relief::app::AddAnalyseCommand(app),
       relief::app::AddProtocolCommand(app),
+      relief::app::AddRunCommand(app),
       relief::app::AddSimulateCommand(app),
       relief::app::AddReferenceCommand(app),
       relief::app::AddCalibrateCommand(app),

@@ -1,0 +1,148 @@
+// relief run PROTOCOL --observer ID: the full-screen experiment (SPEC §4).
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/command.h"
+#include "app/presentation.h"
+#include "app/runner.h"
+#include "app/version.h"
+#include "protocols/observers.h"
+#include "protocols/protocol.h"
+#include "protocols/session.h"
+#include "protocols/stimulus_render.h"
+#include "protocols/stimulus_set.h"
+#include "stimuli/texture.h"
+
+namespace relief::app {
+namespace {
+
+struct RunFlags {
+  std::string protocol;
+  std::string observer;
+  std::string data = "data";
+  int session = 0;  // 0: default
+  bool resume = false;
+  bool windowed = false;
+  int monitor = -1;  // -1: the protocol's display.screen
+  std::string simulate;
+};
+
+// Refuses (UsageError) a protocol whose stimuli cannot be rendered, before
+// any window opens or session is written: every stimulus of its conditions
+// (and practice levels) and every texture they use.
+void RequireRenderable(const std::string& file,
+                       const protocols::Protocol& protocol) {
+  std::vector<protocols::StimulusItem> items;
+  std::string why;
+  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
+    throw UsageError(file + ": " + why);
+  }
+  std::vector<std::string> textures;
+  for (const protocols::StimulusItem& item : items) {
+    if (!protocols::CheckRenderable(item.spec, &why)) {
+      throw UsageError(file + ": " + why);
+    }
+    protocols::MappedStimulus mapped;
+    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
+        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
+            textures.end()) {
+      textures.push_back(mapped.texture_source);
+    }
+  }
+  for (const std::string& texture : textures) {
+    if (!stimuli::LoadTexture(texture, {}, &why)) {
+      throw UsageError(file + ": " + why);
+    }
+  }
+}
+
+int Run(const RunFlags& flags) {
+  RunnerOptions options;
+  if (!flags.simulate.empty()) {
+    const protocols::ModelParse model =
+        protocols::ParseObserverModel(flags.simulate);
+    if (!model.model) throw UsageError("--simulate: " + model.error);
+    if (model.model->kind != protocols::ObserverModel::Kind::kPsychometric) {
+      throw UsageError("--simulate '" + flags.simulate +
+                       "': relief run simulates psychometric observers "
+                       "only (use relief simulate for image-computable ones)");
+    }
+    options.model = *model.model;
+    options.observer_index = SimulatedObserverIndex(flags.observer);
+  }
+  const protocols::LoadResult loaded = protocols::LoadProtocol(flags.protocol);
+  if (!loaded.ok()) {
+    // One line: the first problem (relief protocol check lists them all).
+    std::string line = loaded.diagnostics.empty()
+                           ? flags.protocol + ": invalid protocol"
+                           : loaded.diagnostics.front().ToString();
+    if (loaded.diagnostics.size() > 1) {
+      line += " (and " + std::to_string(loaded.diagnostics.size() - 1) +
+              " more: see relief protocol check)";
+    }
+    throw UsageError(line);
+  }
+  const protocols::Protocol& protocol = *loaded.protocol;
+  options.session.observer = flags.observer;
+  options.session.data_dir = flags.data;
+  options.session.software_version = kVersion;
+  options.session.resume = flags.resume;
+  if (flags.session > 0) options.session.session = flags.session;
+  std::string why;
+  if (!options.session.IsValid(&why)) throw UsageError(why);
+  if (flags.monitor >= 0) options.monitor = flags.monitor;
+  options.windowed = flags.windowed;
+  RequireRenderable(flags.protocol, protocol);
+  return RunExperiment(protocol, options);
+}
+
+}  // namespace
+
+Command AddRunCommand(CLI::App& parent) {
+  auto flags = std::make_shared<RunFlags>();
+  CLI::App* app = parent.add_subcommand(
+      "run",
+      "Run a protocol with an observer: the full-screen experiment (vsync, "
+      "frame-counted durations, onsets timed after the buffer swap, dropped "
+      "frames logged, gamma or calibration table applied), writing the "
+      "session's files under --data");
+  app->add_option("PROTOCOL", flags->protocol, "Protocol TOML file")
+      ->required();
+  app->add_option("--observer", flags->observer,
+                  "Observer label, letters and digits (BIDS sub-<ID>)")
+      ->required();
+  app->add_option("--data", flags->data, "Data folder")->capture_default_str();
+  app->add_option("--session", flags->session,
+                  "Session number (default: the next free one; with "
+                  "--resume, the latest)")
+      ->check(CLI::Range(1, 1000000));
+  app->add_flag("--resume", flags->resume,
+                "Continue the observer's unfinished session where it "
+                "stopped (refused if the protocol changed)");
+  app->add_flag("--windowed", flags->windowed,
+                "A window (the protocol's screen size, else 1280x800) "
+                "instead of full screen, for development");
+  app->add_option("--monitor", flags->monitor,
+                  "Monitor index, 0 = the primary (default: the protocol's "
+                  "display.screen)")
+      ->check(CLI::Range(0, 63));
+  app->add_option("--simulate", flags->simulate,
+                  "Answer with a psychometric observer model instead of the "
+                  "keyboard, as relief simulate --model (e.g. "
+                  "psychometric:alpha=0.05,beta=2,realtime=false); the "
+                  "window still runs and draws. Observer simN uses index N, "
+                  "others 1");
+  app->footer(std::string("Keys:\n") + RunnerKeyHelp() +
+              "Files: DATA/sub-ID/ses-N/beh/ (the trial log, its sidecar, "
+              "the session JSON, the trial list); see protocols/README.md.\n"
+              "Exit status: 0 when the session completed or was saved and "
+              "quit; 2 for bad input or no display (use xvfb-run or relief "
+              "simulate); 1 for an internal failure.");
+  return {app, [flags] { return Run(*flags); }};
+}
+
+}  // namespace relief::app

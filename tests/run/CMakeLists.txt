@@ -1,0 +1,23 @@
+# Tests of relief run, the experiment runner: its display-free arithmetic,
+# and the runner end to end under Xvfb (keys sent with xdotool).
+relief_add_test(run_presentation_test
+  SOURCES presentation_test.cc
+  LIBS relief_presentation
+  LABELS run
+)
+
+relief_add_test(run_e2e_test
+  SOURCES run_e2e_test.cc
+  LIBS relief::protocols nlohmann_json::nlohmann_json PkgConfig::X11
+  XVFB
+  LABELS run gl
+  TIMEOUT 300
+)
+add_dependencies(run_e2e_test relief)
+
+# As the GL tests: llvmpipe under ASan needs the frame-pointer unwinder
+# (tests/gl/CMakeLists.txt).
+if(RELIEF_SANITIZE)
+  set_property(TEST run_e2e_test APPEND PROPERTY ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=1")
+endif()

@@ -1,0 +1,511 @@
+// relief run end to end under Xvfb, in a window: answered with real key
+// presses (xdotool), answered by a simulated observer (its responses equal
+// relief simulate's), paused and quit with Esc + Q then resumed, and bad
+// input refused with one line and exit status 2.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "protocols/data_log.h"
+#include "tests/protocols/test_util.h"
+
+// Last: Xlib defines macros (None, Bool, Status) that clash with gtest.
+#include <X11/Xlib.h>
+#include <X11/Xutil.h>
+
+extern char** environ;
+
+namespace relief {
+namespace {
+
+using namespace std::chrono_literals;
+using protocols::testing::ReadFile;
+using protocols::testing::TempDir;
+using protocols::testing::WriteFile;
+
+const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const char* const kModel =
+    "psychometric:alpha=0.05,beta=2,lapse=0.02,seed=3,realtime=false";
+
+// Side by side, 6 trials (2 practice), a break every 2 trials, until the
+// response, a 640 x 480 screen (the --windowed size).
+std::string SideBySideProtocol() {
+  return R"(schema = 1
+[experiment]
+task = "runtest"
+seed = 11
+[design]
+type = "constant"
+repetitions = 2
+[factors]
+s = [0.0, 0.1]
+theta_deg = [40]
+object = "plane"
+texture = "builtin:plaster"
+[practice]
+trials = 2
+[breaks]
+every_trials = 2
+[stimulus]
+size_px = 96
+gap_px = 32
+[timing]
+fixation_ms = 50
+iti_ms = 50
+[display]
+screen_width_px = 640
+screen_height_px = 480
+)";
+}
+
+// Sequential 2IFC, 8 trials, short real-time waits.
+std::string SequentialProtocol() {
+  return R"(schema = 1
+[experiment]
+task = "seqtest"
+seed = 4
+[design]
+type = "constant"
+repetitions = 4
+[factors]
+s = [0.0, 0.1]
+theta_deg = [30]
+object = "cylinder"
+texture = "builtin:plaster"
+[presentation]
+layout = "sequential"
+[stimulus]
+size_px = 80
+[timing]
+fixation_ms = 100
+stimulus_ms = 100
+isi_ms = 100
+iti_ms = 100
+[display]
+screen_width_px = 480
+screen_height_px = 360
+)";
+}
+
+struct RunResult {
+  int status = -1;
+  std::string out, err;
+};
+
+// Runs relief to the end (no window interaction).
+RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
+                 const std::string& env_prefix = "") {
+  std::string cmd = env_prefix + kRelief;
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  cmd += " >" + dir / "out.txt" + " 2>" + dir / "err.txt";
+  const int status = std::system(cmd.c_str());
+  RunResult r;
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFile(dir / "out.txt");
+  r.err = ReadFile(dir / "err.txt");
+  return r;
+}
+
+// A relief process started by the test (ended only by it, by its pid).
+class Process {
+ public:
+  Process(const std::vector<std::string>& args, const std::string& log)
+      : log_(log) {
+    std::vector<std::string> argv = {kRelief};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> c;
+    for (std::string& a : argv) c.push_back(a.data());
+    c.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    if (posix_spawn(&pid_, kRelief.c_str(), &actions, nullptr, c.data(),
+                    environ) != 0) {
+      pid_ = -1;
+    }
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~Process() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  bool started() const { return pid_ > 0; }
+  std::string Log() const { return ReadFile(log_); }
+  // Waits until the log holds `text` `count` times (or the process ends).
+  bool WaitFor(const std::string& text, int count = 1,
+               std::chrono::seconds timeout = 60s) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      const std::string log = Log();
+      int n = 0;
+      for (size_t at = log.find(text); at != std::string::npos;
+           at = log.find(text, at + 1)) {
+        ++n;
+      }
+      if (n >= count) return true;
+      std::this_thread::sleep_for(50ms);
+    }
+    return false;
+  }
+  int Wait(std::chrono::seconds timeout) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+    return -1;
+  }
+
+ private:
+  std::string log_;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+};
+
+Window FindWindow(Display* d, std::chrono::seconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    Window root, parent;
+    Window* children = nullptr;
+    unsigned int n = 0;
+    Window found = 0;
+    if (XQueryTree(d, DefaultRootWindow(d), &root, &parent, &children, &n)) {
+      for (unsigned int i = 0; i < n && !found; ++i) {
+        char* name = nullptr;
+        if (XFetchName(d, children[i], &name) && name) {
+          XWindowAttributes attr;
+          if (std::string(name) == "relief run" &&
+              XGetWindowAttributes(d, children[i], &attr) &&
+              attr.map_state == IsViewable) {
+            found = children[i];
+          }
+          XFree(name);
+        }
+      }
+      if (children) XFree(children);
+    }
+    if (found) return found;
+    std::this_thread::sleep_for(100ms);
+  }
+  return 0;
+}
+
+// `key` as the protocol names it ("left") or as X does ("Escape").
+void Key(std::string key) {
+  if (key == "left") key = "Left";
+  if (key == "right") key = "Right";
+  const std::string cmd = "xdotool key " + key + " >/dev/null 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+}
+
+// Keyboard focus follows the pointer on a bare X server.
+void Focus(Window w) {
+  const std::string cmd = "xdotool mousemove --window " + std::to_string(w) +
+                          " 20 20 >/dev/null 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+std::string BehDir(const std::string& data, const std::string& sub, int ses) {
+  return data + "/sub-" + sub + "/ses-" + std::to_string(ses) + "/beh/sub-" +
+         sub + "_ses-" + std::to_string(ses) + "_task-";
+}
+
+protocols::LogTable ReadLog(const std::string& path) {
+  protocols::LogRead r = protocols::ParseLog(ReadFile(path));
+  EXPECT_TRUE(r.table.has_value()) << path << ": " << r.error;
+  return r.table.value_or(protocols::LogTable{});
+}
+
+size_t LogRows(const std::string& path) {
+  const std::string text = ReadFile(path);
+  const size_t lines = size_t(std::count(text.begin(), text.end(), '\n'));
+  return lines > 0 ? lines - 1 : 0;
+}
+
+// Every non-timing column equal (the rendered contrasts are the runner's
+// own: relief simulate's psychometric observer renders nothing).
+void ExpectSameResponses(const protocols::LogTable& a,
+                         const protocols::LogTable& b) {
+  ASSERT_EQ(a.header, b.header);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  const std::set<std::string> timing = {"response_time",  "onset",
+                                        "dropped_frames", "run",
+                                        "test_contrast",  "reference_contrast"};
+  for (size_t r = 0; r < a.rows.size(); ++r) {
+    for (const std::string& col : a.header) {
+      if (timing.count(col)) continue;
+      EXPECT_EQ(a.Get(r, col), b.Get(r, col)) << "row " << r << " " << col;
+    }
+  }
+}
+
+class RunTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    display_ = XOpenDisplay(nullptr);
+    ASSERT_NE(display_, nullptr) << "no X display: run under xvfb-run";
+  }
+  void TearDown() override {
+    if (display_) XCloseDisplay(display_);
+  }
+  // The 8-bit red value of window pixel (x, y).
+  int Pixel(Window w, int x, int y) {
+    XImage* image = XGetImage(display_, w, x, y, 1, 1, AllPlanes, ZPixmap);
+    if (image == nullptr) return -1;
+    const unsigned long p = XGetPixel(image, 0, 0);
+    XDestroyImage(image);
+    return int((p >> 16) & 0xff);
+  }
+  Display* display_ = nullptr;
+};
+
+TEST_F(RunTest, KeyboardSessionWritesEveryTrial) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, SideBySideProtocol());
+  const std::string data = dir / "data";
+  Process run(
+      {"run", protocol, "--observer", "kb01", "--data", data, "--windowed"},
+      dir / "log.txt");
+  ASSERT_TRUE(run.started());
+  const Window w = FindWindow(display_, 90s);
+  ASSERT_NE(w, 0u) << run.Log();
+  Focus(w);
+  ASSERT_TRUE(run.WaitFor("relief run: instructions")) << run.Log();
+  std::this_thread::sleep_for(300ms);
+  // The screen's background is display.background = 0.5 through gamma 2.2:
+  // round(255 * 0.5^(1/2.2)) = 186, drawn by the shader.
+  EXPECT_EQ(Pixel(w, 3, 3), 186);
+  Key("space");
+  const std::string log = BehDir(data, "kb01", 1) + "runtest_beh.tsv";
+  const std::vector<std::string> answers = {"left", "right", "right",
+                                            "left", "left",  "right"};
+  for (size_t i = 0; i < answers.size(); ++i) {
+    // Retry a key that came before the trial was waiting for it.
+    bool logged = false;
+    for (int attempt = 0; attempt < 5 && !logged; ++attempt) {
+      std::this_thread::sleep_for(400ms);
+      Key(answers[i]);
+      const auto end = std::chrono::steady_clock::now() + 3s;
+      while (std::chrono::steady_clock::now() < end && !logged) {
+        logged = LogRows(log) >= i + 1;
+        std::this_thread::sleep_for(50ms);
+      }
+    }
+    ASSERT_TRUE(logged) << "trial " << i + 1 << "\n" << run.Log();
+    if (i == 1 || i == 3) {
+      ASSERT_TRUE(run.WaitFor("relief run: break after", i == 1 ? 1 : 2))
+          << run.Log();
+      std::this_thread::sleep_for(300ms);
+      Key("space");
+    }
+  }
+  ASSERT_TRUE(run.WaitFor("relief run: end of the session")) << run.Log();
+  std::this_thread::sleep_for(300ms);
+  Key("space");
+  ASSERT_EQ(run.Wait(60s), 0) << run.Log();
+
+  const protocols::LogTable table = ReadLog(log);
+  ASSERT_EQ(table.rows.size(), answers.size());
+  for (const char* col :
+       {"trial", "block", "practice", "condition", "s", "theta_deg",
+        "test_mode", "reference_mode", "test_side", "response", "chose_test",
+        "response_time", "onset", "run", "dropped_frames", "test_offset_x",
+        "test_hash", "test_contrast", "reference_contrast"}) {
+    EXPECT_GE(table.Column(col), 0) << col;
+  }
+  double last_onset = -1;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    EXPECT_EQ(table.Get(r, "trial"), std::to_string(r + 1));
+    EXPECT_EQ(table.Get(r, "response"), answers[r]);
+    const bool left = answers[r] == "left";
+    const bool test_left = table.Get(r, "test_side") == "left";
+    EXPECT_EQ(table.Get(r, "chose_test"), left == test_left ? "1" : "0");
+    const double onset = std::stod(table.Get(r, "onset"));
+    const double rt = std::stod(table.Get(r, "response_time"));
+    EXPECT_TRUE(std::isfinite(onset) && std::isfinite(rt));
+    EXPECT_GT(onset, last_onset);
+    EXPECT_GT(rt, 0);
+    EXPECT_LT(rt, 60);
+    last_onset = onset;
+    EXPECT_EQ(table.Get(r, "run"), "1");
+    EXPECT_GE(std::stoi(table.Get(r, "dropped_frames")), 0);
+    // The runner rendered the stimuli and measured them.
+    EXPECT_NE(table.Get(r, "test_contrast"), "n/a");
+  }
+  const auto json = nlohmann::json::parse(
+      ReadFile(BehDir(data, "kb01", 1) + "runtest_session.json"));
+  EXPECT_EQ(json["status"], "completed");
+  EXPECT_TRUE(json["observer_model"].is_null());
+  const std::string runs = json["runs"].dump();
+  EXPECT_NE(runs.find("relief::stimuli_gl"), std::string::npos) << runs;
+  EXPECT_NE(runs.find("gamma 2.2"), std::string::npos) << runs;
+}
+
+TEST_F(RunTest, SimulatedSessionEqualsReliefSimulate) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, SideBySideProtocol());
+  const std::string data = dir / "data";
+  const auto start = std::chrono::steady_clock::now();
+  const RunResult r = Relief({"run", protocol, "--observer", "sim01", "--data",
+                              data, "--windowed", "--simulate", kModel},
+                             dir);
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  EXPECT_LT(seconds, 60) << "realtime=false should be quick";
+  const std::string sim = dir / "sim";
+  const RunResult s = Relief({"simulate", protocol, "--model", kModel,
+                              "--observers", "1", "--data", sim, "--quiet"},
+                             dir);
+  ASSERT_EQ(s.status, 0) << s.err;
+  const protocols::LogTable ran =
+      ReadLog(BehDir(data, "sim01", 1) + "runtest_beh.tsv");
+  const protocols::LogTable simulated =
+      ReadLog(BehDir(sim, "sim01", 1) + "runtest_beh.tsv");
+  ASSERT_EQ(ran.rows.size(), 6u);
+  ExpectSameResponses(ran, simulated);
+  const auto json = nlohmann::json::parse(
+      ReadFile(BehDir(data, "sim01", 1) + "runtest_session.json"));
+  EXPECT_EQ(json["status"], "completed");
+  EXPECT_EQ(json["observer_model"], kModel);
+}
+
+TEST_F(RunTest, PauseQuitAndResumeLoseNothing) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, SequentialProtocol());
+  const std::string data = dir / "data";
+  const std::string model = "psychometric:alpha=0.05,beta=2,seed=9,rt=0.2";
+  const std::string log = BehDir(data, "sim02", 1) + "seqtest_beh.tsv";
+  {
+    Process run({"run", protocol, "--observer", "sim02", "--data", data,
+                 "--windowed", "--simulate", model},
+                dir / "log1.txt");
+    const Window w = FindWindow(display_, 90s);
+    ASSERT_NE(w, 0u) << run.Log();
+    Focus(w);
+    const auto end = std::chrono::steady_clock::now() + 60s;
+    while (LogRows(log) < 2 && std::chrono::steady_clock::now() < end) {
+      std::this_thread::sleep_for(20ms);
+    }
+    Key("Escape");
+    ASSERT_TRUE(run.WaitFor("relief run: paused")) << run.Log();
+    std::this_thread::sleep_for(300ms);
+    Key("q");
+    ASSERT_EQ(run.Wait(60s), 0) << run.Log();
+    EXPECT_NE(run.Log().find("saved and quit"), std::string::npos) << run.Log();
+  }
+  const size_t first_run = LogRows(log);
+  EXPECT_GE(first_run, 2u);
+  EXPECT_LT(first_run, 8u);
+  auto json = nlohmann::json::parse(
+      ReadFile(BehDir(data, "sim02", 1) + "seqtest_session.json"));
+  EXPECT_EQ(json["status"], "quit");
+
+  const RunResult resumed =
+      Relief({"run", protocol, "--observer", "sim02", "--data", data,
+              "--windowed", "--simulate", model, "--resume"},
+             dir);
+  ASSERT_EQ(resumed.status, 0) << resumed.out << resumed.err;
+  const protocols::LogTable table = ReadLog(log);
+  ASSERT_EQ(table.rows.size(), 8u);
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    EXPECT_EQ(table.Get(r, "trial"), std::to_string(r + 1));
+    EXPECT_EQ(table.Get(r, "run"), r < first_run ? "1" : "2");
+    const std::string side = table.Get(r, "test_side");
+    EXPECT_TRUE(side == "first" || side == "second") << side;
+  }
+  json = nlohmann::json::parse(
+      ReadFile(BehDir(data, "sim02", 1) + "seqtest_session.json"));
+  EXPECT_EQ(json["status"], "completed");
+  // The same responses as one uninterrupted simulated session.
+  const std::string sim = dir / "sim";
+  const RunResult s = Relief({"simulate", protocol, "--model", model,
+                              "--observers", "2", "--data", sim, "--quiet"},
+                             dir);
+  ASSERT_EQ(s.status, 0) << s.err;
+  ExpectSameResponses(table,
+                      ReadLog(BehDir(sim, "sim02", 1) + "seqtest_beh.tsv"));
+}
+
+// One line on stderr, nothing on stdout, exit status 2.
+void ExpectUsageError(const RunResult& r, const std::string& mentions) {
+  EXPECT_EQ(r.status, 2) << r.out << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(mentions), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+TEST_F(RunTest, BadInputIsOneLineAndStatusTwo) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, SideBySideProtocol());
+  const std::string data = dir / "data";
+  ExpectUsageError(Relief({"run", protocol, "--data", data}, dir),
+                   "--observer");
+  ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data,
+                           "--windowed", "--monitor", "7"},
+                          dir),
+                   "--monitor 7");
+  ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data,
+                           "--monitor", "99"},
+                          dir),
+                   "99");
+  ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data,
+                           "--simulate", "psychometric:beta=-1"},
+                          dir),
+                   "--simulate");
+  ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data,
+                           "--simulate", "ideal:x=1"},
+                          dir),
+                   "--simulate");
+  ExpectUsageError(
+      Relief({"run", protocol, "--observer", "bad-label", "--data", data}, dir),
+      "bad-label");
+  const std::string bad = dir / "bad.toml";
+  WriteFile(bad, "[experiment]\ntask = \"t\"\nseed = 1\n[design]\ntype = 3\n");
+  ExpectUsageError(
+      Relief({"run", bad, "--observer", "p1", "--data", data}, dir),
+      "bad.toml:");
+  WriteFile(bad, "[experiment\n");
+  ExpectUsageError(
+      Relief({"run", bad, "--observer", "p1", "--data", data}, dir),
+      "bad.toml:1: toml");
+  ExpectUsageError(
+      Relief({"run", dir / "none.toml", "--observer", "p1", "--data", data},
+             dir),
+      "none.toml");
+  // No display: say what to do instead.
+  ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data},
+                          dir, "env -u DISPLAY -u WAYLAND_DISPLAY "),
+                   "xvfb-run");
+  // Nothing was written by any of them.
+  EXPECT_FALSE(std::filesystem::exists(data + "/sub-p1/ses-1"));
+}
+
+}  // namespace
+}  // namespace relief
