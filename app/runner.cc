@@ -259,6 +259,7 @@ class Runner {
   double run_start_ = 0;
   int dropped_ = 0;  // in the trial being shown
   bool count_drops_ = false;
+  bool warned_fit_ = false;
   std::deque<KeyPress> keys_;
   std::optional<int> pause_key_;
 };
@@ -797,6 +798,23 @@ Runner::Outcome Runner::PresentTrial(const Trial& trial, int done,
     Layout(i, &one[i]);
   }
   const Scene blank;
+  if (!warned_fit_) {
+    for (const Scene* scene : {&both, &one[0], &one[1]}) {
+      if ((scene == &both) == sequential) continue;  // not shown
+      for (int i = 0; i < scene->count; ++i) {
+        const Rect& r = scene->rects[i];
+        if (r.x < 0 || r.y < 0 || r.x + r.w > fb_w_ || r.y + r.h > fb_h_) {
+          warned_fit_ = true;
+        }
+      }
+    }
+    if (warned_fit_) {
+      std::fprintf(stderr,
+                   "relief run: warning: the stimuli do not fit the %dx%d "
+                   "window and are cut at its edges\n",
+                   fb_w_, fb_h_);
+    }
+  }
 
   dropped_ = 0;
   count_drops_ = false;

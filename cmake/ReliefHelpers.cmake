@@ -46,8 +46,10 @@ function(relief_add_test name)
     RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RELIEF_BINARY_DIR="${PROJECT_BINARY_DIR}")
   if(ARG_XVFB)
+    # -noreset: Xvfb otherwise resets when its last client leaves and
+    # refuses the next test's connection for a moment.
     add_test(NAME ${name}
-             COMMAND xvfb-run -a -s "-screen 0 1920x1080x24"
+             COMMAND xvfb-run -a -s "-screen 0 1920x1080x24 -noreset"
                      $<TARGET_FILE:${name}>)
     set_property(TEST ${name} APPEND PROPERTY ENVIRONMENT
                  "LIBGL_ALWAYS_SOFTWARE=1" "GALLIUM_DRIVER=llvmpipe")

@@ -263,7 +263,12 @@ void ExpectSameResponses(const protocols::LogTable& a,
 class RunTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    display_ = XOpenDisplay(nullptr);
+    // An X server that resets when its last client leaves refuses
+    // connections for a moment: retry.
+    for (int i = 0; i < 50 && display_ == nullptr; ++i) {
+      display_ = XOpenDisplay(nullptr);
+      if (display_ == nullptr) std::this_thread::sleep_for(100ms);
+    }
     ASSERT_NE(display_, nullptr) << "no X display: run under xvfb-run";
   }
   void TearDown() override {
