@@ -66,11 +66,6 @@ int Run(const RunFlags& flags) {
     const protocols::ModelParse model =
         protocols::ParseObserverModel(flags.simulate);
     if (!model.model) throw UsageError("--simulate: " + model.error);
-    if (model.model->kind != protocols::ObserverModel::Kind::kPsychometric) {
-      throw UsageError("--simulate '" + flags.simulate +
-                       "': relief run simulates psychometric observers "
-                       "only (use relief simulate for image-computable ones)");
-    }
     options.model = *model.model;
     options.observer_index = SimulatedObserverIndex(flags.observer);
   }
@@ -131,9 +126,10 @@ Command AddRunCommand(CLI::App& parent) {
                   "display.screen)")
       ->check(CLI::Range(0, 63));
   app->add_option("--simulate", flags->simulate,
-                  "Answer with a psychometric observer model instead of the "
-                  "keyboard, as relief simulate --model (e.g. "
-                  "psychometric:alpha=0.05,beta=2,realtime=false); the "
+                  "Answer with an observer model instead of the keyboard, as "
+                  "relief simulate --model (e.g. "
+                  "psychometric:alpha=0.05,beta=2,realtime=false, or "
+                  "contrast:noise=0.02, which judges the stimuli shown); the "
                   "window still runs and draws. Observer simN uses index N, "
                   "others 1");
   app->footer(std::string("Keys:\n") + RunnerKeyHelp() +

@@ -198,7 +198,9 @@ struct KeyPress {
   double time = 0;  // glfwGetTime()
 };
 
-class Runner {
+// The runner is also the image-computable observer's eye: it measures the
+// stimuli it shows (rendered once each, by the GL renderer).
+class Runner : public protocols::StimulusMeasure {
  public:
   Runner(const protocols::Protocol& protocol, const RunnerOptions& options)
       : protocol_(protocol),
@@ -209,6 +211,10 @@ class Runner {
   Runner& operator=(const Runner&) = delete;
 
   int Run();
+
+  std::optional<double> Contrast(const protocols::StimulusSpec& spec) override {
+    return Prepare(spec).contrast;
+  }
 
  private:
   enum class Outcome { kDone, kRepeat, kQuit };
@@ -917,7 +923,7 @@ Runner::Outcome Runner::PresentTrial(const Trial& trial, int done,
 int Runner::Run() {
   if (options_.model) {
     protocols::ObserverMake made = protocols::MakeObserver(
-        *options_.model, protocol_, options_.observer_index, nullptr);
+        *options_.model, protocol_, options_.observer_index, this);
     if (!made.observer) throw UsageError("--simulate: " + made.error);
     observer_ = std::move(made.observer);
   }

@@ -399,6 +399,38 @@ TEST_F(RunTest, SimulatedSessionEqualsReliefSimulate) {
   EXPECT_EQ(json["observer_model"], kModel);
 }
 
+// The image-computable observer judges the stimuli the runner shows: with
+// no noise and no lapses it chooses the one of higher measured contrast.
+TEST_F(RunTest, ContrastObserverJudgesTheStimuliShown) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, SideBySideProtocol());
+  const std::string data = dir / "data";
+  const std::string model = "contrast:noise=0,lapse=0,seed=5,realtime=false";
+  const RunResult r = Relief({"run", protocol, "--observer", "sim01", "--data",
+                              data, "--windowed", "--simulate", model},
+                             dir);
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  const protocols::LogTable table =
+      ReadLog(BehDir(data, "sim01", 1) + "runtest_beh.tsv");
+  ASSERT_EQ(table.rows.size(), 6u);
+  int decided = 0;
+  for (size_t row = 0; row < table.rows.size(); ++row) {
+    const std::string tc = table.Get(row, "test_contrast");
+    const std::string rc = table.Get(row, "reference_contrast");
+    ASSERT_NE(tc, "n/a");
+    ASSERT_NE(rc, "n/a");
+    const double test = std::stod(tc), reference = std::stod(rc);
+    ASSERT_TRUE(std::isfinite(test) && std::isfinite(reference));
+    if (test == reference) continue;  // a tie is a coin flip
+    ++decided;
+    EXPECT_EQ(table.Get(row, "chose_test"), test > reference ? "1" : "0")
+        << "row " << row << ": " << test << " against " << reference;
+  }
+  // s = 0.1 raises the contrast of 2.5D above conventional shading.
+  EXPECT_GE(decided, 2);
+}
+
 TEST_F(RunTest, PauseQuitAndResumeLoseNothing) {
   TempDir dir;
   const std::string protocol = dir / "p.toml";
