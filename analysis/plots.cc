@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 
 namespace relief::analysis {
 namespace {
@@ -93,6 +94,43 @@ void Pad(double* lo, double* hi, double frac) {
   const double d = (*hi - *lo) * frac;
   *lo -= d;
   *hi += d;
+}
+
+// Widens [*lo, *hi] (the estimates' range) to take in the intervals, but
+// never beyond twice the estimates' own span on either side: one interval
+// of a nearly separated fit can be 10^6 times wider than the others, and
+// the estimates must stay readable. Bars beyond the frame are clipped there
+// (drawn without their end cap).
+void RangeWithIntervals(const std::vector<std::optional<double>>& lo_bars,
+                        const std::vector<std::optional<double>>& hi_bars,
+                        double* lo, double* hi) {
+  double span = *hi - *lo;
+  if (!(span > 0)) {
+    span = std::isfinite(*hi) ? std::max(std::abs(*hi), 1e-3) : 1.0;
+  }
+  const double floor = *lo - 2 * span, ceiling = *hi + 2 * span;
+  for (const auto* bars : {&lo_bars, &hi_bars}) {
+    for (const std::optional<double>& b : *bars) {
+      if (!b || !std::isfinite(*b)) continue;
+      const double v = std::clamp(*b, floor, ceiling);
+      *lo = std::min(*lo, v);
+      *hi = std::max(*hi, v);
+    }
+  }
+}
+
+// An interval bar at x: with end caps where it ends inside [y0, y1], cut
+// at the frame (no cap) where it runs beyond.
+void Bar(plstream& pls, double x, double lo, double hi, double y0, double y1) {
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return;
+  if (lo >= y0 && hi <= y1) {
+    pls.erry(1, &x, &lo, &hi);
+    return;
+  }
+  const double a = std::clamp(lo, y0, y1), b = std::clamp(hi, y0, y1);
+  pls.join(x, a, x, b);
+  if (lo >= y0) pls.erry(1, &x, &lo, &lo);
+  if (hi <= y1) pls.erry(1, &x, &hi, &hi);
 }
 
 void Frame(plstream& pls, double x0, double x1, double y0, double y1,
@@ -232,11 +270,8 @@ bool WriteThresholdPlot(const ThresholdPlot& plot, const std::string& stem,
   double x0 = 0, x1 = 90;
   double y0 = std::numeric_limits<double>::infinity(), y1 = -y0;
   Range(plot.threshold, &y0, &y1);
-  for (size_t i = 0; i < plot.lo.size(); ++i) {
-    if (plot.lo[i]) Range({*plot.lo[i]}, &y0, &y1);
-    if (plot.hi[i]) Range({*plot.hi[i]}, &y0, &y1);
-  }
   Range(plot.fit_threshold, &y0, &y1);
+  RangeWithIntervals(plot.lo, plot.hi, &y0, &y1);
   Pad(&y0, &y1, 0.05);
   return Render(
       stem,
@@ -249,8 +284,7 @@ bool WriteThresholdPlot(const ThresholdPlot& plot, const std::string& stem,
         pls.width(1.5);
         for (size_t i = 0; i < plot.theta_deg.size(); ++i) {
           if (plot.lo[i] && plot.hi[i]) {
-            double x = plot.theta_deg[i], lo = *plot.lo[i], hi = *plot.hi[i];
-            pls.erry(1, &x, &lo, &hi);
+            Bar(pls, plot.theta_deg[i], *plot.lo[i], *plot.hi[i], y0, y1);
           }
           Dot(pls, plot.theta_deg[i], plot.threshold[i], 1.4);
         }
@@ -272,10 +306,7 @@ bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
   const int m = static_cast<int>(plot.items.size());
   double y0 = std::numeric_limits<double>::infinity(), y1 = -y0;
   Range(plot.value, &y0, &y1);
-  for (int i = 0; i < m; ++i) {
-    if (plot.lo[i]) Range({*plot.lo[i]}, &y0, &y1);
-    if (plot.hi[i]) Range({*plot.hi[i]}, &y0, &y1);
-  }
+  RangeWithIntervals(plot.lo, plot.hi, &y0, &y1);
   Pad(&y0, &y1, 0.08);
   return Render(
       stem,
@@ -291,8 +322,7 @@ bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
         for (int i = 0; i < m; ++i) {
           double x = i;
           if (plot.lo[i] && plot.hi[i]) {
-            double lo = *plot.lo[i], hi = *plot.hi[i];
-            pls.erry(1, &x, &lo, &hi);
+            Bar(pls, x, *plot.lo[i], *plot.hi[i], y0, y1);
           }
           Dot(pls, x, plot.value[i], 1.4);
         }

@@ -544,7 +544,8 @@ class Writer {
       }
       tp.note = ind->bootstrap_ok > 0
                     ? "bars: bootstrap percentile intervals"
-                    : "bars: Wald intervals (observed information)";
+                    : "bars: Wald intervals (observed information); a bar "
+                      "cut at the frame runs beyond it";
       const ModelFit* tan = g.fit.Find(ThetaModel::kTanPower);
       if (tan && tan->fitted && tan->kappa.value && tan->k.value) {
         double lo = 90, hi = 0;
@@ -583,7 +584,8 @@ class Writer {
         internal::NormalQuantile(0.5 + 0.5 * s_->fit_options.ci_level);
     bool boot = r.bootstrap_ok > 0;
     sp.note = boot ? "bars: bootstrap percentile intervals"
-                   : "bars: Wald intervals (observed information)";
+                   : "bars: Wald intervals (observed information); a bar "
+                     "cut at the frame runs beyond it";
     for (const ScaleValue& v : r.items) {
       sp.items.push_back(v.item);
       sp.value.push_back(v.value.value.value_or(0.0));
