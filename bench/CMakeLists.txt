@@ -15,18 +15,29 @@ target_link_libraries(relief_reference_bench PRIVATE relief::stimuli
                                                      benchmark::benchmark)
 relief_set_warnings(relief_reference_bench)
 
+# Helpers shared by the `relief stimuli` benchmarks (the example protocols'
+# sets, temporary folders) and by the GL ones (one offscreen context,
+# frames timed by GPU queries, wall clock and CPU time).
+add_library(relief_bench_stimuli STATIC stimuli_bench_util.cc)
+target_link_libraries(relief_bench_stimuli PUBLIC relief::protocols)
+target_compile_definitions(relief_bench_stimuli PRIVATE
+  RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+relief_set_warnings(relief_bench_stimuli)
+
+add_library(relief_bench_gl STATIC gl_bench_util.cc)
+target_link_libraries(relief_bench_gl PUBLIC relief::stimuli_gl
+                                             PkgConfig::EPOXY)
+relief_set_warnings(relief_bench_gl)
+
 # relief stimuli throughput: first run against rerun (docs/PERFORMANCE.md).
 add_executable(relief_stimuli_bench stimuli_bench.cc)
-target_link_libraries(relief_stimuli_bench PRIVATE relief::protocols
+target_link_libraries(relief_stimuli_bench PRIVATE relief_bench_stimuli
                                                    benchmark::benchmark)
-target_compile_definitions(relief_stimuli_bench PRIVATE
-  RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 relief_set_warnings(relief_stimuli_bench)
 
 # GL frame time, diffuse against 2.5d (issue 4; docs/PERFORMANCE.md).
 add_executable(relief_gl_frame_bench gl_frame_bench.cc)
-target_link_libraries(relief_gl_frame_bench PRIVATE relief::stimuli_gl
-                                                    PkgConfig::EPOXY
+target_link_libraries(relief_gl_frame_bench PRIVATE relief_bench_gl
                                                     benchmark::benchmark)
 relief_set_warnings(relief_gl_frame_bench)
 
@@ -37,10 +48,12 @@ target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
 relief_set_warnings(relief_tradeoff)
 
 # Every cost ratio of SPEC §7 in one run (docs/PERFORMANCE.md "Cost
-# ratios"); the GL and `relief stimuli` cases are added in cost_gl.cc and
+# ratios"); the GL cases are in cost_gl.cc, the `relief stimuli` ones in
 # cost_stimuli.cc.
 add_executable(relief_cost_bench cost_bench.cc cost_gl.cc cost_stimuli.cc)
 target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief::analysis
+                                                relief_bench_gl
+                                                relief_bench_stimuli
                                                 benchmark::benchmark)
 relief_set_warnings(relief_cost_bench)

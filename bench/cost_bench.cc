@@ -24,16 +24,15 @@
 //       speedup.
 //   BM_Fit/<model>, BM_Bootstrap1000/<model>/threads:<n>
 //       the analysis on 2,016 trials (bench/analysis_data.h).
-//   BM_GlFrame/..., BM_GlRatio25D/...   bench/cost_gl.cc
-//   BM_StimuliThroughput/...            bench/cost_stimuli.cc
+//   BM_GlFrame/..., BM_GlRatio25D/...            bench/cost_gl.cc
+//   BM_StimuliThroughput/..., BM_StimuliRerun/...  bench/cost_stimuli.cc
 //
 // `threads:0` is every core. The ISA cap applies to the whole process for
 // the benchmark's duration (stimuli::internal::SetActiveIsa).
 #include <benchmark/benchmark.h>
-
-#include <algorithm>
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>

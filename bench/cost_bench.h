@@ -7,13 +7,13 @@
 
 namespace relief::bench {
 
-/// GL frame time per mode and the GL 2.5D/diffuse ratio (bench/cost_gl.cc;
-/// SPEC §7: GPU timer queries, vsync off, the same scene as the CPU
-/// cases).
+/// GL frame time per mode and the GL 2.5D/diffuse ratio, the scene of the
+/// CPU cases (bench/cost_gl.cc; GPU timer queries where they measure the
+/// rendering, process CPU time on a software rasterizer).
 void RegisterGlCostBenchmarks();
 
-/// `relief stimuli` throughput: distinct stimuli rendered per second for
-/// the example protocols (bench/cost_stimuli.cc).
+/// `relief stimuli` throughput and rerun cost for the example protocols
+/// (bench/cost_stimuli.cc).
 void RegisterStimuliCostBenchmarks();
 
 }  // namespace relief::bench

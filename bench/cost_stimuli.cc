@@ -1,37 +1,136 @@
-// `relief stimuli` cases of relief_cost_bench. The command is not merged
-// into this branch yet, so there is nothing to time: one benchmark says so
-// as an error in the output (never a number). When it is merged, replace
-// BM_StimuliPending with
+// `relief stimuli` cases of relief_cost_bench, in process through the
+// library call the command makes (protocols::GenerateStimuli, CPU backend,
+// every core, PNG files):
 //
 //   BM_StimuliThroughput/<protocol>
-//       every distinct stimulus of protocols/<protocol>.toml rendered once
-//       into a temporary folder (a fresh cache each iteration), counters
-//       stimuli_per_second and ns_per_pixel;
+//       every distinct stimulus of protocols/<protocol>.toml (each condition
+//       at offset 0, at the protocol's own size) rendered once into a fresh
+//       temporary folder each iteration, so nothing is cached on disk;
+//       counters stimuli_per_second and ns_per_pixel (wall time of the call
+//       per output pixel of the whole set, statistics and PNG writing
+//       included);
 //   BM_StimuliRerun/<protocol>
-//       the same folder again, where nothing changed (the cost of deciding
-//       that nothing needs rendering).
+//       the same call again into a folder that already holds the set:
+//       nothing to render, the cost of deciding so (hashing the inputs,
+//       reading the manifest, checking the files); counter
+//       stimuli_per_second.
+//
+// Counters `stimuli` and `rendered` say how many the set has and how many
+// the last call rendered (all of them, and 0 for a rerun). Built-in
+// textures are generated before timing (LoadTexture caches them); the
+// process start-up of `relief` is not included (docs/PERFORMANCE.md,
+// "relief stimuli throughput", measures the command end to end).
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
+#include <string>
+#include <vector>
+
 #include "bench/cost_bench.h"
+#include "bench/stimuli_bench_util.h"
+#include "protocols/stimulus_generate.h"
 
 namespace relief::bench {
 
 namespace {
 
-void BM_StimuliPending(benchmark::State& state) {
-  for (auto _ : state) {
+namespace fs = std::filesystem;
+
+// The protocols timed: the default one.
+const char* const kProtocols[] = {"roughness-2afc"};
+
+void Report(benchmark::State& state, size_t stimuli, int rendered) {
+  state.counters["stimuli"] = double(stimuli);
+  state.counters["rendered"] = rendered;
+  state.counters["stimuli_per_second"] = benchmark::Counter(
+      double(stimuli), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_StimuliThroughput(benchmark::State& state,
+                          const std::string& protocol) {
+  std::vector<protocols::StimulusItem> items;
+  std::string error;
+  if (!ProtocolItems(protocol, 0, "", &items, &error)) {
+    state.SkipWithError(error.c_str());
+    return;
   }
-  state.SkipWithError(
-      "relief stimuli cases not built: the command is not in this branch "
-      "yet (bench/cost_stimuli.cc)");
+  const std::string root = MakeTempDir("relief-cost-bench");
+  if (root.empty()) {
+    state.SkipWithError("cannot make a temporary folder");
+    return;
+  }
+  int rendered = 0;
+  int n = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::string out = root + "/" + std::to_string(n++);
+    state.ResumeTiming();
+    const protocols::GenerateSummary s =
+        protocols::GenerateStimuli(items, BenchGenerateOptions(out));
+    state.PauseTiming();
+    if (!s.error.empty()) {
+      state.SkipWithError(s.error.c_str());
+      state.ResumeTiming();
+      break;
+    }
+    rendered = s.rendered;
+    fs::remove_all(out);
+    state.ResumeTiming();
+  }
+  fs::remove_all(root);
+  Report(state, items.size(), rendered);
+  state.counters["ns_per_pixel"] = benchmark::Counter(
+      double(SetPixels(items)), benchmark::Counter::kIsIterationInvariantRate |
+                                    benchmark::Counter::kInvert);
+}
+
+void BM_StimuliRerun(benchmark::State& state, const std::string& protocol) {
+  std::vector<protocols::StimulusItem> items;
+  std::string error;
+  if (!ProtocolItems(protocol, 0, "", &items, &error)) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  const std::string root = MakeTempDir("relief-cost-bench");
+  if (root.empty()) {
+    state.SkipWithError("cannot make a temporary folder");
+    return;
+  }
+  const protocols::GenerateSummary first =
+      protocols::GenerateStimuli(items, BenchGenerateOptions(root));
+  if (!first.error.empty()) {
+    state.SkipWithError(first.error.c_str());
+    fs::remove_all(root);
+    return;
+  }
+  int rendered = -1;
+  for (auto _ : state) {
+    const protocols::GenerateSummary s =
+        protocols::GenerateStimuli(items, BenchGenerateOptions(root));
+    if (!s.error.empty()) {
+      state.SkipWithError(s.error.c_str());
+      break;
+    }
+    rendered = s.rendered;
+  }
+  fs::remove_all(root);
+  Report(state, items.size(), rendered);
 }
 
 }  // namespace
 
 void RegisterStimuliCostBenchmarks() {
-  benchmark::RegisterBenchmark("BM_StimuliThroughput/pending",
-                               BM_StimuliPending)
-      ->Iterations(1);
+  for (const char* protocol : kProtocols) {
+    const std::string name(protocol);
+    benchmark::RegisterBenchmark(("BM_StimuliThroughput/" + name).c_str(),
+                                 BM_StimuliThroughput, name)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_StimuliRerun/" + name).c_str(),
+                                 BM_StimuliRerun, name)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
 }
 
 }  // namespace relief::bench

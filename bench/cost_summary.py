@@ -119,6 +119,87 @@ def main(path):
             print(f"| {b['name']} | {b['real_time']:.1f} {b['time_unit']} |")
         print()
 
+    gl_ratio = {}
+    for b in rows:
+        base, plain, named = fields(b["name"])
+        if base == "BM_GlRatio25D" and not b.get("error_occurred"):
+            gl_ratio[(named["object"], int(named["theta"]))] = b
+    if gl_ratio:
+        label = next(iter(gl_ratio.values())).get("label", "")
+        print("GL 2.5d / diffuse, 1024², interleaved frames: `ratio` "
+              "(diffuse ns/pixel in brackets), then the wall-clock "
+              "(glFinish) and timer-query ratios")
+        print()
+        print(f"GL: {label}")
+        print()
+        thetas = sorted({k[1] for k in gl_ratio})
+        print("| object | clock | " +
+              " | ".join(f"θ = {t}°" for t in thetas) + " |")
+        print("|---|---|" + "---|" * len(thetas))
+        for obj in ("plane", "cylinder"):
+            if not any((obj, t) in gl_ratio for t in thetas):
+                continue
+            for clock, key in (("ratio", "ratio"), ("wall", "ratio_wall"),
+                               ("timer queries", "ratio_gpu")):
+                cells = []
+                for t in thetas:
+                    b = gl_ratio.get((obj, t))
+                    if not b:
+                        cells.append("–")
+                        continue
+                    r = b[key]
+                    mark = "**" if r > 1.05 and key == "ratio" else ""
+                    cell = f"{mark}{r:.3f}{mark}"
+                    if key == "ratio":
+                        cell += f" ({b['diffuse_ns_per_pixel']:.2f})"
+                    cells.append(cell)
+                print(f"| {obj} | {clock} | " + " | ".join(cells) + " |")
+        if any(b.get("timer_queries_valid", 1) == 0
+               for b in gl_ratio.values()):
+            print()
+            print("Software rasterizer: `ratio` is from process CPU time; "
+                  "the timer-query row does not measure the rendering.")
+        print()
+
+    gl_frame = [b for b in rows if b["name"].startswith("BM_GlFrame/")
+                and not b.get("error_occurred")]
+    if gl_frame:
+        print("GL frame, 1024², ns per pixel (medians over frames)")
+        print()
+        print("| mode | object | θ | wall (glFinish) | process CPU | "
+              "timer queries | ms per frame (wall) |")
+        print("|---|---|---|---|---|---|---|")
+        for b in gl_frame:
+            _, plain, named = fields(b["name"])
+            valid = b.get("timer_queries_valid", 1)
+            gpu = f"{b['gpu_ns_per_pixel']:.3f}" + ("" if valid else " (n/m)")
+            print(f"| {plain[0]} | {named['object']} | {named['theta']}° | "
+                  f"{b['wall_ns_per_pixel']:.3f} | "
+                  f"{b['cpu_ns_per_pixel']:.3f} | {gpu} | "
+                  f"{b['wall_ns_per_pixel'] * 1024 * 1024 / 1e6:.1f} |")
+        if any(b.get("timer_queries_valid", 1) == 0 for b in gl_frame):
+            print()
+            print("n/m: not meaningful (software rasterizer).")
+        print()
+
+    stim = [b for b in rows if re.match(r"BM_Stimuli(Throughput|Rerun)/",
+                                        b["name"])
+            and not b.get("error_occurred")]
+    if stim:
+        print("relief stimuli, in process (GenerateStimuli, all cores)")
+        print()
+        print("| benchmark | stimuli | rendered | time per call | "
+              "stimuli/s | ns/pixel |")
+        print("|---|---|---|---|---|---|")
+        for b in stim:
+            ns = b.get("ns_per_pixel")
+            ns = f"{ns * 1e9:.1f}" if ns is not None else "–"
+            print(f"| {b['name']} | {b['stimuli']:.0f} | "
+                  f"{b['rendered']:.0f} | {b['real_time']:.2f} "
+                  f"{b['time_unit']} | {b['stimuli_per_second']:.0f} | "
+                  f"{ns} |")
+        print()
+
     if errors:
         print("Not measured in this run:")
         print()

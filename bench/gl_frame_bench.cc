@@ -15,6 +15,10 @@
 //                                 on a GPU, and the measure that counts on
 //                                 Mesa's llvmpipe, whose timer queries do
 //                                 not cover its rasterizer threads
+//   cpu_ratio                     the same from the process CPU time of
+//                                 the frames: on llvmpipe, its rasterizer
+//                                 threads' time, which time slices other
+//                                 processes take do not inflate
 //   fps_diffuse, fps_2.5d         1000 / wall ms
 // 40 iterations (80 frames) per scene; repeat with
 // --benchmark_repetitions=N to see the spread.
@@ -28,75 +32,48 @@
 #include <benchmark/benchmark.h>
 #include <epoxy/gl.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "bench/gl_bench_util.h"
 #include "stimuli/builtin_meshes.h"
-#include "stimuli/gl/context.h"
 #include "stimuli/gl/renderer.h"
-#include "stimuli/gl/timer.h"
-#include "stimuli/texture.h"
 
 namespace {
 
 namespace gl = relief::stimuli::gl;
+using relief::bench::GlBench;
+using relief::bench::Median;
+using relief::bench::PairedRatio;
 using relief::stimuli::Mode;
 using relief::stimuli::ObjectKind;
 
-struct Gl {
-  std::unique_ptr<gl::OffscreenContext> context;
-  std::unique_ptr<gl::GlRenderer> renderer;
-  std::unique_ptr<gl::GlTarget> target;
-  std::unique_ptr<gl::GpuTimer> timer;
-  relief::stimuli::TexturePtr texture;
-  std::string error;
-};
-
-Gl& Shared() {
-  static Gl* g = [] {
-    auto* s = new Gl;  // lives until exit, with its context
-    s->context = gl::OffscreenContext::Create({}, &s->error);
-    if (!s->context) return s;
-    s->renderer = gl::GlRenderer::Create(&s->error);
-    s->target =
-        gl::GlTarget::Create(1920, 1080, gl::TargetFormat::kUnorm8, &s->error);
-    s->timer = gl::GpuTimer::Create(1, &s->error);
-    s->texture = relief::stimuli::LoadTexture("builtin:plaster", {}, &s->error);
-    std::printf("GL: %s | %s | %s\n", s->context->renderer().c_str(),
-                s->context->version().c_str(),
-                s->context->description().c_str());
-    return s;
-  }();
-  return *g;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// The median over iterations of 2.5d time / diffuse time within the same
-// iteration: adjacent frames, so that a load that drifts over the run (a
-// shared machine) cancels.
-double PairedRatio(const std::vector<double> (&t)[2]) {
-  std::vector<double> r;
-  for (size_t i = 0; i < t[0].size() && i < t[1].size(); ++i) {
-    if (t[0][i] > 0) r.push_back(t[1][i] / t[0][i]);
+// The shared GL state and this benchmark's 1920 x 1080 RGBA8 target;
+// prints the GL renderer string on first use.
+GlBench& Shared(gl::GlTarget** target, std::string* error) {
+  static std::unique_ptr<gl::GlTarget> t;
+  GlBench& g = relief::bench::SharedGlBench();
+  if (!g.renderer) {
+    *error = g.error;
+    return g;
   }
-  return Median(r);
+  if (!t) {
+    std::printf("GL: %s\n", g.Describe().c_str());
+    t = gl::GlTarget::Create(1920, 1080, gl::TargetFormat::kUnorm8, error);
+  }
+  *target = t.get();
+  return g;
 }
 
 void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
                     gl::Filter filter) {
-  Gl& g = Shared();
-  if (!g.renderer || !g.target || !g.timer || !g.texture) {
-    state.SkipWithError(("no GL: " + g.error).c_str());
+  gl::GlTarget* target = nullptr;
+  std::string error;
+  GlBench& g = Shared(&target, &error);
+  if (!g.renderer || !target) {
+    state.SkipWithError(("no GL: " + error).c_str());
     return;
   }
   relief::stimuli::RenderOptions options[2];
@@ -117,14 +94,13 @@ void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
   }
   gl::GlRenderOptions gl_options;
   gl_options.filter = filter;
-  std::string error;
   if (object == ObjectKind::kMesh) {
     gl_options.mesh = relief::stimuli::BuiltinMesh("knot", &error);
   }
   // Warm up: programs compiled, tables uploaded.
   for (int m = 0; m < 2; ++m) {
     for (int k = 0; k < 2; ++k) {
-      if (!g.renderer->Draw(g.texture, options[m], gl_options, g.target.get(),
+      if (!g.renderer->Draw(g.plaster, options[m], gl_options, target,
                             &error)) {
         state.SkipWithError(error.c_str());
         return;
@@ -132,7 +108,7 @@ void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
     }
   }
   glFinish();
-  std::vector<double> gpu[2], wall[2];
+  std::vector<double> gpu[2], wall[2], cpu[2];
   int64_t iteration = 0;
   for (auto _ : state) {
     double total = 0;
@@ -140,30 +116,24 @@ void BM_GlFrame1080(benchmark::State& state, ObjectKind object,
     const int first = int(iteration++ % 2);
     for (int k = 0; k < 2; ++k) {
       const int m = k ^ first;
-      glFinish();
-      const auto t0 = std::chrono::steady_clock::now();
-      g.timer->Begin();
-      g.renderer->Draw(g.texture, options[m], gl_options, g.target.get(),
-                       &error);
-      g.timer->End();
-      glFinish();
-      const auto t1 = std::chrono::steady_clock::now();
-      const double seconds = g.timer->Wait();
-      gpu[m].push_back(seconds * 1e3);
-      wall[m].push_back(
-          std::chrono::duration<double, std::milli>(t1 - t0).count());
-      total += seconds;
+      relief::bench::FrameTime t;
+      relief::bench::TimeGlFrame(g, options[m], gl_options, target, &t, &error);
+      gpu[m].push_back(t.gpu_s * 1e3);
+      wall[m].push_back(t.wall_s * 1e3);
+      cpu[m].push_back(t.cpu_s * 1e3);
+      total += t.gpu_s;
     }
     state.SetIterationTime(total);
   }
   const double d = Median(gpu[0]), a = Median(gpu[1]);
   state.counters["gpu_diffuse_ms"] = d;
   state.counters["gpu_2.5d_ms"] = a;
-  state.counters["gpu_ratio"] = PairedRatio(gpu);
+  state.counters["gpu_ratio"] = PairedRatio(gpu[0], gpu[1]);
   const double wd = Median(wall[0]), wa = Median(wall[1]);
   state.counters["wall_diffuse_ms"] = wd;
   state.counters["wall_2.5d_ms"] = wa;
-  state.counters["wall_ratio"] = PairedRatio(wall);
+  state.counters["wall_ratio"] = PairedRatio(wall[0], wall[1]);
+  state.counters["cpu_ratio"] = PairedRatio(cpu[0], cpu[1]);
   state.counters["fps_diffuse"] = wd > 0 ? 1e3 / wd : 0;
   state.counters["fps_2.5d"] = wa > 0 ? 1e3 / wa : 0;
 }

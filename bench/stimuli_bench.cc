@@ -10,53 +10,34 @@
 // LoadTexture caches it; a `relief stimuli` process also pays its start-up
 // and that generation (see docs/PERFORMANCE.md).
 #include <benchmark/benchmark.h>
-#include <stdlib.h>
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "protocols/protocol.h"
+#include "bench/stimuli_bench_util.h"
 #include "protocols/stimulus_generate.h"
 #include "protocols/stimulus_set.h"
-#include "stimuli/texture.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace relief;
-
-std::string MakeTempDir() {
-  std::string pattern =
-      (fs::temp_directory_path() / "relief-stimuli-bench-XXXXXX").string();
-  if (mkdtemp(pattern.data()) == nullptr) return "";
-  return pattern;
-}
+using bench::BenchGenerateOptions;
 
 // The default protocol at `size` x `size` pixels; `observer` empty: each
-// condition at offset 0, else that observer's first session.
-std::vector<protocols::StimulusItem> DefaultItems(int size,
+// condition at offset 0, else that observer's first session. Empty (and
+// the benchmark skipped with the reason) when it cannot be expanded.
+std::vector<protocols::StimulusItem> DefaultItems(benchmark::State& state,
+                                                  int size,
                                                   const std::string& observer) {
-  const protocols::LoadResult loaded = protocols::LoadProtocol(
-      std::string(RELIEF_SOURCE_DIR) + "/protocols/roughness-2afc.toml");
-  if (!loaded.ok()) return {};
-  protocols::Protocol p = *loaded.protocol;
-  p.stimulus.width_px = p.stimulus.height_px = size;
-  protocols::StimulusSetOptions o;
-  o.observer = observer;
   std::vector<protocols::StimulusItem> items;
   std::string error;
-  protocols::ProtocolStimuli(p, o, &items, &error);
-  std::string why;
-  stimuli::LoadTexture("builtin:plaster", {}, &why);  // cached from here on
+  if (!bench::ProtocolItems("roughness-2afc", size, observer, &items, &error)) {
+    state.SkipWithError(error.c_str());
+    items.clear();
+  }
   return items;
-}
-
-protocols::GenerateOptions Options(const std::string& out) {
-  protocols::GenerateOptions o;
-  o.out_dir = out;
-  o.generator = {{"source", "bench"}};
-  return o;
 }
 
 void Report(benchmark::State& state, size_t stimuli, int rendered) {
@@ -69,8 +50,9 @@ void Report(benchmark::State& state, size_t stimuli, int rendered) {
 
 void FirstRun(benchmark::State& state, const std::string& observer) {
   const std::vector<protocols::StimulusItem> items =
-      DefaultItems(static_cast<int>(state.range(0)), observer);
-  const std::string root = MakeTempDir();
+      DefaultItems(state, static_cast<int>(state.range(0)), observer);
+  if (items.empty()) return;
+  const std::string root = bench::MakeTempDir("relief-stimuli-bench");
   int rendered = 0;
   int n = 0;
   for (auto _ : state) {
@@ -78,7 +60,7 @@ void FirstRun(benchmark::State& state, const std::string& observer) {
     const std::string out = root + "/" + std::to_string(n++);
     state.ResumeTiming();
     const protocols::GenerateSummary s =
-        protocols::GenerateStimuli(items, Options(out));
+        protocols::GenerateStimuli(items, BenchGenerateOptions(out));
     if (!s.error.empty()) state.SkipWithError(s.error.c_str());
     rendered = s.rendered;
     state.PauseTiming();
@@ -91,13 +73,14 @@ void FirstRun(benchmark::State& state, const std::string& observer) {
 
 void Rerun(benchmark::State& state, const std::string& observer) {
   const std::vector<protocols::StimulusItem> items =
-      DefaultItems(static_cast<int>(state.range(0)), observer);
-  const std::string root = MakeTempDir();
-  protocols::GenerateStimuli(items, Options(root));
+      DefaultItems(state, static_cast<int>(state.range(0)), observer);
+  if (items.empty()) return;
+  const std::string root = bench::MakeTempDir("relief-stimuli-bench");
+  protocols::GenerateStimuli(items, BenchGenerateOptions(root));
   int rendered = -1;
   for (auto _ : state) {
     const protocols::GenerateSummary s =
-        protocols::GenerateStimuli(items, Options(root));
+        protocols::GenerateStimuli(items, BenchGenerateOptions(root));
     if (!s.error.empty()) state.SkipWithError(s.error.c_str());
     rendered = s.rendered;
   }

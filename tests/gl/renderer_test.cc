@@ -233,6 +233,40 @@ TEST(PlaneContractTest, RealTextureIsExact) {
   }
 }
 
+// Saturated colours stay at most 1, as on the CPU
+// (ColorTest.SaturatedColoursStayAtMostOne): the float gain c/t times a t'
+// that binary16 A rounds above t exceeds 1 by a few ulps unless clamped
+// (found by tests/stress/gl_stress_test.cc: 1.0002 for pure red in 2.5d).
+TEST(ColorTest, SaturatedColoursStayAtMostOne) {
+  ASSERT_NE(Gl(), nullptr);
+  std::string error;
+  const std::vector<double> rgb = {1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1,     0,
+                                   0, 1, 1, 1, 0, 1, 1, 1, 1, 1, 0.999, 1};
+  auto texture =
+      Texture::FromRgb("saturated", 8, 1, rgb, SampleFormat::kFloat, &error);
+  ASSERT_TRUE(texture) << error;
+  for (Mode mode : kModes) {
+    for (double s : {0.0, 0.09, 1.0}) {
+      for (double theta : {0.0, 30.0, 89.0}) {
+        for (Filter filter : {Filter::kNearest, Filter::kMipmap}) {
+          RenderOptions o;
+          o.shading.mode = mode;
+          o.shading.s = s;
+          o.scene.theta_deg = theta;
+          GlRenderOptions g;
+          g.filter = filter;
+          const RenderResult r = OnGl(texture, o, g);
+          ASSERT_EQ(r.pixels.size(), rgb.size());
+          for (size_t i = 0; i < r.pixels.size(); ++i) {
+            ASSERT_LE(r.pixels[i], 1.0f) << Where(o) << " " << i;
+            ASSERT_GE(r.pixels[i], 0.0f) << Where(o) << " " << i;
+          }
+        }
+      }
+    }
+  }
+}
+
 // The target on curved objects: at most 2/255 on at least 99.5% of
 // the object pixels away from silhouettes, every mode, lights and
 // rotations, both texture mappings and both cameras.

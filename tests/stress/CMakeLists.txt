@@ -4,10 +4,25 @@
 relief_add_test(stress_test
   SOURCES
     analysis_stress_test.cc
-    gl_stress_test.cc
     shading_stress_test.cc
   LIBS relief::stimuli relief::analysis
 )
+
+# The GL renderer against the CPU renderer on the plane contract over the
+# same cases, to 1/255 (SPEC §7). Under Xvfb like the other GL tests that
+# need a display (the context is EGL surfaceless when it can be, Mesa's
+# llvmpipe without a GPU); see tests/gl/CMakeLists.txt for the ASan
+# unwinder setting that llvmpipe's JIT needs.
+relief_add_test(gl_stress_test
+  SOURCES gl_stress_test.cc
+  LIBS relief::stimuli_gl relief_gl_test_util
+  XVFB
+  LABELS gl
+)
+if(RELIEF_SANITIZE)
+  set_property(TEST gl_stress_test APPEND PROPERTY ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=1")
+endif()
 
 # The run-time-against-error study end to end on small fields (the study's
 # numbers are for docs/PERFORMANCE.md; this checks that the table and the

@@ -185,23 +185,9 @@ TEST(ShadingStressTest, ColourSpecials) {
 // Every 16-bit level (65,536 texels): fewer parameters and angles, the
 // edges of each.
 TEST(ShadingStressTest, Every16BitLevel) {
-  std::vector<ShadingParams> params;
-  for (const ShadingParams& p : StressParams()) {
-    const bool median = p.fiducial.kind == stimuli::Fiducial::Kind::kMedian;
-    const bool keep =
-        p.mode != Mode::k25D ||
-        (p.profile == stimuli::Profile::kPaper && (p.s == 0.09 || p.s == 1.0) &&
-         (median || (p.fiducial.kind == stimuli::Fiducial::Kind::kValue &&
-                     p.fiducial.value == 1e-7))) ||
-        (p.profile == stimuli::Profile::kSmooth && p.s == 1.0 && median);
-    if (keep && !(p.mode == Mode::kBlackshot && p.roughness != 0.3)) {
-      params.push_back(p);
-    }
-  }
-  std::vector<double> thetas = EdgeThetasDeg();
-  for (double t : {60.0, 95.0}) thetas.push_back(t);
   Checker checker;
-  StressRenderer(AllLevels(16), params, thetas, &checker);
+  StressRenderer(AllLevels(16), Stress16BitParams(), Stress16BitThetasDeg(),
+                 &checker);
   checker.Report();
 }
 

@@ -168,6 +168,34 @@ inline std::vector<ShadingParams> StressParams() {
   return out;
 }
 
+/// The parameters used with every 16-bit level (65,536 texels, where the
+/// whole of StressParams() would take too long): every mode, blackshot at
+/// roughness 0.3, 2.5d with the paper's profile at s = 0.09 and 1 for the
+/// median and the unusable fiducial 1e-7, and the smooth profile at s = 1.
+inline std::vector<ShadingParams> Stress16BitParams() {
+  std::vector<ShadingParams> params;
+  for (const ShadingParams& p : StressParams()) {
+    const bool median = p.fiducial.kind == stimuli::Fiducial::Kind::kMedian;
+    const bool keep =
+        p.mode != Mode::k25D ||
+        (p.profile == stimuli::Profile::kPaper && (p.s == 0.09 || p.s == 1.0) &&
+         (median || (p.fiducial.kind == stimuli::Fiducial::Kind::kValue &&
+                     p.fiducial.value == 1e-7))) ||
+        (p.profile == stimuli::Profile::kSmooth && p.s == 1.0 && median);
+    if (keep && !(p.mode == Mode::kBlackshot && p.roughness != 0.3)) {
+      params.push_back(p);
+    }
+  }
+  return params;
+}
+
+/// The angles used with every 16-bit level: the edges, 60 and 95 degrees.
+inline std::vector<double> Stress16BitThetasDeg() {
+  std::vector<double> thetas = EdgeThetasDeg();
+  for (double t : {60.0, 95.0}) thetas.push_back(t);
+  return thetas;
+}
+
 inline std::string Describe(const ShadingParams& p) {
   std::string d(stimuli::ModeName(p.mode));
   if (p.mode == Mode::k25D) {

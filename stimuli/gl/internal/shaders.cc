@@ -532,6 +532,10 @@ void main() {
 #else
   rgb = texelFetch(u_gain, texel, 0).rgb * g;
 #endif
+  // c t'/t <= c <= 1 exactly, but the float gain times a t' rounded above
+  // t (binary16 A, float t) can exceed 1 by a few ulps for saturated
+  // colours: clamped, as the CPU's internal::ColorizeRun does.
+  rgb = min(rgb, vec3(1.0));
 #else
   rgb = vec3(g);
 #endif
