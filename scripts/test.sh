@@ -17,7 +17,11 @@ echo "== release tests"
 ctest --test-dir build/release --output-on-failure -j "$jobs"
 
 echo "== sanitizer build"
+# -O1 -g1 (line tables): half the compile time of -O2 -g, and still the
+# file and line of every frame in a sanitizer report.
 cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
   -DRELIEF_WERROR=ON -DRELIEF_SANITIZE=ON -DRELIEF_BUILD_BENCH=OFF >/dev/null
 cmake --build build/asan -j "$jobs"
 echo "== sanitizer tests"
