@@ -9,6 +9,7 @@
 #include "app/command.h"
 #include "app/presentation.h"
 #include "app/runner.h"
+#include "app/util.h"
 #include "app/version.h"
 #include "protocols/observers.h"
 #include "protocols/protocol.h"
@@ -30,35 +31,6 @@ struct RunFlags {
   int monitor = -1;  // -1: the protocol's display.screen
   std::string simulate;
 };
-
-// Refuses (UsageError) a protocol whose stimuli cannot be rendered, before
-// any window opens or session is written: every stimulus of its conditions
-// (and practice levels) and every texture they use.
-void RequireRenderable(const std::string& file,
-                       const protocols::Protocol& protocol) {
-  std::vector<protocols::StimulusItem> items;
-  std::string why;
-  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
-    throw UsageError(file + ": " + why);
-  }
-  std::vector<std::string> textures;
-  for (const protocols::StimulusItem& item : items) {
-    if (!protocols::CheckRenderable(item.spec, &why)) {
-      throw UsageError(file + ": " + why);
-    }
-    protocols::MappedStimulus mapped;
-    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
-        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
-            textures.end()) {
-      textures.push_back(mapped.texture_source);
-    }
-  }
-  for (const std::string& texture : textures) {
-    if (!stimuli::LoadTexture(texture, {}, &why)) {
-      throw UsageError(file + ": " + why);
-    }
-  }
-}
 
 int Run(const RunFlags& flags) {
   RunnerOptions options;
@@ -91,7 +63,7 @@ int Run(const RunFlags& flags) {
   if (!options.session.IsValid(&why)) throw UsageError(why);
   if (flags.monitor >= 0) options.monitor = flags.monitor;
   options.windowed = flags.windowed;
-  RequireRenderable(flags.protocol, protocol);
+  RequireRenderable(protocol, flags.protocol + ": ");
   return RunExperiment(protocol, options);
 }
 

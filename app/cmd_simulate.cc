@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/command.h"
+#include "app/util.h"
 #include "app/version.h"
 #include "protocols/observers.h"
 #include "protocols/protocol.h"
@@ -31,35 +32,6 @@ struct SimulateFlags {
   bool resume = false;
   bool quiet = false;
 };
-
-// Refuses (UsageError) a protocol whose stimuli cannot be rendered in this
-// build (`physical`, a missing built-in texture, an unreadable file), before
-// any session is written.
-void RequireRenderable(const std::string& file,
-                       const protocols::Protocol& protocol) {
-  std::vector<protocols::StimulusItem> items;
-  std::string why;
-  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
-    throw UsageError(why);
-  }
-  std::vector<std::string> textures;
-  for (const protocols::StimulusItem& item : items) {
-    if (!protocols::CheckRenderable(item.spec, &why)) {
-      throw UsageError("--model contrast: " + file + ": " + why);
-    }
-    protocols::MappedStimulus mapped;
-    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
-        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
-            textures.end()) {
-      textures.push_back(mapped.texture_source);
-    }
-  }
-  for (const std::string& texture : textures) {
-    if (!stimuli::LoadTexture(texture, {}, &why)) {
-      throw UsageError("--model contrast: " + file + ": " + why);
-    }
-  }
-}
 
 std::string RendererDescription() {
   return "relief::stimuli cpu renderer, version " +
@@ -91,7 +63,7 @@ int Run(const SimulateFlags& flags) {
   std::unique_ptr<protocols::StimulusRenderer> renderer;
   std::unique_ptr<protocols::RenderedContrast> measure;
   if (model.model->kind == protocols::ObserverModel::Kind::kContrast) {
-    RequireRenderable(flags.protocol, protocol);
+    RequireRenderable(protocol, "--model contrast: " + flags.protocol + ": ");
     renderer = std::make_unique<protocols::StimulusRenderer>();
     measure = std::make_unique<protocols::RenderedContrast>(renderer.get());
   }

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,9 @@
 #include <set>
 
 #include "app/command.h"
+#include "protocols/stimulus_render.h"
+#include "protocols/stimulus_set.h"
+#include "stimuli/texture.h"
 
 namespace relief::app {
 
@@ -149,6 +153,32 @@ void WarnOnce(const std::string& message) {
   std::lock_guard<std::mutex> lock(mutex);
   if (seen.insert(message).second) {
     std::fprintf(stderr, "relief: warning: %s\n", message.c_str());
+  }
+}
+
+void RequireRenderable(const protocols::Protocol& protocol,
+                       const std::string& context) {
+  std::vector<protocols::StimulusItem> items;
+  std::string why;
+  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
+    throw UsageError(context + why);
+  }
+  std::vector<std::string> textures;
+  for (const protocols::StimulusItem& item : items) {
+    if (!protocols::CheckRenderable(item.spec, &why)) {
+      throw UsageError(context + why);
+    }
+    protocols::MappedStimulus mapped;
+    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
+        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
+            textures.end()) {
+      textures.push_back(mapped.texture_source);
+    }
+  }
+  for (const std::string& texture : textures) {
+    if (!stimuli::LoadTexture(texture, {}, &why)) {
+      throw UsageError(context + why);
+    }
   }
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "protocols/protocol.h"
 #include "stimuli/statistics.h"
 
 namespace relief::app {
@@ -32,6 +33,12 @@ void WriteFileAtomic(const std::string& path, const std::string& content);
 
 /// The statistics as JSON: numbers, `null` (with a note) where undefined.
 nlohmann::json StatisticsJson(const stimuli::ImageStatistics& stats);
+
+/// Refuses (UsageError: `context` + why) a protocol whose stimuli cannot be
+/// rendered, before any window opens or session is written: every stimulus
+/// of its conditions (and practice levels) and every texture they use.
+void RequireRenderable(const protocols::Protocol& protocol,
+                       const std::string& context);
 
 /// Prints a warning once per process (`relief: warning: ...` on stderr).
 void WarnOnce(const std::string& message);
