@@ -4,7 +4,8 @@
 # (docs/PERFORMANCE.md "Fuzzing").
 #
 #   scripts/fuzz.sh              60 s per target (FUZZ_SECONDS to change)
-#   scripts/fuzz.sh --ci         CI: replay the seed corpus, then 10 s each
+#   scripts/fuzz.sh --ci         CI: replay the seed corpora, then 10 s each
+#                                (the image fuzzer: its seeds only)
 #   scripts/fuzz.sh TARGET...    only these targets
 #
 # New inputs that cover new code go to build/fuzz/corpus/<target> (kept
@@ -52,11 +53,20 @@ for t in "${targets[@]}"; do
   if [ "$t" = image_fuzzer ]; then asan=$asan:fast_unwind_on_malloc=0; fi
   common=(-rss_limit_mb=2048 -timeout=20 -max_len=65536
           -artifact_prefix="build/fuzz/artifacts/$t-" -print_final_stats=1)
+  # CI: a fixed seed, so that a run is the same sequence of inputs each time.
+  if [ "$ci" = 1 ]; then common+=(-seed=1); fi
   echo "== $t: replaying $(ls "$seeds" | wc -l) seeds"
   if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -runs=0 "$seeds" 2>"build/fuzz/$t.replay.log"; then
     echo "fuzz.sh: $t failed on its seed corpus (build/fuzz/$t.replay.log)" >&2
     tail -30 "build/fuzz/$t.replay.log" >&2
     status=1
+    continue
+  fi
+  # CI replays the image fuzzer's seeds only: mutated EXR files can make
+  # OpenEXR allocate 2 GB (docs/PERFORMANCE.md "Fuzzing"), which would stop
+  # CI by chance. Longer runs fuzz it.
+  if [ "$ci" = 1 ] && [ "$t" = image_fuzzer ]; then
+    echo "== $t: seeds only in CI"
     continue
   fi
   echo "== $t: fuzzing for ${seconds} s"
