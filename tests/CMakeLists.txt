@@ -1,5 +1,6 @@
 # One subfolder per library; each registers its tests with relief_add_test.
 add_subdirectory(stimuli)
+add_subdirectory(e2e)
 add_subdirectory(analysis)
 add_subdirectory(protocols)
 add_subdirectory(stimuli_cmd)

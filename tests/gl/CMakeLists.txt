@@ -40,7 +40,7 @@ add_dependencies(gl_cli_test relief)
 # screenshots checked against CPU renders, and its exits.
 relief_add_test(gl_view_test
   SOURCES view_e2e_test.cc
-  LIBS relief::stimuli relief_test_util PkgConfig::X11
+  LIBS relief::stimuli relief_test_util relief_e2e_test_util
   XVFB
   LABELS gl
 )

@@ -4,10 +4,7 @@
 // drags (the screenshot's commands show the changes), and exits with status
 // 0 on Q, on Esc and when the window manager closes the window; without a
 // display it exits 2 with one line.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,12 +19,11 @@
 #include <vector>
 
 #include "stimuli/image_io.h"
+#include "tests/e2e/x11_process.h"
 #include "tests/stimuli/test_util.h"
 
 // Last: Xlib defines macros (None, Bool, Status) that clash with gtest.
 #include <X11/Xlib.h>
-
-extern char** environ;
 
 namespace relief {
 namespace {
@@ -36,84 +32,6 @@ using namespace std::chrono_literals;
 using testing::TempDir;
 
 const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
-
-// A `relief view` process started by the test (and only ever ended by it,
-// through its own pid).
-class ViewProcess {
- public:
-  ViewProcess(const std::vector<std::string>& args, const std::string& log) {
-    std::vector<std::string> argv = {kRelief, "view"};
-    argv.insert(argv.end(), args.begin(), args.end());
-    std::vector<char*> c;
-    for (std::string& a : argv) c.push_back(a.data());
-    c.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    if (posix_spawn(&pid_, kRelief.c_str(), &actions, nullptr, c.data(),
-                    environ) != 0) {
-      pid_ = -1;
-    }
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~ViewProcess() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  bool started() const { return pid_ > 0; }
-  // The exit status, or -1 if it did not exit within `timeout`.
-  int Wait(std::chrono::seconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-      int status = 0;
-      const pid_t r = waitpid(pid_, &status, WNOHANG);
-      if (r == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(100ms);
-    }
-    return -1;
-  }
-
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-};
-
-// The X window titled "relief view", waited for.
-Window FindViewWindow(Display* d, std::chrono::seconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    Window root_return, parent;
-    Window* children = nullptr;
-    unsigned int n = 0;
-    Window found = 0;
-    if (XQueryTree(d, DefaultRootWindow(d), &root_return, &parent, &children,
-                   &n)) {
-      for (unsigned int i = 0; i < n && !found; ++i) {
-        char* name = nullptr;
-        if (XFetchName(d, children[i], &name) && name) {
-          XWindowAttributes attr;
-          if (std::string(name) == "relief view" &&
-              XGetWindowAttributes(d, children[i], &attr) &&
-              attr.map_state == IsViewable) {
-            found = children[i];
-          }
-          XFree(name);
-        }
-      }
-      if (children) XFree(children);
-    }
-    if (found) return found;
-    std::this_thread::sleep_for(200ms);
-  }
-  return 0;
-}
 
 int Xdo(Window w, const std::string& args) {
   const std::string cmd =
@@ -189,9 +107,10 @@ TEST_F(ViewTest, DrawsRespondsAndQuits) {
   // The defaults, as a new user starts it: a 1600 x 900 window whose views
   // (588 pixels for the view's 2 units of height) magnify the 512-texel
   // texture, so that mip-mapping changes nothing there.
-  ViewProcess view({"--screenshot-dir", shots}, dir.File("log.txt"));
+  e2e::ReliefProcess view({"view", "--screenshot-dir", shots},
+                          dir.File("log.txt"));
   ASSERT_TRUE(view.started());
-  const Window w = FindViewWindow(display_, 90s);
+  const Window w = e2e::FindWindow(display_, "relief view", 90s);
   ASSERT_NE(w, 0u) << ReadText(dir.File("log.txt"));
   const std::string id = std::to_string(w);
   // Keyboard focus follows the pointer on a bare X server.
@@ -278,9 +197,9 @@ TEST_F(ViewTest, DrawsRespondsAndQuits) {
 TEST_F(ViewTest, EscapeAndWindowCloseExitCleanly) {
   TempDir dir;
   {
-    ViewProcess view({"--window", "640x400", "--object", "mesh"},
-                     dir.File("log1.txt"));
-    const Window w = FindViewWindow(display_, 90s);
+    e2e::ReliefProcess view({"view", "--window", "640x400", "--object", "mesh"},
+                            dir.File("log1.txt"));
+    const Window w = e2e::FindWindow(display_, "relief view", 90s);
     ASSERT_NE(w, 0u) << ReadText(dir.File("log1.txt"));
     Xdo(w, "mousemove --window " + std::to_string(w) + " 400 200");
     std::this_thread::sleep_for(2s);
@@ -288,9 +207,10 @@ TEST_F(ViewTest, EscapeAndWindowCloseExitCleanly) {
     EXPECT_EQ(view.Wait(60s), 0) << ReadText(dir.File("log1.txt"));
   }
   {
-    ViewProcess view({"--window", "640x400", "--object", "plane"},
-                     dir.File("log2.txt"));
-    const Window w = FindViewWindow(display_, 90s);
+    e2e::ReliefProcess view(
+        {"view", "--window", "640x400", "--object", "plane"},
+        dir.File("log2.txt"));
+    const Window w = e2e::FindWindow(display_, "relief view", 90s);
     ASSERT_NE(w, 0u) << ReadText(dir.File("log2.txt"));
     std::this_thread::sleep_for(2s);
     // What a window manager sends when the user closes the window.

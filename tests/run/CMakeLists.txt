@@ -8,7 +8,7 @@ relief_add_test(run_presentation_test
 
 relief_add_test(run_e2e_test
   SOURCES run_e2e_test.cc
-  LIBS relief::protocols nlohmann_json::nlohmann_json PkgConfig::X11
+  LIBS relief::protocols nlohmann_json::nlohmann_json relief_e2e_test_util
   XVFB
   LABELS run gl
   TIMEOUT 300

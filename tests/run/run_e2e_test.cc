@@ -2,10 +2,7 @@
 // presses (xdotool), answered by a simulated observer (its responses equal
 // relief simulate's), paused and quit with Esc + Q then resumed, and bad
 // input refused with one line and exit status 2.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,13 +17,12 @@
 #include <vector>
 
 #include "protocols/data_log.h"
+#include "tests/e2e/x11_process.h"
 #include "tests/protocols/test_util.h"
 
 // Last: Xlib defines macros (None, Bool, Status) that clash with gtest.
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>
-
-extern char** environ;
 
 namespace relief {
 namespace {
@@ -119,98 +115,6 @@ RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
   return r;
 }
 
-// A relief process started by the test (ended only by it, by its pid).
-class Process {
- public:
-  Process(const std::vector<std::string>& args, const std::string& log)
-      : log_(log) {
-    std::vector<std::string> argv = {kRelief};
-    argv.insert(argv.end(), args.begin(), args.end());
-    std::vector<char*> c;
-    for (std::string& a : argv) c.push_back(a.data());
-    c.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    if (posix_spawn(&pid_, kRelief.c_str(), &actions, nullptr, c.data(),
-                    environ) != 0) {
-      pid_ = -1;
-    }
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~Process() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  bool started() const { return pid_ > 0; }
-  std::string Log() const { return ReadFile(log_); }
-  // Waits until the log holds `text` `count` times (or the process ends).
-  bool WaitFor(const std::string& text, int count = 1,
-               std::chrono::seconds timeout = 60s) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-      const std::string log = Log();
-      int n = 0;
-      for (size_t at = log.find(text); at != std::string::npos;
-           at = log.find(text, at + 1)) {
-        ++n;
-      }
-      if (n >= count) return true;
-      std::this_thread::sleep_for(50ms);
-    }
-    return false;
-  }
-  int Wait(std::chrono::seconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(50ms);
-    }
-    return -1;
-  }
-
- private:
-  std::string log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-};
-
-Window FindWindow(Display* d, std::chrono::seconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    Window root, parent;
-    Window* children = nullptr;
-    unsigned int n = 0;
-    Window found = 0;
-    if (XQueryTree(d, DefaultRootWindow(d), &root, &parent, &children, &n)) {
-      for (unsigned int i = 0; i < n && !found; ++i) {
-        char* name = nullptr;
-        if (XFetchName(d, children[i], &name) && name) {
-          XWindowAttributes attr;
-          if (std::string(name) == "relief run" &&
-              XGetWindowAttributes(d, children[i], &attr) &&
-              attr.map_state == IsViewable) {
-            found = children[i];
-          }
-          XFree(name);
-        }
-      }
-      if (children) XFree(children);
-    }
-    if (found) return found;
-    std::this_thread::sleep_for(100ms);
-  }
-  return 0;
-}
-
 // `key` as the protocol names it ("left") or as X does ("Escape").
 void Key(std::string key) {
   if (key == "left") key = "Left";
@@ -290,11 +194,11 @@ TEST_F(RunTest, KeyboardSessionWritesEveryTrial) {
   const std::string protocol = dir / "p.toml";
   WriteFile(protocol, SideBySideProtocol());
   const std::string data = dir / "data";
-  Process run(
+  e2e::ReliefProcess run(
       {"run", protocol, "--observer", "kb01", "--data", data, "--windowed"},
       dir / "log.txt");
   ASSERT_TRUE(run.started());
-  const Window w = FindWindow(display_, 90s);
+  const Window w = e2e::FindWindow(display_, "relief run", 90s);
   ASSERT_NE(w, 0u) << run.Log();
   Focus(w);
   ASSERT_TRUE(run.WaitFor("relief run: instructions")) << run.Log();
@@ -439,10 +343,10 @@ TEST_F(RunTest, PauseQuitAndResumeLoseNothing) {
   const std::string model = "psychometric:alpha=0.05,beta=2,seed=9,rt=0.2";
   const std::string log = BehDir(data, "sim02", 1) + "seqtest_beh.tsv";
   {
-    Process run({"run", protocol, "--observer", "sim02", "--data", data,
-                 "--windowed", "--simulate", model},
-                dir / "log1.txt");
-    const Window w = FindWindow(display_, 90s);
+    e2e::ReliefProcess run({"run", protocol, "--observer", "sim02", "--data",
+                            data, "--windowed", "--simulate", model},
+                           dir / "log1.txt");
+    const Window w = e2e::FindWindow(display_, "relief run", 90s);
     ASSERT_NE(w, 0u) << run.Log();
     Focus(w);
     const auto end = std::chrono::steady_clock::now() + 60s;

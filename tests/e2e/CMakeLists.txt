@@ -1,0 +1,7 @@
+# Helpers of the end-to-end GUI tests (tests/gl, tests/run).
+add_library(relief_e2e_test_util STATIC x11_process.cc)
+target_link_libraries(relief_e2e_test_util PUBLIC PkgConfig::X11)
+target_include_directories(relief_e2e_test_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(relief_e2e_test_util PRIVATE
+  RELIEF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+relief_set_warnings(relief_e2e_test_util)
