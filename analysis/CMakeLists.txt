@@ -9,6 +9,8 @@ relief_add_library(relief_analysis relief::analysis
     plots.cc
     analyse.cc
     report.cc
+  DEPS
+    relief::base
   PRIVATE_DEPS
     Ceres::ceres
     TBB::tbb

@@ -1,4 +1,4 @@
-#include "analysis/analyse.h"
+#include "relief/analysis/analyse.h"
 
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "analysis/data_input.h"
+#include "relief/analysis/data_input.h"
 
 #include <algorithm>
 #include <cctype>

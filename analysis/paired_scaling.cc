@@ -1,4 +1,4 @@
-#include "analysis/paired_scaling.h"
+#include "relief/analysis/paired_scaling.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <numeric>
 #include <random>
 
-#include "analysis/internal/mle.h"
-#include "analysis/internal/replicates.h"
+#include "internal/mle.h"
+#include "internal/replicates.h"
 
 namespace relief::analysis {
 namespace {

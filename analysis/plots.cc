@@ -1,4 +1,4 @@
-#include "analysis/plots.h"
+#include "relief/analysis/plots.h"
 
 #include <plstream.h>
 

@@ -1,4 +1,4 @@
-#include "analysis/psychometric_fit.h"
+#include "relief/analysis/psychometric_fit.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,8 +9,8 @@
 #include <random>
 #include <sstream>
 
-#include "analysis/internal/mle.h"
-#include "analysis/internal/replicates.h"
+#include "internal/mle.h"
+#include "internal/replicates.h"
 
 namespace relief::analysis {
 namespace {

@@ -1,4 +1,4 @@
-#include "analysis/psychometric_function.h"
+#include "relief/analysis/psychometric_function.h"
 
 #include <cmath>
 

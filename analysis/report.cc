@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "analysis/analyse.h"
-#include "analysis/internal/replicates.h"
-#include "analysis/plots.h"
+#include "internal/replicates.h"
+#include "relief/analysis/analyse.h"
+#include "relief/analysis/plots.h"
 
 namespace relief::analysis {
 namespace {

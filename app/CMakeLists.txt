@@ -19,8 +19,7 @@ add_executable(relief
   render_flags.cc
   util.cc
 )
-target_include_directories(relief PRIVATE ${PROJECT_SOURCE_DIR}
-                                          ${PROJECT_BINARY_DIR}/generated)
+target_include_directories(relief PRIVATE ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(relief PRIVATE
   relief::analysis
   relief::protocols
@@ -41,7 +40,7 @@ target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY Pk
 # (display transfer, frame timing, key names) is a library of its own, so
 # that tests link it without the window.
 add_library(relief_presentation STATIC presentation.cc)
-target_include_directories(relief_presentation PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(relief_presentation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(relief_presentation PUBLIC relief::protocols PRIVATE glfw)
 relief_set_warnings(relief_presentation)
 target_sources(relief PRIVATE cmd_run.cc runner.cc)

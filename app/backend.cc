@@ -1,18 +1,18 @@
-#include "app/backend.h"
+#include "backend.h"
 
 #include <memory>
 #include <stdexcept>
 
-#include "app/command.h"
-#include "stimuli/gl/context.h"
-#include "stimuli/gl/renderer.h"
+#include "command.h"
+#include "relief/stimuli_gl/context.h"
+#include "relief/stimuli_gl/renderer.h"
 
 namespace relief::app {
 
 namespace {
 
 // --backend gl: an offscreen OpenGL 3.3 context (EGL, or a hidden GLFW
-// window; stimuli/gl/context.h) and the GL renderer, read back into the
+// window; relief/stimuli_gl/context.h) and the GL renderer, read back into the
 // same RenderResult as the CPU renderer's. Created on first use. No
 // context, or input the GL renderer cannot draw: false with the reason
 // (exit 2 in the commands); a GL failure after that: an internal error

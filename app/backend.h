@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "protocols/stimulus_render.h"
+#include "relief/protocols/stimulus_render.h"
 
 namespace relief::app {
 

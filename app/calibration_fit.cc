@@ -1,4 +1,4 @@
-#include "app/calibration_fit.h"
+#include "calibration_fit.h"
 
 #include <ceres/ceres.h>
 #include <glog/logging.h>

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/calibration.h"
-#include "stimuli/shading.h"
+#include "relief/stimuli/calibration.h"
+#include "relief/stimuli/shading.h"
 
 namespace relief::app {
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "analysis/analyse.h"
-#include "app/command.h"
+#include "command.h"
+#include "relief/analysis/analyse.h"
 
 namespace relief::app {
 namespace {

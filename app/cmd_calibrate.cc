@@ -5,12 +5,12 @@
 #include <cstdio>
 #include <memory>
 
-#include "app/calibration_fit.h"
-#include "app/command.h"
-#include "app/reference_flags.h"
-#include "app/util.h"
-#include "stimuli/calibration.h"
-#include "stimuli/statistics.h"
+#include "calibration_fit.h"
+#include "command.h"
+#include "reference_flags.h"
+#include "relief/stimuli/calibration.h"
+#include "relief/stimuli/statistics.h"
+#include "util.h"
 
 namespace relief::app {
 
@@ -141,7 +141,8 @@ Command AddCalibrateCommand(CLI::App& parent) {
       "the fiducial, and per angle the reference contrast, the fitted 2.5D "
       "contrast, the residual and the contrast at the paper's s = 0.09. "
       "The 2.5D statistics are computed from the texel values in double "
-      "precision (stimuli/calibration.h).\nExit status: 0 success, 2 bad "
+      "precision (relief/stimuli/calibration.h).\nExit status: 0 success, 2 "
+      "bad "
       "input, 1 internal error.");
   return {app, [flags] { return RunCalibrate(*flags); }};
 }

@@ -9,15 +9,15 @@
 #include <filesystem>
 #include <memory>
 
-#include "app/calibration_fit.h"
-#include "app/command.h"
-#include "app/figure_plots.h"
-#include "app/reference_flags.h"
-#include "app/util.h"
-#include "stimuli/calibration.h"
-#include "stimuli/renderer.h"
-#include "stimuli/shading.h"
-#include "stimuli/statistics.h"
+#include "calibration_fit.h"
+#include "command.h"
+#include "figure_plots.h"
+#include "reference_flags.h"
+#include "relief/stimuli/calibration.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/shading.h"
+#include "relief/stimuli/statistics.h"
+#include "util.h"
 
 namespace relief::app {
 

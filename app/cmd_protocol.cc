@@ -5,9 +5,9 @@
 #include <memory>
 #include <string>
 
-#include "app/command.h"
-#include "protocols/protocol.h"
-#include "protocols/trial_list.h"
+#include "command.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/trial_list.h"
 
 namespace relief::app {
 namespace {

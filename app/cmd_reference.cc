@@ -7,13 +7,13 @@
 #include <filesystem>
 #include <memory>
 
-#include "app/command.h"
-#include "app/reference_flags.h"
-#include "app/util.h"
 #include "app/version.h"
-#include "stimuli/image_io.h"
-#include "stimuli/shading.h"
-#include "stimuli/statistics.h"
+#include "command.h"
+#include "reference_flags.h"
+#include "relief/stimuli/image_io.h"
+#include "relief/stimuli/shading.h"
+#include "relief/stimuli/statistics.h"
+#include "util.h"
 
 namespace relief::app {
 

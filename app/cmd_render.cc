@@ -4,13 +4,13 @@
 #include <cmath>
 #include <memory>
 
-#include "app/backend.h"
-#include "app/command.h"
-#include "app/render_flags.h"
-#include "app/util.h"
-#include "stimuli/image_io.h"
-#include "stimuli/renderer.h"
-#include "stimuli/statistics.h"
+#include "backend.h"
+#include "command.h"
+#include "relief/stimuli/image_io.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/statistics.h"
+#include "render_flags.h"
+#include "util.h"
 
 namespace relief::app {
 

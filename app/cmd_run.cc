@@ -6,17 +6,17 @@
 #include <string>
 #include <vector>
 
-#include "app/command.h"
-#include "app/presentation.h"
-#include "app/runner.h"
-#include "app/util.h"
 #include "app/version.h"
-#include "protocols/observers.h"
-#include "protocols/protocol.h"
-#include "protocols/session.h"
-#include "protocols/stimulus_render.h"
-#include "protocols/stimulus_set.h"
-#include "stimuli/texture.h"
+#include "command.h"
+#include "presentation.h"
+#include "relief/protocols/observers.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/session.h"
+#include "relief/protocols/stimulus_render.h"
+#include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/texture.h"
+#include "runner.h"
+#include "util.h"
 
 namespace relief::app {
 namespace {

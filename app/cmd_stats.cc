@@ -4,11 +4,11 @@
 #include <cstdio>
 #include <memory>
 
-#include "app/command.h"
-#include "app/util.h"
-#include "stimuli/image_io.h"
-#include "stimuli/statistics.h"
-#include "stimuli/texture.h"
+#include "command.h"
+#include "relief/stimuli/image_io.h"
+#include "relief/stimuli/statistics.h"
+#include "relief/stimuli/texture.h"
+#include "util.h"
 
 namespace relief::app {
 

@@ -16,19 +16,19 @@
 #include <utility>
 #include <vector>
 
-#include "app/backend.h"
-#include "app/command.h"
-#include "app/progress.h"
-#include "app/render_flags.h"
-#include "app/util.h"
 #include "app/version.h"
-#include "protocols/protocol.h"
-#include "protocols/stimulus_generate.h"
-#include "protocols/stimulus_manifest.h"
-#include "protocols/stimulus_render.h"
-#include "protocols/stimulus_set.h"
-#include "stimuli/renderer.h"
-#include "stimuli/texture.h"
+#include "backend.h"
+#include "command.h"
+#include "progress.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/stimulus_generate.h"
+#include "relief/protocols/stimulus_manifest.h"
+#include "relief/protocols/stimulus_render.h"
+#include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/texture.h"
+#include "render_flags.h"
+#include "util.h"
 
 namespace relief::app {
 namespace {

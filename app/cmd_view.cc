@@ -3,11 +3,11 @@
 
 #include <memory>
 
-#include "app/command.h"
-#include "app/render_flags.h"
-#include "app/util.h"
-#include "app/viewer.h"
-#include "stimuli/mesh.h"
+#include "command.h"
+#include "relief/stimuli/mesh.h"
+#include "render_flags.h"
+#include "util.h"
+#include "viewer.h"
 
 namespace relief::app {
 

@@ -1,4 +1,4 @@
-#include "app/figure_plots.h"
+#include "figure_plots.h"
 
 #include <cairo-pdf.h>
 #include <cairo-svg.h>

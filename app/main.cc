@@ -5,8 +5,8 @@
 #include <exception>
 #include <vector>
 
-#include "app/command.h"
 #include "app/version.h"
+#include "command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{

@@ -1,4 +1,4 @@
-#include "app/presentation.h"
+#include "presentation.h"
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>

@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "protocols/protocol.h"
+#include "relief/protocols/protocol.h"
 
 namespace relief::app {
 

@@ -1,11 +1,11 @@
-#include "app/reference_flags.h"
+#include "reference_flags.h"
 
 #include <CLI/CLI.hpp>
 
 #include <charconv>
 #include <cmath>
 
-#include "app/command.h"
+#include "command.h"
 
 namespace relief::app {
 

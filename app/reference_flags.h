@@ -9,9 +9,9 @@
 #include <memory>
 #include <string>
 
-#include "stimuli/reference.h"
-#include "stimuli/rough_surface.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/reference.h"
+#include "relief/stimuli/rough_surface.h"
+#include "relief/stimuli/texture.h"
 
 namespace CLI {
 class App;

@@ -1,9 +1,9 @@
-#include "app/render_flags.h"
+#include "render_flags.h"
 
 #include <CLI/CLI.hpp>
 
-#include "app/command.h"
-#include "app/util.h"
+#include "command.h"
+#include "util.h"
 
 namespace relief::app {
 

@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "stimuli/renderer.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/texture.h"
 
 namespace CLI {
 class App;

@@ -1,4 +1,4 @@
-#include "app/runner.h"
+#include "runner.h"
 
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
@@ -19,11 +19,11 @@
 #include <unordered_map>
 #include <vector>
 
-#include "app/command.h"
-#include "app/presentation.h"
-#include "protocols/stimulus_render.h"
-#include "stimuli/gl/context.h"
-#include "stimuli/gl/renderer.h"
+#include "command.h"
+#include "presentation.h"
+#include "relief/protocols/stimulus_render.h"
+#include "relief/stimuli_gl/context.h"
+#include "relief/stimuli_gl/renderer.h"
 
 namespace relief::app {
 

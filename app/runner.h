@@ -1,6 +1,6 @@
 // relief run: the full-screen experiment runner. It drives the display-free
-// session engine (protocols/session.h) with a GLFW window: the refresh rate
-// is measured at the start, every duration is counted in frames, stimulus
+// session engine (relief/protocols/session.h) with a GLFW window: the refresh
+// rate is measured at the start, every duration is counted in frames, stimulus
 // onsets are timed right after the buffer swap that first shows them,
 // dropped frames are counted per trial, the stimuli are rendered by the GL
 // renderer (physical ones by the CPU reference) once each and shown through
@@ -13,9 +13,9 @@
 #include <optional>
 #include <string>
 
-#include "protocols/observers.h"
-#include "protocols/protocol.h"
-#include "protocols/session.h"
+#include "relief/protocols/observers.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/session.h"
 
 namespace relief::app {
 

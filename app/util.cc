@@ -1,4 +1,4 @@
-#include "app/util.h"
+#include "util.h"
 
 #include <unistd.h>
 
@@ -11,10 +11,10 @@
 #include <mutex>
 #include <set>
 
-#include "app/command.h"
-#include "protocols/stimulus_render.h"
-#include "protocols/stimulus_set.h"
-#include "stimuli/texture.h"
+#include "command.h"
+#include "relief/protocols/stimulus_render.h"
+#include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::app {
 

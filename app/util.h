@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "protocols/protocol.h"
-#include "stimuli/statistics.h"
+#include "relief/protocols/protocol.h"
+#include "relief/stimuli/statistics.h"
 
 namespace relief::app {
 

@@ -1,4 +1,4 @@
-#include "app/viewer.h"
+#include "viewer.h"
 
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
@@ -20,14 +20,14 @@
 #include <string>
 #include <vector>
 
-#include "app/command.h"
-#include "app/util.h"
-#include "stimuli/builtin_meshes.h"
-#include "stimuli/gl/context.h"
-#include "stimuli/gl/timer.h"
-#include "stimuli/image_io.h"
-#include "stimuli/mesh.h"
-#include "stimuli/statistics.h"
+#include "command.h"
+#include "relief/stimuli/builtin_meshes.h"
+#include "relief/stimuli/image_io.h"
+#include "relief/stimuli/mesh.h"
+#include "relief/stimuli/statistics.h"
+#include "relief/stimuli_gl/context.h"
+#include "relief/stimuli_gl/timer.h"
+#include "util.h"
 
 namespace relief::app {
 

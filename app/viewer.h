@@ -1,16 +1,16 @@
 // relief view: the interactive viewer of the paper's Figure 2. One object at
 // a time (plane, cylinder, sphere, torus, a mesh), conventional shading on
 // the left and 2.5D texture mapping on the right, both drawn by the GL
-// renderer (stimuli/gl/renderer.h) into offscreen targets and shown in a
+// renderer (relief/stimuli_gl/renderer.h) into offscreen targets and shown in a
 // GLFW window with a Dear ImGui panel.
 #ifndef RELIEF_APP_VIEWER_H_
 #define RELIEF_APP_VIEWER_H_
 
 #include <string>
 
-#include "stimuli/gl/renderer.h"
-#include "stimuli/renderer.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/texture.h"
+#include "relief/stimuli_gl/renderer.h"
 
 namespace relief::app {
 
@@ -25,7 +25,7 @@ struct ViewerOptions {
   stimuli::Mode left_mode = stimuli::Mode::kDiffuse;
   stimuli::Mode right_mode = stimuli::Mode::k25D;
   /// The mesh of the "mesh" object: an OBJ file, or empty for the built-in
-  /// knot (stimuli/builtin_meshes.h).
+  /// knot (relief/stimuli/builtin_meshes.h).
   std::string mesh_path;
   /// Window size in screen coordinates.
   int window_width = 1600;

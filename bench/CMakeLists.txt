@@ -1,5 +1,7 @@
 # Google Benchmark executables (names contain "bench") and the studies of
-# docs/PERFORMANCE.md.
+# docs/PERFORMANCE.md. Benchmarks are white-box, as tests are: they may
+# include a library's internal headers ("stimuli/internal/kernels.h").
+include_directories(${PROJECT_SOURCE_DIR})
 add_executable(relief_render_bench render_bench.cc)
 target_link_libraries(relief_render_bench PRIVATE relief::stimuli
                                                   benchmark::benchmark)

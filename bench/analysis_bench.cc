@@ -3,8 +3,8 @@
 // of 1,000 parametric-bootstrap replicates.
 #include <benchmark/benchmark.h>
 
-#include "analysis/psychometric_fit.h"
 #include "bench/analysis_data.h"
+#include "relief/analysis/psychometric_fit.h"
 
 namespace relief::analysis {
 namespace {

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "analysis/psychometric_fit.h"
+#include "relief/analysis/psychometric_fit.h"
 
 namespace relief::bench {
 

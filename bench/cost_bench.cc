@@ -44,10 +44,10 @@
 
 #include "bench/analysis_data.h"
 #include "bench/cost_bench.h"
+#include "relief/stimuli/reference.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/texture.h"
 #include "stimuli/internal/kernels.h"
-#include "stimuli/reference.h"
-#include "stimuli/renderer.h"
-#include "stimuli/texture.h"
 
 namespace relief::bench {
 namespace {

@@ -28,7 +28,7 @@
 
 #include "bench/cost_bench.h"
 #include "bench/stimuli_bench_util.h"
-#include "protocols/stimulus_generate.h"
+#include "relief/protocols/stimulus_generate.h"
 
 namespace relief::bench {
 

@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/gl/context.h"
-#include "stimuli/gl/renderer.h"
-#include "stimuli/gl/timer.h"
-#include "stimuli/renderer.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/texture.h"
+#include "relief/stimuli_gl/context.h"
+#include "relief/stimuli_gl/renderer.h"
+#include "relief/stimuli_gl/timer.h"
 
 namespace relief::bench {
 

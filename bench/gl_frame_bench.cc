@@ -38,8 +38,8 @@
 #include <vector>
 
 #include "bench/gl_bench_util.h"
-#include "stimuli/builtin_meshes.h"
-#include "stimuli/gl/renderer.h"
+#include "relief/stimuli/builtin_meshes.h"
+#include "relief/stimuli_gl/renderer.h"
 
 namespace {
 

@@ -16,7 +16,7 @@
 #include <memory>
 #include <mutex>
 
-#include "stimuli/reference.h"
+#include "relief/stimuli/reference.h"
 
 namespace {
 

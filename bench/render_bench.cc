@@ -12,9 +12,9 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "stimuli/renderer.h"
-#include "stimuli/tables.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/tables.h"
+#include "relief/stimuli/texture.h"
 
 namespace {
 

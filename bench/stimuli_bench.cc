@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "bench/stimuli_bench_util.h"
-#include "protocols/stimulus_generate.h"
-#include "protocols/stimulus_set.h"
+#include "relief/protocols/stimulus_generate.h"
+#include "relief/protocols/stimulus_set.h"
 
 namespace {
 

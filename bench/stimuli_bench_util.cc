@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <set>
 
-#include "protocols/protocol.h"
-#include "stimuli/texture.h"
+#include "relief/protocols/protocol.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::bench {
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "protocols/stimulus_generate.h"
-#include "protocols/stimulus_set.h"
+#include "relief/protocols/stimulus_generate.h"
+#include "relief/protocols/stimulus_set.h"
 
 namespace relief::bench {
 

@@ -14,7 +14,7 @@
 //   normal-map, normal-map-horizon      the height field's normals,
 //                                       Lambertian, without and with
 //                                       horizon-mapped shadows
-//                                       (stimuli/normal_map.h)
+//                                       (relief/stimuli/normal_map.h)
 //   reference-fast, reference-brute     the physical reference, accelerated
 //                                       and brute-force shadows
 //
@@ -34,13 +34,13 @@
 #include <thread>
 
 #include "bench/tradeoff.h"
+#include "relief/stimuli/normal_map.h"
+#include "relief/stimuli/reference.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/shading.h"
+#include "relief/stimuli/statistics.h"
+#include "relief/stimuli/tables.h"
 #include "stimuli/internal/kernels.h"
-#include "stimuli/normal_map.h"
-#include "stimuli/reference.h"
-#include "stimuli/renderer.h"
-#include "stimuli/shading.h"
-#include "stimuli/statistics.h"
-#include "stimuli/tables.h"
 
 namespace relief::bench {
 namespace {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/statistics.h"
+#include "relief/stimuli/statistics.h"
 
 namespace relief::bench {
 

@@ -16,14 +16,18 @@ if(RELIEF_SANITIZE)
 endif()
 
 # relief_add_library(NAME ALIAS SOURCES... [DEPS ...] [PRIVATE_DEPS ...])
-# One library per folder; public headers are included as "folder/file.h"
-# from the repository root.
+# One library per folder. Its public headers live in include/relief/<name>/
+# under the folder and are included as "relief/<name>/file.h"; that include
+# folder is the only one a library exports. Headers in the folder's
+# internal/ are included relative to the including file ("internal/x.h"),
+# so no other library can reach them through its include path.
 function(relief_add_library name alias)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
   add_library(${alias} ALIAS ${name})
-  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}
-                                            ${PROJECT_BINARY_DIR}/generated)
+  target_include_directories(${name}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    PRIVATE ${PROJECT_BINARY_DIR}/generated)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   relief_set_warnings(${name})
 endfunction()
@@ -41,6 +45,9 @@ function(relief_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock
                                         GTest::gtest_main)
+  # Tests are white-box: they may include a library's internal headers as
+  # "stimuli/internal/x.h" and the test helpers as "tests/...".
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   relief_set_warnings(${name})
   target_compile_definitions(${name} PRIVATE
     RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -8,7 +8,6 @@ relief_add_library(relief_protocols relief::protocols
     internal/durable_file.cc
     internal/schema_reader.cc
     internal/sha256.cc
-    internal/text.cc
     observers.cc
     procedures.cc
     protocol.cc

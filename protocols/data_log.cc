@@ -1,14 +1,14 @@
-#include "protocols/data_log.h"
+#include "relief/protocols/data_log.h"
 
 #include <nlohmann/json.hpp>
 
-#include "protocols/internal/text.h"
-#include "protocols/trial_list.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
+#include "relief/protocols/trial_list.h"
 
 namespace relief::protocols {
 
-using internal::FormatNumber;
-using internal::FormatOptional;
+using ::relief::FormatNumber;
 
 namespace {
 
@@ -176,18 +176,18 @@ std::string FormatLogRow(const Trial& t, const TrialOutcome& o) {
       std::string(DesignName(t.design)),
       std::to_string(t.condition),
       t.staircase.empty() ? "n/a" : t.staircase,
-      FormatOptional(t.s),
-      FormatOptional(t.reference_s),
+      FormatNumber(t.s),
+      FormatNumber(t.reference_s),
       FormatNumber(t.test.theta_deg),
       FormatNumber(t.test.phi_deg),
-      internal::TsvField(t.test.object),
-      internal::TsvField(t.test.texture),
+      ::relief::TsvField(t.test.object),
+      ::relief::TsvField(t.test.texture),
       std::string(ModeName(t.test.mode)),
       std::string(ModeName(t.reference.mode)),
       std::string(t.TestSide()),
-      o.key ? internal::TsvField(*o.key) : "n/a",
+      o.key ? ::relief::TsvField(*o.key) : "n/a",
       chose,
-      FormatOptional(o.response_time_s),
+      FormatNumber(o.response_time_s),
       FormatNumber(o.onset_s),
       std::to_string(o.run),
       std::to_string(o.dropped_frames),
@@ -197,8 +197,8 @@ std::string FormatLogRow(const Trial& t, const TrialOutcome& o) {
       std::to_string(t.reference.offset_y),
       t.test.ContentHash(),
       t.reference.ContentHash(),
-      FormatOptional(o.test_contrast),
-      FormatOptional(o.reference_contrast)};
+      FormatNumber(o.test_contrast),
+      FormatNumber(o.reference_contrast)};
   std::string out;
   for (size_t i = 0; i < fields.size(); ++i) {
     if (i > 0) out += '\t';
@@ -316,12 +316,12 @@ LogRead ParseLog(std::string_view text) {
     result.error = "the last line has no newline (a torn line)";
     return result;
   }
-  std::vector<std::string> lines = internal::Split(text, '\n');
+  std::vector<std::string> lines = ::relief::Split(text, '\n');
   lines.pop_back();  // after the final newline
   LogTable table;
-  table.header = internal::Split(lines[0], '\t');
+  table.header = ::relief::Split(lines[0], '\t');
   for (size_t i = 1; i < lines.size(); ++i) {
-    std::vector<std::string> fields = internal::Split(lines[i], '\t');
+    std::vector<std::string> fields = ::relief::Split(lines[i], '\t');
     if (fields.size() != table.header.size()) {
       result.error = "line " + std::to_string(i + 1) + " has " +
                      std::to_string(fields.size()) + " fields, the header " +

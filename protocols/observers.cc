@@ -1,12 +1,13 @@
-#include "protocols/observers.h"
+#include "relief/protocols/observers.h"
 
 #include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
 
-#include "protocols/internal/random.h"
-#include "protocols/internal/text.h"
+#include "internal/random.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::protocols {
 namespace {
@@ -82,7 +83,7 @@ ModelParse ParseObserverModel(std::string_view spec) {
                                ? ""
                                : std::string(spec.substr(colon + 1));
   if (!rest.empty()) {
-    for (const std::string& item : internal::Split(rest, ',')) {
+    for (const std::string& item : ::relief::Split(rest, ',')) {
       const size_t eq = item.find('=');
       if (eq == std::string::npos || eq == 0) {
         return fail("expected KEY=VALUE, got " + Quote(item));
@@ -98,7 +99,7 @@ ModelParse ParseObserverModel(std::string_view spec) {
       }
       auto number = [&](double lo, double hi, bool lo_open,
                         bool hi_open) -> std::optional<double> {
-        const std::optional<double> v = internal::ParseDouble(value);
+        const std::optional<double> v = ::relief::ParseDouble(value);
         if (!v) {
           result.error = key + "=" + value + ": not a number";
           return std::nullopt;
@@ -107,8 +108,8 @@ ModelParse ParseObserverModel(std::string_view spec) {
             (lo_open ? *v > lo : *v >= lo) && (hi_open ? *v < hi : *v <= hi);
         if (!ok) {
           result.error = key + "=" + value + ": must be in " +
-                         (lo_open ? "(" : "[") + internal::FormatNumber(lo) +
-                         ", " + internal::FormatNumber(hi) +
+                         (lo_open ? "(" : "[") + ::relief::FormatNumber(lo) +
+                         ", " + ::relief::FormatNumber(hi) +
                          (hi_open ? ")" : "]");
           return std::nullopt;
         }
@@ -154,7 +155,7 @@ ModelParse ParseObserverModel(std::string_view spec) {
         if (!v) return result;
         m.lapse = *v;
       } else if (key == "seed") {
-        const auto v = internal::ParseInteger(value);
+        const auto v = ::relief::ParseInteger(value);
         if (!v || *v < 0) {
           return fail("seed=" + value + ": must be a whole number >= 0");
         }
@@ -190,7 +191,7 @@ ModelParse ParseObserverModel(std::string_view spec) {
       return fail("the tan-power law needs both kappa= and k=");
     }
     if (m.alpha && m.family == analysis::Family::kWeibull && *m.alpha <= 0) {
-      return fail("alpha=" + internal::FormatNumber(*m.alpha) +
+      return fail("alpha=" + ::relief::FormatNumber(*m.alpha) +
                   ": must be > 0 for the weibull family");
     }
     const double guess = m.guess.value_or(0);
@@ -287,15 +288,15 @@ ObserverMake MakeObserver(const ObserverModel& model, const Protocol& protocol,
         out.error =
             "kappa=/k= (the tan-power law) needs every theta_deg in "
             "(0, 90); the protocol has " +
-            internal::FormatNumber(theta);
+            ::relief::FormatNumber(theta);
         return out;
       }
     }
   }
   const double guess = model.guess.value_or(protocol.guess_rate);
   if (guess + model.lapse >= 1) {
-    out.error = "guess (" + internal::FormatNumber(guess) + ") + lapse (" +
-                internal::FormatNumber(model.lapse) + ") must be below 1";
+    out.error = "guess (" + ::relief::FormatNumber(guess) + ") + lapse (" +
+                ::relief::FormatNumber(model.lapse) + ") must be below 1";
     return out;
   }
   out.observer = std::make_unique<PsychometricObserver>(

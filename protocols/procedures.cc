@@ -1,9 +1,9 @@
-#include "protocols/procedures.h"
+#include "relief/protocols/procedures.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "protocols/internal/check.h"
+#include "relief/base/check.h"
 
 namespace relief::protocols {
 

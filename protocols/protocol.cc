@@ -1,4 +1,4 @@
-#include "protocols/protocol.h"
+#include "relief/protocols/protocol.h"
 
 #include <toml++/toml.h>
 
@@ -9,17 +9,18 @@
 #include <filesystem>
 #include <fstream>
 
-#include "analysis/psychometric_function.h"
-#include "protocols/internal/schema_reader.h"
-#include "protocols/internal/sha256.h"
-#include "protocols/internal/text.h"
+#include "internal/schema_reader.h"
+#include "internal/sha256.h"
+#include "relief/analysis/psychometric_function.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::protocols {
 
 using internal::DiagnosticSink;
-using internal::FormatNumber;
 using internal::Range;
 using internal::TableReader;
+using ::relief::FormatNumber;
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "protocols/session.h"
+#include "relief/protocols/session.h"
 
 #include <nlohmann/json.hpp>
 
@@ -10,11 +10,13 @@
 #include <ctime>
 #include <filesystem>
 
-#include "protocols/internal/check.h"
-#include "protocols/internal/durable_file.h"
-#include "protocols/internal/text.h"
-#include "protocols/procedures.h"
-#include "protocols/stimulus_set.h"
+#include "internal/durable_file.h"
+#include "relief/base/bids.h"
+#include "relief/base/check.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
+#include "relief/protocols/procedures.h"
+#include "relief/protocols/stimulus_set.h"
 
 namespace relief::protocols {
 
@@ -38,14 +40,6 @@ std::string UtcNow() {
   return buffer;
 }
 
-bool IsLabel(const std::string& s) {
-  return !s.empty() && s.size() <= 64 &&
-         std::all_of(s.begin(), s.end(), [](char c) {
-           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                  (c >= '0' && c <= '9');
-         });
-}
-
 std::string SessionLabel(const std::string& observer, int session) {
   return "session " + std::to_string(session) + " of observer " + observer;
 }
@@ -57,7 +51,7 @@ bool SessionOptions::IsValid(std::string* why) const {
     if (why) *why = std::move(what);
     return false;
   };
-  if (!IsLabel(observer)) {
+  if (!IsBidsLabel(observer)) {
     return fail(
         "observer id must be 1 to 64 letters or digits (a BIDS "
         "label), got '" +
@@ -85,7 +79,7 @@ std::vector<int> ExistingSessions(const std::string& data_dir,
   for (const fs::directory_entry& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind("ses-", 0) != 0 || !entry.is_directory(ec)) continue;
-    const auto n = internal::ParseInteger(name.substr(4));
+    const auto n = ::relief::ParseInteger(name.substr(4));
     if (!n || *n < 1 || *n > 1000000 || std::to_string(*n) != name.substr(4)) {
       continue;
     }
@@ -371,7 +365,7 @@ SessionOpen Session::Open(const Protocol& protocol,
       }
       const Trial trial = s.BuildTrial(s.list.trials[s.cursor]);
       const std::vector<std::string> expected =
-          internal::Split(FormatLogRow(trial, TrialOutcome{}), '\t');
+          ::relief::Split(FormatLogRow(trial, TrialOutcome{}), '\t');
       for (size_t c = 0; c < columns.size(); ++c) {
         if (std::find(kOutcomeColumns.begin(), kOutcomeColumns.end(),
                       columns[c]) != kOutcomeColumns.end()) {
@@ -402,7 +396,7 @@ SessionOpen Session::Open(const Protocol& protocol,
         return out;
       }
       const auto run_number =
-          internal::ParseInteger(log.table->Get(row, "run"));
+          ::relief::ParseInteger(log.table->Get(row, "run"));
       if (!run_number || *run_number < 1) {
         out.error = where + ": bad run '" + log.table->Get(row, "run") + "'";
         return out;

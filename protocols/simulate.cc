@@ -1,4 +1,4 @@
-#include "protocols/simulate.h"
+#include "relief/protocols/simulate.h"
 
 #include <algorithm>
 

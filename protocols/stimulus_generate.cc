@@ -1,4 +1,4 @@
-#include "protocols/stimulus_generate.h"
+#include "relief/protocols/stimulus_generate.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -23,10 +23,10 @@
 #include <set>
 #include <thread>
 
-#include "protocols/internal/durable_file.h"
-#include "protocols/internal/sha256.h"
-#include "protocols/stimulus_manifest.h"
-#include "stimuli/image_io.h"
+#include "internal/durable_file.h"
+#include "internal/sha256.h"
+#include "relief/protocols/stimulus_manifest.h"
+#include "relief/stimuli/image_io.h"
 
 namespace relief::protocols {
 

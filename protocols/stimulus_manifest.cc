@@ -1,4 +1,4 @@
-#include "protocols/stimulus_manifest.h"
+#include "relief/protocols/stimulus_manifest.h"
 
 #include <nlohmann/json.hpp>
 
@@ -7,9 +7,10 @@
 #include <filesystem>
 #include <map>
 
-#include "protocols/internal/durable_file.h"
-#include "protocols/internal/sha256.h"
-#include "protocols/internal/text.h"
+#include "internal/durable_file.h"
+#include "internal/sha256.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::protocols {
 
@@ -57,12 +58,12 @@ ManifestRow Description(int index, const std::string& file,
   const bool two_half_d = s.mode == Mode::kTwoHalfD;
   const bool lit = s.mode != Mode::kWarp;
   return {std::to_string(index),
-          internal::TsvField(file),
+          ::relief::TsvField(file),
           item.hash,
           input_hash,
           std::string(ModeName(s.mode)),
-          physical ? kNa : internal::TsvField(s.texture),
-          internal::TsvField(s.object),
+          physical ? kNa : ::relief::TsvField(s.texture),
+          ::relief::TsvField(s.object),
           two_half_d ? G17(s.s) : kNa,
           lit ? G17(s.theta_deg) : kNa,
           lit ? G17(s.phi_deg) : kNa,
@@ -75,7 +76,7 @@ ManifestRow Description(int index, const std::string& file,
           two_half_d ? std::string(ProfileName(s.profile)) : kNa,
           s.mode == Mode::kBlackshot ? G17(s.roughness) : kNa,
           G17(s.background),
-          physical ? internal::TsvField(s.surface_preset) : kNa,
+          physical ? ::relief::TsvField(s.surface_preset) : kNa,
           physical ? std::to_string(s.surface_seed) : kNa,
           JoinInts(item.conditions),
           JoinStrings(item.roles),
@@ -167,10 +168,10 @@ std::string StimulusFileName(const StimulusItem& item,
                              const std::string& extension) {
   const StimulusSpec& s = item.spec;
   std::string name(ModeName(s.mode));
-  if (s.mode == Mode::kTwoHalfD) name += "_s" + internal::FormatNumber(s.s);
+  if (s.mode == Mode::kTwoHalfD) name += "_s" + ::relief::FormatNumber(s.s);
   if (s.mode != Mode::kWarp) {
-    name += "_th" + internal::FormatNumber(s.theta_deg);
-    if (s.phi_deg != 0) name += "_ph" + internal::FormatNumber(s.phi_deg);
+    name += "_th" + ::relief::FormatNumber(s.theta_deg);
+    if (s.phi_deg != 0) name += "_ph" + ::relief::FormatNumber(s.phi_deg);
   }
   name += "_" + item.hash + "." + extension;
   return name;
@@ -214,14 +215,14 @@ std::string FormatManifest(const std::vector<ManifestRow>& rows) {
 bool ParseManifest(std::string_view text, std::vector<ManifestRow>* rows,
                    std::string* error) {
   rows->clear();
-  std::vector<std::string> lines = internal::Split(text, '\n');
+  std::vector<std::string> lines = ::relief::Split(text, '\n');
   if (!lines.empty() && lines.back().empty()) lines.pop_back();
-  if (lines.empty() || internal::Split(lines[0], '\t') != ManifestColumns()) {
+  if (lines.empty() || ::relief::Split(lines[0], '\t') != ManifestColumns()) {
     *error = "line 1: not the header of this version's manifest";
     return false;
   }
   for (size_t i = 1; i < lines.size(); ++i) {
-    ManifestRow row = internal::Split(lines[i], '\t');
+    ManifestRow row = ::relief::Split(lines[i], '\t');
     if (row.size() != ManifestColumns().size()) {
       *error = "line " + std::to_string(i + 1) + ": expected " +
                std::to_string(ManifestColumns().size()) + " fields, got " +
@@ -410,7 +411,7 @@ MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
   std::vector<Placed> placed;
   for (const auto& [index, t] : shards) {
     for (const ManifestRow& row : t.rows) {
-      const auto n = internal::ParseInteger(row[0]);
+      const auto n = ::relief::ParseInteger(row[0]);
       if (!n) return fail(t.tsv.string() + ": bad index " + row[0]);
       placed.push_back({*n, &row, &t.dir});
     }

@@ -1,4 +1,4 @@
-#include "protocols/stimulus_render.h"
+#include "relief/protocols/stimulus_render.h"
 
 #include <filesystem>
 #include <fstream>
@@ -9,11 +9,11 @@
 #include <mutex>
 #include <tuple>
 
-#include "protocols/internal/sha256.h"
-#include "stimuli/reference.h"
-#include "stimuli/rough_surface.h"
-#include "stimuli/scene.h"
-#include "stimuli/texture.h"
+#include "internal/sha256.h"
+#include "relief/stimuli/reference.h"
+#include "relief/stimuli/rough_surface.h"
+#include "relief/stimuli/scene.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::protocols {
 

@@ -1,10 +1,11 @@
-#include "protocols/stimulus_set.h"
+#include "relief/protocols/stimulus_set.h"
 
 #include <algorithm>
 #include <charconv>
 #include <filesystem>
 
-#include "protocols/procedures.h"
+#include "relief/base/bids.h"
+#include "relief/protocols/procedures.h"
 
 namespace relief::protocols {
 
@@ -24,14 +25,6 @@ std::string ResolveAsset(const Protocol& p, const std::string& name,
   fs::path path(name);
   if (path.is_relative()) path = fs::path(p.directory) / path;
   return path.lexically_normal().string();
-}
-
-bool IsLabel(const std::string& s) {
-  return !s.empty() && s.size() <= 64 &&
-         std::all_of(s.begin(), s.end(), [](char c) {
-           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                  (c >= '0' && c <= '9');
-         });
 }
 
 template <typename T>
@@ -160,7 +153,7 @@ bool StimulusSetOptions::IsValid(std::string* why) const {
     if (why) *why = std::move(what);
     return false;
   };
-  if (!observer.empty() && !IsLabel(observer)) {
+  if (!observer.empty() && !IsBidsLabel(observer)) {
     return fail("--observer '" + observer +
                 "' is not 1 to 64 letters or digits (a BIDS label)");
   }

@@ -1,13 +1,14 @@
-#include "protocols/stimulus_spec.h"
+#include "relief/protocols/stimulus_spec.h"
 
 #include <array>
 
-#include "protocols/internal/sha256.h"
-#include "protocols/internal/text.h"
+#include "internal/sha256.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::protocols {
 
-using internal::FormatNumber;
+using ::relief::FormatNumber;
 
 namespace {
 constexpr std::array<Mode, 5> kModes = {Mode::kWarp, Mode::kDiffuse,

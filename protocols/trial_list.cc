@@ -1,14 +1,14 @@
-#include "protocols/trial_list.h"
+#include "relief/protocols/trial_list.h"
 
 #include <cstdio>
 
-#include "protocols/internal/random.h"
-#include "protocols/internal/text.h"
+#include "internal/random.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::protocols {
 
-using internal::FormatNumber;
-using internal::FormatOptional;
+using ::relief::FormatNumber;
 
 namespace {
 
@@ -229,11 +229,11 @@ std::string FormatTrialList(const TrialList& list, const Protocol& p) {
         t.practice ? "1" : "0",
         std::to_string(t.condition),
         t.track >= 0 ? tracks[static_cast<size_t>(t.track)].id : "n/a",
-        FormatOptional(t.s),
+        FormatNumber(t.s),
         FormatNumber(c.theta_deg),
         FormatNumber(c.phi_deg),
-        internal::TsvField(c.object),
-        internal::TsvField(c.texture),
+        ::relief::TsvField(c.object),
+        ::relief::TsvField(c.texture),
         std::string(ModeName(c.test_mode)),
         std::string(ModeName(c.reference_mode)),
         SideName(p.layout, t.test_interval),
@@ -255,7 +255,7 @@ TrialListParse ParseTrialList(std::string_view text, const Protocol& p,
   TrialListParse result;
   const std::vector<Condition> conditions = Conditions(p);
   const std::vector<Track> tracks = Tracks(p);
-  std::vector<std::string> lines = internal::Split(text, '\n');
+  std::vector<std::string> lines = ::relief::Split(text, '\n');
   if (!lines.empty() && lines.back().empty()) lines.pop_back();
   auto fail = [&result](size_t line, const std::string& what) {
     result.error = "line " + std::to_string(line) + ": " + what;
@@ -273,15 +273,15 @@ TrialListParse ParseTrialList(std::string_view text, const Protocol& p,
   TrialList list;
   list.seed = seed;
   for (size_t n = 1; n < lines.size(); ++n) {
-    const std::vector<std::string> f = internal::Split(lines[n], '\t');
+    const std::vector<std::string> f = ::relief::Split(lines[n], '\t');
     if (f.size() != kListColumnCount) {
       return fail(n + 1, "expected " + std::to_string(kListColumnCount) +
                              " fields, got " + std::to_string(f.size()));
     }
     PlannedTrial t;
-    const auto slot = internal::ParseInteger(f[0]);
-    const auto block = internal::ParseInteger(f[1]);
-    const auto condition = internal::ParseInteger(f[3]);
+    const auto slot = ::relief::ParseInteger(f[0]);
+    const auto block = ::relief::ParseInteger(f[1]);
+    const auto condition = ::relief::ParseInteger(f[3]);
     if (!slot || *slot != static_cast<long long>(n)) {
       return fail(n + 1, "slot should be " + std::to_string(n));
     }
@@ -313,15 +313,15 @@ TrialListParse ParseTrialList(std::string_view text, const Protocol& p,
       return fail(n + 1, "staircase trial without a staircase");
     }
     if (f[5] != "n/a") {
-      const auto s = internal::ParseDouble(f[5]);
+      const auto s = ::relief::ParseDouble(f[5]);
       if (!s || *s < 0 || *s > 1) return fail(n + 1, "bad s");
       t.s = *s;
     }
     if (!t.practice && t.s != c.s)
       return fail(n + 1, "s differs from its condition");
     if (f[6] != FormatNumber(c.theta_deg) || f[7] != FormatNumber(c.phi_deg) ||
-        f[8] != internal::TsvField(c.object) ||
-        f[9] != internal::TsvField(c.texture) ||
+        f[8] != ::relief::TsvField(c.object) ||
+        f[9] != ::relief::TsvField(c.texture) ||
         f[10] != ModeName(c.test_mode) || f[11] != ModeName(c.reference_mode)) {
       return fail(n + 1, "factors differ from condition " + f[3]);
     }
@@ -334,7 +334,7 @@ TrialListParse ParseTrialList(std::string_view text, const Protocol& p,
     }
     int offsets[4];
     for (int i = 0; i < 4; ++i) {
-      const auto v = internal::ParseInteger(f[13 + static_cast<size_t>(i)]);
+      const auto v = ::relief::ParseInteger(f[13 + static_cast<size_t>(i)]);
       if (!v || *v < 0 || *v >= p.stimulus.offset_range) {
         return fail(n + 1, "bad offset");
       }

@@ -21,8 +21,8 @@ relief_add_library(relief_stimuli relief::stimuli
     internal/kernels_avx2.cc
     internal/kernels_avx512.cc
     internal/shadow.cc
-    internal/text.cc
   DEPS
+    relief::base
     glm::glm
   PRIVATE_DEPS
     PkgConfig::OIIO

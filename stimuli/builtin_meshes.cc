@@ -1,4 +1,4 @@
-#include "stimuli/builtin_meshes.h"
+#include "relief/stimuli/builtin_meshes.h"
 
 #include <algorithm>
 #include <cmath>

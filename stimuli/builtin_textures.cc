@@ -7,18 +7,19 @@
 //                     the upper left (elevation 50 deg) with a little albedo
 //                     variation, scaled to a median of 0.55.
 //   builtin:gaussian-low, builtin:gaussian-high
-//                     the physical reference's presets (stimuli/reference.h,
-//                     docs/REFERENCE.md) rendered at 40 degrees: the inputs
-//                     of the 2D and 2.5D sets of the paper's Figure 3.
+//                     the physical reference's presets
+//                     (relief/stimuli/reference.h, docs/REFERENCE.md) rendered
+//                     at 40 degrees: the inputs of the 2D and 2.5D sets of the
+//                     paper's Figure 3.
 //   builtin:gaussian  an alias of builtin:gaussian-low (the same texture
 //                     object); it used to be a stand-in Gaussian field.
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include "stimuli/random_field.h"
-#include "stimuli/reference.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/random_field.h"
+#include "relief/stimuli/reference.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::stimuli::internal {
 

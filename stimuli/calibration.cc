@@ -1,4 +1,4 @@
-#include "stimuli/calibration.h"
+#include "relief/stimuli/calibration.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fcntl.h>
@@ -11,7 +11,8 @@
 #include <mutex>
 #include <system_error>
 
-#include "stimuli/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::stimuli {
 
@@ -71,7 +72,7 @@ bool ReadImage(const std::string& path, const ImageReadLimits& limits,
   QuietStderr quiet;
   auto in = OIIO::ImageInput::open(path, &config);
   if (!in) {
-    std::string why = internal::OneLine(OIIO::geterror());
+    std::string why = ::relief::CollapseWhitespace(OIIO::geterror());
     if (why.empty()) why = "not a readable image";
     *error = path + ": cannot read image: " + why;
     return false;
@@ -142,7 +143,7 @@ bool ReadImage(const std::string& path, const ImageReadLimits& limits,
       return false;
   }
   if (!ok) {
-    std::string why = internal::OneLine(in->geterror());
+    std::string why = ::relief::CollapseWhitespace(in->geterror());
     if (why.empty()) why = "the pixel data is truncated or corrupt";
     *error = path + ": cannot read pixels: " + why;
     return false;
@@ -235,8 +236,8 @@ bool WriteImage(const std::string& path, int width, int height, int channels,
       out && out->open(temp.string(), spec) && out->write_image(in_type, data);
   if (out) ok = out->close() && ok;
   if (!ok) {
-    std::string why = out ? internal::OneLine(out->geterror())
-                          : internal::OneLine(OIIO::geterror());
+    std::string why = out ? ::relief::CollapseWhitespace(out->geterror())
+                          : ::relief::CollapseWhitespace(OIIO::geterror());
     fs::remove(temp, ec);
     *error = path + ": cannot write: " + (why.empty() ? "I/O error" : why);
     return false;

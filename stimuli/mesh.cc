@@ -1,4 +1,4 @@
-#include "stimuli/mesh.h"
+#include "relief/stimuli/mesh.h"
 
 #include <tiny_obj_loader.h>
 
@@ -10,7 +10,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "stimuli/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::stimuli {
 
@@ -28,7 +29,8 @@ std::shared_ptr<const Mesh> ReadObj(const std::string& path, std::string* error,
   config.vertex_color = false;
   tinyobj::ObjReader reader;
   if (!reader.ParseFromFile(path, config)) {
-    *error = path + ": cannot read OBJ: " + internal::OneLine(reader.Error());
+    *error = path + ": cannot read OBJ: " +
+             ::relief::CollapseWhitespace(reader.Error());
     return nullptr;
   }
   const tinyobj::attrib_t& attrib = reader.GetAttrib();

@@ -1,4 +1,4 @@
-#include "stimuli/normal_map.h"
+#include "relief/stimuli/normal_map.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

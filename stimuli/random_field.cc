@@ -1,4 +1,4 @@
-#include "stimuli/random_field.h"
+#include "relief/stimuli/random_field.h"
 
 #include <cmath>
 #include <vector>

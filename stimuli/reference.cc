@@ -1,4 +1,4 @@
-#include "stimuli/reference.h"
+#include "relief/stimuli/reference.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -10,9 +10,9 @@
 #include <limits>
 #include <mutex>
 
-#include "stimuli/internal/shadow.h"
-#include "stimuli/random_field.h"
-#include "stimuli/shading.h"
+#include "internal/shadow.h"
+#include "relief/stimuli/random_field.h"
+#include "relief/stimuli/shading.h"
 
 namespace relief::stimuli {
 

@@ -1,4 +1,4 @@
-#include "stimuli/renderer.h"
+#include "relief/stimuli/renderer.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "stimuli/internal/geometry.h"
-#include "stimuli/internal/kernels.h"
-#include "stimuli/mesh.h"
-#include "stimuli/tables.h"
+#include "internal/geometry.h"
+#include "internal/kernels.h"
+#include "relief/stimuli/mesh.h"
+#include "relief/stimuli/tables.h"
 
 namespace relief::stimuli {
 

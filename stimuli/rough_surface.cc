@@ -1,10 +1,10 @@
-#include "stimuli/rough_surface.h"
+#include "relief/stimuli/rough_surface.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "stimuli/internal/fft.h"
-#include "stimuli/random_field.h"
+#include "internal/fft.h"
+#include "relief/stimuli/random_field.h"
 
 namespace relief::stimuli {
 

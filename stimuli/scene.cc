@@ -1,8 +1,9 @@
-#include "stimuli/scene.h"
+#include "relief/stimuli/scene.h"
 
 #include <cmath>
 
-#include "stimuli/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::stimuli {
 
@@ -52,7 +53,7 @@ std::optional<Mapping> ParseMapping(std::string_view name) {
 namespace {
 bool Finite(double v, const char* name, std::string* why) {
   if (std::isfinite(v)) return true;
-  *why = std::string(name) + " = " + internal::FormatNumber(v) +
+  *why = std::string(name) + " = " + ::relief::FormatShortest(v) +
          " is not a finite number";
   return false;
 }
@@ -70,7 +71,7 @@ bool SceneOptions::IsValid(std::string* why) const {
     return false;
   }
   if (theta_deg < 0.0 || theta_deg > 180.0) {
-    *why = "theta = " + internal::FormatNumber(theta_deg) +
+    *why = "theta = " + ::relief::FormatShortest(theta_deg) +
            " degrees is outside [0, 180]";
     return false;
   }
@@ -81,12 +82,12 @@ bool SceneOptions::IsValid(std::string* why) const {
     return false;
   }
   if (!(fov_deg > 0.0 && fov_deg < 170.0)) {
-    *why = "fov = " + internal::FormatNumber(fov_deg) +
+    *why = "fov = " + ::relief::FormatShortest(fov_deg) +
            " degrees is outside (0, 170)";
     return false;
   }
   if (!(texture_scale > 0.0 && texture_scale <= 1e6)) {
-    *why = "texture scale = " + internal::FormatNumber(texture_scale) +
+    *why = "texture scale = " + ::relief::FormatShortest(texture_scale) +
            " is outside (0, 1e6]";
     return false;
   }
@@ -95,7 +96,7 @@ bool SceneOptions::IsValid(std::string* why) const {
     return false;
   }
   if (!(background >= 0.0 && background <= 1.0)) {
-    *why = "background = " + internal::FormatNumber(background) +
+    *why = "background = " + ::relief::FormatShortest(background) +
            " is outside [0, 1]";
     return false;
   }

@@ -1,11 +1,12 @@
-#include "stimuli/shading.h"
+#include "relief/stimuli/shading.h"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 
-#include "stimuli/internal/text.h"
-#include "stimuli/texture.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::stimuli {
 
@@ -71,24 +72,24 @@ std::string FiducialName(const Fiducial& fiducial) {
     case Fiducial::Kind::kMean:
       return "mean";
     case Fiducial::Kind::kValue:
-      return internal::FormatNumber(fiducial.value);
+      return ::relief::FormatShortest(fiducial.value);
   }
   return "median";
 }
 
 bool ShadingParams::IsValid(std::string* why) const {
   if (!(s >= 0.0 && s <= 1.0)) {
-    *why = "s = " + internal::FormatNumber(s) + " is outside [0, 1]";
+    *why = "s = " + ::relief::FormatShortest(s) + " is outside [0, 1]";
     return false;
   }
   if (!(roughness > 0.0 && roughness <= 10.0)) {
-    *why = "roughness = " + internal::FormatNumber(roughness) +
+    *why = "roughness = " + ::relief::FormatShortest(roughness) +
            " is outside (0, 10]";
     return false;
   }
   if (fiducial.kind == Fiducial::Kind::kValue &&
       !(fiducial.value >= 0.0 && fiducial.value <= 1.0)) {
-    *why = "fiducial = " + internal::FormatNumber(fiducial.value) +
+    *why = "fiducial = " + ::relief::FormatShortest(fiducial.value) +
            " is outside [0, 1]";
     return false;
   }

@@ -1,16 +1,17 @@
-#include "stimuli/statistics.h"
+#include "relief/stimuli/statistics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "stimuli/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::stimuli {
 
 bool StatisticsOptions::IsValid(std::string* why) const {
   if (!(black_level >= 0.0 && black_level <= 1.0)) {
-    *why = "black level " + internal::FormatNumber(black_level) +
+    *why = "black level " + ::relief::FormatShortest(black_level) +
            " is outside [0, 1]";
     return false;
   }

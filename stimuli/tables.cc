@@ -1,4 +1,4 @@
-#include "stimuli/tables.h"
+#include "relief/stimuli/tables.h"
 
 #include <cmath>
 #include <deque>
@@ -6,8 +6,9 @@
 #include <mutex>
 #include <tuple>
 
-#include "stimuli/internal/half.h"
-#include "stimuli/internal/text.h"
+#include "internal/half.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::stimuli {
 
@@ -86,7 +87,7 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       tables->fiducial_usable = m > kMinFiducial;
       if (!tables->fiducial_usable) {
         tables->warnings.push_back(
-            texture.name() + ": fiducial m = " + internal::FormatNumber(m) +
+            texture.name() + ": fiducial m = " + ::relief::FormatShortest(m) +
             " <= 1e-6 has no usable value; 2.5d degrades to diffuse "
             "(Delta = 0)");
       }

@@ -1,4 +1,4 @@
-#include "stimuli/texture.h"
+#include "relief/stimuli/texture.h"
 
 #include <algorithm>
 #include <atomic>
@@ -7,8 +7,9 @@
 #include <mutex>
 #include <numeric>
 
-#include "stimuli/image_io.h"
-#include "stimuli/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
+#include "relief/stimuli/image_io.h"
 
 namespace relief::stimuli {
 
@@ -35,7 +36,7 @@ std::string DescribeTexel(const std::string& name, int64_t index, int width,
                           double value) {
   return name + ": texel (" + std::to_string(index % width) + ", " +
          std::to_string(index / width) + ") has value " +
-         internal::FormatNumber(value) + ", outside [0, 1]";
+         ::relief::FormatShortest(value) + ", outside [0, 1]";
 }
 
 }  // namespace

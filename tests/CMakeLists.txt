@@ -1,4 +1,5 @@
 # One subfolder per library; each registers its tests with relief_add_test.
+add_subdirectory(base)
 add_subdirectory(stimuli)
 add_subdirectory(e2e)
 add_subdirectory(analysis)

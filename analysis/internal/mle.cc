@@ -1,4 +1,4 @@
-#include "analysis/internal/mle.h"
+#include "mle.h"
 
 #include <ceres/ceres.h>
 

@@ -1,4 +1,4 @@
-#include "analysis/internal/replicates.h"
+#include "replicates.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

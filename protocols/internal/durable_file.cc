@@ -1,4 +1,4 @@
-#include "protocols/internal/durable_file.h"
+#include "durable_file.h"
 
 #include <fcntl.h>
 #include <sys/file.h>

@@ -1,10 +1,11 @@
-#include "protocols/internal/schema_reader.h"
+#include "schema_reader.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "protocols/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 
 namespace relief::protocols::internal {
 namespace {
@@ -58,7 +59,7 @@ std::string Range::ToString() const {
 void DiagnosticSink::Add(int line, std::string key, std::string message) {
   // One line each, whatever the file holds (TOML's own messages quote the
   // offending characters, newlines included; quoted keys may hold any).
-  out_->push_back({file_, line, OneLine(key), OneLine(message)});
+  out_->push_back({file_, line, ::relief::EscapeOneLine(key), ::relief::EscapeOneLine(message)});
 }
 
 int LineOf(const toml::node& node) {

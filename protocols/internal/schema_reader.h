@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "protocols/protocol.h"
+#include "relief/protocols/protocol.h"
 
 namespace relief::protocols::internal {
 

@@ -1,4 +1,4 @@
-#include "protocols/internal/sha256.h"
+#include "sha256.h"
 
 #include <array>
 #include <cstdint>

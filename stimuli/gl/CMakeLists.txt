@@ -3,7 +3,7 @@
 
 # The shared shading formulas, embedded into the binary at build time from
 # the one source the CPU renderer also compiles (STYLE.md lesson 5).
-set(relief_formula_in ${PROJECT_SOURCE_DIR}/stimuli/shading_formula.inc)
+set(relief_formula_in ${PROJECT_SOURCE_DIR}/stimuli/internal/shading_formula.inc)
 set(relief_formula_out
     ${PROJECT_BINARY_DIR}/generated/stimuli/gl/shading_formula_glsl.h)
 add_custom_command(
@@ -12,7 +12,7 @@ add_custom_command(
           -DOUT=${relief_formula_out} -DNAME=kShadingFormulaSource
           -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
   DEPENDS ${relief_formula_in} ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
-  COMMENT "Embedding stimuli/shading_formula.inc into the GLSL sources"
+  COMMENT "Embedding stimuli/internal/shading_formula.inc into the GLSL sources"
   VERBATIM)
 
 relief_add_library(relief_stimuli_gl relief::stimuli_gl

@@ -1,4 +1,4 @@
-#include "stimuli/gl/context.h"
+#include "relief/stimuli_gl/context.h"
 
 #include <dlfcn.h>
 #include <epoxy/egl.h>

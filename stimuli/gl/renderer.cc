@@ -1,4 +1,4 @@
-#include "stimuli/gl/renderer.h"
+#include "relief/stimuli_gl/renderer.h"
 
 #include <epoxy/gl.h>
 
@@ -12,10 +12,10 @@
 #include <glm/mat3x3.hpp>
 #include <glm/matrix.hpp>
 
-#include "stimuli/gl/internal/gl_objects.h"
-#include "stimuli/gl/internal/mipmap.h"
-#include "stimuli/gl/internal/shaders.h"
-#include "stimuli/tables.h"
+#include "internal/gl_objects.h"
+#include "internal/mipmap.h"
+#include "internal/shaders.h"
+#include "relief/stimuli/tables.h"
 
 namespace relief::stimuli::gl {
 

@@ -1,11 +1,11 @@
-#include "stimuli/gl/timer.h"
+#include "relief/stimuli_gl/timer.h"
 
 #include <epoxy/gl.h>
 
 #include <algorithm>
 #include <vector>
 
-#include "stimuli/gl/internal/gl_objects.h"
+#include "internal/gl_objects.h"
 
 namespace relief::stimuli::gl {
 

@@ -1,4 +1,4 @@
-#include "stimuli/internal/fft.h"
+#include "fft.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

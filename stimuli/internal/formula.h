@@ -1,4 +1,4 @@
-// The shared shading formulas (stimuli/shading_formula.inc) as C++.
+// The shared shading formulas (stimuli/internal/shading_formula.inc) as C++.
 #ifndef RELIEF_STIMULI_INTERNAL_FORMULA_H_
 #define RELIEF_STIMULI_INTERNAL_FORMULA_H_
 
@@ -36,7 +36,7 @@ using glm::max;
 
 #define RELIEF_FN inline
 #define RELIEF_FLOAT float
-#include "stimuli/shading_formula.inc"
+#include "shading_formula.inc"
 #undef RELIEF_FLOAT
 #undef RELIEF_FN
 

@@ -1,4 +1,4 @@
-#include "stimuli/internal/geometry.h"
+#include "geometry.h"
 
 #include <tbb/parallel_for.h>
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/mesh.h"
-#include "stimuli/renderer.h"
-#include "stimuli/scene.h"
+#include "relief/stimuli/mesh.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/scene.h"
 
 namespace relief::stimuli::internal {
 

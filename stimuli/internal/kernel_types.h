@@ -18,7 +18,7 @@ struct KernelInput {
   float lx, ly, lz;  // unit direction to the light
 };
 
-/// The per-texel tables a kernel reads (see stimuli/tables.h).
+/// The per-texel tables a kernel reads (see relief/stimuli/tables.h).
 struct KernelTables {
   const float* t = nullptr;           // warp, diffuse, blackshot
   const uint32_t* ab_half = nullptr;  // 2.5d: A | B << 16, binary16

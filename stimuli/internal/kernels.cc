@@ -1,4 +1,4 @@
-#include "stimuli/internal/kernels.h"
+#include "kernels.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <cpuid.h>
@@ -9,9 +9,9 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "stimuli/internal/formula.h"
-#include "stimuli/internal/half.h"
-#include "stimuli/internal/kernels_simd.h"
+#include "formula.h"
+#include "half.h"
+#include "kernels_simd.h"
 
 namespace relief::stimuli::internal {
 

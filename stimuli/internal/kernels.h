@@ -6,8 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "stimuli/internal/kernel_types.h"
-#include "stimuli/shading.h"
+#include "kernel_types.h"
+#include "relief/stimuli/shading.h"
 
 namespace relief::stimuli::internal {
 

@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "stimuli/internal/kernels_simd.h"
+#include "kernels_simd.h"
 
 namespace relief::stimuli::internal {
 
@@ -35,7 +35,7 @@ inline F8 step(F8 edge, F8 x) {
 
 #define RELIEF_FN inline
 #define RELIEF_FLOAT F8
-#include "stimuli/shading_formula.inc"
+#include "shading_formula.inc"
 #undef RELIEF_FLOAT
 #undef RELIEF_FN
 

@@ -9,7 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "stimuli/internal/kernels_simd.h"
+#include "kernels_simd.h"
 
 namespace relief::stimuli::internal {
 
@@ -36,7 +36,7 @@ inline F16 step(F16 edge, F16 x) {
 
 #define RELIEF_FN inline
 #define RELIEF_FLOAT F16
-#include "stimuli/shading_formula.inc"
+#include "shading_formula.inc"
 #undef RELIEF_FLOAT
 #undef RELIEF_FN
 

@@ -8,7 +8,7 @@
 
 #include <cstddef>
 
-#include "stimuli/internal/kernel_types.h"
+#include "kernel_types.h"
 
 namespace relief::stimuli::internal {
 

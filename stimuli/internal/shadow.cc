@@ -1,4 +1,4 @@
-#include "stimuli/internal/shadow.h"
+#include "shadow.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

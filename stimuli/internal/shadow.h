@@ -1,6 +1,6 @@
 // Ray marching over a periodic sampled height field, shared by the
 // brute-force and the accelerated shadow tests of the physical reference
-// (stimuli/reference.h), so that both evaluate exactly the same samples.
+// (relief/stimuli/reference.h), so that both evaluate exactly the same samples.
 //
 // The march. A ray leaves sample p = (c0, r0) (view coordinates: c along
 // the ray's major axis, r along the minor axis) toward a horizontal

@@ -1,5 +1,5 @@
 // Inputs, outputs and the `relief analyse` command end to end.
-#include "analysis/analyse.h"
+#include "relief/analysis/analyse.h"
 
 #include <gtest/gtest.h>
 

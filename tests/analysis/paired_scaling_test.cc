@@ -1,4 +1,4 @@
-#include "analysis/paired_scaling.h"
+#include "relief/analysis/paired_scaling.h"
 
 #include <gtest/gtest.h>
 

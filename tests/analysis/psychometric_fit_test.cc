@@ -1,4 +1,4 @@
-#include "analysis/psychometric_fit.h"
+#include "relief/analysis/psychometric_fit.h"
 
 #include <gtest/gtest.h>
 

@@ -5,6 +5,7 @@ function(relief_add_fuzzer name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE ${ARGN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   relief_set_warnings(${name})

@@ -7,8 +7,8 @@
 #include <string>
 #include <string_view>
 
-#include "protocols/protocol.h"
-#include "protocols/trial_list.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/trial_list.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

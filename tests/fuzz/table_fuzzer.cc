@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <string>
 
-#include "analysis/data_input.h"
-#include "analysis/paired_scaling.h"
-#include "analysis/psychometric_fit.h"
+#include "relief/analysis/data_input.h"
+#include "relief/analysis/paired_scaling.h"
+#include "relief/analysis/psychometric_fit.h"
 #include "tests/fuzz/fuzz_util.h"
 
 namespace {

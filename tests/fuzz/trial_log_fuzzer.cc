@@ -6,9 +6,9 @@
 #include <string>
 #include <string_view>
 
-#include "protocols/data_log.h"
-#include "protocols/protocol.h"
-#include "protocols/trial_list.h"
+#include "relief/protocols/data_log.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/trial_list.h"
 #include "tests/fuzz/fuzz_util.h"
 
 namespace {

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief {

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <string>
 
-#include "stimuli/gl/context.h"
-#include "stimuli/gl/renderer.h"
-#include "stimuli/renderer.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli_gl/context.h"
+#include "relief/stimuli_gl/renderer.h"
 
 namespace relief::testing {
 

@@ -4,7 +4,7 @@
 // pixels), colour, 16-bit and float textures, supersampling, tiles,
 // mip-mapped A/B against supersampling, uploads done once, programs
 // compiled on demand, and errors as values.
-#include "stimuli/gl/renderer.h"
+#include "relief/stimuli_gl/renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -14,12 +14,12 @@
 #include <random>
 #include <sstream>
 
-#include "stimuli/builtin_meshes.h"
+#include "relief/stimuli/builtin_meshes.h"
+#include "relief/stimuli/mesh.h"
+#include "relief/stimuli/shading.h"
+#include "relief/stimuli/tables.h"
 #include "stimuli/gl/internal/gl_objects.h"
 #include "stimuli/gl/internal/shaders.h"
-#include "stimuli/mesh.h"
-#include "stimuli/shading.h"
-#include "stimuli/tables.h"
 #include "tests/gl/gl_test_util.h"
 #include "tests/stimuli/test_util.h"
 
@@ -132,7 +132,7 @@ TEST(ContextTest, OffscreenCore33) {
 
 TEST(ShaderTest, TheFormulaFileIsPrependedVerbatim) {
   std::ifstream in(std::string(RELIEF_SOURCE_DIR) +
-                   "/stimuli/shading_formula.inc");
+                   "/stimuli/internal/shading_formula.inc");
   std::stringstream text;
   text << in.rdbuf();
   ASSERT_FALSE(text.str().empty());

@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/e2e/x11_process.h"
 #include "tests/stimuli/test_util.h"
 

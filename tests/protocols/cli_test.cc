@@ -14,9 +14,9 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "protocols/data_log.h"
 #include "protocols/internal/random.h"
-#include "protocols/session.h"
+#include "relief/protocols/data_log.h"
+#include "relief/protocols/session.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

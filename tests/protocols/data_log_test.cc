@@ -1,4 +1,4 @@
-#include "protocols/data_log.h"
+#include "relief/protocols/data_log.h"
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,8 @@
 #include <cmath>
 #include <filesystem>
 
-#include "protocols/internal/text.h"
+#include "relief/base/format.h"
+#include "relief/base/text.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols::internal {

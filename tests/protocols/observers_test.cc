@@ -1,4 +1,4 @@
-#include "protocols/observers.h"
+#include "relief/protocols/observers.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "protocols/procedures.h"
+#include "relief/protocols/procedures.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "protocols/protocol.h"
+#include "relief/protocols/protocol.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "protocols/internal/random.h"
-#include "protocols/trial_list.h"
+#include "relief/protocols/trial_list.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

@@ -1,4 +1,4 @@
-#include "protocols/session.h"
+#include "relief/protocols/session.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "protocols/simulate.h"
+#include "relief/protocols/simulate.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

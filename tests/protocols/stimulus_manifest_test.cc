@@ -1,11 +1,11 @@
-#include "protocols/stimulus_manifest.h"
+#include "relief/protocols/stimulus_manifest.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include "protocols/stimulus_generate.h"
-#include "stimuli/image_io.h"
+#include "relief/protocols/stimulus_generate.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

@@ -1,12 +1,12 @@
-#include "protocols/stimulus_render.h"
+#include "relief/protocols/stimulus_render.h"
 
 #include <gtest/gtest.h>
 
 #include <thread>
 
-#include "stimuli/image_io.h"
-#include "stimuli/rough_surface.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/image_io.h"
+#include "relief/stimuli/rough_surface.h"
+#include "relief/stimuli/texture.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

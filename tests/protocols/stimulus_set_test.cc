@@ -1,12 +1,12 @@
-#include "protocols/stimulus_set.h"
+#include "relief/protocols/stimulus_set.h"
 
 #include <gtest/gtest.h>
 
 #include <map>
 #include <set>
 
-#include "protocols/procedures.h"
-#include "protocols/session.h"
+#include "relief/protocols/procedures.h"
+#include "relief/protocols/session.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

@@ -1,4 +1,4 @@
-#include "protocols/stimulus_spec.h"
+#include "relief/protocols/stimulus_spec.h"
 
 #include <gtest/gtest.h>
 

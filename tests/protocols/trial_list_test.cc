@@ -1,4 +1,4 @@
-#include "protocols/trial_list.h"
+#include "relief/protocols/trial_list.h"
 
 #include <gtest/gtest.h>
 

@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "protocols/data_log.h"
+#include "relief/protocols/data_log.h"
 #include "tests/e2e/x11_process.h"
 #include "tests/protocols/test_util.h"
 

@@ -1,15 +1,15 @@
-// PlaneStatistics (stimuli/calibration.h): the same numbers as the
+// PlaneStatistics (relief/stimuli/calibration.h): the same numbers as the
 // statistics of the per-texel values, and as the renderer's plane images.
-#include "stimuli/calibration.h"
+#include "relief/stimuli/calibration.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "stimuli/random_field.h"
-#include "stimuli/renderer.h"
-#include "stimuli/statistics.h"
+#include "relief/stimuli/random_field.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/statistics.h"
 
 namespace relief::stimuli {
 namespace {

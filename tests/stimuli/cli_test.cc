@@ -9,7 +9,7 @@
 #include <fstream>
 #include <limits>
 
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief {

@@ -1,13 +1,13 @@
-// Normal mapping of a height field (stimuli/normal_map.h): without shadows
-// it is the reference's Lambertian term exactly; its horizon-mapped
+// Normal mapping of a height field (relief/stimuli/normal_map.h): without
+// shadows it is the reference's Lambertian term exactly; its horizon-mapped
 // shadows follow the reference's brute-force march.
-#include "stimuli/normal_map.h"
+#include "relief/stimuli/normal_map.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "stimuli/reference.h"
+#include "relief/stimuli/reference.h"
 
 namespace relief::stimuli {
 namespace {

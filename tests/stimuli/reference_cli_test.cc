@@ -10,7 +10,7 @@
 #include <map>
 #include <sstream>
 
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief {

@@ -1,16 +1,16 @@
-// The physical reference (stimuli/reference.h): the fast shadow test
+// The physical reference (relief/stimuli/reference.h): the fast shadow test
 // against the brute-force march, bit for bit; the bound itself; the light's
 // conventions; Smith's prediction; the built-in textures.
-#include "stimuli/reference.h"
+#include "relief/stimuli/reference.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "relief/stimuli/random_field.h"
+#include "relief/stimuli/shading.h"
 #include "stimuli/internal/shadow.h"
-#include "stimuli/random_field.h"
-#include "stimuli/shading.h"
 
 namespace relief::stimuli {
 namespace {

@@ -1,7 +1,7 @@
 // The CPU renderer: the plane contract against the direct formula, golden
 // images, every object, skipping, supersampling, colour, threads, meshes,
 // and the scalar kernels against the vectorized ones.
-#include "stimuli/renderer.h"
+#include "relief/stimuli/renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -10,11 +10,11 @@
 #include <fstream>
 #include <limits>
 
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
+#include "relief/stimuli/mesh.h"
+#include "relief/stimuli/tables.h"
 #include "stimuli/internal/kernels.h"
 #include "stimuli/internal/kernels_simd.h"
-#include "stimuli/mesh.h"
-#include "stimuli/tables.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief::stimuli {

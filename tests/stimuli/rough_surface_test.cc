@@ -1,5 +1,5 @@
-// Height fields (stimuli/rough_surface.h) and the FFT behind them.
-#include "stimuli/rough_surface.h"
+// Height fields (relief/stimuli/rough_surface.h) and the FFT behind them.
+#include "relief/stimuli/rough_surface.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The shading models of SPEC §1 against hand values, the A/B identity, the
 // float tables against the double formula, and sweeps over every 8-bit t
 // and the edge cases of SPEC §7.
-#include "stimuli/shading.h"
+#include "relief/stimuli/shading.h"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 #include <limits>
 #include <vector>
 
+#include "relief/stimuli/tables.h"
+#include "relief/stimuli/texture.h"
 #include "stimuli/internal/formula.h"
 #include "stimuli/internal/half.h"
-#include "stimuli/tables.h"
-#include "stimuli/texture.h"
 
 namespace relief::stimuli {
 namespace {

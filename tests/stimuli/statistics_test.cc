@@ -1,7 +1,7 @@
 // Statistics of SPEC §1 against hand values and against numpy (an
 // independent implementation, run here when Debian's python3-numpy is
 // installed, as scripts/setup.sh does).
-#include "stimuli/statistics.h"
+#include "relief/stimuli/statistics.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "stimuli/random_field.h"
+#include "relief/stimuli/random_field.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief::stimuli {

@@ -1,13 +1,13 @@
 // Textures: values as stored, colour reduction, cached statistics, built-in
 // textures, and every kind of bad file as a one-line error.
-#include "stimuli/texture.h"
+#include "relief/stimuli/texture.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "stimuli/image_io.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief::stimuli {

@@ -15,9 +15,9 @@
 #include <thread>
 
 #include "app/progress.h"
-#include "protocols/data_log.h"
-#include "protocols/stimulus_manifest.h"
-#include "stimuli/image_io.h"
+#include "relief/protocols/data_log.h"
+#include "relief/protocols/stimulus_manifest.h"
+#include "relief/stimuli/image_io.h"
 #include "tests/protocols/test_util.h"
 
 namespace relief::protocols {

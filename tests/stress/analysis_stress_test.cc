@@ -8,8 +8,8 @@
 #include <cmath>
 #include <random>
 
-#include "analysis/paired_scaling.h"
-#include "analysis/psychometric_fit.h"
+#include "relief/analysis/paired_scaling.h"
+#include "relief/analysis/psychometric_fit.h"
 
 namespace relief::analysis {
 namespace {

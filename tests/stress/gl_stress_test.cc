@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/gl/renderer.h"
-#include "stimuli/renderer.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli_gl/renderer.h"
 #include "tests/gl/gl_test_util.h"
 #include "tests/stress/stress_cases.h"
 

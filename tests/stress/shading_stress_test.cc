@@ -5,7 +5,7 @@
 // 1e-6, 0.09, 1}, both profiles, angles at 0, 90 and 180 degrees and one ulp
 // around them, cosines at and around every threshold, and degenerate,
 // denormal and non-finite normals. Everywhere: finite, in [0, 1], and
-// within 0.5/255 of the double-precision formula (stimuli/shading.h).
+// within 0.5/255 of the double-precision formula (relief/stimuli/shading.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,9 +13,9 @@
 #include <cmath>
 #include <limits>
 
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/tables.h"
 #include "stimuli/internal/kernels.h"
-#include "stimuli/renderer.h"
-#include "stimuli/tables.h"
 #include "tests/stress/stress_cases.h"
 
 namespace relief::stress {

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "stimuli/shading.h"
-#include "stimuli/texture.h"
+#include "relief/stimuli/shading.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::stress {
 

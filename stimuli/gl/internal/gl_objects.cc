@@ -1,4 +1,4 @@
-#include "stimuli/gl/internal/gl_objects.h"
+#include "gl_objects.h"
 
 #include <algorithm>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "stimuli/gl/internal/mipmap.h"
+#include "mipmap.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "stimuli/gl/internal/shaders.h"
+#include "shaders.h"
 
 #include <string_view>
 
@@ -559,7 +559,8 @@ std::string VertexSource(const ProgramKey& key) {
 std::string FragmentSource(const ProgramKey& key) {
   std::string src = "#version 330 core\n";
   src += "#define RELIEF_FN\n#define RELIEF_FLOAT float\n";
-  src += "#line 1 1\n";  // source string 1: stimuli/shading_formula.inc
+  src +=
+      "#line 1 1\n";  // source string 1: stimuli/internal/shading_formula.inc
   src += kShadingFormulaSource;
   src += "\n#line 1 2\n";  // source string 2: the program's body
   src += "#define " + std::string(ModeDefine(key.mode)) + "\n";

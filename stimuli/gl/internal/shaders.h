@@ -1,14 +1,15 @@
 // The GLSL programs of the GL renderer, one per (mode, object, filter,
 // colour) actually used, generated from the shared shading formulas
-// (stimuli/shading_formula.inc, embedded at build time) and the geometry of
-// stimuli/internal/geometry.cc written again for the fragment shader.
+// (stimuli/internal/shading_formula.inc, embedded at build time) and the
+// geometry of stimuli/internal/geometry.cc written again for the fragment
+// shader.
 #ifndef RELIEF_STIMULI_GL_INTERNAL_SHADERS_H_
 #define RELIEF_STIMULI_GL_INTERNAL_SHADERS_H_
 
 #include <string>
 #include <tuple>
 
-#include "stimuli/shading.h"
+#include "relief/stimuli/shading.h"
 
 namespace relief::stimuli::gl::internal {
 

@@ -1,0 +1,154 @@
+// The display-free session engine: everything an experiment run does except
+// drawing and timing. `relief simulate` drives it headless; the full-screen
+// runner (`relief run`) drives it with a window.
+//
+//   SessionOpen open = Session::Open(protocol, options);   // new or resume
+//   Session& s = *open.session;
+//   for (Event e = s.Next(); e.kind != EventKind::kFinished; e = s.Next()) {
+//     switch (e.kind) {
+//       case EventKind::kInstructions:  // show e.text, wait for a key
+//       case EventKind::kBreak:         // show e.text, wait for a key
+//         break;
+//       case EventKind::kTrial:         // present e.trial->Interval(0/1) for
+//         ...                           // e.trial->timing, collect the key
+//         s.Record(response);           // appended + fsynced before return
+//     }
+//   }
+//   // on Esc + quit: s.Quit();
+//
+// Crash safety: a new session is staged in a hidden folder and renamed into
+// place whole; each recorded trial is one line appended to the log and
+// fsynced before Record() returns; the session JSON is replaced atomically.
+// A session killed at any moment can be resumed: the log is re-read (a torn
+// last line is dropped), the saved trial list reloaded, every logged trial
+// checked against it and replayed into the staircases, and the run goes on
+// from the next trial. Resuming refuses when the protocol file changed.
+#ifndef RELIEF_PROTOCOLS_SESSION_H_
+#define RELIEF_PROTOCOLS_SESSION_H_
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "relief/protocols/data_log.h"
+#include "relief/protocols/protocol.h"
+#include "relief/protocols/trial.h"
+#include "relief/protocols/trial_list.h"
+
+namespace relief::protocols {
+
+struct SessionOptions {
+  std::string data_dir = "data";
+  /// BIDS subject label, [A-Za-z0-9]+ (e.g. "sim01", "p07").
+  std::string observer;
+  /// Session number >= 1. Default: the next free number for the observer
+  /// (new sessions) or its latest session of the protocol's task (resume).
+  std::optional<int> session;
+  bool resume = false;
+  /// Provenance, written to the session JSON.
+  std::string software_version = "unknown";
+  /// A simulated observer's model spec; "" for a person. A session resumes
+  /// only with the model it began with.
+  std::string observer_model;
+  std::string renderer = "n/a";  // GL renderer string, per run
+  std::string screen = "n/a";    // screen description, per run
+  /// The refresh rate trial frames are computed for (measured by the
+  /// runner, Hz); default: the protocol's display.refresh_hz.
+  std::optional<double> refresh_hz;
+  /// How long Open() waits for another process to release the session's
+  /// log (one just killed may take a moment), in milliseconds, >= 0.
+  int lock_wait_ms = 3000;
+  bool IsValid(std::string* why) const;
+};
+
+enum class EventKind { kInstructions, kBreak, kTrial, kFinished };
+
+struct Event {
+  EventKind kind = EventKind::kFinished;
+  std::string text;            // screens: what to show
+  std::optional<Trial> trial;  // kTrial
+  int trials_done = 0;         // trials logged so far (progress)
+  int trials_planned = 0;      // slots in the trial list (staircases that end
+                               // early leave theirs unused)
+  std::string error;  // kFinished: non-empty if the session JSON could not
+                      // be written
+};
+
+/// What the runner measured on the pending trial.
+struct Response {
+  std::optional<std::string> key;         // nullopt: no response before timeout
+  std::optional<double> response_time_s;  // from the last interval's onset
+  double onset_s = 0;  // first interval's onset, from the run's start
+  int dropped_frames = 0;
+  std::optional<double> test_contrast;  // when the stimuli were measured
+  std::optional<double> reference_contrast;
+};
+
+class Session;
+
+struct SessionOpen {
+  std::unique_ptr<Session> session;
+  std::string error;  // when session is null: one line, what is wrong
+};
+
+class Session {
+ public:
+  /// Begins a new session, or resumes one (options.resume). `protocol` is
+  /// copied. Errors (bad options, an existing session without resume,
+  /// nothing to resume, a changed protocol or model, a log that does not
+  /// match its trial list, unwritable folders) come back in `error`.
+  static SessionOpen Open(const Protocol& protocol,
+                          const SessionOptions& options);
+
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  /// The next thing to do. Screens come once each; a kTrial event is
+  /// repeated until Record() answers it; kFinished (after the last trial,
+  /// also marks the session completed) repeats for ever.
+  Event Next();
+
+  /// Answers the pending trial: maps the key to chose_test, appends the log
+  /// line, fsyncs it, and updates the staircases. Returns "" or an error
+  /// (no pending trial, a key that is not a response key, a write error);
+  /// on error nothing is logged and the trial stays pending.
+  std::string Record(const Response& response);
+
+  /// Ends the run early (Esc + quit): the session JSON says "quit" and the
+  /// session can be resumed. Returns "" or a write error.
+  std::string Quit();
+
+  const Protocol& protocol() const;
+  const TrialList& trial_list() const;
+  const SessionPaths& paths() const;
+  int session_number() const;
+  /// 1 for the run that began the session, +1 per resume.
+  int run() const;
+  int trials_done() const;
+  /// Trials logged by earlier runs (replayed on resume).
+  int trials_replayed() const;
+  bool finished() const;
+
+ private:
+  struct State;
+  explicit Session(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
+
+/// Session numbers of `observer` under `data_dir` (folders ses-N), sorted;
+/// with `task`, only the sessions that hold that task's session file. New
+/// sessions take the next number after all of them (sessions are numbered
+/// per observer, across tasks); resume defaults to the latest of the task.
+std::vector<int> ExistingSessions(const std::string& data_dir,
+                                  const std::string& observer,
+                                  const std::string& task = "");
+
+/// Whether session `session` of `observer` is marked completed.
+bool SessionCompleted(const std::string& data_dir, const std::string& observer,
+                      int session, const std::string& task);
+
+}  // namespace relief::protocols
+
+#endif  // RELIEF_PROTOCOLS_SESSION_H_

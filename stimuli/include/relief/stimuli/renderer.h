@@ -1,0 +1,99 @@
+// The CPU renderer: one object, one texture, one shading mode.
+//
+// A render is a geometry pass (which samples see the object, their normals
+// and texels; cached per scene geometry, independent of light and mode)
+// followed by a shading pass over the object samples only, through the
+// per-texel tables of the mode (relief/stimuli/tables.h), multi-threaded with
+// oneTBB. Samples certainly in attached shadow are set to 0 without
+// evaluating the model.
+#ifndef RELIEF_STIMULI_RENDERER_H_
+#define RELIEF_STIMULI_RENDERER_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "relief/stimuli/scene.h"
+#include "relief/stimuli/shading.h"
+#include "relief/stimuli/texture.h"
+
+namespace relief::stimuli {
+
+/// The version of what this renderer draws: bump it whenever a change makes
+/// some render differ (by a single bit of a pixel) from before, so that
+/// stimulus sets that cache renders by their inputs (`relief stimuli`)
+/// render them again.
+inline constexpr int kRendererVersion = 1;
+
+struct RenderOptions {
+  SceneOptions scene;
+  ShadingParams shading;
+  /// Worker threads for the shading pass; 0 uses every core.
+  int threads = 0;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// Which output pixels see the object.
+struct PixelCoverage {
+  /// Fraction of each pixel's samples that see the object (0 or 1 without
+  /// supersampling).
+  std::vector<float> fraction;
+  /// 1 for pixels whose every sample sees the object: the mask of
+  /// statistics.
+  std::vector<uint8_t> mask;
+  int64_t object_pixels = 0;
+};
+
+struct RenderResult {
+  int width = 0;
+  int height = 0;
+  int channels = 1;  // 1 for gray textures, 3 for colour
+  /// The texture's sample format, which an output file keeps (SPEC §2).
+  SampleFormat format = SampleFormat::kUInt8;
+  /// Row-major, channels interleaved, unquantised values in [0, 1]; pixels
+  /// outside the object hold the background level.
+  std::vector<float> pixels;
+  /// Which pixels see the object; shared with the cached geometry.
+  std::shared_ptr<const PixelCoverage> coverage;
+  /// One-line warnings for the user (each reported once per process by
+  /// the app).
+  std::vector<std::string> warnings;
+
+  const std::vector<uint8_t>& mask() const { return coverage->mask; }
+
+  /// Gray value of every pixel (the pixels themselves, or Rec. 709 luma of
+  /// RGB).
+  std::vector<float> Gray() const;
+};
+
+/// Renders scenes, keeping the last geometry and work buffers for the next
+/// render. One Renderer per thread: Render is not for concurrent calls on
+/// the same object.
+class Renderer {
+ public:
+  Renderer();
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  /// Renders `texture` under `options`. Returns false and a one-line
+  /// `error` for invalid options or an unreadable mesh; never NaN in the
+  /// result. Reuses the geometry of the previous render when only the
+  /// light, mode, shading parameters or background changed.
+  bool Render(const TexturePtr& texture, const RenderOptions& options,
+              RenderResult* result, std::string* error);
+
+  /// The output size `options` resolves to for `texture` (the plane
+  /// contract's texture size, 512 x 512, or the given size).
+  static void ResolveSize(const SceneOptions& scene, const Texture& texture,
+                          int* width, int* height);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace relief::stimuli
+
+#endif  // RELIEF_STIMULI_RENDERER_H_
