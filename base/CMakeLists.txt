@@ -5,6 +5,7 @@ relief_add_library(relief_base relief::base
   SOURCES
     bids.cc
     check.cc
+    file.cc
     format.cc
     status.cc
     text.cc

@@ -5,7 +5,6 @@
 relief_add_library(relief_protocols relief::protocols
   SOURCES
     data_log.cc
-    internal/durable_file.cc
     internal/schema_reader.cc
     internal/sha256.cc
     observers.cc

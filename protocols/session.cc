@@ -10,9 +10,9 @@
 #include <ctime>
 #include <filesystem>
 
-#include "internal/durable_file.h"
 #include "relief/base/bids.h"
 #include "relief/base/check.h"
+#include "relief/base/file.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 #include "relief/protocols/procedures.h"
@@ -100,9 +100,9 @@ bool SessionCompleted(const std::string& data_dir, const std::string& observer,
                       int session, const std::string& task) {
   const SessionPaths paths =
       MakeSessionPaths(data_dir, observer, session, task);
-  std::string text, error;
-  if (!internal::ReadWholeFile(paths.session_json, &text, &error)) return false;
-  const Json j = Json::parse(text, nullptr, false);
+  const Result<std::string> text = ReadFile(paths.session_json);
+  if (!text.ok()) return false;
+  const Json j = Json::parse(*text, nullptr, false);
   return j.is_object() && j.value("status", "") == "completed";
 }
 
@@ -118,7 +118,7 @@ struct Session::State {
   std::vector<std::unique_ptr<AdaptiveProcedure>> procedures;
   double refresh_hz = 60;
   Json json;
-  internal::DurableAppender log;
+  DurableAppender log;
 
   size_t cursor = 0;  // next slot to consider
   int trials_done = 0;
@@ -199,7 +199,7 @@ struct Session::State {
 
   std::string WriteJson() {
     json["trials_logged"] = trials_done;
-    return internal::AtomicWriteFile(paths.session_json, json.dump(2) + "\n");
+    return WriteFileAtomic(paths.session_json, json.dump(2) + "\n").message();
   }
 
   Json RunEntry() const {
@@ -272,8 +272,10 @@ SessionOpen Session::Open(const Protocol& protocol,
                   " to resume (missing " + s.paths.session_json + ")";
       return out;
     }
-    if (!internal::ReadWholeFile(s.paths.session_json, &text, &error)) {
-      out.error = error;
+    if (Result<std::string> r = ReadFile(s.paths.session_json); r.ok()) {
+      text = std::move(*r);
+    } else {
+      out.error = r.status().message();
       return out;
     }
     s.json = Json::parse(text, nullptr, false);
@@ -308,11 +310,12 @@ SessionOpen Session::Open(const Protocol& protocol,
       return out;
     }
     // Leftovers of an atomic write that a kill interrupted.
-    std::error_code ec;
-    fs::remove(s.paths.session_json + ".tmp", ec);
+    RemoveStaleTemporaries(s.paths.session_json);
     const uint64_t seed = s.json["trial_list_seed"].get<uint64_t>();
-    if (!internal::ReadWholeFile(s.paths.trial_list_tsv, &text, &error)) {
-      out.error = error;
+    if (Result<std::string> r = ReadFile(s.paths.trial_list_tsv); r.ok()) {
+      text = std::move(*r);
+    } else {
+      out.error = r.status().message();
       return out;
     }
     TrialListParse parsed = ParseTrialList(text, protocol, seed);
@@ -322,19 +325,23 @@ SessionOpen Session::Open(const Protocol& protocol,
     }
     s.list = std::move(*parsed.list);
     // Lock the log before reading it, so no other writer can append to it.
-    error = s.log.Open(s.paths.log_tsv, options.lock_wait_ms);
+    error = s.log.Open(s.paths.log_tsv, options.lock_wait_ms).message();
     if (!error.empty()) {
       out.error = "cannot resume " + label + ": " + error;
       return out;
     }
     size_t removed = 0;
-    error = internal::TruncateTornLine(s.paths.log_tsv, &removed);
+    error = TruncateTornLine(s.paths.log_tsv, &removed).message();
     if (!error.empty()) {
       out.error = error;
       return out;
     }
-    if (!internal::ReadWholeFile(s.paths.log_tsv, &text, &error)) {
-      out.error = error;
+    // The log of a long session may exceed the text-file limit.
+    if (Result<std::string> r = ReadFile(s.paths.log_tsv, int64_t{1} << 40);
+        r.ok()) {
+      text = std::move(*r);
+    } else {
+      out.error = r.status().message();
       return out;
     }
     LogRead log = ParseLog(text);
@@ -485,26 +492,26 @@ SessionOpen Session::Open(const Protocol& protocol,
       {s.paths.log_tsv, LogHeader()},
       {s.paths.session_json, s.json.dump(2) + "\n"}};
   for (const auto& [path, content] : files) {
-    const std::string error = internal::AtomicWriteFile(staged(path), content);
+    const std::string error = WriteFileAtomic(staged(path), content).message();
     if (!error.empty()) {
       fs::remove_all(staged_dir, ec);
       out.error = error;
       return out;
     }
   }
-  std::string error = internal::SyncDirectory(staged_dir);
+  std::string error = SyncDirectory(staged_dir).message();
   if (error.empty() &&
       std::rename(staged_dir.c_str(), s.paths.session_dir.c_str()) != 0) {
     error = "cannot rename " + staged_dir + " to " + s.paths.session_dir +
             ": " + std::strerror(errno);
   }
-  if (error.empty()) error = internal::SyncDirectory(s.paths.subject_dir);
+  if (error.empty()) error = SyncDirectory(s.paths.subject_dir).message();
   if (!error.empty()) {
     fs::remove_all(staged_dir, ec);
     out.error = error;
     return out;
   }
-  error = s.log.Open(s.paths.log_tsv);
+  error = s.log.Open(s.paths.log_tsv).message();
   if (!error.empty()) {
     out.error = error;
     return out;
@@ -588,7 +595,8 @@ std::string Session::Record(const Response& response) {
   outcome.dropped_frames = response.dropped_frames;
   outcome.test_contrast = response.test_contrast;
   outcome.reference_contrast = response.reference_contrast;
-  const std::string error = s.log.Append(FormatLogRow(trial, outcome));
+  const std::string error =
+      s.log.Append(FormatLogRow(trial, outcome)).message();
   if (!error.empty()) return error;
   s.Apply(trial, outcome.chose_test);
   s.pending.reset();

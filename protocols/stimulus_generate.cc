@@ -23,8 +23,8 @@
 #include <set>
 #include <thread>
 
-#include "internal/durable_file.h"
 #include "internal/sha256.h"
+#include "relief/base/file.h"
 #include "relief/protocols/stimulus_manifest.h"
 #include "relief/stimuli/image_io.h"
 
@@ -115,9 +115,9 @@ bool ValidExtension(const std::string& ext) {
 // Replaces `path` with `content` unless it holds exactly that already.
 std::string WriteIfChanged(const std::string& path,
                            const std::string& content) {
-  std::string old, error;
-  if (internal::ReadWholeFile(path, &old, &error) && old == content) return "";
-  return internal::AtomicWriteFile(path, content);
+  const Result<std::string> old = ReadFile(path);
+  if (old.ok() && *old == content) return "";
+  return WriteFileAtomic(path, content).message();
 }
 
 }  // namespace
@@ -205,10 +205,10 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
       if (name.rfind("manifest", 0) != 0 || e.path().extension() != ".tsv") {
         continue;
       }
-      std::string text, error;
+      std::string error;
       std::vector<ManifestRow> rows;
-      if (!internal::ReadWholeFile(e.path().string(), &text, &error) ||
-          !ParseManifest(text, &rows, &error)) {
+      const Result<std::string> text = ReadFile(e.path().string());
+      if (!text.ok() || !ParseManifest(*text, &rows, &error)) {
         continue;  // another version's table: its stimuli are rendered again
       }
       for (ManifestRow& row : rows) {

@@ -7,8 +7,8 @@
 #include <filesystem>
 #include <map>
 
-#include "internal/durable_file.h"
 #include "internal/sha256.h"
+#include "relief/base/file.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 
@@ -114,9 +114,9 @@ std::optional<Shard> ShardOfFileName(const std::string& name) {
 }
 
 bool SameBytes(const fs::path& a, const fs::path& b) {
-  std::string x, y, error;
-  return internal::ReadWholeFile(a.string(), &x, &error) &&
-         internal::ReadWholeFile(b.string(), &y, &error) && x == y;
+  const Result<std::string> x = ReadFile(a.string());
+  const Result<std::string> y = ReadFile(b.string());
+  return x.ok() && y.ok() && *x == *y;
 }
 
 }  // namespace
@@ -340,12 +340,17 @@ MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
       ShardTable t;
       t.dir = dir;
       t.tsv = tsv;
-      std::string json_text, error;
-      if (!internal::ReadWholeFile(name, &t.text, &error)) return fail(error);
-      if (!internal::ReadWholeFile(json.string(), &json_text, &error)) {
+      std::string error;
+      if (Result<std::string> r = ReadFile(name); r.ok()) {
+        t.text = std::move(*r);
+      } else {
+        return fail(r.status().message());
+      }
+      const Result<std::string> json_text = ReadFile(json.string());
+      if (!json_text.ok()) {
         return fail(json.string() + ": missing sidecar (rerun that shard)");
       }
-      if (!ParseManifestInfo(json_text, &t.info, &error)) {
+      if (!ParseManifestInfo(*json_text, &t.info, &error)) {
         return fail(json.string() + ": " + error);
       }
       if (t.info.shard.index != shard.index ||
@@ -470,11 +475,12 @@ MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
   info.manifest_sha256 = internal::Sha256Hex(text);
   const std::string tsv_path =
       (fs::path(out_dir) / ManifestFileName(Shard{})).string();
-  std::string error = internal::AtomicWriteFile(tsv_path, text);
+  std::string error = WriteFileAtomic(tsv_path, text).message();
   if (error.empty()) {
-    error = internal::AtomicWriteFile(
-        (fs::path(out_dir) / ManifestInfoFileName(Shard{})).string(),
-        FormatManifestInfo(info));
+    error = WriteFileAtomic(
+                (fs::path(out_dir) / ManifestInfoFileName(Shard{})).string(),
+                FormatManifestInfo(info))
+                .message();
   }
   if (!error.empty()) return fail(error, false);
   summary.shards = count;

@@ -2,7 +2,6 @@
 relief_add_test(protocols_test
   SOURCES
     data_log_test.cc
-    durable_file_test.cc
     observers_test.cc
     procedures_test.cc
     protocol_test.cc
