@@ -677,6 +677,10 @@ const char* const kObserverColumns[] = {"participant_id", "observer",
                                         "participant", "subject"};
 constexpr int64_t kNoLine = -1;
 
+std::string Plural(int64_t n, const std::string& noun) {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
+
 // ------------------------------------------------------------- counting
 
 // Curves by (observer, condition) and angle, counted in 64 bits.
@@ -818,22 +822,21 @@ class InputReader {
 
   Result<InputData> Finish() {
     if (skipped_practice_ > 0) {
-      out_.warnings.push_back(std::to_string(skipped_practice_) +
-                              " practice trials (practice = 1) excluded");
+      out_.warnings.push_back(Plural(skipped_practice_, "practice trial") +
+                              " (practice = 1) excluded");
     }
     for (const auto& [column, count] : skipped_response_) {
-      out_.warnings.push_back(std::to_string(count) + " rows without a " +
-                              column +
+      out_.warnings.push_back(Plural(count, "row") + " without a " + column +
                               " value skipped (no response, or not a trial)");
     }
     if (skipped_x_ > 0) {
-      out_.warnings.push_back(std::to_string(skipped_x_) +
-                              " trials without a value of " + out_.x_column +
+      out_.warnings.push_back(Plural(skipped_x_, "trial") +
+                              " without a value of " + out_.x_column +
                               " skipped");
     }
     if (skipped_theta_ > 0) {
-      out_.warnings.push_back(std::to_string(skipped_theta_) +
-                              " trials without a value of " + o_.theta_column +
+      out_.warnings.push_back(Plural(skipped_theta_, "trial") +
+                              " without a value of " + o_.theta_column +
                               " skipped");
     }
     for (const auto& [column, values] : factor_values_) {

@@ -35,7 +35,25 @@ struct AnalyseFlags {
   std::vector<double> criteria;
   std::vector<std::string> scaling = {"bradley-terry", "thurstone"};
   bool no_plots = false;
+  // Input column mapping and limits (docs/ANALYSIS.md, "Inputs").
+  std::string response;  // COL[=VALUE]
+  std::string correct;
+  std::string observer;
+  std::string theta = "theta_deg";
+  int max_input_mib = 16;
 };
+
+// The input mapping flags into the reader's options.
+void ApplyInputFlags(const AnalyseFlags& f, an::InputOptions* input) {
+  if (!f.response.empty()) {
+    const Status s = an::ParseResponseMapping(f.response, input);
+    if (!s.ok()) throw UsageError(s.message());
+  }
+  input->correct_column = f.correct;
+  input->observer_column = f.observer;
+  input->theta_column = f.theta;
+  input->limits.max_file_bytes = int64_t{f.max_input_mib} << 20;
+}
 
 double ParseValue(const std::string& flag, const std::string& text) {
   char* end = nullptr;
@@ -75,6 +93,7 @@ int Run(const AnalyseFlags& f) {
   o.input.kind = *kind;
   o.input.x_column = f.x;
   o.input.by = f.by;
+  ApplyInputFlags(f, &o.input);
   const auto family = an::ParseFamily(f.family);
   if (!family) throw UsageError("--family: unknown family '" + f.family + "'");
   o.fit.family = *family;
@@ -128,19 +147,39 @@ Command AddAnalyseCommand(CLI::App& parent) {
       "Psychometric fits across s and illumination angle, bootstrap, "
       "paired-comparison scaling, plots and a report (docs/ANALYSIS.md)");
   app->add_option("inputs", flags->inputs,
-                  "trial logs (files or folders of *_beh.tsv), aggregated "
+                  "trial logs (files or folders of *_beh.tsv; PsychoPy or "
+                  "jsPsych CSV/JSON with --correct or --response), aggregated "
                   "tables (x, n, k) or paired tables (a, b, a_wins, b_wins)")
       ->required();
   app->add_option("--out", flags->out, "output folder")->required();
   app->add_option("--input-kind", flags->input_kind,
                   "auto (from the header), trials, aggregated or paired")
       ->capture_default_str();
-  app->add_option("--x", flags->x, "trial logs: the stimulus column")
+  app->add_option("--x", flags->x,
+                  "the stimulus-level column of trial data (tables of counts: "
+                  "x, or this column)")
       ->capture_default_str();
   app->add_option("--by", flags->by,
-                  "trial logs: extra condition columns (theta_deg is always "
-                  "one), comma-separated")
+                  "condition columns, fitted apart (theta_deg is always one), "
+                  "comma-separated; a table of counts must name every extra "
+                  "column here")
       ->delimiter(',');
+  app->add_option("--response", flags->response,
+                  "trial data: COL (1/0, true/false) or COL=VALUE (VALUE "
+                  "means the test was chosen) instead of chose_test");
+  app->add_option("--correct", flags->correct,
+                  "accuracy-coded two-alternative data: the column that says "
+                  "the answer was correct (1/0, true/false)");
+  app->add_option("--observer", flags->observer,
+                  "the observer column (default: participant_id, observer, "
+                  "participant or subject, else the file name)");
+  app->add_option("--theta", flags->theta,
+                  "the illumination-angle column, degrees in [0, 180]")
+      ->capture_default_str();
+  app->add_option("--max-input-mib", flags->max_input_mib,
+                  "the largest input file read, MiB")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   app->add_option("--family", flags->family,
                   "normal, logistic, weibull or gumbel")
       ->capture_default_str();
