@@ -105,6 +105,13 @@ struct Record {
 using HeaderFn = std::function<Status(const Schema&)>;
 using RecordFn = std::function<Status(const Record&)>;
 
+// Lines starting with '#' after the header: skipped, and said so (a data
+// row whose first field starts with '#' would otherwise vanish).
+struct CommentLines {
+  int64_t count = 0;
+  int64_t first = 0;
+};
+
 // ------------------------------------------------------- delimited text
 
 // Reads delimited text one record at a time: quoted fields ("" for a
@@ -177,6 +184,7 @@ class DelimitedReader {
       if (c == '\n' || c == '\r') {
         EndLine();
       } else if (c == '#') {
+        if (comments_ && comments_->count++ == 0) comments_->first = line_;
         while (!AtLineEnd()) ++pos_;
       } else {
         return;
@@ -184,6 +192,11 @@ class DelimitedReader {
     }
   }
 
+ public:
+  /// Counts the comment lines from now on.
+  void CountComments(CommentLines* comments) { comments_ = comments; }
+
+ private:
   bool IsBlank(char c) const {
     return c == ' ' || (c == '\t' && delim_ != '\t');
   }
@@ -241,6 +254,7 @@ class DelimitedReader {
   char delim_;
   size_t pos_ = 0;
   int64_t line_ = 1;
+  CommentLines* comments_ = nullptr;
 };
 
 // The delimiter of the header line: tab, else comma, else semicolon (outside
@@ -282,7 +296,7 @@ char DetectDelimiter(std::string_view text) {
 
 Status ReadDelimited(Schema* schema, std::string_view text,
                      const InputLimits& limits, const HeaderFn& on_header,
-                     const RecordFn& on_record) {
+                     const RecordFn& on_record, CommentLines* comments) {
   const char delim = DetectDelimiter(text);
   schema->format = delim == '\t'  ? "TSV"
                    : delim == ',' ? "CSV"
@@ -312,6 +326,7 @@ Status ReadDelimited(Schema* schema, std::string_view text,
   schema->header = fields;
   schema->header_line = line;
   RELIEF_RETURN_IF_ERROR(on_header(*schema));
+  reader.CountComments(comments);
   const size_t width = schema->header.size();
   Record record;
   int64_t rows = 0;
@@ -603,7 +618,8 @@ class JsonTrials : public nlohmann::json_sax<nlohmann::json> {
 // Reads one file (bounded, regular files only), skips a UTF-8 byte-order
 // mark and hands its header and records to the callbacks.
 Status ReadTableFile(const std::string& path, const InputLimits& limits,
-                     const HeaderFn& on_header, const RecordFn& on_record) {
+                     const HeaderFn& on_header, const RecordFn& on_record,
+                     CommentLines* comments) {
   RELIEF_ASSIGN_OR_RETURN(const int64_t size, RegularFileSize(path));
   if (size > limits.max_file_bytes) {
     return Status::InvalidInput(
@@ -635,7 +651,7 @@ Status ReadTableFile(const std::string& path, const InputLimits& limits,
     JsonTrials json(&schema, text, limits);
     return json.Read(on_header, on_record);
   }
-  return ReadDelimited(&schema, text, limits, on_header, on_record);
+  return ReadDelimited(&schema, text, limits, on_header, on_record, comments);
 }
 
 // The observer of a trial-log file: sub-<id> in its name, else its stem.
@@ -800,9 +816,18 @@ class InputReader {
   explicit InputReader(const InputOptions& options) : o_(options) {}
 
   Status ReadPath(const std::string& path) {
-    return ReadTableFile(
+    CommentLines comments;
+    RELIEF_RETURN_IF_ERROR(ReadTableFile(
         path, o_.limits, [this](const Schema& s) { return OnHeader(s); },
-        [this](const Record& r) { return OnRecord(r); });
+        [this](const Record& r) { return OnRecord(r); }, &comments));
+    if (comments.count > 0) {
+      out_.warnings.push_back(
+          path + ": " + Plural(comments.count, "line") +
+          " starting with '#' after the header skipped as comments (the "
+          "first is line " +
+          std::to_string(comments.first) + ")");
+    }
+    return Status::Ok();
   }
 
   Status EndFile() {
@@ -965,8 +990,10 @@ class InputReader {
       return std::find(s.header.begin(), s.header.end(), name) !=
              s.header.end();
     };
-    const bool x_named =
-        o_.x_column != InputOptions().x_column && has(o_.x_column);
+    // An aggregated table's level column: x, or the --x column when it is
+    // named explicitly or the table has no x.
+    const bool x_named = has(o_.x_column) &&
+                         (o_.x_column != InputOptions().x_column || !has("x"));
     header_kind_ = o_.kind;
     if (header_kind_ == InputKind::kAuto) {
       if (mapped) {

@@ -236,6 +236,28 @@ TEST(DataInputFormats, DelimitersAndLineEnds) {
             expected);
 }
 
+TEST(DataInputFormats, CommentLinesAfterTheHeaderAreReported) {
+  const InputData d =
+      ReadText("color,s,chose_test\nred,0.1,1\n#ff0000,0.1,1\n#00ff00,0.1,0\n");
+  EXPECT_EQ(Counts(d), "theta none: 0.1:1/1\n");
+  bool warned = false;
+  for (const std::string& w : d.warnings) {
+    warned |= w.find(
+                  "2 lines starting with '#' after the header skipped as "
+                  "comments (the first is line 3)") != std::string::npos;
+  }
+  EXPECT_TRUE(warned);
+}
+
+TEST(DataInputFormats, LevelColumnOfTablesOfCounts) {
+  EXPECT_EQ(Counts(ReadText("s,n,k\n0.1,10,3\n")), "theta none: 0.1:10/3\n");
+  InputOptions o;
+  o.x_column = "contrast";
+  EXPECT_EQ(Counts(ReadText("contrast,n,k\n0.1,10,3\n", o)),
+            "theta none: 0.1:10/3\n");
+  EXPECT_EQ(ReadText("contrast,n,k\n0.1,10,3\n", o).x_column, "contrast");
+}
+
 TEST(DataInputFormats, BooleansAndMissingResponses) {
   const InputData d = ReadText(
       "s,chose_test\n0.1,1\n0.1,true\n0.1,TRUE\n0.1,1.0\n0.1,0\n0.1,false\n"

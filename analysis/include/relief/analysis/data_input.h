@@ -82,7 +82,7 @@ struct InputOptions {
   InputKind kind = InputKind::kAuto;
   /// Trial logs: the column giving the stimulus level x. Aggregated
   /// tables: their level column is `x`, or this column when the table has
-  /// it and it is not the default.
+  /// it and either it is not the default or the table has no `x`.
   std::string x_column = "s";
   /// The illumination-angle column (degrees, [0, 180]); optional in a file
   /// unless changed from the default.
