@@ -962,7 +962,7 @@ class InputReader {
     responses_ = 0;
     x_col_ = theta_col_ = yes_col_ = observer_col_ = design_col_ =
         practice_col_ = n_col_ = k_col_ = a_col_ = b_col_ = aw_col_ = bw_col_ =
-            test_col_ = reference_col_ = -1;
+            test_col_ = reference_col_ = keys_col_ = -1;
     by_cols_.clear();
     factor_cols_.clear();
 
@@ -1035,6 +1035,18 @@ class InputReader {
                           ? "named by --response"
                           : "the response of a trial log";
     RELIEF_ASSIGN_OR_RETURN(yes_col_, Need(yes, why));
+    // PsychoPy scores a trial without a key press as incorrect
+    // (key_resp.corr = 0, key_resp.keys = None); it is a missing response.
+    const std::string suffix = ".corr";
+    if (!o_.correct_column.empty() && tool_ == "PsychoPy" &&
+        o_.correct_column.size() > suffix.size() &&
+        o_.correct_column.compare(o_.correct_column.size() - suffix.size(),
+                                  suffix.size(), suffix) == 0) {
+      RELIEF_ASSIGN_OR_RETURN(
+          keys_col_, Find(o_.correct_column.substr(
+                              0, o_.correct_column.size() - suffix.size()) +
+                          ".keys"));
+    }
     if (design_col_ < 0 || header_kind_ == InputKind::kPaired) {
       return Decide(nullptr);
     }
@@ -1394,6 +1406,10 @@ class InputReader {
       ++skipped_practice_;
       return Status::Ok();
     }
+    if (keys_col_ >= 0 && IsMissing(r.cells[keys_col_])) {
+      ++skipped_response_[schema_.header[keys_col_]];
+      return Status::Ok();
+    }
     RELIEF_ASSIGN_OR_RETURN(const std::optional<bool> yes, Yes(r));
     if (!yes) {
       ++skipped_response_[schema_.header[yes_col_]];
@@ -1514,7 +1530,7 @@ class InputReader {
   int x_col_ = -1, theta_col_ = -1, yes_col_ = -1, observer_col_ = -1,
       design_col_ = -1, practice_col_ = -1, n_col_ = -1, k_col_ = -1,
       a_col_ = -1, b_col_ = -1, aw_col_ = -1, bw_col_ = -1, test_col_ = -1,
-      reference_col_ = -1;
+      reference_col_ = -1, keys_col_ = -1;
   std::vector<int> by_cols_;
   std::vector<int> factor_cols_;
 };

@@ -113,9 +113,9 @@ TEST(DataInputTools, PsychoPyAndJsPsychGiveTheEstimatesOfTheCountsTable) {
   EXPECT_EQ(counts.trials, 100);
   ASSERT_EQ(counts.groups.size(), 1u);
   ASSERT_EQ(counts.groups[0].curves.size(), 2u);
-  EXPECT_EQ(Counts(p), Counts(counts));
-  EXPECT_EQ(Counts(j), Counts(counts));
-  EXPECT_EQ(Counts(jc), Counts(counts));
+  EXPECT_EQ(Counts(p, true), Counts(counts, true));
+  EXPECT_EQ(Counts(j, true), Counts(counts, true));
+  EXPECT_EQ(Counts(jc, true), Counts(counts, true));
   EXPECT_HAS(p.files[0].second, "CSV from PsychoPy");
   EXPECT_HAS(p.files[0].second, "key_resp.corr");
   EXPECT_HAS(j.files[0].second, "JSON from jsPsych");
@@ -212,6 +212,23 @@ TEST(DataInputFormats, ByteOrderMarkCrlfTrailingCommasAndQuotedFields) {
   ASSERT_EQ(d.groups.size(), 1u);
   EXPECT_EQ(Counts(d), "theta 30.000000: 0.1:2/2 0.2:2/0\n");
   EXPECT_EQ(d.rows, 4);
+
+  // PsychoPy scores a trial without a key press as incorrect; it is a
+  // missing response.
+  InputOptions o;
+  o.correct_column = "key_resp.corr";
+  const InputData nokey = ReadText(
+      "\xEF\xBB\xBFs,key_resp.keys,key_resp.corr,participant,expName,\n"
+      "0.1,left,1,p1,rough,\n0.1,None,0,p1,rough,\n0.1,right,0,p1,rough,\n"
+      ",,,p1,rough,\n",
+      o);
+  EXPECT_EQ(Counts(nokey), "theta none: 0.1:2/1\n");
+  bool skipped = false;
+  for (const std::string& w : nokey.warnings) {
+    skipped |=
+        w.find("2 rows without a key_resp.keys value") != std::string::npos;
+  }
+  EXPECT_TRUE(skipped);
 
   // A bad cell after a field with a line break: the line is the record's
   // first line, counted over the break.
