@@ -1189,8 +1189,8 @@ class InputReader {
     const std::string& col = schema_.header[yes_col_];
     if (!o_.correct_column.empty()) {
       return col +
-             " is 1 or true (correct; accuracy-coded two-alternative "
-             "data)";
+             " is 1 or true (the answer was correct: accuracy-coded "
+             "two-alternative data)";
     }
     if (o_.response_value) return col + " is " + Quote(*o_.response_value);
     return col + " is 1 or true";
@@ -1212,10 +1212,11 @@ class InputReader {
       case InputKind::kAuto:
         break;
     }
-    std::string detail = schema_.format;
-    if (!tool_.empty()) detail += " from " + tool_;
-    if (yes_col_ >= 0) detail += "; yes = " + YesRule();
-    return what + " (" + detail + ")";
+    std::string text = what + " (" + schema_.format;
+    if (!tool_.empty()) text += " from " + tool_;
+    text += ")";
+    if (yes_col_ >= 0) text += "; yes = " + YesRule();
+    return text;
   }
 
   // ---- the rows

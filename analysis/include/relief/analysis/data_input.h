@@ -129,14 +129,15 @@ struct CurveGroup {
 struct InputData {
   InputKind kind = InputKind::kAuto;  // resolved: never kAuto
   /// Per file: its path and what it was read as, e.g. "trial log (CSV from
-  /// PsychoPy; yes = key_resp.corr, accuracy-coded)".
+  /// PsychoPy); yes = key_resp.corr is 1 or true (the answer was correct:
+  /// accuracy-coded two-alternative data)".
   std::vector<std::pair<std::string, std::string>> files;
   /// Psychometric inputs.
   std::vector<std::string> condition_columns;  // without theta
   bool has_theta = false;
-  /// The column that gave x, and what counted as "yes" ("chose_test is 1",
-  /// "key_resp.keys is 'j'", "key_resp.corr is 1 (correct; accuracy-coded
-  /// two-alternative data)"); empty for tables of counts.
+  /// The column that gave x, and what counted as "yes" ("chose_test is 1
+  /// or true", "key_resp.keys is 'j'", "key_resp.corr is 1 or true (the
+  /// answer was correct: ...)"); yes_rule is empty for tables of counts.
   std::string x_column;
   std::string yes_rule;
   std::vector<CurveGroup> groups;  // observers and conditions, input order
