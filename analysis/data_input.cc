@@ -832,20 +832,31 @@ class InputReader {
 
   Status EndFile() {
     if (!kind_decided_) RELIEF_RETURN_IF_ERROR(Decide(nullptr));
-    if (o_.response_value && responses_ > 0 && !value_seen_) {
-      std::string seen;
-      for (const std::string& v : values_)
-        seen += (seen.empty() ? "" : ", ") + Quote(v);
-      return Status::InvalidInput(
-          schema_.path + ": column '" + schema_.header[yes_col_] +
-          "': no row has the value " + Quote(*o_.response_value) +
-          " named by --response (values: " + seen + ")");
+    if (o_.response_value && responses_ > 0) {
+      if (value_seen_) {
+        value_seen_anywhere_ = true;
+      } else {
+        // A file of one observer who never answered yes is possible; a
+        // value that no file has is a typo (checked in Finish).
+        std::string seen;
+        for (const std::string& v : values_) {
+          seen += (seen.empty() ? "" : ", ") + Quote(v);
+        }
+        out_.warnings.push_back(
+            schema_.path + ": column " + Quote(schema_.header[yes_col_]) +
+            ": no row has the value " + Quote(*o_.response_value) +
+            " named by --response (values: " + seen + ")");
+        unseen_warning_ = out_.warnings.size() - 1;
+      }
     }
     out_.files.emplace_back(schema_.path, Describe());
     return Status::Ok();
   }
 
   Result<InputData> Finish() {
+    if (o_.response_value && unseen_warning_ && !value_seen_anywhere_) {
+      return Status::InvalidInput(out_.warnings[*unseen_warning_]);
+    }
     if (skipped_practice_ > 0) {
       out_.warnings.push_back(Plural(skipped_practice_, "practice trial") +
                               " (practice = 1) excluded");
@@ -1527,6 +1538,8 @@ class InputReader {
   int64_t design_line_ = kNoLine;
   std::vector<std::string> values_;  // of the --response column
   bool value_seen_ = false;
+  bool value_seen_anywhere_ = false;
+  std::optional<size_t> unseen_warning_;
   int64_t responses_ = 0;
   int x_col_ = -1, theta_col_ = -1, yes_col_ = -1, observer_col_ = -1,
       design_col_ = -1, practice_col_ = -1, n_col_ = -1, k_col_ = -1,

@@ -369,6 +369,17 @@ TEST(DataInputMapping, ResponseValueNeedsTwoValues) {
   EXPECT_EQ(Error("s,key\n0.1,f\n0.1,j\n0.1,space\n", o),
             ":4: column 'key': a third value 'space' after 'f' and 'j': "
             "--response COL=VALUE needs a column of two values");
+  // An observer who never answered f: a warning for that file only.
+  const fs::path dir = Scratch("two_files");
+  const InputData d = Read(o, {Write(dir / "a.csv", "s,key\n0.1,f\n0.1,j\n"),
+                               Write(dir / "b.csv", "s,key\n0.1,j\n0.2,j\n")});
+  EXPECT_EQ(d.trials, 4);
+  bool warned = false;
+  for (const std::string& w : d.warnings) {
+    warned |= w.find("b.csv: column 'key': no row has the value 'f'") !=
+              std::string::npos;
+  }
+  EXPECT_TRUE(warned);
 }
 
 TEST(DataInputMapping, PooledFactorColumnsAreNamed) {

@@ -93,7 +93,8 @@ struct InputOptions {
   std::string response_column;
   /// With response_column: the value that means "yes"; every other
   /// (non-missing) value means "no". The column must take at most two
-  /// values and this one must occur in every file.
+  /// values in each file, and this one must occur in some file (a file
+  /// without it gets a warning).
   std::optional<std::string> response_value;
   /// Accuracy-coded two-alternative data: the column that says the answer
   /// was correct (1/0, true/false); yes = correct. Excludes
