@@ -59,7 +59,8 @@ std::string Range::ToString() const {
 void DiagnosticSink::Add(int line, std::string key, std::string message) {
   // One line each, whatever the file holds (TOML's own messages quote the
   // offending characters, newlines included; quoted keys may hold any).
-  out_->push_back({file_, line, ::relief::EscapeOneLine(key), ::relief::EscapeOneLine(message)});
+  out_->push_back({file_, line, ::relief::EscapeOneLine(key),
+                   ::relief::EscapeOneLine(message)});
 }
 
 int LineOf(const toml::node& node) {
