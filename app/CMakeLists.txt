@@ -33,6 +33,8 @@ target_link_libraries(relief PRIVATE
 set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                         ${PROJECT_BINARY_DIR})
 relief_set_warnings(relief)
+# The GL and window parts (RELIEF_WITH_GL; left unindented below).
+if(RELIEF_WITH_GL)
 # Issue 4: relief view and relief render --backend gl.
 target_sources(relief PRIVATE cmd_view.cc viewer.cc)
 target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY PkgConfig::IMGUI)
@@ -45,3 +47,9 @@ target_link_libraries(relief_presentation PUBLIC relief::protocols PRIVATE glfw)
 relief_set_warnings(relief_presentation)
 target_sources(relief PRIVATE cmd_run.cc runner.cc)
 target_link_libraries(relief PRIVATE relief_presentation)
+else()
+  # Without GL: relief view and relief run say why they are missing, and
+  # --backend gl is refused (backend.cc).
+  target_sources(relief PRIVATE without_gl.cc)
+endif()
+target_compile_definitions(relief PRIVATE RELIEF_WITH_GL=$<BOOL:${RELIEF_WITH_GL}>)

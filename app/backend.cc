@@ -4,11 +4,14 @@
 #include <stdexcept>
 
 #include "command.h"
+#if RELIEF_WITH_GL
 #include "relief/stimuli_gl/context.h"
 #include "relief/stimuli_gl/renderer.h"
+#endif
 
 namespace relief::app {
 
+#if RELIEF_WITH_GL
 namespace {
 
 // --backend gl: an offscreen OpenGL 3.3 context (EGL, or a hidden GLFW
@@ -79,10 +82,19 @@ std::unique_ptr<protocols::ImageBackend> MakeGlBackend() {
 }
 
 }  // namespace
+#endif  // RELIEF_WITH_GL
 
 protocols::BackendFactory BackendFor(const std::string& name) {
   if (name == "cpu") return protocols::MakeCpuBackend;
+#if RELIEF_WITH_GL
   if (name == "gl") return MakeGlBackend;
+#else
+  if (name == "gl") {
+    throw UsageError(
+        "--backend gl: this relief was built without OpenGL "
+        "(RELIEF_WITH_GL=OFF); use --backend cpu");
+  }
+#endif
   throw UsageError("--backend '" + name + "' is not cpu or gl");
 }
 

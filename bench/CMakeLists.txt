@@ -26,6 +26,7 @@ target_compile_definitions(relief_bench_stimuli PRIVATE
   RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 relief_set_warnings(relief_bench_stimuli)
 
+if(RELIEF_WITH_GL)  # the GL benchmarks (left unindented)
 add_library(relief_bench_gl STATIC gl_bench_util.cc)
 target_link_libraries(relief_bench_gl PUBLIC relief::stimuli_gl
                                              PkgConfig::EPOXY)
@@ -42,6 +43,7 @@ add_executable(relief_gl_frame_bench gl_frame_bench.cc)
 target_link_libraries(relief_gl_frame_bench PRIVATE relief_bench_gl
                                                     benchmark::benchmark)
 relief_set_warnings(relief_gl_frame_bench)
+endif()
 
 # The run-time-against-error study (docs/PERFORMANCE.md).
 add_executable(relief_tradeoff tradeoff.cc tradeoff_errors.cc tradeoff_plot.cc)
@@ -49,6 +51,7 @@ target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
                                               PkgConfig::PLPLOT plplot)
 relief_set_warnings(relief_tradeoff)
 
+if(RELIEF_WITH_GL)  # its GL cases need relief::stimuli_gl
 # Every cost ratio of SPEC §7 in one run (docs/PERFORMANCE.md "Cost
 # ratios"); the GL cases are in cost_gl.cc, the `relief stimuli` ones in
 # cost_stimuli.cc.
@@ -59,3 +62,10 @@ target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief_bench_stimuli
                                                 benchmark::benchmark)
 relief_set_warnings(relief_cost_bench)
+endif()
+
+# The C++ side of python_render_bench.py (relief.render against the same
+# calls; docs/PERFORMANCE.md "Python").
+add_executable(python_render_harness python_render_harness.cc)
+target_link_libraries(python_render_harness PRIVATE relief::stimuli)
+relief_set_warnings(python_render_harness)

@@ -1,4 +1,5 @@
 # Shared build settings and the helpers every folder uses.
+include(ReliefInstall)
 
 # relief_set_warnings(TARGET): the project's warning set, errors under RELIEF_WERROR.
 function(relief_set_warnings target)
@@ -21,15 +22,61 @@ endif()
 # folder is the only one a library exports. Headers in the folder's
 # internal/ are included relative to the including file ("internal/x.h"),
 # so no other library can reach them through its include path.
+#
+# The library is shared (RELIEF_SHARED, the default; versioned, with an
+# SONAME) and installed with its public headers as the component
+# Relief::<name without relief_> of the CMake package (cmake/ReliefInstall.cmake).
+# DEPS are its public interface: other Relief libraries and the packages its
+# public headers include (each must be known to relief_package_of below, so
+# that ReliefConfig.cmake can find it for consumers); everything else is
+# PRIVATE_DEPS and is not needed by a consumer.
 function(relief_add_library name alias)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
-  add_library(${name} STATIC ${ARG_SOURCES})
+  if(RELIEF_SHARED)
+    add_library(${name} SHARED ${ARG_SOURCES})
+  else()
+    add_library(${name} STATIC ${ARG_SOURCES})
+  endif()
   add_library(${alias} ALIAS ${name})
+  string(REPLACE "relief::" "" component "${alias}")
+  set_target_properties(${name} PROPERTIES
+    EXPORT_NAME ${component}
+    VERSION ${PROJECT_VERSION}
+    SOVERSION ${RELIEF_SOVERSION}
+    # PIC also when static: the Python module links the libraries.
+    POSITION_INDEPENDENT_CODE ON
+    # Installed libraries find each other beside themselves.
+    INSTALL_RPATH "$ORIGIN")
   target_include_directories(${name}
     PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
     PRIVATE ${PROJECT_BINARY_DIR}/generated)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  target_compile_features(${name} PUBLIC cxx_std_20)
+  if(RELIEF_SHARED)
+    # Calls between the library's own functions need not go through the PLT
+    # (nothing interposes them), so they inline as in a static library.
+    target_compile_options(${name} PRIVATE -fno-semantic-interposition)
+  endif()
   relief_set_warnings(${name})
+  relief_install_library(${name} ${component} "${ARG_DEPS}")
+endfunction()
+
+# relief_package_of(TARGET OUT): the find_package arguments that give an
+# imported TARGET of a library's public interface to a consumer of the
+# installed package ("" for Relief's own libraries).
+function(relief_package_of target out)
+  if(target MATCHES "^relief::")
+    set(${out} "" PARENT_SCOPE)
+  elseif(target STREQUAL "glm::glm")
+    set(${out} "glm CONFIG" PARENT_SCOPE)
+  elseif(target STREQUAL "Threads::Threads")
+    set(${out} "Threads" PARENT_SCOPE)
+  else()
+    message(FATAL_ERROR "${target} is a public dependency of a Relief "
+      "library: add its package to relief_package_of in "
+      "cmake/ReliefHelpers.cmake, or make it a PRIVATE_DEPS")
+  endif()
 endfunction()
 
 # relief_add_test(NAME SOURCES... [LIBS ...] [XVFB] [FULL_LEAK_STACKS]

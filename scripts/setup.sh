@@ -16,6 +16,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libx11-dev
   xvfb xauth xdotool x11-apps imagemagick
   python3 python3-numpy python3-scipy python3-statsmodels
+  pybind11-dev python3-pytest python3-pandas
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -8,3 +8,9 @@ add_subdirectory(stimuli_cmd)
 add_subdirectory(gl)
 add_subdirectory(run)
 add_subdirectory(stress)
+# The installed tree and the Python module (release tree only: labelled
+# no-sanitizer).
+add_subdirectory(install)
+if(RELIEF_PYTHON)
+  add_subdirectory(python)
+endif()

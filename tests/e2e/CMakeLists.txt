@@ -1,3 +1,6 @@
+if(NOT RELIEF_WITH_GL)  # built without the GL and window parts
+  return()
+endif()
 # Helpers of the end-to-end GUI tests (tests/gl, tests/run).
 add_library(relief_e2e_test_util STATIC x11_process.cc)
 target_link_libraries(relief_e2e_test_util PUBLIC PkgConfig::X11)

@@ -1,3 +1,6 @@
+if(NOT RELIEF_WITH_GL)  # built without the GL and window parts
+  return()
+endif()
 # Tests of relief::stimuli_gl and of the commands that use it. The GL tests
 # run headless on an EGL context (Mesa's surfaceless platform, llvmpipe when
 # there is no GPU) and fail, never skip, without one; a second run of the

@@ -1,3 +1,6 @@
+if(NOT RELIEF_WITH_GL)  # built without the GL and window parts
+  return()
+endif()
 # Tests of relief run, the experiment runner: its display-free arithmetic,
 # and the runner end to end under Xvfb (keys sent with xdotool).
 relief_add_test(run_presentation_test

@@ -13,6 +13,7 @@ relief_add_test(stress_test
 # need a display (the context is EGL surfaceless when it can be, Mesa's
 # llvmpipe without a GPU); see tests/gl/CMakeLists.txt for the ASan
 # unwinder setting that llvmpipe's JIT needs.
+if(RELIEF_WITH_GL)
 relief_add_test(gl_stress_test
   SOURCES gl_stress_test.cc
   LIBS relief::stimuli_gl relief_gl_test_util
@@ -23,6 +24,7 @@ if(RELIEF_SANITIZE)
   set_property(TEST gl_stress_test APPEND PROPERTY ENVIRONMENT
     "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=1")
 endif()
+endif()  # RELIEF_WITH_GL
 
 # The run-time-against-error study end to end on small fields (the study's
 # numbers are for docs/PERFORMANCE.md; this checks that the table and the
