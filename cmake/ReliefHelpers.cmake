@@ -43,10 +43,11 @@ function(relief_add_library name alias)
     EXPORT_NAME ${component}
     VERSION ${PROJECT_VERSION}
     SOVERSION ${RELIEF_SOVERSION}
-    # PIC also when static: the Python module links the libraries.
-    POSITION_INDEPENDENT_CODE ON
     # Installed libraries find each other beside themselves.
     INSTALL_RPATH "$ORIGIN")
+  if(RELIEF_PYTHON)  # static libraries too: the Python module links them
+    set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
   target_include_directories(${name}
     PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
            $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

@@ -549,8 +549,10 @@ def analyse(data, out=None, *, input_kind="auto", x="s", by=(),
     paired tables), a pandas DataFrame or a dict of columns with the same
     columns as such a file, or a list of these. A DataFrame is handed over
     as the table ``dataframe.tsv`` (``dataframeN.tsv`` for the N-th of
-    several): its observer is "dataframe" unless it has an ``observer`` or
-    ``participant_id`` column, and a message about line L means row L - 2.
+    several), so its observers are named as a file's (an ``observer`` or
+    ``participant_id`` column; else "all" for an aggregated table, the file
+    name "dataframe" for trial logs), and a message about line L means row
+    L - 2.
     ``out``: the folder for fits.tsv, fits.json, the plots and report.html;
     None writes them to a temporary folder that is removed (and makes no
     plots unless ``plots=True``). The other keywords are the command's flags:

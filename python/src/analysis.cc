@@ -170,7 +170,7 @@ py::dict ScalingDict(const an::ScalingResult& r) {
     item["comparisons"] = v.comparisons;
     items.append(item);
   }
-  d["items"] = items;
+  d["scale"] = items;
   d["loglik"] = r.loglik;
   d["deviance"] = r.deviance;
   d["deviance_df"] = r.deviance_df;

@@ -39,12 +39,10 @@ def test_dataframe_equals_cli(cli, tmp_path):
     assert result.out is None and result.input_kind == "aggregated"
     expected = relief._read_table(tmp_path / "cli" / "fits.tsv")
     got = result.tables["fits"]
-    # The same estimates; only the observer's name differs (file stem).
-    assert set(expected["observer"]) == {"table"}
-    assert set(got["observer"]) == {"dataframe"}
-    for key in expected:
-        if key != "observer":
-            assert expected[key] == got[key], key
+    # The same table, to the last digit (an aggregated table without an
+    # observer column is observer "all", from a file or a frame).
+    assert set(got["observer"]) == {"all"}
+    fits_equal(expected, got)
     # Python objects: one fit (one observer), its three models.
     (fit,) = result.fits
     assert set(fit.models) == {"independent", "shared", "tanpower"}
@@ -87,8 +85,8 @@ def test_paired_scaling(tmp_path):
     assert result.input_kind == "paired" and not result.fits
     (scale,) = result.scaling
     assert scale.method == "bradley-terry"
-    assert [i.item for i in scale.items] == ["2.5d", "diffuse", "warp"]
-    assert scale.items[0].value.value == 0
+    assert [i.item for i in scale.scale] == ["2.5d", "diffuse", "warp"]
+    assert scale.scale[0].value.value == 0
     assert result.tables["scaling"]["item"] == ["2.5d", "diffuse", "warp"]
 
 

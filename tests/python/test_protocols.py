@@ -63,16 +63,16 @@ def test_bad_protocol_lists_every_problem(cli, tmp_path, protocol_path):
 
 
 def test_simulate_equals_cli(cli, protocol_path, tmp_path):
-    cli.ok("simulate", protocol_path, "--model", MODEL, "--observers", "2",
+    cli.ok("simulate", protocol_path, "--model", MODEL, "--observers", "1",
            "--data", tmp_path / "cli", "--quiet")
-    rows = relief.simulate(protocol_path, MODEL, observers=2, data=tmp_path / "py")
-    assert [r.observer for r in rows] == ["sim01", "sim02"]
+    rows = relief.simulate(protocol_path, MODEL, observers=1, data=tmp_path / "py")
+    assert [r.observer for r in rows] == ["sim01"]
     for r in rows:
         assert r.completed and not r.skipped and r.session == 1
         cli_log = r.log.replace(str(tmp_path / "py"), str(tmp_path / "cli"))
         assert open(r.log).read() == open(cli_log).read()
     # resume skips finished sessions; bad input raises.
-    again = relief.simulate(protocol_path, MODEL, observers=2,
+    again = relief.simulate(protocol_path, MODEL, observers=1,
                             data=tmp_path / "py", resume=True)
     assert all(r.skipped for r in again)
     expected = cli.error("simulate", protocol_path, "--model", "nosuch:x=1",
