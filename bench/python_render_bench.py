@@ -93,6 +93,22 @@ def main():
                 worst = max(worst, p / c)
                 print(f"{mode:8} {case:8} {p * 1e3:10.3f} {c * 1e3:10.3f} {p / c:7.3f}")
         print(f"worst ratio {worst:.3f} (target <= 1.2)")
+        # What the binding itself costs: a 1 x 1 texture, the render
+        # negligible (per call, medians of the same rounds).
+        tiny = np.full((1, 1), 0.5)
+        tiny_raw = os.path.join(tmp, "tiny.f64")
+        tiny.tofile(tiny_raw)
+        tiny_texture = relief.load_texture(tiny)
+        py_tiny, cc_tiny = [], []
+        for _ in range(args.rounds):
+            out = subprocess.run([args.harness, tiny_raw, "1", "1", "2001", "2.5d", "1"],
+                                 check=True, capture_output=True, text=True).stdout
+            cc_tiny.append(float(out.splitlines()[1].split()[1]))
+            py_tiny.append(time_python(
+                lambda: relief.render(tiny_texture, mode="2.5d", threads=1), 2001))
+        p, c = statistics.median(py_tiny), statistics.median(cc_tiny)
+        print(f"per-call cost of a 1x1 render: python {p * 1e6:.1f} us, c++ {c * 1e6:.1f} us "
+              f"(binding overhead {max(p - c, 0) * 1e6:.1f} us)")
     return 0
 
 

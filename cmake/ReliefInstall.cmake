@@ -61,8 +61,7 @@ function(relief_install_library target component public_deps)
     return()  # static libraries are for in-tree use only
   endif()
   install(TARGETS ${target} EXPORT Relief-${component}-targets
-    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   # include/relief/<component>/ only: internal/ headers are not installed.
   install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/
     DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
