@@ -134,16 +134,44 @@ def load_texture(texture, *, linear=False):
     in a file. An array is read in place through its strides (any layout; no
     copy of it is made) into the texture's double-precision gray values.
     ``linear=True`` decodes 8/16-bit sRGB values to linear (``--linear``).
-    Files and built-ins are cached for the life of the process, as in the
-    commands. Raises InputError for a missing or invalid file, a bad dtype or
+    Built-ins are made once per process; a file is read again when it
+    changed on disk (its modification time or size), the last 16 files being
+    kept. Raises InputError for a missing or invalid file, a bad dtype or
     shape, or values outside [0, 1] (naming the texel).
     """
     if isinstance(texture, Texture):
         return texture
     if isinstance(texture, (str, _os.PathLike)):
-        return _relief._load_texture(_os.fspath(texture), bool(linear))
+        return _load_texture_source(_os.fspath(texture), bool(linear))
     array = _np.asarray(texture)
     return _relief._texture_from_array(array, bool(linear), "array")
+
+
+# Textures of files, by (path, linear): ((mtime, size), Texture), newest
+# last. A notebook that rewrites a file gets the new texture.
+_FILE_TEXTURES = {}
+_FILE_TEXTURES_KEPT = 16
+
+
+def _load_texture_source(source, linear):
+    if source.startswith("builtin:"):
+        return _relief._load_texture(source, linear, True)
+    try:
+        st = _os.stat(source)
+        stamp = (st.st_mtime_ns, st.st_size)
+    except OSError:
+        stamp = None  # the loader reports what is wrong
+    key = (_os.path.abspath(source), linear)
+    cached = _FILE_TEXTURES.pop(key, None)
+    if stamp is not None and cached is not None and cached[0] == stamp:
+        texture = cached[1]
+    else:
+        texture = _relief._load_texture(source, linear, False)
+    if stamp is not None:
+        _FILE_TEXTURES[key] = (stamp, texture)
+        while len(_FILE_TEXTURES) > _FILE_TEXTURES_KEPT:
+            _FILE_TEXTURES.pop(next(iter(_FILE_TEXTURES)))
+    return texture
 
 
 class Render:

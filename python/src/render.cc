@@ -94,7 +94,8 @@ class ArrayReader {
       type_ = kF64;
       format_ = SampleFormat::kFloat;
     } else {
-      throw InputError(what + ": dtype " + std::string(py::str(dtype.attr("name"))) +
+      throw InputError(what + ": dtype " +
+                       std::string(py::str(dtype.attr("name"))) +
                        " is not uint8, uint16, float32 or float64");
     }
     if (!dtype.attr("isnative").cast<bool>()) {
@@ -192,9 +193,10 @@ stimuli::TexturePtr TextureFromArray(const py::array& array, bool decode_srgb,
 }
 
 stimuli::TexturePtr LoadTextureSource(const std::string& source,
-                                      bool decode_srgb) {
+                                      bool decode_srgb, bool use_cache) {
   stimuli::TextureLoadOptions options;
   options.decode_srgb = decode_srgb;
+  options.use_cache = use_cache;
   std::string error;
   stimuli::TexturePtr texture;
   {
@@ -520,10 +522,11 @@ void RegisterRender(py::module_& m) {
   };
   m.def(
       "_load_texture",
-      [mutable_texture](const std::string& source, bool linear) {
-        return mutable_texture(LoadTextureSource(source, linear));
+      [mutable_texture](const std::string& source, bool linear,
+                        bool use_cache) {
+        return mutable_texture(LoadTextureSource(source, linear, use_cache));
       },
-      py::arg("source"), py::arg("linear"));
+      py::arg("source"), py::arg("linear"), py::arg("use_cache"));
   m.def(
       "_texture_from_array",
       [mutable_texture](const py::array& array, bool linear,

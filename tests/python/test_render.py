@@ -110,6 +110,17 @@ def test_texture_object():
     np.testing.assert_array_equal(a.image, b.image)
 
 
+def test_a_changed_file_is_read_again(tmp_path):
+    path = tmp_path / "t.png"
+    first = relief.render(np.full((4, 4), 0.2), mode="warp")
+    first.save(path)
+    t1 = relief.load_texture(path)
+    assert relief.load_texture(path) is t1  # unchanged: kept
+    relief.render(np.full((4, 6), 0.6), mode="warp").save(path)
+    t2 = relief.load_texture(path)
+    assert t2 is not t1 and (t2.width, t2.median()) == (6, pytest.approx(0.6, abs=1 / 255))
+
+
 def test_linear_equals_cli(cli, tmp_path):
     out = tmp_path / "lin.png"
     cli.ok("render", "--texture", "builtin:plaster", "--size", "16x16",
@@ -189,3 +200,23 @@ def test_threads_render_concurrently():
         t.join()
     for theta, image in expected.items():
         np.testing.assert_array_equal(results[theta], image)
+
+
+@pytest.mark.parametrize("texture", [
+    None, "builtin:nope", "", np.array([["a"]]), np.zeros((2, 2), dtype=object),
+    np.zeros((2, 2, 2, 2)), np.zeros((2, 2), dtype=np.complex64),
+    np.zeros((70000, 2)), np.full((2, 2), np.inf), -np.ones((2, 2)),
+    np.zeros((2, 2), dtype=">f8"),
+])
+def test_nonsense_raises_never_crashes(texture):
+    with pytest.raises(relief.InputError):
+        relief.render(texture)
+
+
+@pytest.mark.parametrize("image", [
+    None, np.zeros((2, 2), dtype=object), np.zeros((2, 2, 2, 2)),
+    np.zeros((2, 2), dtype=np.int32), np.zeros((0, 3)),
+])
+def test_statistics_nonsense_raises(image):
+    with pytest.raises(relief.InputError):
+        relief.statistics(image)
