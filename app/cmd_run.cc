@@ -57,6 +57,7 @@ int Run(const RunFlags& flags) {
   options.session.observer = flags.observer;
   options.session.data_dir = flags.data;
   options.session.software_version = kVersion;
+  options.session.command_line = CommandLine();
   options.session.resume = flags.resume;
   if (flags.session > 0) options.session.session = flags.session;
   std::string why;

@@ -75,6 +75,7 @@ int Run(const SimulateFlags& flags) {
     options.session.observer = ObserverLabel(i);
     options.session.data_dir = flags.data;
     options.session.software_version = kVersion;
+    options.session.command_line = CommandLine();
     if (flags.session > 0) options.session.session = flags.session;
     if (flags.resume) {
       // Continue the batch: resume each observer's unfinished session, skip

@@ -7,8 +7,10 @@
 
 #include "app/version.h"
 #include "command.h"
+#include "util.h"
 
 int main(int argc, char** argv) {
+  relief::app::SetCommandLine(argc, argv);
   CLI::App app{
       "Relief: stimuli, experiments and analysis for perceived surface "
       "roughness and 2.5D texture mapping (Pont, Sen & Hanrahan 2007)."};

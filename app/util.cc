@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <mutex>
 #include <set>
+#include <string_view>
 
 #include "command.h"
 #include "relief/protocols/stimulus_render.h"
@@ -181,5 +183,44 @@ void RequireRenderable(const protocols::Protocol& protocol,
     }
   }
 }
+
+namespace {
+std::string& CommandLineStorage() {
+  static std::string line;
+  return line;
+}
+
+// `arg` quoted for a POSIX shell when it holds anything but safe characters.
+std::string ShellQuoted(const std::string& arg) {
+  const bool safe =
+      !arg.empty() && std::all_of(arg.begin(), arg.end(), [](unsigned char c) {
+        return std::isalnum(c) ||
+               std::string_view("_-+./:=,@%").find(static_cast<char>(c)) !=
+                   std::string_view::npos;
+      });
+  if (safe) return arg;
+  std::string out(1, '\'');
+  for (char c : arg) {
+    if (c == '\'') {
+      out.append("'\\''");
+    } else {
+      out.push_back(c);
+    }
+  }
+  out.push_back('\'');
+  return out;
+}
+}  // namespace
+
+void SetCommandLine(int argc, const char* const* argv) {
+  std::string line = "relief";
+  for (int i = 1; i < argc; ++i) {
+    line.push_back(' ');
+    line.append(ShellQuoted(argv[i]));
+  }
+  CommandLineStorage() = line;
+}
+
+const std::string& CommandLine() { return CommandLineStorage(); }
 
 }  // namespace relief::app

@@ -43,6 +43,14 @@ void RequireRenderable(const protocols::Protocol& protocol,
 /// Prints a warning once per process (`relief: warning: ...` on stderr).
 void WarnOnce(const std::string& message);
 
+/// Records the process's arguments (main() calls it once) for provenance.
+void SetCommandLine(int argc, const char* const* argv);
+
+/// The command line as a shell would take it back: "relief" and the
+/// arguments after the program name, each quoted where it needs to be
+/// ('...'); "" before SetCommandLine.
+const std::string& CommandLine();
+
 }  // namespace relief::app
 
 #endif  // RELIEF_APP_UTIL_H_

@@ -5,6 +5,7 @@
 relief_add_library(relief_protocols relief::protocols
   SOURCES
     data_log.cc
+    dataset.cc
     internal/schema_reader.cc
     internal/sha256.cc
     observers.cc

@@ -210,6 +210,12 @@ std::string FormatLogRow(const Trial& t, const TrialOutcome& o) {
 
 std::string SidecarJson(const Protocol& p) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  // BIDS task metadata, then the column dictionary.
+  j["TaskName"] = p.experiment.task;
+  const std::string description =
+      ::relief::CollapseWhitespace(p.experiment.description);
+  if (!description.empty()) j["TaskDescription"] = description;
+  j["Instructions"] = p.instructions.text;
   const std::vector<Condition> conditions = Conditions(p);
   std::vector<std::string> modes;
   if (p.design == DesignType::kPaired) {

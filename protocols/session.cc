@@ -15,6 +15,7 @@
 #include "relief/base/file.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
+#include "relief/protocols/dataset.h"
 #include "relief/protocols/procedures.h"
 #include "relief/protocols/stimulus_set.h"
 
@@ -42,6 +43,16 @@ std::string UtcNow() {
 
 std::string SessionLabel(const std::string& observer, int session) {
   return "session " + std::to_string(session) + " of observer " + observer;
+}
+
+// The dataset-level BIDS files (dataset.h), once the session exists.
+std::string UpdateDatasetFiles(const Protocol& protocol,
+                               const SessionOptions& options) {
+  DatasetUpdate update;
+  update.data_dir = options.data_dir;
+  update.software_version = options.software_version;
+  update.command_line = options.command_line;
+  return UpdateDataset(protocol, update).message();
 }
 
 }  // namespace
@@ -237,6 +248,11 @@ SessionOpen Session::Open(const Protocol& protocol,
     out.error = why;
     return out;
   }
+  if (const Status dataset = CheckDatasetFiles(options.data_dir);
+      !dataset.ok()) {
+    out.error = dataset.message();
+    return out;
+  }
   auto state = std::make_unique<State>();
   State& s = *state;
   s.protocol = protocol;
@@ -421,6 +437,7 @@ SessionOpen Session::Open(const Protocol& protocol,
     s.json["status"] = "running";
     s.json["runs"].push_back(s.RunEntry());
     error = s.WriteJson();
+    if (error.empty()) error = UpdateDatasetFiles(protocol, options);
     if (!error.empty()) {
       out.error = error;
       return out;
@@ -509,6 +526,12 @@ SessionOpen Session::Open(const Protocol& protocol,
   if (!error.empty()) {
     fs::remove_all(staged_dir, ec);
     out.error = error;
+    return out;
+  }
+  error = UpdateDatasetFiles(protocol, options);
+  if (!error.empty()) {
+    out.error =
+        error + " (" + label + " was created: continue it with --resume)";
     return out;
   }
   error = s.log.Open(s.paths.log_tsv).message();

@@ -49,7 +49,12 @@ TEST(DataLogTest, SidecarDescribesEveryColumn) {
       LoadProtocol(testing::ExamplesDir() + "/staircase-theta.toml");
   ASSERT_TRUE(r.ok());
   const nlohmann::json j = nlohmann::json::parse(SidecarJson(*r.protocol));
-  ASSERT_EQ(j.size(), LogColumns().size());
+  // The columns and the BIDS task metadata, nothing else.
+  ASSERT_EQ(j.size(), LogColumns().size() + 3);
+  EXPECT_EQ(j["TaskName"], r.protocol->experiment.task);
+  EXPECT_EQ(j["TaskDescription"], r.protocol->experiment.description);
+  EXPECT_EQ(j["Instructions"], r.protocol->instructions.text);
+  EXPECT_FALSE(j["Instructions"].get<std::string>().empty());
   for (const std::string& name : LogColumns()) {
     ASSERT_TRUE(j.contains(name)) << name;
     EXPECT_FALSE(j[name]["LongName"].get<std::string>().empty());

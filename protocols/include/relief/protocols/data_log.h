@@ -64,8 +64,11 @@ struct TrialOutcome {
 /// One log line (with its newline) for `trial` and `outcome`.
 std::string FormatLogRow(const Trial& trial, const TrialOutcome& outcome);
 
-/// The `_beh.json` sidecar: LongName, Description, Levels and Units of
-/// every column, with the protocol's own levels where it has them.
+/// The `_beh.json` sidecar: the BIDS task metadata `TaskName` (the task
+/// label), `TaskDescription` (experiment.description, when given) and
+/// `Instructions` (the instructions screen's text), then LongName,
+/// Description, Levels and Units of every column, with the protocol's own
+/// levels where it has them.
 std::string SidecarJson(const Protocol& protocol);
 
 /// A log read back.

@@ -23,6 +23,10 @@
 // last line is dropped), the saved trial list reloaded, every logged trial
 // checked against it and replayed into the staircases, and the run goes on
 // from the next trial. Resuming refuses when the protocol file changed.
+//
+// The data folder is kept a BIDS dataset (dataset.h): Open() refuses
+// malformed dataset files before it writes anything, and brings them up to
+// date once the session exists.
 #ifndef RELIEF_PROTOCOLS_SESSION_H_
 #define RELIEF_PROTOCOLS_SESSION_H_
 
@@ -48,6 +52,9 @@ struct SessionOptions {
   bool resume = false;
   /// Provenance, written to the session JSON.
   std::string software_version = "unknown";
+  /// The command line, for the dataset's GeneratedBy (dataset.h); "" when
+  /// unknown.
+  std::string command_line;
   /// A simulated observer's model spec; "" for a person. A session resumes
   /// only with the model it began with.
   std::string observer_model;
