@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package Relief needs to build, test and run.
+# Installs every Debian 12 package Relief needs to build, test and run, and
+# the official BIDS validator (npm) that the data tests run.
 # Idempotent: packages already present are left alone. Runs as root, or
 # re-runs itself through sudo.
 set -euo pipefail
@@ -29,13 +30,40 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# Node.js and npm (for the BIDS validator) from Debian, unless a Node.js is
+# already installed (another distribution's nodejs package brings its npm).
+command -v node >/dev/null || missing+=(nodejs)
+command -v npm >/dev/null || missing+=(npm)
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "setup: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
-apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The BIDS validator, pinned (version and SHA-512 of the npm tarball), in
+# build/tools/node_modules/bids-validator. Its CLI is one self-contained
+# bundle, so only the files it runs are unpacked (12 MB, against 700 MB for
+# `npm install` with the dependencies it declares); it runs offline on
+# Debian 12's Node.js 18 and on Node.js 20.
+validator_version=1.15.0
+validator_sha512=819d145132c1b792f79ee84b89afd57ef2b939a334ca84c13c9bc6982e2c950f320f3a5a9d664e1c7052f8f02e6b4ae243b0b06b9d47111fc59ddf6fd7b30753
+tools="$(cd "$(dirname "$0")/.." && pwd)/build/tools"
+validator="$tools/node_modules/bids-validator"
+if [ "$(node "$validator/bin/bids-validator" --version 2>/dev/null)" != "$validator_version" ]; then
+  echo "setup: installing bids-validator $validator_version"
+  work=$(mktemp -d)
+  trap 'rm -rf "$work"' EXIT
+  (cd "$work" && npm pack --silent --cache "$work/cache" \
+     "bids-validator@$validator_version" >/dev/null)
+  echo "$validator_sha512  $work/bids-validator-$validator_version.tgz" | sha512sum -c --quiet
+  rm -rf "$validator"
+  mkdir -p "$validator"
+  tar xzf "$work/bids-validator-$validator_version.tgz" -C "$validator" \
+    --strip-components=1 package/package.json package/bin package/dist/commonjs/cli.js
+  [ "$(node "$validator/bin/bids-validator" --version)" = "$validator_version" ]
+fi
 echo "setup: done"

@@ -26,3 +26,15 @@ relief_add_test(protocols_cli_test
   TIMEOUT 300
 )
 add_dependencies(protocols_cli_test relief)
+
+# The official BIDS validator (scripts/setup.sh installs it in build/tools)
+# on datasets of every design written through `relief simulate`. Fails when
+# the validator is missing unless RELIEF_SKIP_BIDS_VALIDATOR=1. Once, in the
+# release tree: the dataset code runs under the sanitizers in protocols_test.
+relief_add_test(protocols_bids_validator_test
+  SOURCES bids_validator_test.cc
+  LIBS relief::protocols nlohmann_json::nlohmann_json
+  LABELS protocols bids no-sanitizer
+  TIMEOUT 300
+)
+add_dependencies(protocols_bids_validator_test relief)
