@@ -107,7 +107,9 @@ Command AddRunCommand(CLI::App& parent) {
                   "others 1");
   app->footer(std::string("Keys:\n") + RunnerKeyHelp() +
               "Files: DATA/sub-ID/ses-N/beh/ (the trial log, its sidecar, "
-              "the session JSON, the trial list); see protocols/README.md.\n"
+              "the session JSON, the trial list), and DATA kept a BIDS "
+              "dataset (dataset_description.json, participants.tsv, "
+              "README.md, .bidsignore); see protocols/README.md.\n"
               "Exit status: 0 when the session completed or was saved and "
               "quit; 2 for bad input or no display (use xvfb-run or relief "
               "simulate); 1 for an internal failure.");

@@ -145,7 +145,10 @@ Command AddSimulateCommand(CLI::App& parent) {
                   "Number of simulated observers (sim01..simN)")
       ->check(CLI::Range(1, 999))
       ->capture_default_str();
-  app->add_option("--data", flags->data, "Data folder")->capture_default_str();
+  app->add_option("--data", flags->data,
+                  "Data folder, kept a BIDS dataset (dataset_description.json, "
+                  "participants.tsv, README.md, .bidsignore at its root)")
+      ->capture_default_str();
   app->add_option("--session", flags->session,
                   "Session number (default: the next free one; with "
                   "--resume, the latest)")
