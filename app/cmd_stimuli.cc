@@ -21,6 +21,7 @@
 #include "command.h"
 #include "progress.h"
 #include "relief/protocols/protocol.h"
+#include "relief/protocols/stimulus_export.h"
 #include "relief/protocols/stimulus_generate.h"
 #include "relief/protocols/stimulus_manifest.h"
 #include "relief/protocols/stimulus_render.h"
@@ -50,6 +51,8 @@ struct StimuliFlags {
   std::string shard = "1/1";
   std::vector<std::string> merge;
   bool quiet = false;
+  std::vector<std::string> exports;  // psychopy, jspsych
+  std::string export_prefix;
 };
 
 // The grid's keys, in the order they are documented.
@@ -407,6 +410,75 @@ int RunMerge(const StimuliFlags& flags) {
   return 0;
 }
 
+// --- Exports for other presenters.
+
+// The --export formats, checked against the other flags.
+std::vector<protocols::ExportFormat> ExportFormats(CLI::App* app,
+                                                   const StimuliFlags& flags) {
+  std::vector<protocols::ExportFormat> formats;
+  for (const std::string& name : flags.exports) {
+    const std::optional<protocols::ExportFormat> format =
+        protocols::ParseExportFormat(name);
+    if (!format) {
+      throw UsageError("--export '" + name + "' is not psychopy or jspsych");
+    }
+    if (std::find(formats.begin(), formats.end(), *format) == formats.end()) {
+      formats.push_back(*format);
+    }
+  }
+  if (formats.empty()) {
+    if (app->get_option("--export-prefix")->count() > 0) {
+      throw UsageError("--export-prefix is only used with --export");
+    }
+    return formats;
+  }
+  if (flags.protocol.empty()) {
+    throw UsageError("--export needs a PROTOCOL (its conditions and trials)");
+  }
+  if (flags.shard != "1/1") {
+    throw UsageError(
+        "--export needs the whole set: run it without --shard (after "
+        "--merge, into the merged folder)");
+  }
+  return formats;
+}
+
+int WriteExports(const StimuliFlags& flags, const protocols::Protocol& protocol,
+                 const std::vector<protocols::StimulusItem>& items,
+                 const std::vector<protocols::ExportFormat>& formats) {
+  protocols::ExportOptions options;
+  options.out_dir = flags.out;
+  options.image_extension = flags.format;
+  options.path_prefix = flags.export_prefix;
+  options.observer = flags.observer;
+  options.session = flags.session;
+  if (!flags.levels.empty()) {
+    options.staircase_levels = ParseNumberList(flags.levels, "--levels");
+  }
+  options.software_version = std::string(kVersion);
+  for (const protocols::ExportFormat format : formats) {
+    const Result<std::vector<std::string>> written =
+        protocols::ExportStimulusSet(protocol, items, format, options);
+    if (!written.ok()) {
+      if (written.status().code() == StatusCode::kInvalidInput) {
+        throw UsageError(written.status().message());
+      }
+      std::fprintf(stderr, "relief stimuli: --export %s: %s\n",
+                   std::string(protocols::ExportFormatName(format)).c_str(),
+                   written.status().message().c_str());
+      return 1;
+    }
+    if (!flags.quiet) {
+      for (const std::string& path : *written) {
+        std::printf("--export %s -> %s\n",
+                    std::string(protocols::ExportFormatName(format)).c_str(),
+                    path.c_str());
+      }
+    }
+  }
+  return 0;
+}
+
 int Run(CLI::App* app, const StimuliFlags& flags) {
   const bool merging = !flags.merge.empty();
   const bool gridding = !flags.grid.empty();
@@ -442,6 +514,8 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
     return RunMerge(flags);
   }
   if (flags.out.empty()) throw UsageError("--out DIR is required");
+  const std::vector<protocols::ExportFormat> exports =
+      ExportFormats(app, flags);
 
   protocols::GenerateOptions options;
   std::string why;
@@ -460,6 +534,7 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   if (!options.IsValid(&why)) throw UsageError(why);
 
   std::vector<protocols::StimulusItem> items;
+  std::optional<protocols::Protocol> exported_protocol;
   if (gridding) {
     SpecOfFlags(flags.render, "--");  // the base values, named as flags
     const std::vector<GridAxis> axes = ParseGrid(flags.grid, flags.render);
@@ -490,6 +565,13 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
       return 2;
     }
     const protocols::Protocol& protocol = *loaded.protocol;
+    if (!exports.empty()) {
+      protocols::ExportOptions check;
+      check.observer = flags.observer;
+      const Status exportable = protocols::CheckExportable(protocol, check);
+      if (!exportable.ok()) throw UsageError(exportable.message());
+      exported_protocol = protocol;
+    }
     items = ProtocolItems(flags, protocol);
     std::vector<std::string> levels;
     for (double v : protocols::StaircaseCandidateLevels(
@@ -544,6 +626,9 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
                 flags.out.c_str(), scope.c_str(), summary.rendered,
                 summary.up_to_date, summary.seconds,
                 summary.manifest_path.c_str());
+  }
+  if (exported_protocol) {
+    return WriteExports(flags, *exported_protocol, items, exports);
   }
   return 0;
 }
@@ -601,6 +686,21 @@ Command AddStimuliCommand(CLI::App& parent) {
                   "manifest.tsv (refused unless they are all the shards of one "
                   "set)")
       ->expected(1, -1);
+  app->add_option("--export", flags->exports,
+                  "also write files for another presenter (PROTOCOL only, "
+                  "the whole set): psychopy (a Builder conditions file, "
+                  "psychopy-conditions.csv, and psychopy-practice.csv), "
+                  "jspsych (a jsPsych 7 timeline with its preload list, "
+                  "jspsych-timeline.json and .js); one row per condition and "
+                  "test placement (staircases: per level too), or with "
+                  "--observer per trial of that session (psychopy-sub-ID_ses-"
+                  "N.csv, jspsych-sub-ID_ses-N.json). Images are linear gray "
+                  "values, untagged (docs/INTEROP.md)")
+      ->delimiter(',');
+  app->add_option("--export-prefix", flags->export_prefix,
+                  "put this in front of every image path of --export (e.g. "
+                  "stimuli/ when the experiment file is in the folder above "
+                  "DIR); default: the file names, relative to DIR");
   app->add_flag("--quiet", flags->quiet, "print nothing on success");
   app->footer(
       "What a protocol generates. Without --observer: every condition's test "

@@ -13,6 +13,7 @@ relief_add_library(relief_protocols relief::protocols
     protocol.cc
     session.cc
     simulate.cc
+    stimulus_export.cc
     stimulus_generate.cc
     stimulus_manifest.cc
     stimulus_render.cc

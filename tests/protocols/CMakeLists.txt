@@ -7,6 +7,7 @@ relief_add_test(protocols_test
     procedures_test.cc
     protocol_test.cc
     session_test.cc
+    stimulus_export_test.cc
     stimulus_manifest_test.cc
     stimulus_render_test.cc
     stimulus_set_test.cc
