@@ -8,3 +8,13 @@ relief_add_test(stimuli_cmd_cli_test
   TIMEOUT 600
 )
 add_dependencies(stimuli_cmd_cli_test relief)
+
+# `relief stimuli --export psychopy|jspsych` through the executable; the
+# conditions files are read back as PsychoPy's loop reads them (pandas).
+relief_add_test(stimuli_cmd_export_test
+  SOURCES export_test.cc
+  LIBS relief::protocols nlohmann_json::nlohmann_json
+  LABELS stimuli_cmd
+  TIMEOUT 300
+)
+add_dependencies(stimuli_cmd_export_test relief)

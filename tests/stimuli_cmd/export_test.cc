@@ -1,0 +1,205 @@
+// `relief stimuli --export` end to end through the executable: the files
+// beside the images, read back as PsychoPy's loop reads a conditions file
+// (tests/stimuli_cmd/psychopy_conditions.py, pandas) and as JSON, per
+// condition and per trial, and the flag errors.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "tests/protocols/test_util.h"
+
+namespace relief::protocols {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::ReadFile;
+using testing::TempDir;
+using testing::WriteFile;
+
+const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+// Debian's Python, which has pandas (scripts/setup.sh).
+const std::string kPython = "/usr/bin/python3";
+
+struct Exit {
+  int status = -1;
+  std::string out, err;
+};
+
+Exit Execute(const std::vector<std::string>& argv, const TempDir& dir) {
+  const std::string out_path = dir / "stdout.txt";
+  const std::string err_path = dir / "stderr.txt";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> args;
+    for (const std::string& a : argv) {
+      args.push_back(const_cast<char*>(a.c_str()));
+    }
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  Exit e;
+  e.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  e.out = ReadFile(out_path);
+  e.err = ReadFile(err_path);
+  return e;
+}
+
+Exit Relief(std::vector<std::string> args, const TempDir& dir) {
+  args.insert(args.begin(), kRelief);
+  return Execute(args, dir);
+}
+
+// The rows PsychoPy's loop would get from each conditions file.
+nlohmann::json PsychoPyRows(const std::vector<std::string>& files,
+                            const TempDir& dir) {
+  std::vector<std::string> argv = {
+      kPython, std::string(RELIEF_SOURCE_DIR) +
+                   "/tests/stimuli_cmd/psychopy_conditions.py"};
+  argv.insert(argv.end(), files.begin(), files.end());
+  const Exit e = Execute(argv, dir);
+  EXPECT_EQ(e.status, 0) << e.err
+                         << " (needs Debian's python3-pandas: "
+                            "scripts/setup.sh installs it)";
+  return nlohmann::json::parse(e.out, nullptr, false);
+}
+
+std::string SmallProtocol(const TempDir& dir) {
+  const std::string path = dir / "small.toml";
+  WriteFile(path,
+            testing::SmallConstantProtocol() + "[stimulus]\nsize_px = 24\n");
+  return path;
+}
+
+TEST(StimuliExportCliTest, PsychoPyAndJsPsychFilesBesideTheImages) {
+  TempDir dir;
+  const std::string out = dir / "stimuli";
+  const Exit first =
+      Relief({"stimuli", SmallProtocol(dir), "--out", out, "--export",
+              "psychopy,jspsych", "--export-prefix", "stimuli/"},
+             dir);
+  ASSERT_EQ(first.status, 0) << first.err;
+  for (const char* name : {"psychopy-conditions.csv", "psychopy-practice.csv",
+                           "jspsych-timeline.json", "jspsych-timeline.js"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + name)) << name;
+    EXPECT_NE(first.out.find(out + "/" + name), std::string::npos) << name;
+  }
+  const std::string conditions = out + "/psychopy-conditions.csv";
+  const std::string practice = out + "/psychopy-practice.csv";
+  const nlohmann::json rows = PsychoPyRows({conditions, practice}, dir);
+  ASSERT_TRUE(rows.is_object()) << rows;
+  ASSERT_EQ(rows[conditions].size(), 12u);  // 6 conditions x 2 placements
+  ASSERT_EQ(rows[practice].size(), 36u);    // x 3 practice levels
+  auto exists = [&out](const std::string& path) {
+    return path.rfind("stimuli/", 0) == 0 &&
+           fs::exists(out + "/" + path.substr(8));
+  };
+  for (const nlohmann::json& r : rows[conditions]) {
+    EXPECT_TRUE(exists(r["image_1"])) << r["image_1"];
+    EXPECT_TRUE(exists(r["image_2"])) << r["image_2"];
+    EXPECT_TRUE(r["reference_s"].is_null());  // an empty cell: None
+    EXPECT_TRUE(r["s"].is_number());
+    EXPECT_EQ(r["theta_deg"].is_number(), true);
+    EXPECT_EQ(r["test_key"], r["test_side"] == "left" ? "left" : "right");
+  }
+  const nlohmann::json first_row = rows[conditions][0];
+  EXPECT_EQ(first_row["condition"], 1);
+  EXPECT_EQ(first_row["texture"], "builtin:plaster");
+
+  const nlohmann::json timeline =
+      nlohmann::json::parse(ReadFile(out + "/jspsych-timeline.json"));
+  ASSERT_FALSE(timeline["preload"].empty());
+  for (const nlohmann::json& path : timeline["preload"]) {
+    EXPECT_TRUE(exists(path)) << path;
+  }
+  EXPECT_EQ(timeline["trials"].size(), 12u);
+  EXPECT_EQ(timeline["keys"],
+            nlohmann::json::array({"arrowleft", "arrowright"}));
+  EXPECT_EQ(timeline["trials"][0]["image_1"], first_row["image_1"]);
+
+  // A second run renders nothing and writes the same files.
+  const std::string before = ReadFile(conditions);
+  const Exit second = Relief(
+      {"stimuli", SmallProtocol(dir), "--out", out, "--export", "psychopy",
+       "--export", "psychopy", "--export-prefix", "stimuli/"},
+      dir);
+  ASSERT_EQ(second.status, 0) << second.err;
+  EXPECT_NE(second.out.find("0 rendered"), std::string::npos) << second.out;
+  EXPECT_EQ(ReadFile(conditions), before);
+}
+
+TEST(StimuliExportCliTest, OneRowPerTrialOfAnObserversSession) {
+  TempDir dir;
+  const std::string out = dir / "stimuli";
+  const Exit e =
+      Relief({"stimuli", SmallProtocol(dir), "--out", out, "--observer", "p02",
+              "--session", "3", "--export", "psychopy,jspsych", "--quiet"},
+             dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  EXPECT_EQ(e.out, "");
+  const std::string csv = out + "/psychopy-sub-p02_ses-3.csv";
+  const nlohmann::json rows = PsychoPyRows({csv}, dir);
+  ASSERT_TRUE(rows.is_object());
+  ASSERT_EQ(rows[csv].size(), 26u);  // every trial, practice first
+  EXPECT_EQ(rows[csv][0]["practice"], 1);
+  EXPECT_EQ(rows[csv][0]["block"], 0);
+  EXPECT_EQ(rows[csv][25]["practice"], 0);
+  std::set<int> trials;
+  for (const nlohmann::json& r : rows[csv]) {
+    trials.insert(r["trial"].get<int>());
+    EXPECT_TRUE(fs::exists(out + "/" + r["test_image"].get<std::string>()));
+  }
+  EXPECT_EQ(trials.size(), 26u);
+  const nlohmann::json timeline =
+      nlohmann::json::parse(ReadFile(out + "/jspsych-sub-p02_ses-3.json"));
+  EXPECT_EQ(timeline["trials"].size(), 26u);
+  EXPECT_FALSE(timeline.contains("practice"));
+  EXPECT_TRUE(fs::exists(out + "/jspsych-sub-p02_ses-3.js"));
+}
+
+TEST(StimuliExportCliTest, FlagErrorsAreOneLineAndStatus2) {
+  TempDir dir;
+  const std::string protocol = SmallProtocol(dir);
+  const std::string stairs = dir / "stairs.toml";
+  WriteFile(stairs, testing::SmallStaircaseProtocol());
+  const std::string out = dir / "out";
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"stimuli", protocol, "--out", out, "--export", "opensesame"},
+       "--export 'opensesame' is not psychopy or jspsych"},
+      {{"stimuli", "--grid", "s=0,0.1", "--out", out, "--export", "psychopy"},
+       "--export needs a PROTOCOL"},
+      {{"stimuli", protocol, "--out", out, "--export", "jspsych", "--shard",
+        "1/2"},
+       "--export needs the whole set"},
+      {{"stimuli", protocol, "--out", out, "--export-prefix", "x/"},
+       "--export-prefix is only used with --export"},
+      {{"stimuli", stairs, "--out", out, "--observer", "p01", "--export",
+        "psychopy"},
+       "is a staircase design, whose levels are decided at run time"},
+  };
+  for (const Case& c : cases) {
+    const Exit e = Relief(c.args, dir);
+    EXPECT_EQ(e.status, 2) << c.message << ": " << e.err;
+    EXPECT_NE(e.err.find(c.message), std::string::npos) << e.err;
+    EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 1) << e.err;
+    EXPECT_FALSE(fs::exists(out)) << "nothing rendered: " << c.message;
+  }
+}
+
+}  // namespace
+}  // namespace relief::protocols
