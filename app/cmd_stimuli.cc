@@ -196,6 +196,12 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
                        Join(names, ", builtin:") + ")");
     }
   } else {
+    std::error_code ec;
+    if (!fs::exists(f.texture, ec)) {
+      throw UsageError(
+          prefix + "texture " + f.texture +
+          ": no such file; built-in textures: " + BuiltinTextureChoices());
+    }
     spec.texture_file = fs::absolute(f.texture).lexically_normal().string();
   }
   const std::optional<stimuli::ObjectKind> object =

@@ -93,7 +93,9 @@ Command AddViewCommand(CLI::App& parent) {
       "light, s, mode, fiducial, roughness, live statistics, fps.");
   RenderFlags& r = f->render;
   app->add_option("--texture", r.texture,
-                  "texture: an image file or builtin:NAME (plaster, gaussian)")
+                  "texture: an image file (8/16-bit or float, gray or RGB) or "
+                  "a built-in one: " +
+                      BuiltinTextureChoices())
       ->capture_default_str();
   app->add_option("--object", f->object,
                   "plane, cylinder, sphere, torus, mesh (--mesh, or the "

@@ -18,3 +18,13 @@ relief_add_test(stimuli_cmd_export_test
   TIMEOUT 300
 )
 add_dependencies(stimuli_cmd_export_test relief)
+
+# The README's rendering examples as written, and the built-in textures
+# named by every texture flag's help and error.
+relief_add_test(stimuli_cmd_readme_test
+  SOURCES readme_test.cc
+  LIBS relief::stimuli relief::base
+  LABELS stimuli_cmd
+  TIMEOUT 300
+)
+add_dependencies(stimuli_cmd_readme_test relief)
