@@ -316,10 +316,13 @@ std::string DatasetName(const Protocol& protocol) {
   return name;
 }
 
-// Writes `content` to `path` atomically unless it is already there.
+// Writes `content` to `path` atomically unless it is already there; first
+// removes the temporaries of writers that were killed (hidden files, which
+// BIDS ignores, but clutter).
 Status WriteIfChanged(const std::string& path,
                       const std::optional<std::string>& old,
                       const std::string& content) {
+  RemoveStaleTemporaries(path);
   if (old && *old == content) return Status::Ok();
   return WriteFileAtomic(path, content);
 }

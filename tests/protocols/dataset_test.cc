@@ -248,6 +248,8 @@ TEST(DatasetTest, RowsLostInACrashComeBackFromTheSessionsOnDisk) {
   // A folder that is not a subject yet (no session file) gets no row.
   fs::create_directories(dir / "sub-x9/ses-1/beh");
   WriteFile(dir / "participants.tsv", "participant_id\n");
+  // A writer killed while replacing it left its temporary.
+  WriteFile(dir / ".participants.tsv.2147483647.0.tmp", "partial");
   DatasetUpdate update;
   update.data_dir = dir.path();
   ASSERT_TRUE(UpdateDataset(p, update).ok());
@@ -256,6 +258,7 @@ TEST(DatasetTest, RowsLostInACrashComeBackFromTheSessionsOnDisk) {
   EXPECT_EQ(rows[1], (std::vector<std::string>{"sub-p01", "person", "n/a"}));
   EXPECT_EQ(rows[2], (std::vector<std::string>{"sub-sim07", "simulated",
                                                "contrast:noise=0.1"}));
+  EXPECT_FALSE(fs::exists(dir / ".participants.tsv.2147483647.0.tmp"));
   // No command line: GeneratedBy names the version only.
   const auto by = ReadJson(dir / "dataset_description.json")["GeneratedBy"];
   ASSERT_EQ(by.size(), 2u);
