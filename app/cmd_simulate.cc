@@ -75,6 +75,7 @@ int Run(const SimulateFlags& flags) {
     options.session.observer = ObserverLabel(i);
     options.session.data_dir = flags.data;
     options.session.software_version = kVersion;
+    options.session.command_line = CommandLine();
     if (flags.session > 0) options.session.session = flags.session;
     if (flags.resume) {
       // Continue the batch: resume each observer's unfinished session, skip
@@ -144,7 +145,10 @@ Command AddSimulateCommand(CLI::App& parent) {
                   "Number of simulated observers (sim01..simN)")
       ->check(CLI::Range(1, 999))
       ->capture_default_str();
-  app->add_option("--data", flags->data, "Data folder")->capture_default_str();
+  app->add_option("--data", flags->data,
+                  "Data folder, kept a BIDS dataset (dataset_description.json, "
+                  "participants.tsv, README.md, .bidsignore at its root)")
+      ->capture_default_str();
   app->add_option("--session", flags->session,
                   "Session number (default: the next free one; with "
                   "--resume, the latest)")

@@ -2,10 +2,12 @@
 relief_add_test(protocols_test
   SOURCES
     data_log_test.cc
+    dataset_test.cc
     observers_test.cc
     procedures_test.cc
     protocol_test.cc
     session_test.cc
+    stimulus_export_test.cc
     stimulus_manifest_test.cc
     stimulus_render_test.cc
     stimulus_set_test.cc
@@ -25,3 +27,15 @@ relief_add_test(protocols_cli_test
   TIMEOUT 300
 )
 add_dependencies(protocols_cli_test relief)
+
+# The official BIDS validator (scripts/setup.sh installs it in build/tools)
+# on datasets of every design written through `relief simulate`. Fails when
+# the validator is missing unless RELIEF_SKIP_BIDS_VALIDATOR=1. Once, in the
+# release tree: the dataset code runs under the sanitizers in protocols_test.
+relief_add_test(protocols_bids_validator_test
+  SOURCES bids_validator_test.cc
+  LIBS relief::protocols nlohmann_json::nlohmann_json
+  LABELS protocols bids no-sanitizer
+  TIMEOUT 300
+)
+add_dependencies(protocols_bids_validator_test relief)
