@@ -198,9 +198,9 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
   } else {
     std::error_code ec;
     if (!fs::exists(f.texture, ec)) {
-      throw UsageError(
-          prefix + "texture " + f.texture +
-          ": no such file; built-in textures: " + BuiltinTextureChoices());
+      throw UsageError(prefix + "texture " + f.texture +
+                       ": no such file; built-in textures: " +
+                       stimuli::BuiltinTextureList());
     }
     spec.texture_file = fs::absolute(f.texture).lexically_normal().string();
   }

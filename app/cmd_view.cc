@@ -95,7 +95,7 @@ Command AddViewCommand(CLI::App& parent) {
   app->add_option("--texture", r.texture,
                   "texture: an image file (8/16-bit or float, gray or RGB) or "
                   "a built-in one: " +
-                      BuiltinTextureChoices())
+                      stimuli::BuiltinTextureList())
       ->capture_default_str();
   app->add_option("--object", f->object,
                   "plane, cylinder, sphere, torus, mesh (--mesh, or the "

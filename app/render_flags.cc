@@ -13,7 +13,7 @@ void AddStimulusFlags(CLI::App* app, RenderFlags* f) {
   app->add_option("--texture", f->texture,
                   "texture: an image file (8/16-bit or float, gray or RGB) or "
                   "a built-in one: " +
-                      BuiltinTextureChoices() +
+                      stimuli::BuiltinTextureList() +
                       " (docs/STIMULI.md describes them)")
       ->capture_default_str();
   app->add_option("--object", f->object,
@@ -140,15 +140,7 @@ stimuli::TexturePtr LoadFlagTexture(const RenderFlags& flags) {
   std::string error;
   stimuli::TexturePtr texture =
       stimuli::LoadTexture(flags.texture, options, &error);
-  if (!texture) {
-    // A file that is not there: say what works without one.
-    std::error_code ec;
-    if (flags.texture.rfind("builtin:", 0) != 0 &&
-        !std::filesystem::exists(flags.texture, ec)) {
-      error += "; built-in textures: " + BuiltinTextureChoices();
-    }
-    throw UsageError(error);
-  }
+  if (!texture) throw UsageError(error);
   return texture;
 }
 

@@ -212,15 +212,6 @@ std::string ShellQuoted(const std::string& arg) {
 }
 }  // namespace
 
-std::string BuiltinTextureChoices() {
-  std::string out;
-  for (const std::string& name : stimuli::BuiltinTextureNames()) {
-    if (!out.empty()) out += ", ";
-    out += "builtin:" + name;
-  }
-  return out;
-}
-
 void SetCommandLine(int argc, const char* const* argv) {
   std::string line = "relief";
   for (int i = 1; i < argc; ++i) {

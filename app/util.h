@@ -43,11 +43,6 @@ void RequireRenderable(const protocols::Protocol& protocol,
 /// Prints a warning once per process (`relief: warning: ...` on stderr).
 void WarnOnce(const std::string& message);
 
-/// The built-in textures that exist, as texture flags take them:
-/// "builtin:gaussian, builtin:gaussian-high, ..." (stimuli's
-/// BuiltinTextureNames(), in its order).
-std::string BuiltinTextureChoices();
-
 /// Records the process's arguments (main() calls it once) for provenance.
 void SetCommandLine(int argc, const char* const* argv);
 

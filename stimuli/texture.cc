@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <numeric>
@@ -251,6 +252,15 @@ std::vector<std::string> BuiltinTextureNames() {
   return names;
 }
 
+std::string BuiltinTextureList() {
+  std::string out;
+  for (const std::string& name : BuiltinTextureNames()) {
+    if (!out.empty()) out += ", ";
+    out += "builtin:" + name;
+  }
+  return out;
+}
+
 void RegisterBuiltinTexture(const std::string& name,
                             TexturePtr (*generate)(std::string* error)) {
   BuiltinRegistry& registry = Registry();
@@ -283,17 +293,18 @@ TexturePtr LoadTexture(const std::string& source,
       if (it != registry.generators.end()) generate = it->second;
     }
     if (!generate) {
-      std::string known;
-      for (const std::string& n : BuiltinTextureNames()) {
-        known += (known.empty() ? "" : ", ") + prefix + n;
-      }
-      *error =
-          "unknown built-in texture '" + source + "' (known: " + known + ")";
+      *error = "unknown built-in texture '" + source +
+               "' (known: " + BuiltinTextureList() + ")";
       return nullptr;
     }
     texture = generate(error);
   } else {
     texture = LoadImageFile(source, options, error);
+    std::error_code ec;
+    if (!texture && !std::filesystem::exists(source, ec)) {
+      // Say what works without a file.
+      *error += "; built-in textures: " + BuiltinTextureList();
+    }
   }
   if (!texture) return nullptr;
   if (!options.use_cache) return texture;

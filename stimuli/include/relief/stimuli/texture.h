@@ -114,14 +114,20 @@ using TexturePtr = std::shared_ptr<const Texture>;
 /// image file read with OpenImageIO (8-bit, 16-bit or float; 1 to 4
 /// channels: gray, gray+alpha, RGB, RGBA). Returns nullptr and a one-line
 /// `error` naming the file and what is wrong for missing, unreadable,
-/// truncated, zero-size, oversized or non-finite/negative/above-1 inputs.
-/// Results are cached per (source, decode_srgb) for the life of the
-/// process unless options.use_cache is false.
+/// truncated, zero-size, oversized or non-finite/negative/above-1 inputs;
+/// for a file that does not exist the error also lists the built-in
+/// textures (BuiltinTextureList()), which need no file. Results are cached per
+/// (source, decode_srgb) for the life of the process unless options.use_cache
+/// is false.
 TexturePtr LoadTexture(const std::string& source,
                        const TextureLoadOptions& options, std::string* error);
 
 /// Names accepted after `builtin:`.
 std::vector<std::string> BuiltinTextureNames();
+
+/// Every built-in texture as a texture source, for help texts and messages:
+/// "builtin:gaussian, builtin:plaster, ...".
+std::string BuiltinTextureList();
 
 /// Registers a generator for a built-in texture (used by libraries above
 /// the core, e.g. the physical reference, to add `builtin:gaussian-low`).
