@@ -2,7 +2,6 @@
 // observers, headless (SPEC §4).
 #include <CLI/CLI.hpp>
 
-#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -77,26 +76,12 @@ int Run(const SimulateFlags& flags) {
     options.session.software_version = kVersion;
     if (flags.session > 0) options.session.session = flags.session;
     if (flags.resume) {
-      // Continue the batch: resume each observer's unfinished session, skip
-      // finished ones, start the observers that have none.
-      const std::vector<int> existing = protocols::ExistingSessions(
-          flags.data, options.session.observer, protocol.experiment.task);
-      const int target = flags.session > 0
-                             ? flags.session
-                             : (existing.empty() ? 0 : existing.back());
-      const bool exists =
-          target > 0 &&
-          std::find(existing.begin(), existing.end(), target) != existing.end();
-      if (exists &&
-          protocols::SessionCompleted(flags.data, options.session.observer,
-                                      target, protocol.experiment.task)) {
-        if (!flags.quiet) {
-          std::printf("%s ses-%d: already complete\n",
-                      options.session.observer.c_str(), target);
-        }
-        continue;
-      }
-      options.session.resume = exists;
+      // Continue the batch: resume each observer's unfinished session (the
+      // latest, or --session), skip finished ones, begin the observers that
+      // have none. Decided under the session's lock, so a second process on
+      // the same batch waits or is refused and never runs a session twice.
+      options.session.resume = true;
+      options.session.create_if_missing = true;
     }
     const protocols::SimulateSummary summary =
         protocols::SimulateSession(protocol, *model.model, options);
@@ -106,6 +91,13 @@ int Run(const SimulateFlags& flags) {
       std::fprintf(stderr, "relief simulate: cannot render a stimulus: %s\n",
                    measure->first_error().c_str());
       return 1;
+    }
+    if (summary.already_complete) {
+      if (!flags.quiet) {
+        std::printf("%s ses-%d: already complete\n",
+                    options.session.observer.c_str(), summary.session);
+      }
+      continue;
     }
     if (!summary.error.empty()) {
       if (summary.input_error) throw UsageError(summary.error);

@@ -2,6 +2,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -9,6 +13,7 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <thread>
 
 #include "relief/base/bids.h"
 #include "relief/base/check.h"
@@ -42,6 +47,62 @@ std::string UtcNow() {
 
 std::string SessionLabel(const std::string& observer, int session) {
   return "session " + std::to_string(session) + " of observer " + observer;
+}
+
+std::string LockPath(const SessionPaths& paths, int session) {
+  return paths.subject_dir + "/.ses-" + std::to_string(session) + ".lock";
+}
+
+// An exclusive advisory lock (flock) on a session's lock file, held while
+// the object lives (and released by the kernel when the process dies).
+class SessionLock {
+ public:
+  SessionLock() = default;
+  ~SessionLock() { Release(); }
+  SessionLock(const SessionLock&) = delete;
+  SessionLock& operator=(const SessionLock&) = delete;
+
+  // Creates `path` if needed and locks it, waiting up to `wait_ms` for
+  // another holder. kIoError when the file cannot be created; with *busy
+  // set when another process holds the lock.
+  Status Acquire(const std::string& path, int wait_ms, bool* busy) {
+    Release();
+    *busy = false;
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) {
+      return Status::IoError("cannot create " + path + ": " +
+                             std::strerror(errno));
+    }
+    for (int waited = 0;; waited += 10) {
+      if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return Status::Ok();
+      if (errno != EWOULDBLOCK && errno != EINTR) {
+        const Status error = Status::IoError("cannot lock " + path + ": " +
+                                             std::strerror(errno));
+        Release();
+        return error;
+      }
+      if (waited >= wait_ms) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    Release();
+    *busy = true;
+    return Status::IoError("in use by another process");
+  }
+
+  void Release() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+SessionOpen Failure(StatusCode code, std::string message) {
+  SessionOpen out;
+  out.code = code;
+  out.error = std::move(message);
+  return out;
 }
 
 }  // namespace
@@ -107,6 +168,8 @@ bool SessionCompleted(const std::string& data_dir, const std::string& observer,
 }
 
 struct Session::State {
+  // Declared first, so released last: after the log is closed.
+  SessionLock lock;
   Protocol protocol;
   SessionOptions options;
   SessionPaths paths;
@@ -197,7 +260,16 @@ struct Session::State {
     ++trials_in_block;
   }
 
+  bool SyncPerBlock() const {
+    return options.log_sync == SessionOptions::LogSync::kEveryBlock;
+  }
+
   std::string WriteJson() {
+    // The log reaches the disk before the session file counts its rows.
+    if (SyncPerBlock() && log.is_open()) {
+      const Status synced = log.Sync();
+      if (!synced.ok()) return synced.message();
+    }
     json["trials_logged"] = trials_done;
     return WriteFileAtomic(paths.session_json, json.dump(2) + "\n").message();
   }
@@ -218,7 +290,13 @@ struct Session::State {
 };
 
 Session::Session(std::unique_ptr<State> state) : state_(std::move(state)) {}
-Session::~Session() = default;
+Session::~Session() {
+  // A run that ends without Next() reaching the end or Quit() (an error)
+  // still leaves every written row on the disk.
+  if (state_->SyncPerBlock() && state_->log.is_open()) {
+    state_->log.Sync().IgnoreError();
+  }
+}
 
 const Protocol& Session::protocol() const { return state_->protocol; }
 const TrialList& Session::trial_list() const { return state_->list; }
@@ -231,12 +309,8 @@ bool Session::finished() const { return state_->finished; }
 
 SessionOpen Session::Open(const Protocol& protocol,
                           const SessionOptions& options) {
-  SessionOpen out;
   std::string why;
-  if (!options.IsValid(&why)) {
-    out.error = why;
-    return out;
-  }
+  if (!options.IsValid(&why)) return Failure(StatusCode::kInvalidInput, why);
   auto state = std::make_unique<State>();
   State& s = *state;
   s.protocol = protocol;
@@ -248,66 +322,73 @@ SessionOpen Session::Open(const Protocol& protocol,
   }
   s.refresh_hz = options.refresh_hz.value_or(protocol.display.refresh_hz);
   const std::string& task = protocol.experiment.task;
-  const std::vector<int> existing =
-      ExistingSessions(options.data_dir, options.observer);
 
-  if (options.resume) {
-    const std::vector<int> of_task =
-        ExistingSessions(options.data_dir, options.observer, task);
-    if (options.session) {
-      s.session = *options.session;
-    } else if (!of_task.empty()) {
-      s.session = of_task.back();
-    } else {
-      out.error = "observer " + options.observer + " has no session of task " +
-                  task + " under " + options.data_dir + " to resume";
-      return out;
-    }
+  // Takes session `number`'s lock (creating the subject folder for it),
+  // waiting up to `wait_ms`; sets s.session and s.paths.
+  auto lock = [&](int number, int wait_ms, bool* busy) -> Status {
+    s.session = number;
     s.paths =
-        MakeSessionPaths(options.data_dir, options.observer, s.session, task);
-    const std::string label = SessionLabel(options.observer, s.session);
-    std::string text, error;
-    if (!fs::exists(s.paths.session_json)) {
-      out.error = "no " + label + " under " + options.data_dir +
-                  " to resume (missing " + s.paths.session_json + ")";
-      return out;
+        MakeSessionPaths(options.data_dir, options.observer, number, task);
+    std::error_code ec;
+    fs::create_directories(s.paths.subject_dir, ec);
+    if (ec) {
+      return Status::IoError("cannot create " + s.paths.subject_dir + ": " +
+                             ec.message());
     }
+    return s.lock.Acquire(LockPath(s.paths, number), wait_ms, busy);
+  };
+  auto lock_failure = [&](const Status& status, bool busy) {
+    if (!busy) return Failure(status.code(), status.message());
+    return Failure(StatusCode::kIoError,
+                   SessionLabel(options.observer, s.session) + " under " +
+                       options.data_dir +
+                       " is in use by another process (wait for it to end)");
+  };
+
+  // Resumes the locked session s.session, whose session file exists.
+  auto resume_locked = [&]() -> SessionOpen {
+    const std::string label = SessionLabel(options.observer, s.session);
+    SessionOpen out;
+    std::string text, error;
     if (Result<std::string> r = ReadFile(s.paths.session_json); r.ok()) {
       text = std::move(*r);
     } else {
-      out.error = r.status().message();
-      return out;
+      return Failure(StatusCode::kInvalidInput, r.status().message());
     }
     s.json = Json::parse(text, nullptr, false);
     if (!s.json.is_object() || !s.json.contains("protocol") ||
         !s.json["protocol"].is_object() || !s.json.contains("runs") ||
         !s.json["runs"].is_array() || !s.json.contains("trial_list_seed") ||
         !s.json["trial_list_seed"].is_number_unsigned()) {
-      out.error = s.paths.session_json + ": not a relief session file";
-      return out;
+      return Failure(StatusCode::kInvalidInput,
+                     s.paths.session_json + ": not a relief session file");
     }
     const std::string then = s.json["protocol"].value("sha256", "");
     if (then != protocol.sha256) {
-      out.error = "cannot resume " + label + ": the protocol " + protocol.file +
-                  " changed since the session began (sha256 " +
-                  then.substr(0, 12) + "... then, " +
-                  protocol.sha256.substr(0, 12) +
-                  "... now); start a new session instead";
-      return out;
+      return Failure(
+          StatusCode::kInvalidInput,
+          "cannot resume " + label + ": the protocol " + protocol.file +
+              " changed since the session began (sha256 " + then.substr(0, 12) +
+              "... then, " + protocol.sha256.substr(0, 12) +
+              "... now); start a new session instead");
     }
     if (s.json.value("status", "") == "completed") {
-      out.error = "cannot resume " + label + ": it is already complete";
-      return out;
+      SessionOpen done =
+          Failure(StatusCode::kInvalidInput,
+                  "cannot resume " + label + ": it is already complete");
+      done.already_complete = true;
+      done.session_number = s.session;
+      return done;
     }
     const std::string model_then =
         s.json["observer_model"].is_string()
             ? s.json["observer_model"].get<std::string>()
             : "";
     if (model_then != options.observer_model) {
-      out.error = "cannot resume " + label +
-                  ": it began with observer model '" + model_then + "', not '" +
-                  options.observer_model + "'";
-      return out;
+      return Failure(StatusCode::kInvalidInput,
+                     "cannot resume " + label +
+                         ": it began with observer model '" + model_then +
+                         "', not '" + options.observer_model + "'");
     }
     // Leftovers of an atomic write that a kill interrupted.
     RemoveStaleTemporaries(s.paths.session_json);
@@ -315,43 +396,40 @@ SessionOpen Session::Open(const Protocol& protocol,
     if (Result<std::string> r = ReadFile(s.paths.trial_list_tsv); r.ok()) {
       text = std::move(*r);
     } else {
-      out.error = r.status().message();
-      return out;
+      return Failure(StatusCode::kInvalidInput, r.status().message());
     }
     TrialListParse parsed = ParseTrialList(text, protocol, seed);
     if (!parsed.list) {
-      out.error = s.paths.trial_list_tsv + ": " + parsed.error;
-      return out;
+      return Failure(StatusCode::kInvalidInput,
+                     s.paths.trial_list_tsv + ": " + parsed.error);
     }
     s.list = std::move(*parsed.list);
     // Lock the log before reading it, so no other writer can append to it.
     error = s.log.Open(s.paths.log_tsv, options.lock_wait_ms).message();
     if (!error.empty()) {
-      out.error = "cannot resume " + label + ": " + error;
-      return out;
+      return Failure(StatusCode::kIoError,
+                     "cannot resume " + label + ": " + error);
     }
     size_t removed = 0;
     error = TruncateTornLine(s.paths.log_tsv, &removed).message();
     if (!error.empty()) {
-      out.error = error;
-      return out;
+      return Failure(StatusCode::kIoError, error);
     }
     // The log of a long session may exceed the text-file limit.
     if (Result<std::string> r = ReadFile(s.paths.log_tsv, int64_t{1} << 40);
         r.ok()) {
       text = std::move(*r);
     } else {
-      out.error = r.status().message();
-      return out;
+      return Failure(StatusCode::kInvalidInput, r.status().message());
     }
     LogRead log = ParseLog(text);
     if (!log.table) {
-      out.error = s.paths.log_tsv + ": " + log.error;
-      return out;
+      return Failure(StatusCode::kInvalidInput,
+                     s.paths.log_tsv + ": " + log.error);
     }
     if (log.table->header != LogColumns()) {
-      out.error = s.paths.log_tsv + ": unexpected header";
-      return out;
+      return Failure(StatusCode::kInvalidInput,
+                     s.paths.log_tsv + ": unexpected header");
     }
     // Replay every logged trial through the same state machine.
     int max_run = 0;
@@ -367,8 +445,8 @@ SessionOpen Session::Open(const Protocol& protocol,
           s.paths.log_tsv + ": line " + std::to_string(row + 2);
       s.SkipEnded();
       if (s.cursor >= s.list.trials.size()) {
-        out.error = where + ": more trials than the trial list has";
-        return out;
+        return Failure(StatusCode::kInvalidInput,
+                       where + ": more trials than the trial list has");
       }
       const Trial trial = s.BuildTrial(s.list.trials[s.cursor]);
       const std::vector<std::string> expected =
@@ -381,9 +459,10 @@ SessionOpen Session::Open(const Protocol& protocol,
         std::string want = expected[c];
         if (!want.empty() && want.back() == '\n') want.pop_back();
         if (fields[c] != want) {
-          out.error = where + ": column " + columns[c] + " is '" + fields[c] +
-                      "' but the trial list gives '" + want + "'";
-          return out;
+          return Failure(StatusCode::kInvalidInput,
+                         where + ": column " + columns[c] + " is '" +
+                             fields[c] + "' but the trial list gives '" + want +
+                             "'");
         }
       }
       const std::string& chose = log.table->Get(row, "chose_test");
@@ -394,19 +473,20 @@ SessionOpen Session::Open(const Protocol& protocol,
         const std::string& want = trial.keys[static_cast<size_t>(
             *chose_test ? trial.test_interval : 1 - trial.test_interval)];
         if (key != want) {
-          out.error = where + ": response '" + key +
-                      "' does not give chose_test " + chose;
-          return out;
+          return Failure(StatusCode::kInvalidInput,
+                         where + ": response '" + key +
+                             "' does not give chose_test " + chose);
         }
       } else if (chose != "n/a" || key != "n/a") {
-        out.error = where + ": bad chose_test '" + chose + "'";
-        return out;
+        return Failure(StatusCode::kInvalidInput,
+                       where + ": bad chose_test '" + chose + "'");
       }
       const auto run_number =
           ::relief::ParseInteger(log.table->Get(row, "run"));
       if (!run_number || *run_number < 1) {
-        out.error = where + ": bad run '" + log.table->Get(row, "run") + "'";
-        return out;
+        return Failure(
+            StatusCode::kInvalidInput,
+            where + ": bad run '" + log.table->Get(row, "run") + "'");
       }
       max_run = std::max(max_run, static_cast<int>(*run_number));
       s.Apply(trial, chose_test);
@@ -422,102 +502,153 @@ SessionOpen Session::Open(const Protocol& protocol,
     s.json["runs"].push_back(s.RunEntry());
     error = s.WriteJson();
     if (!error.empty()) {
-      out.error = error;
-      return out;
+      return Failure(StatusCode::kIoError, error);
     }
     out.session.reset(new Session(std::move(state)));
     return out;
-  }
-
-  // A new session.
-  s.session =
-      options.session.value_or(existing.empty() ? 1 : existing.back() + 1);
-  s.paths =
-      MakeSessionPaths(options.data_dir, options.observer, s.session, task);
-  const std::string label = SessionLabel(options.observer, s.session);
-  std::error_code ec;
-  if (fs::exists(s.paths.session_dir, ec)) {
-    out.error = label + " already exists under " + options.data_dir +
-                " (resume it with --resume, or choose another --session)";
-    return out;
-  }
-  fs::create_directories(s.paths.subject_dir, ec);
-  if (ec) {
-    out.error = "cannot create " + s.paths.subject_dir + ": " + ec.message();
-    return out;
-  }
-  // Stage everything in a hidden folder, then rename it into place whole.
-  const std::string staged_dir =
-      s.paths.subject_dir + "/.ses-" + std::to_string(s.session) + ".partial";
-  fs::remove_all(staged_dir, ec);
-  auto staged = [&](const std::string& path) {
-    return staged_dir + path.substr(s.paths.session_dir.size());
   };
-  fs::create_directories(staged(s.paths.beh_dir), ec);
-  if (ec) {
-    out.error =
-        "cannot create " + staged(s.paths.beh_dir) + ": " + ec.message();
-    return out;
-  }
-  const uint64_t seed =
-      SessionSeed(protocol.experiment.seed, options.observer, s.session);
-  s.list = GenerateTrialList(protocol, seed);
-  s.json = Json::object();
-  s.json["Name"] = "relief session";
-  s.json["schema"] = 1;
-  s.json["task"] = task;
-  s.json["observer"] = options.observer;
-  s.json["session"] = s.session;
-  s.json["status"] = "running";
-  s.json["software"] = {{"name", "relief"},
-                        {"version", options.software_version}};
-  s.json["protocol"] = {{"file", protocol.file},
-                        {"directory", protocol.directory},
-                        {"sha256", protocol.sha256},
-                        {"text", protocol.text}};
-  s.json["design"] = std::string(DesignName(protocol.design));
-  s.json["seed"] = protocol.experiment.seed;
-  s.json["trial_list_seed"] = seed;
-  s.json["trials_planned"] = s.list.trials.size();
-  s.json["observer_model"] = options.observer_model.empty()
-                                 ? Json(nullptr)
-                                 : Json(options.observer_model);
-  s.json["started"] = UtcNow();
-  s.json["ended"] = nullptr;
-  s.json["trials_logged"] = 0;
-  s.json["runs"] = Json::array({s.RunEntry()});
-  const std::pair<std::string, std::string> files[] = {
-      {s.paths.trial_list_tsv, FormatTrialList(s.list, protocol)},
-      {s.paths.sidecar_json, SidecarJson(protocol)},
-      {s.paths.log_tsv, LogHeader()},
-      {s.paths.session_json, s.json.dump(2) + "\n"}};
-  for (const auto& [path, content] : files) {
-    const std::string error = WriteFileAtomic(staged(path), content).message();
+
+  // Begins the locked session s.session.
+  auto create_locked = [&]() -> SessionOpen {
+    const std::string label = SessionLabel(options.observer, s.session);
+    SessionOpen out;
+    std::error_code ec;
+    if (fs::exists(s.paths.session_dir, ec)) {
+      return Failure(
+          StatusCode::kInvalidInput,
+          label + " already exists under " + options.data_dir +
+              " (resume it with --resume, or choose another --session)");
+    }
+    // Stage everything in a hidden folder, then rename it into place whole.
+    const std::string staged_dir =
+        s.paths.subject_dir + "/.ses-" + std::to_string(s.session) + ".partial";
+    fs::remove_all(staged_dir, ec);
+    auto staged = [&](const std::string& path) {
+      return staged_dir + path.substr(s.paths.session_dir.size());
+    };
+    fs::create_directories(staged(s.paths.beh_dir), ec);
+    if (ec) {
+      return Failure(
+          StatusCode::kIoError,
+          "cannot create " + staged(s.paths.beh_dir) + ": " + ec.message());
+    }
+    const uint64_t seed =
+        SessionSeed(protocol.experiment.seed, options.observer, s.session);
+    s.list = GenerateTrialList(protocol, seed);
+    s.json = Json::object();
+    s.json["Name"] = "relief session";
+    s.json["schema"] = 1;
+    s.json["task"] = task;
+    s.json["observer"] = options.observer;
+    s.json["session"] = s.session;
+    s.json["status"] = "running";
+    s.json["software"] = {{"name", "relief"},
+                          {"version", options.software_version}};
+    s.json["protocol"] = {{"file", protocol.file},
+                          {"directory", protocol.directory},
+                          {"sha256", protocol.sha256},
+                          {"text", protocol.text}};
+    s.json["design"] = std::string(DesignName(protocol.design));
+    s.json["seed"] = protocol.experiment.seed;
+    s.json["trial_list_seed"] = seed;
+    s.json["trials_planned"] = s.list.trials.size();
+    s.json["observer_model"] = options.observer_model.empty()
+                                   ? Json(nullptr)
+                                   : Json(options.observer_model);
+    s.json["started"] = UtcNow();
+    s.json["ended"] = nullptr;
+    s.json["trials_logged"] = 0;
+    s.json["runs"] = Json::array({s.RunEntry()});
+    const std::pair<std::string, std::string> files[] = {
+        {s.paths.trial_list_tsv, FormatTrialList(s.list, protocol)},
+        {s.paths.sidecar_json, SidecarJson(protocol)},
+        {s.paths.log_tsv, LogHeader()},
+        {s.paths.session_json, s.json.dump(2) + "\n"}};
+    for (const auto& [path, content] : files) {
+      const std::string error =
+          WriteFileAtomic(staged(path), content).message();
+      if (!error.empty()) {
+        fs::remove_all(staged_dir, ec);
+        return Failure(StatusCode::kIoError, error);
+      }
+    }
+    std::string error = SyncDirectory(staged_dir).message();
+    if (error.empty() &&
+        std::rename(staged_dir.c_str(), s.paths.session_dir.c_str()) != 0) {
+      error = "cannot rename " + staged_dir + " to " + s.paths.session_dir +
+              ": " + std::strerror(errno);
+    }
+    if (error.empty()) error = SyncDirectory(s.paths.subject_dir).message();
     if (!error.empty()) {
       fs::remove_all(staged_dir, ec);
-      out.error = error;
-      return out;
+      return Failure(StatusCode::kIoError, error);
+    }
+    error = s.log.Open(s.paths.log_tsv).message();
+    if (!error.empty()) {
+      return Failure(StatusCode::kIoError, error);
+    }
+    out.session.reset(new Session(std::move(state)));
+    return out;
+  };
+
+  if (options.resume) {
+    const std::vector<int> of_task =
+        ExistingSessions(options.data_dir, options.observer, task);
+    std::optional<int> number = options.session;
+    if (!number && !of_task.empty()) number = of_task.back();
+    if (number) {
+      const SessionPaths paths =
+          MakeSessionPaths(options.data_dir, options.observer, *number, task);
+      const std::string missing =
+          "no " + SessionLabel(options.observer, *number) + " under " +
+          options.data_dir + " to resume (missing " + paths.session_json + ")";
+      std::error_code ec;
+      if (!options.create_if_missing && !fs::exists(paths.session_json, ec)) {
+        return Failure(StatusCode::kInvalidInput, missing);
+      }
+      bool busy = false;
+      const Status locked = lock(*number, options.lock_wait_ms, &busy);
+      if (!locked.ok()) return lock_failure(locked, busy);
+      // Decided under the lock: the session may have been begun or
+      // finished by another process meanwhile.
+      if (fs::exists(s.paths.session_json, ec)) return resume_locked();
+      if (!options.create_if_missing) {
+        return Failure(StatusCode::kInvalidInput, missing);
+      }
+      return create_locked();
+    }
+    if (!options.create_if_missing) {
+      return Failure(StatusCode::kInvalidInput,
+                     "observer " + options.observer +
+                         " has no session of task " + task + " under " +
+                         options.data_dir + " to resume");
     }
   }
-  std::string error = SyncDirectory(staged_dir).message();
-  if (error.empty() &&
-      std::rename(staged_dir.c_str(), s.paths.session_dir.c_str()) != 0) {
-    error = "cannot rename " + staged_dir + " to " + s.paths.session_dir +
-            ": " + std::strerror(errno);
+
+  // A new session: the one asked for, or the next free number (skipping
+  // numbers another process holds or has just taken).
+  if (options.session) {
+    bool busy = false;
+    const Status locked = lock(*options.session, options.lock_wait_ms, &busy);
+    if (!locked.ok()) return lock_failure(locked, busy);
+    return create_locked();
   }
-  if (error.empty()) error = SyncDirectory(s.paths.subject_dir).message();
-  if (!error.empty()) {
-    fs::remove_all(staged_dir, ec);
-    out.error = error;
-    return out;
+  const std::vector<int> existing =
+      ExistingSessions(options.data_dir, options.observer);
+  int number = existing.empty() ? 1 : existing.back() + 1;
+  for (int tries = 0;; ++tries, ++number) {
+    bool busy = false;
+    const Status locked = lock(number, 0, &busy);
+    std::error_code ec;
+    if (locked.ok() && !fs::exists(s.paths.session_dir, ec)) break;
+    if (!locked.ok() && !busy) return lock_failure(locked, busy);
+    if (tries >= 1000 || number >= 1000000) {
+      return Failure(StatusCode::kIoError,
+                     "no free session number for observer " + options.observer +
+                         " under " + options.data_dir);
+    }
   }
-  error = s.log.Open(s.paths.log_tsv).message();
-  if (!error.empty()) {
-    out.error = error;
-    return out;
-  }
-  out.session.reset(new Session(std::move(state)));
-  return out;
+  return create_locked();
 }
 
 Event Session::Next() {
@@ -595,11 +726,19 @@ std::string Session::Record(const Response& response) {
   outcome.dropped_frames = response.dropped_frames;
   outcome.test_contrast = response.test_contrast;
   outcome.reference_contrast = response.reference_contrast;
+  const Durability durability =
+      s.SyncPerBlock() ? Durability::kNoSync : Durability::kSync;
   const std::string error =
-      s.log.Append(FormatLogRow(trial, outcome)).message();
+      s.log.Append(FormatLogRow(trial, outcome), durability).message();
   if (!error.empty()) return error;
+  const int block = trial.block;
   s.Apply(trial, outcome.chose_test);
   s.pending.reset();
+  if (s.SyncPerBlock() && (s.cursor >= s.list.trials.size() ||
+                           s.list.trials[s.cursor].block != block)) {
+    // The end of a block (the end of the run syncs in WriteJson).
+    return s.log.Sync().message();
+  }
   return "";
 }
 
@@ -611,9 +750,10 @@ std::string Session::Quit() {
   Json& run = s.json["runs"].back();
   run["status"] = "quit";
   run["ended"] = now;
-  s.log.Close();
   s.finished = true;
-  return s.WriteJson();
+  const std::string error = s.WriteJson();
+  s.log.Close();
+  return error;
 }
 
 }  // namespace relief::protocols

@@ -31,10 +31,15 @@ SimulateSummary SimulateSession(const Protocol& protocol,
   }
   SessionOptions session_options = options.session;
   session_options.observer_model = model.text;
+  // Responses are a function of the seed and the trial: a resume
+  // regenerates whatever a crash lost, so the log is synced per block.
+  session_options.log_sync = SessionOptions::LogSync::kEveryBlock;
   SessionOpen open = Session::Open(protocol, session_options);
   if (!open.session) {
     summary.error = open.error;
-    summary.input_error = true;
+    summary.input_error = open.code == StatusCode::kInvalidInput;
+    summary.already_complete = open.already_complete;
+    summary.session = open.session_number;
     return summary;
   }
   Session& session = *open.session;

@@ -16,9 +16,17 @@
 //   }
 //   // on Esc + quit: s.Quit();
 //
+// One process at a time: Open() takes an exclusive lock on the session
+// (DATA/sub-<observer>/.ses-<n>.lock, flock) before it reads or writes
+// anything of it, and the Session holds it until it is destroyed, so every
+// read-modify-write of the session's files happens under it and a second
+// process on the same session waits for it or is refused.
+//
 // Crash safety: a new session is staged in a hidden folder and renamed into
 // place whole; each recorded trial is one line appended to the log and
-// fsynced before Record() returns; the session JSON is replaced atomically.
+// fsynced before Record() returns (LogSync::kEveryTrial; simulated sessions
+// may sync per block instead, see LogSync); the session JSON is replaced
+// atomically.
 // A session killed at any moment can be resumed: the log is re-read (a torn
 // last line is dropped), the saved trial list reloaded, every logged trial
 // checked against it and replayed into the staircases, and the run goes on
@@ -31,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "relief/base/status.h"
 #include "relief/protocols/data_log.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/trial.h"
@@ -59,6 +68,24 @@ struct SessionOptions {
   /// How long Open() waits for another process to release the session's
   /// log (one just killed may take a moment), in milliseconds, >= 0.
   int lock_wait_ms = 3000;
+  /// With `resume`: begin the session if it does not exist yet. The check
+  /// is made under the session's lock, so two processes that both "resume
+  /// or begin" one session never both begin it.
+  bool create_if_missing = false;
+  /// When logged trials reach the disk.
+  enum class LogSync {
+    /// Each trial is fsynced before Record() returns (a person's responses
+    /// cannot be asked for again).
+    kEveryTrial,
+    /// Trials are written at once but fsynced at the end of each block and
+    /// of the run (before the session JSON says so). Only for observers
+    /// whose responses are a function of the seed and the trial (simulated
+    /// ones): a crash of the machine can lose the unsynced rows of the
+    /// current block, and resuming regenerates exactly those rows. A killed
+    /// process loses nothing (written rows are in the kernel's hands).
+    kEveryBlock,
+  };
+  LogSync log_sync = LogSync::kEveryTrial;
   bool IsValid(std::string* why) const;
 };
 
@@ -90,6 +117,15 @@ class Session;
 struct SessionOpen {
   std::unique_ptr<Session> session;
   std::string error;  // when session is null: one line, what is wrong
+  /// When session is null: kInvalidInput (bad options, an existing session
+  /// without resume, nothing to resume, a changed protocol or model, a log
+  /// that contradicts its trial list) or kIoError (a folder or file that
+  /// cannot be written, the session in use by another process).
+  StatusCode code = StatusCode::kOk;
+  /// Resume found session `session_number` already complete (`error` says
+  /// so).
+  bool already_complete = false;
+  int session_number = 0;
 };
 
 class Session {

@@ -19,7 +19,8 @@
 namespace relief::protocols {
 
 struct SimulateOptions {
-  /// Where and as whom; `observer_model` is set from the model's text.
+  /// Where and as whom; `observer_model` is set from the model's text and
+  /// `log_sync` to kEveryBlock (the responses can be regenerated).
   SessionOptions session;
   /// The observer index (sim01 is 1) that seeds the responses, >= 1.
   int observer_index = 1;
@@ -37,6 +38,8 @@ struct SimulateSummary {
   /// from a failure to write the data (exit 1).
   std::string error;
   bool input_error = false;
+  /// A resume found the session already complete (`error` says so).
+  bool already_complete = false;
   SessionPaths paths;
   int session = 0;
   int run = 0;
