@@ -28,7 +28,8 @@ std::vector<double> ParseNumberList(const std::string& text,
 
 /// Writes `content` to `path` through a temporary file in the same folder
 /// and a rename, so that no partial file is ever left. Throws UsageError
-/// naming the path on failure.
+/// when the folder does not exist, StatusError (kIoError, exit status 1)
+/// naming the path when writing fails.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
 /// The statistics as JSON: numbers, `null` (with a note) where undefined.
