@@ -12,6 +12,7 @@
 #include "internal/schema_reader.h"
 #include "internal/sha256.h"
 #include "relief/analysis/psychometric_function.h"
+#include "relief/base/file.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 
@@ -1119,6 +1120,15 @@ LoadResult ParseProtocol(std::string_view text, const std::string& path,
     if (ec) absolute = std::filesystem::path(path);
     protocol.directory = absolute.lexically_normal().parent_path().string();
   }
+  // Before the parser: it recurses once per level, so a deep enough text
+  // would exhaust the stack.
+  if (const auto deep = internal::FindExcessiveDepth(text)) {
+    sink.Add(deep->line, "toml",
+             "nests deeper than " + std::to_string(internal::kMaxTomlDepth) +
+                 " levels (table-header and dotted-key parts, arrays and "
+                 "inline tables together)");
+    return result;
+  }
   toml::table root;
 #if TOML_EXCEPTIONS
   try {
@@ -1148,27 +1158,20 @@ LoadResult ParseProtocol(std::string_view text, const std::string& path,
 }
 
 LoadResult LoadProtocol(const std::string& path, const LoadOptions& options) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
+  // A regular file of at most kMaxTextFileBytes: a FIFO, a device such as
+  // /dev/zero or a folder is refused before anything blocks or grows.
+  Result<std::string> text = ::relief::ReadFile(path, kMaxTextFileBytes);
+  if (!text.ok()) {
+    std::string why = text.status().message();
+    for (const std::string& prefix :
+         {path + ": ", "cannot read " + path + ": "}) {
+      if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+    }
     LoadResult result;
-    result.diagnostics.push_back({path, 0, "file", "is a folder, not a file"});
+    result.diagnostics.push_back({path, 0, "file", "cannot read: " + why});
     return result;
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    LoadResult result;
-    result.diagnostics.push_back(
-        {path, 0, "file", std::string("cannot read: ") + std::strerror(errno)});
-    return result;
-  }
-  std::string text((std::istreambuf_iterator<char>(in)),
-                   std::istreambuf_iterator<char>());
-  if (in.bad()) {
-    LoadResult result;
-    result.diagnostics.push_back({path, 0, "file", "cannot read"});
-    return result;
-  }
-  return ParseProtocol(text, path, options);
+  return ParseProtocol(*text, path, options);
 }
 
 }  // namespace relief::protocols

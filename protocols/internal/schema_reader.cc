@@ -37,6 +37,80 @@ std::string Describe(double x) {
 
 }  // namespace
 
+std::optional<DepthExcess> FindExcessiveDepth(std::string_view text,
+                                              int max_depth) {
+  // depth = base (the levels of the enclosing brackets and braces) + chain
+  // (the dots of the key and value being read). A comma or a new line ends
+  // a key-value pair and resets the chain; a bracket or a brace opens one
+  // level on top of the current depth and closes back to what it was.
+  std::vector<int> bases;
+  int base = 0;
+  int chain = 0;
+  int line = 1;
+  const size_t n = text.size();
+  size_t i = 0;
+  while (i < n) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      chain = 0;
+      ++i;
+    } else if (c == '#') {  // a comment, to the end of the line
+      while (i < n && text[i] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      const bool basic = c == '"';
+      const bool multi = i + 2 < n && text[i + 1] == c && text[i + 2] == c;
+      i += multi ? 3 : 1;
+      while (i < n) {
+        const char d = text[i];
+        if (d == '\n') {
+          if (!multi) break;  // unterminated: the parser will say so
+          ++line;
+        } else if (basic && d == '\\') {
+          if (i + 1 < n && text[i + 1] == '\n') ++line;
+          i += 2;
+          continue;
+        } else if (d == c) {
+          if (!multi) {
+            ++i;
+            break;
+          }
+          if (i + 2 < n && text[i + 1] == c && text[i + 2] == c) {
+            i += 3;
+            // A multi-line string may end in up to two more quotes.
+            while (i < n && text[i] == c) ++i;
+            break;
+          }
+        }
+        ++i;
+      }
+    } else if (c == '[' || c == '{') {
+      bases.push_back(base);
+      base += chain + 1;
+      chain = 0;
+      if (base > max_depth) return DepthExcess{line, base};
+      ++i;
+    } else if (c == ']' || c == '}') {
+      if (!bases.empty()) {
+        base = bases.back();
+        bases.pop_back();
+      }
+      chain = 0;
+      ++i;
+    } else if (c == ',') {
+      chain = 0;
+      ++i;
+    } else if (c == '.') {
+      ++chain;
+      if (base + chain > max_depth) return DepthExcess{line, base + chain};
+      ++i;
+    } else {
+      ++i;
+    }
+  }
+  return std::nullopt;
+}
+
 bool Range::Contains(double x) const {
   if (std::isnan(x)) return false;
   const bool above = lo_open ? x > lo : x >= lo;
@@ -59,7 +133,8 @@ std::string Range::ToString() const {
 void DiagnosticSink::Add(int line, std::string key, std::string message) {
   // One line each, whatever the file holds (TOML's own messages quote the
   // offending characters, newlines included; quoted keys may hold any).
-  out_->push_back({file_, line, ::relief::EscapeOneLine(key), ::relief::EscapeOneLine(message)});
+  out_->push_back({file_, line, ::relief::EscapeOneLine(key),
+                   ::relief::EscapeOneLine(message)});
 }
 
 int LineOf(const toml::node& node) {

@@ -11,6 +11,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "relief/protocols/protocol.h"
@@ -106,6 +107,27 @@ class TableReader {
   int line_;
   std::set<std::string> known_;
 };
+
+/// The deepest structure a protocol may have: table-header parts, dotted-key
+/// parts, arrays and inline tables, counted together along any path. The
+/// schema needs at most 4; toml++ recurses once per level, so a much deeper
+/// text would exhaust the stack inside the parser.
+inline constexpr int kMaxTomlDepth = 64;
+
+/// Where a text nests deeper than allowed.
+struct DepthExcess {
+  int line = 0;   // 1-based
+  int depth = 0;  // how deep it is there (at least `max_depth` + 1)
+};
+
+/// Scans TOML `text` without parsing it (strings and comments skipped,
+/// brackets and braces counted, dots between key parts counted) and returns
+/// the first place where the depth exceeds `max_depth`, or nothing. The
+/// count never underestimates what the parser will recurse through (a
+/// float's decimal point counts as a key part), so text that passes cannot
+/// overflow the parser's stack. Linear in the size of the text.
+std::optional<DepthExcess> FindExcessiveDepth(std::string_view text,
+                                              int max_depth = kMaxTomlDepth);
 
 /// The 1-based line where `node` starts (at least 1).
 int LineOf(const toml::node& node);

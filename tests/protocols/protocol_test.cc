@@ -1,6 +1,7 @@
 #include "relief/protocols/protocol.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -8,6 +9,8 @@
 #include <vector>
 
 #include "protocols/internal/random.h"
+#include "protocols/internal/schema_reader.h"
+#include "relief/base/file.h"
 #include "relief/protocols/trial_list.h"
 #include "tests/protocols/test_util.h"
 
@@ -450,5 +453,118 @@ TEST(ProtocolTest, MutatedProtocolsNeverCrashAndAlwaysNameALine) {
   EXPECT_GT(rejected, mutations / 3);
 }
 
+namespace depth {
+
+std::string Repeat(const std::string& part, int n, const std::string& sep) {
+  std::string out;
+  for (int i = 0; i < n; ++i) out += (i ? sep : "") + part;
+  return out;
+}
+
+using internal::FindExcessiveDepth;
+using internal::kMaxTomlDepth;
+
+TEST(TomlDepthTest, CountsKeysHeadersArraysAndInlineTablesTogether) {
+  EXPECT_FALSE(FindExcessiveDepth("a.b.c = 1.5\n[x.y]\nz = [[1], [2]]\n"));
+  // A dotted key of n parts has n - 1 dots.
+  EXPECT_FALSE(FindExcessiveDepth(Repeat("a", 65, ".") + " = 1", 64));
+  const auto key =
+      FindExcessiveDepth("x = 1\n" + Repeat("a", 66, ".") + " = 1");
+  ASSERT_TRUE(key);
+  EXPECT_EQ(key->line, 2);
+  EXPECT_EQ(key->depth, 65);
+  // A header's bracket is one level.
+  EXPECT_FALSE(FindExcessiveDepth("[" + Repeat("a", 64, ".") + "]"));
+  EXPECT_TRUE(FindExcessiveDepth("[" + Repeat("a", 65, ".") + "]"));
+  EXPECT_FALSE(
+      FindExcessiveDepth("x = " + std::string(64, '[') + std::string(64, ']')));
+  EXPECT_TRUE(
+      FindExcessiveDepth("x = " + std::string(65, '[') + std::string(65, ']')));
+  // Levels add up along a path: keys of inline tables inside arrays.
+  // 9 inline tables, each under a key of 8 parts (7 dots): 9 * 8 levels.
+  const std::string nested =
+      "x = " + Repeat("{" + Repeat("a", 8, ".") + " = ", 9, "") + "1" +
+      std::string(9, '}');
+  EXPECT_TRUE(FindExcessiveDepth(nested));
+  EXPECT_FALSE(FindExcessiveDepth(nested, 9 * 8));
+  // Siblings do not add up: each pair starts again at its table's level.
+  EXPECT_FALSE(FindExcessiveDepth(Repeat("a.b.c = 1", 1000, "\n")));
+  EXPECT_FALSE(FindExcessiveDepth("x = [" + Repeat("[1.5]", 1000, ", ") + "]"));
+}
+
+TEST(TomlDepthTest, StringsAndCommentsAreNotStructure) {
+  const std::string dots(500, '.');
+  const std::string brackets(500, '[');
+  for (const std::string& text :
+       {"s = \"" + dots + brackets + "\"", "s = '" + dots + brackets + "'",
+        "s = \"\"\"\n" + dots + "\n" + brackets + "\"\"\"",
+        "s = '''" + dots + "'''", "s = \"\\\"" + dots + "\"",
+        "# " + dots + brackets, "\"" + dots + "\" = 1",
+        "s = \"\"\"" + dots + "\"\"\"\"\"", "s = '''x''''' # " + brackets}) {
+    EXPECT_FALSE(FindExcessiveDepth(text)) << text.substr(0, 40);
+  }
+  // What follows a string is counted again, with the right line.
+  const auto after =
+      FindExcessiveDepth("s = \"\"\"\n\n\"\"\"\n" + std::string(70, '['));
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->line, 4);
+  // An unterminated string ends at its line.
+  EXPECT_TRUE(
+      FindExcessiveDepth("s = \"abc\n" + Repeat("a", 80, ".") + " = 1"));
+}
+
+TEST(TomlDepthTest, DeepProtocolsAreRefusedWithALineNotACrash) {
+  // Each of these overflowed the parser's stack (a signal) before the limit.
+  for (const std::string& text :
+       {Repeat("a", 32000, ".") + " = 1\n",
+        "[" + Repeat("a", 50000, ".") + "]\n",
+        Base() + "[x]\ny = " + std::string(200000, '[') + "\n"}) {
+    const LoadResult r = ParseProtocol(text, "deep.toml");
+    ASSERT_FALSE(r.ok());
+    ASSERT_EQ(r.diagnostics.size(), 1u);
+    EXPECT_EQ(r.diagnostics[0].key, "toml");
+    EXPECT_NE(r.diagnostics[0].message.find("nests deeper than 64 levels"),
+              std::string::npos)
+        << r.diagnostics[0].ToString();
+  }
+  // The deepest text that passes the scan reaches the parser and its
+  // answer is an ordinary diagnostic.
+  for (const std::string& text :
+       {Repeat("a", kMaxTomlDepth + 1, ".") + " = 1\n",
+        "[" + Repeat("a", kMaxTomlDepth, ".") + "]\n",
+        "x = " + std::string(kMaxTomlDepth, '[') +
+            std::string(kMaxTomlDepth, ']') + "\n"}) {
+    const LoadResult r = ParseProtocol(text, "deep.toml");
+    EXPECT_FALSE(r.ok());
+    for (const Diagnostic& d : r.diagnostics) {
+      EXPECT_EQ(d.message.find("nests deeper"), std::string::npos)
+          << d.ToString();
+    }
+  }
+}
+
+TEST(TomlDepthTest, LoadProtocolReadsOnlyBoundedRegularFiles) {
+  TempDir dir;
+  const std::string fifo = dir / "fifo.toml";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+  const std::string big = dir / "big.toml";
+  WriteFile(big, std::string(kMaxTextFileBytes + 1, '#'));
+  for (const auto& [path, why] :
+       std::vector<std::pair<std::string, std::string>>{
+           {fifo, "not a regular file"},
+           {"/dev/zero", "not a regular file"},
+           {dir.path(), "is a folder"},
+           {big, "larger than the limit of"},
+           {dir / "none.toml", "no such file"}}) {
+    const LoadResult r = LoadProtocol(path);
+    ASSERT_EQ(r.diagnostics.size(), 1u) << path;
+    EXPECT_EQ(r.diagnostics[0].ToString().rfind(
+                  path + ": file: cannot read: " + why, 0),
+              0u)
+        << r.diagnostics[0].ToString();
+  }
+}
+
+}  // namespace depth
 }  // namespace
 }  // namespace relief::protocols
