@@ -3,13 +3,18 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <sstream>
+#include <string_view>
 
 #include <glm/geometric.hpp>
 
+#include "relief/base/file.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 
@@ -17,84 +22,441 @@ namespace relief::stimuli {
 
 namespace {
 
-std::shared_ptr<const Mesh> ReadObj(const std::string& path, std::string* error,
-                                    size_t max_triangles) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    *error = path + ": no such mesh file";
+// One face corner: indices into the file's v, vt and vn lists (0-based),
+// -1 where the corner gives none.
+struct Corner {
+  int32_t v = -1;
+  int32_t vt = -1;
+  int32_t vn = -1;
+};
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) {
+    s.remove_prefix(1);
+  }
+  while (!s.empty() &&
+         (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) {
+    s.remove_suffix(1);
+  }
+  return s;
+}
+
+// Splits at runs of spaces and tabs, keeping at most `max` tokens (a
+// hostile line of millions is not stored).
+void Tokens(std::string_view s, std::vector<std::string_view>* out,
+            size_t max = 16) {
+  out->clear();
+  size_t i = 0;
+  while (i < s.size() && out->size() < max) {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+    const size_t start = i;
+    while (i < s.size() && s[i] != ' ' && s[i] != '\t') ++i;
+    if (i > start) out->push_back(s.substr(start, i - start));
+  }
+}
+
+// A token for a message: at most 24 characters.
+std::string Shown(std::string_view token) {
+  std::string out = "'";
+  out += ::relief::EscapeOneLine(token.substr(0, 24));
+  if (token.size() > 24) out += "...";
+  out += '\'';
+  return out;
+}
+
+// Signed twice-area of triangle (a, b, c) in the plane.
+double Cross(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c) {
+  return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+}
+
+// Whether p lies in triangle (a, b, c) of orientation `sign`, edges
+// included.
+bool InTriangle(const glm::dvec2& p, const glm::dvec2& a, const glm::dvec2& b,
+                const glm::dvec2& c, double sign) {
+  return sign * Cross(a, b, p) >= 0 && sign * Cross(b, c, p) >= 0 &&
+         sign * Cross(c, a, p) >= 0;
+}
+
+// Ear clipping of a simple polygon (`sign`: +1 counter-clockwise, -1
+// clockwise), testing ears only against the reflex vertices: O(n r) for r
+// reflex vertices. A polygon that is not simple still ends: when no ear is
+// found in a whole turn, the current vertex is clipped anyway.
+void EarClip(const std::vector<glm::dvec2>& p, double sign,
+             std::vector<std::array<uint32_t, 3>>* out) {
+  const uint32_t n = uint32_t(p.size());
+  std::vector<uint32_t> prev(n), next(n);
+  std::vector<char> removed(n, 0), reflex(n, 0);
+  for (uint32_t i = 0; i < n; ++i) {
+    prev[i] = (i + n - 1) % n;
+    next[i] = (i + 1) % n;
+  }
+  auto is_reflex = [&](uint32_t i) {
+    return sign * Cross(p[prev[i]], p[i], p[next[i]]) <= 0;
+  };
+  std::vector<uint32_t> reflex_list;
+  for (uint32_t i = 0; i < n; ++i) {
+    reflex[i] = is_reflex(i);
+    if (reflex[i]) reflex_list.push_back(i);
+  }
+  auto is_ear = [&](uint32_t i) {
+    if (reflex[i]) return false;
+    const uint32_t a = prev[i], c = next[i];
+    for (uint32_t j : reflex_list) {
+      if (removed[j] || !reflex[j] || j == a || j == i || j == c) continue;
+      if (p[j] == p[a] || p[j] == p[i] || p[j] == p[c]) continue;
+      if (InTriangle(p[j], p[a], p[i], p[c], sign)) return false;
+    }
+    return true;
+  };
+  uint32_t remaining = n;
+  uint32_t i = 0;
+  uint32_t misses = 0;
+  while (remaining > 3) {
+    if (misses > remaining || is_ear(i)) {
+      const uint32_t a = prev[i], c = next[i];
+      out->push_back({a, i, c});
+      removed[i] = 1;
+      next[a] = c;
+      prev[c] = a;
+      --remaining;
+      reflex[a] = is_reflex(a);
+      reflex[c] = is_reflex(c);
+      misses = 0;
+      i = a;
+      // Keep the reflex list short as vertices become convex.
+      if (reflex_list.size() > 64 && reflex_list.size() > 2 * remaining) {
+        std::vector<uint32_t> kept;
+        for (uint32_t j : reflex_list) {
+          if (!removed[j] && reflex[j]) kept.push_back(j);
+        }
+        reflex_list.swap(kept);
+      }
+    } else {
+      i = next[i];
+      ++misses;
+    }
+  }
+  out->push_back({prev[i], i, next[i]});
+}
+
+// The reader: the file read whole within its limit, parsed line by line,
+// every number and index checked.
+class ObjReader {
+ public:
+  ObjReader(std::string path, size_t max_triangles)
+      : path_(std::move(path)), max_triangles_(max_triangles) {}
+
+  std::shared_ptr<Mesh> Read(std::string* error);
+
+ private:
+  bool Fail(const std::string& message) {
+    error_ = path_ + ":" + std::to_string(line_) + ": " + message;
+    return false;
+  }
+  bool Numbers(const std::vector<std::string_view>& tokens, size_t lo,
+               size_t hi, double* out);
+  bool Index(std::string_view token, size_t count, const char* what,
+             int32_t* out);
+  bool Face(std::string_view rest);
+  bool Triangulate(const std::vector<Corner>& face);
+  bool Materials(std::string_view rest);
+
+  std::string path_;
+  size_t max_triangles_;
+  int64_t line_ = 0;
+  std::string error_;
+  std::vector<glm::vec3> v_, vn_;
+  std::vector<glm::vec2> vt_;
+  std::vector<Corner> corners_;  // three per triangle
+  std::vector<Corner> face_;
+  std::vector<glm::dvec2> polygon_;
+  std::vector<std::array<uint32_t, 3>> triangles_;
+  int64_t material_bytes_ = 0;
+  std::vector<std::string> material_files_;
+};
+
+bool ObjReader::Numbers(const std::vector<std::string_view>& tokens, size_t lo,
+                        size_t hi, double* out) {
+  const size_t n = tokens.size() - 1;
+  if (n < lo || n > hi) {
+    std::string message = Shown(tokens[0]);
+    message += " takes ";
+    message += std::to_string(lo);
+    if (lo != hi) message += " to " + std::to_string(hi);
+    message += " numbers, got " + (n + 1 >= 16 ? "more" : std::to_string(n));
+    return Fail(message);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const std::string_view t = tokens[i + 1];
+    double x = 0;
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), x);
+    if (ec == std::errc::result_out_of_range) {
+      return Fail(Shown(t) + " is out of range");
+    }
+    if (ec != std::errc() || end != t.data() + t.size()) {
+      return Fail(Shown(t) + " is not a number");
+    }
+    // nan and inf parse, but are no coordinates; nor is anything a float
+    // cannot hold.
+    if (!std::isfinite(x) || std::abs(x) > 1e38) {
+      return Fail(Shown(t) + " is not a finite coordinate");
+    }
+    if (i < 3) out[i] = x;
+  }
+  return true;
+}
+
+bool ObjReader::Index(std::string_view token, size_t count, const char* what,
+                      int32_t* out) {
+  int64_t i = 0;
+  const auto [end, ec] =
+      std::from_chars(token.data(), token.data() + token.size(), i);
+  if (ec == std::errc::result_out_of_range ||
+      (ec == std::errc() && end == token.data() + token.size() &&
+       (i > int64_t(count) || i < -int64_t(count) || i == 0))) {
+    return Fail("face refers to " + std::string(what) + " " + Shown(token) +
+                " of " + std::to_string(count) + " defined so far");
+  }
+  if (ec != std::errc() || end != token.data() + token.size()) {
+    return Fail("face index " + Shown(token) + " is not an integer");
+  }
+  // OBJ indices are 1-based; negative ones count back from the last.
+  *out = int32_t(i > 0 ? i - 1 : int64_t(count) + i);
+  return true;
+}
+
+bool ObjReader::Face(std::string_view rest) {
+  face_.clear();
+  const size_t triangles_before = corners_.size() / 3;
+  size_t i = 0;
+  while (true) {
+    while (i < rest.size() && (rest[i] == ' ' || rest[i] == '\t')) ++i;
+    if (i >= rest.size()) break;
+    const size_t start = i;
+    while (i < rest.size() && rest[i] != ' ' && rest[i] != '\t') ++i;
+    const std::string_view t = rest.substr(start, i - start);
+    if (triangles_before + face_.size() > max_triangles_ + 1) {
+      return Fail("more than " + std::to_string(max_triangles_) +
+                  " triangles (the limit); this face alone has more than " +
+                  std::to_string(face_.size()) + " vertices");
+    }
+    Corner c;
+    const size_t s1 = t.find('/');
+    if (!Index(t.substr(0, s1), v_.size(), "vertex", &c.v)) return false;
+    if (s1 != std::string_view::npos) {
+      const std::string_view rest = t.substr(s1 + 1);
+      const size_t s2 = rest.find('/');
+      const std::string_view vt = rest.substr(0, s2);
+      if (!vt.empty() && !Index(vt, vt_.size(), "texture coordinate", &c.vt)) {
+        return false;
+      }
+      if (s2 != std::string_view::npos &&
+          !Index(rest.substr(s2 + 1), vn_.size(), "normal", &c.vn)) {
+        return false;
+      }
+    }
+    face_.push_back(c);
+  }
+  if (face_.size() < 3) return true;  // a point or a line: no surface
+  const size_t triangles = triangles_before + (face_.size() - 2);
+  if (triangles > max_triangles_) {
+    std::string message = "more than " + std::to_string(max_triangles_) +
+                          " triangles (the limit)";
+    if (face_.size() > 3) {
+      message +=
+          "; this face alone has " + std::to_string(face_.size()) + " vertices";
+    }
+    return Fail(message);
+  }
+  return Triangulate(face_);
+}
+
+bool ObjReader::Triangulate(const std::vector<Corner>& f) {
+  const size_t n = f.size();
+  auto emit = [&](size_t a, size_t b, size_t c) {
+    corners_.push_back(f[a]);
+    corners_.push_back(f[b]);
+    corners_.push_back(f[c]);
+  };
+  if (n == 3) {
+    emit(0, 1, 2);
+    return true;
+  }
+  if (n == 4) {
+    // Along the shorter diagonal (as tinyobjloader does).
+    const glm::vec3 d02 = v_[size_t(f[2].v)] - v_[size_t(f[0].v)];
+    const glm::vec3 d13 = v_[size_t(f[3].v)] - v_[size_t(f[1].v)];
+    if (glm::dot(d02, d02) < glm::dot(d13, d13)) {
+      emit(0, 1, 2);
+      emit(0, 2, 3);
+    } else {
+      emit(0, 1, 3);
+      emit(1, 2, 3);
+    }
+    return true;
+  }
+  // Project onto the plane of the polygon's Newell normal (its dominant
+  // axis dropped) and decide convexity in O(n).
+  glm::dvec3 normal(0.0);
+  for (size_t i = 0; i < n; ++i) {
+    const glm::dvec3 a(v_[size_t(f[i].v)]);
+    const glm::dvec3 b(v_[size_t(f[(i + 1) % n].v)]);
+    normal += glm::dvec3((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x),
+                         (a.x - b.x) * (a.y + b.y));
+  }
+  const glm::dvec3 m = glm::abs(normal);
+  const int drop = m.x >= m.y && m.x >= m.z ? 0 : (m.y >= m.z ? 1 : 2);
+  polygon_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const glm::dvec3 q(v_[size_t(f[i].v)]);
+    polygon_[i] = drop == 0   ? glm::dvec2(q.y, q.z)
+                  : drop == 1 ? glm::dvec2(q.z, q.x)
+                              : glm::dvec2(q.x, q.y);
+  }
+  const double sign = normal[drop] >= 0 ? 1.0 : -1.0;
+  // A fan from vertex 0 triangulates the polygon when its triangles do not
+  // overlap: every one turns the same way (so their areas add up to the
+  // polygon's) and together they turn less than once around vertex 0.
+  // Convex faces pass; so do huge, nearly straight-edged faces whose float
+  // vertices zig-zag by a rounding error, since only the area that
+  // overlaps counts (at most a millionth of the face's).
+  double signed_sum = 0, absolute_sum = 0, turn = 0;
+  for (size_t i = 1; i + 1 < n; ++i) {
+    const glm::dvec2 a = polygon_[i] - polygon_[0];
+    const glm::dvec2 b = polygon_[i + 1] - polygon_[0];
+    const double area = a.x * b.y - a.y * b.x;
+    signed_sum += area;
+    absolute_sum += std::abs(area);
+    turn += std::atan2(area, glm::dot(a, b));
+  }
+  if (absolute_sum <= std::abs(signed_sum) * (1 + 1e-6) &&
+      std::abs(turn) < 2 * M_PI - 1e-6) {
+    for (size_t i = 1; i + 1 < n; ++i) emit(0, i, i + 1);
+    return true;
+  }
+  if (n > kMaxNonConvexFaceVertices) {
+    return Fail("a face of " + std::to_string(n) +
+                " vertices that is not convex; faces that are not convex may "
+                "have at most " +
+                std::to_string(kMaxNonConvexFaceVertices) +
+                " vertices (split it, or triangulate it before export)");
+  }
+  triangles_.clear();
+  EarClip(polygon_, sign, &triangles_);
+  for (const auto& t : triangles_) emit(t[0], t[1], t[2]);
+  return true;
+}
+
+bool ObjReader::Materials(std::string_view rest) {
+  // Relief shades with the protocol's texture, not the file's materials,
+  // but the files an OBJ names are read as carefully as the OBJ itself.
+  std::vector<std::string_view> names;
+  Tokens(rest, &names);
+  const std::filesystem::path dir = std::filesystem::path(path_).parent_path();
+  for (std::string_view name : names) {
+    const std::string file = (dir / std::string(name)).string();
+    if (std::find(material_files_.begin(), material_files_.end(), file) !=
+        material_files_.end()) {
+      continue;
+    }
+    material_files_.push_back(file);
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) continue;  // as other readers do
+    Result<std::string> text = ::relief::ReadFile(
+        file, kMaxMaterialBytes - material_bytes_, "material file");
+    if (!text.ok()) {
+      return Fail(
+          "mtllib: " + text.status().message() +
+          (material_bytes_ > 0 ? " (for all material files together)" : ""));
+    }
+    material_bytes_ += int64_t(text->size());
+    std::istringstream stream(*text);
+    std::map<std::string, int> map;
+    std::vector<tinyobj::material_t> materials;
+    std::string warning, mtl_error;
+    tinyobj::LoadMtl(&map, &materials, &stream, &warning, &mtl_error);
+  }
+  return true;
+}
+
+std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
+  Result<std::string> read =
+      ::relief::ReadFile(path_, kMaxObjFileBytes, "mesh");
+  if (!read.ok()) {
+    *error = read.status().message();
     return nullptr;
   }
-  tinyobj::ObjReaderConfig config;
-  config.triangulate = true;
-  config.vertex_color = false;
-  tinyobj::ObjReader reader;
-  if (!reader.ParseFromFile(path, config)) {
-    *error = path + ": cannot read OBJ: " +
-             ::relief::CollapseWhitespace(reader.Error());
+  const std::string& text = *read;
+  std::vector<std::string_view> tokens;
+  size_t pos = 0;
+  bool ok = true;
+  while (ok && pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string_view line(text.data() + pos, end - pos);
+    pos = end + 1;
+    ++line_;
+    const size_t hash = line.find('#');
+    if (hash != std::string_view::npos) line = line.substr(0, hash);
+    line = Trim(line);
+    if (line.empty()) continue;
+    if (line.substr(0, 7) == "mtllib " || line.substr(0, 7) == "mtllib\t") {
+      ok = Materials(line.substr(7));
+      continue;
+    }
+    if (line.size() > 1 && line[0] == 'f' &&
+        (line[1] == ' ' || line[1] == '\t')) {
+      ok = Face(line.substr(2));
+      continue;
+    }
+    Tokens(line, &tokens);
+    const std::string_view key = tokens[0];
+    double x[3] = {0, 0, 0};
+    if (key == "v") {
+      // x y z, then an optional w or r g b (ignored).
+      ok = Numbers(tokens, 3, 6, x);
+      if (ok) v_.emplace_back(float(x[0]), float(x[1]), float(x[2]));
+    } else if (key == "vt") {
+      ok = Numbers(tokens, 1, 3, x);
+      if (ok) vt_.emplace_back(float(x[0]), float(x[1]));
+    } else if (key == "vn") {
+      ok = Numbers(tokens, 3, 3, x);
+      if (ok) vn_.emplace_back(float(x[0]), float(x[1]), float(x[2]));
+    }
+    // Anything else (o, g, s, usemtl, l, p, curves) shapes no triangle.
+    if (ok && (v_.size() > kMaxObjVertices || vt_.size() > kMaxObjVertices ||
+               vn_.size() > kMaxObjVertices)) {
+      ok = Fail("more than " + std::to_string(kMaxObjVertices) +
+                " vertices, texture coordinates or normals");
+    }
+  }
+  if (!ok) {
+    *error = error_;
     return nullptr;
   }
-  const tinyobj::attrib_t& attrib = reader.GetAttrib();
+  if (corners_.empty()) {
+    *error = path_ + ": the OBJ file has no faces";
+    return nullptr;
+  }
+  bool have_normals = !vn_.empty();
+  bool have_uvs = !vt_.empty();
+  for (const Corner& c : corners_) {
+    if (c.vn < 0) have_normals = false;
+    if (c.vt < 0) have_uvs = false;
+  }
   auto mesh = std::make_shared<Mesh>();
-  size_t triangles = 0;
-  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
-    triangles += shape.mesh.indices.size() / 3;
-  }
-  if (triangles == 0) {
-    *error = path + ": the OBJ file has no faces";
-    return nullptr;
-  }
-  if (triangles > max_triangles) {
-    *error = path + ": " + std::to_string(triangles) +
-             " triangles exceed the limit of " + std::to_string(max_triangles);
-    return nullptr;
-  }
-  bool have_normals = !attrib.normals.empty();
-  bool have_uvs = !attrib.texcoords.empty();
-  const size_t nv = attrib.vertices.size() / 3;
-  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
-    for (const tinyobj::index_t& idx : shape.mesh.indices) {
-      if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= nv) {
-        *error = path + ": face refers to vertex " +
-                 std::to_string(idx.vertex_index + 1) + " of " +
-                 std::to_string(nv);
-        return nullptr;
-      }
-      if (idx.normal_index < 0 ||
-          size_t(idx.normal_index) * 3 + 2 >= attrib.normals.size()) {
-        have_normals = false;
-      }
-      if (idx.texcoord_index < 0 ||
-          size_t(idx.texcoord_index) * 2 + 1 >= attrib.texcoords.size()) {
-        have_uvs = false;
-      }
-    }
-  }
+  mesh->positions.reserve(corners_.size());
+  mesh->normals.reserve(corners_.size());
+  mesh->uvs.reserve(corners_.size());
+  mesh->indices.reserve(corners_.size());
   // One output vertex per face corner keeps per-corner normals and UVs.
-  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
-    for (const tinyobj::index_t& idx : shape.mesh.indices) {
-      const float* v = &attrib.vertices[3 * size_t(idx.vertex_index)];
-      glm::vec3 p(v[0], v[1], v[2]);
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        *error = path + ": vertex " + std::to_string(idx.vertex_index + 1) +
-                 " has a non-finite coordinate";
-        return nullptr;
-      }
-      mesh->indices.push_back(uint32_t(mesh->positions.size()));
-      mesh->positions.push_back(p);
-      glm::vec3 n(0.0f);
-      if (have_normals) {
-        const float* vn = &attrib.normals[3 * size_t(idx.normal_index)];
-        n = glm::vec3(vn[0], vn[1], vn[2]);
-      }
-      mesh->normals.push_back(n);
-      glm::vec2 uv(0.0f);
-      if (have_uvs) {
-        const float* vt = &attrib.texcoords[2 * size_t(idx.texcoord_index)];
-        uv = glm::vec2(vt[0], vt[1]);
-      }
-      mesh->uvs.push_back(uv);
-    }
+  for (const Corner& c : corners_) {
+    mesh->indices.push_back(uint32_t(mesh->positions.size()));
+    mesh->positions.push_back(v_[size_t(c.v)]);
+    mesh->normals.push_back(have_normals ? vn_[size_t(c.vn)] : glm::vec3(0.0f));
+    mesh->uvs.push_back(have_uvs ? vt_[size_t(c.vt)] : glm::vec2(0.0f));
   }
+  std::vector<Corner>().swap(corners_);
   // Centre and scale to radius 0.9.
   glm::vec3 lo(INFINITY), hi(-INFINITY);
   for (const glm::vec3& p : mesh->positions) {
@@ -107,7 +469,7 @@ std::shared_ptr<const Mesh> ReadObj(const std::string& path, std::string* error,
     radius = std::max(radius, glm::length(p - centre));
   }
   if (!(radius > 0) || !std::isfinite(radius)) {
-    *error = path + ": the mesh has no extent";
+    *error = path_ + ": the mesh has no extent";
     return nullptr;
   }
   const float scale = 0.9f / radius;
@@ -168,7 +530,7 @@ std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
     auto it = cache.find(path);
     if (it != cache.end()) return it->second;
   }
-  auto mesh = ReadObj(path, error, max_triangles);
+  std::shared_ptr<const Mesh> mesh = ObjReader(path, max_triangles).Read(error);
   if (!mesh) return nullptr;
   std::lock_guard<std::mutex> lock(mutex);
   return cache.emplace(path, mesh).first->second;

@@ -24,15 +24,37 @@ struct Mesh {
   bool has_file_uvs = false;       // false: UVs are planar (x, y) fallback
 };
 
-/// Reads an OBJ file, triangulates it, centres its bounding box and scales
-/// it to fit a sphere of radius 0.9. Missing normals are computed (area-
-/// weighted smooth normals); missing UVs fall back to a planar (x, y)
-/// projection. Returns nullptr and a one-line `error` naming the file for
-/// a missing, unreadable or empty file, non-finite coordinates, or more
-/// than `max_triangles` triangles. Cached per path.
-std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
-                                        std::string* error,
-                                        size_t max_triangles = 20'000'000);
+/// The limits of LoadObjMesh. An OBJ file is read whole, so that with the
+/// default limits loading takes at most about 0.9 GB (the text, the
+/// file's vertices, and about 110 bytes per triangle of the result).
+/// The OBJ file: a regular file of at most this many bytes.
+inline constexpr int64_t kMaxObjFileBytes = int64_t{64} << 20;
+/// The material files its `mtllib` lines name, together.
+inline constexpr int64_t kMaxMaterialBytes = int64_t{16} << 20;
+/// Vertices (and, separately, texture coordinates and normals) per file.
+inline constexpr size_t kMaxObjVertices = 16'000'000;
+/// Triangles of the result, by default.
+inline constexpr size_t kMaxObjTriangles = 4'000'000;
+/// Faces with more vertices than three are triangulated in O(n): convex
+/// ones as a fan (quadrilaterals along the shorter diagonal), others by ear
+/// clipping, which is quadratic and so limited to this many vertices.
+inline constexpr size_t kMaxNonConvexFaceVertices = 4096;
+
+/// Reads an OBJ file (v, vt, vn, f with 1-based or negative indices;
+/// o, g, s, usemtl, l and p lines are ignored), triangulates it, centres
+/// its bounding box and scales it to fit a sphere of radius 0.9. Missing
+/// normals are computed (area-weighted smooth normals); missing UVs fall
+/// back to a planar (x, y) projection. Materials are not used, but every
+/// existing file an `mtllib` line names is read within kMaxMaterialBytes
+/// and must be a regular file. Returns nullptr and a one-line `error`
+/// naming the file (and line) for a missing, unreadable, oversized or
+/// empty file, a FIFO or device, a number that is not finite (nan, inf) or
+/// not a number, an index out of range, a non-convex face over
+/// kMaxNonConvexFaceVertices, or more than `max_triangles` triangles.
+/// Cached per path.
+std::shared_ptr<const Mesh> LoadObjMesh(
+    const std::string& path, std::string* error,
+    size_t max_triangles = kMaxObjTriangles);
 
 /// A tessellation of an analytic object (plane, cylinder, sphere, torus)
 /// with parametric UVs, `segments` subdivisions around its main direction
