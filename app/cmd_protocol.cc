@@ -8,13 +8,27 @@
 #include "command.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/trial_list.h"
+#include "relief/stimuli/texture.h"
+#include "util.h"
 
 namespace relief::app {
 namespace {
 
 // Prints every problem as FILE:LINE: key: what is wrong; exit status 2.
+// Checks what a run will need, not only the schema: every texture file
+// decodes, every mesh (and the material files it names) loads within its
+// limits, every stimulus can be rendered, and the stimuli fit the display
+// when the protocol gives its size (the loader's own checks).
 int Check(const std::string& file) {
-  const protocols::LoadResult result = protocols::LoadProtocol(file);
+  protocols::LoadOptions options;
+  options.check_asset = [](const std::string& path,
+                           bool is_mesh) -> std::string {
+    if (is_mesh) return "";  // the loader has read it
+    std::string why;
+    if (!stimuli::LoadTexture(path, {}, &why)) return why;
+    return "";
+  };
+  const protocols::LoadResult result = protocols::LoadProtocol(file, options);
   if (!result.ok()) {
     for (const protocols::Diagnostic& d : result.diagnostics) {
       std::fprintf(stderr, "%s\n", d.ToString().c_str());
@@ -22,6 +36,8 @@ int Check(const std::string& file) {
     return 2;
   }
   const protocols::Protocol& p = *result.protocol;
+  // Built-in textures and the stimuli themselves (throws UsageError).
+  RequireRenderable(p, file + ": ");
   const size_t conditions = protocols::Conditions(p).size();
   const size_t planned =
       protocols::GenerateTrialList(p, p.experiment.seed).trials.size();

@@ -15,6 +15,7 @@
 #include "relief/base/file.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
+#include "relief/stimuli/mesh.h"
 
 namespace relief::protocols {
 
@@ -468,6 +469,15 @@ class SchemaParser {
     if (!in) {
       sink_->Add(line, key, "cannot read " + absolute);
       return;
+    }
+    if (is_mesh) {
+      // Read now, within the mesh reader's limits (cached for the render):
+      // a run must not find out at its first trial.
+      std::string why;
+      if (!stimuli::LoadObjMesh(absolute, &why)) {
+        sink_->Add(line, key, why);
+        return;
+      }
     }
     if (options_.check_asset) {
       const std::string problem = options_.check_asset(absolute, is_mesh);

@@ -1,5 +1,6 @@
 #include "relief/stimuli/mesh.h"
 
+#include <sys/stat.h>
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
@@ -525,15 +526,23 @@ std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
                                         size_t max_triangles) {
   static std::mutex mutex;
   static std::map<std::string, std::shared_ptr<const Mesh>> cache;
-  {
+  // Keyed by the file's identity as well as its path, so that an edited
+  // file is read again; and by the limit it was read under.
+  struct stat st;
+  std::string key;
+  if (::stat(path.c_str(), &st) == 0) {
+    key = path + '\0' + std::to_string(st.st_size) + ':' +
+          std::to_string(st.st_mtim.tv_sec) + '.' +
+          std::to_string(st.st_mtim.tv_nsec) + ':' + std::to_string(st.st_ino) +
+          ':' + std::to_string(max_triangles);
     std::lock_guard<std::mutex> lock(mutex);
-    auto it = cache.find(path);
+    auto it = cache.find(key);
     if (it != cache.end()) return it->second;
   }
   std::shared_ptr<const Mesh> mesh = ObjReader(path, max_triangles).Read(error);
-  if (!mesh) return nullptr;
+  if (!mesh || key.empty()) return mesh;
   std::lock_guard<std::mutex> lock(mutex);
-  return cache.emplace(path, mesh).first->second;
+  return cache.emplace(key, mesh).first->second;
 }
 
 Mesh TessellateObject(ObjectKind kind, int segments) {

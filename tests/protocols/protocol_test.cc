@@ -246,7 +246,7 @@ TEST(ProtocolTest, UnreadableFileHasNoLine) {
 TEST(ProtocolTest, RelativeAssetsResolveAgainstTheProtocolFolder) {
   TempDir dir;
   WriteFile(dir / "textures/bark.png", "not really a png");
-  WriteFile(dir / "meshes/bunny.obj", "v 0 0 0\n");
+  WriteFile(dir / "meshes/bunny.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const std::string text = Replace(
       Base(11, "object = [\"plane\", \"meshes/bunny.obj\"]"),
       "texture = \"builtin:plaster\"", "texture = \"textures/bark.png\"");
@@ -273,6 +273,18 @@ TEST(ProtocolTest, RelativeAssetsResolveAgainstTheProtocolFolder) {
   ASSERT_EQ(rejected.diagnostics.size(), 1u) << Dump(rejected);
   EXPECT_EQ(rejected.diagnostics[0].line, 12);
   EXPECT_EQ(rejected.diagnostics[0].message, "not an image");
+
+  // Meshes are read by the loader itself, within the mesh reader's limits:
+  // a material file that would block or never end is refused on its line.
+  WriteFile(dir / "meshes/bunny.obj",
+            "mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  const LoadResult hostile = LoadProtocol(dir / "p.toml");
+  ASSERT_EQ(hostile.diagnostics.size(), 1u) << Dump(hostile);
+  EXPECT_EQ(hostile.diagnostics[0].line, 11);
+  EXPECT_EQ(hostile.diagnostics[0].message,
+            dir / "meshes/bunny.obj" +
+                ":1: mtllib: material file /dev/zero: not a regular file (a "
+                "FIFO, device or socket)");
 }
 
 TEST(ProtocolTest, SizesInDegreesOfVisualAngle) {

@@ -183,11 +183,15 @@ struct Protocol {
   DisplaySettings display;
 };
 
-/// What the loader does with texture and mesh references.
+/// What the loader does with texture and mesh references. Mesh files are
+/// always read (stimuli::LoadObjMesh, within its limits) when assets are
+/// required; texture files are only checked to be readable regular files
+/// unless `check_asset` decodes them.
 struct LoadOptions {
   /// Called for every texture file (after the file was found readable) and
-  /// every mesh; returns "" when the asset is usable, or what is wrong with
-  /// it. Lets the app plug in the renderer's loaders. May be empty.
+  /// every mesh (after it loaded); returns "" when the asset is usable, or
+  /// what is wrong with it. Lets the app plug in the renderer's loaders.
+  /// May be empty.
   std::function<std::string(const std::string& absolute_path, bool is_mesh)>
       check_asset;
   /// Whether missing or unreadable texture and mesh files are errors.
