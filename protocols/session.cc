@@ -596,6 +596,13 @@ SessionOpen Session::Open(const Protocol& protocol,
         ExistingSessions(options.data_dir, options.observer, task);
     std::optional<int> number = options.session;
     if (!number && !of_task.empty()) number = of_task.back();
+    if (!number && options.create_if_missing) {
+      // Begin the next free one, waiting for its lock: a process that is
+      // beginning that same session now is waited for, then resumed.
+      const std::vector<int> all =
+          ExistingSessions(options.data_dir, options.observer);
+      number = all.empty() ? 1 : all.back() + 1;
+    }
     if (number) {
       const SessionPaths paths =
           MakeSessionPaths(options.data_dir, options.observer, *number, task);
@@ -617,12 +624,9 @@ SessionOpen Session::Open(const Protocol& protocol,
       }
       return create_locked();
     }
-    if (!options.create_if_missing) {
-      return Failure(StatusCode::kInvalidInput,
-                     "observer " + options.observer +
-                         " has no session of task " + task + " under " +
-                         options.data_dir + " to resume");
-    }
+    return Failure(StatusCode::kInvalidInput,
+                   "observer " + options.observer + " has no session of task " +
+                       task + " under " + options.data_dir + " to resume");
   }
 
   // A new session: the one asked for, or the next free number (skipping

@@ -8,8 +8,10 @@
 #include <unistd.h>
 #include <map>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -28,7 +30,11 @@ using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
 
-const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+// RELIEF_CLI_TEST_BINARY runs the tests against another build of relief
+// (to see that a test fails on the release whose bug it pins).
+const std::string kRelief = std::getenv("RELIEF_CLI_TEST_BINARY")
+                                ? std::getenv("RELIEF_CLI_TEST_BINARY")
+                                : std::string(RELIEF_BINARY_DIR) + "/relief";
 const char* const kModel =
     "psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7";
 
@@ -289,7 +295,7 @@ TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
 // run: no finished trial lost or duplicated, every column equal but the
 // timing ones.
 void KillAndResume(const std::string& protocol_text, const std::string& task,
-                   int rounds, uint64_t seed) {
+                   int rounds, uint64_t seed, bool lose_unsynced_rows = false) {
   TempDir dir;
   const std::string protocol = dir / "protocol.toml";
   WriteFile(protocol, protocol_text);
@@ -304,6 +310,15 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
                             std::chrono::steady_clock::now() - start)
                             .count());
   ASSERT_EQ(full.status, 0) << full.err;
+  // Most of a short simulate is the executable's start-up: half the kills
+  // land after it (`protocol check` takes about as long), half anywhere.
+  const auto check_start = std::chrono::steady_clock::now();
+  ASSERT_EQ(Relief({"protocol", "check", protocol}, dir).status, 0);
+  const long startup_us = std::min(
+      duration_us,
+      static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(
+                            std::chrono::steady_clock::now() - check_start)
+                            .count()));
   std::vector<LogTable> want;
   for (const std::string& o : observers) {
     want.push_back(ReadLog(MakeSessionPaths(reference, o, 1, task).log_tsv));
@@ -320,13 +335,16 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   internal::Rng rng(seed);
   int kills_that_landed = 0;
   int kills_mid_session = 0;  // left a log with some but not all trials
+  int rows_lost = 0;          // logs cut back after a kill
   for (int round = 0; round < rounds; ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
     const std::string data = dir / ("data" + std::to_string(round));
     const int kills = 1 + static_cast<int>(rng.Below(4));
     for (int k = 0; k < kills; ++k) {
+      const long from = rng.Below(2) ? startup_us : 0;
       const long delay =
-          static_cast<long>(rng.Below(static_cast<uint64_t>(duration_us) + 1));
+          from + static_cast<long>(
+                     rng.Below(static_cast<uint64_t>(duration_us - from) + 1));
       std::vector<std::string> args = {"simulate", protocol,      "--model",
                                        kModel,     "--observers", "2",
                                        "--data",   data,          "--quiet"};
@@ -334,6 +352,26 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
       const RunResult r = Relief(args, dir, delay);
       if (r.status == -SIGKILL) ++kills_that_landed;
       ASSERT_TRUE(r.status == 0 || r.status == -SIGKILL) << r.err;
+      if (lose_unsynced_rows && r.status == -SIGKILL) {
+        // As if the machine had crashed: relief simulate syncs its log per
+        // block, so the rows after the last sync may be gone (cut at any
+        // byte). Rows synced before the session file said "completed" are
+        // never lost, so only unfinished sessions lose any.
+        for (const std::string& o : observers) {
+          const SessionPaths p = MakeSessionPaths(data, o, 1, task);
+          if (!fs::exists(p.log_tsv) || !fs::exists(p.session_json)) continue;
+          const nlohmann::json j =
+              nlohmann::json::parse(ReadFile(p.session_json));
+          if (j["status"] == "completed") continue;
+          const std::string text = ReadFile(p.log_tsv);
+          const size_t header = text.find('\n') + 1;
+          if (text.size() <= header) continue;
+          const size_t keep =
+              header + static_cast<size_t>(rng.Below(text.size() - header));
+          fs::resize_file(p.log_tsv, keep);
+          ++rows_lost;
+        }
+      }
       // After every kill what is logged is a prefix of the reference (a torn
       // last line aside).
       for (size_t i = 0; i < observers.size(); ++i) {
@@ -381,8 +419,11 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   // The delays span an uninterrupted run, so many kills land while one runs
   // (how many depends on the machine's load).
   EXPECT_GT(kills_that_landed, rounds / 4);
-  std::printf("%d kills landed, %d of them mid-session\n", kills_that_landed,
-              kills_mid_session);
+  std::printf("%d kills landed, %d of them mid-session, %d logs cut back\n",
+              kills_that_landed, kills_mid_session, rows_lost);
+  if (lose_unsynced_rows) {
+    EXPECT_GT(rows_lost, 0);
+  }
 }
 
 std::string Lengthen(std::string text, const std::string& from,
@@ -404,6 +445,132 @@ TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
                                   "max_trials = 12", "max_trials = 20"),
                          "min_trials = 4", "min_trials = 8"),
                 "stairs", 12, 2);
+}
+
+TEST(SimulateCliTest, ResumeRegeneratesRowsACrashLost) {
+  KillAndResume(Lengthen(testing::SmallConstantProtocol(), "repetitions = 4",
+                         "repetitions = 8"),
+                "small", 6, 3, /*lose_unsynced_rows=*/true);
+}
+
+// Starts relief with `args`, stdout and stderr to files in `dir` named
+// after `tag`.
+pid_t Spawn(const std::vector<std::string>& args, const TempDir& dir,
+            const std::string& tag) {
+  const std::string out_path = dir / (tag + ".out");
+  const std::string err_path = dir / (tag + ".err");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(err, 2);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kRelief.c_str()));
+    for (const std::string& a : args) {
+      argv.push_back(const_cast<char*>(a.c_str()));
+    }
+    argv.push_back(nullptr);
+    execv(kRelief.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int ExitStatus(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+// Two `relief simulate --resume` of one batch started at random moments
+// relative to each other, 10 times (50 at the library level, where a
+// process costs no start-up: SessionTest): the session's lock lets one run
+// it; the
+// other waits and finds it complete (or gives up, in use). Whatever the
+// timing, the record is that of one uninterrupted run: one session, one
+// completed run with its end time, every row of run 1, the rows of the
+// reference run. (Before the lock covered the session file, a resume
+// started during a run left run 1 "interrupted" and a phantom run 2.)
+TEST(SimulateCliTest, TwoProcessesOnOneSessionNeverBothRunIt) {
+  TempDir dir;
+  const std::string protocol = dir / "protocol.toml";
+  WriteFile(protocol, Lengthen(testing::SmallConstantProtocol(),
+                               "repetitions = 4", "repetitions = 20"));
+  const std::string model = std::string(kModel) + ",realtime=false";
+  const std::string reference = dir / "reference";
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(Relief({"simulate", protocol, "--model", model, "--data", reference,
+                    "--quiet"},
+                   dir)
+                .status,
+            0);
+  const long duration_us =
+      static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(
+                            std::chrono::steady_clock::now() - t0)
+                            .count());
+  const LogTable want =
+      ReadLog(MakeSessionPaths(reference, "sim01", 1, "small").log_tsv);
+  internal::Rng rng(12);
+  int overlapped = 0, waited_and_found_complete = 0;
+  for (int round = 0; round < 10; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    const std::string data = dir / ("data" + std::to_string(round));
+    const std::vector<std::string> args = {
+        "simulate", protocol, "--model", model, "--data", data, "--resume"};
+    const long delay =
+        static_cast<long>(rng.Below(static_cast<uint64_t>(duration_us) + 1));
+    const auto start_a = std::chrono::steady_clock::now();
+    const pid_t a = Spawn(args, dir, "a");
+    std::this_thread::sleep_for(std::chrono::microseconds(delay));
+    const pid_t b = Spawn(args, dir, "b");
+    const int status_a = ExitStatus(a);
+    const auto end_a = std::chrono::steady_clock::now();
+    const int status_b = ExitStatus(b);
+    if (end_a > start_a + std::chrono::microseconds(delay)) ++overlapped;
+    for (const auto& [status, tag] :
+         {std::pair{status_a, "a"}, std::pair{status_b, "b"}}) {
+      const std::string err = ReadFile(dir / (std::string(tag) + ".err"));
+      const std::string out = ReadFile(dir / (std::string(tag) + ".out"));
+      // 0: it ran the session, or found it complete; 1: it gave up waiting
+      // for the other.
+      ASSERT_TRUE(status == 0 ||
+                  (status == 1 &&
+                   err.find("in use by another process") != std::string::npos))
+          << tag << " exit " << status << ": " << err;
+      if (out.find("already complete") != std::string::npos) {
+        ++waited_and_found_complete;
+      }
+    }
+    ASSERT_EQ(ExistingSessions(data, "sim01"), std::vector<int>{1});
+    const SessionPaths p = MakeSessionPaths(data, "sim01", 1, "small");
+    const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
+    EXPECT_EQ(j["status"], "completed");
+    ASSERT_EQ(j["runs"].size(), 1u) << j["runs"].dump();
+    EXPECT_EQ(j["runs"][0]["status"], "completed");
+    EXPECT_FALSE(j["runs"][0]["ended"].is_null());
+    const LogTable got = ReadLog(p.log_tsv);
+    ASSERT_EQ(got.rows.size(), want.rows.size());
+    EXPECT_EQ(j["trials_logged"], got.rows.size());
+    for (size_t row = 0; row < got.rows.size(); ++row) {
+      EXPECT_EQ(got.Get(row, "run"), "1");
+      for (size_t c = 0; c < got.header.size(); ++c) {
+        if (got.header[c] == "onset") continue;
+        ASSERT_EQ(got.rows[row][c], want.rows[row][c])
+            << "row " << row + 1 << " column " << got.header[c];
+      }
+    }
+    for (const auto& entry : fs::recursive_directory_iterator(data)) {
+      const std::string name = entry.path().filename().string();
+      EXPECT_EQ(name.find(".partial"), std::string::npos) << entry.path();
+      EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
+    }
+    fs::remove_all(data);
+  }
+  std::printf("%d of 10 rounds overlapped, %d runs found it complete\n",
+              overlapped, waited_and_found_complete);
+  // The delays span one run, so the two processes mostly overlap.
+  EXPECT_GT(overlapped, 5);
 }
 
 }  // namespace

@@ -1,11 +1,16 @@
 #include "relief/protocols/session.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <thread>
 
+#include "protocols/internal/random.h"
 #include "relief/protocols/simulate.h"
 #include "tests/protocols/test_util.h"
 
@@ -282,6 +287,90 @@ TEST(SessionTest, OneSessionHasOneWriterAtATime) {
   const SessionOpen third = Session::Open(p, o);
   EXPECT_NE(third.session, nullptr) << third.error;
   EXPECT_EQ(third.session->run(), 2);
+}
+
+// What `relief simulate --resume` asks for: resume sim01's latest session
+// of the task, or begin one if it has none.
+SimulateSummary ResumeOrBegin(const Protocol& p, const std::string& data) {
+  SimulateOptions o;
+  o.session.data_dir = data;
+  o.session.observer = "sim01";
+  o.session.resume = true;
+  o.session.create_if_missing = true;
+  return SimulateSession(p, Model(kModel), o);
+}
+
+// Two processes resume-or-begin one session, the second started at a
+// random moment of the first's run, 50 times. One runs the session; the
+// other waits for the lock and finds it complete (or gives up: in use).
+// The record is always that of one uninterrupted run. (Before the lock
+// covered the session file, a resume started during a run read the session
+// file early and left run 1 "interrupted" beside a phantom run 2.)
+TEST(SessionTest, TwoProcessesOnOneSessionAtRandomMomentsKeepOneRecord) {
+  TempDir dir;
+  const Protocol p = Load(testing::SmallConstantProtocol());
+  const std::string reference = dir / "reference";
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(ResumeOrBegin(p, reference).completed);
+  const auto duration = std::chrono::steady_clock::now() - t0;
+  const LogTable want =
+      ReadLog(MakeSessionPaths(reference, "sim01", 1, "small").log_tsv);
+  internal::Rng rng(5);
+  int found_complete = 0, in_use = 0;
+  for (int round = 0; round < 50; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    const std::string data = dir / ("data" + std::to_string(round));
+    // A child's exit status: 0 ran it, 3 found it complete, 4 in use, 5
+    // anything else.
+    auto start = [&]() {
+      const pid_t pid = fork();
+      if (pid == 0) {
+        const SimulateSummary s = ResumeOrBegin(p, data);
+        int code = 5;
+        if (s.completed) code = 0;
+        if (s.already_complete) code = 3;
+        if (s.error.find("in use by another process") != std::string::npos) {
+          code = 4;
+        }
+        if (code == 5) std::fprintf(stderr, "%s\n", s.error.c_str());
+        _exit(code);
+      }
+      return pid;
+    };
+    const pid_t a = start();
+    std::this_thread::sleep_for(duration * (rng.Below(1001) / 1000.0));
+    const pid_t b = start();
+    int codes[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+      int status = 0;
+      waitpid(k == 0 ? a : b, &status, 0);
+      ASSERT_TRUE(WIFEXITED(status));
+      codes[k] = WEXITSTATUS(status);
+    }
+    ASSERT_NE(codes[0], 5);
+    ASSERT_NE(codes[1], 5);
+    // Exactly one of them ran it.
+    EXPECT_EQ((codes[0] == 0) + (codes[1] == 0), 1)
+        << codes[0] << " " << codes[1];
+    found_complete += (codes[0] == 3) + (codes[1] == 3);
+    in_use += (codes[0] == 4) + (codes[1] == 4);
+    ASSERT_EQ(ExistingSessions(data, "sim01"), std::vector<int>{1});
+    const SessionPaths paths = MakeSessionPaths(data, "sim01", 1, "small");
+    const nlohmann::json j = ReadJson(paths.session_json);
+    EXPECT_EQ(j["status"], "completed");
+    ASSERT_EQ(j["runs"].size(), 1u) << j["runs"].dump();
+    EXPECT_EQ(j["runs"][0]["status"], "completed");
+    EXPECT_FALSE(j["runs"][0]["ended"].is_null());
+    const LogTable got = ReadLog(paths.log_tsv);
+    EXPECT_EQ(j["trials_logged"], got.rows.size());
+    ExpectSameTrials(want, got);
+    for (size_t row = 0; row < got.rows.size(); ++row) {
+      EXPECT_EQ(got.Get(row, "run"), "1");
+    }
+  }
+  std::printf("the second process found it complete %d times, in use %d\n",
+              found_complete, in_use);
+  EXPECT_GT(found_complete, 0);
 }
 
 TEST(SessionTest, ResumeRefusesALogThatContradictsItsTrialList) {
