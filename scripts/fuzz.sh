@@ -7,11 +7,19 @@
 #   scripts/fuzz.sh --ci         CI: replay the seed corpora, then 10 s each
 #                                (the image fuzzer: its seeds only)
 #   scripts/fuzz.sh TARGET...    only these targets
+#   FUZZ_SECONDS=1800 scripts/fuzz.sh protocol_fuzzer
+#                                one target for 30 minutes
 #
 # New inputs that cover new code go to build/fuzz/corpus/<target> (kept
 # between runs, not committed); crashes to build/fuzz/artifacts/, and the
 # script exits non-zero. Turn a crash into a regression test next to the
 # code it belongs to, and add the input to tests/fuzz/corpus/<target>/.
+#
+# Every run of a target is recorded as one row of build/fuzz/runs.tsv: when
+# (UTC), the commit (with "+" when the tree had changes), the target, the
+# mode (seeds or fuzz), the seconds asked for and taken, the inputs
+# executed, the peak memory, the corpus size and the result (ok or
+# failed) - what docs/PERFORMANCE.md reports for a long run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -41,6 +49,22 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p build/fuzz/artifacts
+record=build/fuzz/runs.tsv
+if [ ! -s "$record" ]; then
+  printf 'utc\tcommit\ttarget\tmode\tseconds_asked\tseconds\texecuted\tpeak_rss_mb\tcorpus_files\tresult\n' >"$record"
+fi
+commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+if [ -n "$(git status --porcelain 2>/dev/null)" ]; then commit="$commit+"; fi
+# record TARGET MODE SECONDS_ASKED SECONDS LOG CORPUS RESULT
+record() {
+  local executed rss files
+  executed=$(sed -n 's/^stat::number_of_executed_units: *//p' "$5" | tail -1)
+  rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$5" | tail -1)
+  files=$(ls "$6" 2>/dev/null | wc -l)
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' \
+    "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$commit" "$1" "$2" "$3" "$4" \
+    "${executed:-n/a}" "${rss:-n/a}" "$files" "$7" >>"$record"
+}
 status=0
 for t in "${targets[@]}"; do
   bin=build/fuzz/tests/fuzz/$t
@@ -56,12 +80,15 @@ for t in "${targets[@]}"; do
   # CI: a fixed seed, so that a run is the same sequence of inputs each time.
   if [ "$ci" = 1 ]; then common+=(-seed=1); fi
   echo "== $t: replaying $(ls "$seeds" | wc -l) seeds"
+  start=$SECONDS
   if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -runs=0 "$seeds" 2>"build/fuzz/$t.replay.log"; then
     echo "fuzz.sh: $t failed on its seed corpus (build/fuzz/$t.replay.log)" >&2
     tail -30 "build/fuzz/$t.replay.log" >&2
+    record "$t" seeds 0 $((SECONDS - start)) "build/fuzz/$t.replay.log" "$seeds" failed
     status=1
     continue
   fi
+  record "$t" seeds 0 $((SECONDS - start)) "build/fuzz/$t.replay.log" "$seeds" ok
   # CI replays the image fuzzer's seeds only: mutated EXR files can make
   # OpenEXR allocate 2 GB (docs/PERFORMANCE.md "Fuzzing"), which would stop
   # CI by chance. Longer runs fuzz it.
@@ -70,16 +97,20 @@ for t in "${targets[@]}"; do
     continue
   fi
   echo "== $t: fuzzing for ${seconds} s"
+  start=$SECONDS
   if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -max_total_time="$seconds" \
       "$work" "$seeds" \
       2>"build/fuzz/$t.log"; then
     echo "fuzz.sh: $t found a crash (build/fuzz/$t.log, build/fuzz/artifacts/)" >&2
     tail -40 "build/fuzz/$t.log" >&2
+    record "$t" fuzz "$seconds" $((SECONDS - start)) "build/fuzz/$t.log" "$work" failed
     status=1
     continue
   fi
+  record "$t" fuzz "$seconds" $((SECONDS - start)) "build/fuzz/$t.log" "$work" ok
   grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build/fuzz/$t.log" |
     tr '\n' ' '
   echo
 done
+echo "fuzz.sh: recorded in $record"
 exit $status

@@ -147,9 +147,11 @@ class Session {
   Event Next();
 
   /// Answers the pending trial: maps the key to chose_test, appends the log
-  /// line, fsyncs it, and updates the staircases. Returns "" or an error
-  /// (no pending trial, a key that is not a response key, a write error);
-  /// on error nothing is logged and the trial stays pending.
+  /// line, fsyncs it (kEveryBlock: at the end of its block), and updates
+  /// the staircases. Returns "" or an error (no pending trial, a key that
+  /// is not a response key, a write error); on error nothing is logged and
+  /// the trial stays pending, except that a failed fsync at the end of a
+  /// block is reported after the trial was booked.
   std::string Record(const Response& response);
 
   /// Ends the run early (Esc + quit): the session JSON says "quit" and the
