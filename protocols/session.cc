@@ -98,6 +98,40 @@ class SessionLock {
   int fd_ = -1;
 };
 
+// Writes a new file `path` whole and fsyncs it; kIoError naming it when any
+// step fails.
+Status WriteSynced(const std::string& path, std::string_view content) {
+  const int fd =
+      ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    return Status::IoError("cannot create " + path + ": " +
+                           std::strerror(errno));
+  }
+  size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const Status error =
+          Status::IoError("cannot write " + path + ": " + std::strerror(errno));
+      ::close(fd);
+      return error;
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const Status error =
+        Status::IoError("cannot sync " + path + ": " + std::strerror(errno));
+    ::close(fd);
+    return error;
+  }
+  if (::close(fd) != 0) {
+    return Status::IoError("cannot write " + path + ": " +
+                           std::strerror(errno));
+  }
+  return Status::Ok();
+}
+
 SessionOpen Failure(StatusCode code, std::string message) {
   SessionOpen out;
   out.code = code;
@@ -564,15 +598,17 @@ SessionOpen Session::Open(const Protocol& protocol,
         {s.paths.sidecar_json, SidecarJson(protocol)},
         {s.paths.log_tsv, LogHeader()},
         {s.paths.session_json, s.json.dump(2) + "\n"}};
+    // The staged folder is this process's alone (under the lock): each file
+    // is written in place and fsynced, then the two folders once each.
     for (const auto& [path, content] : files) {
-      const std::string error =
-          WriteFileAtomic(staged(path), content).message();
+      const std::string error = WriteSynced(staged(path), content).message();
       if (!error.empty()) {
         fs::remove_all(staged_dir, ec);
         return Failure(StatusCode::kIoError, error);
       }
     }
-    std::string error = SyncDirectory(staged_dir).message();
+    std::string error = SyncDirectory(staged(s.paths.beh_dir)).message();
+    if (error.empty()) error = SyncDirectory(staged_dir).message();
     if (error.empty() &&
         std::rename(staged_dir.c_str(), s.paths.session_dir.c_str()) != 0) {
       error = "cannot rename " + staged_dir + " to " + s.paths.session_dir +
