@@ -939,7 +939,13 @@ int Runner::Run() {
   so.refresh_hz = refresh_hz_;
   so.observer_model = options_.model ? options_.model->text : "";
   protocols::SessionOpen open = protocols::Session::Open(protocol_, so);
-  if (!open.session) throw UsageError(open.error);
+  if (!open.session) {
+    // A folder that cannot be written or a session in use: exit 1.
+    if (open.code != StatusCode::kInvalidInput) {
+      throw StatusError(Status(open.code, open.error));
+    }
+    throw UsageError(open.error);
+  }
   session_ = std::move(open.session);
   protocols::Session& session = *session_;
   run_start_ = glfwGetTime();

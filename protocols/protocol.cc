@@ -1163,14 +1163,21 @@ LoadResult ParseProtocol(std::string_view text, const std::string& path,
   std::stable_sort(
       result.diagnostics.begin(), result.diagnostics.end(),
       [](const Diagnostic& a, const Diagnostic& b) { return a.line < b.line; });
+  if (sink.dropped() > 0) {
+    result.diagnostics.push_back(
+        {path, 0, "file",
+         "and " + std::to_string(sink.dropped()) +
+             " more problems (the first " +
+             std::to_string(internal::kMaxDiagnostics) + " are listed)"});
+  }
   if (result.diagnostics.empty()) result.protocol = std::move(protocol);
   return result;
 }
 
 LoadResult LoadProtocol(const std::string& path, const LoadOptions& options) {
-  // A regular file of at most kMaxTextFileBytes: a FIFO, a device such as
+  // A regular file of at most kMaxProtocolBytes: a FIFO, a device such as
   // /dev/zero or a folder is refused before anything blocks or grows.
-  Result<std::string> text = ::relief::ReadFile(path, kMaxTextFileBytes);
+  Result<std::string> text = ::relief::ReadFile(path, kMaxProtocolBytes);
   if (!text.ok()) {
     std::string why = text.status().message();
     for (const std::string& prefix :

@@ -34,7 +34,7 @@ for arg in "$@"; do
   esac
 done
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(protocol_fuzzer trial_log_fuzzer table_fuzzer image_fuzzer)
+  targets=(protocol_fuzzer trial_log_fuzzer table_fuzzer image_fuzzer obj_fuzzer)
 fi
 
 CC=clang CXX=clang++ cmake -S . -B build/fuzz -G Ninja \

@@ -523,7 +523,8 @@ std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
 
 std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
                                         std::string* error,
-                                        size_t max_triangles) {
+                                        size_t max_triangles, bool use_cache) {
+  if (!use_cache) return ObjReader(path, max_triangles).Read(error);
   static std::mutex mutex;
   static std::map<std::string, std::shared_ptr<const Mesh>> cache;
   // Keyed by the file's identity as well as its path, so that an edited

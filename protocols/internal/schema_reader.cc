@@ -131,6 +131,10 @@ std::string Range::ToString() const {
 }
 
 void DiagnosticSink::Add(int line, std::string key, std::string message) {
+  if (out_->size() >= kMaxDiagnostics) {
+    ++dropped_;
+    return;
+  }
   // One line each, whatever the file holds (TOML's own messages quote the
   // offending characters, newlines included; quoted keys may hold any).
   out_->push_back({file_, line, ::relief::EscapeOneLine(key),

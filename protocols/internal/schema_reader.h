@@ -28,18 +28,25 @@ struct Range {
   std::string ToString() const;  // "[0, 1]", "(0, 90]", "> 0", ...
 };
 
-/// Collects diagnostics for one file.
+/// The most diagnostics kept for one file; the rest are counted only.
+inline constexpr size_t kMaxDiagnostics = 1000;
+
+/// Collects diagnostics for one file (the first kMaxDiagnostics of them).
 class DiagnosticSink {
  public:
   DiagnosticSink(std::string file, std::vector<Diagnostic>* out)
       : file_(std::move(file)), out_(out) {}
   void Add(int line, std::string key, std::string message);
   const std::string& file() const { return file_; }
-  size_t count() const { return out_->size(); }
+  /// Every diagnostic added, kept or not.
+  size_t count() const { return out_->size() + dropped_; }
+  /// Those beyond kMaxDiagnostics, counted but not kept.
+  size_t dropped() const { return dropped_; }
 
  private:
   std::string file_;
   std::vector<Diagnostic>* out_;
+  size_t dropped_ = 0;
 };
 
 /// One TOML table of the schema (possibly absent).

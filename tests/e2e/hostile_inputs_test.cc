@@ -455,6 +455,16 @@ void RunAndCheck(const std::vector<Case>& cases, const fs::path& dir) {
     if (o.exit_status == 1 && !may_fail_to_write) {
       ADD_FAILURE() << "bad input reported as an internal failure: " << err;
     }
+    // Refused input leaves no session behind (not even an empty one).
+    const fs::path data = runner.Folder(i) / "data";
+    if (o.exit_status != 0 && fs::exists(data)) {
+      for (const auto& e : fs::recursive_directory_iterator(data)) {
+        const std::string name = e.path().filename().string();
+        EXPECT_FALSE(name.rfind("ses-", 0) == 0 ||
+                     name.find(".partial") != std::string::npos)
+            << e.path();
+      }
+    }
   }
 }
 

@@ -555,12 +555,22 @@ TEST(TomlDepthTest, DeepProtocolsAreRefusedWithALineNotACrash) {
   }
 }
 
+TEST(TomlDepthTest, ThousandsOfProblemsAreCountedNotListed) {
+  std::string text = Base();
+  for (int i = 0; i < 5000; ++i) text += "[x" + std::to_string(i) + "]\n";
+  const LoadResult r = ParseProtocol(text, "many.toml");
+  ASSERT_EQ(r.diagnostics.size(), 1001u);
+  EXPECT_EQ(r.diagnostics.back().ToString(),
+            "many.toml: file: and 4000 more problems (the first 1000 are "
+            "listed)");
+}
+
 TEST(TomlDepthTest, LoadProtocolReadsOnlyBoundedRegularFiles) {
   TempDir dir;
   const std::string fifo = dir / "fifo.toml";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
   const std::string big = dir / "big.toml";
-  WriteFile(big, std::string(kMaxTextFileBytes + 1, '#'));
+  WriteFile(big, std::string(kMaxProtocolBytes + 1, '#'));
   for (const auto& [path, why] :
        std::vector<std::pair<std::string, std::string>>{
            {fifo, "not a regular file"},

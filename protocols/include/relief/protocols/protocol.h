@@ -205,7 +205,15 @@ struct LoadResult {
   bool ok() const { return protocol.has_value(); }
 };
 
+/// The largest protocol file LoadProtocol reads: 1 MiB, a hundred times the
+/// largest example; parsing takes at most about 50 bytes of memory per byte
+/// of text. (Larger files, FIFOs, devices and folders are refused before
+/// anything is read.)
+inline constexpr int64_t kMaxProtocolBytes = int64_t{1} << 20;
+
 /// Reads and validates the protocol at `path`. Never throws for bad input.
+/// At most the first 1000 problems are listed, then how many more there
+/// are.
 LoadResult LoadProtocol(const std::string& path,
                         const LoadOptions& options = {});
 

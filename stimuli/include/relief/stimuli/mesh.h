@@ -51,10 +51,12 @@ inline constexpr size_t kMaxNonConvexFaceVertices = 4096;
 /// empty file, a FIFO or device, a number that is not finite (nan, inf) or
 /// not a number, an index out of range, a non-convex face over
 /// kMaxNonConvexFaceVertices, or more than `max_triangles` triangles.
-/// Cached per path.
-std::shared_ptr<const Mesh> LoadObjMesh(
-    const std::string& path, std::string* error,
-    size_t max_triangles = kMaxObjTriangles);
+/// Cached per path (and the file's size, time and inode, so that an edited
+/// file is read again) unless `use_cache` is false.
+std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
+                                        std::string* error,
+                                        size_t max_triangles = kMaxObjTriangles,
+                                        bool use_cache = true);
 
 /// A tessellation of an analytic object (plane, cylinder, sphere, torus)
 /// with parametric UVs, `segments` subdivisions around its main direction
