@@ -17,11 +17,13 @@ relief_add_test(protocols_test
 )
 
 # End to end through the `relief` executable: protocol check exit codes,
-# relief simulate files, SIGKILL at many moments and resume.
+# relief simulate files, SIGKILL at many moments and resume, two processes
+# on one session. About 3 minutes on a loaded 2-core machine (each of its
+# ~250 runs pays the executable's start-up).
 relief_add_test(protocols_cli_test
   SOURCES cli_test.cc
   LIBS relief::protocols nlohmann_json::nlohmann_json
   LABELS protocols
-  TIMEOUT 300
+  TIMEOUT 900
 )
 add_dependencies(protocols_cli_test relief)

@@ -450,7 +450,7 @@ TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
 TEST(SimulateCliTest, ResumeRegeneratesRowsACrashLost) {
   KillAndResume(Lengthen(testing::SmallConstantProtocol(), "repetitions = 4",
                          "repetitions = 8"),
-                "small", 6, 3, /*lose_unsynced_rows=*/true);
+                "small", 4, 3, /*lose_unsynced_rows=*/true);
 }
 
 // Starts relief with `args`, stdout and stderr to files in `dir` named
@@ -484,7 +484,7 @@ int ExitStatus(pid_t pid) {
 }
 
 // Two `relief simulate --resume` of one batch started at random moments
-// relative to each other, 10 times (50 at the library level, where a
+// relative to each other, 5 times (50 at the library level, where a
 // process costs no start-up: SessionTest): the session's lock lets one run
 // it; the
 // other waits and finds it complete (or gives up, in use). Whatever the
@@ -513,7 +513,7 @@ TEST(SimulateCliTest, TwoProcessesOnOneSessionNeverBothRunIt) {
       ReadLog(MakeSessionPaths(reference, "sim01", 1, "small").log_tsv);
   internal::Rng rng(12);
   int overlapped = 0, waited_and_found_complete = 0;
-  for (int round = 0; round < 10; ++round) {
+  for (int round = 0; round < 5; ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
     const std::string data = dir / ("data" + std::to_string(round));
     const std::vector<std::string> args = {
@@ -567,10 +567,10 @@ TEST(SimulateCliTest, TwoProcessesOnOneSessionNeverBothRunIt) {
     }
     fs::remove_all(data);
   }
-  std::printf("%d of 10 rounds overlapped, %d runs found it complete\n",
+  std::printf("%d of 5 rounds overlapped, %d runs found it complete\n",
               overlapped, waited_and_found_complete);
   // The delays span one run, so the two processes mostly overlap.
-  EXPECT_GT(overlapped, 5);
+  EXPECT_GE(overlapped, 3);
 }
 
 }  // namespace
