@@ -120,7 +120,7 @@ struct OffscreenContext::Impl {
     }
     if (window != nullptr) {
       glfwDestroyWindow(window);
-      if (--glfw_users == 0) glfwTerminate();
+      ReleaseGlfw();
     }
   }
 
@@ -260,8 +260,10 @@ struct OffscreenContext::Impl {
       if (!ok) *why = "GLFW: " + (error.empty() ? "failed" : error);
       return ok;
     };
-    if (glfw_users == 0 && !glfwInit()) return finish(false);
-    ++glfw_users;
+    if (const Status acquired = AcquireGlfw(); !acquired.ok()) {
+      if (error.empty()) error = acquired.message();
+      return finish(false);
+    }
     glfwDefaultWindowHints();
     glfwWindowHint(GLFW_VISIBLE, GLFW_FALSE);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -270,7 +272,7 @@ struct OffscreenContext::Impl {
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
     window = glfwCreateWindow(16, 16, "relief offscreen", nullptr, nullptr);
     if (window == nullptr) {
-      if (--glfw_users == 0) glfwTerminate();
+      ReleaseGlfw();
       return finish(false);
     }
     glfwMakeContextCurrent(window);
@@ -280,7 +282,7 @@ struct OffscreenContext::Impl {
       glfwMakeContextCurrent(nullptr);
       glfwDestroyWindow(window);
       window = nullptr;
-      if (--glfw_users == 0) glfwTerminate();
+      ReleaseGlfw();
       return finish(false);
     }
     description = "hidden GLFW window";
@@ -354,6 +356,20 @@ const std::string& OffscreenContext::renderer() const {
   return impl_->renderer;
 }
 const std::string& OffscreenContext::version() const { return impl_->version; }
+
+Status AcquireGlfw() {
+  if (glfw_users == 0 && !glfwInit()) {
+    const char* description = nullptr;
+    glfwGetError(&description);
+    return Status::InvalidInput(description ? description : "glfwInit failed");
+  }
+  ++glfw_users;
+  return Status::Ok();
+}
+
+void ReleaseGlfw() {
+  if (glfw_users > 0 && --glfw_users == 0) glfwTerminate();
+}
 
 void KeepGlDriverLoaded() {
   dl_iterate_phdr(

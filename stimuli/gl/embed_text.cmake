@@ -1,6 +1,9 @@
-# cmake -DIN=file -DOUT=header -DNAME=identifier -P embed_text.cmake
+# cmake -DIN=file -DOUT=header -DNAME=identifier [-DNAMESPACE=ns] -P embed_text.cmake
 # Writes a C++ header that holds the text of IN, unchanged, as the raw string
-# literal relief::stimuli::gl::internal::NAME.
+# literal NAMESPACE::NAME (default namespace relief::stimuli::gl::internal).
+if(NOT NAMESPACE)
+  set(NAMESPACE "relief::stimuli::gl::internal")
+endif()
 file(READ "${IN}" text)
 set(delimiter "relief_embedded")
 string(FIND "${text}" ")${delimiter}\"" clash)
@@ -13,11 +16,11 @@ set(content "// Generated at build time from ${source} by stimuli/gl/embed_text.
 #ifndef RELIEF_GENERATED_${NAME}_
 #define RELIEF_GENERATED_${NAME}_
 
-namespace relief::stimuli::gl::internal {
+namespace ${NAMESPACE} {
 
 inline constexpr char ${NAME}[] = R\"${delimiter}(${text})${delimiter}\";
 
-}  // namespace relief::stimuli::gl::internal
+}  // namespace ${NAMESPACE}
 
 #endif  // RELIEF_GENERATED_${NAME}_
 ")

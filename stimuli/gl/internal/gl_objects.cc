@@ -1,10 +1,10 @@
-#include "gl_objects.h"
+#include "relief/stimuli_gl/gl_objects.h"
 
 #include <algorithm>
 #include <cstdio>
 #include <vector>
 
-namespace relief::stimuli::gl::internal {
+namespace relief::stimuli::gl {
 
 GlTexture MakeTexture() {
   GLuint n = 0;
@@ -153,4 +153,4 @@ bool BuildProgram(const std::string& name, const std::string& vertex_source,
   return true;
 }
 
-}  // namespace relief::stimuli::gl::internal
+}  // namespace relief::stimuli::gl

@@ -18,6 +18,8 @@
 #include <string>
 #include <string_view>
 
+#include "relief/base/status.h"
+
 namespace relief::stimuli::gl {
 
 enum class ContextBackend { kAuto, kEgl, kGlfw };
@@ -71,6 +73,16 @@ class OffscreenContext {
 /// be attributed to it (tests/lsan.supp suppresses them by module). Call it
 /// after a context exists; harmless otherwise.
 void KeepGlDriverLoaded();
+
+/// One reference to the GLFW library, shared by every GLFW user of the
+/// process (the hidden-window contexts above, the app's windows):
+/// glfwInit on the first, glfwTerminate when the last is released (which
+/// destroys every GLFW window, so nobody else may call glfwTerminate).
+/// Invalid input (no display, or GLFW failed) when glfwInit fails, with
+/// GLFW's reason. Main thread only, as GLFW requires.
+Status AcquireGlfw();
+/// Releases one reference taken by a successful AcquireGlfw.
+void ReleaseGlfw();
 
 /// GL_RENDERER and GL_VERSION of the context current on this thread (which
 /// must exist: epoxy cannot resolve GL functions without one).
