@@ -41,9 +41,9 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 if(RELIEF_BUILD_TESTS OR RELIEF_BUILD_BENCH)
   find_package(GTest CONFIG REQUIRED)
 endif()
-if(RELIEF_BUILD_TESTS)
-  pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)  # relief view's e2e test
-endif()
+# Xlib: relief run's photodiode reads the window back from the X server;
+# relief view's e2e test drives it.
+pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)
 if(RELIEF_BUILD_BENCH)
   find_package(benchmark CONFIG REQUIRED)
 endif()

@@ -41,7 +41,33 @@ target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY Pk
 # that tests link it without the window.
 add_library(relief_presentation STATIC presentation.cc)
 target_include_directories(relief_presentation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(relief_presentation PUBLIC relief::protocols PRIVATE glfw)
+target_link_libraries(relief_presentation PUBLIC relief::protocols
+                      PRIVATE glfw nlohmann_json::nlohmann_json)
 relief_set_warnings(relief_presentation)
-target_sources(relief PRIVATE cmd_run.cc runner.cc)
-target_link_libraries(relief PRIVATE relief_presentation)
+# The window of relief run, relief view and relief display-test, and the
+# runner's display program: its fragment shader embeds the display
+# transfer's shared source (display_transfer.inc), which presentation.cc
+# compiles as C++.
+set(relief_display_in ${CMAKE_CURRENT_SOURCE_DIR}/display_transfer.inc)
+set(relief_display_out
+    ${PROJECT_BINARY_DIR}/generated/app/display_transfer_glsl.h)
+add_custom_command(
+  OUTPUT ${relief_display_out}
+  COMMAND ${CMAKE_COMMAND} -DIN=${relief_display_in}
+          -DOUT=${relief_display_out} -DNAME=kDisplayTransferSource
+          -DNAMESPACE=relief::app
+          -P ${PROJECT_SOURCE_DIR}/stimuli/gl/embed_text.cmake
+  DEPENDS ${relief_display_in} ${PROJECT_SOURCE_DIR}/stimuli/gl/embed_text.cmake
+  COMMENT "Embedding app/display_transfer.inc into the display program"
+  VERBATIM)
+add_library(relief_display STATIC window.cc display_program.cc
+            x11_readback.cc ${relief_display_out})
+target_include_directories(relief_display
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(relief_display
+  PUBLIC relief_presentation relief::stimuli_gl PkgConfig::EPOXY
+  PRIVATE glfw PkgConfig::IMGUI PkgConfig::X11)
+relief_set_warnings(relief_display)
+target_sources(relief PRIVATE cmd_run.cc runner.cc cmd_display_test.cc
+                              cmd_check_timing.cc)
+target_link_libraries(relief PRIVATE relief_presentation relief_display)

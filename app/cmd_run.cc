@@ -1,4 +1,5 @@
-// relief run PROTOCOL --observer ID: the full-screen experiment (SPEC §4).
+// relief run PROTOCOL --observer ID: the full-screen experiment
+// (protocols/README.md, "Running an experiment").
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -30,6 +31,10 @@ struct RunFlags {
   bool windowed = false;
   int monitor = -1;  // -1: the protocol's display.screen
   std::string simulate;
+  bool allow_unsynced = false;
+  bool assume_refresh = false;
+  bool marker = false;
+  std::string photodiode;
 };
 
 int Run(const RunFlags& flags) {
@@ -63,6 +68,10 @@ int Run(const RunFlags& flags) {
   if (!options.session.IsValid(&why)) throw UsageError(why);
   if (flags.monitor >= 0) options.monitor = flags.monitor;
   options.windowed = flags.windowed;
+  options.allow_unsynced = flags.allow_unsynced;
+  options.assume_refresh = flags.assume_refresh;
+  options.marker = flags.marker;
+  options.photodiode_path = flags.photodiode;
   RequireRenderable(protocol, flags.protocol + ": ");
   return RunExperiment(protocol, options);
 }
@@ -104,12 +113,36 @@ Command AddRunCommand(CLI::App& parent) {
                   "contrast:noise=0.02, which judges the stimuli shown); the "
                   "window still runs and draws. Observer simN uses index N, "
                   "others 1");
+  app->add_flag("--allow-unsynced", flags->allow_unsynced,
+                "Run although the display fails the start-up sync test "
+                "(swaps that do not block, a refresh rate off its nominal "
+                "value, jittery or missed swaps); every trial row and the "
+                "session file then say timing = approximate");
+  app->add_flag("--assume-refresh", flags->assume_refresh,
+                "Skip the sync test and compute frames at the protocol's "
+                "display.refresh_hz (timing = unchecked): for a display known "
+                "to run synchronised at that rate");
+  app->add_flag("--marker", flags->marker,
+                "Draw a photodiode marker in the top-left corner: a square "
+                "whose gray level encodes each frame's content (at least 160 "
+                "on stimulus frames, at most 143 otherwise; docs/GL.md)");
+  app->add_option("--photodiode", flags->photodiode,
+                  "Draw the marker, read the front buffer back after every "
+                  "swap and write each frame's marker level and image hash "
+                  "to this TSV file when the run ends (a check of the frame "
+                  "record; slows every frame)");
   app->footer(std::string("Keys:\n") + RunnerKeyHelp() +
+              "Timing: a sync test of at most 0.45 s at the start (relief "
+              "display-test runs it alone and prints every figure) measures "
+              "the refresh rate; every swap goes into the frame record.\n"
               "Files: DATA/sub-ID/ses-N/beh/ (the trial log, its sidecar, "
-              "the session JSON, the trial list); see protocols/README.md.\n"
+              "the session JSON, the trial list, the frame record "
+              "_frames.tsv); see protocols/README.md. relief check-timing "
+              "LOG checks the frame record against the log.\n"
               "Exit status: 0 when the session completed or was saved and "
-              "quit; 2 for bad input or no display (use xvfb-run or relief "
-              "simulate); 1 for an internal failure.");
+              "quit; 2 for bad input, no display (use xvfb-run or relief "
+              "simulate) or a display that fails the sync test; 1 for an "
+              "internal failure.");
   return {app, [flags] { return Run(*flags); }};
 }
 

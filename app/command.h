@@ -45,6 +45,8 @@ Command AddFiguresCommand(CLI::App& parent);
 Command AddStimuliCommand(CLI::App& parent);
 Command AddViewCommand(CLI::App& parent);
 Command AddRunCommand(CLI::App& parent);
+Command AddDisplayTestCommand(CLI::App& parent);
+Command AddCheckTimingCommand(CLI::App& parent);
 
 }  // namespace relief::app
 

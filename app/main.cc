@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
       relief::app::AddAnalyseCommand(app),
       relief::app::AddProtocolCommand(app),
       relief::app::AddRunCommand(app),
+      relief::app::AddDisplayTestCommand(app),
+      relief::app::AddCheckTimingCommand(app),
       relief::app::AddSimulateCommand(app),
       relief::app::AddReferenceCommand(app),
       relief::app::AddCalibrateCommand(app),

@@ -2,18 +2,22 @@
 // a rendered gray value becomes a digital value on the screen (gamma, a
 // luminance calibration table, spatial dithering), how frame timing is read
 // from buffer swaps (the refresh rate, dropped frames), and which GLFW key a
-// protocol key name is. The runner's shader evaluates DisplayTransfer's
-// formulas on the GPU (app/runner.cc); these functions are the reference
-// the tests check, and the runner's lookup table comes from them.
+// protocol key name is. DisplayTransfer's formulas are written once
+// (app/display_transfer.inc): this class evaluates them in double, the
+// runner's shader (app/display_program.h) in float, and a test sweeps every
+// 8-bit level through both.
 #ifndef RELIEF_APP_PRESENTATION_H_
 #define RELIEF_APP_PRESENTATION_H_
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
+#include "display_formula.h"
+#include "relief/protocols/frame_record.h"
 #include "relief/protocols/protocol.h"
 
 namespace relief::app {
@@ -28,6 +32,9 @@ class DisplayTransfer {
     kGamma,        // drive = linear^(1/gamma)
     kCalibration,  // drive = the table's inverse at the wanted luminance
   };
+
+  /// The identity, no dithering.
+  DisplayTransfer() { Sync(); }
 
   /// From a protocol's [display]: a calibration table when given, else the
   /// gamma (the protocol's default is 2.2), else the identity. Dithering
@@ -47,6 +54,10 @@ class DisplayTransfer {
   Kind kind() const { return kind_; }
   double gamma() const { return gamma_; }
   int dither_bits() const { return dither_bits_; }
+  /// kCalibration: the table's (digital value, cd/m²) points; else empty.
+  const std::vector<std::pair<int, double>>& table() const { return table_; }
+  /// The parameters of the shared source (app/display_transfer.inc).
+  const display_formula::Formula& formula() const { return formula_; }
 
   /// The drive value in [0, 1] for `linear` (clamped to [0, 1]; NaN gives
   /// 0). Continuous: not yet quantised to 8 bits.
@@ -79,6 +90,8 @@ class DisplayTransfer {
   double gamma_ = 1;
   std::vector<std::pair<int, double>> table_;
   int dither_bits_ = 0;
+  display_formula::Formula formula_{};  // kind_, gamma_, table_, dither_bits_
+  void Sync();                          // formula_ from the members
 };
 
 /// The 4 x 4 Bayer threshold in (0, 1) at pixel (x, y): (rank + 0.5) / 16.
@@ -99,6 +112,82 @@ std::optional<double> MedianSwapInterval(const std::vector<double>& times);
 /// within [20, 500] Hz. Off-screen servers (Xvfb) and drivers that ignore
 /// the swap interval return at once, giving absurd rates.
 bool PlausibleRefreshHz(double hz);
+
+/// The start-up sync test's rules (docs/GL.md, "The sync test"). The
+/// defaults sample at most 0.4 s (and two warm-up swaps before), well under a
+/// second at any refresh rate a psychophysics display runs at.
+struct SyncThresholds {
+  int warmup_swaps = 2;      // swapped first, not timed
+  int max_intervals = 24;    // swap intervals sampled at most
+  double max_seconds = 0.4;  // and for at most this long
+  /// After this many intervals, a median below min_blocking of the nominal
+  /// period ends the test at once: swaps do not block.
+  int early_intervals = 5;
+  double min_blocking = 0.5;
+  int max_missed = 2;          // intervals over 1.5 nominal periods
+  int min_valid = 20;          // intervals without a missed refresh
+  double max_deviation = 0.1;  // |mean - nominal| / nominal period
+  double max_sd_s = 0.001;     // standard deviation (n - 1) of the intervals
+};
+
+/// What the sync test measured and its verdict.
+struct SyncReport {
+  double nominal_hz = 0;
+  int intervals = 0;   // sampled
+  double seconds = 0;  // from the first timed swap to the last
+  std::optional<double> median_interval_s;  // all intervals
+  bool blocks = false;  // the median is at least min_blocking periods
+  int missed = 0;       // intervals over 1.5 nominal periods
+  int valid = 0;        // the others
+  std::optional<double> mean_interval_s;  // over the valid intervals
+  std::optional<double> sd_s;             // over the valid intervals
+  std::optional<double> measured_hz;      // 1 / mean_interval_s
+  bool passed = false;
+  /// When not passed: the first figure that failed, one line ("swaps do
+  /// not block: ...").
+  std::string failure;
+  SyncThresholds thresholds;
+
+  /// The report for a person, one figure a line, with the thresholds.
+  std::string Describe() const;
+  /// The figures as a JSON object (text), for the session file.
+  std::string Json() const;
+};
+
+/// Whether the sync test has sampled enough: `times` are the timed swaps
+/// so far (seconds, increasing). True after max_intervals intervals or
+/// max_seconds, and as soon as the verdict is known: more than max_missed
+/// missed swaps, or (after early_intervals) swaps that do not block.
+bool SyncSamplingDone(const std::vector<double>& times, double nominal_hz,
+                      const SyncThresholds& thresholds);
+
+/// The verdict on swap times `times` (seconds, increasing) at the display's
+/// nominal rate `nominal_hz` (> 0). The figures are checked in this order
+/// and the first that fails is the failure: swaps block; missed swaps at
+/// most max_missed; at least min_valid valid intervals; their mean within
+/// max_deviation of the nominal period; their SD at most max_sd_s.
+SyncReport AnalyseSwaps(const std::vector<double>& times, double nominal_hz,
+                        const SyncThresholds& thresholds = {});
+
+/// Runs the sync test: `show_frame` draws one frame, swaps the buffers and
+/// returns the time after the swap (seconds, a monotonic clock); it is
+/// called warmup_swaps times untimed, then until SyncSamplingDone, and the
+/// timed swaps are analysed (AnalyseSwaps). `times` (optional) receives
+/// them.
+SyncReport RunSyncTest(const std::function<double()>& show_frame,
+                       double nominal_hz, const SyncThresholds& thresholds = {},
+                       std::vector<double>* times = nullptr);
+
+/// The gray level (0..255) of the photodiode marker for a frame showing
+/// `content` of trial `trial` (0: none): 16 k + trial mod 16, with k from 0
+/// to 8 for the frames without stimuli (sync_test, instructions, break,
+/// pause, end, fixation, isi, blank, iti: at most 143), and 160, 192 and
+/// 224 + trial mod 16 for side_by_side, interval1 and interval2, so that a
+/// photodiode thresholded near 150 sees exactly the stimulus frames.
+int MarkerLevel(protocols::FrameContent content, int trial);
+/// The content and trial mod 16 that `level` encodes; nullopt for a level
+/// no frame is drawn with.
+std::optional<std::pair<protocols::FrameContent, int>> DecodeMarker(int level);
 
 /// The GLFW key code of a protocol key name (protocols::KeyNames()), or
 /// nullopt.

@@ -3,8 +3,6 @@
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
-#include <backends/imgui_impl_glfw.h>
-#include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
 #include <algorithm>
@@ -20,10 +18,16 @@
 #include <vector>
 
 #include "command.h"
+#include "display_program.h"
 #include "presentation.h"
+#include "relief/base/file.h"
+#include "relief/base/format.h"
+#include "relief/protocols/frame_record.h"
 #include "relief/protocols/stimulus_render.h"
-#include "relief/stimuli_gl/context.h"
+#include "relief/stimuli_gl/gl_objects.h"
 #include "relief/stimuli_gl/renderer.h"
+#include "window.h"
+#include "x11_readback.h"
 
 namespace relief::app {
 
@@ -44,107 +48,12 @@ namespace {
 namespace gl = stimuli::gl;
 using protocols::Event;
 using protocols::EventKind;
+using protocols::FrameContent;
 using protocols::Trial;
 
-constexpr char kTitle[] = "relief run";
-
-// How many swaps are timed at the start to measure the refresh rate.
-constexpr int kRefreshSwaps = 40;
-
-constexpr char kVertexShader[] = R"(#version 330 core
-uniform vec4 u_rect;  // x, y (top-left, pixels from the top), w, h
-uniform vec2 u_size;  // framebuffer size
-void main() {
-  vec2 corner = vec2(float(gl_VertexID & 1), float((gl_VertexID >> 1) & 1));
-  vec2 p = u_rect.xy + corner * u_rect.zw;
-  gl_Position = vec4(2.0 * p.x / u_size.x - 1.0, 1.0 - 2.0 * p.y / u_size.y,
-                     0.0, 1.0);
-}
-)";
-
-// The display transfer of app/presentation.h (DisplayTransfer::Map and
-// Quantize), per channel.
-constexpr char kFragmentShader[] = R"(#version 330 core
-uniform int u_textured;      // 0: the constant u_value; 1: u_image
-uniform float u_value;
-uniform sampler2D u_image;   // R (gray) or RGB, rows top-down
-uniform int u_gray;
-uniform vec4 u_rect;
-uniform vec2 u_size;
-uniform int u_kind;          // 0 identity, 1 gamma, 2 calibration
-uniform float u_gamma;
-uniform int u_table_n;
-uniform float u_table_d[256];  // digital values, 0..255
-uniform float u_table_l[256];  // cd/m2
-uniform int u_dither_bits;     // 0 off, 9..16
-out vec4 colour;
-
-float Map(float v) {
-  v = clamp(v, 0.0, 1.0);
-  if (u_kind == 1) return pow(v, 1.0 / u_gamma);
-  if (u_kind == 2) {
-    float lo = u_table_l[0], hi = u_table_l[u_table_n - 1];
-    float want = lo + v * (hi - lo);
-    int i = 1;
-    while (i + 1 < u_table_n && u_table_l[i] < want) ++i;
-    float f = clamp((want - u_table_l[i - 1]) / (u_table_l[i] - u_table_l[i - 1]),
-                    0.0, 1.0);
-    return (u_table_d[i - 1] + f * (u_table_d[i] - u_table_d[i - 1])) / 255.0;
-  }
-  return v;
-}
-
-float Bayer(ivec2 p) {
-  int m[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
-  return (float(m[(p.y & 3) * 4 + (p.x & 3)]) + 0.5) / 16.0;
-}
-
-float Quantize(float d, ivec2 p) {
-  if (u_dither_bits == 0) return d;
-  float levels = float((1 << u_dither_bits) - 1);
-  float fine = floor(d * levels + 0.5) / levels;
-  return clamp(floor(fine * 255.0 + Bayer(p)), 0.0, 255.0) / 255.0;
-}
-
-void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy);
-  // Window pixel (x, y from the top), as the CPU's Quantize sees it.
-  ivec2 q = ivec2(p.x, int(u_size.y) - 1 - p.y);
-  vec3 v = vec3(u_value);
-  if (u_textured == 1) {
-    ivec2 t = q - ivec2(u_rect.xy);
-    vec4 s = texelFetch(u_image, t, 0);
-    v = u_gray == 1 ? s.rrr : s.rgb;
-  }
-  colour = vec4(Quantize(Map(v.r), q), Quantize(Map(v.g), q),
-                Quantize(Map(v.b), q), 1.0);
-}
-)";
-
-// Drains glGetError; throws on a pending error.
-void CheckGl(const char* what) {
-  const GLenum code = glGetError();
-  if (code == GL_NO_ERROR) return;
-  while (glGetError() != GL_NO_ERROR) {
-  }
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "OpenGL error 0x%04x while %s", code, what);
-  throw std::runtime_error(buf);
-}
-
-GLuint Compile(GLenum type, const char* source) {
-  const GLuint shader = glCreateShader(type);
-  glShaderSource(shader, 1, &source, nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    glGetShaderInfoLog(shader, sizeof log, nullptr, log);
-    glDeleteShader(shader);
-    throw std::runtime_error(std::string("runner shader: ") + log);
-  }
-  return shader;
+// Throws the exception the command boundary turns into exit status 1.
+void ThrowIfError(const Status& status) {
+  if (!status.ok()) throw std::runtime_error(status.message());
 }
 
 // The window's GL renderer as a StimulusRenderer backend: the window's
@@ -168,22 +77,20 @@ class WindowBackend : public protocols::ImageBackend {
 
 // A stimulus ready to draw: its texture and what was measured.
 struct Shown {
-  GLuint texture = 0;
+  gl::GlTexture texture;
   int width = 0, height = 0;
   bool gray = true;
   std::optional<double> contrast;
 };
 
-struct Rect {
-  float x = 0, y = 0, w = 0, h = 0;  // framebuffer pixels, y from the top
-};
-
-// What a frame shows.
+// What a frame shows, and what the frame record says it showed.
 struct Scene {
   enum class Kind { kBlank, kFixation, kStimuli, kText };
   Kind kind = Kind::kBlank;
+  FrameContent content = FrameContent::kBlank;
+  int trial = 0;  // 0: none
   const Shown* stimuli[2] = {nullptr, nullptr};
-  Rect rects[2];
+  PixelRect rects[2];
   int count = 0;
   // kText
   std::string title;
@@ -198,6 +105,12 @@ struct KeyPress {
   double time = 0;  // glfwGetTime()
 };
 
+// What the photodiode probe read back after one swap.
+struct Probe {
+  int level = -1;      // the marker's red value
+  uint64_t image = 0;  // FNV-1a of every other pixel's RGB
+};
+
 // The runner is also the image-computable observer's eye: it measures the
 // stimuli it shows (rendered once each, by the GL renderer).
 class Runner : public protocols::StimulusMeasure {
@@ -205,8 +118,8 @@ class Runner : public protocols::StimulusMeasure {
   Runner(const protocols::Protocol& protocol, const RunnerOptions& options)
       : protocol_(protocol),
         options_(options),
-        transfer_(DisplayTransfer::FromDisplay(protocol.display)) {}
-  ~Runner() { Shutdown(); }
+        transfer_(DisplayTransfer::FromDisplay(protocol.display)),
+        marker_(options.marker || !options.photodiode_path.empty()) {}
   Runner(const Runner&) = delete;
   Runner& operator=(const Runner&) = delete;
 
@@ -221,13 +134,15 @@ class Runner : public protocols::StimulusMeasure {
   enum class Poll { kNone, kPause, kClose };
 
   void Open();
-  void Shutdown();
-  void MeasureRefresh();
-  void MakeProgram();
-  double Swap();
+  void CheckSync();
+  void OpenRecord();
+  void FlushRecord();
+  void FinishRecord();
+  double Swap(const Scene& scene);
   void Draw(const Scene& scene);
   void DrawText(const Scene& scene);
   double ShowFrame(const Scene& scene);
+  Probe ReadProbe() const;
   Poll PollInput(double since);
   bool Pause(int done, int planned);  // true: quit
   Outcome Screen(const Event& e);
@@ -245,27 +160,36 @@ class Runner : public protocols::StimulusMeasure {
   const protocols::Protocol& protocol_;
   RunnerOptions options_;
   DisplayTransfer transfer_;
-  GLFWwindow* window_ = nullptr;
-  bool glfw_ = false;
-  bool imgui_ = false;
-  int fb_w_ = 0, fb_h_ = 0;
+  const bool marker_;
+  // The window first: every GL object below is destroyed before it.
+  std::unique_ptr<Window> window_;
+  std::optional<DisplayProgram> program_;
   std::unique_ptr<gl::GlRenderer> renderer_;
   std::unique_ptr<protocols::StimulusRenderer> stimulus_renderer_;
   std::unordered_map<std::string, Shown> cache_;
   std::unique_ptr<protocols::SimulatedObserver> observer_;
   std::unique_ptr<protocols::Session> session_;
-  GLuint program_ = 0, vao_ = 0;
-  std::string gl_renderer_;
-  std::string screen_;
+  int fb_w_ = 0, fb_h_ = 0;
 
+  // Timing.
+  std::optional<SyncReport> sync_;
+  std::string timing_ = "unchecked";
   double refresh_hz_ = 60;
   double period_ = 1.0 / 60;
-  bool paced_ = false;     // vsync not in effect: swaps paced by sleeping
+  bool paced_ = false;     // swaps do not block: paced by sleeping
   double last_swap_ = -1;  // glfwGetTime() after the last swap
   double run_start_ = 0;
   int dropped_ = 0;  // in the trial being shown
   bool count_drops_ = false;
   bool warned_fit_ = false;
+
+  // The per-frame record: this run's frames (numbered once the record is
+  // open), what the probe saw, and the trials this run logged.
+  std::unique_ptr<protocols::FrameRecordWriter> record_;
+  std::vector<protocols::Frame> frames_;
+  std::vector<Probe> probes_;
+  std::vector<int> logged_;
+
   std::deque<KeyPress> keys_;
   std::optional<int> pause_key_;
 };
@@ -279,83 +203,24 @@ void Runner::OnKey(GLFWwindow* w, int key, int /*scancode*/, int action,
 }
 
 void Runner::Open() {
-  if (!glfwInit()) {
-    const char* description = nullptr;
-    glfwGetError(&description);
-    throw UsageError(std::string("cannot open a window (") +
-                     (description ? description : "GLFW failed") +
-                     "): run it on a display, under xvfb-run, or use "
-                     "relief simulate");
-  }
-  glfw_ = true;
-  int count = 0;
-  GLFWmonitor** monitors = glfwGetMonitors(&count);
-  const int index = options_.monitor.value_or(protocol_.display.screen);
-  if (monitors == nullptr || count == 0) {
-    throw UsageError(
-        "no monitor found: run it on a display, under xvfb-run, or use "
-        "relief simulate");
-  }
-  if (index < 0 || index >= count) {
-    throw UsageError(
-        (options_.monitor ? "--monitor " : "display.screen = ") +
-        std::to_string(index) + ": there " +
-        (count == 1 ? "is 1 monitor"
-                    : "are " + std::to_string(count) + " monitors") +
-        " (0" + (count > 1 ? "-" + std::to_string(count - 1) : "") + ")");
-  }
-  GLFWmonitor* monitor = monitors[index];
-  const GLFWvidmode* mode = glfwGetVideoMode(monitor);
-  if (mode == nullptr)
-    throw UsageError("monitor " + std::to_string(index) +
-                     " reports no video mode");
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  glfwWindowHint(GLFW_SRGB_CAPABLE, GLFW_FALSE);
-  glfwWindowHint(GLFW_DOUBLEBUFFER, GLFW_TRUE);
-  int width = mode->width, height = mode->height;
-  if (options_.windowed) {
-    width =
-        std::min(mode->width, protocol_.display.screen_width_px.value_or(1280));
-    height = std::min(mode->height,
-                      protocol_.display.screen_height_px.value_or(800));
-    glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);
-    window_ = glfwCreateWindow(width, height, kTitle, nullptr, nullptr);
-  } else {
-    glfwWindowHint(GLFW_RED_BITS, mode->redBits);
-    glfwWindowHint(GLFW_GREEN_BITS, mode->greenBits);
-    glfwWindowHint(GLFW_BLUE_BITS, mode->blueBits);
-    glfwWindowHint(GLFW_REFRESH_RATE, mode->refreshRate);
-    window_ = glfwCreateWindow(width, height, kTitle, monitor, nullptr);
-  }
-  if (window_ == nullptr) {
-    const char* description = nullptr;
-    glfwGetError(&description);
-    throw UsageError(std::string("no OpenGL 3.3 window (") +
-                     (description ? description : "GLFW failed") +
-                     "): run it on a display, under xvfb-run, or use "
-                     "relief simulate");
-  }
-  glfwMakeContextCurrent(window_);
-  gl::KeepGlDriverLoaded();
-  glfwSwapInterval(1);
-  glfwSetInputMode(window_, GLFW_CURSOR, GLFW_CURSOR_HIDDEN);
-  glfwSetWindowUserPointer(window_, this);
+  WindowOptions wo;
+  wo.title = "relief run";
+  wo.fullscreen = !options_.windowed;
+  wo.monitor = options_.monitor.value_or(protocol_.display.screen);
+  wo.monitor_name = options_.monitor ? "--monitor" : "display.screen =";
+  wo.width = protocol_.display.screen_width_px.value_or(1280);
+  wo.height = protocol_.display.screen_height_px.value_or(800);
+  wo.hide_cursor = true;
+  wo.no_display_hint =
+      "run it on a display, under xvfb-run, or use relief simulate";
+  Result<std::unique_ptr<Window>> opened = Window::Open(wo);
+  if (!opened.ok()) throw UsageError(opened.status().message());
+  window_ = std::move(*opened);
+  glfwSetWindowUserPointer(window_->handle(), this);
   std::string why;
   renderer_ = gl::GlRenderer::Create(&why);
   if (!renderer_) throw UsageError("no OpenGL 3.3 context: " + why);
-  gl_renderer_ = gl::CurrentGlRenderer() + ", OpenGL " + gl::CurrentGlVersion();
-  const char* name = glfwGetMonitorName(monitor);
-  glfwGetFramebufferSize(window_, &fb_w_, &fb_h_);
-  char screen[256];
-  std::snprintf(screen, sizeof screen,
-                "monitor %d (%s), %dx%d, nominal %d Hz, %s, framebuffer %dx%d",
-                index, name ? name : "unnamed", mode->width, mode->height,
-                mode->refreshRate,
-                options_.windowed ? "windowed" : "full screen", fb_w_, fb_h_);
-  screen_ = screen;
+  window_->FramebufferSize(&fb_w_, &fb_h_);
 
   gl::GlRenderer* raw = renderer_.get();
   protocols::StimulusRendererOptions ro;
@@ -363,95 +228,114 @@ void Runner::Open() {
   stimulus_renderer_ = std::make_unique<protocols::StimulusRenderer>(ro);
 
   // Ours first: the ImGui backend calls the callbacks it replaces.
-  glfwSetKeyCallback(window_, OnKey);
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGuiIO& io = ImGui::GetIO();
-  io.IniFilename = nullptr;
-  ImFontConfig font;
-  font.SizePixels = std::clamp(float(fb_h_) / 36.0f, 13.0f, 48.0f);
-  io.Fonts->AddFontDefault(&font);
-  ImGui::StyleColorsDark();
-  ImGui_ImplGlfw_InitForOpenGL(window_, true);
-  ImGui_ImplOpenGL3_Init("#version 330 core");
-  imgui_ = true;
-  MakeProgram();
+  glfwSetKeyCallback(window_->handle(), OnKey);
+  ThrowIfError(
+      window_->InitImGui(std::clamp(float(fb_h_) / 36.0f, 13.0f, 48.0f)));
+  Result<DisplayProgram> program = DisplayProgram::Create(transfer_);
+  ThrowIfError(program.status());
+  program_.emplace(std::move(*program));
 }
 
-void Runner::MakeProgram() {
-  const GLuint vs = Compile(GL_VERTEX_SHADER, kVertexShader);
-  const GLuint fs = Compile(GL_FRAGMENT_SHADER, kFragmentShader);
-  program_ = glCreateProgram();
-  glAttachShader(program_, vs);
-  glAttachShader(program_, fs);
-  glLinkProgram(program_);
-  glDeleteShader(vs);
-  glDeleteShader(fs);
-  GLint ok = 0;
-  glGetProgramiv(program_, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    glGetProgramInfoLog(program_, sizeof log, nullptr, log);
-    throw std::runtime_error(std::string("runner program: ") + log);
+// The sync test (or the protocol's rate, trusted), before anything is
+// written: a display that fails is refused unless the run may go on with
+// approximate timing.
+void Runner::CheckSync() {
+  const double nominal = window_->monitor().refresh_hz > 0
+                             ? window_->monitor().refresh_hz
+                             : protocol_.display.refresh_hz;
+  if (options_.assume_refresh) {
+    refresh_hz_ = protocol_.display.refresh_hz;
+    period_ = 1.0 / refresh_hz_;
+    timing_ = "unchecked";
+    std::printf(
+        "relief run: --assume-refresh: no sync test, frames computed at the "
+        "protocol's %s Hz (timing = unchecked)\n",
+        FormatShortest(refresh_hz_).c_str());
+    std::fflush(stdout);
+    return;
   }
-  glGenVertexArrays(1, &vao_);
-  glUseProgram(program_);
-  auto loc = [&](const char* n) { return glGetUniformLocation(program_, n); };
-  glUniform1i(loc("u_image"), 0);
-  glUniform1i(loc("u_kind"), static_cast<int>(transfer_.kind()));
-  glUniform1f(loc("u_gamma"), static_cast<float>(transfer_.gamma()));
-  glUniform1i(loc("u_dither_bits"), transfer_.dither_bits());
-  const auto& table = protocol_.display.calibration;
-  if (transfer_.kind() == DisplayTransfer::Kind::kCalibration) {
-    std::vector<float> d, l;
-    for (const auto& [value, cd] : table) {
-      d.push_back(float(value));
-      l.push_back(float(cd));
-    }
-    glUniform1i(loc("u_table_n"), int(d.size()));
-    glUniform1fv(loc("u_table_d"), GLsizei(d.size()), d.data());
-    glUniform1fv(loc("u_table_l"), GLsizei(l.size()), l.data());
+  period_ = 1.0 / nominal;
+  Scene blank;
+  blank.content = FrameContent::kSyncTest;
+  sync_ = RunSyncTest([&] { return ShowFrame(blank); }, nominal);
+  const SyncReport& r = *sync_;
+  if (r.passed) {
+    refresh_hz_ = *r.measured_hz;
+    timing_ = "synchronized";
+    std::printf(
+        "relief run: sync test passed: refresh %.3f Hz (nominal %s Hz), "
+        "interval SD %.3f ms, %d missed, %d swaps in %.3f s\n",
+        refresh_hz_, FormatShortest(nominal).c_str(), *r.sd_s * 1e3, r.missed,
+        r.intervals, r.seconds);
   } else {
-    glUniform1i(loc("u_table_n"), 2);
+    if (!options_.allow_unsynced && !Simulated()) {
+      throw UsageError(
+          "the display failed the sync test: " + r.failure +
+          "; timing would be approximate (--allow-unsynced runs anyway and "
+          "marks every trial so; relief display-test shows every figure)");
+    }
+    timing_ = "approximate";
+    if (!r.blocks) {
+      refresh_hz_ = protocol_.display.refresh_hz;
+      paced_ = true;
+    } else {
+      refresh_hz_ = r.measured_hz && PlausibleRefreshHz(*r.measured_hz)
+                        ? *r.measured_hz
+                        : nominal;
+    }
+    std::printf(
+        "relief run: sync test FAILED (%s); running anyway (%s) with "
+        "timing = approximate: frames computed at %.3f Hz%s\n",
+        r.failure.c_str(),
+        Simulated() ? "a simulated observer" : "--allow-unsynced", refresh_hz_,
+        paced_ ? ", swaps paced by sleeping" : "");
   }
-  glUseProgram(0);
-  CheckGl("making the runner's program");
+  period_ = 1.0 / refresh_hz_;
+  std::fflush(stdout);
 }
 
-void Runner::Shutdown() {
-  if (window_ != nullptr) glfwMakeContextCurrent(window_);
-  if (imgui_) {
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-    imgui_ = false;
-  }
-  if (window_ != nullptr) {
-    for (auto& [hash, shown] : cache_) glDeleteTextures(1, &shown.texture);
-    cache_.clear();
-    if (program_) glDeleteProgram(program_);
-    if (vao_) glDeleteVertexArrays(1, &vao_);
-    program_ = vao_ = 0;
-  }
-  stimulus_renderer_.reset();
-  renderer_.reset();
-  if (window_ != nullptr) {
-    glfwDestroyWindow(window_);
-    window_ = nullptr;
-  }
-  if (glfw_) {
-    glfwTerminate();
-    glfw_ = false;
+// The record of a new session, or the saved one continued; the frames
+// shown before the session opened (the sync test's) come first.
+void Runner::OpenRecord() {
+  Result<std::unique_ptr<protocols::FrameRecordWriter>> opened =
+      protocols::FrameRecordWriter::Open(session_->paths().frames_tsv,
+                                         options_.session.resume);
+  ThrowIfError(opened.status());
+  record_ = std::move(*opened);
+  for (protocols::Frame& f : frames_) f.frame = record_->Add(f);
+  FlushRecord();
+}
+
+void Runner::FlushRecord() {
+  if (record_) ThrowIfError(record_->Flush());
+}
+
+// The run's frames on disk and summarised in the session file; the
+// photodiode's readings written.
+void Runner::FinishRecord() {
+  if (!record_ || !session_) return;
+  FlushRecord();
+  const protocols::RunFrameSummary summary =
+      protocols::SummarizeRun(frames_, session_->run(), logged_);
+  ThrowIfError(
+      session_->AnnotateRun("frames", protocols::RunFrameSummaryJson(summary)));
+  if (!options_.photodiode_path.empty()) {
+    std::string text = "frame\tlevel\timage\n";
+    char line[96];
+    for (size_t i = 0; i < frames_.size() && i < probes_.size(); ++i) {
+      std::snprintf(line, sizeof line, "%lld\t%d\t%016llx\n",
+                    static_cast<long long>(frames_[i].frame), probes_[i].level,
+                    static_cast<unsigned long long>(probes_[i].image));
+      text += line;
+    }
+    ThrowIfError(WriteFileAtomic(options_.photodiode_path, text));
   }
 }
 
-// Swaps and timestamps the frame; counts the frames it missed; paces the
-// swaps at the nominal rate where vsync does not.
-double Runner::Swap() {
-  glfwSwapBuffers(window_);
-  // Wait for the swap to complete, so that the time is the flip's.
-  glFinish();
-  double now = glfwGetTime();
+// Swaps, timestamps the frame and records it; counts the refreshes it
+// missed; paces the swaps at the nominal rate where they do not block.
+double Runner::Swap(const Scene& scene) {
+  double now = window_->SwapAndFinish();
   if (paced_ && last_swap_ >= 0) {
     const double due = last_swap_ + period_;
     if (now < due) {
@@ -459,88 +343,96 @@ double Runner::Swap() {
       now = glfwGetTime();
     }
   }
-  if (count_drops_ && last_swap_ >= 0) {
-    dropped_ += DroppedFrames(now - last_swap_, period_);
-  }
+  const int missed =
+      last_swap_ >= 0 ? DroppedFrames(now - last_swap_, period_) : 0;
+  if (count_drops_) dropped_ += missed;
   last_swap_ = now;
+  protocols::Frame frame;
+  frame.run = session_ ? session_->run() : 0;
+  frame.time_s = now - run_start_;
+  frame.missed = missed;
+  frame.trial = scene.trial;
+  frame.content = scene.content;
+  if (record_) frame.frame = record_->Add(frame);
+  frames_.push_back(frame);
+  if (!options_.photodiode_path.empty()) probes_.push_back(ReadProbe());
   glfwPollEvents();
   return now;
 }
 
-void Runner::MeasureRefresh() {
-  Scene blank;
-  std::vector<double> times;
-  for (int i = 0; i < kRefreshSwaps; ++i) {
-    Draw(blank);
-    times.push_back(Swap());
+// The picture the display shows after the swap: the X server's (where
+// the window is an X11 window), else the GL front buffer. Rows from the
+// top.
+Probe Runner::ReadProbe() const {
+  Probe probe;
+  if (fb_w_ <= 0 || fb_h_ <= 0) return probe;
+  std::vector<uint8_t> rgb;
+  if (!ReadWindowFromX11(window_->handle(), fb_w_, fb_h_, &rgb)) {
+    std::vector<uint8_t> rgba(size_t(fb_w_) * size_t(fb_h_) * 4);
+    glReadBuffer(GL_FRONT);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, fb_w_, fb_h_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    glReadBuffer(GL_BACK);
+    rgb.resize(size_t(fb_w_) * size_t(fb_h_) * 3);
+    for (int y = 0; y < fb_h_; ++y) {
+      for (int x = 0; x < fb_w_; ++x) {
+        const size_t from = (size_t(fb_h_ - 1 - y) * size_t(fb_w_) + x) * 4;
+        const size_t to = (size_t(y) * size_t(fb_w_) + x) * 3;
+        for (int c = 0; c < 3; ++c) rgb[to + c] = rgba[from + c];
+      }
+    }
   }
-  const std::optional<double> median = MedianSwapInterval(times);
-  const double hz = median ? 1.0 / *median : 0.0;
-  if (PlausibleRefreshHz(hz)) {
-    refresh_hz_ = hz;
-    std::printf("relief run: refresh rate %.3f Hz (median of %d swaps)\n", hz,
-                kRefreshSwaps - 1);
-  } else {
-    refresh_hz_ = protocol_.display.refresh_hz;
-    paced_ = true;
-    std::printf(
-        "relief run: vsync is not in effect (swaps at %.0f Hz): frames are "
-        "paced at the protocol's display.refresh_hz = %g Hz by sleeping; "
-        "timing is approximate\n",
-        hz, refresh_hz_);
+  const int size = std::max(32, fb_h_ / 27);
+  const int m = size / 2;
+  probe.level = rgb[(size_t(m) * size_t(fb_w_) + size_t(m)) * 3];
+  uint64_t h = 1469598103934665603ull;
+  for (int y = 0; y < fb_h_; ++y) {
+    for (int x = y < size ? size : 0; x < fb_w_; ++x) {
+      const uint8_t* p = &rgb[(size_t(y) * size_t(fb_w_) + size_t(x)) * 3];
+      for (int c = 0; c < 3; ++c) {
+        h ^= p[c];
+        h *= 1099511628211ull;
+      }
+    }
   }
-  period_ = 1.0 / refresh_hz_;
-  std::fflush(stdout);
+  probe.image = h;
+  return probe;
 }
 
 void Runner::Draw(const Scene& scene) {
-  glfwGetFramebufferSize(window_, &fb_w_, &fb_h_);
+  window_->FramebufferSize(&fb_w_, &fb_h_);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  glViewport(0, 0, fb_w_, fb_h_);
-  glDisable(GL_SCISSOR_TEST);
-  glDisable(GL_BLEND);
-  glDisable(GL_DEPTH_TEST);
-  glUseProgram(program_);
-  glBindVertexArray(vao_);
-  auto loc = [&](const char* n) { return glGetUniformLocation(program_, n); };
-  glUniform2f(loc("u_size"), float(fb_w_), float(fb_h_));
-  auto fill = [&](Rect r, double value) {
-    glUniform1i(loc("u_textured"), 0);
-    glUniform1f(loc("u_value"), float(value));
-    glUniform4f(loc("u_rect"), r.x, r.y, r.w, r.h);
-    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
-  };
-  const double background = protocol_.display.background;
-  fill({0, 0, float(fb_w_), float(fb_h_)}, background);
+  const DisplayProgram& p = *program_;
+  p.Begin(fb_w_, fb_h_);
+  p.Fill({0, 0, float(fb_w_), float(fb_h_)}, protocol_.display.background);
   const float cx = std::floor(fb_w_ * 0.5f), cy = std::floor(fb_h_ * 0.5f);
   if (scene.kind == Scene::Kind::kFixation) {
     const float arm = std::max(8.0f, std::round(fb_h_ / 60.0f));
     const float thick = std::max(2.0f, std::round(arm / 5));
-    fill({cx - arm, cy - thick / 2, 2 * arm, thick}, 0.0);
-    fill({cx - thick / 2, cy - arm, thick, 2 * arm}, 0.0);
+    p.Fill({cx - arm, cy - thick / 2, 2 * arm, thick}, 0.0);
+    p.Fill({cx - thick / 2, cy - arm, thick, 2 * arm}, 0.0);
   } else if (scene.kind == Scene::Kind::kStimuli) {
-    glActiveTexture(GL_TEXTURE0);
-    glUniform1i(loc("u_textured"), 1);
     for (int i = 0; i < scene.count; ++i) {
       const Shown& s = *scene.stimuli[i];
-      glBindTexture(GL_TEXTURE_2D, s.texture);
-      glUniform1i(loc("u_gray"), s.gray ? 1 : 0);
-      const Rect& r = scene.rects[i];
-      glUniform4f(loc("u_rect"), r.x, r.y, r.w, r.h);
-      glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+      p.Image(scene.rects[i], s.texture.get(), s.gray);
     }
-    glBindTexture(GL_TEXTURE_2D, 0);
   }
-  glBindVertexArray(0);
-  glUseProgram(0);
+  p.End();
   if (scene.kind == Scene::Kind::kText) DrawText(scene);
-  CheckGl("drawing a frame");
+  if (marker_) {
+    const float size = float(std::max(32, fb_h_ / 27));
+    p.Begin(fb_w_, fb_h_);
+    p.FillLevel({0, 0, size, size}, MarkerLevel(scene.content, scene.trial));
+    p.End();
+  }
+  std::string error;
+  if (!gl::CheckGlError("drawing a frame", &error)) {
+    throw std::runtime_error(error);
+  }
 }
 
 void Runner::DrawText(const Scene& scene) {
-  ImGui_ImplOpenGL3_NewFrame();
-  ImGui_ImplGlfw_NewFrame();
-  ImGui::NewFrame();
+  window_->NewImGuiFrame();
   const ImGuiIO& io = ImGui::GetIO();
   const ImVec2 size(io.DisplaySize.x * 0.6f, 0);
   ImGui::SetNextWindowPos(
@@ -575,19 +467,18 @@ void Runner::DrawText(const Scene& scene) {
     ImGui::TextDisabled("%s", scene.footer.c_str());
   }
   ImGui::End();
-  ImGui::Render();
-  ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  window_->RenderImGui();
 }
 
 double Runner::ShowFrame(const Scene& scene) {
   Draw(scene);
-  return Swap();
+  return Swap(scene);
 }
 
 // Looks at the keys pressed since `since` without taking response keys:
 // the pause key or a closed window interrupt.
 Runner::Poll Runner::PollInput(double since) {
-  if (glfwWindowShouldClose(window_)) return Poll::kClose;
+  if (window_->ShouldClose()) return Poll::kClose;
   while (!keys_.empty() && keys_.front().time < since) keys_.pop_front();
   for (auto it = keys_.begin(); it != keys_.end(); ++it) {
     if (pause_key_ && it->key == *pause_key_) {
@@ -601,8 +492,10 @@ Runner::Poll Runner::PollInput(double since) {
 bool Runner::Pause(int done, int planned) {
   std::printf("relief run: paused after %d of %d trials\n", done, planned);
   std::fflush(stdout);
+  FlushRecord();
   Scene scene;
   scene.kind = Scene::Kind::kText;
+  scene.content = FrameContent::kPause;
   scene.title = "Paused";
   scene.text =
       "R: resume (an interrupted trial is shown again)\n"
@@ -614,7 +507,7 @@ bool Runner::Pause(int done, int planned) {
   keys_.clear();
   count_drops_ = false;
   while (true) {
-    if (glfwWindowShouldClose(window_)) return true;
+    if (window_->ShouldClose()) return true;
     while (!keys_.empty()) {
       const KeyPress k = keys_.front();
       keys_.pop_front();
@@ -631,10 +524,12 @@ bool Runner::Pause(int done, int planned) {
 }
 
 Runner::Outcome Runner::Screen(const Event& e) {
+  FlushRecord();
   Scene scene;
   scene.kind = Scene::Kind::kText;
   scene.text = e.text;
   if (e.kind == EventKind::kBreak) {
+    scene.content = FrameContent::kBreak;
     scene.title = "Break";
     scene.progress = true;
     scene.done = e.trials_done;
@@ -642,9 +537,11 @@ Runner::Outcome Runner::Screen(const Event& e) {
     std::printf("relief run: break after %d of %d trials\n", e.trials_done,
                 e.trials_planned);
   } else if (e.kind == EventKind::kFinished) {
+    scene.content = FrameContent::kEnd;
     scene.title = "Done";
     std::printf("relief run: end of the session\n");
   } else {
+    scene.content = FrameContent::kInstructions;
     scene.title = protocol_.experiment.task;
     if (e.trials_done > 0) {
       scene.progress = true;
@@ -698,8 +595,8 @@ const Shown& Runner::Prepare(const protocols::StimulusSpec& spec) {
   shown.height = image.height;
   shown.gray = image.channels == 1;
   shown.contrast = rendered.statistics.contrast;
-  glGenTextures(1, &shown.texture);
-  glBindTexture(GL_TEXTURE_2D, shown.texture);
+  shown.texture = gl::MakeTexture();
+  glBindTexture(GL_TEXTURE_2D, shown.texture.get());
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
   glTexImage2D(GL_TEXTURE_2D, 0, shown.gray ? GL_R32F : GL_RGB32F, image.width,
                image.height, 0, shown.gray ? GL_RED : GL_RGB, GL_FLOAT,
@@ -708,8 +605,10 @@ const Shown& Runner::Prepare(const protocols::StimulusSpec& spec) {
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
   glBindTexture(GL_TEXTURE_2D, 0);
-  CheckGl("uploading a stimulus");
-  return cache_.emplace(hash, shown).first->second;
+  if (!gl::CheckGlError("uploading a stimulus", &why)) {
+    throw std::runtime_error(why);
+  }
+  return cache_.emplace(hash, std::move(shown)).first->second;
 }
 
 // Where interval `interval` (-1: both, side by side) goes: centred.
@@ -737,8 +636,9 @@ void Runner::Layout(int interval, Scene* scene) const {
 }
 
 int Runner::Wait(int frames) const {
-  if (frames <= 0) return 0;
-  return Realtime() ? frames : 1;
+  if (options_.model)
+    return protocols::SimulatedWaitFrames(*options_.model, frames);
+  return std::max(frames, 0);
 }
 
 // The interval chosen by the first response key pressed at or after
@@ -776,39 +676,42 @@ Runner::Outcome Runner::PresentTrial(const Trial& trial, int done,
   std::optional<int> simulated_interval;
   double simulated_rt = 0;
   if (Simulated()) {
-    const protocols::ObserverModel& model = *options_.model;
     const protocols::SimulatedDecision decision = observer_->Decide(trial);
-    const double frame = 1.0 / timing.refresh_hz;
-    simulated_rt = model.realtime ? model.response_time_s : frame;
-    const double timeout =
-        timing.response_timeout_frames <= 0
-            ? 0
-            : (model.realtime ? timing.response_timeout_frames * frame : frame);
-    const bool times_out =
-        timing.response_timeout_frames > 0 && simulated_rt > timeout;
-    if (!times_out) {
+    const protocols::SimulatedResponseTiming answer =
+        protocols::SimulatedResponse(*options_.model, timing);
+    simulated_rt = answer.response_time_s;
+    if (!answer.times_out) {
       simulated_interval =
           decision.chose_test ? trial.test_interval : 1 - trial.test_interval;
     }
   }
 
-  Scene fixation;
+  auto tagged = [&](FrameContent content) {
+    Scene scene;
+    scene.content = content;
+    scene.trial = trial.number;
+    return scene;
+  };
+  Scene fixation = tagged(FrameContent::kFixation);
   fixation.kind = Scene::Kind::kFixation;
-  Scene both;
+  Scene both = tagged(FrameContent::kSideBySide);
   both.stimuli[0] = &first;
   both.stimuli[1] = &second;
   Layout(-1, &both);
-  Scene one[2];
+  Scene one[2] = {tagged(FrameContent::kInterval1),
+                  tagged(FrameContent::kInterval2)};
   for (int i = 0; i < 2; ++i) {
     one[i].stimuli[0] = i == 0 ? &first : &second;
     Layout(i, &one[i]);
   }
-  const Scene blank;
+  const Scene isi = tagged(FrameContent::kIsi);
+  const Scene blank = tagged(FrameContent::kBlank);
+  const Scene iti = tagged(FrameContent::kIti);
   if (!warned_fit_) {
     for (const Scene* scene : {&both, &one[0], &one[1]}) {
       if ((scene == &both) == sequential) continue;  // not shown
       for (int i = 0; i < scene->count; ++i) {
-        const Rect& r = scene->rects[i];
+        const PixelRect& r = scene->rects[i];
         if (r.x < 0 || r.y < 0 || r.x + r.w > fb_w_ || r.y + r.h > fb_h_) {
           warned_fit_ = true;
         }
@@ -858,7 +761,7 @@ Runner::Outcome Runner::PresentTrial(const Trial& trial, int done,
     const int isi_frames = Wait(timing.isi_frames);
     for (int f = 0; f < isi_frames; ++f) {
       if (auto o = interrupted()) return *o;
-      frame(blank);
+      frame(isi);
     }
     if (auto o = interrupted()) return *o;
     last_onset = frame(one[1]);
@@ -899,19 +802,22 @@ Runner::Outcome Runner::PresentTrial(const Trial& trial, int done,
     response.key = trial.keys[static_cast<size_t>(*chosen)];
     response.response_time_s = std::max(0.0, response_at - last_onset);
   }
-  response.onset_s = std::max(0.0, first_onset - run_start_);
+  response.onset_s = first_onset - run_start_;
   response.dropped_frames = dropped_;
   response.test_contrast = test.contrast;
   response.reference_contrast = reference.contrast;
+  // The trial's frames reach the disk before its log line.
+  FlushRecord();
   const std::string error = session_->Record(response);
   if (!error.empty()) throw std::runtime_error(error);
+  logged_.push_back(trial.number);
 
   // The inter-trial interval; the trial is saved, so a pause here only
   // delays the next one.
   const double iti_start = glfwGetTime();
   const int iti_frames = Wait(timing.iti_frames);
   for (int f = 0; f < iti_frames; ++f) {
-    frame(blank);
+    frame(iti);
     const Poll poll = PollInput(iti_start);
     if (poll == Poll::kClose) return Outcome::kQuit;
     if (poll == Poll::kPause && Pause(done + 1, planned)) return Outcome::kQuit;
@@ -929,20 +835,24 @@ int Runner::Run() {
   }
   pause_key_ = GlfwKeyForName(protocol_.response.pause_key);
   Open();
-  MeasureRefresh();
+  run_start_ = glfwGetTime();
+  CheckSync();
 
   protocols::SessionOptions so = options_.session;
-  so.renderer = gl_renderer_ +
+  so.renderer = window_->gl_description() +
                 "; relief::stimuli_gl renderer, mapping version " +
                 std::to_string(protocols::kStimulusMappingVersion);
-  so.screen = screen_ + ", transfer " + transfer_.Description();
+  so.screen = window_->Describe() + ", transfer " + transfer_.Description();
   so.refresh_hz = refresh_hz_;
+  so.timing = timing_;
   so.observer_model = options_.model ? options_.model->text : "";
   protocols::SessionOpen open = protocols::Session::Open(protocol_, so);
   if (!open.session) throw UsageError(open.error);
   session_ = std::move(open.session);
   protocols::Session& session = *session_;
-  run_start_ = glfwGetTime();
+  for (protocols::Frame& f : frames_) f.run = session.run();
+  OpenRecord();
+  if (sync_) ThrowIfError(session.AnnotateRun("sync_test", sync_->Json()));
   std::printf("relief run: %s ses-%d run %d, %s\n", so.observer.c_str(),
               session.session_number(), session.run(),
               transfer_.Description().c_str());
@@ -964,6 +874,7 @@ int Runner::Run() {
       if (!e.error.empty()) throw std::runtime_error(e.error);
       summary("completed");
       Screen(e);
+      FinishRecord();
       return 0;
     }
     if (e.kind == EventKind::kTrial) {
@@ -974,6 +885,7 @@ int Runner::Run() {
     if (outcome == Outcome::kQuit) {
       const std::string error = session.Quit();
       if (!error.empty()) throw std::runtime_error(error);
+      FinishRecord();
       summary("saved and quit; continue with --resume");
       return 0;
     }

@@ -3,8 +3,6 @@
 #include <epoxy/gl.h>
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
-#include <backends/imgui_impl_glfw.h>
-#include <backends/imgui_impl_opengl3.h>
 #include <imgui.h>
 
 #include <algorithm>
@@ -28,6 +26,7 @@
 #include "relief/stimuli_gl/context.h"
 #include "relief/stimuli_gl/timer.h"
 #include "util.h"
+#include "window.h"
 
 namespace relief::app {
 
@@ -168,9 +167,8 @@ class Viewer {
   static void OnScroll(GLFWwindow* w, double dx, double dy);
 
   ViewerOptions options_;
-  GLFWwindow* window_ = nullptr;
-  bool glfw_ = false;
-  bool imgui_ = false;
+  // The window first: the GL objects below are destroyed before it.
+  std::unique_ptr<Window> window_;
   std::unique_ptr<gl::GlRenderer> renderer_;
   std::unique_ptr<gl::GlTarget> targets_[2];
   std::unique_ptr<gl::GpuTimer> timer_;
@@ -238,30 +236,17 @@ void Viewer::ResetState() {
 }
 
 void Viewer::Open() {
-  if (!glfwInit()) {
-    const char* description = nullptr;
-    glfwGetError(&description);
-    throw UsageError(std::string("cannot open a window: ") +
-                     (description ? description : "GLFW failed"));
-  }
-  glfw_ = true;
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  glfwWindowHint(GLFW_SRGB_CAPABLE, GLFW_FALSE);
-  window_ = glfwCreateWindow(options_.window_width, options_.window_height,
-                             "relief view", nullptr, nullptr);
-  if (window_ == nullptr) {
-    const char* description = nullptr;
-    glfwGetError(&description);
-    throw UsageError(std::string("no OpenGL 3.3 context: ") +
-                     (description ? description : "no window"));
-  }
-  glfwMakeContextCurrent(window_);
-  gl::KeepGlDriverLoaded();
-  glfwSwapInterval(vsync_ ? 1 : 0);
-  glfwSetWindowUserPointer(window_, this);
+  WindowOptions wo;
+  wo.title = "relief view";
+  wo.width = options_.window_width;
+  wo.height = options_.window_height;
+  wo.resizable = true;
+  wo.swap_interval = vsync_ ? 1 : 0;
+  Result<std::unique_ptr<Window>> opened = Window::Open(wo);
+  if (!opened.ok()) throw UsageError(opened.status().message());
+  window_ = std::move(*opened);
+  GLFWwindow* w = window_->handle();
+  glfwSetWindowUserPointer(w, this);
   std::string why;
   renderer_ = gl::GlRenderer::Create(&why);
   if (!renderer_) throw UsageError("no OpenGL 3.3 context: " + why);
@@ -269,40 +254,22 @@ void Viewer::Open() {
   gl_renderer_ = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
 
   // Ours first: the ImGui backend calls the callbacks it replaces.
-  glfwSetKeyCallback(window_, OnKey);
-  glfwSetMouseButtonCallback(window_, OnMouseButton);
-  glfwSetCursorPosCallback(window_, OnCursor);
-  glfwSetScrollCallback(window_, OnScroll);
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the user's folder
-  ImGui::StyleColorsDark();
-  ImGui_ImplGlfw_InitForOpenGL(window_, true);
-  ImGui_ImplOpenGL3_Init("#version 330 core");
-  imgui_ = true;
+  glfwSetKeyCallback(w, OnKey);
+  glfwSetMouseButtonCallback(w, OnMouseButton);
+  glfwSetCursorPosCallback(w, OnCursor);
+  glfwSetScrollCallback(w, OnScroll);
+  if (const Status s = window_->InitImGui(); !s.ok()) {
+    throw std::runtime_error(s.message());
+  }
 }
 
+// GL objects before their context, the window last.
 void Viewer::Shutdown() {
-  if (window_ != nullptr) glfwMakeContextCurrent(window_);
-  if (imgui_) {
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-    imgui_ = false;
-  }
-  // GL objects before their context.
   timer_.reset();
   targets_[0].reset();
   targets_[1].reset();
   renderer_.reset();
-  if (window_ != nullptr) {
-    glfwDestroyWindow(window_);
-    window_ = nullptr;
-  }
-  if (glfw_) {
-    glfwTerminate();
-    glfw_ = false;
-  }
+  window_.reset();
 }
 
 void Viewer::Layout(int fb_w, int fb_h) {
@@ -883,11 +850,12 @@ int Viewer::Run() {
       gl_renderer_.c_str());
   std::fflush(stdout);
   last_frame_ = glfwGetTime();
-  while (!glfwWindowShouldClose(window_)) {
+  GLFWwindow* const w = window_->handle();
+  while (!window_->ShouldClose()) {
     glfwPollEvents();
     int fb_w = 0, fb_h = 0, win_w = 0, win_h = 0;
-    glfwGetFramebufferSize(window_, &fb_w, &fb_h);
-    glfwGetWindowSize(window_, &win_w, &win_h);
+    window_->FramebufferSize(&fb_w, &fb_h);
+    glfwGetWindowSize(w, &win_w, &win_h);
     if (fb_w <= 0 || fb_h <= 0) {  // minimised
       glfwWaitEventsTimeout(0.1);
       continue;
@@ -906,14 +874,11 @@ int Viewer::Run() {
     DrawViews();
     UpdateStatistics(false);
 
-    ImGui_ImplOpenGL3_NewFrame();
-    ImGui_ImplGlfw_NewFrame();
-    ImGui::NewFrame();
+    window_->NewImGuiFrame();
     DrawPanel();
     DrawStats();
     DrawHelp();
     DrawLabels();
-    ImGui::Render();
 
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glViewport(0, 0, fb_w, fb_h);
@@ -929,13 +894,13 @@ int Viewer::Run() {
                         GL_COLOR_BUFFER_BIT, GL_NEAREST);
     }
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    window_->RenderImGui();
     if (!CheckGl(&why)) throw std::runtime_error(why);
     if (screenshot_requested_) {
       screenshot_requested_ = false;
       TakeScreenshot(fb_w, fb_h);
     }
-    glfwSwapBuffers(window_);
+    glfwSwapBuffers(w);
   }
   Shutdown();
   return 0;

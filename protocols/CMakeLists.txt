@@ -7,6 +7,7 @@ relief_add_library(relief_protocols relief::protocols
     data_log.cc
     internal/schema_reader.cc
     internal/sha256.cc
+    frame_record.cc
     observers.cc
     procedures.cc
     protocol.cc

@@ -96,6 +96,10 @@ const ColumnInfo kColumns[] = {
     {"dropped_frames", "Dropped frames",
      "Frames missed while the trial's stimuli were shown (0 when simulated).",
      ""},
+    {"timing", "Timing",
+     "How far the run's frame timing can be trusted: whether its display "
+     "passed the start-up sync test (protocols/README.md, \"Timing\").",
+     ""},
     {"test_offset_x", "Test texture offset x",
      "Horizontal offset of the test's texture patch (textures repeat).",
      "texel"},
@@ -123,8 +127,8 @@ const ColumnInfo kColumns[] = {
      ""},
 };
 
-const std::vector<std::string> kTimingColumns = {"response_time", "onset",
-                                                 "run", "dropped_frames"};
+const std::vector<std::string> kTimingColumns = {
+    "response_time", "onset", "run", "dropped_frames", "timing"};
 
 }  // namespace
 
@@ -142,6 +146,7 @@ SessionPaths MakeSessionPaths(const std::string& data_dir,
   p.sidecar_json = stem + "_beh.json";
   p.session_json = stem + "_session.json";
   p.trial_list_tsv = stem + "_trials.tsv";
+  p.frames_tsv = stem + "_frames.tsv";
   return p;
 }
 
@@ -191,6 +196,7 @@ std::string FormatLogRow(const Trial& t, const TrialOutcome& o) {
       FormatNumber(o.onset_s),
       std::to_string(o.run),
       std::to_string(o.dropped_frames),
+      ::relief::TsvField(o.timing),
       std::to_string(t.test.offset_x),
       std::to_string(t.test.offset_y),
       std::to_string(t.reference.offset_x),
@@ -281,6 +287,20 @@ std::string SidecarJson(const Protocol& p) {
         levels[p.response.keys[static_cast<size_t>(i)]] =
             std::string("chooses the ") + places[i] + " stimulus";
       }
+    } else if (name == "timing") {
+      levels["synchronized"] =
+          "shown on a display that passed the sync test: durations in "
+          "frames, onsets timed after the buffer swap";
+      levels["approximate"] =
+          "the display failed the sync test and the run went on (relief run "
+          "--allow-unsynced, or a simulated observer): durations and onsets "
+          "are approximate";
+      levels["unchecked"] =
+          "relief run --assume-refresh: the protocol's refresh rate was "
+          "trusted and no sync test ran";
+      levels["nominal"] =
+          "relief simulate: computed from the protocol's nominal timing, "
+          "nothing shown";
     } else if (name == "chose_test") {
       levels["1"] = "chose the test";
       levels["0"] = "chose the reference";

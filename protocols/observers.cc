@@ -304,4 +304,21 @@ ObserverMake MakeObserver(const ObserverModel& model, const Protocol& protocol,
   return out;
 }
 
+int SimulatedWaitFrames(const ObserverModel& model, int frames) {
+  if (frames <= 0) return 0;
+  return model.realtime ? frames : 1;
+}
+
+SimulatedResponseTiming SimulatedResponse(const ObserverModel& model,
+                                          const TrialTiming& timing) {
+  const double frame = 1.0 / timing.refresh_hz;
+  SimulatedResponseTiming t;
+  t.response_time_s = model.realtime ? model.response_time_s : frame;
+  t.timeout_s =
+      SimulatedWaitFrames(model, timing.response_timeout_frames) * frame;
+  t.times_out =
+      timing.response_timeout_frames > 0 && t.response_time_s > t.timeout_s;
+  return t;
+}
+
 }  // namespace relief::protocols

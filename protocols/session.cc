@@ -27,8 +27,9 @@ namespace {
 
 // Columns of the log that the runner measured (not derived from the list).
 const std::vector<std::string> kOutcomeColumns = {
-    "response", "chose_test",     "response_time", "onset",
-    "run",      "dropped_frames", "test_contrast", "reference_contrast"};
+    "response", "chose_test",    "response_time",
+    "onset",    "run",           "dropped_frames",
+    "timing",   "test_contrast", "reference_contrast"};
 
 std::string UtcNow() {
   const std::time_t now =
@@ -213,6 +214,7 @@ struct Session::State {
     r["renderer"] = options.renderer;
     r["screen"] = options.screen;
     r["refresh_hz"] = refresh_hz;
+    r["timing"] = options.timing;
     return r;
   }
 };
@@ -593,6 +595,7 @@ std::string Session::Record(const Response& response) {
   outcome.onset_s = response.onset_s;
   outcome.run = s.run;
   outcome.dropped_frames = response.dropped_frames;
+  outcome.timing = s.options.timing;
   outcome.test_contrast = response.test_contrast;
   outcome.reference_contrast = response.reference_contrast;
   const std::string error =
@@ -614,6 +617,17 @@ std::string Session::Quit() {
   s.log.Close();
   s.finished = true;
   return s.WriteJson();
+}
+
+Status Session::AnnotateRun(const std::string& key, const std::string& json) {
+  State& s = *state_;
+  Json value = Json::parse(json, nullptr, false);
+  if (value.is_discarded()) {
+    return Status::InvalidInput("run annotation '" + key + "' is not JSON");
+  }
+  s.json["runs"].back()[key] = std::move(value);
+  const std::string error = s.WriteJson();
+  return error.empty() ? Status::Ok() : Status::IoError(error);
 }
 
 }  // namespace relief::protocols

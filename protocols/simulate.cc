@@ -64,8 +64,7 @@ SimulateSummary SimulateSession(const Protocol& protocol,
     const TrialTiming& timing = trial.timing;
     const double frame = 1.0 / timing.refresh_hz;
     auto wait = [&](int frames) {
-      if (frames <= 0) return 0.0;
-      return model.realtime ? frames * frame : frame;
+      return SimulatedWaitFrames(model, frames) * frame;
     };
     const double fixation = wait(timing.fixation_frames);
     const double stimulus = wait(timing.stimulus_frames);
@@ -73,8 +72,9 @@ SimulateSummary SimulateSession(const Protocol& protocol,
     const double last_onset = trial.layout == Layout::kSequential
                                   ? onset + stimulus + wait(timing.isi_frames)
                                   : onset;
-    const double rt = model.realtime ? model.response_time_s : frame;
-    const double timeout = wait(timing.response_timeout_frames);
+    const SimulatedResponseTiming answer = SimulatedResponse(model, timing);
+    const double rt = answer.response_time_s;
+    const double timeout = answer.timeout_s;
     const SimulatedDecision decision = made.observer->Decide(trial);
     Response response;
     response.onset_s = onset;
@@ -82,7 +82,7 @@ SimulateSummary SimulateSession(const Protocol& protocol,
     response.test_contrast = decision.test_contrast;
     response.reference_contrast = decision.reference_contrast;
     double end = 0;
-    if (timing.response_timeout_frames > 0 && rt > timeout) {
+    if (answer.times_out) {
       end = last_onset + std::max(timeout, stimulus);
     } else {
       const int chosen =

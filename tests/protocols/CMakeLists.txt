@@ -2,6 +2,7 @@
 relief_add_test(protocols_test
   SOURCES
     data_log_test.cc
+    frame_record_test.cc
     observers_test.cc
     procedures_test.cc
     protocol_test.cc

@@ -27,6 +27,7 @@ TEST(DataLogTest, ColumnsIncludeTheContract) {
                            "onset",
                            "run",
                            "dropped_frames",
+                           "timing",
                            "test_offset_x",
                            "test_offset_y",
                            "reference_offset_x",
@@ -54,6 +55,10 @@ TEST(DataLogTest, SidecarDescribesEveryColumn) {
     ASSERT_TRUE(j.contains(name)) << name;
     EXPECT_FALSE(j[name]["LongName"].get<std::string>().empty());
     EXPECT_FALSE(j[name]["Description"].get<std::string>().empty());
+  }
+  for (const char* level :
+       {"synchronized", "approximate", "unchecked", "nominal"}) {
+    EXPECT_TRUE(j["timing"]["Levels"].contains(level)) << level;
   }
   EXPECT_EQ(j["onset"]["Units"], "s");
   EXPECT_EQ(j["response_time"]["Units"], "s");

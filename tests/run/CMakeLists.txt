@@ -6,9 +6,18 @@ relief_add_test(run_presentation_test
   LABELS run
 )
 
+# The display transfer on the GPU (the runner's display program) against
+# the CPU over every 8-bit level; offscreen, llvmpipe here.
+relief_add_test(run_display_transfer_gl_test
+  SOURCES display_transfer_gl_test.cc
+  LIBS relief_display PkgConfig::EPOXY
+  LABELS run gl
+)
+
 relief_add_test(run_e2e_test
   SOURCES run_e2e_test.cc
-  LIBS relief::protocols nlohmann_json::nlohmann_json relief_e2e_test_util
+  LIBS relief::protocols relief_presentation nlohmann_json::nlohmann_json
+       relief_e2e_test_util
   XVFB
   LABELS run gl
   TIMEOUT 300
@@ -18,6 +27,8 @@ add_dependencies(run_e2e_test relief)
 # As the GL tests: llvmpipe under ASan needs the frame-pointer unwinder
 # (tests/gl/CMakeLists.txt).
 if(RELIEF_SANITIZE)
-  set_property(TEST run_e2e_test APPEND PROPERTY ENVIRONMENT
-    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=1")
+  foreach(test run_e2e_test run_display_transfer_gl_test)
+    set_property(TEST ${test} APPEND PROPERTY ENVIRONMENT
+      "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=1")
+  endforeach()
 endif()

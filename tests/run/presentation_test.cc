@@ -1,13 +1,16 @@
 // The runner's display-free arithmetic (app/presentation.h): the display
 // transfer (gamma, calibration table, dithering), dropped frames, the
-// refresh estimate, key names, simulated observer indices.
+// refresh estimate, the sync test, the photodiode marker, key names,
+// simulated observer indices.
 #include "app/presentation.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <random>
 #include <set>
+#include <vector>
 
 namespace relief::app {
 namespace {
@@ -145,6 +148,153 @@ TEST(FrameTimingTest, RefreshIsTheMedianInterval) {
   EXPECT_TRUE(PlausibleRefreshHz(144));
   EXPECT_FALSE(PlausibleRefreshHz(5000));
   EXPECT_FALSE(PlausibleRefreshHz(std::numeric_limits<double>::quiet_NaN()));
+}
+
+TEST(DisplayTransferTest, BayerRankIsTheMatrixFromBits) {
+  // The shared source computes the 4 x 4 Bayer rank from the bits of x and
+  // y; it must be the matrix, at negative coordinates too.
+  const int kMatrix[4][4] = {
+      {0, 8, 2, 10}, {12, 4, 14, 6}, {3, 11, 1, 9}, {15, 7, 13, 5}};
+  std::set<double> seen;
+  for (int y = -4; y < 8; ++y) {
+    for (int x = -4; x < 8; ++x) {
+      const double want =
+          (kMatrix[((y % 4) + 4) % 4][((x % 4) + 4) % 4] + 0.5) / 16.0;
+      EXPECT_DOUBLE_EQ(BayerThreshold(x, y), want) << x << "," << y;
+      seen.insert(BayerThreshold(x, y));
+    }
+  }
+  EXPECT_EQ(seen.size(), 16u);
+}
+
+// Swap times of a display at `hz` with normal jitter of `sd_s`, from 0.
+std::vector<double> Swaps(double hz, int n, double sd_s, unsigned seed = 1) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> jitter(0, sd_s);
+  std::vector<double> t;
+  for (int i = 0; i < n; ++i) t.push_back(i / hz + jitter(rng));
+  return t;
+}
+
+TEST(SyncTestTest, ASteadyDisplayPasses) {
+  const SyncReport r = AnalyseSwaps(Swaps(60, 25, 0.0001), 60);
+  EXPECT_TRUE(r.passed) << r.Describe();
+  EXPECT_TRUE(r.blocks);
+  EXPECT_EQ(r.intervals, 24);
+  EXPECT_EQ(r.missed, 0);
+  ASSERT_TRUE(r.measured_hz && r.sd_s);
+  EXPECT_NEAR(*r.measured_hz, 60, 0.1);
+  EXPECT_LT(*r.sd_s, 0.0005);
+  EXPECT_EQ(r.failure, "");
+  EXPECT_NE(r.Describe().find("verdict: passed"), std::string::npos);
+  EXPECT_NE(r.Json().find("\"passed\":true"), std::string::npos) << r.Json();
+}
+
+TEST(SyncTestTest, EachFigureFailsOnItsOwn) {
+  // Swaps that return at once (Xvfb, vsync off): 1 ms apart at 60 Hz.
+  SyncReport r = AnalyseSwaps(Swaps(1000, 7, 0), 60);
+  EXPECT_FALSE(r.passed);
+  EXPECT_FALSE(r.blocks);
+  EXPECT_EQ(r.failure.rfind("swaps do not block", 0), 0u) << r.failure;
+  // A display that runs at 50 Hz while it says 60: 20% off.
+  r = AnalyseSwaps(Swaps(50, 25, 0.0001), 60);
+  EXPECT_FALSE(r.passed);
+  EXPECT_TRUE(r.blocks);
+  EXPECT_EQ(r.failure.rfind("the mean swap interval is ", 0), 0u) << r.failure;
+  EXPECT_NE(r.failure.find("20.0% off the nominal 16.667 ms"),
+            std::string::npos)
+      << r.failure;
+  // Jitter of 2 ms (the limit is 1 ms).
+  r = AnalyseSwaps(Swaps(60, 25, 0.002, 3), 60);
+  EXPECT_FALSE(r.passed);
+  EXPECT_NE(r.failure.find("SD"), std::string::npos) << r.failure;
+  // Three missed swaps (at most 2).
+  std::vector<double> t = Swaps(60, 25, 0.0001);
+  for (int at : {5, 10, 15}) {
+    for (size_t i = size_t(at); i < t.size(); ++i) t[i] += 1 / 60.0;
+  }
+  r = AnalyseSwaps(t, 60);
+  EXPECT_FALSE(r.passed);
+  EXPECT_EQ(r.missed, 3);
+  EXPECT_EQ(r.failure.rfind("3 of 24 swaps missed a refresh", 0), 0u)
+      << r.failure;
+  // Two are allowed; their intervals are left out of the mean and SD.
+  t = Swaps(60, 27, 0.0001);
+  for (int at : {5, 10}) {
+    for (size_t i = size_t(at); i < t.size(); ++i) t[i] += 1 / 60.0;
+  }
+  r = AnalyseSwaps(t, 60);
+  EXPECT_TRUE(r.passed) << r.Describe();
+  EXPECT_EQ(r.valid, 24);
+  EXPECT_NEAR(*r.measured_hz, 60, 0.1);
+  // Too few intervals for a verdict.
+  r = AnalyseSwaps(Swaps(60, 10, 0.0001), 60);
+  EXPECT_FALSE(r.passed);
+  EXPECT_EQ(r.failure.rfind("only 9 one-refresh swap intervals", 0), 0u)
+      << r.failure;
+  // Nothing to test against.
+  EXPECT_FALSE(AnalyseSwaps(Swaps(60, 25, 0), 0).passed);
+}
+
+// A fake display: each frame advances the clock by `step` seconds.
+struct FakeDisplay {
+  double step;
+  double now = 0;
+  int frames = 0;
+  double Show() {
+    ++frames;
+    now += step;
+    return now;
+  }
+};
+
+TEST(SyncTestTest, NonBlockingSwapsAreCaughtAtOnce) {
+  FakeDisplay fast{0.0005};
+  std::vector<double> times;
+  const SyncReport r =
+      RunSyncTest([&] { return fast.Show(); }, 60, SyncThresholds{}, &times);
+  EXPECT_FALSE(r.blocks);
+  // The warm-up swaps and early_intervals + 1 timed swaps, no more.
+  const SyncThresholds th;
+  EXPECT_EQ(fast.frames, th.warmup_swaps + th.early_intervals + 1);
+  EXPECT_EQ(times.size(), size_t(th.early_intervals + 1));
+  // A display that cannot keep up stops after its third missed swap.
+  FakeDisplay slow{0.1};
+  const SyncReport s = RunSyncTest([&] { return slow.Show(); }, 60);
+  EXPECT_FALSE(s.passed);
+  EXPECT_EQ(slow.frames, th.warmup_swaps + th.max_missed + 2);
+}
+
+TEST(SyncTestTest, ARealDisplayIsSampledUnderHalfASecond) {
+  for (double hz : {50.0, 60.0, 75.0, 85.0, 100.0, 120.0, 144.0, 240.0}) {
+    FakeDisplay d{1 / hz};
+    const SyncReport r = RunSyncTest([&] { return d.Show(); }, hz);
+    EXPECT_TRUE(r.passed) << hz << " Hz\n" << r.Describe();
+    EXPECT_LE(d.now, 0.5) << hz << " Hz: " << d.frames << " frames";
+  }
+}
+
+TEST(MarkerTest, LevelsEncodeContentAndTrial) {
+  using protocols::FrameContent;
+  std::set<int> levels;
+  for (FrameContent c : protocols::FrameContents()) {
+    for (int trial : {0, 1, 7, 15, 16, 33}) {
+      const int level = MarkerLevel(c, trial);
+      ASSERT_GE(level, 0);
+      ASSERT_LE(level, 255);
+      // A photodiode thresholded at 150 sees exactly the stimulus frames.
+      EXPECT_EQ(level >= 150, protocols::ShowsStimulus(c))
+          << protocols::FrameContentName(c);
+      const auto decoded = DecodeMarker(level);
+      ASSERT_TRUE(decoded.has_value());
+      EXPECT_EQ(decoded->first, c);
+      EXPECT_EQ(decoded->second, trial % 16);
+      if (trial < 16) levels.insert(level);
+    }
+  }
+  EXPECT_EQ(levels.size(), protocols::FrameContents().size() * 4);
+  EXPECT_FALSE(DecodeMarker(150).has_value());  // between bands
+  EXPECT_FALSE(DecodeMarker(-1).has_value());
 }
 
 TEST(KeyNamesTest, EveryProtocolKeyHasADistinctGlfwKey) {

@@ -1,7 +1,10 @@
-// relief run end to end under Xvfb, in a window: answered with real key
-// presses (xdotool), answered by a simulated observer (its responses equal
-// relief simulate's), paused and quit with Esc + Q then resumed, and bad
-// input refused with one line and exit status 2.
+// relief run end to end under Xvfb, in a window: refused by the sync test
+// (Xvfb's swaps do not block), answered with real key presses (xdotool)
+// with --allow-unsynced, answered by a simulated observer (its responses
+// equal relief simulate's), paused and quit with Esc + Q then resumed with
+// a whole frame record, a photodiode read back from the front buffer after
+// every swap against the frame record and the log, relief display-test,
+// and bad input refused with one line and exit status 2.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -9,14 +12,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "app/presentation.h"
+#include "relief/base/format.h"
 #include "relief/protocols/data_log.h"
+#include "relief/protocols/frame_record.h"
 #include "tests/e2e/x11_process.h"
 #include "tests/protocols/test_util.h"
 
@@ -153,15 +161,27 @@ void ExpectSameResponses(const protocols::LogTable& a,
                          const protocols::LogTable& b) {
   ASSERT_EQ(a.header, b.header);
   ASSERT_EQ(a.rows.size(), b.rows.size());
-  const std::set<std::string> timing = {"response_time",  "onset",
-                                        "dropped_frames", "run",
-                                        "test_contrast",  "reference_contrast"};
+  const std::set<std::string> timing = {
+      "response_time", "onset",         "dropped_frames",    "run",
+      "timing",        "test_contrast", "reference_contrast"};
   for (size_t r = 0; r < a.rows.size(); ++r) {
     for (const std::string& col : a.header) {
       if (timing.count(col)) continue;
       EXPECT_EQ(a.Get(r, col), b.Get(r, col)) << "row " << r << " " << col;
     }
   }
+}
+
+std::vector<protocols::Frame> ReadFrames(const std::string& path) {
+  Result<std::vector<protocols::Frame>> r =
+      protocols::ParseFrameRecord(ReadFile(path), path);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return r.ok() ? *r : std::vector<protocols::Frame>{};
+}
+
+// relief check-timing on a log: exit status and output.
+RunResult CheckTiming(const std::string& log, const TempDir& dir) {
+  return Relief({"check-timing", log}, dir);
 }
 
 class RunTest : public ::testing::Test {
@@ -194,9 +214,9 @@ TEST_F(RunTest, KeyboardSessionWritesEveryTrial) {
   const std::string protocol = dir / "p.toml";
   WriteFile(protocol, SideBySideProtocol());
   const std::string data = dir / "data";
-  e2e::ReliefProcess run(
-      {"run", protocol, "--observer", "kb01", "--data", data, "--windowed"},
-      dir / "log.txt");
+  e2e::ReliefProcess run({"run", protocol, "--observer", "kb01", "--data", data,
+                          "--windowed", "--allow-unsynced"},
+                         dir / "log.txt");
   ASSERT_TRUE(run.started());
   const Window w = e2e::FindWindow(display_, "relief run", 90s);
   ASSERT_NE(w, 0u) << run.Log();
@@ -262,6 +282,8 @@ TEST_F(RunTest, KeyboardSessionWritesEveryTrial) {
     EXPECT_GE(std::stoi(table.Get(r, "dropped_frames")), 0);
     // The runner rendered the stimuli and measured them.
     EXPECT_NE(table.Get(r, "test_contrast"), "n/a");
+    // Xvfb failed the sync test: every row says so.
+    EXPECT_EQ(table.Get(r, "timing"), "approximate");
   }
   const auto json = nlohmann::json::parse(
       ReadFile(BehDir(data, "kb01", 1) + "runtest_session.json"));
@@ -270,6 +292,57 @@ TEST_F(RunTest, KeyboardSessionWritesEveryTrial) {
   const std::string runs = json["runs"].dump();
   EXPECT_NE(runs.find("relief::stimuli_gl"), std::string::npos) << runs;
   EXPECT_NE(runs.find("gamma 2.2"), std::string::npos) << runs;
+  const auto& entry = json["runs"][0];
+  EXPECT_EQ(entry["timing"], "approximate");
+  EXPECT_EQ(entry["sync_test"]["passed"], false) << entry.dump();
+  EXPECT_TRUE(entry["sync_test"]["failure"].is_string());
+  EXPECT_GT(entry["frames"]["frames"].get<int>(), 0) << entry.dump();
+  EXPECT_EQ(entry["frames"]["dropped_frames_per_trial"].size(), 6u);
+  // The frame record supports the log.
+  const RunResult check = CheckTiming(log, dir);
+  EXPECT_EQ(check.status, 0) << check.out << check.err;
+  EXPECT_NE(check.out.find("ok: 6 trials"), std::string::npos) << check.out;
+}
+
+// Xvfb's swaps do not block (or cannot keep up): refused before anything
+// is written, with one line naming the figure that failed, quickly.
+TEST_F(RunTest, AnUnsyncedDisplayIsRefused) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, SideBySideProtocol());
+  const std::string data = dir / "data";
+  const RunResult r = Relief(
+      {"run", protocol, "--observer", "p1", "--data", data, "--windowed"}, dir);
+  EXPECT_EQ(r.status, 2) << r.out << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("relief run: the display failed the sync test: ", 0),
+            0u)
+      << r.err;
+  const bool named = r.err.find("swaps do not block") != std::string::npos ||
+                     r.err.find("missed a refresh") != std::string::npos;
+  EXPECT_TRUE(named) << r.err;
+  EXPECT_NE(r.err.find("--allow-unsynced"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+  EXPECT_FALSE(std::filesystem::exists(data + "/sub-p1"));
+}
+
+// relief display-test: every figure on stdout, the verdict as the exit
+// status, the check pattern as a screenshot.
+TEST_F(RunTest, DisplayTestReportsEveryFigure) {
+  TempDir dir;
+  const std::string png = dir / "pattern.png";
+  const RunResult r = Relief(
+      {"display-test", "--windowed", "--seconds", "0", "--screenshot", png},
+      dir);
+  EXPECT_EQ(r.status, 2) << r.out << r.err;
+  for (const char* figure :
+       {"sync test: ", "swaps block:", "missed swaps:", "valid intervals:",
+        "mean interval:", "SD:", "verdict: FAILED", "transfer gamma 2.2"}) {
+    EXPECT_NE(r.out.find(figure), std::string::npos) << figure << "\n" << r.out;
+  }
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("failed the sync test"), std::string::npos) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(png)) << r.out;
 }
 
 TEST_F(RunTest, SimulatedSessionEqualsReliefSimulate) {
@@ -297,6 +370,13 @@ TEST_F(RunTest, SimulatedSessionEqualsReliefSimulate) {
       ReadLog(BehDir(sim, "sim01", 1) + "runtest_beh.tsv");
   ASSERT_EQ(ran.rows.size(), 6u);
   ExpectSameResponses(ran, simulated);
+  // A simulated observer runs on an unsynced display, marked; relief
+  // simulate shows nothing.
+  for (size_t row = 0; row < ran.rows.size(); ++row) {
+    EXPECT_EQ(ran.Get(row, "timing"), "approximate");
+    EXPECT_EQ(simulated.Get(row, "timing"), "nominal");
+  }
+  EXPECT_NE(r.out.find("sync test FAILED"), std::string::npos) << r.out;
   const auto json = nlohmann::json::parse(
       ReadFile(BehDir(data, "sim01", 1) + "runtest_session.json"));
   EXPECT_EQ(json["status"], "completed");
@@ -391,6 +471,211 @@ TEST_F(RunTest, PauseQuitAndResumeLoseNothing) {
   ASSERT_EQ(s.status, 0) << s.err;
   ExpectSameResponses(table,
                       ReadLog(BehDir(sim, "sim02", 1) + "seqtest_beh.tsv"));
+  // The frame record of both runs is whole: run 1's frames, then run 2's,
+  // numbered on; and it supports the log.
+  const std::vector<protocols::Frame> frames =
+      ReadFrames(BehDir(data, "sim02", 1) + "seqtest_frames.tsv");
+  ASSERT_FALSE(frames.empty());
+  int last_run = 1;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    ASSERT_EQ(frames[i].frame, int64_t(i) + 1);
+    ASSERT_GE(frames[i].run, last_run);
+    last_run = frames[i].run;
+  }
+  EXPECT_EQ(frames.front().run, 1);
+  EXPECT_EQ(frames.back().run, 2);
+  const RunResult check =
+      CheckTiming(BehDir(data, "sim02", 1) + "seqtest_beh.tsv", dir);
+  EXPECT_EQ(check.status, 0) << check.out << check.err;
+  EXPECT_NE(check.out.find("in 2 runs"), std::string::npos) << check.out;
+}
+
+// A photodiode in the suite: the runner draws a marker whose gray level
+// encodes each frame's content and trial, reads the front buffer back
+// after every swap, and the readings must agree frame for frame with the
+// frame record, which must agree with the log; the picture itself must
+// change exactly where the record says (the background alone on blank
+// frames, one image per stimulus presentation). Side by side and
+// sequential, each with breaks, and a pause in the middle.
+void PhotodiodeSession(Display* display, const std::string& protocol_text,
+                       const std::string& task) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, protocol_text);
+  const std::string data = dir / "data";
+  const std::string diode = dir / "photodiode.tsv";
+  const std::string model = "psychometric:alpha=0.05,beta=2,seed=9,rt=0.05";
+  {
+    e2e::ReliefProcess run(
+        {"run", protocol, "--observer", "sim03", "--data", data, "--windowed",
+         "--simulate", model, "--photodiode", diode},
+        dir / "log.txt");
+    const Window w = e2e::FindWindow(display, "relief run", 90s);
+    ASSERT_NE(w, 0u) << run.Log();
+    Focus(w);
+    ASSERT_TRUE(run.WaitFor("relief run: break after")) << run.Log();
+    // Into the trials after the break (the observer reads it for 1 s).
+    std::this_thread::sleep_for(1100ms);
+    Key("Escape");
+    ASSERT_TRUE(run.WaitFor("relief run: paused")) << run.Log();
+    std::this_thread::sleep_for(200ms);
+    Key("r");
+    ASSERT_TRUE(run.WaitFor("relief run: resumed")) << run.Log();
+    ASSERT_EQ(run.Wait(120s), 0) << run.Log();
+  }
+  const std::string beh = BehDir(data, "sim03", 1) + task;
+  const std::vector<protocols::Frame> frames = ReadFrames(beh + "_frames.tsv");
+  const protocols::LogTable log = ReadLog(beh + "_beh.tsv");
+  ASSERT_FALSE(frames.empty());
+  // The readings, one per frame.
+  const std::vector<std::string> lines = [&] {
+    std::vector<std::string> out;
+    std::string text = ReadFile(diode);
+    size_t start = 0;
+    for (size_t end; (end = text.find('\n', start)) != std::string::npos;
+         start = end + 1) {
+      out.push_back(text.substr(start, end - start));
+    }
+    return out;
+  }();
+  ASSERT_EQ(lines.size(), frames.size() + 1);
+  ASSERT_EQ(lines[0], "frame\tlevel\timage");
+  using protocols::FrameContent;
+  std::map<FrameContent, int> seen;
+  std::set<std::string> background, fixation;
+  std::map<std::pair<int, FrameContent>, std::set<std::string>> shown;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const protocols::Frame& f = frames[i];
+    int frame = 0, level = -1;
+    char image[32] = {};
+    ASSERT_EQ(std::sscanf(lines[i + 1].c_str(), "%d\t%d\t%31s", &frame, &level,
+                          image),
+              3)
+        << lines[i + 1];
+    ASSERT_EQ(frame, f.frame);
+    // What the front buffer showed is what the record says, every frame.
+    const auto decoded = app::DecodeMarker(level);
+    ASSERT_TRUE(decoded.has_value()) << "frame " << f.frame << ": " << level;
+    ASSERT_EQ(decoded->first, f.content)
+        << "frame " << f.frame << ": the photodiode saw "
+        << protocols::FrameContentName(decoded->first) << ", the record says "
+        << protocols::FrameContentName(f.content);
+    ASSERT_EQ(decoded->second, f.trial % 16) << "frame " << f.frame;
+    ++seen[f.content];
+    if (f.content == FrameContent::kSyncTest ||
+        f.content == FrameContent::kIsi || f.content == FrameContent::kBlank ||
+        f.content == FrameContent::kIti) {
+      background.insert(image);
+    } else if (f.content == FrameContent::kFixation) {
+      fixation.insert(image);
+    } else if (protocols::ShowsStimulus(f.content)) {
+      shown[{f.trial, f.content}].insert(image);
+    }
+  }
+  // Blank frames show the background alone, fixation frames the cross.
+  EXPECT_EQ(background.size(), 1u);
+  EXPECT_EQ(fixation.size(), 1u);
+  EXPECT_FALSE(fixation.count(*background.begin()));
+  // Each trial's stimulus frames show one picture, not the background.
+  EXPECT_GE(shown.size(), log.rows.size());
+  for (const auto& [key, images] : shown) {
+    EXPECT_EQ(images.size(), 1u) << "trial " << key.first;
+    EXPECT_FALSE(images.count(*background.begin())) << "trial " << key.first;
+  }
+  for (FrameContent c :
+       {FrameContent::kSyncTest, FrameContent::kInstructions,
+        FrameContent::kBreak, FrameContent::kPause, FrameContent::kEnd,
+        FrameContent::kFixation, FrameContent::kIti}) {
+    EXPECT_GT(seen[c], 0) << protocols::FrameContentName(c);
+  }
+  // Each logged trial's first stimulus frame, as the photodiode saw it, is
+  // at the logged onset.
+  ASSERT_FALSE(log.rows.empty());
+  for (size_t row = 0; row < log.rows.size(); ++row) {
+    const int trial = std::stoi(log.Get(row, "trial"));
+    const auto p = protocols::LastPresentation(frames, 1, trial);
+    ASSERT_TRUE(p.has_value()) << "trial " << trial;
+    size_t first = p->first;
+    while (first <= p->second &&
+           !protocols::ShowsStimulus(frames[first].content)) {
+      ++first;
+    }
+    ASSERT_LE(first, p->second);
+    EXPECT_EQ(FormatNumber(frames[first].time_s), log.Get(row, "onset"))
+        << "trial " << trial;
+  }
+  // And the record supports the log: durations as the protocol asks.
+  TempDir out;
+  const RunResult check = CheckTiming(beh + "_beh.tsv", out);
+  EXPECT_EQ(check.status, 0) << check.out << check.err;
+  EXPECT_NE(
+      check.out.find("ok: " + std::to_string(log.rows.size()) + " trials"),
+      std::string::npos)
+      << check.out;
+}
+
+TEST_F(RunTest, PhotodiodeAgreesWithTheRecordSideBySide) {
+  PhotodiodeSession(display_, R"(schema = 1
+[experiment]
+task = "diode"
+seed = 12
+[design]
+type = "constant"
+repetitions = 2
+[factors]
+s = [0.0, 0.1]
+theta_deg = [40]
+object = "plane"
+texture = "builtin:plaster"
+[practice]
+trials = 1
+[breaks]
+every_trials = 2
+[stimulus]
+size_px = 64
+gap_px = 16
+[timing]
+fixation_ms = 50
+stimulus_ms = 100
+iti_ms = 50
+[display]
+screen_width_px = 320
+screen_height_px = 240
+)",
+                    "diode");
+}
+
+TEST_F(RunTest, PhotodiodeAgreesWithTheRecordSequential) {
+  PhotodiodeSession(display_, R"(schema = 1
+[experiment]
+task = "diodeseq"
+seed = 13
+[design]
+type = "constant"
+repetitions = 2
+[factors]
+s = [0.0, 0.1]
+theta_deg = [40]
+object = "plane"
+texture = "builtin:plaster"
+[presentation]
+layout = "sequential"
+[practice]
+trials = 1
+[breaks]
+every_trials = 2
+[stimulus]
+size_px = 64
+[timing]
+fixation_ms = 50
+stimulus_ms = 100
+isi_ms = 50
+iti_ms = 50
+[display]
+screen_width_px = 320
+screen_height_px = 240
+)",
+                    "diodeseq");
 }
 
 // One line on stderr, nothing on stdout, exit status 2.

@@ -5,6 +5,8 @@
 //                                  ..._beh.json      column descriptions
 //                                  ..._session.json  provenance and status
 //                                  ..._trials.tsv    the planned trial list
+//                                  ..._frames.tsv    relief run's per-frame
+//                                                    record (frame_record.h)
 //
 // The log is tab-separated with a header row; missing values are "n/a".
 // protocols/README.md and the sidecar describe every column.
@@ -30,6 +32,7 @@ struct SessionPaths {
   std::string sidecar_json;
   std::string session_json;
   std::string trial_list_tsv;
+  std::string frames_tsv;  // written by relief run only
 };
 
 /// The paths of session `session` (>= 1) of `observer` for `task`, under
@@ -42,8 +45,8 @@ SessionPaths MakeSessionPaths(const std::string& data_dir,
 const std::vector<std::string>& LogColumns();
 
 /// The columns that hold timing measurements (`response_time`, `onset`,
-/// `dropped_frames`) or that count runs (`run`): the ones a resumed session
-/// may differ from an uninterrupted one in.
+/// `dropped_frames`, `timing`) or that count runs (`run`): the ones a
+/// resumed session may differ from an uninterrupted one in.
 const std::vector<std::string>& TimingColumns();
 
 /// The header line, with its newline.
@@ -57,6 +60,9 @@ struct TrialOutcome {
   double onset_s = 0;      // from the run's start to the first interval
   int run = 1;             // 1, +1 per resume
   int dropped_frames = 0;  // frames missed while the trial was shown
+  /// The run's timing: synchronized, approximate, unchecked (relief run)
+  /// or nominal (relief simulate).
+  std::string timing = "nominal";
   std::optional<double> test_contrast;
   std::optional<double> reference_contrast;
 };

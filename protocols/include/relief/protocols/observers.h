@@ -130,6 +130,27 @@ struct ObserverMake {
 ObserverMake MakeObserver(const ObserverModel& model, const Protocol& protocol,
                           int observer_index, StimulusMeasure* measure);
 
+/// How long a wait of `frames` frames lasts for a simulated observer: the
+/// frames themselves, or one frame with realtime=false (a wait of 0 frames
+/// stays 0). `relief simulate`'s nominal clock and `relief run --simulate`
+/// both use it.
+int SimulatedWaitFrames(const ObserverModel& model, int frames);
+
+/// When a simulated observer answers a trial with `timing`, in seconds from
+/// the last interval's onset.
+struct SimulatedResponseTiming {
+  /// The model's rt, or one frame (1 / timing.refresh_hz) with
+  /// realtime=false.
+  double response_time_s = 0;
+  /// The trial's response timeout (SimulatedWaitFrames of its frames, in
+  /// seconds); 0: none.
+  double timeout_s = 0;
+  /// The timeout comes first: no response is logged.
+  bool times_out = false;
+};
+SimulatedResponseTiming SimulatedResponse(const ObserverModel& model,
+                                          const TrialTiming& timing);
+
 /// A uniform in [0, 1) that depends only on its arguments.
 double CounterUniform(uint64_t seed, int observer_index, int trial_number,
                       uint64_t stream);

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "relief/base/status.h"
 #include "relief/protocols/data_log.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/trial.h"
@@ -56,6 +57,10 @@ struct SessionOptions {
   /// The refresh rate trial frames are computed for (measured by the
   /// runner, Hz); default: the protocol's display.refresh_hz.
   std::optional<double> refresh_hz;
+  /// The `timing` of this run's log rows and run entry: "synchronized",
+  /// "approximate" or "unchecked" from relief run, "nominal" (nothing was
+  /// shown) from relief simulate.
+  std::string timing = "nominal";
   /// How long Open() waits for another process to release the session's
   /// log (one just killed may take a moment), in milliseconds, >= 0.
   int lock_wait_ms = 3000;
@@ -119,6 +124,12 @@ class Session {
   /// Ends the run early (Esc + quit): the session JSON says "quit" and the
   /// session can be resumed. Returns "" or a write error.
   std::string Quit();
+
+  /// Sets `key` of this run's entry in the session JSON to the JSON value
+  /// `json` (e.g. the sync test's figures) and rewrites the file
+  /// atomically. Invalid input when `json` does not parse; an I/O error
+  /// when the file cannot be written.
+  Status AnnotateRun(const std::string& key, const std::string& json);
 
   const Protocol& protocol() const;
   const TrialList& trial_list() const;
