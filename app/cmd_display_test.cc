@@ -69,7 +69,7 @@ Pattern Layout(int w, int h) {
   for (int i = 0; i <= 16; ++i) {
     p.wedge.push_back({margin + i * step, wedge_y, step, wedge_h});
   }
-  const float ramp_y = wedge_y + wedge_h + margin / 2;
+  const float ramp_y = wedge_y + wedge_h + label;
   p.ramp = {margin, ramp_y, 17 * step, std::floor(h * 0.06f)};
   p.text = {margin, ramp_y + p.ramp.h + label, float(w) - 2 * margin,
             float(h) - (ramp_y + p.ramp.h + label + margin)};

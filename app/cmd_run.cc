@@ -82,10 +82,11 @@ Command AddRunCommand(CLI::App& parent) {
   auto flags = std::make_shared<RunFlags>();
   CLI::App* app = parent.add_subcommand(
       "run",
-      "Run a protocol with an observer: the full-screen experiment (vsync, "
-      "frame-counted durations, onsets timed after the buffer swap, dropped "
-      "frames logged, gamma or calibration table applied), writing the "
-      "session's files under --data");
+      "Run a protocol with an observer: the full-screen experiment (a sync "
+      "test that refuses an unsynced display, vsync, frame-counted "
+      "durations, onsets timed after the buffer swap, a per-frame record, "
+      "dropped frames logged, gamma or calibration table applied), writing "
+      "the session's files under --data");
   app->add_option("PROTOCOL", flags->protocol, "Protocol TOML file")
       ->required();
   app->add_option("--observer", flags->observer,
@@ -127,14 +128,16 @@ Command AddRunCommand(CLI::App& parent) {
                 "whose gray level encodes each frame's content (at least 160 "
                 "on stimulus frames, at most 143 otherwise; docs/GL.md)");
   app->add_option("--photodiode", flags->photodiode,
-                  "Draw the marker, read the front buffer back after every "
-                  "swap and write each frame's marker level and image hash "
-                  "to this TSV file when the run ends (a check of the frame "
-                  "record; slows every frame)");
+                  "Draw the marker, read the window back after every swap "
+                  "(from the X server, else the GL front buffer) and write "
+                  "each frame's marker level and image hash to this TSV file "
+                  "when the run ends (a check of the frame record; slows "
+                  "every frame)");
   app->footer(std::string("Keys:\n") + RunnerKeyHelp() +
-              "Timing: a sync test of at most 0.45 s at the start (relief "
-              "display-test runs it alone and prints every figure) measures "
-              "the refresh rate; every swap goes into the frame record.\n"
+              "Timing: a sync test at the start (two warm-up swaps, then at "
+              "most 0.4 s; relief display-test runs it alone and prints every "
+              "figure) measures the refresh rate; every swap goes into the "
+              "frame record.\n"
               "Files: DATA/sub-ID/ses-N/beh/ (the trial log, its sidecar, "
               "the session JSON, the trial list, the frame record "
               "_frames.tsv); see protocols/README.md. relief check-timing "

@@ -384,7 +384,9 @@ Probe Runner::ReadProbe() const {
   }
   const int size = std::max(32, fb_h_ / 27);
   const int m = size / 2;
-  probe.level = rgb[(size_t(m) * size_t(fb_w_) + size_t(m)) * 3];
+  if (m < fb_w_ && m < fb_h_) {
+    probe.level = rgb[(size_t(m) * size_t(fb_w_) + size_t(m)) * 3];
+  }
   uint64_t h = 1469598103934665603ull;
   for (int y = 0; y < fb_h_; ++y) {
     for (int x = y < size ? size : 0; x < fb_w_; ++x) {
