@@ -262,10 +262,12 @@ SyncReport AnalyseSwaps(const std::vector<double>& times, double nominal_hz,
                 std::to_string(th.max_missed) + " at " + nominal +
                 "; median interval " + Ms(*r.median_interval_s) + ")";
   } else if (r.valid < th.min_valid) {
-    r.failure = "only " + std::to_string(r.valid) +
-                " one-refresh swap intervals in " + FormatFixed(r.seconds, 3) +
-                " s (at least " + std::to_string(th.min_valid) + " at " +
-                nominal + ")";
+    r.failure =
+        "only " + std::to_string(r.valid) + " one-refresh swap intervals in " +
+        FormatFixed(r.seconds, 3) + " s (at least " +
+        std::to_string(th.min_valid) + " at " + nominal + "; median interval " +
+        (r.median_interval_s ? Ms(*r.median_interval_s) : std::string("n/a")) +
+        ")";
   } else if (std::abs(*r.mean_interval_s - period) >
              th.max_deviation * period) {
     r.failure = "the mean swap interval is " + Ms(*r.mean_interval_s) + ", " +
