@@ -64,8 +64,10 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 if(RELIEF_BUILD_TESTS OR RELIEF_BUILD_BENCH)
   find_package(GTest CONFIG REQUIRED)
 endif()
-if(RELIEF_BUILD_TESTS AND RELIEF_WITH_GL)
-  pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)  # relief view's e2e test
+if(RELIEF_WITH_GL)
+  # Xlib: relief run's photodiode reads the window back from the X server;
+  # relief view's e2e test drives it.
+  pkg_check_modules(X11 REQUIRED IMPORTED_TARGET x11)
 endif()
 if(RELIEF_PYTHON AND NOT RELIEF_FUZZ)
   # Debian's interpreter (its python3-numpy, -pandas, -pytest), not another

@@ -56,6 +56,8 @@ int Main(int argc, char** argv) {
       relief::app::AddAnalyseCommand(app),
       relief::app::AddProtocolCommand(app),
       relief::app::AddRunCommand(app),
+      relief::app::AddDisplayTestCommand(app),
+      relief::app::AddCheckTimingCommand(app),
       relief::app::AddSimulateCommand(app),
       relief::app::AddReferenceCommand(app),
       relief::app::AddCalibrateCommand(app),

@@ -1,4 +1,4 @@
-// relief view and relief run in a build without the GL and window parts
+// relief view, relief run and relief display-test in a build without the GL and window parts
 // (configured with -DRELIEF_WITH_GL=OFF): the subcommands exist, so that
 // `relief --help` lists them, and say why they cannot run (exit status 2).
 #include <CLI/CLI.hpp>
@@ -36,6 +36,11 @@ Command AddViewCommand(CLI::App& parent) {
 
 Command AddRunCommand(CLI::App& parent) {
   return Unavailable(parent, "run", "the full-screen experiment");
+}
+
+Command AddDisplayTestCommand(CLI::App& parent) {
+  return Unavailable(parent, "display-test",
+                     "the display's sync test and check pattern");
 }
 
 }  // namespace relief::app

@@ -8,6 +8,7 @@ relief_add_library(relief_protocols relief::protocols
     dataset.cc
     internal/schema_reader.cc
     internal/sha256.cc
+    frame_record.cc
     observers.cc
     procedures.cc
     protocol.cc
