@@ -1,6 +1,7 @@
-// relief view, relief run and relief display-test in a build without the GL and window parts
-// (configured with -DRELIEF_WITH_GL=OFF): the subcommands exist, so that
-// `relief --help` lists them, and say why they cannot run (exit status 2).
+// relief view, relief run and relief display-test in a build without the GL and
+// window parts (configured with -DRELIEF_WITH_GL=OFF): the subcommands exist,
+// so that `relief --help` lists them, and say why they cannot run (exit status
+// 2).
 #include <CLI/CLI.hpp>
 
 #include <string>

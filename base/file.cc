@@ -130,33 +130,58 @@ std::string TemporaryPathFor(const std::string& path) {
          std::to_string(counter.fetch_add(1)) + ".tmp";
 }
 
-int RemoveStaleTemporaries(const std::string& path) {
-  const size_t slash = path.find_last_of('/');
-  const std::string dir =
-      slash == std::string::npos ? "." : path.substr(0, slash + 1);
-  const std::string prefix =
-      "." + (slash == std::string::npos ? path : path.substr(slash + 1)) + ".";
-  DIR* d = ::opendir(dir.c_str());
+namespace {
+
+// Removes from `dir` (ending in '/', or empty for the working folder) the
+// files ".NAME.PID.N.tmp" whose name starts with `prefix` (".NAME." for
+// one file's temporaries, "." for all) and whose writer PID is not alive.
+int RemoveDeadTemporaries(const std::string& dir, const std::string& prefix) {
+  DIR* d = ::opendir(dir.empty() ? "." : dir.c_str());
   if (d == nullptr) return 0;
   int removed = 0;
   while (const dirent* e = ::readdir(d)) {
     const std::string_view name(e->d_name);
-    if (!name.starts_with(prefix) || !name.ends_with(".tmp")) continue;
-    // ".NAME.PID.N.tmp": the writer's PID follows the prefix.
-    const std::string_view rest = name.substr(prefix.size());
-    const size_t dot = rest.find('.');
-    if (dot == std::string_view::npos) continue;
-    const std::string pid_text(rest.substr(0, dot));
+    if (!name.starts_with(prefix) || !name.starts_with(".") ||
+        !name.ends_with(".tmp")) {
+      continue;
+    }
+    // ".NAME.PID.N.tmp": the writer's PID is the third field from the end.
+    const std::string_view stem = name.substr(0, name.size() - 4);
+    const size_t counter_dot = stem.find_last_of('.');
+    if (counter_dot == std::string_view::npos || counter_dot == 0) continue;
+    const size_t pid_dot = stem.find_last_of('.', counter_dot - 1);
+    if (pid_dot == std::string_view::npos || pid_dot == 0) continue;
+    const std::string pid_text(
+        stem.substr(pid_dot + 1, counter_dot - pid_dot - 1));
+    const std::string counter_text(stem.substr(counter_dot + 1));
     char* end = nullptr;
     const long pid = std::strtol(pid_text.c_str(), &end, 10);
-    if (end == pid_text.c_str() || *end != '\0' || pid <= 0) continue;
+    if (pid_text.empty() || *end != '\0' || pid <= 0) continue;
+    std::strtol(counter_text.c_str(), &end, 10);
+    if (counter_text.empty() || *end != '\0') continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM) continue;
-    const std::string full =
-        (slash == std::string::npos ? "" : dir) + std::string(name);
+    const std::string full = dir + std::string(name);
     if (::unlink(full.c_str()) == 0) ++removed;
   }
   ::closedir(d);
   return removed;
+}
+
+}  // namespace
+
+int RemoveStaleTemporaries(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const std::string dir =
+      slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  const std::string name =
+      slash == std::string::npos ? path : path.substr(slash + 1);
+  return RemoveDeadTemporaries(dir, "." + name + ".");
+}
+
+int RemoveStaleTemporariesIn(const std::string& dir) {
+  std::string d = dir;
+  if (!d.empty() && d.back() != '/') d += '/';
+  return RemoveDeadTemporaries(d, ".");
 }
 
 Status SyncDirectory(const std::string& path) {

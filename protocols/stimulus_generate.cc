@@ -166,6 +166,9 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
   if (::access(out.c_str(), W_OK | X_OK) != 0) {
     return fail("--out " + options.out_dir + ": not writable", true);
   }
+  // Temporaries of writes that a kill interrupted (never under a final
+  // name, but not to be left lying around).
+  RemoveStaleTemporariesIn(out.string());
   Staging staging;
   why = staging.Open(
       out / (".relief-stimuli-" + ShardTag(options.shard) + ".partial"));

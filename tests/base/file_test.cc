@@ -179,6 +179,16 @@ TEST(TemporaryTest, CommitAndStaleRemoval) {
   EXPECT_EQ(RemoveStaleTemporaries(path), 1);
   EXPECT_TRUE(fs::exists(live));
   EXPECT_FALSE(fs::exists(dead));
+  // A whole folder: other files' dead temporaries go, other files stay.
+  const std::string other_dead = dir / ".manifest.tsv.2147483646.3.tmp";
+  Put(other_dead, "x");
+  Put(dir / ".hidden", "x");
+  Put(dir / "plain.tmp", "x");
+  EXPECT_EQ(RemoveStaleTemporariesIn(dir.path()), 1);
+  EXPECT_FALSE(fs::exists(other_dead));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(dir / ".hidden"));
+  EXPECT_TRUE(fs::exists(dir / "plain.tmp"));
 }
 
 }  // namespace

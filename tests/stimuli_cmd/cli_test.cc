@@ -480,6 +480,13 @@ TEST(StimuliCliTest, InterruptedRunsLeaveNoPartialFilesAndRerunsComplete) {
         continue;
       }
       if (name.rfind("manifest", 0) == 0) continue;
+      // A temporary beside its final name (".NAME.PID.N.tmp", never read
+      // as the file), left by a kill in the middle of an atomic write.
+      const std::string base_name = fs::path(name).filename().string();
+      if (base_name.front() == '.' && base_name.ends_with(".tmp")) {
+        EXPECT_EQ(signal, SIGKILL) << name << " left by SIGINT";
+        continue;
+      }
       ASSERT_TRUE(expected.count(name)) << name;
       EXPECT_EQ(bytes, expected.at(name)) << name << " is not whole";
     }

@@ -69,6 +69,9 @@ std::string TemporaryPathFor(const std::string& path);
 /// live processes are kept. Returns how many were removed.
 int RemoveStaleTemporaries(const std::string& path);
 
+/// The same for every file of the folder `dir` (not its subfolders).
+int RemoveStaleTemporariesIn(const std::string& dir);
+
 /// Renames a fully written `temporary` onto `path` (fsyncing both the file
 /// and the folder with kSync). On failure removes `temporary`.
 Status CommitTemporary(const std::string& temporary, const std::string& path,
