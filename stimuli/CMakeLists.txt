@@ -1,3 +1,7 @@
+# PNG files without OpenImageIO (docs/STIMULI.md, "Image files").
+pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+
 relief_add_library(relief_stimuli relief::stimuli
   SOURCES
     builtin_meshes.cc
@@ -17,15 +21,20 @@ relief_add_library(relief_stimuli relief::stimuli
     texture.cc
     internal/fft.cc
     internal/geometry.cc
+    internal/image_headers.cc
+    internal/image_module.cc
     internal/kernels.cc
     internal/kernels_avx2.cc
     internal/kernels_avx512.cc
+    internal/png_codec.cc
     internal/shadow.cc
   DEPS
     relief::base
     glm::glm
   PRIVATE_DEPS
-    PkgConfig::OIIO
+    PkgConfig::SPNG
+    PkgConfig::DEFLATE
+    ${CMAKE_DL_LIBS}
     TBB::tbb
     tinyobjloader::tinyobjloader
 )
@@ -41,3 +50,24 @@ set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
   "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;-Wno-maybe-uninitialized")
 # (GCC 12's AVX-512 intrinsic headers start from _mm512_undefined_ps(), which
 # -Wmaybe-uninitialized flags falsely in every caller.)
+
+# Image files (docs/STIMULI.md, "Image files"): PNG (libspng, libdeflate) and
+# PGM/PPM in the library; every other format through OpenImageIO in
+# relief_image_oiio.so, a module loaded with dlopen when such a file is met,
+# so that nothing else pays for OpenImageIO's start-up. The module links
+# nothing of Relief's (a C interface, internal/image_module_abi.h).
+add_library(relief_image_oiio MODULE image_oiio_module.cc)
+set_target_properties(relief_image_oiio PROPERTIES PREFIX ""
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/relief
+  CXX_VISIBILITY_PRESET hidden)
+target_include_directories(relief_image_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(relief_image_oiio PRIVATE PkgConfig::OIIO)
+relief_set_warnings(relief_image_oiio)
+add_dependencies(relief_stimuli relief_image_oiio)
+# Where internal/image_module.cc looks for it: this build tree's module
+# (used when the running binary lies in this tree), then the install
+# layout <libdir>/relief/.
+include(GNUInstallDirs)
+set_source_files_properties(internal/image_module.cc PROPERTIES
+  COMPILE_DEFINITIONS
+  "RELIEF_IMAGE_MODULE_BUILD_PATH=\"$<TARGET_FILE:relief_image_oiio>\";RELIEF_BUILD_TREE=\"${PROJECT_BINARY_DIR}\";RELIEF_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\";RELIEF_INSTALL_FULL_LIBDIR=\"${CMAKE_INSTALL_FULL_LIBDIR}\"")

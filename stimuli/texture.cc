@@ -109,6 +109,19 @@ std::shared_ptr<const Texture> Texture::FromRgb(std::string name, int width,
               std::vector<float>(rgb.begin(), rgb.end()), format, error);
 }
 
+std::shared_ptr<const Texture> Texture::FromLumaAndRgb(
+    std::string name, int width, int height, std::vector<double> luma,
+    std::vector<float> rgb, SampleFormat format, std::string* error) {
+  if (!ValidSize(width, height, error)) return nullptr;
+  if (rgb.size() != 3 * luma.size()) {
+    *error = name + ": expected " + std::to_string(3 * luma.size()) +
+             " RGB values, got " + std::to_string(rgb.size());
+    return nullptr;
+  }
+  return Make(std::move(name), width, height, std::move(luma), std::move(rgb),
+              format, error);
+}
+
 const Texture::Cache& Texture::cache() const {
   std::call_once(cache_->once, [this] {
     Cache& c = *cache_;
@@ -190,40 +203,54 @@ double SrgbToLinear(double v) {
 TexturePtr LoadImageFile(const std::string& path,
                          const TextureLoadOptions& options,
                          std::string* error) {
-  ImageData image;
   ImageReadLimits limits;
   limits.max_pixels = options.max_texels;
   limits.max_dimension = options.max_dimension;
-  if (!ReadImage(path, limits, &image, error)) return nullptr;
+  // A texture keeps t as a double per texel and, once its statistics are
+  // asked for, a sorted copy; a colour one also its channels as floats.
+  limits.extra_bytes_per_pixel = 2 * sizeof(double);
+  limits.extra_bytes_per_color_pixel = 3 * sizeof(float);
+  Image image;
+  if (const Status s = ReadImageFile(path, limits, &image); !s.ok()) {
+    *error = s.message();
+    return nullptr;
+  }
+  std::string where;
+  if (!ValuesInUnitRange(image, &where)) {
+    *error = path + ": texel " + where;
+    return nullptr;
+  }
   const int nch = image.channels;
-  const size_t n = size_t(image.width) * image.height;
-  // Gray, gray+alpha, RGB, RGBA: the colour channels come first.
-  const int color_channels = nch >= 3 ? 3 : 1;
-  std::vector<double>& v = image.values;
-  for (size_t i = 0; i < n; ++i) {
-    for (int c = 0; c < color_channels; ++c) {
-      double& x = v[i * nch + c];
-      if (!(x >= 0.0 && x <= 1.0)) {
-        *error = DescribeTexel(path, int64_t(i), image.width, x);
-        return nullptr;
-      }
-      if (options.decode_srgb && image.format != SampleFormat::kFloat) {
-        x = SrgbToLinear(x);
-      }
-    }
-  }
-  if (color_channels == 3) {
-    std::vector<double> rgb(3 * n);
-    for (size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) rgb[3 * i + c] = v[i * nch + c];
-    }
-    return Texture::FromRgb(path, image.width, image.height, rgb, image.format,
-                            error);
-  }
+  const size_t n = image.pixel_count();
+  // Gray, gray+alpha, RGB, RGBA: the colour channels come first. Values
+  // are converted in double precision straight from the stored samples.
+  const bool srgb = options.decode_srgb && image.format != SampleFormat::kFloat;
+  auto value = [&](size_t i) {
+    const double x = image.Value(i);
+    return srgb ? SrgbToLinear(x) : x;
+  };
   std::vector<double> gray(n);
-  for (size_t i = 0; i < n; ++i) gray[i] = v[i * nch];
-  return Texture::FromGray(path, image.width, image.height, std::move(gray),
-                           image.format, error);
+  if (nch >= 3) {
+    std::vector<float> rgb(3 * n);
+    for (size_t i = 0; i < n; ++i) {
+      const double r = value(i * nch), g = value(i * nch + 1),
+                   b = value(i * nch + 2);
+      gray[i] = Luma709(r, g, b);
+      rgb[3 * i] = float(r);
+      rgb[3 * i + 1] = float(g);
+      rgb[3 * i + 2] = float(b);
+    }
+    const int width = image.width, height = image.height;
+    const SampleFormat format = image.format;
+    image = Image{};  // the samples are no longer needed
+    return Texture::FromLumaAndRgb(path, width, height, std::move(gray),
+                                   std::move(rgb), format, error);
+  }
+  for (size_t i = 0; i < n; ++i) gray[i] = value(i * nch);
+  const int width = image.width, height = image.height;
+  const SampleFormat format = image.format;
+  image = Image{};
+  return Texture::FromGray(path, width, height, std::move(gray), format, error);
 }
 
 }  // namespace

@@ -183,7 +183,7 @@ TEST(BadInputTest, MissingTruncatedTextAndDirectory) {
   ExpectOneLineError(dir.File("trunc.png"), "cannot read");
   WriteBytes(dir.File("empty.png"), "");
   ExpectOneLineError(dir.File("empty.png"), "cannot read");
-  ExpectOneLineError(dir.path().string(), "directory");
+  ExpectOneLineError(dir.path().string(), "folder");
 }
 
 TEST(BadInputTest, ZeroAndAbsurdDimensions) {

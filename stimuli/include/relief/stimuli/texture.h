@@ -59,6 +59,14 @@ class Texture {
                                                 SampleFormat format,
                                                 std::string* error);
 
+  /// Builds a colour texture from its channels (interleaved RGB in [0, 1],
+  /// as floats) and their Rec. 709 luma computed in double precision from
+  /// the stored values (what an image loader has at hand: the result equals
+  /// FromRgb's on those values); `luma` is checked as FromGray checks.
+  static std::shared_ptr<const Texture> FromLumaAndRgb(
+      std::string name, int width, int height, std::vector<double> luma,
+      std::vector<float> rgb, SampleFormat format, std::string* error);
+
   ~Texture();
   Texture(const Texture&) = delete;
   Texture& operator=(const Texture&) = delete;
@@ -111,7 +119,7 @@ class Texture {
 using TexturePtr = std::shared_ptr<const Texture>;
 
 /// Loads `source`: either `builtin:NAME` (see BuiltinTextureNames()) or an
-/// image file read with OpenImageIO (8-bit, 16-bit or float; 1 to 4
+/// image file (ReadImageFile: 8-bit, 16-bit or float; 1 to 4
 /// channels: gray, gray+alpha, RGB, RGBA). Returns nullptr and a one-line
 /// `error` naming the file and what is wrong for missing, unreadable,
 /// truncated, zero-size, oversized or non-finite/negative/above-1 inputs.

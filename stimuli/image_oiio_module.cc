@@ -1,0 +1,275 @@
+// relief_image_oiio: the image module (internal/image_module_abi.h). Reads
+// and writes the formats relief::stimuli does not handle itself through
+// OpenImageIO. Loaded with dlopen only when such a file is met, so that the
+// rest of Relief starts without OpenImageIO's ~260 shared libraries.
+#include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "internal/image_module_abi.h"
+
+namespace {
+
+void SetError(char* error, size_t size, std::string message) {
+  if (error == nullptr || size == 0) return;
+  // One line: the libraries' messages may span several.
+  for (char& c : message) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  }
+  while (!message.empty() && message.back() == ' ') message.pop_back();
+  const size_t n = std::min(size - 1, message.size());
+  std::memcpy(error, message.data(), n);
+  error[n] = '\0';
+}
+
+void CopyName(char* out, size_t size, const std::string& name) {
+  const size_t n = std::min(size - 1, name.size());
+  std::memcpy(out, name.data(), n);
+  out[n] = '\0';
+}
+
+// Points stderr at /dev/null for its lifetime, so that image libraries
+// that print their own diagnostics (libpng, libtiff do) leave the one-line
+// error to the caller. Process-wide, so it is held only around the calls
+// into the image library and serialized.
+class QuietStderr {
+ public:
+  QuietStderr() : lock_(Mutex()) {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  static std::mutex& Mutex() {
+    static std::mutex mutex;
+    return mutex;
+  }
+  std::lock_guard<std::mutex> lock_;
+  int saved_ = -1;
+};
+
+OIIO::TypeDesc TypeOf(int sample) {
+  switch (sample) {
+    case RELIEF_IMAGE_SAMPLE_U8:
+      return OIIO::TypeDesc::UINT8;
+    case RELIEF_IMAGE_SAMPLE_U16:
+      return OIIO::TypeDesc::UINT16;
+    case RELIEF_IMAGE_SAMPLE_F32:
+      return OIIO::TypeDesc::FLOAT;
+    case RELIEF_IMAGE_SAMPLE_F16:
+      return OIIO::TypeDesc::HALF;
+    default:
+      return OIIO::TypeDesc::UNKNOWN;
+  }
+}
+
+size_t BytesOf(int sample) {
+  switch (sample) {
+    case RELIEF_IMAGE_SAMPLE_U8:
+      return 1;
+    case RELIEF_IMAGE_SAMPLE_U16:
+    case RELIEF_IMAGE_SAMPLE_F16:
+      return 2;
+    case RELIEF_IMAGE_SAMPLE_F32:
+      return 4;
+    default:
+      return 0;
+  }
+}
+
+std::string Collapse(std::string s) {
+  std::string out;
+  bool space = false;
+  for (char c : s) {
+    if (c == '\n' || c == '\r' || c == '\t' || c == ' ') {
+      space = !out.empty();
+      continue;
+    }
+    if (space) out += ' ';
+    space = false;
+    out += c;
+  }
+  return out;
+}
+
+struct Reader {
+  std::unique_ptr<OIIO::ImageInput> input;
+  OIIO::ImageSpec spec;
+};
+
+}  // namespace
+
+extern "C" {
+
+__attribute__((visibility("default"))) int relief_image_abi(void) {
+  return RELIEF_IMAGE_MODULE_ABI_VERSION;
+}
+
+__attribute__((visibility("default"))) void* relief_image_open(
+    const char* path, relief_image_header* header, char* error,
+    size_t error_size) {
+  try {
+    // Stored values, not premultiplied by alpha.
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    QuietStderr quiet;
+    auto reader = std::make_unique<Reader>();
+    reader->input = OIIO::ImageInput::open(path, &config);
+    if (!reader->input) {
+      std::string why = Collapse(OIIO::geterror());
+      SetError(error, error_size, why.empty() ? "not a readable image" : why);
+      return nullptr;
+    }
+    reader->spec = reader->input->spec();
+    const OIIO::ImageSpec& spec = reader->spec;
+    std::memset(header, 0, sizeof(*header));
+    header->width = spec.width;
+    header->height = spec.height;
+    header->depth = spec.depth;
+    header->channels = spec.nchannels;
+    header->alpha_channel = spec.alpha_channel;
+    switch (spec.format.basetype) {
+      case OIIO::TypeDesc::UINT8:
+        header->sample = RELIEF_IMAGE_SAMPLE_U8;
+        break;
+      case OIIO::TypeDesc::UINT16:
+        header->sample = RELIEF_IMAGE_SAMPLE_U16;
+        break;
+      case OIIO::TypeDesc::HALF:
+      case OIIO::TypeDesc::FLOAT:
+      case OIIO::TypeDesc::DOUBLE:
+        header->sample = RELIEF_IMAGE_SAMPLE_F32;
+        break;
+      default:
+        header->sample = RELIEF_IMAGE_SAMPLE_UNSUPPORTED;
+        break;
+    }
+    CopyName(header->format, sizeof(header->format),
+             reader->input->format_name());
+    CopyName(header->sample_name, sizeof(header->sample_name),
+             spec.format.c_str());
+    return reader.release();
+  } catch (const std::exception& e) {
+    SetError(error, error_size, e.what());
+    return nullptr;
+  } catch (...) {
+    SetError(error, error_size, "the image library failed");
+    return nullptr;
+  }
+}
+
+__attribute__((visibility("default"))) int relief_image_read(
+    void* handle, int sample, void* pixels, size_t size, char* error,
+    size_t error_size) {
+  try {
+    Reader* reader = static_cast<Reader*>(handle);
+    const OIIO::ImageSpec& spec = reader->spec;
+    const size_t expected = size_t(spec.width) * size_t(spec.height) *
+                            size_t(spec.nchannels) * BytesOf(sample);
+    if (sample == RELIEF_IMAGE_SAMPLE_F16 || BytesOf(sample) == 0 ||
+        size != expected) {
+      SetError(error, error_size, "wrong buffer for the image");
+      return 0;
+    }
+    QuietStderr quiet;
+    if (!reader->input->read_image(0, 0, 0, spec.nchannels, TypeOf(sample),
+                                   pixels)) {
+      std::string why = Collapse(reader->input->geterror());
+      SetError(error, error_size,
+               why.empty() ? "the pixel data is truncated or corrupt" : why);
+      return 0;
+    }
+    return 1;
+  } catch (const std::exception& e) {
+    SetError(error, error_size, e.what());
+    return 0;
+  } catch (...) {
+    SetError(error, error_size, "the image library failed");
+    return 0;
+  }
+}
+
+__attribute__((visibility("default"))) void relief_image_close(void* handle) {
+  Reader* reader = static_cast<Reader*>(handle);
+  if (reader == nullptr) return;
+  try {
+    QuietStderr quiet;
+    reader->input->close();
+  } catch (...) {
+  }
+  delete reader;
+}
+
+__attribute__((visibility("default"))) int relief_image_writer(
+    const char* path, char* format, size_t format_size, char* error,
+    size_t error_size) {
+  try {
+    auto probe = OIIO::ImageOutput::create(path);
+    if (!probe) {
+      SetError(error, error_size, "no image writer for this file type");
+      return 0;
+    }
+    CopyName(format, format_size, probe->format_name());
+    return 1;
+  } catch (const std::exception& e) {
+    SetError(error, error_size, e.what());
+    return 0;
+  } catch (...) {
+    SetError(error, error_size, "the image library failed");
+    return 0;
+  }
+}
+
+__attribute__((visibility("default"))) int relief_image_write(
+    const char* path, const char* format, int width, int height, int channels,
+    int file_sample, int data_sample, const void* pixels, char* error,
+    size_t error_size) {
+  try {
+    if (TypeOf(file_sample) == OIIO::TypeDesc::UNKNOWN ||
+        TypeOf(data_sample) == OIIO::TypeDesc::UNKNOWN ||
+        data_sample == RELIEF_IMAGE_SAMPLE_F16) {
+      SetError(error, error_size, "unsupported sample type");
+      return 0;
+    }
+    QuietStderr quiet;
+    auto out = OIIO::ImageOutput::create(format);
+    OIIO::ImageSpec spec(width, height, channels, TypeOf(file_sample));
+    bool ok = out && out->open(path, spec) &&
+              out->write_image(TypeOf(data_sample), pixels);
+    if (out) ok = out->close() && ok;
+    if (!ok) {
+      std::string why =
+          out ? Collapse(out->geterror()) : Collapse(OIIO::geterror());
+      SetError(error, error_size, why.empty() ? "I/O error" : why);
+      return 0;
+    }
+    return 1;
+  } catch (const std::exception& e) {
+    SetError(error, error_size, e.what());
+    return 0;
+  } catch (...) {
+    SetError(error, error_size, "the image library failed");
+    return 0;
+  }
+}
+
+}  // extern "C"

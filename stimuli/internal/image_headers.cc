@@ -1,0 +1,393 @@
+#include "image_headers.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <vector>
+
+namespace relief::stimuli::internal {
+
+namespace {
+
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' ||
+         c == '\v';
+}
+
+}  // namespace
+
+bool IsBinaryPnm(std::string_view head) {
+  return head.size() >= 3 && head[0] == 'P' &&
+         (head[1] == '5' || head[1] == '6') &&
+         (IsSpace(head[2]) || head[2] == '#');
+}
+
+PnmHeader ParsePnmHeader(std::string_view head) {
+  PnmHeader h;
+  size_t at = 2;
+  // White space, then `#` comments to the end of their line, repeatedly.
+  auto skip = [&] {
+    while (true) {
+      while (at < head.size() && IsSpace(head[at])) ++at;
+      if (at < head.size() && head[at] == '#') {
+        while (at < head.size() && head[at] != '\n') ++at;
+        continue;
+      }
+      return;
+    }
+  };
+  auto number = [&](int* out) {
+    skip();
+    const size_t start = at;
+    long long v = 0;
+    while (at < head.size() && head[at] >= '0' && head[at] <= '9' &&
+           at - start < 12) {
+      v = v * 10 + (head[at] - '0');
+      ++at;
+    }
+    if (at == start || at - start >= 12) return false;
+    *out = static_cast<int>(std::min<long long>(v, 1LL << 30));
+    return true;
+  };
+  h.channels = head[1] == '5' ? 1 : 3;
+  if (!number(&h.width) || !number(&h.height) || !number(&h.maxval)) {
+    h.error = "not a valid PGM/PPM header";
+    return h;
+  }
+  if (at >= head.size() || !IsSpace(head[at])) {
+    h.error = "not a valid PGM/PPM header";
+    return h;
+  }
+  if (h.maxval < 1 || h.maxval > 65535) {
+    h.error =
+        "PGM/PPM maxval " + std::to_string(h.maxval) + " is not in [1, 65535]";
+    return h;
+  }
+  h.data_offset = at + 1;
+  h.ok = true;
+  return h;
+}
+
+namespace {
+
+// A bounded little-endian reader over a buffer.
+class Cursor {
+ public:
+  Cursor(const std::vector<char>& data, size_t at) : data_(data), at_(at) {}
+  bool ok() const { return ok_; }
+  size_t at() const { return at_; }
+  void Skip(size_t n) {
+    if (!ok_ || n > data_.size() - at_) {
+      ok_ = false;
+      return;
+    }
+    at_ += n;
+  }
+  int32_t I32() { return static_cast<int32_t>(U32()); }
+  uint32_t U32() {
+    uint32_t v = 0;
+    if (!ok_ || data_.size() - at_ < 4) {
+      ok_ = false;
+      return 0;
+    }
+    for (int i = 3; i >= 0; --i) {
+      v = (v << 8) | static_cast<unsigned char>(data_[at_ + i]);
+    }
+    at_ += 4;
+    return v;
+  }
+  uint8_t U8() {
+    if (!ok_ || at_ >= data_.size()) {
+      ok_ = false;
+      return 0;
+    }
+    return static_cast<uint8_t>(data_[at_++]);
+  }
+  // A NUL-terminated string of at most `max` characters.
+  std::string Name(size_t max) {
+    std::string s;
+    while (ok_) {
+      if (at_ >= data_.size()) {
+        ok_ = false;
+        break;
+      }
+      const char c = data_[at_++];
+      if (c == '\0') break;
+      if (s.size() >= max) {
+        ok_ = false;
+        break;
+      }
+      s += c;
+    }
+    return s;
+  }
+
+ private:
+  const std::vector<char>& data_;
+  size_t at_;
+  bool ok_ = true;
+};
+
+bool ReadAt(int fd, int64_t offset, void* out, size_t n) {
+  size_t done = 0;
+  while (done < n) {
+    const ssize_t r = ::pread(fd, static_cast<char*>(out) + done, n - done,
+                              static_cast<off_t>(offset + done));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    done += static_cast<size_t>(r);
+  }
+  return true;
+}
+
+uint64_t LittleEndian64(const unsigned char* p) {
+  uint64_t v = 0;
+  for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
+  return v;
+}
+
+struct ExrPart {
+  bool has_window = false;
+  int64_t xmin = 0, ymin = 0, xmax = -1, ymax = -1;
+  int channels = 0;
+  int compression = 0;
+  bool tiled = false;
+  bool deep = false;
+  uint32_t tile_x = 0, tile_y = 0;
+  int level_mode = 0, rounding = 0;
+  int64_t chunk_count = -1;  // the chunkCount attribute (multi-part files)
+};
+
+int LinesPerChunk(int compression) {
+  switch (compression) {
+    case 3:  // ZIP
+    case 5:  // PXR24
+      return 16;
+    case 4:  // PIZ
+    case 6:  // B44
+    case 7:  // B44A
+    case 8:  // DWAA
+      return 32;
+    case 9:  // DWAB
+      return 256;
+    default:  // NONE, RLE, ZIPS
+      return 1;
+  }
+}
+
+int64_t LevelCount(int64_t size, int rounding) {
+  int64_t levels = 1;
+  // floor(log2(size)) or ceil(log2(size)), plus one.
+  int64_t s = size;
+  int lg = 0;
+  while (s > 1) {
+    s >>= 1;
+    ++lg;
+  }
+  if (rounding == 1 && (int64_t{1} << lg) < size) ++lg;
+  levels += lg;
+  return levels;
+}
+
+int64_t LevelSize(int64_t size, int64_t level, int rounding) {
+  const int64_t d = int64_t{1} << std::min<int64_t>(level, 62);
+  int64_t s = rounding == 1 ? (size + d - 1) / d : size / d;
+  return std::max<int64_t>(s, 1);
+}
+
+// The number of chunks (offset table entries) of a part; -1 if absurd.
+int64_t ChunkCount(const ExrPart& p) {
+  const int64_t w = p.xmax - p.xmin + 1, h = p.ymax - p.ymin + 1;
+  if (!p.tiled) {
+    const int64_t lines = LinesPerChunk(p.compression);
+    return (h + lines - 1) / lines;
+  }
+  if (p.tile_x == 0 || p.tile_y == 0) return -1;
+  auto tiles = [&](int64_t lw, int64_t lh) {
+    return ((lw + p.tile_x - 1) / p.tile_x) * ((lh + p.tile_y - 1) / p.tile_y);
+  };
+  int64_t total = 0;
+  if (p.level_mode == 0) return tiles(w, h);
+  if (p.level_mode == 1) {
+    const int64_t levels = LevelCount(std::max(w, h), p.rounding);
+    for (int64_t l = 0; l < levels; ++l) {
+      total += tiles(LevelSize(w, l, p.rounding), LevelSize(h, l, p.rounding));
+      if (total > (int64_t{1} << 40)) return -1;
+    }
+    return total;
+  }
+  if (p.level_mode == 2) {
+    const int64_t lx = LevelCount(w, p.rounding),
+                  ly = LevelCount(h, p.rounding);
+    for (int64_t j = 0; j < ly; ++j) {
+      for (int64_t i = 0; i < lx; ++i) {
+        total +=
+            tiles(LevelSize(w, i, p.rounding), LevelSize(h, j, p.rounding));
+        if (total > (int64_t{1} << 40)) return -1;
+      }
+    }
+    return total;
+  }
+  return -1;
+}
+
+bool PrecheckExr(int fd, int64_t file_size, DeclaredSize* d) {
+  auto refuse = [d](const std::string& why) {
+    d->error = "OpenEXR file " + why;
+    return false;
+  };
+  // The headers: read as much as they need, up to 16 MiB.
+  const size_t cap =
+      static_cast<size_t>(std::min<int64_t>(file_size, int64_t{16} << 20));
+  std::vector<char> head(cap);
+  if (!ReadAt(fd, 0, head.data(), cap)) return refuse("cannot be read");
+  Cursor c(head, 4);
+  const uint32_t version = c.U32();
+  if ((version & 0xff) != 2) return refuse("of an unknown version");
+  const bool single_tiled = version & 0x200;
+  const size_t max_name = (version & 0x400) ? 255 : 31;
+  const bool deep = version & 0x800;
+  const bool multipart = version & 0x1000;
+  if (deep && !multipart) return refuse("holds deep data, not supported");
+  std::vector<ExrPart> parts;
+  while (true) {
+    ExrPart part;
+    part.tiled = single_tiled;
+    bool any = false;
+    while (true) {
+      const std::string name = c.Name(max_name);
+      if (!c.ok()) return refuse("has a truncated or corrupt header");
+      if (name.empty()) break;
+      any = true;
+      const std::string type = c.Name(max_name);
+      const int32_t size = c.I32();
+      if (!c.ok() || size < 0 || size_t(size) > head.size() - c.at()) {
+        return refuse("has a truncated or corrupt header");
+      }
+      const size_t value = c.at();
+      Cursor v(head, value);
+      if (name == "dataWindow" && type == "box2i" && size == 16) {
+        part.xmin = v.I32();
+        part.ymin = v.I32();
+        part.xmax = v.I32();
+        part.ymax = v.I32();
+        part.has_window = true;
+      } else if (name == "channels" && type == "chlist") {
+        while (v.at() < value + size_t(size)) {
+          const std::string channel = v.Name(max_name);
+          if (!v.ok()) break;
+          if (channel.empty()) break;
+          v.Skip(16);  // type, pLinear + reserved, x and y sampling
+          ++part.channels;
+        }
+      } else if (name == "compression" && size >= 1) {
+        part.compression = v.U8();
+      } else if (name == "tiles" && type == "tiledesc" && size >= 9) {
+        part.tile_x = v.U32();
+        part.tile_y = v.U32();
+        const uint8_t mode = v.U8();
+        part.level_mode = mode & 0x0f;
+        part.rounding = (mode >> 4) & 0x0f;
+      } else if (name == "type" && type == "string") {
+        const std::string t(head.data() + value, size_t(size));
+        part.tiled = t == "tiledimage";
+        part.deep = t == "deepscanline" || t == "deeptile";
+      } else if (name == "chunkCount" && type == "int" && size == 4) {
+        part.chunk_count = v.I32();
+      }
+      c.Skip(size_t(size));
+    }
+    if (!any) {
+      if (parts.empty()) return refuse("has no header");
+      break;  // the empty header that ends a multi-part file's list
+    }
+    parts.push_back(part);
+    if (!multipart) break;
+  }
+  if (!c.ok()) return refuse("has a truncated or corrupt header");
+  const ExrPart& first = parts.front();
+  if (!first.has_window) return refuse("has no data window");
+  if (first.deep) return refuse("holds deep data, not supported");
+  const int64_t w = first.xmax - first.xmin + 1;
+  const int64_t h = first.ymax - first.ymin + 1;
+  d->known = true;
+  d->codec = "openexr";
+  d->width = static_cast<int>(std::clamp<int64_t>(w, 0, INT32_MAX));
+  d->height = static_cast<int>(std::clamp<int64_t>(h, 0, INT32_MAX));
+  d->channels = first.channels;
+  d->bytes_per_sample = 4;
+  if (w <= 0 || h <= 0 || w > INT32_MAX || h > INT32_MAX) return true;
+
+  // The offset tables, one per part; every chunk of the first part must
+  // lie inside the file with the data size its own header declares.
+  int64_t table = static_cast<int64_t>(c.at());
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const ExrPart& p = parts[k];
+    const int64_t count = p.chunk_count >= 0 ? p.chunk_count : ChunkCount(p);
+    if (count < 0 || count > (file_size - table) / 8) {
+      return refuse("is truncated or corrupt (its chunk table does not fit)");
+    }
+    if (k == 0) {
+      std::vector<unsigned char> offsets(static_cast<size_t>(count) * 8);
+      if (!ReadAt(fd, table, offsets.data(), offsets.size())) {
+        return refuse("cannot be read");
+      }
+      const int64_t data_start = table + 8 * count;
+      const size_t chunk_header = (multipart ? 4 : 0) + (p.tiled ? 16 : 4) + 4;
+      for (int64_t i = 0; i < count; ++i) {
+        const uint64_t offset = LittleEndian64(&offsets[size_t(i) * 8]);
+        if (offset < uint64_t(data_start) ||
+            offset > uint64_t(file_size) - chunk_header) {
+          return refuse("is truncated or corrupt (chunk " + std::to_string(i) +
+                        " lies outside the file)");
+        }
+        unsigned char header[28];
+        if (!ReadAt(fd, int64_t(offset), header, chunk_header)) {
+          return refuse("cannot be read");
+        }
+        const unsigned char* s = header + chunk_header - 4;
+        const int32_t size =
+            int32_t(uint32_t(s[0]) | uint32_t(s[1]) << 8 |
+                    uint32_t(s[2]) << 16 | uint32_t(s[3]) << 24);
+        if (size < 0 ||
+            int64_t(offset) + int64_t(chunk_header) + size > file_size) {
+          return refuse("is truncated or corrupt (chunk " + std::to_string(i) +
+                        " declares " + std::to_string(size) +
+                        " bytes past the end of the file)");
+        }
+      }
+    }
+    table += 8 * count;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
+                    DeclaredSize* declared) {
+  *declared = DeclaredSize{};
+  if (magic.size() >= 10 &&
+      (magic.substr(0, 6) == "GIF87a" || magic.substr(0, 6) == "GIF89a")) {
+    // The logical screen: the reader's canvas, width x height x RGBA.
+    const auto* b = reinterpret_cast<const unsigned char*>(magic.data());
+    declared->known = true;
+    declared->codec = "gif";
+    declared->width = b[6] | (b[7] << 8);
+    declared->height = b[8] | (b[9] << 8);
+    declared->channels = 4;
+    declared->bytes_per_sample = 1;
+    return true;
+  }
+  if (magic.size() >= 8 && static_cast<unsigned char>(magic[0]) == 0x76 &&
+      static_cast<unsigned char>(magic[1]) == 0x2f &&
+      static_cast<unsigned char>(magic[2]) == 0x31 &&
+      static_cast<unsigned char>(magic[3]) == 0x01) {
+    return PrecheckExr(fd, file_size, declared);
+  }
+  return true;
+}
+
+}  // namespace relief::stimuli::internal

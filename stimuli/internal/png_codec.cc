@@ -1,0 +1,494 @@
+#include "png_codec.h"
+
+#include <libdeflate.h>
+#include <spng.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+#include "relief/stimuli/image_io.h"
+
+namespace relief::stimuli::internal {
+
+namespace {
+
+constexpr unsigned char kSignature[8] = {0x89, 'P',  'N',  'G',
+                                         '\r', '\n', 0x1a, '\n'};
+
+// The private ancillary chunk that carries a render's object mask: "rl" =
+// ancillary, private; "M" = reserved bit clear; "K" = unsafe to copy (an
+// editor that changes the pixels drops it).
+constexpr char kMaskChunk[4] = {'r', 'l', 'M', 'K'};
+constexpr uint8_t kMaskVersion = 1;
+
+// Ancillary chunks (text, ICC profiles, the mask) are kept in memory by
+// libspng; a file cannot make it hold more than this.
+constexpr size_t kChunkLimit = size_t{64} << 20;
+
+std::string SpngError(int code) {
+  const char* why = spng_strerror(code);
+  return why ? why : "unknown error";
+}
+
+}  // namespace
+
+bool IsPngSignature(const unsigned char* bytes, size_t size) {
+  return size >= 8 && std::memcmp(bytes, kSignature, 8) == 0;
+}
+
+// ---------------------------------------------------------------------------
+// Decoding.
+
+struct PngReader::Impl {
+  spng_ctx* ctx = nullptr;
+  spng_ihdr ihdr{};
+  PngInfo info;
+  bool has_trns = false;
+  spng_trns trns{};
+  spng_plte plte{};
+};
+
+PngReader::PngReader() : impl_(new Impl) {}
+
+PngReader::~PngReader() {
+  if (impl_->ctx) spng_ctx_free(impl_->ctx);
+  delete impl_;
+}
+
+Status PngReader::Open(std::FILE* file, PngInfo* info) {
+  Impl& m = *impl_;
+  m.ctx = spng_ctx_new(0);
+  if (m.ctx == nullptr) return Status::Internal("out of memory");
+  // As libpng (and so OpenImageIO) does: a bad checksum in a critical chunk
+  // is an error, an ancillary chunk with one is dropped.
+  spng_set_crc_action(m.ctx, SPNG_CRC_ERROR, SPNG_CRC_DISCARD);
+  spng_set_chunk_limits(m.ctx, kChunkLimit, kChunkLimit);
+  spng_set_option(m.ctx, SPNG_KEEP_UNKNOWN_CHUNKS, 1);
+  int ret = spng_set_png_file(m.ctx, file);
+  if (ret == 0) ret = spng_get_ihdr(m.ctx, &m.ihdr);
+  if (ret != 0)
+    return Status::InvalidInput("not a valid PNG: " + SpngError(ret));
+  const int ct = m.ihdr.color_type;
+  m.has_trns =
+      (ct == SPNG_COLOR_TYPE_GRAYSCALE || ct == SPNG_COLOR_TYPE_TRUECOLOR ||
+       ct == SPNG_COLOR_TYPE_INDEXED) &&
+      spng_get_trns(m.ctx, &m.trns) == 0;
+  if (ct == SPNG_COLOR_TYPE_INDEXED) {
+    ret = spng_get_plte(m.ctx, &m.plte);
+    if (ret != 0) {
+      return Status::InvalidInput("not a valid PNG: " + SpngError(ret));
+    }
+  }
+  m.info.width = m.ihdr.width;
+  m.info.height = m.ihdr.height;
+  m.info.bytes_per_sample = m.ihdr.bit_depth == 16 ? 2 : 1;
+  switch (ct) {
+    case SPNG_COLOR_TYPE_GRAYSCALE:
+      m.info.channels = m.has_trns ? 2 : 1;
+      break;
+    case SPNG_COLOR_TYPE_TRUECOLOR:
+      m.info.channels = m.has_trns ? 4 : 3;
+      break;
+    case SPNG_COLOR_TYPE_INDEXED:
+      m.info.channels = m.has_trns ? 4 : 3;
+      break;
+    case SPNG_COLOR_TYPE_GRAYSCALE_ALPHA:
+      m.info.channels = 2;
+      break;
+    default:
+      m.info.channels = 4;
+      break;
+  }
+  *info = m.info;
+  return Status::Ok();
+}
+
+namespace {
+
+// Sample `x` of a packed row of `bits`-bit samples (1, 2, 4 or 8).
+inline unsigned PackedSample(const uint8_t* row, size_t x, int bits) {
+  if (bits == 8) return row[x];
+  const size_t bit = x * bits;
+  const int shift = 8 - bits - int(bit % 8);
+  return (row[bit / 8] >> shift) & ((1u << bits) - 1);
+}
+
+}  // namespace
+
+Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
+                         std::vector<uint8_t>* mask) {
+  Impl& m = *impl_;
+  const size_t w = m.info.width, h = m.info.height;
+  const int nch = m.info.channels;
+  const int bits = m.ihdr.bit_depth;
+  const int ct = m.ihdr.color_type;
+  size_t raw_size = 0;
+  int ret = spng_decoded_image_size(m.ctx, SPNG_FMT_PNG, &raw_size);
+  if (ret != 0) return Status::InvalidInput(SpngError(ret));
+  const size_t n = w * h * size_t(nch);
+  u8->clear();
+  u16->clear();
+
+  // 8/16-bit gray, gray+alpha, RGB and RGBA without tRNS decode in place:
+  // libspng's native layout (16-bit in host order) is the result.
+  const bool in_place =
+      !m.has_trns && ct != SPNG_COLOR_TYPE_INDEXED && bits >= 8;
+  if (in_place) {
+    if (bits == 16) {
+      u16->resize(n);
+      if (raw_size != n * 2) return Status::Internal("PNG row size mismatch");
+      ret = spng_decode_image(m.ctx, u16->data(), raw_size, SPNG_FMT_PNG, 0);
+    } else {
+      u8->resize(n);
+      if (raw_size != n) return Status::Internal("PNG row size mismatch");
+      ret = spng_decode_image(m.ctx, u8->data(), raw_size, SPNG_FMT_PNG, 0);
+    }
+    if (ret != 0) {
+      u8->clear();
+      u16->clear();
+      return Status::InvalidInput(SpngError(ret));
+    }
+  } else {
+    std::vector<uint8_t> raw(raw_size);
+    ret = spng_decode_image(m.ctx, raw.data(), raw.size(), SPNG_FMT_PNG, 0);
+    if (ret != 0) return Status::InvalidInput(SpngError(ret));
+    const size_t row_bytes = raw_size / h;
+    if (bits == 16) {
+      // Gray or RGB with a tRNS colour: alpha 0 where the pixel equals it.
+      u16->resize(n);
+      const int color = nch - 1;
+      const uint16_t key[3] = {
+          ct == SPNG_COLOR_TYPE_GRAYSCALE ? m.trns.gray : m.trns.red,
+          m.trns.green, m.trns.blue};
+      for (size_t y = 0; y < h; ++y) {
+        const uint16_t* in =
+            reinterpret_cast<const uint16_t*>(raw.data() + y * row_bytes);
+        uint16_t* out = u16->data() + y * w * nch;
+        for (size_t x = 0; x < w; ++x) {
+          bool transparent = true;
+          for (int c = 0; c < color; ++c) {
+            out[x * nch + c] = in[x * color + c];
+            transparent &= in[x * color + c] == key[c];
+          }
+          out[x * nch + color] = transparent ? 0 : 65535;
+        }
+      }
+    } else if (ct == SPNG_COLOR_TYPE_INDEXED) {
+      // Palette to RGB(A). Indices past the palette are black and opaque,
+      // as libpng makes them.
+      u8->resize(n);
+      for (size_t y = 0; y < h; ++y) {
+        const uint8_t* in = raw.data() + y * row_bytes;
+        uint8_t* out = u8->data() + y * w * nch;
+        for (size_t x = 0; x < w; ++x) {
+          const unsigned index = PackedSample(in, x, bits);
+          uint8_t* px = out + x * nch;
+          if (index < m.plte.n_entries) {
+            px[0] = m.plte.entries[index].red;
+            px[1] = m.plte.entries[index].green;
+            px[2] = m.plte.entries[index].blue;
+          } else {
+            px[0] = px[1] = px[2] = 0;
+          }
+          if (nch == 4) {
+            px[3] = index < m.trns.n_type3_entries ? m.trns.type3_alpha[index]
+                                                   : 255;
+          }
+        }
+      }
+    } else if (ct == SPNG_COLOR_TYPE_GRAYSCALE) {
+      // 1/2/4/8-bit gray, scaled to 8 bits (v * 255 / (2^bits - 1), exact
+      // by bit replication); with tRNS, alpha 0 where the stored value is
+      // the tRNS one.
+      u8->resize(n);
+      const unsigned scale = bits == 1   ? 255
+                             : bits == 2 ? 0x55
+                             : bits == 4 ? 0x11
+                                         : 1;
+      for (size_t y = 0; y < h; ++y) {
+        const uint8_t* in = raw.data() + y * row_bytes;
+        uint8_t* out = u8->data() + y * w * nch;
+        for (size_t x = 0; x < w; ++x) {
+          const unsigned v = PackedSample(in, x, bits);
+          out[x * nch] = static_cast<uint8_t>(v * scale);
+          if (nch == 2) out[x * nch + 1] = v == m.trns.gray ? 0 : 255;
+        }
+      }
+    } else {
+      // 8-bit RGB with a tRNS colour.
+      u8->resize(n);
+      for (size_t y = 0; y < h; ++y) {
+        const uint8_t* in = raw.data() + y * row_bytes;
+        uint8_t* out = u8->data() + y * w * 4;
+        for (size_t x = 0; x < w; ++x) {
+          const uint8_t* p = in + x * 3;
+          std::memcpy(out + x * 4, p, 3);
+          out[x * 4 + 3] =
+              p[0] == m.trns.red && p[1] == m.trns.green && p[2] == m.trns.blue
+                  ? 0
+                  : 255;
+        }
+      }
+    }
+  }
+
+  // The object mask of a Relief render.
+  mask->clear();
+  uint32_t count = 0;
+  if (spng_get_unknown_chunks(m.ctx, nullptr, &count) == 0 && count > 0) {
+    std::vector<spng_unknown_chunk> chunks(count);
+    if (spng_get_unknown_chunks(m.ctx, chunks.data(), &count) == 0) {
+      for (const spng_unknown_chunk& c : chunks) {
+        if (std::memcmp(c.type, kMaskChunk, 4) != 0) continue;
+        const auto* data = static_cast<const uint8_t*>(c.data);
+        const size_t row = (w + 7) / 8;
+        std::vector<uint8_t> bits_in(row * h);
+        libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+        const bool ok =
+            d != nullptr && c.length >= 1 && data[0] == kMaskVersion &&
+            libdeflate_zlib_decompress(d, data + 1, c.length - 1,
+                                       bits_in.data(), bits_in.size(),
+                                       nullptr) == LIBDEFLATE_SUCCESS;
+        if (d) libdeflate_free_decompressor(d);
+        if (!ok) {
+          return Status::InvalidInput(
+              "its object mask (rlMK chunk) is corrupt");
+        }
+        mask->resize(w * h);
+        for (size_t y = 0; y < h; ++y) {
+          for (size_t x = 0; x < w; ++x) {
+            (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
+          }
+        }
+        break;
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+// ---------------------------------------------------------------------------
+// Encoding.
+
+void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
+  // 255 v is exact in double for every float v, and adding 0.5 is exact
+  // below 2^16, so truncating x + 0.5 is lround(x): halves away from zero.
+  for (size_t i = 0; i < n; ++i) {
+    const float v = in[i];
+    const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;  // NaN -> 0
+    out[i] = static_cast<uint8_t>(static_cast<int>(255.0 * c + 0.5));
+  }
+}
+
+void QuantizeTo16(const float* in, size_t n, uint16_t* out) {
+  for (size_t i = 0; i < n; ++i) {
+    const float v = in[i];
+    const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
+    out[i] = static_cast<uint16_t>(static_cast<int>(65535.0 * c + 0.5));
+  }
+}
+
+namespace {
+
+void Put32(std::string* s, uint32_t v) {
+  const char b[4] = {char(v >> 24), char(v >> 16), char(v >> 8), char(v)};
+  s->append(b, 4);
+}
+
+void AppendChunk(std::string* out, const char type[4], const void* data,
+                 size_t size) {
+  Put32(out, static_cast<uint32_t>(size));
+  const size_t start = out->size();
+  out->append(type, 4);
+  if (size > 0) out->append(static_cast<const char*>(data), size);
+  Put32(out, libdeflate_crc32(0, out->data() + start, size + 4));
+}
+
+enum Filter : uint8_t {
+  kNone = 0,
+  kSub = 1,
+  kUp = 2,
+  kAverage = 3,
+  kPaeth = 4
+};
+
+inline uint8_t PaethPredictor(int a, int b, int c) {
+  const int p = a + b - c;
+  const int pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  if (pa <= pb && pa <= pc) return static_cast<uint8_t>(a);
+  if (pb <= pc) return static_cast<uint8_t>(b);
+  return static_cast<uint8_t>(c);
+}
+
+// Filters `cur` (with `prev` the row above, zeros for the first row) into
+// `out`; bpp = bytes per pixel.
+void ApplyFilter(Filter f, const uint8_t* cur, const uint8_t* prev, size_t len,
+                 size_t bpp, uint8_t* out) {
+  switch (f) {
+    case kNone:
+      std::memcpy(out, cur, len);
+      break;
+    case kSub:
+      for (size_t i = 0; i < bpp && i < len; ++i) out[i] = cur[i];
+      for (size_t i = bpp; i < len; ++i) {
+        out[i] = static_cast<uint8_t>(cur[i] - cur[i - bpp]);
+      }
+      break;
+    case kUp:
+      for (size_t i = 0; i < len; ++i) {
+        out[i] = static_cast<uint8_t>(cur[i] - prev[i]);
+      }
+      break;
+    case kAverage:
+      for (size_t i = 0; i < bpp && i < len; ++i) {
+        out[i] = static_cast<uint8_t>(cur[i] - (prev[i] >> 1));
+      }
+      for (size_t i = bpp; i < len; ++i) {
+        out[i] = static_cast<uint8_t>(cur[i] - ((cur[i - bpp] + prev[i]) >> 1));
+      }
+      break;
+    case kPaeth:
+      for (size_t i = 0; i < bpp && i < len; ++i) {
+        out[i] = static_cast<uint8_t>(cur[i] - prev[i]);
+      }
+      for (size_t i = bpp; i < len; ++i) {
+        out[i] = static_cast<uint8_t>(
+            cur[i] - PaethPredictor(cur[i - bpp], prev[i], prev[i - bpp]));
+      }
+      break;
+  }
+}
+
+// libpng's heuristic: the filter whose output, read as signed bytes, has
+// the smallest sum of magnitudes.
+uint64_t Cost(const uint8_t* row, size_t len) {
+  uint64_t sum = 0;
+  for (size_t i = 0; i < len; ++i) {
+    sum += static_cast<uint64_t>(std::abs(static_cast<int8_t>(row[i])));
+  }
+  return sum;
+}
+
+// The filter of each level: none where nothing is compressed, one fixed
+// cheap filter for the fast levels, per-row choice above.
+bool AdaptiveFilter(int level) { return level >= 7; }
+Filter FixedFilter(int level) { return level == 0 ? kNone : kPaeth; }
+
+}  // namespace
+
+Status EncodePng(int width, int height, int channels, int bit_depth,
+                 const float* pixels, int level,
+                 const std::vector<uint8_t>* mask, std::string* out) {
+  if (width <= 0 || height <= 0 || channels < 1 || channels > 4 ||
+      (bit_depth != 8 && bit_depth != 16) || level < kMinPngLevel ||
+      level > kMaxPngLevel) {
+    return Status::Internal("bad PNG encoding parameters");
+  }
+  const size_t w = size_t(width), h = size_t(height);
+  const size_t samples = w * channels;
+  const size_t bpp = size_t(channels) * (bit_depth / 8);
+  const size_t row_bytes = w * bpp;
+  const size_t filtered_size = (row_bytes + 1) * h;
+
+  // Quantize row by row and filter into one buffer.
+  std::vector<uint8_t> filtered(filtered_size);
+  std::vector<uint8_t> cur(row_bytes), prev(row_bytes, 0);
+  std::vector<uint16_t> words(bit_depth == 16 ? samples : 0);
+  std::vector<uint8_t> trial(AdaptiveFilter(level) ? row_bytes : 0);
+  std::vector<uint8_t> best(AdaptiveFilter(level) ? row_bytes : 0);
+  for (size_t y = 0; y < h; ++y) {
+    const float* src = pixels + y * samples;
+    if (bit_depth == 8) {
+      QuantizeTo8(src, samples, cur.data());
+    } else {
+      QuantizeTo16(src, samples, words.data());
+      for (size_t i = 0; i < samples; ++i) {
+        cur[2 * i] = static_cast<uint8_t>(words[i] >> 8);
+        cur[2 * i + 1] = static_cast<uint8_t>(words[i]);
+      }
+    }
+    uint8_t* dst = filtered.data() + y * (row_bytes + 1);
+    if (AdaptiveFilter(level)) {
+      uint64_t best_cost = UINT64_MAX;
+      Filter best_filter = kNone;
+      for (Filter f : {kNone, kSub, kUp, kAverage, kPaeth}) {
+        ApplyFilter(f, cur.data(), prev.data(), row_bytes, bpp, trial.data());
+        const uint64_t cost = Cost(trial.data(), row_bytes);
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_filter = f;
+          best.swap(trial);
+        }
+      }
+      dst[0] = best_filter;
+      std::memcpy(dst + 1, best.data(), row_bytes);
+    } else {
+      const Filter f = FixedFilter(level);
+      dst[0] = f;
+      ApplyFilter(f, cur.data(), prev.data(), row_bytes, bpp, dst + 1);
+    }
+    cur.swap(prev);
+  }
+
+  std::unique_ptr<libdeflate_compressor, void (*)(libdeflate_compressor*)>
+      compressor(libdeflate_alloc_compressor(level),
+                 libdeflate_free_compressor);
+  if (!compressor) return Status::Internal("out of memory (PNG encoder)");
+  std::string idat(
+      libdeflate_zlib_compress_bound(compressor.get(), filtered_size), '\0');
+  const size_t idat_size =
+      libdeflate_zlib_compress(compressor.get(), filtered.data(), filtered_size,
+                               idat.data(), idat.size());
+  if (idat_size == 0) return Status::Internal("PNG compression failed");
+  filtered = {};
+
+  std::string mask_chunk;
+  if (mask != nullptr && mask->size() == w * h &&
+      std::find(mask->begin(), mask->end(), 0) != mask->end()) {
+    const size_t row = (w + 7) / 8;
+    std::vector<uint8_t> bits(row * h, 0);
+    for (size_t y = 0; y < h; ++y) {
+      for (size_t x = 0; x < w; ++x) {
+        if ((*mask)[y * w + x]) bits[y * row + x / 8] |= 0x80 >> (x % 8);
+      }
+    }
+    mask_chunk.resize(
+        1 + libdeflate_zlib_compress_bound(compressor.get(), bits.size()));
+    mask_chunk[0] = static_cast<char>(kMaskVersion);
+    const size_t size =
+        libdeflate_zlib_compress(compressor.get(), bits.data(), bits.size(),
+                                 mask_chunk.data() + 1, mask_chunk.size() - 1);
+    if (size == 0) return Status::Internal("PNG compression failed");
+    mask_chunk.resize(1 + size);
+  }
+
+  out->clear();
+  out->reserve(idat_size + mask_chunk.size() + 128);
+  out->append(reinterpret_cast<const char*>(kSignature), 8);
+  uint8_t ihdr[13];
+  const uint32_t wh[2] = {uint32_t(width), uint32_t(height)};
+  for (int k = 0; k < 2; ++k) {
+    for (int b = 0; b < 4; ++b)
+      ihdr[4 * k + b] = uint8_t(wh[k] >> (24 - 8 * b));
+  }
+  static constexpr uint8_t kColorType[5] = {0, 0, 4, 2, 6};
+  ihdr[8] = static_cast<uint8_t>(bit_depth);
+  ihdr[9] = kColorType[channels];
+  ihdr[10] = ihdr[11] = ihdr[12] = 0;  // deflate, adaptive filtering, no
+                                       // interlace
+  AppendChunk(out, "IHDR", ihdr, sizeof(ihdr));
+  if (!mask_chunk.empty()) {
+    AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
+  }
+  constexpr size_t kMaxChunk = size_t{1} << 30;
+  for (size_t at = 0; at < idat_size; at += kMaxChunk) {
+    AppendChunk(out, "IDAT", idat.data() + at,
+                std::min(kMaxChunk, idat_size - at));
+  }
+  AppendChunk(out, "IEND", nullptr, 0);
+  return Status::Ok();
+}
+
+}  // namespace relief::stimuli::internal

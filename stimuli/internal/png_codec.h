@@ -1,0 +1,70 @@
+// PNG files without OpenImageIO: decoding with libspng (expanded as
+// OpenImageIO's reader expands them: palette to RGB, 1/2/4-bit gray to
+// 8-bit, tRNS to an alpha channel, no gamma or colour conversion), and a
+// fast encoder of its own on libdeflate (one cheap filter per level, the
+// whole image compressed in one call).
+#ifndef RELIEF_STIMULI_INTERNAL_PNG_CODEC_H_
+#define RELIEF_STIMULI_INTERNAL_PNG_CODEC_H_
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "relief/base/status.h"
+
+namespace relief::stimuli::internal {
+
+/// The 8-byte PNG signature.
+bool IsPngSignature(const unsigned char* bytes, size_t size);
+
+/// What a PNG file declares, as it will be decoded.
+struct PngInfo {
+  uint32_t width = 0;
+  uint32_t height = 0;
+  int channels = 0;          // after expansion: 1 gray, 2 gray+alpha, 3, 4
+  int bytes_per_sample = 1;  // 1 or 2
+};
+
+/// A PNG decoder over an open file (read from its current position).
+class PngReader {
+ public:
+  PngReader();
+  ~PngReader();
+  PngReader(const PngReader&) = delete;
+  PngReader& operator=(const PngReader&) = delete;
+
+  /// Reads the signature and the chunks up to the image data. Errors are
+  /// one line without the file name.
+  Status Open(std::FILE* file, PngInfo* info);
+  /// Decodes the pixels into `samples` (width x height x channels, 8-bit
+  /// into `u8` or 16-bit into `u16`, the other left empty), and the object
+  /// mask of a Relief render (an rlMK chunk) into `mask` (1 object, 0
+  /// background; empty when the file has none).
+  Status Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
+                std::vector<uint8_t>* mask);
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+/// Encodes `pixels` (width x height x channels floats, interleaved, rows
+/// top to bottom; clamped to [0, 1], NaN as 0) as a PNG of `bit_depth` 8
+/// (round(255 v)) or 16 (round(65535 v)) into `out`. With `mask` (width x
+/// height, nonzero = object) that is not all object, the mask is stored in
+/// an rlMK chunk (docs/STIMULI.md) for relief stats.
+Status EncodePng(int width, int height, int channels, int bit_depth,
+                 const float* pixels, int level,
+                 const std::vector<uint8_t>* mask, std::string* out);
+// `level`: 0 (stored, no compression) to 12 (smallest, slowest), as
+// ImageWriteOptions::png_level.
+
+/// Rounds floats to 8 or 16 bits as EncodePng does (clamped, NaN as 0,
+/// halves away from zero): round(255 v) or round(65535 v).
+void QuantizeTo8(const float* in, size_t n, uint8_t* out);
+void QuantizeTo16(const float* in, size_t n, uint16_t* out);
+
+}  // namespace relief::stimuli::internal
+
+#endif  // RELIEF_STIMULI_INTERNAL_PNG_CODEC_H_
