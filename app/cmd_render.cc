@@ -6,6 +6,7 @@
 
 #include "backend.h"
 #include "command.h"
+#include "relief/base/file.h"
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/statistics.h"
@@ -18,6 +19,7 @@ namespace {
 
 struct RenderCommandFlags {
   RenderFlags render;
+  ImageFlags image;
   std::string out;
   std::string stats;
   std::string mask;
@@ -29,11 +31,15 @@ double LinearToSrgb(double v) {
 }
 
 int RunRender(const RenderCommandFlags& f) {
+  ApplyImageFlags(f.image);
   const stimuli::RenderOptions options = ToRenderOptions(f.render);
   stimuli::StatisticsOptions stats_options;
   stats_options.black_level = f.black_level;
   std::string why;
   if (!stats_options.IsValid(&why)) throw UsageError("--black-level: " + why);
+  RequireOutputFolder(f.out, "--out");
+  if (!f.mask.empty()) RequireOutputFolder(f.mask, "--mask");
+  if (!f.stats.empty()) RequireOutputFolder(f.stats, "--stats");
   const std::unique_ptr<protocols::ImageBackend> renderer =
       BackendFor(f.render.backend)();
   const stimuli::TexturePtr texture = LoadFlagTexture(f.render);
@@ -59,22 +65,37 @@ int RunRender(const RenderCommandFlags& f) {
     stats_json["height"] = result.height;
   }
 
-  std::vector<float> pixels = result.pixels;
+  const float* pixels = result.pixels.data();
+  std::vector<float> encoded;
   if (f.render.linear) {
-    for (float& v : pixels) v = float(LinearToSrgb(v));
-  }
-  if (!stimuli::WriteImage(f.out, result.width, result.height, result.channels,
-                           pixels.data(), result.format, &why)) {
-    throw UsageError(why);
-  }
-  if (!f.mask.empty()) {
-    if (!stimuli::WriteImage(f.mask, result.width, result.height, 1,
-                             result.coverage->fraction.data(),
-                             stimuli::SampleFormat::kUInt8, &why)) {
-      throw UsageError(why);
+    encoded.resize(result.pixels.size());
+    for (size_t i = 0; i < encoded.size(); ++i) {
+      encoded[i] = float(LinearToSrgb(result.pixels[i]));
     }
+    pixels = encoded.data();
   }
-  if (!f.stats.empty()) WriteFileAtomic(f.stats, stats_json.dump(2) + "\n");
+  // Temporaries of an earlier run that was killed while writing.
+  RemoveStaleTemporaries(f.out);
+  // The object mask travels in the PNG, so that `relief stats` of the file
+  // counts the pixels counted here (docs/STIMULI.md).
+  stimuli::ImageWriteOptions write;
+  write.png_level = f.image.png_level;
+  write.object_mask = &result.mask();
+  Status status =
+      stimuli::WriteImageFile(f.out, result.width, result.height,
+                              result.channels, pixels, result.format, write);
+  if (!status.ok()) return WriteFailure("render", status);
+  if (!f.mask.empty()) {
+    write.object_mask = nullptr;
+    status = stimuli::WriteImageFile(f.mask, result.width, result.height, 1,
+                                     result.coverage->fraction.data(),
+                                     stimuli::SampleFormat::kUInt8, write);
+    if (!status.ok()) return WriteFailure("render", status);
+  }
+  if (!f.stats.empty()) {
+    status = ::relief::WriteFileAtomic(f.stats, stats_json.dump(2) + "\n");
+    if (!status.ok()) return WriteFailure("render", status);
+  }
   return 0;
 }
 
@@ -87,6 +108,8 @@ Command AddRenderCommand(CLI::App& parent) {
       "Render one stimulus image: a textured object under a collimated light "
       "in one shading mode (warp, diffuse, blackshot, 2.5d).");
   AddRenderFlags(app, &flags->render);
+  AddPngLevelFlag(app, &flags->image);
+  AddMemoryFlag(app, &flags->image);
   app->add_option("--out", flags->out,
                   "output image; its extension picks the format (PNG, TIFF, "
                   "EXR, ...), the texture's bit depth is kept where possible")
@@ -94,15 +117,20 @@ Command AddRenderCommand(CLI::App& parent) {
   app->add_option("--stats", flags->stats,
                   "also write SPEC §1 statistics of the object pixels as JSON");
   app->add_option("--mask", flags->mask,
-                  "also write the object mask (coverage, 8-bit)");
+                  "also write the object mask as an image (each pixel's "
+                  "coverage, 8-bit; 255 = object, what --stats counts)");
   app->add_option("--black-level", flags->black_level,
                   "statistics: gray level at or below which a pixel is "
                   "blackshot")
       ->capture_default_str();
   app->footer(
       "The plane without --size is the plane contract: pixel (x, y) takes "
-      "texel (x, y) exactly and theta is --theta everywhere.\nExit status: 0 "
-      "success, 2 bad input, 1 internal error.");
+      "texel (x, y) exactly and theta is --theta everywhere.\nA PNG output "
+      "also carries the object mask (in a private chunk that viewers "
+      "ignore), so that relief stats of the file counts the pixels --stats "
+      "counts; other formats need relief stats --mask.\nExit status: 0 "
+      "success, 2 bad input, 1 internal error (including a failed write; no "
+      "partial file is left).");
   return {app, [flags] { return RunRender(*flags); }};
 }
 

@@ -44,6 +44,7 @@ struct StimuliFlags {
   int session = 1;
   std::string levels;
   std::string format = "png";
+  ImageFlags image;  // --png-level, --max-memory
   bool force = false;
   int jobs = 0;
   std::string backend = "cpu";
@@ -443,7 +444,9 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   }
   if (flags.out.empty()) throw UsageError("--out DIR is required");
 
+  ApplyImageFlags(flags.image);
   protocols::GenerateOptions options;
+  options.png_level = flags.image.png_level;
   std::string why;
   const std::optional<protocols::Shard> shard =
       protocols::ParseShard(flags.shard, &why);
@@ -582,6 +585,8 @@ Command AddStimuliCommand(CLI::App& parent) {
                   "image file extension: png, tif, exr, ... (the texture's "
                   "bit depth is kept where the format allows)")
       ->capture_default_str();
+  AddPngLevelFlag(app, &flags->image);
+  AddMemoryFlag(app, &flags->image);
   app->add_flag("--force", flags->force,
                 "render every stimulus, also those that are up to date");
   app->add_option("--jobs", flags->jobs,

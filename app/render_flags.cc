@@ -1,6 +1,9 @@
 #include "render_flags.h"
 
+#include <sys/stat.h>
 #include <CLI/CLI.hpp>
+
+#include <cstdio>
 
 #include "command.h"
 #include "util.h"
@@ -71,6 +74,56 @@ void AddRenderFlags(CLI::App* app, RenderFlags* f) {
                 "decode sRGB 8/16-bit textures to linear values and encode "
                 "the output back to sRGB (default: values as stored)");
   app->add_option("--backend", f->backend, "cpu or gl")->capture_default_str();
+}
+
+void AddMemoryFlag(CLI::App* app, ImageFlags* f) {
+  app->add_option(
+      "--max-memory", f->max_memory,
+      "memory budget for decoding an image, e.g. 512M or 8G (default: "
+      "$RELIEF_MAX_MEMORY, else 2G); larger images are refused before "
+      "they are read");
+}
+
+void AddPngLevelFlag(CLI::App* app, ImageFlags* f) {
+  app->add_option("--png-level", f->png_level,
+                  "PNG compression, 0 (none: fastest, largest) to 12 "
+                  "(smallest, slowest); the pixels are the same at every "
+                  "level")
+      ->capture_default_str();
+}
+
+void ApplyImageFlags(const ImageFlags& f) {
+  if (f.png_level < stimuli::kMinPngLevel ||
+      f.png_level > stimuli::kMaxPngLevel) {
+    throw UsageError("--png-level " + std::to_string(f.png_level) +
+                     " is not in [0, 12]");
+  }
+  if (!f.max_memory.empty()) {
+    const Result<int64_t> bytes = stimuli::ParseMemorySize(f.max_memory);
+    if (!bytes.ok())
+      throw UsageError("--max-memory " + bytes.status().message());
+    stimuli::SetMemoryBudget(*bytes);
+  }
+}
+
+void RequireOutputFolder(const std::string& path, const std::string& flag) {
+  const size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "."
+                          : slash == 0               ? "/"
+                                                     : path.substr(0, slash);
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    throw UsageError(flag + " " + path + ": folder " + dir + " does not exist");
+  }
+}
+
+int WriteFailure(const std::string& command, const Status& status) {
+  if (status.code() == StatusCode::kInvalidInput) {
+    throw UsageError(status.message());
+  }
+  std::fprintf(stderr, "relief %s: %s\n", command.c_str(),
+               status.message().c_str());
+  return 1;
 }
 
 stimuli::RenderOptions ToRenderOptions(const RenderFlags& f) {

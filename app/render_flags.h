@@ -5,6 +5,9 @@
 
 #include <string>
 
+#include "relief/base/status.h"
+
+#include "relief/stimuli/image_io.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/texture.h"
 
@@ -46,6 +49,31 @@ void AddRenderFlags(CLI::App* app, RenderFlags* flags);
 /// --theta, --phi, --size, --fiducial, --profile, --roughness,
 /// --texture-scale, --offset, --background.
 void AddStimulusFlags(CLI::App* app, RenderFlags* flags);
+
+/// How images are read and written: `--png-level` (PNG compression) and
+/// `--max-memory` (the memory budget of image decoding).
+struct ImageFlags {
+  int png_level = stimuli::kDefaultPngLevel;
+  std::string max_memory;  // empty: RELIEF_MAX_MEMORY or the default
+};
+
+/// Declares --max-memory on `app`.
+void AddMemoryFlag(CLI::App* app, ImageFlags* flags);
+/// Declares --png-level on `app`.
+void AddPngLevelFlag(CLI::App* app, ImageFlags* flags);
+/// Applies --max-memory (stimuli::SetMemoryBudget) and checks --png-level;
+/// throws UsageError naming the flag.
+void ApplyImageFlags(const ImageFlags& flags);
+
+/// Refuses (UsageError, exit status 2) an output path whose folder does not
+/// exist, naming `flag`; checked before anything is rendered.
+void RequireOutputFolder(const std::string& path, const std::string& flag);
+
+/// The exit status of a failed write: InvalidInput (a format that cannot
+/// be written) is thrown as UsageError (exit status 2); anything else (a
+/// full disk, a read-only folder) is printed as "relief COMMAND: message"
+/// and returns 1.
+int WriteFailure(const std::string& command, const Status& status);
 
 /// Resolves the flags to renderer options; throws UsageError with a
 /// one-line reason naming the flag and value when anything is invalid.

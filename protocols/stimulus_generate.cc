@@ -226,19 +226,32 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
     std::optional<ManifestRow> row;
   };
   std::vector<Planned> plan;
-  std::vector<size_t> to_render;  // indices into plan
+  std::vector<size_t> to_render;            // indices into plan
+  std::vector<const ManifestRow*> earlier;  // per plan entry, or nullptr
   for (size_t i = 0; i < items.size(); ++i) {
     if (!options.shard.Contains(items[i].hash)) continue;
     Planned p{i, StimulusFileName(items[i], options.format), std::nullopt};
     const auto it = previous.find({input_hashes[i], p.file});
-    if (it != previous.end() && fs::is_regular_file(out / p.file, ec)) {
-      p.row = RedescribeRow(it->second, static_cast<int>(i) + 1, p.file,
-                            input_hashes[i], items[i]);
+    earlier.push_back(it != previous.end() ? &it->second : nullptr);
+    plan.push_back(std::move(p));
+  }
+  // Up to date only if the file is the one its row describes, whole (its
+  // size and SHA-256): a file that a full disk truncated, or that was
+  // changed since, is rendered again.
+  std::vector<uint8_t> verified(plan.size(), 0);
+  tbb::parallel_for(size_t{0}, plan.size(), [&](size_t k) {
+    verified[k] = earlier[k] != nullptr &&
+                  FileMatchesRow((out / plan[k].file).string(), *earlier[k]);
+  });
+  for (size_t k = 0; k < plan.size(); ++k) {
+    Planned& p = plan[k];
+    if (verified[k]) {
+      p.row = RedescribeRow(*earlier[k], static_cast<int>(p.item) + 1, p.file,
+                            input_hashes[p.item], items[p.item]);
       ++summary.up_to_date;
     } else {
-      to_render.push_back(plan.size());
+      to_render.push_back(k);
     }
-    plan.push_back(std::move(p));
   }
   summary.in_shard = static_cast<int>(plan.size());
 
@@ -270,6 +283,11 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
         if (p.row) rows.push_back(*p.row);
       }
     }
+    // Every image was fsynced before its rename; the renames reach the
+    // disk before the rows that list them.
+    if (const Status synced = SyncDirectory(out.string()); !synced.ok()) {
+      return synced.message();
+    }
     const std::string text = FormatManifest(rows);
     info.rows = static_cast<int>(rows.size());
     info.complete = final && info.rows == info.stimuli_in_shard;
@@ -284,12 +302,16 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
     // A format the image writer cannot write is bad input, found before
     // anything is rendered.
     const float probe = 0.5f;
-    if (!stimuli::WriteImage(
-            (staging.path() / ("probe." + options.format)).string(), 1, 1, 1,
-            &probe, stimuli::SampleFormat::kUInt8, &why)) {
+    stimuli::ImageWriteOptions probe_options;
+    probe_options.durability = Durability::kNoSync;
+    const Status probed = stimuli::WriteImageFile(
+        (staging.path() / ("probe." + options.format)).string(), 1, 1, 1,
+        &probe, stimuli::SampleFormat::kUInt8, probe_options);
+    if (!probed.ok()) {
       staging.Remove();
       if (created) fs::remove(out, ec);  // only if still empty
-      return fail("--format " + options.format + ": " + why, true);
+      return fail("--format " + options.format + ": " + probed.message(),
+                  probed.code() != StatusCode::kIoError);
     }
     fs::remove(staging.path() / ("probe." + options.format), ec);
 
@@ -307,22 +329,35 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
       std::string error;
       bool input = true;
       bool ok = renderer.Render(item.spec, &rendered_stimulus, &error);
+      WrittenFile written;
       if (ok) {
+        // Written to the staging folder, checked, renamed into place, then
+        // read back: its size and SHA-256 go into its row.
         const stimuli::RenderResult& image = rendered_stimulus.image;
-        const fs::path temp = staging.path() / p.file;
-        ok = stimuli::WriteImage(temp.string(), image.width, image.height,
-                                 image.channels, image.pixels.data(),
-                                 image.format, &error);
-        if (ok) {
-          std::error_code rename_ec;
-          fs::rename(temp, out / p.file, rename_ec);
-          if (rename_ec) {
-            ok = false;
-            error = (out / p.file).string() +
-                    ": cannot write: " + rename_ec.message();
+        const std::string target = (out / p.file).string();
+        stimuli::ImageWriteOptions write;
+        write.png_level = options.png_level;
+        write.object_mask = &image.mask();
+        write.temporary_path = (staging.path() / p.file).string();
+        write.sync_folder = false;  // once, before the manifest lists it
+        stimuli::ImageWriteResult result;
+        const Status status = stimuli::WriteImageFile(
+            target, image.width, image.height, image.channels,
+            image.pixels.data(), image.format, write, &result);
+        ok = status.ok();
+        if (!ok) {
+          error = status.message();
+          input = status.code() == StatusCode::kInvalidInput;
+        } else if (!DescribeWrittenFile(target, &written, &error) ||
+                   written.bytes != result.bytes) {
+          ok = false;
+          input = false;
+          if (error.empty()) {
+            error = target + ": cannot write: the file on disk has " +
+                    std::to_string(written.bytes) + " bytes, not " +
+                    std::to_string(result.bytes);
           }
         }
-        if (!ok) input = false;
       }
       std::lock_guard<std::mutex> lock(mutex);
       if (!ok) {
@@ -334,7 +369,7 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
       } else {
         p.row = MakeManifestRow(static_cast<int>(p.item) + 1, p.file,
                                 input_hashes[p.item], item,
-                                rendered_stimulus.statistics);
+                                rendered_stimulus.statistics, written);
         for (const std::string& w : rendered_stimulus.image.warnings) {
           warnings.insert(w);
         }

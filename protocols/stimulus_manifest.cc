@@ -3,7 +3,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 
@@ -113,12 +115,6 @@ std::optional<Shard> ShardOfFileName(const std::string& name) {
   return shard;
 }
 
-bool SameBytes(const fs::path& a, const fs::path& b) {
-  const Result<std::string> x = ReadFile(a.string());
-  const Result<std::string> y = ReadFile(b.string());
-  return x.ok() && y.ok() && *x == *y;
-}
-
 }  // namespace
 
 const std::vector<std::string>& ManifestColumns() {
@@ -153,7 +149,9 @@ const std::vector<std::string>& ManifestColumns() {
                                                     "p50",
                                                     "p95",
                                                     "contrast",
-                                                    "blackshot"};
+                                                    "blackshot",
+                                                    "file_bytes",
+                                                    "file_sha256"};
   return kColumns;
 }
 
@@ -177,10 +175,36 @@ std::string StimulusFileName(const StimulusItem& item,
   return name;
 }
 
+bool DescribeWrittenFile(const std::string& path, WrittenFile* file,
+                         std::string* error) {
+  const Result<std::string> bytes = ReadFile(path, int64_t{1} << 40);
+  if (!bytes.ok()) {
+    *error = bytes.status().message();
+    return false;
+  }
+  file->bytes = static_cast<int64_t>(bytes->size());
+  file->sha256 = internal::Sha256Hex(*bytes);
+  return true;
+}
+
+bool FileMatchesRow(const std::string& path, const ManifestRow& row) {
+  const Result<int64_t> size = RegularFileSize(path);
+  const std::string& bytes = ManifestValue(row, "file_bytes");
+  if (!size.ok() || bytes.empty() || std::to_string(*size) != bytes) {
+    return false;
+  }
+  WrittenFile file;
+  std::string error;
+  return DescribeWrittenFile(path, &file, &error) &&
+         std::to_string(file.bytes) == bytes &&
+         file.sha256 == ManifestValue(row, "file_sha256");
+}
+
 ManifestRow MakeManifestRow(int index, const std::string& file,
                             const std::string& input_hash,
                             const StimulusItem& item,
-                            const stimuli::ImageStatistics& st) {
+                            const stimuli::ImageStatistics& st,
+                            const WrittenFile& written) {
   ManifestRow row = Description(index, file, input_hash, item);
   const std::vector<std::string> stats = {
       std::to_string(st.pixels),
@@ -190,7 +214,9 @@ ManifestRow MakeManifestRow(int index, const std::string& file,
       stimuli::FormatStatistic(st.p50),
       stimuli::FormatStatistic(st.p95),
       stimuli::FormatStatistic(st.contrast),
-      stimuli::FormatStatistic(st.blackshot)};
+      stimuli::FormatStatistic(st.blackshot),
+      std::to_string(written.bytes),
+      written.sha256};
   row.insert(row.end(), stats.begin(), stats.end());
   return row;
 }
@@ -450,21 +476,38 @@ MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
     if (!fs::exists(src, ec)) {
       return fail(src.string() + ": listed in its manifest but missing");
     }
+    if (!FileMatchesRow(src.string(), *p.row)) {
+      return fail(src.string() +
+                  ": does not match its manifest row (size or SHA-256; rerun "
+                  "that shard)");
+    }
     const bool same_place = fs::equivalent(src, dst, ec);
-    if (!same_place && !(fs::exists(dst, ec) && SameBytes(src, dst))) {
+    if (!same_place && !FileMatchesRow(dst.string(), *p.row)) {
+      // Read whole, written to the staging folder with every write checked
+      // and fsynced, then renamed into place.
       fs::create_directories(staging, ec);
       const fs::path temp = staging / file;
-      fs::copy_file(src, temp, fs::copy_options::overwrite_existing, ec);
-      if (!ec) fs::rename(temp, dst, ec);
-      if (ec) {
+      const Result<std::string> bytes =
+          ReadFile(src.string(), int64_t{1} << 40);
+      Status status =
+          bytes.ok() ? WriteFileAtomic(temp.string(), *bytes) : bytes.status();
+      if (status.ok() && ::rename(temp.c_str(), dst.c_str()) != 0) {
+        status = Status::IoError(dst.string() +
+                                 ": cannot write: " + std::strerror(errno));
+      }
+      if (!status.ok()) {
         fs::remove_all(staging, ec);
-        return fail(dst.string() + ": cannot write: " + ec.message(), false);
+        return fail(status.message(), status.code() != StatusCode::kIoError);
       }
       ++summary.copied;
     }
     rows.push_back(*p.row);
   }
   fs::remove_all(staging, ec);
+  if (summary.copied > 0) {
+    const Status synced = SyncDirectory(out_dir);
+    if (!synced.ok()) return fail(synced.message(), false);
+  }
 
   ManifestInfo info = first->info;
   info.shard = Shard{};

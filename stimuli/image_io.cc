@@ -542,11 +542,11 @@ Status WriteTemporary(const std::string& path, const std::string& temp,
 }
 
 Status Commit(const std::string& temp, const std::string& path,
-              Durability durability) {
+              Durability durability, bool sync_folder) {
   // CommitTemporary's fsync of the file was done while it was open.
   const Status s = CommitTemporary(temp, path, Durability::kNoSync);
   if (!s.ok()) return Status::IoError(path + ": cannot write: " + s.message());
-  if (durability == Durability::kSync) {
+  if (durability == Durability::kSync && sync_folder) {
     const size_t slash = path.find_last_of('/');
     const std::string dir = slash == std::string::npos ? "."
                             : slash == 0               ? "/"
@@ -718,7 +718,7 @@ Status WriteImageFile(const std::string& path, int width, int height,
                        pixels);
     }
     RELIEF_RETURN_IF_ERROR(WriteTemporary(path, temp, bytes, durability));
-    RELIEF_RETURN_IF_ERROR(Commit(temp, path, durability));
+    RELIEF_RETURN_IF_ERROR(Commit(temp, path, durability, options.sync_folder));
     if (result) result->bytes = static_cast<int64_t>(bytes.size());
     return Status::Ok();
   }
@@ -727,7 +727,7 @@ Status WriteImageFile(const std::string& path, int width, int height,
   struct stat written {};
   const int64_t size =
       ::stat(temp.c_str(), &written) == 0 ? int64_t(written.st_size) : -1;
-  RELIEF_RETURN_IF_ERROR(Commit(temp, path, durability));
+  RELIEF_RETURN_IF_ERROR(Commit(temp, path, durability, options.sync_folder));
   if (result) result->bytes = size;
   return Status::Ok();
 }

@@ -77,11 +77,12 @@ TEST(StimulusManifestTest, RowsRoundTripWithNaForWhatAModeIgnores) {
   st.pixels = 384;
   st.mean = 0.1;
   st.p50 = 0;  // contrast undefined
+  const WrittenFile written{1234, std::string(64, 'a')};
   std::vector<ManifestRow> rows;
   for (size_t i = 0; i < items.size(); ++i) {
     rows.push_back(MakeManifestRow(static_cast<int>(i) + 1,
                                    StimulusFileName(items[i], "png"),
-                                   "ffffffffffffffff", items[i], st));
+                                   "ffffffffffffffff", items[i], st, written));
     EXPECT_EQ(rows.back().size(), ManifestColumns().size());
   }
   const std::string text = FormatManifest(rows);
@@ -99,6 +100,8 @@ TEST(StimulusManifestTest, RowsRoundTripWithNaForWhatAModeIgnores) {
   EXPECT_EQ(ManifestValue(test, "contrast"), "n/a");
   EXPECT_EQ(ManifestValue(test, "mean"), "0.10000000000000001");  // %.17g
   EXPECT_EQ(ManifestValue(test, "width_px"), "24");
+  EXPECT_EQ(ManifestValue(test, "file_bytes"), "1234");
+  EXPECT_EQ(ManifestValue(test, "file_sha256"), std::string(64, 'a'));
   const ManifestRow& reference = rows[1];  // diffuse
   EXPECT_EQ(ManifestValue(reference, "s"), "n/a");
   EXPECT_EQ(ManifestValue(reference, "profile"), "n/a");
@@ -111,6 +114,7 @@ TEST(StimulusManifestTest, RowsRoundTripWithNaForWhatAModeIgnores) {
   EXPECT_EQ(ManifestValue(moved, "index"), "9");
   EXPECT_EQ(ManifestValue(moved, "s"), "0.050000000000000003");
   EXPECT_EQ(ManifestValue(moved, "mean"), ManifestValue(test, "mean"));
+  EXPECT_EQ(ManifestValue(moved, "file_sha256"), std::string(64, 'a'));
   // Other headers and widths are refused.
   EXPECT_FALSE(ParseManifest("file\tmode\n", &back, &error));
   EXPECT_FALSE(ParseManifest(text + "1\t2\n", &back, &error));

@@ -6,17 +6,24 @@
 //   DIR/manifest.tsv, .json      the table and its sidecar (a shard writes
 //                                manifest-shard-I-of-N.tsv and .json)
 //
-// Skip what is done: a stimulus whose file exists and whose input hash (the
-// StimulusInputHasher of its spec, texture and mesh bytes, versions, backend
-// and format) equals that of a row of any manifest*.tsv in DIR is not
-// rendered again; its statistics are taken from that row.
+// Skip what is done: a stimulus whose input hash (the StimulusInputHasher of
+// its spec, texture and mesh bytes, versions, backend and format) equals
+// that of a row of any manifest*.tsv in DIR, and whose file is the one that
+// row describes (its size and SHA-256), is not rendered again; its
+// statistics are taken from that row. A missing, truncated or changed file
+// is rendered again.
 //
-// Crash safety: an image is written under a hidden staging folder
-// (DIR/.relief-stimuli-TAG.partial, TAG "all" or "I-of-N") and renamed into
-// DIR when complete, so a file under its final name is always whole; the
+// Crash and full-disk safety: an image is written under a hidden staging
+// folder (DIR/.relief-stimuli-TAG.partial, TAG "all" or "I-of-N"), every
+// write checked, and renamed into DIR when complete, so a file under its
+// final name is always whole; it is then read back, and its row (with the
+// file's size and SHA-256) is added only if it reads back as written. A
+// write that fails (a full disk) stops the run with an internal error
+// naming the file; the manifest then lists only the images written. The
 // staging folder is emptied when a run starts and removed when it ends. The
-// manifest and its sidecar are replaced atomically, at least every
-// `checkpoint_s` while rendering and at the end, so a rerun after an
+// images are flushed to the disk (syncfs) before every manifest write; the
+// manifest and its sidecar are replaced atomically and fsynced, at least
+// every `checkpoint_s` while rendering and at the end, so a rerun after an
 // interruption renders only what the last manifest does not list. The
 // staging folder is locked (flock): a second run of the same shard into the
 // same folder is refused.
@@ -31,6 +38,7 @@
 
 #include "relief/protocols/stimulus_render.h"
 #include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/image_io.h"
 
 namespace relief::protocols {
 
@@ -46,6 +54,8 @@ struct GenerateOptions {
   /// Image file extension without the dot (png, tif, exr, ...); the format
   /// of the files. The texture's bit depth is kept where it allows.
   std::string format = "png";
+  /// PNG compression level (stimuli::ImageWriteOptions::png_level).
+  int png_level = stimuli::kDefaultPngLevel;
   /// Render every stimulus, even those that are up to date.
   bool force = false;
   /// Concurrent renders (and the cap on the threads they use); 0: every

@@ -23,13 +23,15 @@ namespace relief::protocols {
 
 /// Bumped when the manifest's columns or the meaning of a value change (it
 /// is part of every stimulus's input hash, so rows are then recomputed).
-inline constexpr int kManifestVersion = 1;
+inline constexpr int kManifestVersion = 2;
 
 /// The columns, in order: index, file, stimulus_hash, input_hash, mode,
 /// texture, object, s, theta_deg, phi_deg, width_px, height_px, offset_x,
 /// offset_y, texture_scale, fiducial, profile, roughness, background,
 /// surface_preset, surface_seed, conditions, roles, slots, then the SPEC §1
-/// statistics pixels, mean, sd, p5, p50, p95, contrast, blackshot.
+/// statistics pixels, mean, sd, p5, p50, p95, contrast, blackshot, then
+/// file_bytes and file_sha256 (the image file's size and the SHA-256 of its
+/// bytes, read back after it was written).
 const std::vector<std::string>& ManifestColumns();
 /// The index of the first statistics column (`pixels`).
 size_t FirstStatisticsColumn();
@@ -44,15 +46,31 @@ using ManifestRow = std::vector<std::string>;
 std::string StimulusFileName(const StimulusItem& item,
                              const std::string& extension);
 
+/// What was verified of a written image file.
+struct WrittenFile {
+  int64_t bytes = 0;
+  std::string sha256;  // 64 hex digits of its bytes
+};
+
+/// Reads `path` back and describes it (a regular file only; any size).
+/// False and a one-line `error` naming the file when it cannot be read.
+bool DescribeWrittenFile(const std::string& path, WrittenFile* file,
+                         std::string* error);
+
+/// True when `path` is a regular file of the row's file_bytes whose bytes
+/// hash to its file_sha256: the image the row describes, whole.
+bool FileMatchesRow(const std::string& path, const ManifestRow& row);
+
 /// The row of `item` (index 1-based in the set) with the statistics columns
-/// from `statistics`.
+/// from `statistics` and the file columns from `file`.
 ManifestRow MakeManifestRow(int index, const std::string& file,
                             const std::string& input_hash,
                             const StimulusItem& item,
-                            const stimuli::ImageStatistics& statistics);
+                            const stimuli::ImageStatistics& statistics,
+                            const WrittenFile& written);
 
 /// `row` with its descriptive columns (everything before `pixels`) replaced
-/// by those of `item`, keeping its statistics.
+/// by those of `item`, keeping its statistics and file columns.
 ManifestRow RedescribeRow(const ManifestRow& row, int index,
                           const std::string& file,
                           const std::string& input_hash,
@@ -109,10 +127,13 @@ struct MergeSummary {
 
 /// Merges the shard manifests found in `dirs` (every
 /// manifest-shard-I-of-N.tsv with its sidecar) into `out_dir`/manifest.tsv
-/// and its sidecar, copying images that are not already there (atomically).
+/// and its sidecar, copying images that are not already there (atomically;
+/// each copy checked against its row's size and SHA-256 before it is
+/// renamed into place).
 /// Refuses (input_error) shards of different sets (fingerprint or header),
 /// missing, duplicate-but-different or incomplete shards, and tables that do
-/// not match their sidecar. The result equals the unsharded manifest.
+/// not match their sidecar, and images that do not match their rows. The
+/// result equals the unsharded manifest.
 MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
                                  const std::string& out_dir);
 

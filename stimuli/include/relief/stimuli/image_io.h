@@ -147,6 +147,9 @@ struct ImageWriteOptions {
   /// kSync: the file (and its folder) are fsynced before WriteImageFile
   /// returns, so the image survives a crash.
   Durability durability = Durability::kSync;
+  /// With kSync, also fsync the folder after the rename; false when the
+  /// caller syncs the folder once for many files (SyncDirectory).
+  bool sync_folder = true;
   /// The object mask (width x height, nonzero = object) to store with the
   /// image so that `relief stats` counts the object only; PNG only (other
   /// formats ignore it). Stored only when some pixel is background.
