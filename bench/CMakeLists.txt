@@ -59,3 +59,9 @@ target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief_bench_stimuli
                                                 benchmark::benchmark)
 relief_set_warnings(relief_cost_bench)
+
+# PNG writing and reading: Relief's codec against OpenImageIO's, per level
+# (docs/PERFORMANCE.md "Image files").
+add_executable(relief_image_io_bench image_io_bench.cc)
+target_link_libraries(relief_image_io_bench PRIVATE relief::stimuli)
+relief_set_warnings(relief_image_io_bench)

@@ -1,6 +1,6 @@
 # PNG files without OpenImageIO (docs/STIMULI.md, "Image files").
-pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)
-pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
 
 relief_add_library(relief_stimuli relief::stimuli
   SOURCES

@@ -496,19 +496,29 @@ bool ValuesInUnitRange(const Image& image, std::string* where) {
 
 namespace {
 
+// Removes a temporary file; never anything but a regular file (a device
+// given as the temporary path stays).
+void RemoveTemporary(const std::string& temp) {
+  struct stat st {};
+  if (::lstat(temp.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    ::unlink(temp.c_str());
+  }
+}
+
 // Writes `bytes` to `temp` (created; an existing file is replaced),
 // checking every write, the size on disk and the close; fsyncs with kSync.
 Status WriteTemporary(const std::string& path, const std::string& temp,
                       const std::string& bytes, Durability durability) {
-  const int fd =
-      ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(temp.c_str(),
+                        O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW,
+                        0644);
   if (fd < 0) {
     return Status::IoError(path + ": cannot write: " + std::strerror(errno));
   }
   auto fail = [&](const char* what) {
     const std::string why = std::strerror(errno);
     ::close(fd);
-    ::unlink(temp.c_str());
+    RemoveTemporary(temp);
     return Status::IoError(path + ": " + what + ": " + why);
   };
   size_t done = 0;
@@ -535,7 +545,7 @@ Status WriteTemporary(const std::string& path, const std::string& temp,
   }
   if (::close(fd) != 0) {
     const std::string why = std::strerror(errno);
-    ::unlink(temp.c_str());
+    RemoveTemporary(temp);
     return Status::IoError(path + ": cannot write: " + why);
   }
   return Status::Ok();
@@ -637,7 +647,7 @@ Status WriteWithModule(const std::string& path, const std::string& temp,
   }
   if (!module->write(temp.c_str(), writer, width, height, channels, file_sample,
                      data_sample, data, error, sizeof(error))) {
-    ::unlink(temp.c_str());
+    RemoveTemporary(temp);
     return Status::IoError(path +
                            ": cannot write: " + (*error ? error : "I/O error"));
   }
@@ -647,7 +657,7 @@ Status WriteWithModule(const std::string& path, const std::string& temp,
   const Status read = ReadImageFile(temp, ImageReadLimits{}, &back);
   if (!read.ok() || back.width != width || back.height != height ||
       back.channels != channels) {
-    ::unlink(temp.c_str());
+    RemoveTemporary(temp);
     return Status::IoError(path +
                            ": cannot write: the file written does not read "
                            "back (a full disk?)");
@@ -658,7 +668,7 @@ Status WriteWithModule(const std::string& path, const std::string& temp,
     const std::string sync_error = std::strerror(errno);
     if (fd >= 0) ::close(fd);
     if (!synced) {
-      ::unlink(temp.c_str());
+      RemoveTemporary(temp);
       return Status::IoError(path + ": cannot write (sync): " + sync_error);
     }
   }

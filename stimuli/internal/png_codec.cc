@@ -8,6 +8,10 @@
 #include <cstring>
 #include <memory>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "relief/stimuli/image_io.h"
 
 namespace relief::stimuli::internal {
@@ -272,10 +276,31 @@ Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
 // ---------------------------------------------------------------------------
 // Encoding.
 
+// SSE2 (every x86-64 processor) where available: the clamp is maxps/minps,
+// which return the second operand for NaN (so NaN becomes 0), and the
+// product is formed in double, where it is exact.
 void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+  const __m128d scale = _mm_set1_pd(255.0), half = _mm_set1_pd(0.5);
+  auto four = [&](const float* p) {
+    const __m128 v = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(p), zero), one);
+    const __m128d lo = _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(v), scale), half);
+    const __m128d hi = _mm_add_pd(
+        _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale), half);
+    return _mm_unpacklo_epi64(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi));
+  };
+  for (; i + 16 <= n; i += 16) {
+    const __m128i a = _mm_packs_epi32(four(in + i), four(in + i + 4));
+    const __m128i b = _mm_packs_epi32(four(in + i + 8), four(in + i + 12));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i),
+                     _mm_packus_epi16(a, b));
+  }
+#endif
   // 255 v is exact in double for every float v, and adding 0.5 is exact
   // below 2^16, so truncating x + 0.5 is lround(x): halves away from zero.
-  for (size_t i = 0; i < n; ++i) {
+  for (; i < n; ++i) {
     const float v = in[i];
     const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;  // NaN -> 0
     out[i] = static_cast<uint8_t>(static_cast<int>(255.0 * c + 0.5));
@@ -283,7 +308,28 @@ void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
 }
 
 void QuantizeTo16(const float* in, size_t n, uint16_t* out) {
-  for (size_t i = 0; i < n; ++i) {
+  size_t i = 0;
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+  const __m128d scale = _mm_set1_pd(65535.0), half = _mm_set1_pd(0.5);
+  const __m128i bias = _mm_set1_epi32(32768);
+  const __m128i flip = _mm_set1_epi16(static_cast<int16_t>(0x8000));
+  auto four = [&](const float* p) {
+    const __m128 v = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(p), zero), one);
+    const __m128d lo = _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(v), scale), half);
+    const __m128d hi = _mm_add_pd(
+        _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale), half);
+    // Shifted into the signed range, so that a signed pack keeps it.
+    return _mm_sub_epi32(
+        _mm_unpacklo_epi64(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi)), bias);
+  };
+  for (; i + 8 <= n; i += 8) {
+    const __m128i w = _mm_packs_epi32(four(in + i), four(in + i + 4));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i),
+                     _mm_xor_si128(w, flip));
+  }
+#endif
+  for (; i < n; ++i) {
     const float v = in[i];
     const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
     out[i] = static_cast<uint16_t>(static_cast<int>(65535.0 * c + 0.5));
@@ -314,18 +360,11 @@ enum Filter : uint8_t {
   kPaeth = 4
 };
 
-inline uint8_t PaethPredictor(int a, int b, int c) {
-  const int p = a + b - c;
-  const int pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
-  if (pa <= pb && pa <= pc) return static_cast<uint8_t>(a);
-  if (pb <= pc) return static_cast<uint8_t>(b);
-  return static_cast<uint8_t>(c);
-}
-
 // Filters `cur` (with `prev` the row above, zeros for the first row) into
 // `out`; bpp = bytes per pixel.
-void ApplyFilter(Filter f, const uint8_t* cur, const uint8_t* prev, size_t len,
-                 size_t bpp, uint8_t* out) {
+void ApplyFilter(Filter f, const uint8_t* __restrict cur,
+                 const uint8_t* __restrict prev, size_t len, size_t bpp,
+                 uint8_t* __restrict out) {
   switch (f) {
     case kNone:
       std::memcpy(out, cur, len);
@@ -353,9 +392,48 @@ void ApplyFilter(Filter f, const uint8_t* cur, const uint8_t* prev, size_t len,
       for (size_t i = 0; i < bpp && i < len; ++i) {
         out[i] = static_cast<uint8_t>(cur[i] - prev[i]);
       }
-      for (size_t i = bpp; i < len; ++i) {
-        out[i] = static_cast<uint8_t>(
-            cur[i] - PaethPredictor(cur[i - bpp], prev[i], prev[i - bpp]));
+      // Branch-free, so that the compiler vectorizes it (every input is
+      // known when encoding): with p = a + b - c, |p - a| = |b - c|,
+      // |p - b| = |a - c| and |p - c| = |a + b - 2c|.
+      size_t i = bpp;
+#if defined(__SSE2__)
+      for (; i + 8 <= len; i += 8) {
+        const __m128i zero = _mm_setzero_si128();
+        auto load8 = [&](const uint8_t* p) {
+          return _mm_unpacklo_epi8(
+              _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)), zero);
+        };
+        const __m128i a = load8(cur + i - bpp), b = load8(prev + i),
+                      c = load8(prev + i - bpp), x = load8(cur + i);
+        auto abs16 = [&](__m128i v) {
+          return _mm_max_epi16(v, _mm_sub_epi16(zero, v));
+        };
+        const __m128i pa = abs16(_mm_sub_epi16(b, c));
+        const __m128i pb = abs16(_mm_sub_epi16(a, c));
+        const __m128i pc =
+            abs16(_mm_sub_epi16(_mm_add_epi16(a, b), _mm_add_epi16(c, c)));
+        // a where pa <= pb and pa <= pc; else b where pb <= pc; else c.
+        const __m128i use_a = _mm_andnot_si128(
+            _mm_or_si128(_mm_cmpgt_epi16(pa, pb), _mm_cmpgt_epi16(pa, pc)),
+            _mm_set1_epi16(-1));
+        const __m128i use_b = _mm_andnot_si128(_mm_cmpgt_epi16(pb, pc),
+                                               _mm_set1_epi16(-1));
+        const __m128i bc = _mm_or_si128(_mm_and_si128(use_b, b),
+                                        _mm_andnot_si128(use_b, c));
+        const __m128i pred = _mm_or_si128(_mm_and_si128(use_a, a),
+                                          _mm_andnot_si128(use_a, bc));
+        const __m128i d = _mm_and_si128(_mm_sub_epi16(x, pred),
+                                        _mm_set1_epi16(0xff));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(out + i),
+                         _mm_packus_epi16(d, zero));
+      }
+#endif
+      for (; i < len; ++i) {
+        const int a = cur[i - bpp], b = prev[i], c = prev[i - bpp];
+        const int pa = std::abs(b - c), pb = std::abs(a - c),
+                  pc = std::abs(a + b - 2 * c);
+        const int predictor = (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
+        out[i] = static_cast<uint8_t>(cur[i] - predictor);
       }
       break;
   }
@@ -371,9 +449,11 @@ uint64_t Cost(const uint8_t* row, size_t len) {
   return sum;
 }
 
-// The filter of each level: none where nothing is compressed, one fixed
-// cheap filter for the fast levels, per-row choice above.
-bool AdaptiveFilter(int level) { return level >= 7; }
+// The filter of each level: none where nothing is compressed (level 0),
+// Paeth (the best single filter on rendered textures, measured in
+// docs/PERFORMANCE.md) for levels 1 to 9, and libpng's per-row choice for
+// the slow levels 10 to 12.
+bool AdaptiveFilter(int level) { return level >= 10; }
 Filter FixedFilter(int level) { return level == 0 ? kNone : kPaeth; }
 
 }  // namespace

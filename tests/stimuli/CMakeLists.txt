@@ -41,3 +41,11 @@ relief_add_test(reference_cli_test
   LIBS relief::stimuli relief_test_util nlohmann_json::nlohmann_json
 )
 add_dependencies(reference_cli_test relief)
+
+# Image files against OpenImageIO (which read every image before), the
+# encoder, the memory budget and hostile headers.
+relief_add_test(image_io_test
+  SOURCES image_io_test.cc
+  LIBS relief::stimuli relief_test_util PkgConfig::SPNG
+  FULL_LEAK_STACKS
+)

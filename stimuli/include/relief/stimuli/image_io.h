@@ -140,7 +140,7 @@ bool ValuesInUnitRange(const Image& image, std::string* where);
 /// largest, fastest) to 12 (smallest, slowest); libdeflate's scale.
 inline constexpr int kMinPngLevel = 0;
 inline constexpr int kMaxPngLevel = 12;
-inline constexpr int kDefaultPngLevel = 2;
+inline constexpr int kDefaultPngLevel = 1;
 
 struct ImageWriteOptions {
   int png_level = kDefaultPngLevel;

@@ -1,0 +1,610 @@
+// Image files: Relief's own PNG and PGM/PPM decoders give exactly the
+// samples OpenImageIO gives (which read every image before), over every PNG
+// colour type, bit depth, palette, tRNS and interlacing; the encoder's
+// rounding, levels and stored mask; the memory budget and the file-size
+// checks before decoding; hostile GIF and OpenEXR headers; the module's
+// search order.
+#include "relief/stimuli/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <spng.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include "stimuli/internal/image_module.h"
+#include "stimuli/internal/png_codec.h"
+#include "tests/stimuli/test_util.h"
+
+namespace relief::stimuli {
+namespace {
+
+using relief::testing::ReadBytes;
+using relief::testing::TempDir;
+using relief::testing::WriteBytes;
+
+// What OpenImageIO decodes, read as ReadImage read every file before
+// (stored values, unassociated alpha, its own sample type).
+struct Reference {
+  int width = 0, height = 0, channels = 0, alpha_channel = -1;
+  std::vector<double> values;
+};
+
+Reference ReadWithOiio(const std::string& path) {
+  Reference r;
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
+  EXPECT_TRUE(in) << path << ": " << OIIO::geterror();
+  if (!in) return r;
+  const OIIO::ImageSpec spec = in->spec();
+  r.width = spec.width;
+  r.height = spec.height;
+  r.channels = spec.nchannels;
+  r.alpha_channel = spec.alpha_channel;
+  if (r.alpha_channel < 0 && (r.channels == 2 || r.channels == 4)) {
+    r.alpha_channel = r.channels - 1;
+  }
+  const size_t n = size_t(r.width) * r.height * r.channels;
+  r.values.resize(n);
+  if (spec.format == OIIO::TypeDesc::UINT16) {
+    std::vector<uint16_t> buf(n);
+    EXPECT_TRUE(in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::UINT16,
+                               buf.data()));
+    for (size_t i = 0; i < n; ++i) r.values[i] = buf[i] / 65535.0;
+  } else if (spec.format == OIIO::TypeDesc::UINT8) {
+    std::vector<uint8_t> buf(n);
+    EXPECT_TRUE(in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::UINT8,
+                               buf.data()));
+    for (size_t i = 0; i < n; ++i) r.values[i] = buf[i] / 255.0;
+  } else {
+    std::vector<float> buf(n);
+    EXPECT_TRUE(in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::FLOAT,
+                               buf.data()));
+    for (size_t i = 0; i < n; ++i) r.values[i] = buf[i];
+  }
+  return r;
+}
+
+void ExpectSameAsOiio(const std::string& path, const std::string& what) {
+  Image image;
+  const Status s = ReadImageFile(path, {}, &image);
+  ASSERT_TRUE(s.ok()) << what << ": " << s.message();
+  const Reference r = ReadWithOiio(path);
+  ASSERT_EQ(image.width, r.width) << what;
+  ASSERT_EQ(image.height, r.height) << what;
+  ASSERT_EQ(image.channels, r.channels) << what;
+  EXPECT_EQ(image.alpha_channel, r.alpha_channel) << what;
+  ASSERT_EQ(image.sample_count(), r.values.size()) << what;
+  size_t differ = 0;
+  for (size_t i = 0; i < r.values.size(); ++i) {
+    differ += image.Value(i) != r.values[i];
+  }
+  EXPECT_EQ(differ, 0u) << what;
+}
+
+// A PNG written by libspng from raw big-endian rows (any colour type, bit
+// depth, palette, tRNS, interlacing).
+std::string EncodeVariant(int width, int height, int color_type, int bits,
+                          bool trns, bool interlace, std::mt19937& rng) {
+  spng_ctx* ctx = spng_ctx_new(SPNG_CTX_ENCODER);
+  spng_set_option(ctx, SPNG_ENCODE_TO_BUFFER, 1);
+  spng_ihdr ihdr{};
+  ihdr.width = uint32_t(width);
+  ihdr.height = uint32_t(height);
+  ihdr.bit_depth = uint8_t(bits);
+  ihdr.color_type = uint8_t(color_type);
+  ihdr.interlace_method = interlace ? 1 : 0;
+  EXPECT_EQ(spng_set_ihdr(ctx, &ihdr), 0);
+  const int samples = color_type == 2 ? 3 : color_type == 4 ? 2
+                      : color_type == 6 ? 4 : 1;
+  std::uniform_int_distribution<int> byte(0, 255);
+  const int max = (1 << bits) - 1;
+  if (color_type == 3) {
+    // A palette shorter than the indices reach: those are black, opaque.
+    spng_plte plte{};
+    plte.n_entries = uint32_t(std::min(max + 1, 200) - (bits == 1 ? 0 : 1));
+    for (uint32_t i = 0; i < plte.n_entries; ++i) {
+      plte.entries[i] = {uint8_t(byte(rng)), uint8_t(byte(rng)),
+                         uint8_t(byte(rng)), 255};
+    }
+    EXPECT_EQ(spng_set_plte(ctx, &plte), 0);
+  }
+  // Pixel values drawn from a few levels, so that tRNS colours occur.
+  std::uniform_int_distribution<int> level(0, 3);
+  auto value = [&] { return std::min(max, level(rng) * (max / 3 + 1)); };
+  if (trns) {
+    spng_trns t{};
+    if (color_type == 0) t.gray = uint16_t(std::min(max, max / 3 + 1));
+    if (color_type == 2) t.red = t.green = t.blue = 0;
+    if (color_type == 3) {
+      t.n_type3_entries = uint32_t(std::min(max, 100));
+      for (uint32_t i = 0; i < t.n_type3_entries; ++i) {
+        t.type3_alpha[i] = uint8_t(byte(rng));
+      }
+    }
+    EXPECT_EQ(spng_set_trns(ctx, &t), 0);
+  }
+  const size_t row = (size_t(width) * samples * bits + 7) / 8;
+  std::vector<uint8_t> raw(row * height, 0);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width * samples; ++x) {
+      const unsigned v =
+          color_type == 3 ? unsigned(byte(rng)) & unsigned(max) : unsigned(value());
+      if (bits == 16) {
+        raw[y * row + 2 * x] = uint8_t(v >> 8);
+        raw[y * row + 2 * x + 1] = uint8_t(v);
+      } else {
+        const size_t bit = size_t(x) * bits;
+        raw[y * row + bit / 8] |= uint8_t(v << (8 - bits - bit % 8));
+      }
+    }
+  }
+  EXPECT_EQ(spng_encode_image(ctx, raw.data(), raw.size(), SPNG_FMT_RAW,
+                              SPNG_ENCODE_FINALIZE),
+            0);
+  size_t size = 0;
+  int error = 0;
+  void* png = spng_get_png_buffer(ctx, &size, &error);
+  std::string out(static_cast<const char*>(png), size);
+  std::free(png);
+  spng_ctx_free(ctx);
+  return out;
+}
+
+TEST(ImageReadTest, PngVariantsDecodeAsOpenImageIODoes) {
+  TempDir dir;
+  std::mt19937 rng(7);
+  struct Type {
+    int color_type;
+    std::vector<int> bits;
+  };
+  const std::vector<Type> types = {{0, {1, 2, 4, 8, 16}}, {2, {8, 16}},
+                                   {3, {1, 2, 4, 8}},     {4, {8, 16}},
+                                   {6, {8, 16}}};
+  int count = 0;
+  for (const Type& t : types) {
+    for (int bits : t.bits) {
+      for (bool trns : {false, true}) {
+        if (trns && (t.color_type == 4 || t.color_type == 6)) continue;
+        for (bool interlace : {false, true}) {
+          std::string what = "ct";
+          what += std::to_string(t.color_type);
+          what += " bits";
+          what += std::to_string(bits);
+          if (trns) what += " trns";
+          if (interlace) what += " adam7";
+          std::string name = std::to_string(count++);
+          name += ".png";
+          const std::string path = dir.File(name);
+          WriteBytes(path, EncodeVariant(13, 7, t.color_type, bits, trns,
+                                         interlace, rng));
+          ExpectSameAsOiio(path, what);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(count, 52);
+}
+
+TEST(ImageReadTest, BinaryPgmPpmDecodeAsOpenImageIODoes) {
+  TempDir dir;
+  std::mt19937 rng(3);
+  int count = 0;
+  for (const char* magic : {"P5", "P6"}) {
+    for (int maxval : {1, 100, 255, 256, 1000, 65535}) {
+      const int w = 5, h = 3, c = magic[1] == '5' ? 1 : 3;
+      std::string file = std::string(magic) + "\n# a comment\n" +
+                         std::to_string(w) + " " + std::to_string(h) +
+                         " #another\n" + std::to_string(maxval) + "\n";
+      std::uniform_int_distribution<int> v(0, maxval > 255 ? 65535 : 255);
+      for (int i = 0; i < w * h * c; ++i) {
+        const int x = v(rng);  // samples above maxval clamp to it
+        if (maxval > 255) file += char(x >> 8);
+        file += char(x & 0xff);
+      }
+      std::string name = std::to_string(count++);
+      name += ".pnm";
+      const std::string path = dir.File(name);
+      WriteBytes(path, file);
+      if (maxval < 32768) {
+        ExpectSameAsOiio(path, std::string(magic) + " maxval " +
+                                   std::to_string(maxval));
+      } else {
+        // OpenImageIO 2.4 scales v * 65535 / maxval in int, which overflows
+        // above 32767: such a file reads as its values here.
+        Image image;
+        ASSERT_TRUE(ReadImageFile(path, {}, &image).ok());
+        const size_t header = file.size() - 2 * image.sample_count();
+        for (size_t i = 0; i < image.sample_count(); ++i) {
+          const unsigned x = unsigned(uint8_t(file[header + 2 * i])) << 8 |
+                             uint8_t(file[header + 2 * i + 1]);
+          EXPECT_EQ(image.u16[i], std::min(x, unsigned(maxval)) * 65535u /
+                                      unsigned(maxval));
+        }
+      }
+    }
+  }
+  // Truncated pixel data: one line, no crash.
+  WriteBytes(dir.File("t.pgm"), "P5 4 4 255\n" + std::string(10, 'x'));
+  Image image;
+  const Status s = ReadImageFile(dir.File("t.pgm"), {}, &image);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("truncated"), std::string::npos) << s.message();
+}
+
+TEST(ImageReadTest, ModuleFormatsDecodeAsOpenImageIODoes) {
+  TempDir dir;
+  const std::vector<double> v = {0.0, 0.25, 0.5, 1.0, 0.125, 0.75};
+  testing::WriteTestImage(dir.File("a.tif"), 3, 2, 1, v, "uint16");
+  testing::WriteTestImage(dir.File("b.exr"), 3, 2, 1, v, "half");
+  testing::WriteTestImage(dir.File("c.tif"), 1, 2, 3, v, "float");
+  testing::WriteTestImage(dir.File("d.jpg"), 3, 2, 1, v, "uint8");
+  for (const char* f : {"a.tif", "b.exr", "c.tif", "d.jpg"}) {
+    ExpectSameAsOiio(dir.File(f), f);
+  }
+}
+
+// Every GIF decodes to RGBA; an opaque one is opaque everywhere (its
+// reader names alpha channel 4 of 4, which once read past the pixels and
+// made a mask depend on the file read before).
+TEST(ImageReadTest, OpaqueGifIsOpaqueWhateverWasReadBefore) {
+  TempDir dir;
+  testing::WriteTestImage(dir.File("a.gif"), 4, 3, 3,
+                          std::vector<double>(36, 0.5), "uint8");
+  testing::WriteTestImage(dir.File("t.png"), 4, 3, 2,
+                          std::vector<double>(24, 0.0), "uint8");
+  for (int round = 0; round < 2; ++round) {
+    Image transparent, gif;
+    ASSERT_TRUE(ReadImageFile(dir.File("t.png"), {}, &transparent).ok());
+    const Status s = ReadImageFile(dir.File("a.gif"), {}, &gif);
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_EQ(gif.channels, 4);
+    ASSERT_EQ(gif.alpha_channel, 3);
+    for (size_t i = 0; i < gif.pixel_count(); ++i) {
+      EXPECT_EQ(gif.Value(i * 4 + 3), 1.0) << i;
+    }
+  }
+}
+
+std::string GifWithScreen(int width, int height) {
+  std::string g = "GIF89a";
+  g += char(width & 0xff);
+  g += char(width >> 8);
+  g += char(height & 0xff);
+  g += char(height >> 8);
+  g += std::string("\x80\x00\x00", 3);       // a 2-colour global table
+  g += std::string("\x00\x00\x00\xff\xff\xff", 6);
+  g += std::string(",\x00\x00\x00\x00", 5);  // an image at 0, 0
+  g += char(width & 0xff);
+  g += char(width >> 8);
+  g += char(height & 0xff);
+  g += char(height >> 8);
+  g += std::string("\x00\x02\x02\x4c\x01\x00;", 7);  // one pixel of data
+  return g;
+}
+
+TEST(ImageReadTest, HostileHeadersAreRefusedBeforeDecoding) {
+  TempDir dir;
+  auto expect_refused = [](const std::string& path, const std::string& needle,
+                           const ImageReadLimits& limits = {}) {
+    Image image;
+    const Status s = ReadImageFile(path, limits, &image);
+    EXPECT_FALSE(s.ok()) << path;
+    EXPECT_EQ(s.code(), StatusCode::kInvalidInput);
+    EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
+    EXPECT_EQ(s.message().find('\n'), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find(needle), std::string::npos) << s.message();
+    EXPECT_TRUE(image.u8.empty() && image.u16.empty() && image.f32.empty());
+  };
+  // A 69-byte-like PNG that declares 16384 x 16384: far more than the file
+  // can hold, refused before a sample is allocated.
+  WriteBytes(dir.File("big.png"), testing::PngHeader(16384, 16384));
+  ImageReadLimits wide;
+  wide.max_pixels = int64_t{1} << 30;
+  expect_refused(dir.File("big.png"), "truncated or corrupt", wide);
+  // The crafted GIF: 65535 x 65535 declared in a file of a few bytes.
+  WriteBytes(dir.File("huge.gif"), GifWithScreen(65535, 65535));
+  ImageReadLimits any;
+  any.max_pixels = int64_t{1} << 40;
+  any.max_dimension = 1 << 20;
+  expect_refused(dir.File("huge.gif"), "truncated or corrupt", any);
+  expect_refused(dir.File("huge.gif"), "exceeds the limit");
+  // Special files, refused before anything blocks.
+  ASSERT_EQ(::mkfifo(dir.File("fifo.png").c_str(), 0644), 0);
+  expect_refused(dir.File("fifo.png"), "not a regular file");
+  expect_refused("/dev/zero", "not a regular file");
+  expect_refused(dir.path().string(), "folder");
+}
+
+TEST(ImageReadTest, MemoryBudgetRefusesWithAHint) {
+  TempDir dir;
+  testing::WriteTestImage(dir.File("m.png"), 512, 512, 3,
+                          std::vector<double>(512 * 512 * 3, 0.5), "uint8");
+  ImageReadLimits limits;
+  limits.max_bytes = 512 * 512 * 3 - 1;
+  Image image;
+  Status s = ReadImageFile(dir.File("m.png"), limits, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("memory budget"), std::string::npos);
+  EXPECT_NE(s.message().find("--max-memory"), std::string::npos);
+  // The caller's working memory counts too.
+  limits.max_bytes = 512 * 512 * 3 + 512 * 512 * 8;
+  EXPECT_TRUE(ReadImageFile(dir.File("m.png"), limits, &image).ok());
+  limits.extra_bytes_per_color_pixel = 9;
+  EXPECT_FALSE(ReadImageFile(dir.File("m.png"), limits, &image).ok());
+  // The process-wide budget (--max-memory).
+  SetMemoryBudget(512 * 512);
+  EXPECT_FALSE(ReadImageFile(dir.File("m.png"), {}, &image).ok());
+  SetMemoryBudget(0);  // back to RELIEF_MAX_MEMORY or the default
+  EXPECT_TRUE(ReadImageFile(dir.File("m.png"), {}, &image).ok());
+}
+
+TEST(ImageReadTest, ParseMemorySize) {
+  EXPECT_EQ(*ParseMemorySize("512M"), int64_t{512} << 20);
+  EXPECT_EQ(*ParseMemorySize("4G"), int64_t{4} << 30);
+  EXPECT_EQ(*ParseMemorySize("1.5GiB"), int64_t{3} << 29);
+  EXPECT_EQ(*ParseMemorySize("100000"), 100000);
+  EXPECT_EQ(*ParseMemorySize("2 kb"), 2048);
+  for (const char* bad : {"", "G", "-1G", "0", "1X", "1e9", "nan"}) {
+    EXPECT_FALSE(ParseMemorySize(bad).ok()) << bad;
+  }
+  EXPECT_EQ(FormatBytes(int64_t{3} << 29), "1.5 GiB");
+  EXPECT_EQ(FormatBytes(12), "12 bytes");
+}
+
+// A small EXR whose first chunk claims 2 GB of data: OpenEXR would allocate
+// it; the chunk table is checked against the file first.
+TEST(ImageReadTest, ExrChunkPastTheEndIsRefused) {
+  TempDir dir;
+  const std::string path = dir.File("c.exr");
+  testing::WriteTestImage(path, 2, 4, 1, std::vector<double>(8, 0.5), "half");
+  std::string bytes = ReadBytes(path);
+  // The header ends with an empty attribute name; the offset table follows.
+  // Find the first chunk from the first offset.
+  size_t at = 8;
+  while (bytes[at] != '\0') {
+    at = bytes.find('\0', at) + 1;  // name
+    at = bytes.find('\0', at) + 1;  // type
+    int32_t size;
+    std::memcpy(&size, &bytes[at], 4);
+    at += 4 + size_t(size);
+  }
+  ++at;
+  uint64_t first;
+  std::memcpy(&first, &bytes[at], 8);
+  ASSERT_LT(first + 8, bytes.size());
+  const int32_t huge = std::numeric_limits<int32_t>::max();
+  std::memcpy(&bytes[first + 4], &huge, 4);  // after the chunk's y
+  WriteBytes(dir.File("bad.exr"), bytes);
+  Image image;
+  const Status s = ReadImageFile(dir.File("bad.exr"), {}, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("past the end"), std::string::npos)
+      << s.message();
+  EXPECT_TRUE(ReadImageFile(path, {}, &image).ok());  // the original reads
+}
+
+// ---------------------------------------------------------------------------
+// Writing.
+
+TEST(QuantizeTest, MatchesLroundEverywhere) {
+  std::vector<float> v = {-1.0f, -0.0f, 0.0f, 1.0f, 2.0f,
+                          std::nanf(""), std::numeric_limits<float>::infinity(),
+                          -std::numeric_limits<float>::infinity()};
+  // Around every half-way point and at random.
+  for (int k = 0; k < 256; ++k) {
+    const float half = (k + 0.5f) / 255.0f;
+    v.push_back(half);
+    v.push_back(std::nextafter(half, 0.0f));
+    v.push_back(std::nextafter(half, 1.0f));
+  }
+  for (int k = 0; k < 65536; k += 97) {
+    const float half = (k + 0.5f) / 65535.0f;
+    v.push_back(half);
+    v.push_back(std::nextafter(half, 0.0f));
+    v.push_back(std::nextafter(half, 1.0f));
+  }
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int i = 0; i < 100000; ++i) v.push_back(u(rng));
+  std::vector<uint8_t> b(v.size());
+  std::vector<uint16_t> w(v.size());
+  internal::QuantizeTo8(v.data(), v.size(), b.data());
+  internal::QuantizeTo16(v.data(), v.size(), w.data());
+  for (size_t i = 0; i < v.size(); ++i) {
+    const float c = std::isnan(v[i]) ? 0.0f : std::clamp(v[i], 0.0f, 1.0f);
+    ASSERT_EQ(b[i], std::lround(255.0 * c)) << v[i];
+    ASSERT_EQ(w[i], std::lround(65535.0 * c)) << v[i];
+  }
+}
+
+TEST(ImageWriteTest, PngEveryLevelSamePixelsReadableByOpenImageIO) {
+  TempDir dir;
+  const int w = 37, h = 11;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-0.1f, 1.1f);
+  for (int channels = 1; channels <= 4; ++channels) {
+    std::vector<float> pixels(size_t(w) * h * channels);
+    for (float& p : pixels) p = u(rng);
+    pixels[0] = std::nanf("");
+    for (SampleFormat format : {SampleFormat::kUInt8, SampleFormat::kUInt16,
+                                SampleFormat::kFloat}) {
+      const double scale = format == SampleFormat::kUInt8 ? 255 : 65535;
+      for (int level = kMinPngLevel; level <= kMaxPngLevel; ++level) {
+        const std::string path = dir.File("w.png");
+        ImageWriteOptions options;
+        options.png_level = level;
+        ImageWriteResult result;
+        const Status s = WriteImageFile(path, w, h, channels, pixels.data(),
+                                        format, options, &result);
+        ASSERT_TRUE(s.ok()) << s.message();
+        EXPECT_EQ(result.bytes, int64_t(ReadBytes(path).size()));
+        const Reference r = ReadWithOiio(path);
+        ASSERT_EQ(r.channels, channels);
+        for (size_t i = 0; i < pixels.size(); ++i) {
+          const float p = std::isnan(pixels[i]) ? 0.0f
+                                                : std::clamp(pixels[i], 0.0f,
+                                                             1.0f);
+          ASSERT_EQ(r.values[i], std::lround(scale * p) / scale)
+              << "level " << level << " sample " << i;
+        }
+        Image back;
+        ASSERT_TRUE(ReadImageFile(path, {}, &back).ok());
+        EXPECT_EQ(back.format, format == SampleFormat::kUInt8
+                                   ? SampleFormat::kUInt8
+                                   : SampleFormat::kUInt16);
+        EXPECT_TRUE(back.object_mask.empty());
+      }
+    }
+  }
+  // No partial or temporary file is left.
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1);
+}
+
+TEST(ImageWriteTest, HigherLevelsMakeSmallerFiles) {
+  TempDir dir;
+  const int w = 256, h = 64;
+  std::vector<float> pixels(size_t(w) * h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      pixels[size_t(y) * w + x] =
+          float(0.5 + 0.3 * std::sin(x * 0.05) * std::cos(y * 0.11) +
+                0.02 * ((x * 7 + y * 13) % 5));
+    }
+  }
+  std::vector<int64_t> size(kMaxPngLevel + 1);
+  for (int level = kMinPngLevel; level <= kMaxPngLevel; ++level) {
+    ImageWriteOptions options;
+    options.png_level = level;
+    ImageWriteResult result;
+    ASSERT_TRUE(WriteImageFile(dir.File("s.png"), w, h, 1, pixels.data(),
+                               SampleFormat::kUInt8, options, &result)
+                    .ok());
+    size[size_t(level)] = result.bytes;
+  }
+  EXPECT_GT(size[0], int64_t(w) * h);  // stored
+  EXPECT_LT(size[1], size[0] / 2);
+  EXPECT_LT(size[kMaxPngLevel], size[1]);
+}
+
+TEST(ImageWriteTest, ObjectMaskTravelsInThePng) {
+  TempDir dir;
+  const int w = 19, h = 5;
+  std::vector<float> pixels(size_t(w) * h, 0.5f);
+  std::vector<uint8_t> mask(size_t(w) * h, 1);
+  for (size_t i = 0; i < mask.size(); i += 3) mask[i] = 0;
+  ImageWriteOptions options;
+  options.object_mask = &mask;
+  ASSERT_TRUE(WriteImageFile(dir.File("m.png"), w, h, 1, pixels.data(),
+                             SampleFormat::kUInt8, options)
+                  .ok());
+  Image back;
+  ASSERT_TRUE(ReadImageFile(dir.File("m.png"), {}, &back).ok());
+  EXPECT_EQ(back.object_mask, mask);
+  EXPECT_EQ(back.channels, 1);  // no alpha: other tools see the pixels only
+  ExpectSameAsOiio(dir.File("m.png"), "masked");
+  // A mask that is all object is not stored.
+  std::fill(mask.begin(), mask.end(), 1);
+  ASSERT_TRUE(WriteImageFile(dir.File("all.png"), w, h, 1, pixels.data(),
+                             SampleFormat::kUInt8, options)
+                  .ok());
+  ASSERT_TRUE(ReadImageFile(dir.File("all.png"), {}, &back).ok());
+  EXPECT_TRUE(back.object_mask.empty());
+}
+
+TEST(ImageWriteTest, PgmPpmAndModuleFormatsRoundTrip) {
+  TempDir dir;
+  const std::vector<float> gray = {0.0f, 0.2f, 0.5f, 1.0f};
+  const std::vector<float> rgb = {0.0f, 0.1f, 0.2f, 0.3f, 0.4f, 0.5f,
+                                  0.6f, 0.7f, 0.8f, 0.9f, 1.0f, 0.25f};
+  struct Case {
+    std::string file;
+    int channels;
+    SampleFormat format;
+    SampleFormat stored;
+  };
+  for (const Case& c :
+       {Case{"a.pgm", 1, SampleFormat::kUInt8, SampleFormat::kUInt8},
+        Case{"b.pgm", 1, SampleFormat::kUInt16, SampleFormat::kUInt16},
+        Case{"c.ppm", 3, SampleFormat::kFloat, SampleFormat::kUInt16},
+        Case{"d.tif", 1, SampleFormat::kFloat, SampleFormat::kFloat},
+        Case{"e.exr", 3, SampleFormat::kUInt8, SampleFormat::kFloat},
+        Case{"f.tif", 1, SampleFormat::kUInt16, SampleFormat::kUInt16}}) {
+    const std::vector<float>& v = c.channels == 1 ? gray : rgb;
+    std::string error;
+    ASSERT_TRUE(WriteImage(dir.File(c.file), 2, 2, c.channels, v.data(),
+                           c.format, &error))
+        << error;
+    Image back;
+    const Status s = ReadImageFile(dir.File(c.file), {}, &back);
+    ASSERT_TRUE(s.ok()) << s.message();
+    EXPECT_EQ(back.format, c.stored) << c.file;
+    EXPECT_EQ(back.channels, c.channels) << c.file;
+    const double tol = c.stored == SampleFormat::kUInt8    ? 0.5 / 255
+                       : c.stored == SampleFormat::kUInt16 ? 0.5 / 65535
+                       : c.file == "e.exr"                 ? 1e-3
+                                                           : 0;
+    for (size_t i = 0; i < v.size(); ++i) {
+      EXPECT_NEAR(back.Value(i), v[i], tol) << c.file << " " << i;
+    }
+    // (16-bit PGM/PPM: OpenImageIO 2.4 misreads values above 32767.)
+    if (c.file[2] != 'p' || c.stored == SampleFormat::kUInt8) {
+      ExpectSameAsOiio(dir.File(c.file), c.file);
+    }
+  }
+  std::string error;
+  EXPECT_FALSE(WriteImage(dir.File("x.unknownext"), 2, 2, 1, gray.data(),
+                          SampleFormat::kUInt8, &error));
+  EXPECT_FALSE(WriteImage(dir.File("no/such/x.png"), 2, 2, 1, gray.data(),
+                          SampleFormat::kUInt8, &error));
+  EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+}
+
+// A full device: every failure is an I/O error naming the file, and nothing
+// is left under the final name or as a temporary.
+TEST(ImageWriteTest, FailedWriteLeavesNothing) {
+  TempDir dir;
+  std::vector<float> pixels(64 * 64, 0.5f);
+  const std::string path = dir.File("o.png");
+  ImageWriteOptions options;
+  options.temporary_path = "/dev/full";
+  const Status s = WriteImageFile(path, 64, 64, 1, pixels.data(),
+                                  SampleFormat::kUInt8, options);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
+  EXPECT_FALSE(std::filesystem::exists(path));
+  EXPECT_TRUE(std::filesystem::exists("/dev/full"));  // not removed
+}
+
+TEST(ImageModuleTest, SearchOrder) {
+  const char* saved = std::getenv("RELIEF_IMAGE_MODULE");
+  ::setenv("RELIEF_IMAGE_MODULE", "/some/where/m.so", 1);
+  EXPECT_EQ(internal::ImageModuleCandidates(),
+            std::vector<std::string>{"/some/where/m.so"});
+  ::unsetenv("RELIEF_IMAGE_MODULE");
+  const std::vector<std::string> c = internal::ImageModuleCandidates();
+  ASSERT_GE(c.size(), 3u);
+  // This test runs in the build tree: the tree's module comes first.
+  EXPECT_EQ(c[0].rfind(RELIEF_BINARY_DIR, 0), 0u) << c[0];
+  EXPECT_NE(c[1].find("/relief/relief_image_oiio.so"), std::string::npos);
+  if (saved) ::setenv("RELIEF_IMAGE_MODULE", saved, 1);
+  std::string error;
+  const internal::ImageModule* module = internal::LoadImageModule(&error);
+  ASSERT_NE(module, nullptr) << error;
+  EXPECT_EQ(module->path, c[0]);
+}
+
+}  // namespace
+}  // namespace relief::stimuli
