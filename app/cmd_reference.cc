@@ -70,9 +70,13 @@ int RunReference(const ReferenceCommandFlags& f) {
   for (double theta : thetas) {
     const stimuli::ReferenceResult r = RenderReference(setup, theta);
     const std::string name = setup.name + "_theta" + Num(theta) + "." + ext;
-    if (!stimuli::WriteImage((dir / name).string(), r.width, r.height, 1,
-                             r.pixels.data(), format, &why)) {
-      throw UsageError(why);
+    const Status written = stimuli::WriteImageFile(
+        (dir / name).string(), r.width, r.height, 1, r.pixels.data(), format);
+    if (!written.ok()) {
+      if (written.code() == StatusCode::kInvalidInput) {
+        throw UsageError(written.message());
+      }
+      throw WriteError(written.message());
     }
     const stimuli::ImageStatistics st =
         stimuli::ComputeStatistics(r.pixels, {}, stats_options);

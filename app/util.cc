@@ -12,6 +12,7 @@
 #include <set>
 
 #include "command.h"
+#include "relief/base/file.h"
 #include "relief/protocols/stimulus_render.h"
 #include "relief/protocols/stimulus_set.h"
 #include "relief/stimuli/texture.h"
@@ -99,26 +100,8 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
   if (!fs::is_directory(dir, ec)) {
     throw UsageError(path + ": folder " + dir.string() + " does not exist");
   }
-  std::string temp_name = ".";
-  temp_name += target.filename().string();
-  temp_name += ".partial-";
-  temp_name += std::to_string(::getpid());
-  const fs::path temp = dir / temp_name;
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    out << content;
-    out.flush();
-    if (!out) {
-      fs::remove(temp, ec);
-      throw UsageError(path + ": cannot write");
-    }
-  }
-  fs::rename(temp, target, ec);
-  if (ec) {
-    const std::string why = ec.message();
-    fs::remove(temp, ec);
-    throw UsageError(path + ": cannot write: " + why);
-  }
+  const Status status = ::relief::WriteFileAtomic(path, content);
+  if (!status.ok()) throw WriteError(status.message());
 }
 
 nlohmann::json StatisticsJson(const stimuli::ImageStatistics& stats) {

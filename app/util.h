@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -26,9 +27,17 @@ void ParsePair(const std::string& text, const std::string& flag, double* x,
 std::vector<double> ParseNumberList(const std::string& text,
                                     const std::string& flag);
 
-/// Writes `content` to `path` through a temporary file in the same folder
-/// and a rename, so that no partial file is ever left. Throws UsageError
-/// naming the path on failure.
+/// A failed write (a full disk, a read-only folder): exit status 1, one line
+/// naming the file (main reports it as an internal failure).
+class WriteError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Writes `content` to `path` through a temporary file in the same folder,
+/// every write checked, fsynced, and renamed, so that no partial file is
+/// ever left (relief::WriteFileAtomic). Throws UsageError when the folder
+/// does not exist, WriteError naming the path when the write fails.
 void WriteFileAtomic(const std::string& path, const std::string& content);
 
 /// The statistics as JSON: numbers, `null` (with a note) where undefined.

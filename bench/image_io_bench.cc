@@ -23,6 +23,7 @@
 
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/renderer.h"
+#include "relief/stimuli/statistics.h"
 #include "relief/stimuli/texture.h"
 #include "stimuli/internal/image_module.h"
 #include "stimuli/internal/png_codec.h"
@@ -194,6 +195,42 @@ int main(int argc, char** argv) {
     });
     std::printf("| %s | rounding to 8 bits: %.2f ms (std::lround loop %.2f ms) | | | | |\n",
                 c.name.c_str(), 1e3 * q, 1e3 * l);
+  }
+  // One stimulus of `relief stimuli` at this size, stage by stage on one
+  // thread: the render of a cached scene (what the ratio is taken against),
+  // the statistics, and writing the PNG at the default level.
+  {
+    const stimuli::TexturePtr texture =
+        stimuli::LoadTexture("builtin:plaster", {}, &error);
+    stimuli::RenderOptions options;
+    options.scene.width = options.scene.height = size;
+    options.threads = 1;
+    stimuli::Renderer renderer;
+    stimuli::RenderResult r;
+    if (!renderer.Render(texture, options, &r, &error)) Fail(error);
+    const double render = Fastest(repeat, [&] {
+      if (!renderer.Render(texture, options, &r, &error)) Fail(error);
+    });
+    const double stats = Fastest(repeat, [&] {
+      (void)stimuli::ComputeStatistics(r.Gray(), r.mask(),
+                                       stimuli::StatisticsOptions{});
+    });
+    stimuli::ImageWriteOptions write;
+    write.durability = Durability::kNoSync;
+    const std::string path = dir + "/stage.png";
+    const double encode = Fastest(repeat, [&] {
+      if (!stimuli::WriteImageFile(path, r.width, r.height, 1, r.pixels.data(),
+                                   stimuli::SampleFormat::kUInt8, write)
+               .ok()) {
+        Fail("write");
+      }
+    });
+    std::printf("\n| stage (plaster 2.5d, %dx%d, one thread) | ms | x render |\n"
+                "|---|---|---|\n| render (cached scene) | %.2f | 1.00 |\n"
+                "| statistics | %.2f | %.2f |\n"
+                "| PNG write, level %d | %.2f | %.2f |\n",
+                size, size, 1e3 * render, 1e3 * stats, stats / render,
+                stimuli::kDefaultPngLevel, 1e3 * encode, encode / render);
   }
   std::filesystem::remove_all(dir);
   return 0;

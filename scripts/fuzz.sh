@@ -5,7 +5,6 @@
 #
 #   scripts/fuzz.sh              60 s per target (FUZZ_SECONDS to change)
 #   scripts/fuzz.sh --ci         CI: replay the seed corpora, then 10 s each
-#                                (the image fuzzer: its seeds only)
 #   scripts/fuzz.sh TARGET...    only these targets
 #
 # New inputs that cover new code go to build/fuzz/corpus/<target> (kept
@@ -60,13 +59,6 @@ for t in "${targets[@]}"; do
     echo "fuzz.sh: $t failed on its seed corpus (build/fuzz/$t.replay.log)" >&2
     tail -30 "build/fuzz/$t.replay.log" >&2
     status=1
-    continue
-  fi
-  # CI replays the image fuzzer's seeds only: mutated EXR files can make
-  # OpenEXR allocate 2 GB (docs/PERFORMANCE.md "Fuzzing"), which would stop
-  # CI by chance. Longer runs fuzz it.
-  if [ "$ci" = 1 ] && [ "$t" = image_fuzzer ]; then
-    echo "== $t: seeds only in CI"
     continue
   fi
   echo "== $t: fuzzing for ${seconds} s"

@@ -116,6 +116,51 @@ struct Reader {
   OIIO::ImageSpec spec;
 };
 
+// The reader of a file by its first bytes (OpenImageIO's format names), or
+// "" when they say nothing: then the reader of its extension, and no other.
+// OpenImageIO would otherwise try each of its ~28 readers on a file that its
+// extension's reader refuses (raw camera files, video, DICOM, ...), which
+// makes every one of them reachable from any hostile file.
+std::string FormatOfContent(const std::string& path) {
+  unsigned char b[16] = {0};
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return "";
+  const size_t n = std::fread(b, 1, sizeof(b), f);
+  std::fclose(f);
+  auto is = [&](size_t at, const char* magic, size_t len) {
+    return n >= at + len && std::memcmp(b + at, magic, len) == 0;
+  };
+  if (is(0, "\x76\x2f\x31\x01", 4)) return "openexr";
+  if (is(0, "II*\0", 4) || is(0, "MM\0*", 4) || is(0, "II+\0", 4) ||
+      is(0, "MM\0+", 4)) {
+    return "tiff";
+  }
+  if (is(0, "\xff\xd8\xff", 3)) return "jpeg";
+  if (is(0, "GIF", 3)) return "gif";
+  if (is(0, "BM", 2)) return "bmp";
+  if (is(0, "#?RADIANCE", 10) || is(0, "#?RGBE", 6)) return "hdr";
+  if (is(0, "8BPS", 4)) return "psd";
+  if (is(0, "RIFF", 4) && is(8, "WEBP", 4)) return "webp";
+  if (is(0, "\0\0\0\x0cjP  ", 8) || is(0, "\xff\x4f\xff\x51", 4)) {
+    return "jpeg2000";
+  }
+  if (is(0, "DDS ", 4)) return "dds";
+  if (is(0, "SIMPLE", 6)) return "fits";
+  if (is(0, "SDPX", 4) || is(0, "XPDS", 4)) return "dpx";
+  if (is(0, "\x80\x2a\x5f\xd7", 4) || is(0, "\xd7\x5f\x2a\x80", 4)) {
+    return "cineon";
+  }
+  if (is(0, "\x01\xda", 2)) return "sgi";
+  if (is(0, "FOR4", 4)) return "iff";
+  if (is(0, "\x53\x80\xf6\x34", 4)) return "softimage";
+  if (n >= 2 && b[0] == 'P' && std::strchr("1234fF", b[1]) != nullptr &&
+      b[1] != '\0') {
+    return "pnm";
+  }
+  if (is(4, "ftyp", 4)) return "heif";
+  return "";
+}
+
 }  // namespace
 
 extern "C" {
@@ -131,9 +176,24 @@ __attribute__((visibility("default"))) void* relief_image_open(
     // Stored values, not premultiplied by alpha.
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
+    static std::once_flag once;
+    std::call_once(once, [] { OIIO::attribute("try_all_readers", 0); });
     QuietStderr quiet;
     auto reader = std::make_unique<Reader>();
-    reader->input = OIIO::ImageInput::open(path, &config);
+    const std::string format = FormatOfContent(path);
+    if (!format.empty()) {
+      reader->input = OIIO::ImageInput::create(format, false, &config);
+      OIIO::ImageSpec spec;
+      if (reader->input && !reader->input->open(path, spec, config)) {
+        std::string why = Collapse(reader->input->geterror());
+        SetError(error, error_size,
+                 "not a readable " + format + " file" +
+                     (why.empty() ? std::string() : ": " + why));
+        return nullptr;
+      }
+    } else {
+      reader->input = OIIO::ImageInput::open(path, &config);
+    }
     if (!reader->input) {
       std::string why = Collapse(OIIO::geterror());
       SetError(error, error_size, why.empty() ? "not a readable image" : why);

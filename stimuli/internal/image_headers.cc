@@ -369,22 +369,90 @@ bool PrecheckExr(int fd, int64_t file_size, DeclaredSize* d) {
 bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
                     DeclaredSize* declared) {
   *declared = DeclaredSize{};
-  if (magic.size() >= 10 &&
-      (magic.substr(0, 6) == "GIF87a" || magic.substr(0, 6) == "GIF89a")) {
-    // The logical screen: the reader's canvas, width x height x RGBA.
-    const auto* b = reinterpret_cast<const unsigned char*>(magic.data());
+  const auto* u = reinterpret_cast<const unsigned char*>(magic.data());
+  // GIF (giflib takes any file that starts with "GIF"): the logical screen
+  // is the reader's canvas, width x height x RGBA, allocated on open.
+  if (magic.size() >= 10 && magic.substr(0, 3) == "GIF") {
     declared->known = true;
     declared->codec = "gif";
-    declared->width = b[6] | (b[7] << 8);
-    declared->height = b[8] | (b[9] << 8);
+    declared->width = u[6] | (u[7] << 8);
+    declared->height = u[8] | (u[9] << 8);
     declared->channels = 4;
     declared->bytes_per_sample = 1;
     return true;
   }
-  if (magic.size() >= 8 && static_cast<unsigned char>(magic[0]) == 0x76 &&
-      static_cast<unsigned char>(magic[1]) == 0x2f &&
-      static_cast<unsigned char>(magic[2]) == 0x31 &&
-      static_cast<unsigned char>(magic[3]) == 0x01) {
+  // WebP and JPEG 2000: their readers decode the whole image on open.
+  if (magic.size() >= 16 && magic.substr(0, 4) == "RIFF" &&
+      magic.substr(8, 4) == "WEBP") {
+    unsigned char h[32] = {0};
+    if (!ReadAt(fd, 0, h, size_t(std::min<int64_t>(file_size, 32)))) {
+      declared->error = "WebP file cannot be read";
+      return false;
+    }
+    declared->known = true;
+    declared->codec = "webp";
+    declared->channels = 4;
+    declared->bytes_per_sample = 1;
+    if (std::memcmp(h + 12, "VP8L", 4) == 0) {
+      const uint32_t bits = uint32_t(h[21]) | uint32_t(h[22]) << 8 |
+                            uint32_t(h[23]) << 16 | uint32_t(h[24]) << 24;
+      declared->width = int(bits & 0x3fff) + 1;
+      declared->height = int((bits >> 14) & 0x3fff) + 1;
+    } else if (std::memcmp(h + 12, "VP8X", 4) == 0) {
+      declared->width = int(h[24] | (h[25] << 8) | (h[26] << 16)) + 1;
+      declared->height = int(h[27] | (h[28] << 8) | (h[29] << 16)) + 1;
+    } else {  // "VP8 ": the key frame's 14-bit sizes
+      declared->width = (h[26] | (h[27] << 8)) & 0x3fff;
+      declared->height = (h[28] | (h[29] << 8)) & 0x3fff;
+    }
+    return true;
+  }
+  static constexpr unsigned char kJp2[12] = {0,   0,   0,    0x0c, 'j',  'P',
+                                             ' ', ' ', '\r', '\n', 0x87, '\n'};
+  const bool j2k = magic.size() >= 4 && u[0] == 0xff && u[1] == 0x4f &&
+                   u[2] == 0xff && u[3] == 0x51;
+  const bool jp2 = magic.size() >= 12 && std::memcmp(u, kJp2, 12) == 0;
+  if (j2k || jp2) {
+    // The SIZ marker (a codestream) or the ihdr box (JP2), in the first KiB.
+    std::vector<char> head(size_t(std::min<int64_t>(file_size, 1024)));
+    if (!ReadAt(fd, 0, head.data(), head.size())) {
+      declared->error = "JPEG 2000 file cannot be read";
+      return false;
+    }
+    auto be32 = [&](size_t at) {
+      return uint32_t(uint8_t(head[at])) << 24 |
+             uint32_t(uint8_t(head[at + 1])) << 16 |
+             uint32_t(uint8_t(head[at + 2])) << 8 |
+             uint32_t(uint8_t(head[at + 3]));
+    };
+    auto be16 = [&](size_t at) {
+      return int(uint8_t(head[at])) << 8 | int(uint8_t(head[at + 1]));
+    };
+    declared->codec = "jpeg2000";
+    declared->bytes_per_sample = 2;
+    if (j2k && head.size() >= 42) {
+      // SOC, SIZ: Lsiz Rsiz Xsiz Ysiz XOsiz YOsiz XTsiz YTsiz XTOsiz YTOsiz
+      // Csiz.
+      declared->known = true;
+      const int64_t w = int64_t(be32(8)) - int64_t(be32(16));
+      const int64_t h = int64_t(be32(12)) - int64_t(be32(20));
+      declared->width = int(std::clamp<int64_t>(w, 0, INT32_MAX));
+      declared->height = int(std::clamp<int64_t>(h, 0, INT32_MAX));
+      declared->channels = be16(40);
+      return true;
+    }
+    const std::string_view text(head.data(), head.size());
+    const size_t at = text.find("ihdr");
+    if (jp2 && at != std::string_view::npos && at + 14 <= head.size()) {
+      declared->known = true;
+      declared->height = int(std::min<uint32_t>(be32(at + 4), INT32_MAX));
+      declared->width = int(std::min<uint32_t>(be32(at + 8), INT32_MAX));
+      declared->channels = be16(at + 12);
+    }
+    return true;
+  }
+  if (magic.size() >= 8 && u[0] == 0x76 && u[1] == 0x2f && u[2] == 0x31 &&
+      u[3] == 0x01) {
     return PrecheckExr(fd, file_size, declared);
   }
   return true;

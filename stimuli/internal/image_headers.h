@@ -1,6 +1,7 @@
 // Image headers read by Relief itself: binary PGM/PPM, and the declared
-// sizes of GIF and OpenEXR files, whose readers in the image module would
-// otherwise allocate from a hostile header before Relief can refuse it.
+// sizes of GIF, WebP, JPEG 2000 and OpenEXR files, whose readers in the
+// image module would otherwise allocate from a hostile header (or decode the
+// whole image) before Relief can refuse it.
 #ifndef RELIEF_STIMULI_INTERNAL_IMAGE_HEADERS_H_
 #define RELIEF_STIMULI_INTERNAL_IMAGE_HEADERS_H_
 
@@ -28,18 +29,20 @@ struct PnmHeader {
 /// comments, then one white-space byte.
 PnmHeader ParsePnmHeader(std::string_view head);
 
-/// What a GIF or OpenEXR header declares.
+/// What a GIF, WebP, JPEG 2000 or OpenEXR header declares.
 struct DeclaredSize {
   bool known = false;  // false: not a format checked here
   int width = 0;
   int height = 0;
   int channels = 0;
-  int bytes_per_sample = 1;  // as decoded: 1 (GIF), 4 (EXR as float)
-  std::string codec;         // "gif", "openexr"
+  int bytes_per_sample = 1;  // as decoded: 1 (GIF, WebP), 2 (JPEG 2000
+                             // up to 16 bits), 4 (EXR, as float)
+  std::string codec;         // "gif", "webp", "jpeg2000", "openexr"
   std::string error;         // why the header is refused
 };
 
-/// Reads the header of a GIF or OpenEXR file (`magic` = its first bytes,
+/// Reads the header of a GIF, WebP, JPEG 2000 or OpenEXR file (`magic` =
+/// its first bytes,
 /// `fd` open for reading, `file_size` its size) into `declared`. For
 /// OpenEXR also checks that every chunk the offset table names lies inside
 /// the file with its declared data size. Returns false (and the reason in

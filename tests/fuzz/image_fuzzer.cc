@@ -1,8 +1,12 @@
 // libFuzzer target: the image loader (stimuli::LoadTexture on a file:
-// OpenImageIO's readers behind stimuli::ReadImage, then the texel checks),
-// on any bytes, as PNG, TIFF and EXR (the first input byte picks the
-// extension, which selects OpenImageIO's reader first). A texture that
-// loads has finite texels in [0, 1] and a median among them.
+// stimuli::ReadImageFile's own PNG and PGM/PPM decoders and header checks,
+// the image module's OpenImageIO readers behind them, then the texel
+// checks), on any bytes, named .png, .tif, .exr, .pgm, .gif or .jpg (the
+// first input byte picks the name; OpenImageIO tries the reader of the
+// extension first). A texture that loads has finite texels in [0, 1] and a
+// median among them; a file's declared size never makes the loader exceed
+// libFuzzer's memory limit (the memory budget and the file-size checks
+// refuse it first).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -13,11 +17,12 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
-  static const char* const kExtensions[] = {"png", "tif", "exr", "pgm"};
-  const std::string name = std::string("image.") + kExtensions[data[0] % 4];
+  static const char* const kExtensions[] = {"png", "tif", "exr",
+                                            "pgm", "gif", "jpg"};
+  const std::string name = std::string("image.") + kExtensions[data[0] % 6];
   const std::string path = relief::fuzz::WriteInput(data + 1, size - 1, name);
   relief::stimuli::TextureLoadOptions options;
-  options.max_texels = int64_t{1} << 20;  // memory and time per input bounded
+  options.max_texels = int64_t{1} << 18;  // memory and time per input bounded
   options.use_cache = false;
   std::string error;
   const relief::stimuli::TexturePtr t =

@@ -440,6 +440,7 @@ TEST(ImageWriteTest, PngEveryLevelSamePixelsReadableByOpenImageIO) {
         const std::string path = dir.File("w.png");
         ImageWriteOptions options;
         options.png_level = level;
+        options.durability = Durability::kNoSync;  // (fast)
         ImageWriteResult result;
         const Status s = WriteImageFile(path, w, h, channels, pixels.data(),
                                         format, options, &result);
@@ -487,6 +488,7 @@ TEST(ImageWriteTest, HigherLevelsMakeSmallerFiles) {
   for (int level = kMinPngLevel; level <= kMaxPngLevel; ++level) {
     ImageWriteOptions options;
     options.png_level = level;
+    options.durability = Durability::kNoSync;
     ImageWriteResult result;
     ASSERT_TRUE(WriteImageFile(dir.File("s.png"), w, h, 1, pixels.data(),
                                SampleFormat::kUInt8, options, &result)

@@ -85,8 +85,14 @@ std::string PngHeader(uint32_t width, uint32_t height) {
   return png;
 }
 
+std::string FileSizeLimit(int64_t bytes) {
+  // POSIX sh counts ulimit -f in 512-byte blocks.
+  return "trap '' XFSZ; ulimit -f " + std::to_string(bytes / 512) + "; ";
+}
+
 CommandResult RunRelief(const std::string& args,
-                        const std::string& asan_options) {
+                        const std::string& asan_options,
+                        const std::string& shell_prefix) {
   static int counter = 0;
   const std::string base = std::filesystem::temp_directory_path() /
                            ("relief-cmd-" + std::to_string(::getpid()) + "-" +
@@ -97,8 +103,10 @@ CommandResult RunRelief(const std::string& args,
     env = "ASAN_OPTIONS='" + std::string(current ? current : "") + ":" +
           asan_options + "' ";
   }
-  const std::string cmd = env + std::string(RELIEF_BINARY_DIR) + "/relief " +
-                          args + " >" + base + ".out 2>" + base + ".err";
+  // The output files are opened before the limit applies.
+  const std::string cmd = "{ " + shell_prefix + env +
+                          std::string(RELIEF_BINARY_DIR) + "/relief " + args +
+                          "; } >" + base + ".out 2>" + base + ".err";
   const int raw = std::system(cmd.c_str());
   CommandResult r;
   if (WIFEXITED(raw)) {

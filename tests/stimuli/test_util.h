@@ -47,9 +47,17 @@ struct CommandResult {
 };
 /// Runs the relief binary with `args` (shell-quoted by the caller);
 /// `asan_options` is appended to ASAN_OPTIONS for that process (no effect
-/// outside sanitizer builds).
+/// outside sanitizer builds); `shell_prefix` runs first in the same shell
+/// (e.g. "VAR=1 " or limits: see FileSizeLimit).
 CommandResult RunRelief(const std::string& args,
-                        const std::string& asan_options = "");
+                        const std::string& asan_options = "",
+                        const std::string& shell_prefix = "");
+
+/// A shell prefix for RunRelief that makes every write past `bytes` (in
+/// each file) fail with EFBIG, as a full disk would: `ulimit -f` with
+/// SIGXFSZ ignored, so the process sees the error instead of a signal.
+/// Needs no privileges.
+std::string FileSizeLimit(int64_t bytes);
 
 }  // namespace relief::testing
 
