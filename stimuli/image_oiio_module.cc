@@ -4,9 +4,12 @@
 // rest of Relief starts without OpenImageIO's ~260 shared libraries.
 #include <OpenImageIO/imageio.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cctype>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -35,6 +38,64 @@ void CopyName(char* out, size_t size, const std::string& name) {
   out[n] = '\0';
 }
 
+// The real standard error while QuietStderr points fd 2 elsewhere, and the
+// file this thread is reading (for the crash report below).
+std::atomic<int> g_stderr{2};
+thread_local const char* t_reading = nullptr;
+
+// A reader of OpenImageIO's that crashes on a corrupt file (a null pointer,
+// a wild read) would end relief with a signal. While a thread reads a file
+// here, such a crash ends the process with one line naming the file and
+// exit status 2 (bad input) instead; anywhere else the signal keeps its
+// default action. Not installed under AddressSanitizer, which reports the
+// crash itself.
+extern "C" void OnReaderCrash(int sig) {
+  const char* path = t_reading;
+  if (path != nullptr) {
+    const int fd = g_stderr.load();
+    const char head[] = "relief: ";
+    const char tail[] =
+        ": the image library crashed reading it (a corrupt or hostile "
+        "file)\n";
+    [[maybe_unused]] ssize_t n = ::write(fd, head, sizeof(head) - 1);
+    n = ::write(fd, path, std::strlen(path));
+    n = ::write(fd, tail, sizeof(tail) - 1);
+    ::_exit(2);
+  }
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+void InstallCrashReport() {
+#if defined(__SANITIZE_ADDRESS__)
+  return;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+  return;
+#endif
+#endif
+  struct sigaction action {};
+  action.sa_handler = OnReaderCrash;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND | SA_NODEFER;
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) {
+    struct sigaction old {};
+    // Only where nobody else handles it.
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_DFL) {
+      ::sigaction(sig, &action, nullptr);
+    }
+  }
+}
+
+// Marks this thread as reading `path` for its lifetime.
+class Reading {
+ public:
+  explicit Reading(const char* path) { t_reading = path; }
+  ~Reading() { t_reading = nullptr; }
+  Reading(const Reading&) = delete;
+  Reading& operator=(const Reading&) = delete;
+};
+
 // Points stderr at /dev/null for its lifetime, so that image libraries
 // that print their own diagnostics (libpng, libtiff do) leave the one-line
 // error to the caller. Process-wide, so it is held only around the calls
@@ -45,12 +106,16 @@ class QuietStderr {
     std::fflush(stderr);
     saved_ = ::dup(2);
     const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-    if (saved_ >= 0 && null >= 0) ::dup2(null, 2);
+    if (saved_ >= 0 && null >= 0) {
+      g_stderr.store(saved_);
+      ::dup2(null, 2);
+    }
     if (null >= 0) ::close(null);
   }
   ~QuietStderr() {
     std::fflush(stderr);
     if (saved_ >= 0) {
+      g_stderr.store(2);
       ::dup2(saved_, 2);
       ::close(saved_);
     }
@@ -114,7 +179,13 @@ std::string Collapse(std::string s) {
 struct Reader {
   std::unique_ptr<OIIO::ImageInput> input;
   OIIO::ImageSpec spec;
+  std::string path;
 };
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(c));
+  return s;
+}
 
 // The reader of a file by its first bytes (OpenImageIO's format names), or
 // "" when they say nothing: then the reader of its extension, and no other.
@@ -177,10 +248,23 @@ __attribute__((visibility("default"))) void* relief_image_open(
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
     static std::once_flag once;
-    std::call_once(once, [] { OIIO::attribute("try_all_readers", 0); });
+    std::call_once(once, [] {
+      OIIO::attribute("try_all_readers", 0);
+      InstallCrashReport();
+    });
+    Reading reading(path);
     QuietStderr quiet;
     auto reader = std::make_unique<Reader>();
+    reader->path = path;
     const std::string format = FormatOfContent(path);
+    if (format == "softimage" ||
+        (format.empty() && Lower(path).ends_with(".pic"))) {
+      // OpenImageIO 2.4's Softimage reader crashes on corrupt files.
+      SetError(error, error_size,
+               "Softimage PIC files are not read (OpenImageIO's reader of "
+               "them is unsafe on corrupt files)");
+      return nullptr;
+    }
     if (!format.empty()) {
       reader->input = OIIO::ImageInput::create(format, false, &config);
       OIIO::ImageSpec spec;
@@ -250,6 +334,7 @@ __attribute__((visibility("default"))) int relief_image_read(
       SetError(error, error_size, "wrong buffer for the image");
       return 0;
     }
+    Reading reading(reader->path.c_str());
     QuietStderr quiet;
     if (!reader->input->read_image(0, 0, 0, spec.nchannels, TypeOf(sample),
                                    pixels)) {
@@ -272,6 +357,7 @@ __attribute__((visibility("default"))) void relief_image_close(void* handle) {
   Reader* reader = static_cast<Reader*>(handle);
   if (reader == nullptr) return;
   try {
+    Reading reading(reader->path.c_str());
     QuietStderr quiet;
     reader->input->close();
   } catch (...) {
