@@ -99,8 +99,9 @@ int main(int argc, char** argv) {
        stimuli::SampleFormat::kUInt8},
       {"plaster 2.5d, 16-bit", "builtin:plaster",
        stimuli::SampleFormat::kUInt16}};
-  std::printf("| image (%dx%d) | writer | level | ms | bytes | vs OpenImageIO |\n",
-              size, size);
+  std::printf(
+      "| image (%dx%d) | writer | level | ms | bytes | vs OpenImageIO |\n",
+      size, size);
   std::printf("|---|---|---|---|---|---|\n");
   for (const Case& c : cases) {
     const stimuli::TexturePtr texture =
@@ -124,27 +125,33 @@ int main(int argc, char** argv) {
     const double oiio = Fastest(repeat, [&] {
       if (eight) {
         for (size_t i = 0; i < n; ++i) {
-          bytes[i] = uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
+          bytes[i] =
+              uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
         }
       } else {
         for (size_t i = 0; i < n; ++i) {
-          words[i] = uint16_t(std::lround(65535.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
+          words[i] = uint16_t(
+              std::lround(65535.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
         }
       }
-      const int sample = eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16;
-      if (!module->write(oiio_path.c_str(), "png", r.width, r.height, 1,
-                         sample, sample,
+      const int sample =
+          eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16;
+      if (!module->write(oiio_path.c_str(), "png", r.width, r.height, 1, sample,
+                         sample,
                          eight ? static_cast<const void*>(bytes.data())
                                : static_cast<const void*>(words.data()),
                          why, sizeof(why))) {
         Fail(why);
       }
     });
-    Check(oiio_path, r, eight ? stimuli::SampleFormat::kUInt8
-                              : stimuli::SampleFormat::kUInt16);
+    Check(
+        oiio_path, r,
+        eight ? stimuli::SampleFormat::kUInt8 : stimuli::SampleFormat::kUInt16);
     const int64_t oiio_bytes = FileSize(oiio_path);
-    std::printf("| %s | OpenImageIO (before) | zlib default | %.1f | %lld | 1.00x time, 1.000x size |\n",
-                c.name.c_str(), 1e3 * oiio, static_cast<long long>(oiio_bytes));
+    std::printf(
+        "| %s | OpenImageIO (before) | zlib default | %.1f | %lld | 1.00x "
+        "time, 1.000x size |\n",
+        c.name.c_str(), 1e3 * oiio, static_cast<long long>(oiio_bytes));
     for (int level = stimuli::kMinPngLevel; level <= stimuli::kMaxPngLevel;
          ++level) {
       if (level > 4 && level != 6 && level != 9 && level != 12) continue;
@@ -153,17 +160,17 @@ int main(int argc, char** argv) {
       write.png_level = level;
       write.durability = Durability::kNoSync;
       const double t = Fastest(repeat, [&] {
-        const Status s = stimuli::WriteImageFile(path, r.width, r.height, 1,
-                                                 r.pixels.data(), c.format,
-                                                 write);
+        const Status s = stimuli::WriteImageFile(
+            path, r.width, r.height, 1, r.pixels.data(), c.format, write);
         if (!s.ok()) Fail(s.message());
       });
       Check(path, r, c.format);
       const int64_t b = FileSize(path);
-      std::printf("| %s | Relief | %d%s | %.1f | %lld | %.2fx time, %.3fx size |\n",
-                  c.name.c_str(), level,
-                  level == stimuli::kDefaultPngLevel ? " (default)" : "", 1e3 * t,
-                  static_cast<long long>(b), t / oiio, double(b) / oiio_bytes);
+      std::printf(
+          "| %s | Relief | %d%s | %.1f | %lld | %.2fx time, %.3fx size |\n",
+          c.name.c_str(), level,
+          level == stimuli::kDefaultPngLevel ? " (default)" : "", 1e3 * t,
+          static_cast<long long>(b), t / oiio, double(b) / oiio_bytes);
     }
     // Reading the default-level file back.
     const std::string path = dir + "/relief.png";
@@ -173,11 +180,12 @@ int main(int argc, char** argv) {
     });
     const double theirs = Fastest(repeat, [&] {
       relief_image_header h{};
-      void* reader = module->open(path.c_str(), &h, why, sizeof(why));
+      void* reader = module->open(path.c_str(), "", &h, why, sizeof(why));
       if (!reader) Fail(why);
       std::vector<uint8_t> buf(n * (eight ? 1 : 2));
-      if (!module->read(reader, eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16,
-                        buf.data(), buf.size(), why, sizeof(why))) {
+      if (!module->read(
+              reader, eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16,
+              buf.data(), buf.size(), why, sizeof(why))) {
         Fail(why);
       }
       module->close(reader);
@@ -190,11 +198,14 @@ int main(int argc, char** argv) {
     });
     const double l = Fastest(repeat, [&] {
       for (size_t i = 0; i < n; ++i) {
-        bytes[i] = uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
+        bytes[i] =
+            uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
       }
     });
-    std::printf("| %s | rounding to 8 bits: %.2f ms (std::lround loop %.2f ms) | | | | |\n",
-                c.name.c_str(), 1e3 * q, 1e3 * l);
+    std::printf(
+        "| %s | rounding to 8 bits: %.2f ms (std::lround loop %.2f ms) | | | | "
+        "|\n",
+        c.name.c_str(), 1e3 * q, 1e3 * l);
   }
   // One stimulus of `relief stimuli` at this size, stage by stage on one
   // thread: the render of a cached scene (what the ratio is taken against),
@@ -225,12 +236,13 @@ int main(int argc, char** argv) {
         Fail("write");
       }
     });
-    std::printf("\n| stage (plaster 2.5d, %dx%d, one thread) | ms | x render |\n"
-                "|---|---|---|\n| render (cached scene) | %.2f | 1.00 |\n"
-                "| statistics | %.2f | %.2f |\n"
-                "| PNG write, level %d | %.2f | %.2f |\n",
-                size, size, 1e3 * render, 1e3 * stats, stats / render,
-                stimuli::kDefaultPngLevel, 1e3 * encode, encode / render);
+    std::printf(
+        "\n| stage (plaster 2.5d, %dx%d, one thread) | ms | x render |\n"
+        "|---|---|---|\n| render (cached scene) | %.2f | 1.00 |\n"
+        "| statistics | %.2f | %.2f |\n"
+        "| PNG write, level %d | %.2f | %.2f |\n",
+        size, size, 1e3 * render, 1e3 * stats, stats / render,
+        stimuli::kDefaultPngLevel, 1e3 * encode, encode / render);
   }
   std::filesystem::remove_all(dir);
   return 0;

@@ -336,15 +336,18 @@ Status ReadPnm(const std::string& path, const File& file,
   return Status::Ok();
 }
 
-// Everything else, through the image module.
+// Everything else, through the image module (with the reader named
+// `format`, or the one the file's content or name says when it is empty).
 Status ReadWithModule(const std::string& path, const File& file,
-                      const ImageReadLimits& limits, Image* image) {
+                      const ImageReadLimits& limits, Image* image,
+                      const std::string& format = "") {
   std::string why;
   const in::ImageModule* module = in::LoadImageModule(&why);
   if (module == nullptr) return CannotRead(path, why);
   relief_image_header header{};
   char error[512] = "";
-  void* reader = module->open(path.c_str(), &header, error, sizeof(error));
+  void* reader =
+      module->open(path.c_str(), format.c_str(), &header, error, sizeof(error));
   if (reader == nullptr) {
     return CannotRead(path, *error ? error : "not a readable image");
   }
@@ -419,8 +422,10 @@ Status ReadWithModule(const std::string& path, const File& file,
 
 }  // namespace
 
-Status ReadImageFile(const std::string& path, const ImageReadLimits& limits,
-                     Image* image) {
+namespace {
+
+Status ReadImageFileAs(const std::string& path, const ImageReadLimits& limits,
+                       Image* image, const std::string& format) {
   *image = Image{};
   File file;
   RELIEF_RETURN_IF_ERROR(file.Open(path));
@@ -449,7 +454,14 @@ Status ReadImageFile(const std::string& path, const ImageReadLimits& limits,
     info.codec = declared.codec;
     RELIEF_RETURN_IF_ERROR(CheckDeclared(path, info, limits));
   }
-  return ReadWithModule(path, file, limits, image);
+  return ReadWithModule(path, file, limits, image, format);
+}
+
+}  // namespace
+
+Status ReadImageFile(const std::string& path, const ImageReadLimits& limits,
+                     Image* image) {
+  return ReadImageFileAs(path, limits, image, "");
 }
 
 bool ReadImage(const std::string& path, const ImageReadLimits& limits,
@@ -509,9 +521,9 @@ void RemoveTemporary(const std::string& temp) {
 // checking every write, the size on disk and the close; fsyncs with kSync.
 Status WriteTemporary(const std::string& path, const std::string& temp,
                       const std::string& bytes, Durability durability) {
-  const int fd = ::open(temp.c_str(),
-                        O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW,
-                        0644);
+  const int fd =
+      ::open(temp.c_str(),
+             O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) {
     return Status::IoError(path + ": cannot write: " + std::strerror(errno));
   }
@@ -654,7 +666,7 @@ Status WriteWithModule(const std::string& path, const std::string& temp,
   // The library's writers may not report a short write: the file must
   // read back whole, at the size written.
   Image back;
-  const Status read = ReadImageFile(temp, ImageReadLimits{}, &back);
+  const Status read = ReadImageFileAs(temp, ImageReadLimits{}, &back, fmt);
   if (!read.ok() || back.width != width || back.height != height ||
       back.channels != channels) {
     RemoveTemporary(temp);

@@ -241,8 +241,8 @@ __attribute__((visibility("default"))) int relief_image_abi(void) {
 }
 
 __attribute__((visibility("default"))) void* relief_image_open(
-    const char* path, relief_image_header* header, char* error,
-    size_t error_size) {
+    const char* path, const char* format_hint, relief_image_header* header,
+    char* error, size_t error_size) {
   try {
     // Stored values, not premultiplied by alpha.
     OIIO::ImageSpec config;
@@ -256,7 +256,9 @@ __attribute__((visibility("default"))) void* relief_image_open(
     QuietStderr quiet;
     auto reader = std::make_unique<Reader>();
     reader->path = path;
-    const std::string format = FormatOfContent(path);
+    const std::string format = format_hint != nullptr && *format_hint != '\0'
+                                   ? std::string(format_hint)
+                                   : FormatOfContent(path);
     if (format == "softimage" ||
         (format.empty() && Lower(path).ends_with(".pic"))) {
       // OpenImageIO 2.4's Softimage reader crashes on corrupt files.

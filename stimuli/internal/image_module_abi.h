@@ -20,7 +20,7 @@ extern "C" {
 
 /// Bumped on every change to this file; the library refuses a module of
 /// another version.
-#define RELIEF_IMAGE_MODULE_ABI_VERSION 1
+#define RELIEF_IMAGE_MODULE_ABI_VERSION 2
 
 /// Sample types: what a file stores (header.sample) and what a buffer
 /// holds. 0 in a header means a type Relief does not read (its name is in
@@ -50,8 +50,10 @@ typedef struct relief_image_header {
 typedef int (*relief_image_abi_fn)(void);
 #define RELIEF_IMAGE_ABI_SYMBOL "relief_image_abi"
 
-/// Opens `path` and reads its header. Returns a reader handle, or NULL.
-typedef void* (*relief_image_open_fn)(const char* path,
+/// Opens `path` and reads its header, with the reader named `format` (e.g.
+/// "targa"; NULL or "": the reader its first bytes say, else its
+/// extension's). Returns a reader handle, or NULL.
+typedef void* (*relief_image_open_fn)(const char* path, const char* format,
                                       relief_image_header* header, char* error,
                                       size_t error_size);
 #define RELIEF_IMAGE_OPEN_SYMBOL "relief_image_open"

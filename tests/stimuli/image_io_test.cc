@@ -542,7 +542,10 @@ TEST(ImageWriteTest, PgmPpmAndModuleFormatsRoundTrip) {
         Case{"c.ppm", 3, SampleFormat::kFloat, SampleFormat::kUInt16},
         Case{"d.tif", 1, SampleFormat::kFloat, SampleFormat::kFloat},
         Case{"e.exr", 3, SampleFormat::kUInt8, SampleFormat::kFloat},
-        Case{"f.tif", 1, SampleFormat::kUInt16, SampleFormat::kUInt16}}) {
+        Case{"f.tif", 1, SampleFormat::kUInt16, SampleFormat::kUInt16},
+        // No signature: verified under its temporary name by its writer's
+        // reader.
+        Case{"g.tga", 1, SampleFormat::kUInt8, SampleFormat::kUInt8}}) {
     const std::vector<float>& v = c.channels == 1 ? gray : rgb;
     std::string error;
     ASSERT_TRUE(WriteImage(dir.File(c.file), 2, 2, c.channels, v.data(),
