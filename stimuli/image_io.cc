@@ -712,6 +712,12 @@ Status WriteImageFile(const std::string& path, int width, int height,
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
     return Status::InvalidInput(path + ": folder " + dir + " does not exist");
   }
+  // The rename would replace a device or FIFO (/dev/null) with the file.
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    return Status::InvalidInput(path +
+                                ": exists and is not a regular file (a "
+                                "folder, device or FIFO); not replaced");
+  }
   const std::string name =
       slash == std::string::npos ? path : path.substr(slash + 1);
   const size_t dot = name.find_last_of('.');

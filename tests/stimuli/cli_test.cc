@@ -2,6 +2,7 @@
 // statistics files, and a corpus of bad inputs (exit 2, one line, no
 // output file left behind).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -167,22 +168,21 @@ TEST(StatsCliTest, AgreesWithRenderStats) {
   };
   // The PNG carries its mask; the TIFF needs --mask.
   const auto png = RunRelief("stats " + dir.File("c.png"));
-  const auto tif = RunRelief("stats " + dir.File("c.tif") + " --mask " +
-                             dir.File("m.png"));
+  const auto tif =
+      RunRelief("stats " + dir.File("c.tif") + " --mask " + dir.File("m.png"));
   const auto whole = RunRelief("stats " + dir.File("c.tif"));
   for (const auto* r : {&png, &tif, &whole}) ASSERT_EQ(r->status, 0) << r->err;
   for (const auto* r : {&png, &tif}) {
     const auto rows = row(r->out);
     ASSERT_EQ(rows.size(), 2u);
     EXPECT_EQ(rows[1][1], std::to_string(render["pixels"].get<int>()));
-    EXPECT_NEAR(std::stod(rows[1][2]), render["mean"].get<double>(),
-                0.5 / 255);
+    EXPECT_NEAR(std::stod(rows[1][2]), render["mean"].get<double>(), 0.5 / 255);
     EXPECT_NEAR(std::stod(rows[1][5]), render["p50"].get<double>(), 0.5 / 255);
   }
   EXPECT_EQ(row(whole.out)[1][1], std::to_string(96 * 64));
   // A mask of another size is refused, naming both.
-  const auto other = RunRelief("stats " + dir.File("c.tif") + " --mask " +
-                               dir.File("c.png"));
+  const auto other =
+      RunRelief("stats " + dir.File("c.tif") + " --mask " + dir.File("c.png"));
   EXPECT_EQ(other.status, 0) << other.err;  // same size: fine (all < 1)
   testing::WriteTestImage(dir.File("small.png"), 4, 4, 1,
                           std::vector<double>(16, 1.0), "uint8");
@@ -202,8 +202,8 @@ TEST(RenderCliTest, FailedWriteIsExitOneAndLeavesNothing) {
   const auto ok = RunRelief("render --size 128x128 --out " + out);
   ASSERT_EQ(ok.status, 0) << ok.err;
   const std::string before = testing::ReadBytes(out);
-  const auto r = RunRelief("render --size 512x512 --theta 30 --out " + out,
-                           "", testing::FileSizeLimit(16 * 1024));
+  const auto r = RunRelief("render --size 512x512 --theta 30 --out " + out, "",
+                           testing::FileSizeLimit(16 * 1024));
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_EQ(CountLines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find(out), std::string::npos) << r.err;
@@ -229,7 +229,8 @@ TEST(StimuliCliTest, FullDiskThenRerunCompletesTheSet) {
   // one that does not (at --png-level 0 the sizes are known).
   const std::string grid =
       "stimuli --grid 'mode=2.5d;s=0:0.1:0.02;theta=40;size=16x16,96x96' "
-      "--jobs 1 --png-level 0 --out " + out;
+      "--jobs 1 --png-level 0 --out " +
+      out;
   const auto r = RunRelief(grid, "", testing::FileSizeLimit(8 * 1024));
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_EQ(CountLines(r.err), 1) << r.err;
@@ -301,13 +302,13 @@ TEST(ImageModuleCliTest, LoadedOnlyWhenNeeded) {
   testing::WriteTestImage(dir.File("t.png"), 8, 8, 1,
                           std::vector<double>(64, 0.5), "uint8");
   const std::string none = "RELIEF_IMAGE_MODULE=" + dir.File("none.so") + " ";
-  const auto png = RunRelief("render --texture " + dir.File("t.png") +
-                                 " --out " + dir.File("o.png"),
-                             "", none);
+  const auto png = RunRelief(
+      "render --texture " + dir.File("t.png") + " --out " + dir.File("o.png"),
+      "", none);
   EXPECT_EQ(png.status, 0) << png.err;
-  const auto exr = RunRelief("render --texture " + dir.File("t.exr") +
-                                 " --out " + dir.File("o2.png"),
-                             "", none);
+  const auto exr = RunRelief(
+      "render --texture " + dir.File("t.exr") + " --out " + dir.File("o2.png"),
+      "", none);
   EXPECT_EQ(exr.status, 2) << exr.err;
   EXPECT_EQ(CountLines(exr.err), 1) << exr.err;
   EXPECT_NE(exr.err.find("RELIEF_IMAGE_MODULE"), std::string::npos) << exr.err;
@@ -315,10 +316,10 @@ TEST(ImageModuleCliTest, LoadedOnlyWhenNeeded) {
                               " --out " + dir.File("o3.tif"));
   EXPECT_EQ(with.status, 0) << with.err;
   const std::string ldd = dir.File("ldd.txt");
-  ASSERT_EQ(std::system(("ldd " + std::string(RELIEF_BINARY_DIR) +
-                         "/relief > " + ldd)
-                            .c_str()),
-            0);
+  ASSERT_EQ(
+      std::system(("ldd " + std::string(RELIEF_BINARY_DIR) + "/relief > " + ldd)
+                      .c_str()),
+      0);
   const std::string libs = testing::ReadBytes(ldd);
   EXPECT_EQ(libs.find("OpenImageIO"), std::string::npos);
   EXPECT_NE(libs.find("libspng"), std::string::npos);
@@ -345,8 +346,10 @@ TEST(HostileImageCliTest, CraftedGifInEverySubcommand) {
        {"render --texture " + path + " --out " + dir.File("o.png"),
         "stats " + path,
         "stimuli --grid 'texture=" + path + "' --out " + dir.File("s"),
-        "simulate " + p + " --model contrast:noise=0.1,seed=1 --observers 1 "
-            "--data " + dir.File("d"),
+        "simulate " + p +
+            " --model contrast:noise=0.1,seed=1 --observers 1 "
+            "--data " +
+            dir.File("d"),
         "run " + p + " --observer x --data " + dir.File("r")}) {
     const auto r = RunRelief(args, "", "DISPLAY= ");
     EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
@@ -380,6 +383,7 @@ TEST_P(BadInputTest, ExitTwoOneLineNoOutput) {
       {0.5, std::numeric_limits<double>::infinity(), 0.5, 0.5}, "float");
   testing::WriteTestImage(dir.File("neg.exr"), 2, 2, 1, {0.5, -1.0, 0.5, 0.5},
                           "float");
+  ASSERT_EQ(::mkfifo(dir.File("fifo").c_str(), 0644), 0);
   const std::vector<std::string> before = Listing(dir);
 
   std::string args = GetParam().args;
@@ -427,6 +431,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"supersample", "render --supersample 99 --out {dir}/o.png"},
         BadCase{"out_folder", "render --out {dir}/no/such/o.png"},
         BadCase{"out_ext", "render --out {dir}/o.unknownext"},
+        BadCase{"out_fifo", "render --out {dir}/fifo"},
+        BadCase{"stats_json_fifo", "stats {dir}/ok.png --json {dir}/fifo"},
+        BadCase{"texture_fifo",
+                "render --texture {dir}/fifo --out {dir}/o.png"},
+        BadCase{"stats_fifo", "stats {dir}/fifo"},
         BadCase{"flag", "render --bogus --out {dir}/o.png"},
         BadCase{"no_out", "render"},
         BadCase{"stats_text", "stats {dir}/text.png"},

@@ -59,13 +59,13 @@ Reference ReadWithOiio(const std::string& path) {
     for (size_t i = 0; i < n; ++i) r.values[i] = buf[i] / 65535.0;
   } else if (spec.format == OIIO::TypeDesc::UINT8) {
     std::vector<uint8_t> buf(n);
-    EXPECT_TRUE(in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::UINT8,
-                               buf.data()));
+    EXPECT_TRUE(
+        in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::UINT8, buf.data()));
     for (size_t i = 0; i < n; ++i) r.values[i] = buf[i] / 255.0;
   } else {
     std::vector<float> buf(n);
-    EXPECT_TRUE(in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::FLOAT,
-                               buf.data()));
+    EXPECT_TRUE(
+        in->read_image(0, 0, 0, r.channels, OIIO::TypeDesc::FLOAT, buf.data()));
     for (size_t i = 0; i < n; ++i) r.values[i] = buf[i];
   }
   return r;
@@ -101,8 +101,10 @@ std::string EncodeVariant(int width, int height, int color_type, int bits,
   ihdr.color_type = uint8_t(color_type);
   ihdr.interlace_method = interlace ? 1 : 0;
   EXPECT_EQ(spng_set_ihdr(ctx, &ihdr), 0);
-  const int samples = color_type == 2 ? 3 : color_type == 4 ? 2
-                      : color_type == 6 ? 4 : 1;
+  const int samples = color_type == 2   ? 3
+                      : color_type == 4 ? 2
+                      : color_type == 6 ? 4
+                                        : 1;
   std::uniform_int_distribution<int> byte(0, 255);
   const int max = (1 << bits) - 1;
   if (color_type == 3) {
@@ -134,8 +136,8 @@ std::string EncodeVariant(int width, int height, int color_type, int bits,
   std::vector<uint8_t> raw(row * height, 0);
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width * samples; ++x) {
-      const unsigned v =
-          color_type == 3 ? unsigned(byte(rng)) & unsigned(max) : unsigned(value());
+      const unsigned v = color_type == 3 ? unsigned(byte(rng)) & unsigned(max)
+                                         : unsigned(value());
       if (bits == 16) {
         raw[y * row + 2 * x] = uint8_t(v >> 8);
         raw[y * row + 2 * x + 1] = uint8_t(v);
@@ -164,8 +166,10 @@ TEST(ImageReadTest, PngVariantsDecodeAsOpenImageIODoes) {
     int color_type;
     std::vector<int> bits;
   };
-  const std::vector<Type> types = {{0, {1, 2, 4, 8, 16}}, {2, {8, 16}},
-                                   {3, {1, 2, 4, 8}},     {4, {8, 16}},
+  const std::vector<Type> types = {{0, {1, 2, 4, 8, 16}},
+                                   {2, {8, 16}},
+                                   {3, {1, 2, 4, 8}},
+                                   {4, {8, 16}},
                                    {6, {8, 16}}};
   int count = 0;
   for (const Type& t : types) {
@@ -213,8 +217,8 @@ TEST(ImageReadTest, BinaryPgmPpmDecodeAsOpenImageIODoes) {
       const std::string path = dir.File(name);
       WriteBytes(path, file);
       if (maxval < 32768) {
-        ExpectSameAsOiio(path, std::string(magic) + " maxval " +
-                                   std::to_string(maxval));
+        ExpectSameAsOiio(
+            path, std::string(magic) + " maxval " + std::to_string(maxval));
       } else {
         // OpenImageIO 2.4 scales v * 65535 / maxval in int, which overflows
         // above 32767: such a file reads as its values here.
@@ -224,8 +228,8 @@ TEST(ImageReadTest, BinaryPgmPpmDecodeAsOpenImageIODoes) {
         for (size_t i = 0; i < image.sample_count(); ++i) {
           const unsigned x = unsigned(uint8_t(file[header + 2 * i])) << 8 |
                              uint8_t(file[header + 2 * i + 1]);
-          EXPECT_EQ(image.u16[i], std::min(x, unsigned(maxval)) * 65535u /
-                                      unsigned(maxval));
+          EXPECT_EQ(image.u16[i],
+                    std::min(x, unsigned(maxval)) * 65535u / unsigned(maxval));
         }
       }
     }
@@ -278,7 +282,7 @@ std::string GifWithScreen(int width, int height) {
   g += char(width >> 8);
   g += char(height & 0xff);
   g += char(height >> 8);
-  g += std::string("\x80\x00\x00", 3);       // a 2-colour global table
+  g += std::string("\x80\x00\x00", 3);  // a 2-colour global table
   g += std::string("\x00\x00\x00\xff\xff\xff", 6);
   g += std::string(",\x00\x00\x00\x00", 5);  // an image at 0, 0
   g += char(width & 0xff);
@@ -385,8 +389,7 @@ TEST(ImageReadTest, ExrChunkPastTheEndIsRefused) {
   Image image;
   const Status s = ReadImageFile(dir.File("bad.exr"), {}, &image);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("past the end"), std::string::npos)
-      << s.message();
+  EXPECT_NE(s.message().find("past the end"), std::string::npos) << s.message();
   EXPECT_TRUE(ReadImageFile(path, {}, &image).ok());  // the original reads
 }
 
@@ -394,8 +397,13 @@ TEST(ImageReadTest, ExrChunkPastTheEndIsRefused) {
 // Writing.
 
 TEST(QuantizeTest, MatchesLroundEverywhere) {
-  std::vector<float> v = {-1.0f, -0.0f, 0.0f, 1.0f, 2.0f,
-                          std::nanf(""), std::numeric_limits<float>::infinity(),
+  std::vector<float> v = {-1.0f,
+                          -0.0f,
+                          0.0f,
+                          1.0f,
+                          2.0f,
+                          std::nanf(""),
+                          std::numeric_limits<float>::infinity(),
                           -std::numeric_limits<float>::infinity()};
   // Around every half-way point and at random.
   for (int k = 0; k < 256; ++k) {
@@ -433,8 +441,8 @@ TEST(ImageWriteTest, PngEveryLevelSamePixelsReadableByOpenImageIO) {
     std::vector<float> pixels(size_t(w) * h * channels);
     for (float& p : pixels) p = u(rng);
     pixels[0] = std::nanf("");
-    for (SampleFormat format : {SampleFormat::kUInt8, SampleFormat::kUInt16,
-                                SampleFormat::kFloat}) {
+    for (SampleFormat format :
+         {SampleFormat::kUInt8, SampleFormat::kUInt16, SampleFormat::kFloat}) {
       const double scale = format == SampleFormat::kUInt8 ? 255 : 65535;
       for (int level = kMinPngLevel; level <= kMaxPngLevel; ++level) {
         const std::string path = dir.File("w.png");
@@ -449,9 +457,8 @@ TEST(ImageWriteTest, PngEveryLevelSamePixelsReadableByOpenImageIO) {
         const Reference r = ReadWithOiio(path);
         ASSERT_EQ(r.channels, channels);
         for (size_t i = 0; i < pixels.size(); ++i) {
-          const float p = std::isnan(pixels[i]) ? 0.0f
-                                                : std::clamp(pixels[i], 0.0f,
-                                                             1.0f);
+          const float p =
+              std::isnan(pixels[i]) ? 0.0f : std::clamp(pixels[i], 0.0f, 1.0f);
           ASSERT_EQ(r.values[i], std::lround(scale * p) / scale)
               << "level " << level << " sample " << i;
         }
@@ -574,6 +581,14 @@ TEST(ImageWriteTest, PgmPpmAndModuleFormatsRoundTrip) {
   EXPECT_FALSE(WriteImage(dir.File("no/such/x.png"), 2, 2, 1, gray.data(),
                           SampleFormat::kUInt8, &error));
   EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+  // A FIFO (or a device such as /dev/null) is never replaced by the file.
+  ASSERT_EQ(::mkfifo(dir.File("fifo.png").c_str(), 0644), 0);
+  EXPECT_FALSE(WriteImage(dir.File("fifo.png"), 2, 2, 1, gray.data(),
+                          SampleFormat::kUInt8, &error));
+  EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
+  struct stat st {};
+  ASSERT_EQ(::stat(dir.File("fifo.png").c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
 }
 
 // A full device: every failure is an I/O error naming the file, and nothing

@@ -173,8 +173,9 @@ struct ImageWriteResult {
 /// write, flush and close checked, its size verified, fsynced per
 /// `options.durability`, and renamed into place: on any failure no file is
 /// left under `path` (an older one stays) and the temporary one is removed.
-/// Errors name `path`: InvalidInput for a format that cannot be written or
-/// a folder that does not exist, IoError for a failed write (a full disk, a
+/// Errors name `path`: InvalidInput for a format that cannot be written, a
+/// folder that does not exist or a `path` that is an existing folder,
+/// device or FIFO (never replaced), IoError for a failed write (a full disk, a
 /// read-only folder).
 Status WriteImageFile(const std::string& path, int width, int height,
                       int channels, const float* pixels, SampleFormat format,
