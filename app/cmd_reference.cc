@@ -70,10 +70,9 @@ int RunReference(const ReferenceCommandFlags& f) {
   for (double theta : thetas) {
     const stimuli::ReferenceResult r = RenderReference(setup, theta);
     const std::string name = setup.name + "_theta" + Num(theta) + "." + ext;
-    if (!stimuli::WriteImage((dir / name).string(), r.width, r.height, 1,
-                             r.pixels.data(), format, &why)) {
-      throw UsageError(why);
-    }
+    const Status written = stimuli::WriteImageFile(
+        (dir / name).string(), r.width, r.height, 1, r.pixels.data(), format);
+    ThrowIfError(written);
     const stimuli::ImageStatistics st =
         stimuli::ComputeStatistics(r.pixels, {}, stats_options);
     const double rad = theta * M_PI / 180.0;

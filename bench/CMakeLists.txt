@@ -69,3 +69,9 @@ endif()
 add_executable(python_render_harness python_render_harness.cc)
 target_link_libraries(python_render_harness PRIVATE relief::stimuli)
 relief_set_warnings(python_render_harness)
+
+# PNG writing and reading: Relief's codec against OpenImageIO's, per level
+# (docs/PERFORMANCE.md "Image files").
+add_executable(relief_image_io_bench image_io_bench.cc)
+target_link_libraries(relief_image_io_bench PRIVATE relief::stimuli)
+relief_set_warnings(relief_image_io_bench)

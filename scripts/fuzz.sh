@@ -5,7 +5,6 @@
 #
 #   scripts/fuzz.sh              60 s per target (FUZZ_SECONDS to change)
 #   scripts/fuzz.sh --ci         CI: replay the seed corpora, then 10 s each
-#                                (the image fuzzer: its seeds only)
 #   scripts/fuzz.sh TARGET...    only these targets
 #   FUZZ_SECONDS=1800 scripts/fuzz.sh protocol_fuzzer
 #                                one target for 30 minutes
@@ -89,13 +88,6 @@ for t in "${targets[@]}"; do
     continue
   fi
   record "$t" seeds 0 $((SECONDS - start)) "build/fuzz/$t.replay.log" "$seeds" ok
-  # CI replays the image fuzzer's seeds only: mutated EXR files can make
-  # OpenEXR allocate 2 GB (docs/PERFORMANCE.md "Fuzzing"), which would stop
-  # CI by chance. Longer runs fuzz it.
-  if [ "$ci" = 1 ] && [ "$t" = image_fuzzer ]; then
-    echo "== $t: seeds only in CI"
-    continue
-  fi
   echo "== $t: fuzzing for ${seconds} s"
   start=$SECONDS
   if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -max_total_time="$seconds" \
