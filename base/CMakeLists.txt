@@ -7,6 +7,7 @@ relief_add_library(relief_base relief::base
     check.cc
     file.cc
     format.cc
+    stage_timer.cc
     status.cc
     text.cc
 )

@@ -59,3 +59,12 @@ target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief_bench_stimuli
                                                 benchmark::benchmark)
 relief_set_warnings(relief_cost_bench)
+
+# The work around the kernels: statistics against the render, the geometry
+# pass, first renders (docs/PERFORMANCE.md "Whole jobs"; the whole processes
+# are bench/whole_job.py's).
+add_executable(relief_end_to_end_bench end_to_end_bench.cc)
+target_link_libraries(relief_end_to_end_bench PRIVATE relief::stimuli
+                                                      TBB::tbb
+                                                      benchmark::benchmark)
+relief_set_warnings(relief_end_to_end_bench)

@@ -21,6 +21,7 @@ relief_add_library(relief_stimuli relief::stimuli
     internal/kernels_avx2.cc
     internal/kernels_avx512.cc
     internal/shadow.cc
+    internal/statistics_avx512.cc
   DEPS
     relief::base
     glm::glm
@@ -39,5 +40,11 @@ set_source_files_properties(internal/kernels_avx2.cc PROPERTIES
 set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
   COMPILE_OPTIONS
   "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;-Wno-maybe-uninitialized")
+# The statistics passes: the same bits as the scalar ones, so no fused
+# multiply-add (AVX-512F has it; -ffp-contract=off keeps a * b + c two
+# roundings).
+set_source_files_properties(internal/statistics_avx512.cc PROPERTIES
+  COMPILE_OPTIONS
+  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-ffp-contract=off;-fno-math-errno;-Wno-maybe-uninitialized")
 # (GCC 12's AVX-512 intrinsic headers start from _mm512_undefined_ps(), which
 # -Wmaybe-uninitialized flags falsely in every caller.)

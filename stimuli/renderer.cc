@@ -9,6 +9,7 @@
 
 #include "internal/geometry.h"
 #include "internal/kernels.h"
+#include "relief/base/stage_timer.h"
 #include "relief/stimuli/mesh.h"
 #include "relief/stimuli/tables.h"
 
@@ -103,6 +104,7 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
         mesh = LoadObjMesh(scene.mesh_path, error);
         if (!mesh) return false;
       }
+      ::relief::ScopedStage stage("geometry");
       g = internal::BuildGBuffer(scene, width, height, texture->width(),
                                  texture->height(), mesh.get());
       impl_->gbuffer = g;
@@ -110,8 +112,11 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
     }
   }
 
-  const std::shared_ptr<const ShadingTables> tables =
-      GetShadingTables(texture, options.shading);
+  std::shared_ptr<const ShadingTables> tables;
+  {
+    ::relief::ScopedStage stage("tables");
+    tables = GetShadingTables(texture, options.shading);
+  }
   internal::KernelTables kt;
   kt.t = tables->t.data();
   kt.ab_half = tables->ab_half.data();
@@ -144,44 +149,89 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
     grid_storage.resize(grid_size);
     grid = grid_storage.data();
   }
-  FillBackground(*g, nch, bg, grid);
-
-  auto shade_spans = [&](size_t begin, size_t end) {
-    std::vector<float> gray;
-    for (size_t s = begin; s < end; ++s) {
-      const internal::Span& span = g->spans[s];
-      internal::KernelInput in{g->nx.data() + span.first,
-                               g->ny.data() + span.first,
-                               g->nz.data() + span.first,
-                               g->texel.data() + span.first,
-                               size_t(span.count),
-                               float(l.x),
-                               float(l.y),
-                               float(l.z)};
-      float* row = grid + (size_t(span.row) * g->width + span.x0) * nch;
-      if (!color) {
-        internal::ShadeRun(tables->mode, kt, in, row);
-      } else {
-        gray.resize(span.count);
-        internal::ShadeRun(tables->mode, kt, in, gray.data());
-        internal::ColorizeRun(tables->color_gain.data(), in.texel, gray.data(),
-                              in.count, row);
-      }
+  const internal::KernelInput light{nullptr,    nullptr,   nullptr,
+                                    nullptr,    0,         float(l.x),
+                                    float(l.y), float(l.z)};
+  auto shade_run = [&](internal::KernelInput in, float* out,
+                       std::vector<float>* gray) {
+    if (!color) {
+      internal::ShadeRun(tables->mode, kt, in, out);
+    } else {
+      gray->resize(in.count);
+      internal::ShadeRun(tables->mode, kt, in, gray->data());
+      internal::ColorizeRun(tables->color_gain.data(), in.texel, gray->data(),
+                            in.count, out);
     }
   };
-  auto run = [&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, g->spans.size(), 16),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                        shade_spans(r.begin(), r.end());
-                      });
+  // Runs the body over [0, count) as parallel ranges, on the threads the
+  // options ask for.
+  auto parallel = [&](size_t count, size_t grain, const auto& body) {
+    auto run = [&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, count, grain),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          body(r.begin(), r.end());
+                        });
+    };
+    if (options.threads == 1) {
+      body(size_t{0}, count);
+    } else if (options.threads > 1) {
+      tbb::task_arena arena(options.threads);
+      arena.execute(run);
+    } else {
+      run();
+    }
   };
-  if (options.threads == 1) {
-    shade_spans(0, g->spans.size());
-  } else if (options.threads > 1) {
-    tbb::task_arena arena(options.threads);
-    arena.execute(run);
+
+  ::relief::ScopedStage stage("render");
+  if (g->identity) {
+    // The plane contract: rows of constant normal and consecutive texels
+    // (wrapped at the texture's edge), in runs of kRun samples. kRun is a
+    // multiple of every kernel width, so that the same samples go to the
+    // vector and to the scalar code as in one run per row.
+    constexpr int kRun = 1024;
+    const std::vector<float> nx(kRun, g->normal[0]), ny(kRun, g->normal[1]),
+        nz(kRun, g->normal[2]);
+    const int tw = texture->width(), th = texture->height();
+    parallel(size_t(height), 4, [&](size_t begin, size_t end) {
+      uint32_t texel[kRun];
+      std::vector<float> gray;
+      for (size_t y = begin; y < end; ++y) {
+        const uint32_t row =
+            uint32_t((y + size_t(g->shift_y)) % size_t(th)) * uint32_t(tw);
+        float* out = grid + y * size_t(width) * nch;
+        for (int x0 = 0; x0 < width; x0 += kRun) {
+          const int count = std::min(kRun, width - x0);
+          uint32_t tx = uint32_t((x0 + g->shift_x) % tw);
+          for (int i = 0; i < count; ++i) {
+            texel[i] = row + tx;
+            tx = tx + 1 == uint32_t(tw) ? 0 : tx + 1;
+          }
+          internal::KernelInput in = light;
+          in.nx = nx.data();
+          in.ny = ny.data();
+          in.nz = nz.data();
+          in.texel = texel;
+          in.count = size_t(count);
+          shade_run(in, out + size_t(x0) * nch, &gray);
+        }
+      }
+    });
   } else {
-    run();
+    FillBackground(*g, nch, bg, grid);
+    parallel(g->spans.size(), 16, [&](size_t begin, size_t end) {
+      std::vector<float> gray;
+      for (size_t s = begin; s < end; ++s) {
+        const internal::Span& span = g->spans[s];
+        internal::KernelInput in = light;
+        in.nx = g->nx.get() + span.first;
+        in.ny = g->ny.get() + span.first;
+        in.nz = g->nz.get() + span.first;
+        in.texel = g->texel.get() + span.first;
+        in.count = size_t(span.count);
+        shade_run(in, grid + (size_t(span.row) * g->width + span.x0) * nch,
+                  &gray);
+      }
+    });
   }
 
   // With supersampling, the box-filtered pixels.

@@ -1,5 +1,6 @@
 #include "geometry.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -32,13 +33,15 @@ struct Surface {
 
 double Wrap01(double a) { return a / (2 * M_PI) + 0.5; }
 
-bool IntersectPlane(const dvec3& o, const dvec3& d, Surface* s) {
+// The intersections compute uv only when `uv` is set (the uv mapping): the
+// angles of the curved objects cost more than the rest of a sample.
+bool IntersectPlane(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
   if (std::abs(d.z) < 1e-15) return false;
   const double t = -o.z / d.z;
   if (!(t > 0)) return false;
   s->p = o + t * d;
   s->n = dvec3(0, 0, d.z < 0 ? 1.0 : -1.0);
-  s->uv = dvec2((s->p.x + 2.0) / 4.0, (s->p.y + 1.0) / 2.0);
+  if (uv) s->uv = dvec2((s->p.x + 2.0) / 4.0, (s->p.y + 1.0) / 2.0);
   return true;
 }
 
@@ -56,19 +59,21 @@ double NearestRoot(double a, double b, double c) {
   return -1;
 }
 
-bool IntersectSphere(const dvec3& o, const dvec3& d, Surface* s) {
+bool IntersectSphere(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
   const double r = kSphereRadius;
   const double t =
       NearestRoot(glm::dot(d, d), glm::dot(o, d), glm::dot(o, o) - r * r);
   if (t < 0) return false;
   s->p = o + t * d;
   s->n = glm::normalize(s->p);
-  s->uv = dvec2(Wrap01(std::atan2(s->n.x, s->n.z)),
-                std::asin(std::clamp(s->n.y, -1.0, 1.0)) / M_PI + 0.5);
+  if (uv) {
+    s->uv = dvec2(Wrap01(std::atan2(s->n.x, s->n.z)),
+                  std::asin(std::clamp(s->n.y, -1.0, 1.0)) / M_PI + 0.5);
+  }
   return true;
 }
 
-bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s) {
+bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
   const double r = kCylinderRadius, h = kCylinderHalfHeight;
   double best = std::numeric_limits<double>::infinity();
   // Side.
@@ -84,8 +89,10 @@ bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s) {
           best = t;
           s->p = o + t * d;
           s->n = glm::normalize(dvec3(s->p.x, 0, s->p.z));
-          s->uv = dvec2(Wrap01(std::atan2(s->p.x, s->p.z)),
-                        (s->p.y / h + 1.0) / 2.0);
+          if (uv) {
+            s->uv = dvec2(Wrap01(std::atan2(s->p.x, s->p.z)),
+                          (s->p.y / h + 1.0) / 2.0);
+          }
         }
       }
     }
@@ -100,7 +107,7 @@ bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s) {
       best = t;
       s->p = p;
       s->n = dvec3(0, side, 0);
-      s->uv = dvec2(0.5 + 0.5 * p.x / r, 0.5 + 0.5 * p.z / r);
+      if (uv) s->uv = dvec2(0.5 + 0.5 * p.x / r, 0.5 + 0.5 * p.z / r);
     }
   }
   return std::isfinite(best);
@@ -111,7 +118,7 @@ double TorusDistance(const dvec3& p) {
   return std::sqrt(q * q + p.z * p.z) - kTorusMinor;
 }
 
-bool IntersectTorus(const dvec3& o, const dvec3& d_in, Surface* s) {
+bool IntersectTorus(const dvec3& o, const dvec3& d_in, Surface* s, bool uv) {
   const dvec3 d = glm::normalize(d_in);
   // Enter the bounding sphere, then sphere-trace the signed distance.
   const double bound = kTorusMajor + kTorusMinor + 1e-6;
@@ -137,22 +144,24 @@ bool IntersectTorus(const dvec3& o, const dvec3& d_in, Surface* s) {
   const double rho = std::sqrt(p.x * p.x + p.y * p.y);
   const dvec3 ring = rho > 0 ? dvec3(p.x / rho, p.y / rho, 0) : dvec3(1, 0, 0);
   s->n = glm::normalize(p - kTorusMajor * ring);
-  s->uv = dvec2(Wrap01(std::atan2(p.y, p.x)),
-                Wrap01(std::atan2(p.z, rho - kTorusMajor)));
+  if (uv) {
+    s->uv = dvec2(Wrap01(std::atan2(p.y, p.x)),
+                  Wrap01(std::atan2(p.z, rho - kTorusMajor)));
+  }
   return true;
 }
 
 bool IntersectAnalytic(ObjectKind kind, const dvec3& o, const dvec3& d,
-                       Surface* s) {
+                       Surface* s, bool uv) {
   switch (kind) {
     case ObjectKind::kPlane:
-      return IntersectPlane(o, d, s);
+      return IntersectPlane(o, d, s, uv);
     case ObjectKind::kCylinder:
-      return IntersectCylinder(o, d, s);
+      return IntersectCylinder(o, d, s, uv);
     case ObjectKind::kSphere:
-      return IntersectSphere(o, d, s);
+      return IntersectSphere(o, d, s, uv);
     case ObjectKind::kTorus:
-      return IntersectTorus(o, d, s);
+      return IntersectTorus(o, d, s, uv);
     case ObjectKind::kMesh:
       return false;
   }
@@ -179,6 +188,8 @@ struct TexelMapper {
 
   static int64_t WrapIndex(double coord, int n) {
     const double f = std::floor(coord);
+    // Inside the texture, f - n floor(f / n) is f itself.
+    if (f >= 0 && f < n) return static_cast<int64_t>(f);
     const double m = f - n * std::floor(f / n);
     return std::clamp<int64_t>(static_cast<int64_t>(m), 0, n - 1);
   }
@@ -196,21 +207,17 @@ struct TexelMapper {
   }
 };
 
+constexpr uint32_t kNoHit = ~uint32_t{0};  // texel of a sample off the object
+
+// The per-sample arrays being filled: sample i sees the object when
+// texel[i] != kNoHit.
 struct Frame {
   int w, h;
-  std::vector<uint8_t> hit;
-  std::vector<float> nx, ny, nz;
-  std::vector<uint32_t> texel;
-  explicit Frame(int width, int height)
-      : w(width),
-        h(height),
-        hit(size_t(width) * height, 0),
-        nx(hit.size()),
-        ny(hit.size()),
-        nz(hit.size()),
-        texel(hit.size()) {}
+  float* nx;
+  float* ny;
+  float* nz;
+  uint32_t* texel;
   void Set(size_t i, const dvec3& n_world, uint32_t t) {
-    hit[i] = 1;
     nx[i] = float(n_world.x);
     ny[i] = float(n_world.y);
     nz[i] = float(n_world.z);
@@ -269,6 +276,7 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
   }
   std::vector<double> depth(size_t(frame->w) * frame->h,
                             std::numeric_limits<double>::infinity());
+  std::fill_n(frame->texel, depth.size(), kNoHit);
   const bool persp = cam.kind == CameraKind::kPerspective;
   for (size_t f = 0; f + 2 < mesh.indices.size(); f += 3) {
     const uint32_t i0 = mesh.indices[f], i1 = mesh.indices[f + 1],
@@ -339,14 +347,86 @@ std::string GeometryKey(const SceneOptions& scene, int width, int height,
   return buf;
 }
 
+namespace {
+
+// The plane contract's geometry, when `scene` is one: every sample sees the
+// plane with one normal, and sample (x, y) takes texel (x + sx, y + sy)
+// wrapped. The normal is computed by the general path's own code for one
+// sample (it is the same for every sample of an orthographic plane), and
+// the texel offsets are checked against the general mapping on the whole
+// first row and column (the mapping is separable here: x from the column
+// only, y from the row only), so that the result is what the general path
+// gives, bit for bit.
+bool PlaneContract(const SceneOptions& scene, int width, int height, int tw,
+                   int th, const Camera& cam, const TexelMapper& mapper,
+                   const glm::dmat3& rot, const glm::dmat3& inv, GBuffer* g) {
+  if (scene.object != ObjectKind::kPlane ||
+      scene.camera != CameraKind::kOrthographic ||
+      scene.mapping != Mapping::kOrthographic || scene.supersample != 1 ||
+      scene.rotate_x_deg != 0 || scene.rotate_y_deg != 0 ||
+      scene.texture_scale != 1 || width != tw || height != th ||
+      std::floor(scene.offset_x) != scene.offset_x ||
+      std::floor(scene.offset_y) != scene.offset_y ||
+      std::abs(scene.offset_x) > 1 << 30 ||
+      std::abs(scene.offset_y) > 1 << 30) {
+    return false;
+  }
+  auto sample = [&](int px, int py, dvec3* n) -> int64_t {
+    dvec3 o{0.0}, d{0.0};
+    cam.Ray(px + 0.5, py + 0.5, &o, &d);
+    Surface s;
+    if (!IntersectAnalytic(ObjectKind::kPlane, inv * o, inv * d, &s, false)) {
+      return -1;
+    }
+    *n = FacingNormal(rot * s.n, d);
+    return mapper(s);
+  };
+  dvec3 n0{0.0};
+  const int64_t t0 = sample(0, 0, &n0);
+  if (t0 < 0) return false;
+  const int sx = int(t0 % tw), sy = int(t0 / tw);
+  for (int px = 0; px < width; ++px) {
+    dvec3 n{0.0};
+    if (sample(px, 0, &n) != int64_t(sy) * tw + (px + sx) % tw || n != n0) {
+      return false;
+    }
+  }
+  for (int py = 0; py < height; ++py) {
+    dvec3 n{0.0};
+    if (sample(0, py, &n) != int64_t((py + sy) % th) * tw + sx || n != n0) {
+      return false;
+    }
+  }
+  g->identity = true;
+  g->shift_x = sx;
+  g->shift_y = sy;
+  g->normal[0] = float(n0.x);
+  g->normal[1] = float(n0.y);
+  g->normal[2] = float(n0.z);
+  return true;
+}
+
+// Rows of the sample grid as parallel tasks (a few rows each).
+template <typename Body>
+void ForRows(int rows, const Body& body) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, rows, 4),
+                    [&](const tbb::blocked_range<int>& r) {
+                      for (int y = r.begin(); y < r.end(); ++y) body(y);
+                    });
+}
+
+}  // namespace
+
 std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
                                             int width, int height,
                                             int texture_width,
                                             int texture_height,
                                             const Mesh* mesh) {
   const int ss = scene.supersample;
-  Frame frame(width * ss, height * ss);
-  Camera cam{scene.camera, frame.w, frame.h, double(width) / height,
+  auto g = std::make_shared<GBuffer>();
+  g->width = width * ss;
+  g->height = height * ss;
+  Camera cam{scene.camera, g->width, g->height, double(width) / height,
              1.0 / std::tan(scene.fov_deg * M_PI / 360.0)};
   TexelMapper mapper{scene.mapping,
                      cam.aspect,
@@ -358,62 +438,139 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
                      scene.offset_y};
   const glm::dmat3 rot = Rotation(scene);
   const glm::dmat3 inv = glm::transpose(rot);
+  const size_t npix = size_t(width) * height;
+  auto cov = std::make_shared<PixelCoverage>();
+  g->coverage = cov;
+
+  if (PlaneContract(scene, width, height, texture_width, texture_height, cam,
+                    mapper, rot, inv, g.get())) {
+    cov->fraction.assign(npix, 1.0f);
+    cov->mask.assign(npix, 1);
+    cov->object_pixels = int64_t(npix);
+    return g;
+  }
+
+  // The per-sample arrays, allocated once and first touched by the rows'
+  // own tasks.
+  const size_t n = size_t(g->width) * g->height;
+  g->nx = std::make_unique_for_overwrite<float[]>(n);
+  g->ny = std::make_unique_for_overwrite<float[]>(n);
+  g->nz = std::make_unique_for_overwrite<float[]>(n);
+  g->texel = std::make_unique_for_overwrite<uint32_t[]>(n);
+  Frame frame{g->width,    g->height,   g->nx.get(),
+              g->ny.get(), g->nz.get(), g->texel.get()};
+  const bool uv = scene.mapping == Mapping::kUv;
 
   if (scene.object == ObjectKind::kMesh) {
-    if (mesh) RasterizeMesh(*mesh, rot, cam, mapper, &frame);
+    if (mesh) {
+      RasterizeMesh(*mesh, rot, cam, mapper, &frame);
+    } else {
+      std::fill_n(frame.texel, n, kNoHit);
+    }
   } else {
-    tbb::parallel_for(0, frame.h, [&](int py) {
+    // The plane point of each column and row (Camera::PlanePoint, the
+    // same arithmetic), and what does not change from sample to sample
+    // of an orthographic camera: the ray direction and, for the plane,
+    // the normal.
+    std::vector<double> qx(frame.w), qy(frame.h);
+    for (int px = 0; px < frame.w; ++px) {
+      qx[px] = cam.PlanePoint(px + 0.5, 0.5).x;
+    }
+    for (int py = 0; py < frame.h; ++py) {
+      qy[py] = cam.PlanePoint(0.5, py + 0.5).y;
+    }
+    const bool ortho = scene.camera == CameraKind::kOrthographic;
+    const dvec3 d_ortho(0, 0, -1);
+    const dvec3 d_ortho_object = inv * d_ortho;
+    const bool plane = scene.object == ObjectKind::kPlane;
+    bool plane_normal_known = false;
+    dvec3 plane_normal{0.0};
+    if (plane && ortho) {
+      Surface s;
+      const dvec3 o = inv * dvec3(qx[0], qy[0], 10.0);
+      if (IntersectPlane(o, d_ortho_object, &s, false)) {
+        plane_normal = FacingNormal(rot * s.n, d_ortho);
+        plane_normal_known = true;
+      }
+    }
+    ForRows(frame.h, [&](int py) {
+      const size_t row = size_t(py) * frame.w;
       for (int px = 0; px < frame.w; ++px) {
         dvec3 o{0.0}, d{0.0};
-        cam.Ray(px + 0.5, py + 0.5, &o, &d);
+        if (ortho) {
+          o = dvec3(qx[px], qy[py], 10.0);
+          d = d_ortho;
+        } else {
+          o = dvec3(0, 0, cam.distance);
+          d = glm::normalize(dvec3(qx[px], qy[py], -cam.distance));
+        }
         Surface s;
-        if (!IntersectAnalytic(scene.object, inv * o, inv * d, &s)) continue;
-        frame.Set(size_t(py) * frame.w + px, FacingNormal(rot * s.n, d),
-                  mapper(s));
+        if (!IntersectAnalytic(scene.object, inv * o,
+                               ortho ? d_ortho_object : inv * d, &s, uv)) {
+          frame.texel[row + px] = kNoHit;
+          continue;
+        }
+        frame.Set(
+            row + px,
+            plane_normal_known ? plane_normal : FacingNormal(rot * s.n, d),
+            mapper(s));
       }
     });
   }
 
-  auto g = std::make_shared<GBuffer>();
-  g->width = frame.w;
-  g->height = frame.h;
-  for (int py = 0; py < frame.h; ++py) {
+  // Spans: counted per row, placed by a prefix sum, written in parallel.
+  std::vector<size_t> first_span(size_t(frame.h) + 1, 0);
+  ForRows(frame.h, [&](int py) {
+    const uint32_t* t = frame.texel + size_t(py) * frame.w;
+    size_t count = 0;
+    for (int px = 0; px < frame.w; ++px) {
+      count += t[px] != kNoHit && (px == 0 || t[px - 1] == kNoHit);
+    }
+    first_span[size_t(py) + 1] = count;
+  });
+  for (int py = 0; py < frame.h; ++py) first_span[py + 1] += first_span[py];
+  g->spans.resize(first_span[frame.h]);
+  ForRows(frame.h, [&](int py) {
     const size_t row = size_t(py) * frame.w;
+    const uint32_t* t = frame.texel + row;
+    Span* out = g->spans.data() + first_span[py];
     int px = 0;
     while (px < frame.w) {
-      if (!frame.hit[row + px]) {
+      if (t[px] == kNoHit) {
         ++px;
         continue;
       }
-      Span span{py, px, 0, g->texel.size()};
-      while (px < frame.w && frame.hit[row + px]) {
-        g->nx.push_back(frame.nx[row + px]);
-        g->ny.push_back(frame.ny[row + px]);
-        g->nz.push_back(frame.nz[row + px]);
-        g->texel.push_back(frame.texel[row + px]);
+      Span span{py, px, 0, row + px};
+      while (px < frame.w && t[px] != kNoHit) {
         ++span.count;
         ++px;
       }
-      g->spans.push_back(span);
+      *out++ = span;
     }
-  }
+  });
+
   // Coverage of the output pixels.
-  auto cov = std::make_shared<PixelCoverage>();
-  const size_t npix = size_t(width) * height;
-  cov->fraction.assign(npix, 0.0f);
-  cov->mask.assign(npix, 0);
-  std::vector<uint16_t> hits(npix, 0);
-  for (const Span& span : g->spans) {
-    const size_t row = size_t(span.row / ss) * width;
-    for (int x = span.x0; x < span.x0 + span.count; ++x) ++hits[row + x / ss];
-  }
+  cov->fraction.resize(npix);
+  cov->mask.resize(npix);
+  std::vector<int64_t> row_pixels(height, 0);
   const int per_pixel = ss * ss;
-  for (size_t i = 0; i < npix; ++i) {
-    cov->fraction[i] = float(hits[i]) / per_pixel;
-    cov->mask[i] = hits[i] == per_pixel;
-    cov->object_pixels += cov->mask[i];
-  }
-  g->coverage = cov;
+  ForRows(height, [&](int y) {
+    int64_t full = 0;
+    for (int x = 0; x < width; ++x) {
+      int hits = 0;
+      for (int sy = 0; sy < ss; ++sy) {
+        const uint32_t* t =
+            frame.texel + (size_t(y) * ss + sy) * frame.w + size_t(x) * ss;
+        for (int sx = 0; sx < ss; ++sx) hits += t[sx] != kNoHit;
+      }
+      const size_t i = size_t(y) * width + x;
+      cov->fraction[i] = float(hits) / per_pixel;
+      cov->mask[i] = hits == per_pixel;
+      full += hits == per_pixel;
+    }
+    row_pixels[y] = full;
+  });
+  for (int64_t c : row_pixels) cov->object_pixels += c;
   return g;
 }
 

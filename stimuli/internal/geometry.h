@@ -27,11 +27,23 @@ struct Span {
 struct GBuffer {
   int width = 0;   // sample grid: output width x supersample
   int height = 0;  // output height x supersample
+  /// The plane contract (a plane facing an orthographic camera, the
+  /// texture's size, orthographic mapping, scale 1, integer offsets, no
+  /// rotation, no supersampling), held implicitly: no spans and no
+  /// per-sample arrays. Every sample sees the plane with the unit normal
+  /// `normal`, and sample (x, y) takes texel
+  /// ((x + shift_x) mod width, (y + shift_y) mod height), the texel grid
+  /// being the sample grid.
+  bool identity = false;
+  float normal[3] = {0.0f, 0.0f, 1.0f};
+  int shift_x = 0, shift_y = 0;  // in [0, width), [0, height)
+  /// Otherwise: the runs of object samples, in row order, and per sample
+  /// of the grid (row-major, width x height; only the entries inside spans
+  /// are meaningful) the unit world normal and the wrapped row-major texel
+  /// index.
   std::vector<Span> spans;
-  // One entry per object sample, in span order (structure of arrays).
-  std::vector<float> nx, ny, nz;
-  std::vector<uint32_t> texel;  // row-major texel index, wrapped
-  size_t samples() const { return texel.size(); }
+  std::unique_ptr<float[]> nx, ny, nz;
+  std::unique_ptr<uint32_t[]> texel;
   /// Per output pixel (width / supersample x height / supersample).
   std::shared_ptr<const PixelCoverage> coverage;
 };
@@ -42,7 +54,9 @@ std::string GeometryKey(const SceneOptions& scene, int width, int height,
 
 /// Builds the sample grid of `scene` at width x height output pixels
 /// (times scene.supersample) for a texture of the given size. `mesh` is
-/// required for ObjectKind::kMesh. Parallel over rows.
+/// required for ObjectKind::kMesh. The analytic objects are intersected in
+/// parallel over rows (oneTBB, in the caller's arena), the arrays allocated
+/// once at their final size; the plane contract builds no arrays at all.
 std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
                                             int width, int height,
                                             int texture_width,

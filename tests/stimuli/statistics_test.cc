@@ -1,16 +1,26 @@
-// Statistics of SPEC §1 against hand values and against numpy (an
-// independent implementation, run here when Debian's python3-numpy is
-// installed, as scripts/setup.sh does).
+// The image statistics against hand values, against numpy (an independent
+// implementation, run here when Debian's python3-numpy is installed, as
+// scripts/setup.sh does), against the sorting implementation they replaced
+// (tests/stimuli/statistics_reference.h) bit for bit on renders and
+// awkward data, against a 113-bit reference, and across instruction sets
+// and thread counts.
 #include "relief/stimuli/statistics.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "relief/stimuli/random_field.h"
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/texture.h"
+#include "stimuli/internal/kernels.h"
+#include "tests/stimuli/statistics_reference.h"
 #include "tests/stimuli/test_util.h"
 
 namespace relief::stimuli {
@@ -124,6 +134,240 @@ TEST(StatisticsTest, AgreesWithNumpy) {
   EXPECT_NEAR(*st.p95, p95, 1e-12);
   EXPECT_NEAR(*st.contrast, contrast, 1e-12);
   EXPECT_NEAR(*st.blackshot, black, 1e-12);
+}
+
+// Equal, or both undefined. NaN never occurs (the statistics never produce
+// it); == also treats -0 and +0 as equal, which the selection returns as +0
+// where a sort may place either.
+bool Same(const std::optional<double>& a, const std::optional<double>& b) {
+  return a.has_value() == b.has_value() && (!a || *a == *b);
+}
+
+bool Near(const std::optional<double>& a, const std::optional<double>& b,
+          double rel) {
+  if (a.has_value() != b.has_value()) return false;
+  if (!a) return true;
+  return std::abs(*a - *b) <= rel * std::max(std::abs(*b), 1e-300);
+}
+
+// Exact for the order statistics and everything counted; mean and sd to
+// 1e-12 relative (compensated double sums against long double ones: both
+// within about 1e-16 of the exact value here, so almost always the same
+// double); skewness, kurtosis and bimodality to 1e-9 (plain sums of the
+// third and fourth powers, a cancelling sum for the skewness).
+struct Tally {
+  int cases = 0, mean_same = 0, sd_same = 0;
+};
+template <typename T>
+void ExpectAsSorting(const std::vector<T>& v, const std::vector<uint8_t>& mask,
+                     const std::string& what, Tally* tally = nullptr) {
+  const StatisticsOptions options;
+  const ImageStatistics got = ComputeStatistics(v, mask, options);
+  const ImageStatistics want =
+      relief::testing::SortingStatistics(v, mask, options);
+  EXPECT_EQ(got.pixels, want.pixels) << what;
+  EXPECT_TRUE(Same(got.p5, want.p5)) << what;
+  EXPECT_TRUE(Same(got.p50, want.p50)) << what;
+  EXPECT_TRUE(Same(got.p95, want.p95)) << what;
+  EXPECT_TRUE(Same(got.contrast, want.contrast)) << what;
+  EXPECT_TRUE(Same(got.blackshot, want.blackshot)) << what;
+  EXPECT_EQ(got.histogram, want.histogram) << what;
+  EXPECT_EQ(got.notes, want.notes) << what;
+  EXPECT_TRUE(Near(got.mean, want.mean, 1e-12))
+      << what << ": " << got.mean.value_or(-1) << " " << want.mean.value_or(-1);
+  EXPECT_TRUE(Near(got.sd, want.sd, 1e-12)) << what;
+  EXPECT_TRUE(Near(got.skewness, want.skewness, 1e-9)) << what;
+  EXPECT_TRUE(Near(got.kurtosis, want.kurtosis, 1e-9)) << what;
+  EXPECT_TRUE(Near(got.bimodality, want.bimodality, 1e-9)) << what;
+  if (tally) {
+    ++tally->cases;
+    tally->mean_same += Same(got.mean, want.mean);
+    tally->sd_same += Same(got.sd, want.sd);
+  }
+}
+
+// The built-in textures (their 256 x 256 corners, to keep the test short)
+// rendered in every mode at several angles (the plane contract, and a
+// masked sphere): the statistics relief publishes, as the sorting
+// implementation computed them.
+TEST(StatisticsSelectionTest, RendersAsBeforeBitForBit) {
+  Tally tally;
+  Renderer renderer;
+  for (const char* name :
+       {"builtin:plaster", "builtin:gaussian-low", "builtin:gaussian-high"}) {
+    std::string error;
+    const TexturePtr full = LoadTexture(name, {}, &error);
+    ASSERT_TRUE(full) << error;
+    std::vector<double> corner(256 * 256);
+    for (int y = 0; y < 256; ++y) {
+      for (int x = 0; x < 256; ++x) {
+        corner[size_t(y) * 256 + x] =
+            full->gray()[size_t(y) * full->width() + x];
+      }
+    }
+    const TexturePtr texture =
+        Texture::FromGray(name, 256, 256, corner, full->format(), &error);
+    ASSERT_TRUE(texture) << error;
+    for (Mode mode :
+         {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+      for (double theta : {0.0, 40.0, 80.0}) {
+        for (ObjectKind object : {ObjectKind::kPlane, ObjectKind::kSphere}) {
+          RenderOptions o;
+          o.scene.object = object;
+          o.scene.theta_deg = theta;
+          o.shading.mode = mode;
+          if (object == ObjectKind::kSphere) {
+            o.scene.width = o.scene.height = 96;
+          }
+          RenderResult r;
+          ASSERT_TRUE(renderer.Render(texture, o, &r, &error)) << error;
+          ExpectAsSorting(r.Gray(), r.mask(),
+                          std::string(name) + " " +
+                              std::string(ModeName(mode)) + " " +
+                              std::to_string(theta),
+                          &tally);
+        }
+      }
+    }
+  }
+  // The compensated mean and sd equal the long double ones on most renders.
+  std::printf("mean identical in %d of %d renders, sd in %d\n", tally.mean_same,
+              tally.cases, tally.sd_same);
+  EXPECT_GE(tally.mean_same * 10, tally.cases * 9);
+}
+
+TEST(StatisticsSelectionTest, AwkwardDataAsBeforeBitForBit) {
+  SplitMix64 rng(21);
+  // Ties: few distinct 8-bit levels, many repeats; across several chunks
+  // (the parallel path) and with a mask.
+  {
+    std::vector<float> v(70001);
+    std::vector<uint8_t> mask(v.size());
+    for (size_t i = 0; i < v.size(); ++i) {
+      v[i] = float(int(rng.Uniform() * 5) * 51) / 255.0f;
+      mask[i] = rng.Uniform() < 0.8;
+    }
+    ExpectAsSorting(v, mask, "ties");
+    ExpectAsSorting(v, {}, "ties, no mask");
+  }
+  // Constant images, float and double, at 0, 1/3 and 1.
+  for (double c : {0.0, 1.0 / 3.0, 1.0}) {
+    ExpectAsSorting(std::vector<float>(40000, float(c)), {}, "constant float");
+    if (c != 1.0 / 3.0) {
+      ExpectAsSorting(std::vector<double>(40000, c), {}, "constant double");
+    }
+  }
+  // The one known difference: 40,000 copies of the double 1/3 sum to a
+  // long double that, divided by n, is not 1/3 again, so the sorting
+  // implementation reported a spurious sd of about 1e-17 and skewness
+  // and kurtosis of rounding noise; the compensated mean is 1/3 exactly,
+  // sd 0, the moments undefined (noted).
+  {
+    const std::vector<double> third(40000, 1.0 / 3.0);
+    const ImageStatistics got = ComputeStatistics(third, {}, {});
+    const ImageStatistics old =
+        relief::testing::SortingStatistics(third, {}, {});
+    EXPECT_EQ(*got.mean, 1.0 / 3.0);
+    EXPECT_EQ(*got.sd, 0.0);
+    EXPECT_FALSE(got.skewness);
+    EXPECT_LT(*old.sd, 1e-15);
+    EXPECT_EQ(*got.p50, *old.p50);
+  }
+  // Tiny masks: 0 to 5 pixels, of an image of continuous values.
+  {
+    std::vector<double> v(1000);
+    for (double& x : v) x = rng.Uniform();
+    for (int k = 0; k <= 5; ++k) {
+      std::vector<uint8_t> mask(v.size(), 0);
+      for (int j = 0; j < k; ++j) mask[size_t(j) * 97 + 3] = 1;
+      ExpectAsSorting(v, mask, "tiny mask " + std::to_string(k));
+    }
+    // A mask shorter than the values: those past its end are outside.
+    ExpectAsSorting(v, std::vector<uint8_t>(333, 1), "short mask");
+  }
+  // 16-bit data (k / 65535) and full-precision float and double data, with
+  // values outside [0, 1] (float images may hold them), -0, and
+  // non-finite values to exclude; sizes that are not a multiple of the
+  // 32-value blocks.
+  {
+    std::vector<double> sixteen(50003), d(33337);
+    std::vector<float> f(33339);
+    for (double& x : sixteen) x = std::floor(rng.Uniform() * 65536) / 65535;
+    for (double& x : d) x = 1.4 * rng.Uniform() - 0.2;
+    for (float& x : f) x = float(0.5 + 0.3 * rng.Normal());
+    d[5] = -0.0;
+    d[6] = std::numeric_limits<double>::infinity();
+    d[7] = std::nan("");
+    f[8] = -std::numeric_limits<float>::infinity();
+    f[9] = std::nanf("");
+    f[10] = -0.0f;
+    ExpectAsSorting(sixteen, {}, "16-bit");
+    ExpectAsSorting(d, {}, "double");
+    ExpectAsSorting(f, {}, "float");
+    // Values straddling one 8-bit level's rounding boundary exactly.
+    std::vector<double> edge;
+    for (int k = 0; k < 600; ++k) {
+      const double b = (100 + 0.5) / 255.0;
+      edge.push_back(std::nextafter(b, k % 2 ? 2.0 : -2.0));
+      edge.push_back(b);
+    }
+    ExpectAsSorting(edge, {}, "level edge");
+  }
+}
+
+// Mean and variance against a 113-bit (__float128) two-pass reference, on
+// data that defeats naive sums: a large offset with small spread, 2^18
+// values.
+TEST(StatisticsSelectionTest, MeanAndSdAgainstQuadPrecision) {
+  SplitMix64 rng(4);
+  for (const double spread : {0.2, 1e-6}) {
+    std::vector<double> v(1 << 18);
+    for (double& x : v) x = 0.7 + spread * rng.Normal();
+    __float128 sum = 0;
+    for (double x : v) sum += x;
+    const __float128 mean = sum / v.size();
+    __float128 m2 = 0;
+    for (double x : v) m2 += (x - mean) * (x - mean);
+    const double var = double(m2 / v.size());
+    const ImageStatistics st = ComputeStatistics(v, {}, {});
+    EXPECT_LE(std::abs(*st.mean - double(mean)),
+              2 * std::numeric_limits<double>::epsilon() * double(mean))
+        << spread;
+    EXPECT_LE(std::abs(*st.sd * *st.sd - var), 1e-14 * var) << spread;
+  }
+}
+
+// The same bits whatever the instruction set and the number of threads.
+TEST(StatisticsSelectionTest, SameBitsAcrossIsasAndThreads) {
+  SplitMix64 rng(8);
+  std::vector<float> v(100003);
+  std::vector<uint8_t> mask(v.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    v[i] = float(std::clamp(0.4 + 0.25 * rng.Normal(), -0.1, 1.1));
+    mask[i] = i % 13 != 0;
+  }
+  auto run = [&] { return ComputeStatistics(v, mask, {}); };
+  auto bits = [](const ImageStatistics& s) {
+    std::vector<double> out;
+    for (const auto& x : {s.mean, s.sd, s.p5, s.p50, s.p95, s.contrast,
+                          s.blackshot, s.skewness, s.kurtosis, s.bimodality}) {
+      out.push_back(x.value_or(-1));
+    }
+    return out;
+  };
+  const auto all = bits(run());
+  tbb::task_arena one(1);
+  std::vector<double> single;
+  one.execute([&] { single = bits(run()); });
+  EXPECT_EQ(std::memcmp(all.data(), single.data(), all.size() * 8), 0);
+  for (internal::Isa isa :
+       {internal::Isa::kScalar, internal::Isa::kAvx2, internal::Isa::kAvx512}) {
+    internal::SetActiveIsa(isa);
+    const auto got = bits(run());
+    EXPECT_EQ(std::memcmp(all.data(), got.data(), all.size() * 8), 0)
+        << internal::IsaName(isa);
+  }
+  internal::SetActiveIsa(internal::Isa::kAvx512);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -47,7 +48,18 @@ struct ImageStatistics {
 };
 
 /// Statistics of `values`; when `mask` is not empty only values whose mask
-/// entry is non-zero count. Non-finite values are excluded and noted.
+/// entry is non-zero count (values past the mask's end do not). Non-finite
+/// values are excluded and noted. Two passes over the values, no copy of
+/// them, parallel (oneTBB) over fixed chunks: the result does not depend on
+/// the number of threads. The percentiles are exact order statistics (as a
+/// full sort gives them); mean and moments use compensated sums (within
+/// about 2 ulps of the exact value). See docs/PERFORMANCE.md, "Statistics".
+ImageStatistics ComputeStatistics(std::span<const double> values,
+                                  std::span<const uint8_t> mask,
+                                  const StatisticsOptions& options);
+ImageStatistics ComputeStatistics(std::span<const float> values,
+                                  std::span<const uint8_t> mask,
+                                  const StatisticsOptions& options);
 ImageStatistics ComputeStatistics(const std::vector<double>& values,
                                   const std::vector<uint8_t>& mask,
                                   const StatisticsOptions& options);

@@ -1,0 +1,305 @@
+// The statistics passes (statistics_pass.h) for AVX-512 (F, BW, DQ, VL),
+// blocks of 32 values: sums in eight double lanes, the tests and the levels
+// of float values sixteen at a time in float. Compiled with the AVX-512
+// flags and -ffp-contract=off (the one fused multiply-add below is an
+// explicit intrinsic that decides a sign exactly), only called after a
+// runtime CPU check; it includes nothing whose inline functions other files
+// share.
+#include <immintrin.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "statistics_pass.h"
+
+namespace relief::stimuli::internal {
+
+namespace {
+
+struct Lanes {
+  __m512d s, c;
+};
+
+inline Lanes LoadLanes(const StatLanes& l) {
+  return {_mm512_loadu_pd(l.s), _mm512_loadu_pd(l.c)};
+}
+
+inline void StoreLanes(const Lanes& a, StatLanes* l) {
+  _mm512_storeu_pd(l->s, a.s);
+  _mm512_storeu_pd(l->c, a.c);
+}
+
+inline void TwoSum(Lanes& a, __m512d x) {
+  const __m512d t = _mm512_add_pd(a.s, x);
+  const __m512d z = _mm512_sub_pd(t, a.s);
+  a.c =
+      _mm512_add_pd(a.c, _mm512_add_pd(_mm512_sub_pd(a.s, _mm512_sub_pd(t, z)),
+                                       _mm512_sub_pd(x, z)));
+  a.s = t;
+}
+
+inline __mmask8 Tail8(size_t begin, size_t n) {
+  return begin >= n ? 0 : n - begin >= 8 ? 0xff : (1u << (n - begin)) - 1;
+}
+inline __mmask16 Tail16(size_t begin, size_t n) {
+  return begin >= n ? 0 : n - begin >= 16 ? 0xffff : (1u << (n - begin)) - 1;
+}
+
+// Mask bytes [0, 16) under k that are non-zero (all of k without a mask).
+inline __mmask16 MaskBytes(const uint8_t* mask, __mmask16 k) {
+  if (!mask) return k;
+  return _mm_mask_cmpneq_epi8_mask(k, _mm_maskz_loadu_epi8(k, mask),
+                                   _mm_setzero_si128());
+}
+
+// Finite lanes of a float or double vector (not NaN, not infinite).
+constexpr int kNotFinite = 0x01 | 0x08 | 0x10 | 0x80;
+inline __mmask16 Finite(__m512 x) {
+  return __mmask16(~_mm512_fpclass_ps_mask(x, kNotFinite));
+}
+inline __mmask8 Finite(__m512d x) {
+  return __mmask8(~_mm512_fpclass_pd_mask(x, kNotFinite));
+}
+
+// lround(255 clamp(x, 0, 1)) of sixteen floats, exactly as in double: the
+// float product is truncated, lowered by one where it rounded up to an
+// integer above the exact 255 x, and raised by one where 255 x - (t + 1/2)
+// >= 0; the fused multiply-adds give those signs exactly.
+inline __m512i Level(__m512 x) {
+  const __m512 xc = _mm512_min_ps(_mm512_max_ps(x, _mm512_setzero_ps()),
+                                  _mm512_set1_ps(1.0f));
+  const __m512 k255 = _mm512_set1_ps(255.0f);
+  __m512i t = _mm512_cvttps_epi32(_mm512_mul_ps(xc, k255));
+  __m512 tf = _mm512_cvtepi32_ps(t);
+  const __mmask16 over = _mm512_cmp_ps_mask(_mm512_fmsub_ps(xc, k255, tf),
+                                            _mm512_setzero_ps(), _CMP_LT_OQ);
+  t = _mm512_mask_sub_epi32(t, over, t, _mm512_set1_epi32(1));
+  tf = _mm512_mask_sub_ps(tf, over, tf, _mm512_set1_ps(1.0f));
+  const __mmask16 up = _mm512_cmp_ps_mask(
+      _mm512_fmsub_ps(xc, k255, _mm512_add_ps(tf, _mm512_set1_ps(0.5f))),
+      _mm512_setzero_ps(), _CMP_GE_OQ);
+  return _mm512_mask_add_epi32(t, up, t, _mm512_set1_epi32(1));
+}
+
+// The same for eight doubles.
+inline __m256i Level(__m512d x) {
+  const __m512d xc =
+      _mm512_min_pd(_mm512_max_pd(x, _mm512_setzero_pd()), _mm512_set1_pd(1.0));
+  const __m512d y = _mm512_mul_pd(_mm512_set1_pd(255.0), xc);
+  const __m256i t = _mm512_cvttpd_epi32(y);
+  const __mmask8 up = _mm512_cmp_pd_mask(
+      _mm512_sub_pd(y, _mm512_cvtepi32_pd(t)), _mm512_set1_pd(0.5), _CMP_GE_OQ);
+  return _mm256_mask_add_epi32(t, up, t, _mm256_set1_epi32(1));
+}
+
+// The largest float <= b (so that float x <= it exactly when x <= b).
+inline float FloatAtOrBelow(double b) {
+  float f = float(b);
+  if (double(f) > b) {
+    f = _mm_cvtss_f32(_mm_castsi128_ps(
+        _mm_sub_epi32(_mm_castps_si128(_mm_set_ss(f)), _mm_set1_epi32(1))));
+  }
+  return f;
+}
+
+// One block of 32 values: four rows of eight, row r = values [8r, 8r + 8).
+// Each row's values as doubles (0 where excluded), its inclusion mask, and
+// (for pass 1) its black count and levels (256 where excluded).
+struct Block {
+  __m512d x[4];
+  __mmask8 ok[4];
+};
+
+inline void LoadBlock(const float* v, const uint8_t* mask, size_t i, size_t n,
+                      Block* b, __m512i* level, int* black, float black_f,
+                      int* in_mask) {
+  for (int h = 0; h < 2; ++h) {
+    const __mmask16 k = Tail16(i + 16 * h, n);
+    const __m512 x = _mm512_maskz_loadu_ps(k, v + 16 * h);
+    const __mmask16 m = MaskBytes(mask ? mask + 16 * h : nullptr, k);
+    const __mmask16 ok = m & Finite(x);
+    if (in_mask) *in_mask += __builtin_popcount(m);
+    const __m512 xs = _mm512_maskz_mov_ps(ok, x);
+    b->x[2 * h] = _mm512_cvtps_pd(_mm512_castps512_ps256(xs));
+    b->x[2 * h + 1] = _mm512_cvtps_pd(
+        _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(xs), 1)));
+    b->ok[2 * h] = __mmask8(ok);
+    b->ok[2 * h + 1] = __mmask8(ok >> 8);
+    if (level) {
+      *black += __builtin_popcount(
+          _mm512_mask_cmp_ps_mask(ok, x, _mm512_set1_ps(black_f), _CMP_LE_OQ));
+      level[h] = _mm512_mask_mov_epi32(_mm512_set1_epi32(256), ok, Level(x));
+    }
+  }
+}
+
+inline void LoadBlock(const double* v, const uint8_t* mask, size_t i, size_t n,
+                      Block* b, __m512i* level, int* black, double black_d,
+                      int* in_mask) {
+  for (int r = 0; r < 4; ++r) {
+    const __mmask8 k = Tail8(i + 8 * r, n);
+    const __m512d x = _mm512_maskz_loadu_pd(k, v + 8 * r);
+    const __mmask8 m = __mmask8(MaskBytes(mask ? mask + 8 * r : nullptr, k));
+    const __mmask8 ok = m & Finite(x);
+    if (in_mask) *in_mask += __builtin_popcount(m);
+    b->x[r] = _mm512_maskz_mov_pd(ok, x);
+    b->ok[r] = ok;
+    if (level) {
+      *black += __builtin_popcount(
+          _mm512_mask_cmp_pd_mask(ok, x, _mm512_set1_pd(black_d), _CMP_LE_OQ));
+      const __m256i lv =
+          _mm256_mask_mov_epi32(_mm256_set1_epi32(256), ok, Level(x));
+      if (r % 2 == 0) {
+        level[r / 2] = _mm512_castsi256_si512(lv);
+      } else {
+        level[r / 2] = _mm512_inserti64x4(level[r / 2], lv, 1);
+      }
+    }
+  }
+}
+
+// Row sums of a block: ((row0 + row1) + row2) + row3, as the scalar pass.
+inline __m512d RowSum(const __m512d* r) {
+  return _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(r[0], r[1]), r[2]), r[3]);
+}
+
+template <typename T, typename B>
+void Pass1(const T* v, const uint8_t* mask, size_t n, B black_b,
+           StatPass1* out) {
+  Lanes sum = LoadLanes(out->sum);
+  int64_t count = 0, black = 0, in_mask = 0;
+  alignas(64) int32_t level[32];
+  for (size_t i = 0; i < n; i += 32) {
+    Block b;
+    __m512i lv[2];
+    int nb = 0, nm = 0;
+    LoadBlock(v + i, mask ? mask + i : nullptr, i, n, &b, lv, &nb, black_b,
+              &nm);
+    in_mask += nm;
+    TwoSum(sum, RowSum(b.x));
+    count += __builtin_popcount(b.ok[0]) + __builtin_popcount(b.ok[1]) +
+             __builtin_popcount(b.ok[2]) + __builtin_popcount(b.ok[3]);
+    black += nb;
+    _mm512_store_si512(level, lv[0]);
+    _mm512_store_si512(level + 16, lv[1]);
+    for (int j = 0; j < 32; ++j) ++out->hist[j & 3][level[j]];
+  }
+  StoreLanes(sum, &out->sum);
+  out->count += count;
+  out->black += black;
+  out->in_mask += in_mask;
+}
+
+// The levels of a block's included values where they are one of the
+// targets: sixteen floats at a time from the float values, eight doubles
+// otherwise; hits appended in index order.
+struct Targets {
+  __m512i level[8];
+  int count = 0;
+};
+
+inline __mmask16 Hits16(__m512i lv, const Targets& t) {
+  __mmask16 hit = 0;
+  for (int k = 0; k < t.count; ++k) {
+    hit |= _mm512_cmpeq_epi32_mask(lv, t.level[k]);
+  }
+  return hit;
+}
+
+inline void Append(__m512d x, __m256i lv, __mmask8 hit, double* hits,
+                   int32_t* hit_levels, size_t* nh) {
+  if (!hit) return;
+  // +0 for -0.
+  _mm512_mask_compressstoreu_pd(hits + *nh, hit,
+                                _mm512_add_pd(x, _mm512_setzero_pd()));
+  _mm256_mask_compressstoreu_epi32(hit_levels + *nh, hit, lv);
+  *nh += size_t(__builtin_popcount(hit));
+}
+
+inline void CollectHits(const float* v, size_t i, size_t n, const Block& b,
+                        const Targets& t, double* hits, int32_t* hit_levels,
+                        size_t* nh) {
+  for (int h = 0; h < 2; ++h) {
+    const __mmask16 ok = __mmask16(b.ok[2 * h] | (b.ok[2 * h + 1] << 8));
+    if (!ok) continue;
+    const __m512i lv =
+        Level(_mm512_maskz_loadu_ps(Tail16(i + 16 * h, n), v + 16 * h));
+    const __mmask16 hit = Hits16(lv, t) & ok;
+    if (!hit) continue;
+    Append(b.x[2 * h], _mm512_castsi512_si256(lv), __mmask8(hit), hits,
+           hit_levels, nh);
+    Append(b.x[2 * h + 1], _mm512_extracti64x4_epi64(lv, 1), __mmask8(hit >> 8),
+           hits, hit_levels, nh);
+  }
+}
+
+inline void CollectHits(const double*, size_t, size_t, const Block& b,
+                        const Targets& t, double* hits, int32_t* hit_levels,
+                        size_t* nh) {
+  for (int r = 0; r < 4; ++r) {
+    if (!b.ok[r]) continue;
+    const __m256i lv = Level(b.x[r]);
+    const __mmask8 hit =
+        __mmask8(Hits16(_mm512_castsi256_si512(lv), t)) & b.ok[r];
+    Append(b.x[r], lv, hit, hits, hit_levels, nh);
+  }
+}
+
+template <typename T>
+void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
+           const int32_t* levels, StatPass2* out, double* hits,
+           int32_t* hit_levels, size_t* n_hits) {
+  Lanes m2 = LoadLanes(out->m2);
+  __m512d m3 = _mm512_loadu_pd(out->m3.s), m4 = _mm512_loadu_pd(out->m4.s);
+  const __m512d mu = _mm512_set1_pd(mean);
+  Targets targets;
+  for (int t = 0; t < 8; ++t) {
+    if (levels[t] >= 0) {
+      targets.level[targets.count++] = _mm512_set1_epi32(levels[t]);
+    }
+  }
+  size_t nh = *n_hits;
+  for (size_t i = 0; i < n; i += 32) {
+    Block b;
+    LoadBlock(v + i, mask ? mask + i : nullptr, i, n, &b, nullptr, nullptr,
+              T(0), nullptr);
+    __m512d d2[4];
+    for (int r = 0; r < 4; ++r) {
+      const __m512d d = _mm512_maskz_sub_pd(b.ok[r], b.x[r], mu);
+      d2[r] = _mm512_mul_pd(d, d);
+      m3 = _mm512_add_pd(m3, _mm512_mul_pd(d2[r], d));
+      m4 = _mm512_add_pd(m4, _mm512_mul_pd(d2[r], d2[r]));
+    }
+    TwoSum(m2, RowSum(d2));
+    if (targets.count > 0) {
+      CollectHits(v + i, i, n, b, targets, hits, hit_levels, &nh);
+    }
+  }
+  *n_hits = nh;
+  StoreLanes(m2, &out->m2);
+  _mm512_storeu_pd(out->m3.s, m3);
+  _mm512_storeu_pd(out->m4.s, m4);
+}
+
+}  // namespace
+
+void StatsPass1Avx512(const float* v, const uint8_t* mask, size_t n,
+                      double black_level, StatPass1* out) {
+  Pass1(v, mask, n, FloatAtOrBelow(black_level), out);
+}
+void StatsPass1Avx512(const double* v, const uint8_t* mask, size_t n,
+                      double black_level, StatPass1* out) {
+  Pass1(v, mask, n, black_level, out);
+}
+void StatsPass2Avx512(const float* v, const uint8_t* mask, size_t n,
+                      double mean, const int32_t* levels, StatPass2* out,
+                      double* hits, int32_t* hit_levels, size_t* n_hits) {
+  Pass2(v, mask, n, mean, levels, out, hits, hit_levels, n_hits);
+}
+void StatsPass2Avx512(const double* v, const uint8_t* mask, size_t n,
+                      double mean, const int32_t* levels, StatPass2* out,
+                      double* hits, int32_t* hit_levels, size_t* n_hits) {
+  Pass2(v, mask, n, mean, levels, out, hits, hit_levels, n_hits);
+}
+
+}  // namespace relief::stimuli::internal

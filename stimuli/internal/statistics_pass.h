@@ -1,0 +1,67 @@
+// The two passes of the image statistics (statistics.cc) over one chunk of
+// values, in the scalar form (statistics.cc) and for AVX-512
+// (statistics_avx512.cc, only called after a runtime CPU check). Both give
+// the same bits: value i of a chunk goes to compensated lane i % 8, excluded
+// values (mask entry 0, non-finite) add +0 to their lane, and every
+// operation is one IEEE operation in the same order (that file is compiled
+// with -ffp-contract=off). Plain data only, so that the AVX-512 file
+// includes nothing whose inline functions other files share.
+#ifndef RELIEF_STIMULI_INTERNAL_STATISTICS_PASS_H_
+#define RELIEF_STIMULI_INTERNAL_STATISTICS_PASS_H_
+
+#include <cstddef>
+#include <cstdint>
+
+namespace relief::stimuli::internal {
+
+/// Eight compensated sums (Knuth's TwoSum: s + c is the lane's sum).
+struct StatLanes {
+  double s[8] = {};
+  double c[8] = {};
+};
+
+/// Pass 1 over v[0, n) (mask: null, or n bytes, 0 = excluded): adds to
+/// `sum` (the included values), `count`, `black` (included values <=
+/// black_level), `in_mask` (values with a non-zero mask byte, finite or
+/// not) and hist[i % 4][level] for every included value i, level =
+/// lround(255 clamp(v, 0, 1)).
+struct StatPass1 {
+  StatLanes sum;
+  int64_t count = 0;
+  int64_t black = 0;
+  int64_t in_mask = 0;
+  uint32_t hist[4][257] = {};  // bin 256: excluded values (not counted)
+};
+void StatsPass1Scalar(const float* v, const uint8_t* mask, size_t n,
+                      double black_level, StatPass1* out);
+void StatsPass1Scalar(const double* v, const uint8_t* mask, size_t n,
+                      double black_level, StatPass1* out);
+void StatsPass1Avx512(const float* v, const uint8_t* mask, size_t n,
+                      double black_level, StatPass1* out);
+void StatsPass1Avx512(const double* v, const uint8_t* mask, size_t n,
+                      double black_level, StatPass1* out);
+
+/// Pass 2 over v[0, n): adds d^2 (compensated), d^3 and d^4 (plain sums in
+/// the lanes s; c stays 0) to m2, m3, m4 (d = v - mean of the included
+/// values, 0 for the others), and writes to hits[0, *n_hits)
+/// (room for n) every included value whose level is one of levels[0, 8)
+/// (-1: none), in index order, -0 as +0, and its level to hit_levels.
+struct StatPass2 {
+  StatLanes m2, m3, m4;
+};
+void StatsPass2Scalar(const float* v, const uint8_t* mask, size_t n,
+                      double mean, const int32_t* levels, StatPass2* out,
+                      double* hits, int32_t* hit_levels, size_t* n_hits);
+void StatsPass2Scalar(const double* v, const uint8_t* mask, size_t n,
+                      double mean, const int32_t* levels, StatPass2* out,
+                      double* hits, int32_t* hit_levels, size_t* n_hits);
+void StatsPass2Avx512(const float* v, const uint8_t* mask, size_t n,
+                      double mean, const int32_t* levels, StatPass2* out,
+                      double* hits, int32_t* hit_levels, size_t* n_hits);
+void StatsPass2Avx512(const double* v, const uint8_t* mask, size_t n,
+                      double mean, const int32_t* levels, StatPass2* out,
+                      double* hits, int32_t* hit_levels, size_t* n_hits);
+
+}  // namespace relief::stimuli::internal
+
+#endif  // RELIEF_STIMULI_INTERNAL_STATISTICS_PASS_H_
