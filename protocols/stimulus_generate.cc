@@ -25,6 +25,7 @@
 
 #include "internal/sha256.h"
 #include "relief/base/file.h"
+#include "relief/base/stage_timer.h"
 #include "relief/protocols/stimulus_manifest.h"
 #include "relief/stimuli/image_io.h"
 
@@ -310,9 +311,12 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
       if (ok) {
         const stimuli::RenderResult& image = rendered_stimulus.image;
         const fs::path temp = staging.path() / p.file;
-        ok = stimuli::WriteImage(temp.string(), image.width, image.height,
-                                 image.channels, image.pixels.data(),
-                                 image.format, &error);
+        {
+          ::relief::ScopedStage stage("encode+write");
+          ok = stimuli::WriteImage(temp.string(), image.width, image.height,
+                                   image.channels, image.pixels.data(),
+                                   image.format, &error);
+        }
         if (ok) {
           std::error_code rename_ec;
           fs::rename(temp, out / p.file, rename_ec);

@@ -308,8 +308,8 @@ bool StimulusRenderer::Render(const StimulusSpec& spec, RenderedStimulus* out,
     Release(std::move(backend));
     if (!ok) return false;
   }
-  out->statistics = stimuli::ComputeStatistics(
-      out->image.Gray(), out->image.mask(), stimuli::StatisticsOptions{});
+  out->statistics =
+      stimuli::GrayStatistics(out->image, stimuli::StatisticsOptions{});
   return true;
 }
 

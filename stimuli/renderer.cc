@@ -34,6 +34,17 @@ std::vector<float> RenderResult::Gray() const {
   return gray;
 }
 
+ImageStatistics GrayStatistics(const RenderResult& result,
+                               const StatisticsOptions& options) {
+  const std::span<const uint8_t> mask(result.mask());
+  if (result.channels == 1) {
+    return ComputeStatistics(std::span<const float>(result.pixels), mask,
+                             options);
+  }
+  const std::vector<float> gray = result.Gray();
+  return ComputeStatistics(std::span<const float>(gray), mask, options);
+}
+
 struct Renderer::Impl {
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;

@@ -50,6 +50,15 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
 
 }  // namespace
 
+std::vector<float> ShadingTables::AbFloat() const {
+  std::vector<float> ab(2 * ab_half.size());
+  for (size_t i = 0; i < ab_half.size(); ++i) {
+    ab[2 * i] = internal::HalfToFloat(uint16_t(ab_half[i] & 0xffff));
+    ab[2 * i + 1] = internal::HalfToFloat(uint16_t(ab_half[i] >> 16));
+  }
+  return ab;
+}
+
 std::shared_ptr<const ShadingTables> BuildShadingTables(
     const Texture& texture, const ShadingParams& params) {
   auto tables = std::make_shared<ShadingTables>();
@@ -96,9 +105,9 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       // so that rounding never skips a lit pixel.
       tables->skip_cos =
           std::nextafter(static_cast<float>(-std::sin(max_delta)), -2.0f);
-      // A and B rounded once, from the double values, to binary16; the
-      // float copy holds the same values (every renderer reads the same
-      // numbers: the CPU kernels the packed words, GL the floats).
+      // A and B rounded once, from the double values, to binary16; GL
+      // widens the same words to float (AbFloat): every renderer reads
+      // the same numbers.
       ForEachTexelValue(
           texture,
           [&](double t, uint32_t* out) {
@@ -107,13 +116,6 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
                    uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
           },
           &tables->ab_half, 1);
-      tables->ab.resize(2 * gray.size());
-      for (size_t i = 0; i < gray.size(); ++i) {
-        tables->ab[2 * i] =
-            internal::HalfToFloat(uint16_t(tables->ab_half[i] & 0xffff));
-        tables->ab[2 * i + 1] =
-            internal::HalfToFloat(uint16_t(tables->ab_half[i] >> 16));
-      }
       break;
     }
   }

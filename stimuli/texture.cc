@@ -8,15 +8,50 @@
 #include <numeric>
 
 #include "relief/base/format.h"
+#include "relief/base/stage_timer.h"
 #include "relief/base/text.h"
 #include "relief/stimuli/image_io.h"
 
 namespace relief::stimuli {
 
+// The sorted texels: for gray textures whose every texel is an exact 8- or
+// 16-bit level k / (levels - 1), the count of texels at or below each level
+// (a sorted array in a few kilobytes instead of 8 bytes per texel);
+// otherwise the sorted values.
 struct Texture::Cache {
   std::once_flag once;
+  std::vector<int64_t> cumulative;  // empty unless levels
+  double scale = 0;                 // levels - 1
   std::vector<double> sorted;
   double mean = 0;
+  size_t size() const {
+    return cumulative.empty() ? sorted.size() : size_t(cumulative.back());
+  }
+  // The r-th smallest texel (0-based).
+  double At(size_t r) const {
+    if (cumulative.empty()) return sorted[r];
+    const size_t k =
+        std::upper_bound(cumulative.begin(), cumulative.end(), int64_t(r)) -
+        cumulative.begin();
+    return double(k) / scale;
+  }
+  // The count of texels <= t.
+  size_t CountAtOrBelow(double t) const {
+    if (cumulative.empty()) {
+      return std::upper_bound(sorted.begin(), sorted.end(), t) - sorted.begin();
+    }
+    // The levels whose value k / scale is <= t: 0 .. lo - 1.
+    size_t lo = 0, hi = cumulative.size();
+    while (lo < hi) {
+      const size_t mid = (lo + hi) / 2;
+      if (double(mid) / scale <= t) {
+        lo = mid + 1;
+      } else {
+        hi = mid;
+      }
+    }
+    return lo == 0 ? 0 : size_t(cumulative[lo - 1]);
+  }
 };
 
 namespace {
@@ -112,31 +147,29 @@ std::shared_ptr<const Texture> Texture::FromRgb(std::string name, int width,
 const Texture::Cache& Texture::cache() const {
   std::call_once(cache_->once, [this] {
     Cache& c = *cache_;
-    c.sorted = gray_;
+    bool counted = false;
     if (format_ != SampleFormat::kFloat && !is_color()) {
-      // Integer gray samples: a counting sort is exact and linear.
+      // Integer gray samples: counts per level are exact and linear.
       const int levels = format_ == SampleFormat::kUInt8 ? 256 : 65536;
       const double scale = levels - 1;
       std::vector<int64_t> counts(levels, 0);
-      bool exact = true;
+      counted = true;
       for (double v : gray_) {
         const long k = std::lround(v * scale);
         if (double(k) / scale != v) {
-          exact = false;
+          counted = false;
           break;
         }
         ++counts[k];
       }
-      if (exact) {
-        size_t i = 0;
-        for (int k = 0; k < levels; ++k) {
-          std::fill_n(c.sorted.begin() + i, counts[k], double(k) / scale);
-          i += counts[k];
-        }
-      } else {
-        std::sort(c.sorted.begin(), c.sorted.end());
+      if (counted) {
+        for (int k = 1; k < levels; ++k) counts[k] += counts[k - 1];
+        c.cumulative = std::move(counts);
+        c.scale = scale;
       }
-    } else {
+    }
+    if (!counted) {
+      c.sorted = gray_;
       std::sort(c.sorted.begin(), c.sorted.end());
     }
     // Pairwise-free but compensated summation keeps the mean exact enough.
@@ -152,20 +185,22 @@ double Texture::Median() const { return Quantile(0.5); }
 double Texture::Mean() const { return cache().mean; }
 
 double Texture::Quantile(double p) const {
-  const std::vector<double>& s = cache().sorted;
+  const Cache& c = cache();
+  const size_t n = c.size();
   p = std::clamp(p, 0.0, 1.0);
-  const double h = (s.size() - 1) * p;
+  const double h = (n - 1) * p;
   const size_t lo = static_cast<size_t>(std::floor(h));
-  if (lo + 1 >= s.size()) return s.back();
-  return s[lo] + (h - lo) * (s[lo + 1] - s[lo]);
+  if (lo + 1 >= n) return c.At(n - 1);
+  const double a = c.At(lo);
+  return a + (h - lo) * (c.At(lo + 1) - a);
 }
 
 double Texture::RankAtOrBelow(double t) const {
-  const std::vector<double>& s = cache().sorted;
-  const size_t count = std::upper_bound(s.begin(), s.end(), t) - s.begin();
+  const Cache& c = cache();
+  const size_t count = c.CountAtOrBelow(t);
   if (count == 0) return -1.0;
-  if (s.size() == 1) return 0.0;
-  return double(count - 1) / double(s.size() - 1);
+  if (c.size() == 1) return 0.0;
+  return double(count - 1) / double(c.size() - 1);
 }
 
 // ---------------------------------------------------------------------------
@@ -220,8 +255,14 @@ TexturePtr LoadImageFile(const std::string& path,
     return Texture::FromRgb(path, image.width, image.height, rgb, image.format,
                             error);
   }
-  std::vector<double> gray(n);
-  for (size_t i = 0; i < n; ++i) gray[i] = v[i * nch];
+  // One channel: the values themselves, without a copy.
+  std::vector<double> gray;
+  if (nch == 1) {
+    gray = std::move(v);
+  } else {
+    gray.resize(n);
+    for (size_t i = 0; i < n; ++i) gray[i] = v[i * nch];
+  }
   return Texture::FromGray(path, image.width, image.height, std::move(gray),
                            image.format, error);
 }
@@ -260,6 +301,7 @@ void RegisterBuiltinTexture(const std::string& name,
 
 TexturePtr LoadTexture(const std::string& source,
                        const TextureLoadOptions& options, std::string* error) {
+  ::relief::ScopedStage stage("load");
   static std::mutex cache_mutex;
   static std::map<std::string, TexturePtr> cache;
   EnsureCoreBuiltins();

@@ -451,12 +451,12 @@ struct GlRenderer::Impl {
         if (fresh || (mipmap && !e.ab_mipmapped)) {
           if (fresh) e.ab_tables = GetShadingTables(texture, shading);
           if (!e.ab) e.ab = internal::MakeTexture();
-          UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h,
-                             e.ab_tables->ab.data(), mipmap && !color);
+          const std::vector<float> ab = e.ab_tables->AbFloat();
+          UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h, ab.data(),
+                             mipmap && !color);
           e.ab_mipmapped = mipmap;
           e.ab_key = key;
           if (mipmap && color) {
-            const std::vector<float>& ab = e.ab_tables->ab;
             const std::vector<float>& gain = base_tables()->color_gain;
             std::vector<float> a(gain.size()), b(gain.size());
             for (size_t i = 0; i < ab.size() / 2; ++i) {

@@ -141,6 +141,7 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
           params.profile = profile;
           params.roughness = roughness;
           auto tables = BuildShadingTables(*texture, params);
+          const std::vector<float> ab = tables->AbFloat();
           for (double theta : EdgeThetas()) {
             const float c = static_cast<float>(std::cos(theta));
             for (int v = 0; v < 256; ++v) {
@@ -159,8 +160,7 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
                                                  tables->black_cos[v], c);
                   break;
                 case Mode::k25D:
-                  got = formula::Relief25D(tables->ab[2 * v],
-                                           tables->ab[2 * v + 1], c);
+                  got = formula::Relief25D(ab[2 * v], ab[2 * v + 1], c);
                   // The binary16 copy the CPU kernels read.
                   ASSERT_NEAR(
                       formula::Relief25D(

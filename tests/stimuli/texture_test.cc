@@ -65,6 +65,38 @@ TEST(TextureStatsTest, CountingSortMatchesSort) {
   }
 }
 
+// 8- and 16-bit gray textures keep counts per level instead of the sorted
+// texels: every quantile and rank as the sorted values (a float texture of
+// the same values) give them, bit for bit, gaps between levels and
+// values between levels included.
+TEST(TextureStatsTest, LevelCountsMatchTheSortedTexels) {
+  for (const auto& [format, levels] :
+       {std::pair{SampleFormat::kUInt8, 255.0},
+        std::pair{SampleFormat::kUInt16, 65535.0}}) {
+    std::vector<double> v;
+    for (int i = 0; i < 3001; ++i) {
+      v.push_back(
+          std::floor(levels * std::pow((i * 7919 % 3001) / 3000.0, 2.0)) /
+          levels);
+    }
+    std::string error;
+    auto a = Texture::FromGray("a", 3001, 1, v, format, &error);
+    auto b = Texture::FromGray("b", 3001, 1, v, SampleFormat::kFloat, &error);
+    ASSERT_TRUE(a && b) << error;
+    for (int k = 0; k <= 1000; ++k) {
+      const double p = k / 1000.0;
+      EXPECT_EQ(a->Quantile(p), b->Quantile(p)) << p;
+    }
+    for (int k = -2; k <= 258; ++k) {
+      const double t = k / 256.0;  // mostly between levels
+      EXPECT_EQ(a->RankAtOrBelow(t), b->RankAtOrBelow(t)) << t;
+      const double level = std::clamp(k, 0, 255) / 255.0;
+      EXPECT_EQ(a->RankAtOrBelow(level), b->RankAtOrBelow(level)) << level;
+    }
+    EXPECT_EQ(a->Median(), b->Median());
+  }
+}
+
 TEST(TextureTest, RejectsBadValues) {
   std::string error;
   for (double bad :

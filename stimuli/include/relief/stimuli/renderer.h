@@ -15,6 +15,7 @@
 
 #include "relief/stimuli/scene.h"
 #include "relief/stimuli/shading.h"
+#include "relief/stimuli/statistics.h"
 #include "relief/stimuli/texture.h"
 
 namespace relief::stimuli {
@@ -66,6 +67,12 @@ struct RenderResult {
   /// RGB).
   std::vector<float> Gray() const;
 };
+
+/// The statistics (relief/stimuli/statistics.h) of the gray values of
+/// `result` over its mask: ComputeStatistics(result.Gray(), result.mask(),
+/// options), without the copy of a gray image's pixels.
+ImageStatistics GrayStatistics(const RenderResult& result,
+                               const StatisticsOptions& options);
 
 /// Renders scenes, keeping the last geometry and work buffers for the next
 /// render. One Renderer per thread: Render is not for concurrent calls on

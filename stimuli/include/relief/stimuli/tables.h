@@ -42,8 +42,9 @@ struct ShadingTables {
   /// CPU kernels read: one 32-bit gather per pixel, as diffuse's t; within
   /// 0.09/255 of the double formula).
   std::vector<uint32_t> ab_half;
-  /// The same values widened to float, interleaved (for GL textures).
-  std::vector<float> ab;
+  /// The same values widened to float, interleaved A, B per texel (for GL
+  /// textures): made from ab_half on each call, not kept (8 bytes a texel).
+  std::vector<float> AbFloat() const;
   /// Threshold cosine per texel (blackshot).
   std::vector<float> black_cos;
   /// Interleaved channel gains c/t (colour textures only).
