@@ -36,7 +36,6 @@
 
 namespace {
 
-using relief::stimuli::ComputeStatistics;
 using relief::stimuli::ObjectKind;
 using relief::stimuli::Renderer;
 using relief::stimuli::RenderOptions;
@@ -126,8 +125,7 @@ void BM_StatisticsVsRender(benchmark::State& state) {
     auto stats = [&] {
       const double c0 = Cpu(threads);
       arena.execute([&] {
-        const auto st = ComputeStatistics(std::span<const float>(result.pixels),
-                                          result.mask(), {});
+        const auto st = relief::stimuli::GrayStatistics(result, {});
         benchmark::DoNotOptimize(st.p50);
       });
       stats_t.push_back(Cpu(threads) - c0);
@@ -175,6 +173,8 @@ RenderOptions SceneOptions(Scene scene, int n, int threads) {
     o.scene.width = n;
     o.scene.height = n;
   }
+  // Half a texel off: the general path, each sample intersected.
+  if (scene == kPlaneSized) o.scene.offset_x = 0.5;
   if (scene == kCylinder) o.scene.object = ObjectKind::kCylinder;
   if (scene == kSphere) o.scene.object = ObjectKind::kSphere;
   return o;

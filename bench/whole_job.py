@@ -111,6 +111,10 @@ def run(cmd, env):
     if "total" in stages:  # start-up wall: what came before the origin
         stages["startup"] = (1e3 * wall - stages["total"][0],
                              stages.get("startup", (0, 0))[1])
+        known = [v for k, v in stages.items()
+                 if k not in ("startup", "total", "other")]
+        stages["other"] = (stages["total"][0] - sum(w for w, _ in known),
+                           stages["total"][1] - sum(c for _, c in known))
     return wall, cpu, rss, stages
 
 
@@ -212,7 +216,6 @@ def main():
         for side in ("relief", "peer"):
             rs = runs[(job, n, side)]
             wall, cpu, rss = (med([r[i] for r in rs]) for i in range(3))
-            pix = n * n * (len(THETAS.split(",")) if job == "stimuli" else 1)
             per = "%.1f" % ((rss - foot[side]) / (n * n)) if n else "-"
             ratio_c = ratio_w = img = ""
             if side == "relief":
@@ -224,15 +227,19 @@ def main():
                     img = "max %d level, %d of %d px differ" % (
                         max(x[0] for x in d), sum(x[1] for x in d),
                         sum(x[2] for x in d))
-            del pix
             print("| %s %s | %s | %.3f | %.3f | %.1f | %s | %s | %s | %s |" % (
                 job, "%d²" % n if n else "", side, wall, cpu, rss / 1e6, per,
                 ratio_c, ratio_w, img))
     print()
-    names = ["startup", "load", "geometry", "render", "statistics", "encode",
-             "write", "total"]
-    print("Stages, wall ms / CPU ms (medians; relief's start-up wall is the "
-          "process's wall time before its own clock starts):")
+    names = ["startup", "load", "geometry", "tables", "render", "statistics",
+             "encode", "write", "encode+write", "other", "total"]
+    print("Stages, wall ms / CPU ms (medians). startup: CPU until the "
+          "process's own clock starts (the dynamic loader; for the peer the "
+          "interpreter and the imports), wall: the process's wall time "
+          "before it. tables: relief's per-texture fiducial and A/B tables. "
+          "encode+write: relief stimuli's image files. other: total minus "
+          "the stages above (for relief render: encoding and writing the "
+          "image, which image_io.cc does not mark yet, and parsing).")
     print()
     print("| job | side | " + " | ".join(names) + " |")
     print("|---|---|" + "---|" * len(names))

@@ -36,7 +36,12 @@ std::vector<float> RenderResult::Gray() const {
 
 ImageStatistics GrayStatistics(const RenderResult& result,
                                const StatisticsOptions& options) {
-  const std::span<const uint8_t> mask(result.mask());
+  // Every pixel in the object (the plane contract): no mask to read.
+  const PixelCoverage& cov = *result.coverage;
+  const std::span<const uint8_t> mask =
+      cov.object_pixels == int64_t(cov.mask.size())
+          ? std::span<const uint8_t>()
+          : std::span<const uint8_t>(cov.mask);
   if (result.channels == 1) {
     return ComputeStatistics(std::span<const float>(result.pixels), mask,
                              options);

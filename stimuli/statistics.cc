@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -134,8 +135,9 @@ void Pass1Scalar(const T* v, const uint8_t* mask, size_t n, double black_level,
 
 template <typename T>
 void Pass2Scalar(const T* v, const uint8_t* mask, size_t n, double mean,
-                 const int32_t* levels, internal::StatPass2* out, double* hits,
-                 int32_t* hit_levels, size_t* n_hits) {
+                 const internal::StatTargets& targets, internal::StatPass2* out,
+                 double* hits, int32_t* hit_levels, size_t* n_hits) {
+  const int32_t* levels = targets.levels;
   for (size_t i = 0; i < n; i += 32) {
     double d2[4][8];
     for (int r = 0; r < 4; ++r) {
@@ -177,19 +179,60 @@ void StatsPass1Scalar(const double* v, const uint8_t* mask, size_t n,
   Pass1Scalar(v, mask, n, black_level, out);
 }
 void StatsPass2Scalar(const float* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits) {
-  Pass2Scalar(v, mask, n, mean, levels, out, hits, hit_levels, n_hits);
+  Pass2Scalar(v, mask, n, mean, targets, out, hits, hit_levels, n_hits);
 }
 void StatsPass2Scalar(const double* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits) {
-  Pass2Scalar(v, mask, n, mean, levels, out, hits, hit_levels, n_hits);
+  Pass2Scalar(v, mask, n, mean, targets, out, hits, hit_levels, n_hits);
 }
 
 }  // namespace internal
 
 namespace {
+
+// The smallest value v >= 0 of type T with Level(v) >= k (k in [1, 255]),
+// by bisection over the ordered bits of non-negative values in [0, 1].
+template <typename T, typename Bits>
+T LevelStart(int k) {
+  Bits lo = 0, hi = std::bit_cast<Bits>(T(1));
+  while (lo < hi) {
+    const Bits mid = lo + (hi - lo) / 2;
+    if (Level(double(std::bit_cast<T>(mid))) >= k) {
+      hi = mid;
+    } else {
+      lo = mid + 1;
+    }
+  }
+  return std::bit_cast<T>(lo);
+}
+
+// The targets' levels as value intervals: runs of consecutive levels
+// k .. j as [start(k), start(j + 1)), level 0 from -infinity, 255 to
+// +infinity (values outside [0, 1] take the end levels).
+void SetIntervals(internal::StatTargets* t) {
+  std::vector<int> levels;
+  for (int32_t l : t->levels) {
+    if (l >= 0) levels.push_back(l);
+  }
+  std::sort(levels.begin(), levels.end());
+  const double inf = std::numeric_limits<double>::infinity();
+  t->intervals = 0;
+  for (size_t a = 0; a < levels.size();) {
+    size_t b = a;
+    while (b + 1 < levels.size() && levels[b + 1] == levels[b] + 1) ++b;
+    const int first = levels[a], last = levels[b];
+    const int i = t->intervals++;
+    t->lo[i] = first == 0 ? -inf : LevelStart<double, uint64_t>(first);
+    t->hi[i] = last == 255 ? inf : LevelStart<double, uint64_t>(last + 1);
+    t->lo_f[i] = first == 0 ? -float(inf) : LevelStart<float, uint32_t>(first);
+    t->hi_f[i] =
+        last == 255 ? float(inf) : LevelStart<float, uint32_t>(last + 1);
+    a = b + 1;
+  }
+}
 
 // The values of one selection bin: distinct values with their counts while
 // there are at most kMaxDistinct of them (ties, quantised images), else
@@ -279,7 +322,7 @@ class Computer {
   }
 
   void Pass1();
-  void Pass2(double mean, const int32_t* levels);
+  void Pass2(double mean, const internal::StatTargets& targets);
 
   const T* v_;
   const uint8_t* mask_;
@@ -324,7 +367,8 @@ void Computer<T>::Pass1() {
 }
 
 template <typename T>
-void Computer<T>::Pass2(double mean, const int32_t* levels) {
+void Computer<T>::Pass2(double mean, const internal::StatTargets& targets) {
+  const int32_t* levels = targets.levels;
   m2_.assign(chunks_, {});
   m3_.assign(chunks_, {});
   m4_.assign(chunks_, {});
@@ -345,12 +389,12 @@ void Computer<T>::Pass2(double mean, const int32_t* levels) {
     size_t n_hits = 0;
     if (avx512_) {
       internal::StatsPass2Avx512(v_ + Begin(c), MaskAt(c), Size(c), mean,
-                                 levels, &p, l.hits.data(), l.hit_levels.data(),
-                                 &n_hits);
+                                 targets, &p, l.hits.data(),
+                                 l.hit_levels.data(), &n_hits);
     } else {
       internal::StatsPass2Scalar(v_ + Begin(c), MaskAt(c), Size(c), mean,
-                                 levels, &p, l.hits.data(), l.hit_levels.data(),
-                                 &n_hits);
+                                 targets, &p, l.hits.data(),
+                                 l.hit_levels.data(), &n_hits);
     }
     m2_[c] = Fold(p.m2);
     m3_[c] = Fold(p.m3);
@@ -399,7 +443,8 @@ ImageStatistics Computer<T>::Run() {
     ranks.push_back(lo[p]);
     if (lo[p] + 1 < n) ranks.push_back(lo[p] + 1);
   }
-  int32_t levels[8] = {-1, -1, -1, -1, -1, -1, -1, -1};
+  internal::StatTargets targets;
+  int32_t* levels = targets.levels;
   std::vector<int> slot(ranks.size());
   std::vector<int64_t> inner(ranks.size());
   for (size_t r = 0; r < ranks.size(); ++r) {
@@ -413,7 +458,8 @@ ImageStatistics Computer<T>::Run() {
     slot[r] = t;
   }
 
-  Pass2(mean, levels);
+  SetIntervals(&targets);
+  Pass2(mean, targets);
 
   std::vector<double> order(ranks.size());
   for (size_t r = 0; r < ranks.size(); ++r) {

@@ -182,7 +182,16 @@ void Pass1(const T* v, const uint8_t* mask, size_t n, B black_b,
     black += nb;
     _mm512_store_si512(level, lv[0]);
     _mm512_store_si512(level + 16, lv[1]);
-    for (int j = 0; j < 32; ++j) ++out->hist[j & 3][level[j]];
+    uint32_t* h0 = out->hist[0];
+    uint32_t* h1 = out->hist[1];
+    uint32_t* h2 = out->hist[2];
+    uint32_t* h3 = out->hist[3];
+    for (int j = 0; j < 32; j += 4) {
+      ++h0[level[j]];
+      ++h1[level[j + 1]];
+      ++h2[level[j + 2]];
+      ++h3[level[j + 3]];
+    }
   }
   StoreLanes(sum, &out->sum);
   out->count += count;
@@ -190,22 +199,10 @@ void Pass1(const T* v, const uint8_t* mask, size_t n, B black_b,
   out->in_mask += in_mask;
 }
 
-// The levels of a block's included values where they are one of the
-// targets: sixteen floats at a time from the float values, eight doubles
-// otherwise; hits appended in index order.
-struct Targets {
-  __m512i level[8];
-  int count = 0;
-};
-
-inline __mmask16 Hits16(__m512i lv, const Targets& t) {
-  __mmask16 hit = 0;
-  for (int k = 0; k < t.count; ++k) {
-    hit |= _mm512_cmpeq_epi32_mask(lv, t.level[k]);
-  }
-  return hit;
-}
-
+// The included values of a block inside one of the targets' intervals:
+// sixteen floats at a time against the float intervals, eight doubles
+// against the double ones; their levels computed only where there is a
+// hit; appended in index order.
 inline void Append(__m512d x, __m256i lv, __mmask8 hit, double* hits,
                    int32_t* hit_levels, size_t* nh) {
   if (!hit) return;
@@ -217,15 +214,21 @@ inline void Append(__m512d x, __m256i lv, __mmask8 hit, double* hits,
 }
 
 inline void CollectHits(const float* v, size_t i, size_t n, const Block& b,
-                        const Targets& t, double* hits, int32_t* hit_levels,
+                        const StatTargets& t, double* hits, int32_t* hit_levels,
                         size_t* nh) {
   for (int h = 0; h < 2; ++h) {
     const __mmask16 ok = __mmask16(b.ok[2 * h] | (b.ok[2 * h + 1] << 8));
     if (!ok) continue;
-    const __m512i lv =
-        Level(_mm512_maskz_loadu_ps(Tail16(i + 16 * h, n), v + 16 * h));
-    const __mmask16 hit = Hits16(lv, t) & ok;
+    const __m512 x = _mm512_maskz_loadu_ps(Tail16(i + 16 * h, n), v + 16 * h);
+    __mmask16 hit = 0;
+    for (int k = 0; k < t.intervals; ++k) {
+      hit |= _mm512_mask_cmp_ps_mask(
+          _mm512_cmp_ps_mask(x, _mm512_set1_ps(t.lo_f[k]), _CMP_GE_OQ), x,
+          _mm512_set1_ps(t.hi_f[k]), _CMP_LT_OQ);
+    }
+    hit &= ok;
     if (!hit) continue;
+    const __m512i lv = Level(x);
     Append(b.x[2 * h], _mm512_castsi512_si256(lv), __mmask8(hit), hits,
            hit_levels, nh);
     Append(b.x[2 * h + 1], _mm512_extracti64x4_epi64(lv, 1), __mmask8(hit >> 8),
@@ -234,30 +237,28 @@ inline void CollectHits(const float* v, size_t i, size_t n, const Block& b,
 }
 
 inline void CollectHits(const double*, size_t, size_t, const Block& b,
-                        const Targets& t, double* hits, int32_t* hit_levels,
+                        const StatTargets& t, double* hits, int32_t* hit_levels,
                         size_t* nh) {
   for (int r = 0; r < 4; ++r) {
     if (!b.ok[r]) continue;
-    const __m256i lv = Level(b.x[r]);
-    const __mmask8 hit =
-        __mmask8(Hits16(_mm512_castsi256_si512(lv), t)) & b.ok[r];
-    Append(b.x[r], lv, hit, hits, hit_levels, nh);
+    __mmask8 hit = 0;
+    for (int k = 0; k < t.intervals; ++k) {
+      hit |= _mm512_mask_cmp_pd_mask(
+          _mm512_cmp_pd_mask(b.x[r], _mm512_set1_pd(t.lo[k]), _CMP_GE_OQ),
+          b.x[r], _mm512_set1_pd(t.hi[k]), _CMP_LT_OQ);
+    }
+    hit &= b.ok[r];
+    if (hit) Append(b.x[r], Level(b.x[r]), hit, hits, hit_levels, nh);
   }
 }
 
 template <typename T>
 void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
-           const int32_t* levels, StatPass2* out, double* hits,
+           const StatTargets& targets, StatPass2* out, double* hits,
            int32_t* hit_levels, size_t* n_hits) {
   Lanes m2 = LoadLanes(out->m2);
   __m512d m3 = _mm512_loadu_pd(out->m3.s), m4 = _mm512_loadu_pd(out->m4.s);
   const __m512d mu = _mm512_set1_pd(mean);
-  Targets targets;
-  for (int t = 0; t < 8; ++t) {
-    if (levels[t] >= 0) {
-      targets.level[targets.count++] = _mm512_set1_epi32(levels[t]);
-    }
-  }
   size_t nh = *n_hits;
   for (size_t i = 0; i < n; i += 32) {
     Block b;
@@ -271,7 +272,7 @@ void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
       m4 = _mm512_add_pd(m4, _mm512_mul_pd(d2[r], d2[r]));
     }
     TwoSum(m2, RowSum(d2));
-    if (targets.count > 0) {
+    if (targets.intervals > 0) {
       CollectHits(v + i, i, n, b, targets, hits, hit_levels, &nh);
     }
   }
@@ -292,14 +293,14 @@ void StatsPass1Avx512(const double* v, const uint8_t* mask, size_t n,
   Pass1(v, mask, n, black_level, out);
 }
 void StatsPass2Avx512(const float* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits) {
-  Pass2(v, mask, n, mean, levels, out, hits, hit_levels, n_hits);
+  Pass2(v, mask, n, mean, targets, out, hits, hit_levels, n_hits);
 }
 void StatsPass2Avx512(const double* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits) {
-  Pass2(v, mask, n, mean, levels, out, hits, hit_levels, n_hits);
+  Pass2(v, mask, n, mean, targets, out, hits, hit_levels, n_hits);
 }
 
 }  // namespace relief::stimuli::internal

@@ -41,25 +41,35 @@ void StatsPass1Avx512(const float* v, const uint8_t* mask, size_t n,
 void StatsPass1Avx512(const double* v, const uint8_t* mask, size_t n,
                       double black_level, StatPass1* out);
 
+/// The levels whose values pass 2 collects (at most 8; -1: none) and the
+/// same as value intervals [lo, hi) (consecutive levels merged), in double
+/// and, for float values, as the float intervals that hold the same floats.
+struct StatTargets {
+  int32_t levels[8] = {-1, -1, -1, -1, -1, -1, -1, -1};
+  int intervals = 0;
+  double lo[8] = {}, hi[8] = {};
+  float lo_f[8] = {}, hi_f[8] = {};
+};
+
 /// Pass 2 over v[0, n): adds d^2 (compensated), d^3 and d^4 (plain sums in
 /// the lanes s; c stays 0) to m2, m3, m4 (d = v - mean of the included
-/// values, 0 for the others), and writes to hits[0, *n_hits)
-/// (room for n) every included value whose level is one of levels[0, 8)
-/// (-1: none), in index order, -0 as +0, and its level to hit_levels.
+/// values, 0 for the others), and writes to hits[0, *n_hits) (room for n)
+/// every included value whose level is one of the targets, in index order,
+/// -0 as +0, and its level to hit_levels.
 struct StatPass2 {
   StatLanes m2, m3, m4;
 };
 void StatsPass2Scalar(const float* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits);
 void StatsPass2Scalar(const double* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits);
 void StatsPass2Avx512(const float* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits);
 void StatsPass2Avx512(const double* v, const uint8_t* mask, size_t n,
-                      double mean, const int32_t* levels, StatPass2* out,
+                      double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits);
 
 }  // namespace relief::stimuli::internal
