@@ -239,10 +239,10 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
       for (size_t s = begin; s < end; ++s) {
         const internal::Span& span = g->spans[s];
         internal::KernelInput in = light;
-        in.nx = g->nx.get() + span.first;
-        in.ny = g->ny.get() + span.first;
-        in.nz = g->nz.get() + span.first;
-        in.texel = g->texel.get() + span.first;
+        in.nx = g->nx + span.first;
+        in.ny = g->ny + span.first;
+        in.nz = g->nz + span.first;
+        in.texel = g->texel + span.first;
         in.count = size_t(span.count);
         shade_run(in, grid + (size_t(span.row) * g->width + span.x0) * nch,
                   &gray);

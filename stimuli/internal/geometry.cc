@@ -1,12 +1,15 @@
 #include "geometry.h"
 
+#include <sys/mman.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <new>
 
 #include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
@@ -178,6 +181,12 @@ glm::dmat3 Rotation(const SceneOptions& scene) {
   return ry * rx;  // object to world: first about x, then about y
 }
 
+// floor(x) for |x| < 2^52 (+0 for -0).
+inline double Floor(double x) {
+  const double t = double(int64_t(x));
+  return t > x ? t - 1.0 : t;
+}
+
 // Maps the texture onto an object-space point: the wrapped texel index.
 struct TexelMapper {
   Mapping mapping;
@@ -187,7 +196,11 @@ struct TexelMapper {
   double scale, ox, oy;
 
   static int64_t WrapIndex(double coord, int n) {
-    const double f = std::floor(coord);
+    // floor(coord) inline (without SSE4.1 std::floor is a call); the
+    // same value as std::floor, but for the sign of a zero, which the
+    // integer result below does not see.
+    const double f =
+        std::abs(coord) < 0x1p52 ? Floor(coord) : std::floor(coord);
     // Inside the texture, f - n floor(f / n) is f itself.
     if (f >= 0 && f < n) return static_cast<int64_t>(f);
     const double m = f - n * std::floor(f / n);
@@ -453,12 +466,24 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
   // The per-sample arrays, allocated once and first touched by the rows'
   // own tasks.
   const size_t n = size_t(g->width) * g->height;
-  g->nx = std::make_unique_for_overwrite<float[]>(n);
-  g->ny = std::make_unique_for_overwrite<float[]>(n);
-  g->nz = std::make_unique_for_overwrite<float[]>(n);
-  g->texel = std::make_unique_for_overwrite<uint32_t[]>(n);
-  Frame frame{g->width,    g->height,   g->nx.get(),
-              g->ny.get(), g->nz.get(), g->texel.get()};
+  {
+    // Huge pages from 4 MiB on (below, the rounding would cost more than
+    // the faults).
+    constexpr size_t kHuge = size_t{2} << 20;
+    const bool huge = 16 * n >= 2 * kHuge;
+    const size_t align = huge ? kHuge : 64;
+    const size_t bytes = (16 * n + align - 1) / align * align;
+    void* p = std::aligned_alloc(align, bytes);
+    if (!p) throw std::bad_alloc();
+    // Advice only: an error changes nothing but the speed.
+    if (huge) ::madvise(p, bytes, MADV_HUGEPAGE);
+    g->storage = std::unique_ptr<void, void (*)(void*)>(p, std::free);
+    g->nx = static_cast<float*>(p);
+    g->ny = g->nx + n;
+    g->nz = g->ny + n;
+    g->texel = reinterpret_cast<uint32_t*>(g->nz + n);
+  }
+  Frame frame{g->width, g->height, g->nx, g->ny, g->nz, g->texel};
   const bool uv = scene.mapping == Mapping::kUv;
 
   if (scene.object == ObjectKind::kMesh) {
@@ -556,6 +581,19 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
   const int per_pixel = ss * ss;
   ForRows(height, [&](int y) {
     int64_t full = 0;
+    if (ss == 1) {  // one sample per pixel: coverage 0 or 1
+      const uint32_t* t = frame.texel + size_t(y) * width;
+      float* fraction = cov->fraction.data() + size_t(y) * width;
+      uint8_t* mask = cov->mask.data() + size_t(y) * width;
+      for (int x = 0; x < width; ++x) {
+        const bool hit = t[x] != kNoHit;
+        fraction[x] = hit ? 1.0f : 0.0f;
+        mask[x] = hit;
+        full += hit;
+      }
+      row_pixels[y] = full;
+      return;
+    }
     for (int x = 0; x < width; ++x) {
       int hits = 0;
       for (int sy = 0; sy < ss; ++sy) {

@@ -42,8 +42,14 @@ struct GBuffer {
   /// are meaningful) the unit world normal and the wrapped row-major texel
   /// index.
   std::vector<Span> spans;
-  std::unique_ptr<float[]> nx, ny, nz;
-  std::unique_ptr<uint32_t[]> texel;
+  float* nx = nullptr;
+  float* ny = nullptr;
+  float* nz = nullptr;
+  uint32_t* texel = nullptr;
+  /// The one allocation the four arrays live in (2 MiB aligned, with
+  /// transparent huge pages asked for: a first render's page faults are a
+  /// large part of its geometry time otherwise).
+  std::unique_ptr<void, void (*)(void*)> storage{nullptr, [](void*) {}};
   /// Per output pixel (width / supersample x height / supersample).
   std::shared_ptr<const PixelCoverage> coverage;
 };
