@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "internal/geometry.h"
+#include "internal/huge_pages.h"
 #include "internal/kernels.h"
 #include "relief/base/stage_timer.h"
 #include "relief/stimuli/mesh.h"
@@ -159,9 +160,11 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   float* grid;
   const size_t grid_size = size_t(g->width) * g->height * nch;
   if (ss == 1) {
+    internal::ReserveHuge(&result->pixels, grid_size);
     result->pixels.resize(grid_size);
     grid = result->pixels.data();
   } else {
+    internal::ReserveHuge(&grid_storage, grid_size);
     grid_storage.resize(grid_size);
     grid = grid_storage.data();
   }

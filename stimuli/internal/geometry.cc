@@ -1,5 +1,7 @@
 #include "geometry.h"
 
+#include "huge_pages.h"
+
 #include <sys/mman.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -457,6 +459,8 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
 
   if (PlaneContract(scene, width, height, texture_width, texture_height, cam,
                     mapper, rot, inv, g.get())) {
+    ReserveHuge(&cov->fraction, npix);
+    ReserveHuge(&cov->mask, npix);
     cov->fraction.assign(npix, 1.0f);
     cov->mask.assign(npix, 1);
     cov->object_pixels = int64_t(npix);
@@ -575,6 +579,8 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
   });
 
   // Coverage of the output pixels.
+  ReserveHuge(&cov->fraction, npix);
+  ReserveHuge(&cov->mask, npix);
   cov->fraction.resize(npix);
   cov->mask.resize(npix);
   std::vector<int64_t> row_pixels(height, 0);
