@@ -29,9 +29,13 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
     const double scale = levels - 1;
     std::vector<T> table(size_t(levels) * stride);
     std::vector<char> done(levels, 0);
+    std::vector<double> value(levels);  // k / scale, without a division
+    for (int k = 0; k < levels; ++k) value[k] = double(k) / scale;
     for (size_t i = 0; i < n; ++i) {
-      const long k = std::lround(gray[i] * scale);
-      if (k < 0 || k >= levels || double(k) / scale != gray[i]) {
+      // A candidate level (the check below rejects a wrong one, which the
+      // slow path then computes directly); inline, unlike std::lround.
+      const long k = long(gray[i] * scale + 0.5);
+      if (k < 0 || k >= levels || value[size_t(k)] != gray[i]) {
         per_value(gray[i], out->data() + i * stride);
         continue;
       }

@@ -153,10 +153,14 @@ const Texture::Cache& Texture::cache() const {
       const int levels = format_ == SampleFormat::kUInt8 ? 256 : 65536;
       const double scale = levels - 1;
       std::vector<int64_t> counts(levels, 0);
+      std::vector<double> value(levels);  // k / scale, without a division
+      for (int k = 0; k < levels; ++k) value[k] = double(k) / scale;
       counted = true;
       for (double v : gray_) {
-        const long k = std::lround(v * scale);
-        if (double(k) / scale != v) {
+        // v in [0, 1]: round half up (inline, unlike std::lround); a
+        // wrong candidate fails the check, and the texels are sorted.
+        const long k = long(v * scale + 0.5);
+        if (k >= levels || value[size_t(k)] != v) {
           counted = false;
           break;
         }
