@@ -15,7 +15,7 @@ packages=(
   libplplot-dev plplot-driver-cairo libcairo2-dev
   libgtest-dev libgmock-dev libbenchmark-dev libx11-dev
   xvfb xauth xdotool x11-apps imagemagick
-  python3 python3-numpy python3-scipy python3-statsmodels
+  python3 python3-numpy python3-scipy python3-statsmodels python3-pil
 )
 
 if [ "$(id -u)" -ne 0 ]; then
