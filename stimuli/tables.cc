@@ -1,7 +1,10 @@
 #include "relief/stimuli/tables.h"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
+#include <exception>
+#include <future>
 #include <map>
 #include <mutex>
 #include <tuple>
@@ -139,8 +142,9 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
 std::shared_ptr<const ShadingTables> GetShadingTables(
     const TexturePtr& texture, const ShadingParams& params) {
   using Key = std::tuple<uint64_t, int, double, int, int, double, double>;
+  using Entry = std::shared_future<std::shared_ptr<const ShadingTables>>;
   static std::mutex mutex;
-  static std::map<Key, std::shared_ptr<const ShadingTables>> cache;
+  static std::map<Key, Entry> cache;
   static std::deque<Key> order;  // oldest first
   constexpr size_t kMaxEntries = 32;
   // Only the parameters a mode depends on are part of its key.
@@ -153,22 +157,39 @@ std::shared_ptr<const ShadingTables> GetShadingTables(
                 is25d ? static_cast<int>(params.fiducial.kind) : 0,
                 is25d ? params.fiducial.value : 0.0,
                 isblack ? params.roughness : 0.0};
+  // The first caller builds; concurrent callers with the same key (the
+  // renders of one stimulus set) wait for it instead of building again.
+  std::promise<std::shared_ptr<const ShadingTables>> promise;
+  Entry entry;
+  bool build = false;
   {
     std::lock_guard<std::mutex> lock(mutex);
     auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
-  }
-  auto tables = BuildShadingTables(*texture, params);
-  std::lock_guard<std::mutex> lock(mutex);
-  auto [it, inserted] = cache.emplace(key, tables);
-  if (inserted) {
-    order.push_back(key);
-    if (order.size() > kMaxEntries) {
-      cache.erase(order.front());
-      order.pop_front();
+    if (it != cache.end()) {
+      entry = it->second;
+    } else {
+      entry = promise.get_future().share();
+      cache.emplace(key, entry);
+      order.push_back(key);
+      if (order.size() > kMaxEntries) {
+        cache.erase(order.front());
+        order.pop_front();
+      }
+      build = true;
     }
   }
-  return it->second;
+  if (!build) return entry.get();
+  try {
+    auto tables = BuildShadingTables(*texture, params);
+    promise.set_value(tables);
+    return tables;
+  } catch (...) {
+    promise.set_exception(std::current_exception());
+    std::lock_guard<std::mutex> lock(mutex);
+    cache.erase(key);
+    order.erase(std::remove(order.begin(), order.end(), key), order.end());
+    throw;
+  }
 }
 
 }  // namespace relief::stimuli
