@@ -25,6 +25,7 @@
 
 #include "internal/sha256.h"
 #include "relief/base/file.h"
+#include "relief/base/stage_timer.h"
 #include "relief/protocols/stimulus_manifest.h"
 #include "relief/stimuli/image_io.h"
 
@@ -344,9 +345,13 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
         write.temporary_path = (staging.path() / p.file).string();
         write.sync_folder = false;  // once, before the manifest lists it
         stimuli::ImageWriteResult result;
-        const Status status = stimuli::WriteImageFile(
-            target, image.width, image.height, image.channels,
-            image.pixels.data(), image.format, write, &result);
+        Status status;
+        {
+          ::relief::ScopedStage stage("encode+write");
+          status = stimuli::WriteImageFile(
+              target, image.width, image.height, image.channels,
+              image.pixels.data(), image.format, write, &result);
+        }
         ok = status.ok();
         if (!ok) {
           error = status.message();

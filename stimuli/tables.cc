@@ -1,7 +1,10 @@
 #include "relief/stimuli/tables.h"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
+#include <exception>
+#include <future>
 #include <map>
 #include <mutex>
 #include <tuple>
@@ -29,9 +32,13 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
     const double scale = levels - 1;
     std::vector<T> table(size_t(levels) * stride);
     std::vector<char> done(levels, 0);
+    std::vector<double> value(levels);  // k / scale, without a division
+    for (int k = 0; k < levels; ++k) value[k] = double(k) / scale;
     for (size_t i = 0; i < n; ++i) {
-      const long k = std::lround(gray[i] * scale);
-      if (k < 0 || k >= levels || double(k) / scale != gray[i]) {
+      // A candidate level (the check below rejects a wrong one, which the
+      // slow path then computes directly); inline, unlike std::lround.
+      const long k = long(gray[i] * scale + 0.5);
+      if (k < 0 || k >= levels || value[size_t(k)] != gray[i]) {
         per_value(gray[i], out->data() + i * stride);
         continue;
       }
@@ -49,6 +56,15 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
 }
 
 }  // namespace
+
+std::vector<float> ShadingTables::AbFloat() const {
+  std::vector<float> ab(2 * ab_half.size());
+  for (size_t i = 0; i < ab_half.size(); ++i) {
+    ab[2 * i] = internal::HalfToFloat(uint16_t(ab_half[i] & 0xffff));
+    ab[2 * i + 1] = internal::HalfToFloat(uint16_t(ab_half[i] >> 16));
+  }
+  return ab;
+}
 
 std::shared_ptr<const ShadingTables> BuildShadingTables(
     const Texture& texture, const ShadingParams& params) {
@@ -96,9 +112,9 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       // so that rounding never skips a lit pixel.
       tables->skip_cos =
           std::nextafter(static_cast<float>(-std::sin(max_delta)), -2.0f);
-      // A and B rounded once, from the double values, to binary16; the
-      // float copy holds the same values (every renderer reads the same
-      // numbers: the CPU kernels the packed words, GL the floats).
+      // A and B rounded once, from the double values, to binary16; GL
+      // widens the same words to float (AbFloat): every renderer reads
+      // the same numbers.
       ForEachTexelValue(
           texture,
           [&](double t, uint32_t* out) {
@@ -107,13 +123,6 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
                    uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
           },
           &tables->ab_half, 1);
-      tables->ab.resize(2 * gray.size());
-      for (size_t i = 0; i < gray.size(); ++i) {
-        tables->ab[2 * i] =
-            internal::HalfToFloat(uint16_t(tables->ab_half[i] & 0xffff));
-        tables->ab[2 * i + 1] =
-            internal::HalfToFloat(uint16_t(tables->ab_half[i] >> 16));
-      }
       break;
     }
   }
@@ -133,8 +142,9 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
 std::shared_ptr<const ShadingTables> GetShadingTables(
     const TexturePtr& texture, const ShadingParams& params) {
   using Key = std::tuple<uint64_t, int, double, int, int, double, double>;
+  using Entry = std::shared_future<std::shared_ptr<const ShadingTables>>;
   static std::mutex mutex;
-  static std::map<Key, std::shared_ptr<const ShadingTables>> cache;
+  static std::map<Key, Entry> cache;
   static std::deque<Key> order;  // oldest first
   constexpr size_t kMaxEntries = 32;
   // Only the parameters a mode depends on are part of its key.
@@ -147,22 +157,39 @@ std::shared_ptr<const ShadingTables> GetShadingTables(
                 is25d ? static_cast<int>(params.fiducial.kind) : 0,
                 is25d ? params.fiducial.value : 0.0,
                 isblack ? params.roughness : 0.0};
+  // The first caller builds; concurrent callers with the same key (the
+  // renders of one stimulus set) wait for it instead of building again.
+  std::promise<std::shared_ptr<const ShadingTables>> promise;
+  Entry entry;
+  bool build = false;
   {
     std::lock_guard<std::mutex> lock(mutex);
     auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
-  }
-  auto tables = BuildShadingTables(*texture, params);
-  std::lock_guard<std::mutex> lock(mutex);
-  auto [it, inserted] = cache.emplace(key, tables);
-  if (inserted) {
-    order.push_back(key);
-    if (order.size() > kMaxEntries) {
-      cache.erase(order.front());
-      order.pop_front();
+    if (it != cache.end()) {
+      entry = it->second;
+    } else {
+      entry = promise.get_future().share();
+      cache.emplace(key, entry);
+      order.push_back(key);
+      if (order.size() > kMaxEntries) {
+        cache.erase(order.front());
+        order.pop_front();
+      }
+      build = true;
     }
   }
-  return it->second;
+  if (!build) return entry.get();
+  try {
+    auto tables = BuildShadingTables(*texture, params);
+    promise.set_value(tables);
+    return tables;
+  } catch (...) {
+    promise.set_exception(std::current_exception());
+    std::lock_guard<std::mutex> lock(mutex);
+    cache.erase(key);
+    order.erase(std::remove(order.begin(), order.end(), key), order.end());
+    throw;
+  }
 }
 
 }  // namespace relief::stimuli

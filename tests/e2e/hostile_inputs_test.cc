@@ -490,10 +490,9 @@ TEST_F(HostileInputsTest, EveryCommandExitsWithOneLineWithinItsBounds) {
   RunAndCheck(cases_, dir_);
 }
 
-// Textures, images and tables that are FIFOs, devices or oversized: their
-// readers' bounds are being added separately; enable this case (remove
-// DISABLED_) once `relief stats /dev/zero` and `relief analyse FIFO` end.
-TEST_F(HostileInputsTest, DISABLED_SpecialFilesAsImagesAndTables) {
+// Textures, images and tables that are FIFOs, devices or oversized: each
+// refused before its reader blocks or allocates.
+TEST_F(HostileInputsTest, SpecialFilesAsImagesAndTables) {
   RunAndCheck(images_and_tables_, dir_);
 }
 
