@@ -59,3 +59,9 @@ target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief_bench_stimuli
                                                 benchmark::benchmark)
 relief_set_warnings(relief_cost_bench)
+
+# Does every fit reach the maximum? The fit corpus against a dense-grid
+# reference (docs/ANALYSIS.md "Reaching the maximum").
+add_executable(relief_fit_maxima fit_maxima.cc)
+target_link_libraries(relief_fit_maxima PRIVATE relief::analysis Threads::Threads)
+relief_set_warnings(relief_fit_maxima)

@@ -1,0 +1,85 @@
+// Does every fit reach the maximum? The corpus of
+// tests/analysis/max_reference.h (SETS data sets per design) fitted by
+// FitPsychometric and compared with the dense-grid reference maximum:
+// per design, how many fits stop more than 1e-6 (and 1e-3) short of it and
+// by how much at worst. docs/ANALYSIS.md "Reaching the maximum".
+//
+//   relief_fit_maxima [SETS] [THREADS]     (defaults 200 and 2)
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "relief/analysis/psychometric_fit.h"
+#include "tests/analysis/max_reference.h"
+
+namespace ref = relief::analysis::reference;
+using namespace relief::analysis;
+
+namespace {
+
+struct Tally {
+  int fits = 0;
+  int short6 = 0;  // more than 1e-6 below the reference
+  int short3 = 0;  // more than 1e-3 below
+  double worst = 0.0;
+  int better = 0;  // above the reference by more than 1e-6
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int sets = argc > 1 ? std::atoi(argv[1]) : 200;
+  const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
+  const std::vector<ref::CorpusCase> corpus = ref::MakeCorpus(sets, 20240611);
+  std::map<std::string, Tally> tallies;
+  std::mutex mu;
+  std::atomic<size_t> next{0};
+  const auto start = std::chrono::steady_clock::now();
+  auto record = [&](const std::string& key, double fit, double best) {
+    std::lock_guard<std::mutex> lock(mu);
+    Tally& t = tallies[key];
+    ++t.fits;
+    const double gap = best - fit;
+    if (gap > 1e-6) ++t.short6;
+    if (gap > 1e-3) ++t.short3;
+    if (gap < -1e-6) ++t.better;
+    t.worst = std::max(t.worst, gap);
+  };
+  auto work = [&] {
+    for (size_t i = next++; i < corpus.size(); i = next++) {
+      const ref::CorpusCase& c = corpus[i];
+      PsychometricFitOptions o = c.options;
+      o.threads = 1;
+      const PsychometricSummary s = FitPsychometric(o, c.curves);
+      const ref::FitBox box = ref::MakeFitBox(o.family, c.curves);
+      const ModelFit* ind = s.Find(ThetaModel::kIndependent);
+      for (size_t k = 0; ind && k < ind->curves.size(); ++k) {
+        record(c.design + " independent", ind->curves[k].loglik,
+               ref::CurveMaximum(o, c.curves[k], box));
+      }
+      const ModelFit* tan = s.Find(ThetaModel::kTanPower);
+      if (tan && tan->fitted) {
+        record(c.design + " tanpower", tan->loglik,
+               ref::TanPowerMaximum(o, c.curves, box));
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+  for (std::thread& t : pool) t.join();
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::printf("%-28s %6s %12s %12s %12s %10s\n", "design model", "fits",
+              "short>1e-6", "short>1e-3", "worst", "above_ref");
+  for (const auto& [key, t] : tallies) {
+    std::printf("%-28s %6d %12d %12d %12.3g %10d\n", key.c_str(), t.fits,
+                t.short6, t.short3, t.worst, t.better);
+  }
+  std::printf("(%zu data sets, %.1f s)\n", corpus.size(), secs);
+  return 0;
+}
