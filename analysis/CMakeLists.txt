@@ -3,6 +3,9 @@ relief_add_library(relief_analysis relief::analysis
     psychometric_function.cc
     psychometric_fit.cc
     internal/mle.cc
+    internal/intervals.cc
+    internal/psy_model.cc
+    prior.cc
     internal/replicates.cc
     paired_scaling.cc
     data_input.cc
@@ -18,4 +21,5 @@ relief_add_library(relief_analysis relief::analysis
     PkgConfig::PLPLOT
     plplot  # the C library under plplot-c++ (plgDevs)
     nlohmann_json::nlohmann_json
+    tomlplusplus::tomlplusplus
 )

@@ -89,7 +89,7 @@ ScalingResult FitScaling(const ScalingOptions& options,
     return it->second;
   };
   std::vector<int> ia, ib;
-  std::vector<int> n, k;
+  std::vector<int64_t> n, k;
   int skipped = 0;
   for (const PairCount& pc : pairs) {
     const int a = item(pc.a);
@@ -211,7 +211,7 @@ ScalingResult FitScaling(const ScalingOptions& options,
       std::mt19937_64 rng(internal::ReplicateSeed(options.seed, 0x5ca1e, b));
       internal::MleProblem sim = problem;
       for (size_t i = 0; i < sim.n.size(); ++i) {
-        std::binomial_distribution<int> bin(
+        std::binomial_distribution<int64_t> bin(
             sim.n[i], model.Psi(fit.p.data(), static_cast<int>(i), nullptr));
         sim.k[i] = bin(rng);
       }
@@ -240,8 +240,11 @@ ScalingResult FitScaling(const ScalingOptions& options,
           if (r.ok) v.push_back(r.p[j]);
         }
         const double a = 0.5 - 0.5 * options.ci_level;
-        out.items[j].value.lo = internal::Quantile(v, a);
-        out.items[j].value.hi = internal::Quantile(v, 1 - a);
+        Estimate& e = out.items[j].value;
+        e.lo = internal::Quantile(v, a);
+        e.hi = internal::Quantile(v, 1 - a);
+        e.interval = IntervalKind::kPercentile;
+        e.intervals.push_back({IntervalKind::kPercentile, e.lo, e.hi});
       }
     }
   }

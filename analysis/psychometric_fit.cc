@@ -2,411 +2,49 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <sstream>
 
+#include "internal/intervals.h"
 #include "internal/mle.h"
+#include "internal/psy_model.h"
 #include "internal/replicates.h"
+#include "relief/base/format.h"
 
 namespace relief::analysis {
 namespace {
 
+using internal::kQAlpha;
+using internal::kQBeta;
+using internal::kQCriteria;
+using internal::kQGuess;
+using internal::kQLapse;
+using internal::kQRho;
+using internal::kQSlope;
+using internal::kQThreshold;
 using internal::MleProblem;
 using internal::MleResult;
+using internal::Part;
+using internal::PsyModel;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string Format(const char* fmt, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, fmt, v);
-  return buf;
-}
+constexpr int64_t kMaxBetaBinomialTrials = 1000000;
 
 std::optional<double> Finite(double v) {
   if (std::isfinite(v)) return v;
   return std::nullopt;
 }
 
-// Psi of every observation of one or more curves under one model.
-// Parameter layout: [location..., log beta, guess, lapse, (rho)] where the
-// locations are the curves' thresholds (their logs for weibull), or
-// [log kappa, k] for tanpower.
-class PsyModel : public internal::ProbabilityModel {
- public:
-  PsyModel(Family family, ThetaModel layout, int num_curves,
-           std::vector<double> log_tan, bool has_rho)
-      : family_(family),
-        layout_(layout),
-        num_loc_(layout == ThetaModel::kTanPower ? 2 : num_curves),
-        log_tan_(std::move(log_tan)),
-        has_rho_(has_rho) {}
-
-  void AddObservation(double x, int curve) {
-    x_.push_back(x);
-    curve_.push_back(curve);
-  }
-
-  int num_parameters() const override { return num_loc_ + 3 + has_rho_; }
-  int num_loc() const { return num_loc_; }
-  int spread() const { return num_loc_; }
-  int guess() const { return num_loc_ + 1; }
-  int lapse() const { return num_loc_ + 2; }
-  int rho() const { return has_rho_ ? num_loc_ + 3 : -1; }
-  int curve_of(int i) const { return curve_[i]; }
-  double x_of(int i) const { return x_[i]; }
-  Family family() const { return family_; }
-  ThetaModel layout() const { return layout_; }
-
-  // Threshold of curve c; dt (num_loc values) gets its gradient.
-  double Threshold(const double* p, int c, double* dt) const {
-    if (dt) std::fill(dt, dt + num_loc_, 0.0);
-    if (layout_ == ThetaModel::kTanPower) {
-      const double t = std::exp(p[0] - p[1] * log_tan_[c]);
-      if (dt) {
-        dt[0] = t;
-        dt[1] = -t * log_tan_[c];
-      }
-      return t;
-    }
-    if (family_ == Family::kWeibull) {
-      const double t = std::exp(p[c]);
-      if (dt) dt[c] = t;
-      return t;
-    }
-    if (dt) dt[c] = 1.0;
-    return p[c];
-  }
-
-  double PsiAt(const double* p, int c, double x, double* grad) const {
-    double dt[64];
-    std::vector<double> dt_big;
-    double* dtp = dt;
-    if (num_loc_ > 64) {
-      dt_big.resize(num_loc_);
-      dtp = dt_big.data();
-    }
-    const double t = Threshold(p, c, grad ? dtp : nullptr);
-    const double beta = std::exp(p[spread()]);
-    const double g = p[guess()];
-    const double l = p[lapse()];
-    const SigmoidAtThreshold e = EvaluateAtThreshold(family_, x, t, beta);
-    const double scale = 1.0 - g - l;
-    if (grad) {
-      std::fill(grad, grad + num_parameters(), 0.0);
-      for (int j = 0; j < num_loc_; ++j) {
-        grad[j] = scale * e.df_dthreshold * dtp[j];
-      }
-      grad[spread()] = scale * e.df_dbeta * beta;
-      grad[guess()] = 1.0 - e.f;
-      grad[lapse()] = -e.f;
-    }
-    return g + scale * e.f;
-  }
-
-  double Psi(const double* p, int i, double* grad) const override {
-    return PsiAt(p, curve_[i], x_[i], grad);
-  }
-
- private:
-  Family family_;
-  ThetaModel layout_;
-  int num_loc_;
-  std::vector<double> log_tan_;
-  bool has_rho_;
-  std::vector<double> x_;
-  std::vector<int> curve_;
-};
-
-// Per-curve quantities: threshold, slope, alpha, beta, guess, lapse, rho,
-// then one threshold per criterion.
-constexpr int kQThreshold = 0, kQSlope = 1, kQAlpha = 2, kQBeta = 3,
-              kQGuess = 4, kQLapse = 5, kQRho = 6, kQCriteria = 7;
-
-// One Ceres problem of a model: all curves for shared and tanpower, one
-// curve for each part of the independent model.
-struct Part {
-  std::unique_ptr<PsyModel> model;
-  MleProblem problem;
-  std::vector<int> curves;  // indices into the input curves
-  MleResult result;
-  std::vector<char> use;    // parameters in the covariance
-  std::vector<double> cov;  // P x P, valid if cov_ok
-  bool cov_ok = false;
-  int num_quantities = 0;
-};
-
-int QuantitiesPerCurve(const PsychometricFitOptions& o) {
-  return kQCriteria + static_cast<int>(o.criteria.size());
+std::string Sig(double v, int digits = 4) {
+  return FormatSignificant(v, digits);
 }
 
-// The quantities of a part at parameters p, concatenated over its curves,
-// then kappa and k for tanpower.
-std::vector<double> Quantities(const PsychometricFitOptions& o,
-                               const PsyModel& m, int num_curves,
-                               const std::vector<double>& p) {
-  const int per = QuantitiesPerCurve(o);
-  std::vector<double> q;
-  q.reserve(per * num_curves + 2);
-  for (int c = 0; c < num_curves; ++c) {
-    const double t = m.Threshold(p.data(), c, nullptr);
-    const double beta = std::exp(p[m.spread()]);
-    const double alpha = AlphaForThreshold(o.family, t, beta);
-    q.push_back(t);
-    q.push_back(SlopeAtThreshold(o.family, alpha, beta));
-    q.push_back(alpha);
-    q.push_back(beta);
-    q.push_back(p[m.guess()]);
-    q.push_back(p[m.lapse()]);
-    q.push_back(m.rho() >= 0 ? p[m.rho()] : 0.0);
-    for (double crit : o.criteria) {
-      q.push_back(ThresholdAt(o.family, alpha, beta, crit));
-    }
-  }
-  if (m.layout() == ThetaModel::kTanPower) {
-    q.push_back(std::exp(p[0]));
-    q.push_back(p[1]);
-  }
-  return q;
-}
-
-// Delta-method standard errors of the quantities.
-std::vector<std::optional<double>> QuantitySe(const PsychometricFitOptions& o,
-                                              const Part& part) {
-  const std::vector<double>& p = part.result.p;
-  const int np = static_cast<int>(p.size());
-  const int nc = static_cast<int>(part.curves.size());
-  const std::vector<double> q0 = Quantities(o, *part.model, nc, p);
-  std::vector<std::optional<double>> se(q0.size());
-  if (!part.cov_ok) return se;
-  std::vector<std::vector<double>> jac(np);
-  for (int j = 0; j < np; ++j) {
-    if (!part.use[j]) continue;
-    const double h = 1e-6 * std::max(std::fabs(p[j]), 1e-2);
-    std::vector<double> a = p;
-    std::vector<double> b = p;
-    a[j] += h;
-    b[j] -= h;
-    const std::vector<double> qa = Quantities(o, *part.model, nc, a);
-    const std::vector<double> qb = Quantities(o, *part.model, nc, b);
-    jac[j].resize(q0.size());
-    for (size_t r = 0; r < q0.size(); ++r) {
-      jac[j][r] = (qa[r] - qb[r]) / (2 * h);
-    }
-  }
-  for (size_t r = 0; r < q0.size(); ++r) {
-    double v = 0.0;
-    for (int a = 0; a < np; ++a) {
-      if (!part.use[a]) continue;
-      for (int b = 0; b < np; ++b) {
-        if (!part.use[b]) continue;
-        v += jac[a][r] * part.cov[a * np + b] * jac[b][r];
-      }
-    }
-    if (std::isfinite(v) && v >= 0) se[r] = std::sqrt(v);
-  }
-  return se;
-}
-
-double CurveLogLik(const Part& part, const std::vector<double>& p, int local,
-                   double* saturated) {
-  const MleProblem& pr = part.problem;
-  const double rho = part.model->rho() >= 0 ? p[part.model->rho()] : 0.0;
-  double ll = 0.0;
-  double sat = 0.0;
-  for (size_t i = 0; i < pr.n.size(); ++i) {
-    if (part.model->curve_of(static_cast<int>(i)) != local || pr.n[i] == 0) {
-      continue;
-    }
-    const double psi = part.model->Psi(p.data(), static_cast<int>(i), nullptr);
-    ll += internal::ObservationLogLik(pr.n[i], pr.k[i], psi, rho);
-    sat += internal::ObservationLogLik(
-        pr.n[i], pr.k[i], static_cast<double>(pr.k[i]) / pr.n[i], 0.0);
-  }
-  if (saturated) *saturated = sat;
-  return ll;
-}
-
-double Deviance(const MleProblem& problem, const std::vector<double>& p) {
-  return 2.0 * (internal::SaturatedLogLikelihood(problem) -
-                internal::LogLikelihood(problem, p));
-}
-
-struct Bounds {
-  double loc_lo, loc_hi;        // threshold, or log threshold for weibull
-  double spread_lo, spread_hi;  // log beta
-  double logk_lo, logk_hi;      // log kappa
-  bool positive_x = false;
-  double xmin = 0, xmax = 1;
-};
-
-Bounds MakeBounds(const PsychometricFitOptions& o,
-                  const std::vector<CurveData>& curves) {
-  Bounds b;
-  double xmin = kInf, xmax = -kInf, pmin = kInf, pmax = -kInf;
-  for (const CurveData& c : curves) {
-    for (const BinomialPoint& pt : c.points) {
-      if (pt.n == 0) continue;
-      xmin = std::min(xmin, pt.x);
-      xmax = std::max(xmax, pt.x);
-      if (pt.x > 0) {
-        pmin = std::min(pmin, pt.x);
-        pmax = std::max(pmax, pt.x);
-      }
-    }
-  }
-  if (!std::isfinite(xmin)) xmin = xmax = 0.0;
-  double span = xmax - xmin;
-  if (!(span > 0)) span = std::max(std::fabs(xmax), 1.0);
-  b.xmin = xmin;
-  b.xmax = xmax;
-  b.positive_x = std::isfinite(pmin);
-  if (!b.positive_x) pmin = pmax = 1.0;
-  if (o.family == Family::kWeibull) {
-    b.loc_lo = std::log(pmin) - std::log(1000.0);
-    b.loc_hi = std::log(pmax) + std::log(1000.0);
-    b.spread_lo = std::log(0.05);
-    b.spread_hi = std::log(100.0);
-  } else {
-    b.loc_lo = xmin - 10 * span;
-    b.loc_hi = xmax + 10 * span;
-    b.spread_lo = std::log(1e-4 * span);
-    b.spread_hi = std::log(1e2 * span);
-  }
-  b.logk_lo = std::log(pmin) - std::log(1e4);
-  b.logk_hi = std::log(pmax) + std::log(1e4);
-  return b;
-}
-
-void SetRateParameters(const PsychometricFitOptions& o, const PsyModel& m,
-                       MleProblem* pr, std::vector<double>* start) {
-  const int g = m.guess(), l = m.lapse();
-  pr->fixed[g] = !o.guess.free;
-  pr->fixed[l] = !o.lapse.free;
-  pr->lower[g] = o.guess.free ? o.guess.lower : o.guess.value;
-  pr->upper[g] = o.guess.free ? o.guess.upper : o.guess.value;
-  pr->lower[l] = o.lapse.free ? o.lapse.lower : o.lapse.value;
-  pr->upper[l] = o.lapse.free ? o.lapse.upper : o.lapse.value;
-  (*start)[g] = o.guess.free
-                    ? std::clamp(o.guess.value, o.guess.lower, o.guess.upper)
-                    : o.guess.value;
-  (*start)[l] = o.lapse.free ? std::clamp(0.01, o.lapse.lower, o.lapse.upper)
-                             : o.lapse.value;
-  if (m.rho() >= 0) {
-    pr->fixed[m.rho()] = 0;
-    pr->lower[m.rho()] = 0.0;
-    pr->upper[m.rho()] = o.rho_max;
-    (*start)[m.rho()] = 0.0;
-  }
-}
-
-// Builds a part over the given curves (indices into `curves`).
-std::unique_ptr<Part> MakePart(const PsychometricFitOptions& o,
-                               ThetaModel layout,
-                               const std::vector<CurveData>& curves,
-                               const std::vector<int>& which, const Bounds& b) {
-  auto part = std::make_unique<Part>();
-  std::vector<double> log_tan;
-  for (int c : which) {
-    const double th = curves[c].theta_deg.value_or(45.0) * M_PI / 180.0;
-    log_tan.push_back(std::log(std::tan(th)));
-  }
-  part->curves = which;
-  part->model = std::make_unique<PsyModel>(o.family, layout,
-                                           static_cast<int>(which.size()),
-                                           log_tan, o.beta_binomial);
-  for (size_t c = 0; c < which.size(); ++c) {
-    for (const BinomialPoint& pt : curves[which[c]].points) {
-      part->model->AddObservation(pt.x, static_cast<int>(c));
-      part->problem.n.push_back(pt.n);
-      part->problem.k.push_back(pt.k);
-    }
-  }
-  const PsyModel& m = *part->model;
-  const int np = m.num_parameters();
-  MleProblem& pr = part->problem;
-  pr.model = part->model.get();
-  pr.rho_index = m.rho();
-  pr.lower.assign(np, -kInf);
-  pr.upper.assign(np, kInf);
-  pr.fixed.assign(np, 0);
-  std::vector<double> unused(np, 0.0);
-  SetRateParameters(o, m, &pr, &unused);
-  if (layout == ThetaModel::kTanPower) {
-    pr.lower[0] = b.logk_lo;
-    pr.upper[0] = b.logk_hi;
-    pr.lower[1] = -20.0;
-    pr.upper[1] = 20.0;
-  } else {
-    for (int j = 0; j < m.num_loc(); ++j) {
-      pr.lower[j] = b.loc_lo;
-      pr.upper[j] = b.loc_hi;
-    }
-  }
-  pr.lower[m.spread()] = b.spread_lo;
-  pr.upper[m.spread()] = b.spread_hi;
-  return part;
-}
-
-std::vector<double> DefaultStart(const PsychometricFitOptions& o,
-                                 const PsyModel& m) {
-  std::vector<double> start(m.num_parameters(), 0.0);
-  MleProblem scratch;
-  scratch.lower.resize(start.size());
-  scratch.upper.resize(start.size());
-  scratch.fixed.resize(start.size());
-  SetRateParameters(o, m, &scratch, &start);
-  return start;
-}
-
-// Coarse grid over (location, log beta) for a one-curve part, rates at
-// their starting values; the best point.
-std::vector<double> GridStart(const PsychometricFitOptions& o,
-                              const PsyModel& m, const MleProblem& problem,
-                              const Bounds& b) {
-  std::vector<double> p = DefaultStart(o, m);
-  const double span =
-      b.xmax - b.xmin > 0 ? b.xmax - b.xmin : std::max(std::fabs(b.xmax), 1.0);
-  std::vector<double> locs;
-  std::vector<double> spreads;
-  constexpr int kLoc = 21;
-  constexpr int kSpread = 12;
-  for (int i = 0; i < kLoc; ++i) {
-    const double f = static_cast<double>(i) / (kLoc - 1);
-    if (o.family == Family::kWeibull) {
-      const double lo = std::log(b.positive_x ? std::max(b.xmin, 1e-300) : 1.0);
-      const double l0 = b.xmin > 0 ? lo : b.loc_lo + std::log(1000.0) - 0.7;
-      const double l1 = b.loc_hi - std::log(1000.0) + 0.7;
-      locs.push_back(l0 - 0.7 + f * (l1 - l0 + 0.7));
-    } else {
-      locs.push_back(b.xmin - 0.5 * span + f * 2.0 * span);
-    }
-  }
-  for (int i = 0; i < kSpread; ++i) {
-    const double f = static_cast<double>(i) / (kSpread - 1);
-    if (o.family == Family::kWeibull) {
-      spreads.push_back(std::log(0.5) + f * (std::log(20.0) - std::log(0.5)));
-    } else {
-      spreads.push_back(std::log(span / 100) + f * std::log(200.0));
-    }
-  }
-  double best = -kInf;
-  std::vector<double> best_p = p;
-  for (double loc : locs) {
-    for (double s : spreads) {
-      p[0] = std::clamp(loc, problem.lower[0], problem.upper[0]);
-      p[m.spread()] = s;
-      const double ll = internal::LogLikelihood(problem, p);
-      if (ll > best) {
-        best = ll;
-        best_p = p;
-      }
-    }
-  }
-  return best_p;
+bool Cancelled(const PsychometricFitOptions& o) {
+  return o.cancel != nullptr && o.cancel->load(std::memory_order_relaxed);
 }
 
 std::string ParameterName(const PsyModel& m, int j) {
@@ -418,78 +56,81 @@ std::string ParameterName(const PsyModel& m, int j) {
   return "threshold";
 }
 
-// Fits a part from the given starts (the best is kept) and its covariance.
+// Keeps the best of `r` and `*best`: the higher objective, a converged one
+// among equals.
+void KeepBest(MleResult r, MleResult* best, bool* have) {
+  const double tie = 1e-9 * (1.0 + std::fabs(best->objective));
+  if (!*have || r.objective > best->objective + tie ||
+      (r.objective > best->objective - tie && r.converged &&
+       !best->converged)) {
+    *best = std::move(r);
+    *have = true;
+  }
+}
+
+// When the best fit did not converge because it creeps along a ridge
+// toward a bound (a step-like curve, a threshold running away), tries each
+// parameter whose gradient points at a bound from that bound.
+void EscapeRidge(const internal::MaximizeOptions& mo, Part* part, bool* have) {
+  if (part->result.converged) return;
+  const MleProblem& pr = part->problem;
+  std::vector<double> grad;
+  internal::Objective(pr, part->result.p, &grad);
+  for (size_t j = 0; j < grad.size(); ++j) {
+    if (pr.fixed[j] || !(grad[j] != 0.0)) continue;
+    const double edge = grad[j] > 0 ? pr.upper[j] : pr.lower[j];
+    if (!std::isfinite(edge) || edge == part->result.p[j]) continue;
+    std::vector<double> s = part->result.p;
+    s[j] = edge;
+    KeepBest(internal::Maximize(pr, s, mo), &part->result, have);
+  }
+}
+
+// Fits a part from every start, keeps the best, and its covariance.
 void Solve(const PsychometricFitOptions& o, Part* part,
            const std::vector<std::vector<double>>& starts) {
   bool have = false;
+  internal::MaximizeOptions mo;
+  mo.max_iterations = o.max_iterations;
   for (const std::vector<double>& s : starts) {
-    MleResult r = internal::Maximize(part->problem, s, o.max_iterations);
-    if (!have || (r.converged && !part->result.converged) ||
-        (r.converged == part->result.converged &&
-         r.loglik > part->result.loglik)) {
-      part->result = std::move(r);
-      have = true;
-    }
+    KeepBest(internal::Maximize(part->problem, s, mo), &part->result, &have);
   }
-  const int np = part->model->num_parameters();
-  part->use.assign(np, 0);
-  for (int j = 0; j < np; ++j) {
-    part->use[j] = !part->problem.fixed[j] && !part->result.at_bound[j];
-  }
-  part->cov_ok = internal::Covariance(part->problem, part->result.p, part->use,
-                                      &part->cov);
+  EscapeRidge(mo, part, &have);
+  internal::ComputeCovariance(part);
 }
 
-std::vector<std::string> DataWarnings(const CurveData& c, int* n_trials,
-                                      int* n_levels) {
-  std::vector<std::string> w;
-  std::map<double, std::pair<int, int>> by_x;
-  int n = 0;
-  for (const BinomialPoint& p : c.points) {
-    if (p.n == 0) continue;
-    by_x[p.x].first += p.n;
-    by_x[p.x].second += p.k;
-    n += p.n;
+// Refits a solved part from more starts; true when one of them is better.
+bool Improve(const PsychometricFitOptions& o, Part* part,
+             const std::vector<std::vector<double>>& starts) {
+  internal::MaximizeOptions mo;
+  mo.max_iterations = o.max_iterations;
+  bool have = true;
+  const double before = part->result.objective;
+  for (const std::vector<double>& s : starts) {
+    KeepBest(internal::Maximize(part->problem, s, mo), &part->result, &have);
   }
-  *n_trials = n;
-  *n_levels = static_cast<int>(by_x.size());
-  if (n == 0) {
-    w.push_back("no trials: nothing to fit");
-    return w;
+  EscapeRidge(mo, part, &have);
+  if (part->result.objective > before) {
+    internal::ComputeCovariance(part);
+    return true;
   }
-  if (by_x.size() == 1) {
-    w.push_back(
-        "single stimulus level: threshold and spread are not identified "
-        "(values at their bounds, standard errors undefined)");
-  }
-  bool all_zero = true, all_n = true, binary = true, monotone = true;
-  double last = -1;
-  for (const auto& [x, nk] : by_x) {
-    if (nk.second != 0) all_zero = false;
-    if (nk.second != nk.first) all_n = false;
-    const double prop = static_cast<double>(nk.second) / nk.first;
-    if (nk.second != 0 && nk.second != nk.first) binary = false;
-    if (prop < last) monotone = false;
-    last = prop;
-  }
-  if (all_zero || all_n) {
-    w.push_back(std::string("constant responses (every trial ") +
-                (all_zero ? "no" : "yes") + "): the curve is not identified");
-  } else if (binary && monotone) {
-    w.push_back(
-        "complete separation (proportions jump from 0 to 1): the spread runs "
-        "to its bound and the threshold is only bracketed");
-  }
-  return w;
+  return false;
 }
 
-Estimate MakeEstimate(double value, std::optional<double> se, bool free) {
-  Estimate e;
-  e.value = Finite(value);
-  e.free = free;
-  if (free && e.value) e.se = se;
-  return e;
-}
+// A profile or posterior interval of one quantity of a part.
+struct QuantityInterval {
+  bool computed = false;
+  IntervalKind kind = IntervalKind::kNone;
+  std::optional<double> lo, hi;  // in the quantity's units
+  bool lo_unbounded = false, hi_unbounded = false;
+  bool truncated = false;  // posterior reaching the prior's support
+};
+
+// Intervals of one part: per local curve threshold and slope; kappa, k.
+struct PartIntervals {
+  std::vector<QuantityInterval> threshold, slope;
+  QuantityInterval kappa, k;
+};
 
 struct Replicate {
   bool ok = false;
@@ -498,65 +139,93 @@ struct Replicate {
   double deviance = 0.0;
 };
 
-// Draws counts from the fitted probabilities of a part.
-void Simulate(const Part& part, std::mt19937_64& rng, MleProblem* out) {
+// Jackknife values of every quantity of a part (delete one trial), with
+// their multiplicities.
+struct Jackknife {
+  std::vector<std::vector<double>> q;  // per deleted trial kind
+  std::vector<double> weight;
+};
+
+double Deviance(const MleProblem& problem, const std::vector<double>& p) {
+  return 2.0 * (internal::SaturatedLogLikelihood(problem) -
+                internal::LogLikelihood(problem, p));
+}
+
+// Draws counts: from the fitted probabilities of a part (parametric), or
+// from each condition's observed proportion (nonparametric: its trials
+// resampled with replacement).
+void Simulate(const Part& part, BootstrapKind kind, std::mt19937_64& rng,
+              MleProblem* out) {
   const std::vector<double>& p = part.result.p;
   const double rho = part.model->rho() >= 0 ? p[part.model->rho()] : 0.0;
   *out = part.problem;
   for (size_t i = 0; i < out->n.size(); ++i) {
-    const int n = out->n[i];
+    const int64_t n = out->n[i];
     if (n == 0) continue;
-    double psi = std::clamp(
-        part.model->Psi(p.data(), static_cast<int>(i), nullptr), 0.0, 1.0);
-    if (rho > 0 && psi > 0 && psi < 1) {
-      std::gamma_distribution<double> ga(psi * (1 - rho) / rho, 1.0);
-      std::gamma_distribution<double> gb((1 - psi) * (1 - rho) / rho, 1.0);
-      const double a = ga(rng), bb = gb(rng);
-      psi = a + bb > 0 ? a / (a + bb) : psi;
+    double psi;
+    if (kind == BootstrapKind::kNonparametric) {
+      psi = static_cast<double>(part.problem.k[i]) / n;
+    } else {
+      psi = std::clamp(part.model->Psi(p.data(), static_cast<int>(i), nullptr),
+                       0.0, 1.0);
+      if (rho > 0 && psi > 0 && psi < 1) {
+        std::gamma_distribution<double> ga(psi * (1 - rho) / rho, 1.0);
+        std::gamma_distribution<double> gb((1 - psi) * (1 - rho) / rho, 1.0);
+        const double a = ga(rng), bb = gb(rng);
+        psi = a + bb > 0 ? a / (a + bb) : psi;
+      }
     }
-    std::binomial_distribution<int> bin(n, psi);
+    std::binomial_distribution<int64_t> bin(n, psi);
     out->k[i] = bin(rng);
   }
 }
 
+// The fits of one model (its parts), their intervals and bootstrap.
 class ModelBuilder {
  public:
   ModelBuilder(const PsychometricFitOptions& o,
-               const std::vector<CurveData>& curves, const Bounds& b)
-      : o_(o), curves_(curves), b_(b) {}
+               const std::vector<CurveData>& curves, const internal::Bounds& b,
+               ThetaModel model)
+      : o_(o), curves_(curves), b_(b), model_(model) {}
 
-  // Fits the model's parts; starts from the independent fits for the
-  // models across angle.
-  void Fit(ThetaModel model, const std::vector<int>& usable,
-           const std::vector<std::unique_ptr<Part>>* independent) {
-    model_ = model;
-    if (model == ThetaModel::kIndependent) {
-      for (int c : usable) {
-        auto part = MakePart(o_, model, curves_, {c}, b_);
-        Solve(o_, part.get(), {GridStart(o_, *part->model, part->problem, b_)});
-        parts_.push_back(std::move(part));
-      }
-      return;
+  ThetaModel model() const { return model_; }
+  const std::vector<std::unique_ptr<Part>>& parts() const { return parts_; }
+  std::vector<std::unique_ptr<Part>>& parts() { return parts_; }
+  const std::vector<PartIntervals>& intervals() const { return intervals_; }
+
+  // Independent: one part per curve, from the grid's best local maxima.
+  void FitIndependent(const std::vector<int>& usable) {
+    for (int c : usable) {
+      auto part = internal::MakePart(o_, model_, curves_, {c}, b_);
+      Solve(o_, part.get(),
+            internal::GridStarts(o_, *part->model, part->problem, b_, 3));
+      parts_.push_back(std::move(part));
     }
-    auto part = MakePart(o_, model, curves_, usable, b_);
+  }
+
+  // Shared and tanpower: one part; starts from the independent fits, from
+  // a grid (tanpower), and from the nested model's optimum (`nested`:
+  // tanpower for shared).
+  void FitAcross(const std::vector<int>& usable, const ModelBuilder& ind,
+                 const ModelBuilder* nested) {
+    auto part = internal::MakePart(o_, model_, curves_, usable, b_);
     const PsyModel& m = *part->model;
-    std::vector<double> start = DefaultStart(o_, m);
-    // From the independent fits: thresholds, mean log spread, mean rates.
+    std::vector<double> start = internal::DefaultStart(o_, m);
     std::vector<double> t;
     double spread = 0, g = 0, l = 0;
-    for (const auto& ip : *independent) {
+    for (const auto& ip : ind.parts()) {
       const std::vector<double>& q = ip->result.p;
       t.push_back(ip->model->Threshold(q.data(), 0, nullptr));
       spread += q[ip->model->spread()];
       g += q[ip->model->guess()];
       l += q[ip->model->lapse()];
     }
-    const double nc = static_cast<double>(independent->size());
+    const double nc = static_cast<double>(ind.parts().size());
     start[m.spread()] = spread / nc;
     if (o_.guess.free) start[m.guess()] = g / nc;
     if (o_.lapse.free) start[m.lapse()] = l / nc;
     std::vector<std::vector<double>> starts;
-    if (model == ThetaModel::kShared) {
+    if (model_ == ThetaModel::kShared) {
       for (size_t c = 0; c < t.size(); ++c) {
         start[c] = o_.family == Family::kWeibull
                        ? std::log(std::max(t[c], 1e-300))
@@ -565,14 +234,12 @@ class ModelBuilder {
       starts.push_back(start);
     } else {
       // log t = log kappa - k log tan(theta): least squares over the
-      // independent thresholds that are positive, then k = 1 as a second
-      // start.
+      // independent thresholds that are positive, then k = 1.
       double sx = 0, sy = 0, sxx = 0, sxy = 0;
       int m_pos = 0;
       for (size_t c = 0; c < t.size(); ++c) {
         if (!(t[c] > 0)) continue;
-        const double th = *curves_[usable[c]].theta_deg * M_PI / 180.0;
-        const double xv = std::log(std::tan(th));
+        const double xv = m.log_tan(static_cast<int>(c));
         const double yv = std::log(t[c]);
         sx += xv;
         sy += yv;
@@ -605,74 +272,289 @@ class ModelBuilder {
         std::vector<double> alt = starts[s];
         const double lo = part->problem.lower[m.spread()];
         const double hi = part->problem.upper[m.spread()];
-        // From 1/50 of the level span up to the span (weibull: shape 1..10).
         alt[m.spread()] =
             o_.family == Family::kWeibull
-                ? std::log(1.0) + i * (std::log(10.0) / 4)
+                ? std::clamp(i * (std::log(10.0) / 4), lo, hi)
                 : std::clamp(lo + std::log(2.0) + (hi - lo) * (0.35 + 0.07 * i),
                              lo, hi);
         starts.push_back(alt);
       }
+    }
+    if (model_ == ThetaModel::kTanPower) {
+      for (auto& s : internal::TanPowerGridStarts(o_, *part, 4)) {
+        starts.push_back(std::move(s));
+      }
+    }
+    if (nested != nullptr && !nested->parts().empty()) {
+      starts.push_back(FromNested(*part, *nested->parts()[0], 0));
     }
     Solve(o_, part.get(), starts);
     retry_starts_ = starts;
     parts_.push_back(std::move(part));
   }
 
-  const std::vector<std::unique_ptr<Part>>& parts() const { return parts_; }
+  // Refits every part from the optimum of a nested model (shared for
+  // independent, tanpower for shared and independent): a bigger model is
+  // then never below the smaller one.
+  void RefitFrom(const ModelBuilder& nested) {
+    if (nested.parts().empty()) return;
+    const Part& np = *nested.parts()[0];
+    for (size_t pi = 0; pi < parts_.size(); ++pi) {
+      Part& part = *parts_[pi];
+      if (model_ == ThetaModel::kIndependent) {
+        // The nested part's local curve for this curve.
+        for (size_t c = 0; c < np.curves.size(); ++c) {
+          if (np.curves[c] == part.curves[0]) {
+            Improve(o_, &part, {FromNested(part, np, static_cast<int>(c))});
+          }
+        }
+      } else {
+        Improve(o_, &part, {FromNested(part, np, 0)});
+      }
+    }
+  }
 
-  std::vector<Replicate> Bootstrap() const {
-    std::vector<Replicate> reps(o_.bootstrap);
+  // Profile (maximum likelihood) or posterior (prior) intervals of the
+  // thresholds, slopes, kappa and k. A profile point above the optimum
+  // means the optimum was a local one: the part is refitted from there and
+  // its intervals begin again.
+  Status ComputeIntervals() {
+    intervals_.assign(parts_.size(), {});
+    if (!o_.profile) return Status::Ok();
+    const double drop2 = internal::ChiSquaredQuantile(o_.ci_level, 1);
+    for (size_t pi = 0; pi < parts_.size(); ++pi) {
+      Part& part = *parts_[pi];
+      for (int attempt = 0; attempt < 4; ++attempt) {
+        PartIntervals out;
+        bool restart = false;
+        auto one = [&](int c, int quantity, QuantityInterval* qi) -> Status {
+          if (restart || !std::isfinite(part.result.objective)) {
+            return Status::Ok();
+          }
+          const internal::QuantityFunctional qf =
+              internal::MakeFunctional(part, c, quantity);
+          if (part.problem.fixed[qf.f.pivot]) return Status::Ok();
+          double step = 0.0;
+          if (part.cov_ok) {
+            const int np = static_cast<int>(qf.f.a.size());
+            double v = 0.0;
+            for (int a = 0; a < np; ++a) {
+              for (int b = 0; b < np; ++b) {
+                v += qf.f.a[a] * part.cov[a * np + b] * qf.f.a[b];
+              }
+            }
+            if (v > 0 && std::isfinite(v)) step = std::sqrt(v);
+          }
+          auto value = [&](double u) { return qf.exp ? std::exp(u) : u; };
+          if (o_.prior.enabled) {
+            const internal::PosteriorOutcome r = internal::PosteriorInterval(
+                part.problem, part.result.p, qf.f, o_.ci_level, step, qf.u_lo,
+                qf.u_hi, part.log_jacobian, o_.cancel);
+            if (r.cancelled) return Status::Cancelled("cancelled");
+            qi->computed = true;
+            qi->kind = IntervalKind::kPosterior;
+            if (r.ok) {
+              qi->lo = Finite(value(*r.lo));
+              qi->hi = Finite(value(*r.hi));
+              qi->truncated = r.truncated;
+            }
+            return Status::Ok();
+          }
+          const internal::ProfileOutcome r = internal::ProfileInterval(
+              part.problem, part.result.p, qf.f, drop2, step, qf.u_lo, qf.u_hi,
+              o_.cancel);
+          if (r.cancelled) return Status::Cancelled("cancelled");
+          if (r.better) {
+            Improve(o_, &part, {r.better_p});
+            restart = true;
+            return Status::Ok();
+          }
+          qi->computed = true;
+          qi->kind = IntervalKind::kProfile;
+          if (r.lo) qi->lo = Finite(value(*r.lo));
+          if (r.hi) qi->hi = Finite(value(*r.hi));
+          qi->lo_unbounded = !qi->lo;
+          qi->hi_unbounded = !qi->hi;
+          return Status::Ok();
+        };
+        const int nc = static_cast<int>(part.curves.size());
+        out.threshold.resize(nc);
+        out.slope.resize(nc);
+        for (int c = 0; c < nc; ++c) {
+          RELIEF_RETURN_IF_ERROR(one(c, kQThreshold, &out.threshold[c]));
+          RELIEF_RETURN_IF_ERROR(one(c, kQSlope, &out.slope[c]));
+        }
+        if (model_ == ThetaModel::kTanPower) {
+          RELIEF_RETURN_IF_ERROR(one(0, -1, &out.kappa));
+          RELIEF_RETURN_IF_ERROR(one(0, -2, &out.k));
+        }
+        intervals_[pi] = std::move(out);
+        if (!restart) break;
+      }
+    }
+    return Status::Ok();
+  }
+
+  // The bootstrap replicates (empty when options.bootstrap is 0). Returns
+  // kCancelled when options.cancel stopped it.
+  Status Bootstrap(std::vector<Replicate>* reps) const {
+    reps->assign(o_.bootstrap, {});
     const std::uint64_t stream =
-        internal::Mix64(o_.stream) ^ static_cast<std::uint64_t>(model_);
+        internal::Mix64(o_.stream) ^ static_cast<std::uint64_t>(model_) ^
+        (o_.bootstrap_kind == BootstrapKind::kNonparametric ? 0x5eedULL : 0);
+    std::atomic<bool> stopped{false};
     internal::ParallelFor(o_.bootstrap, o_.threads, [&](int bi) {
+      if (stopped.load(std::memory_order_relaxed)) return;
+      if (Cancelled(o_)) {
+        stopped.store(true);
+        return;
+      }
       std::mt19937_64 rng(internal::ReplicateSeed(o_.seed, stream, bi));
-      Replicate& rep = reps[bi];
+      Replicate& rep = (*reps)[bi];
       rep.ok = true;
+      internal::MaximizeOptions mo;
+      mo.max_iterations = o_.max_iterations;
       for (const auto& part : parts_) {
         MleProblem sim;
-        Simulate(*part, rng, &sim);
-        std::vector<std::vector<double>> starts = {part->result.p};
+        Simulate(*part, o_.bootstrap_kind, rng, &sim);
         MleResult best;
         bool have = false;
-        auto attempt = [&](const std::vector<double>& s) {
-          MleResult r = internal::Maximize(sim, s, o_.max_iterations);
-          if (!have || (r.converged && r.loglik > best.loglik) ||
-              (!best.converged && r.converged)) {
-            best = std::move(r);
-            have = true;
-          }
-        };
-        for (const auto& s : starts) attempt(s);
+        KeepBest(internal::Maximize(sim, part->result.p, mo), &best, &have);
         if (!best.converged && model_ == ThetaModel::kIndependent) {
-          attempt(GridStart(o_, *part->model, sim, b_));
+          KeepBest(
+              internal::Maximize(
+                  sim, internal::GridStarts(o_, *part->model, sim, b_, 1)[0],
+                  mo),
+              &best, &have);
         }
-        // The other starts of the original fit, only when needed.
         for (size_t s = 0; !best.converged && s < retry_starts_.size(); ++s) {
-          attempt(retry_starts_[s]);
+          KeepBest(internal::Maximize(sim, retry_starts_[s], mo), &best, &have);
         }
         if (!best.converged) {
           rep.ok = false;
-          return;
+          break;
         }
-        const std::vector<double> q = Quantities(
-            o_, *part->model, static_cast<int>(part->curves.size()), best.p);
+        const std::vector<double> q =
+            internal::Quantities(o_, *part->model, best.p);
         rep.deviance += Deviance(sim, best.p);
         rep.q.insert(rep.q.end(), q.begin(), q.end());
         rep.params.push_back(best.p);
       }
+      if (o_.on_replicate) o_.on_replicate();
     });
-    return reps;
+    if (stopped.load() || Cancelled(o_)) {
+      reps->clear();
+      return Status::Cancelled("bootstrap cancelled");
+    }
+    return Status::Ok();
+  }
+
+  // Delete-one-trial jackknife of every part (for the BCa acceleration).
+  std::vector<Jackknife> Jackknives() const {
+    std::vector<Jackknife> out(parts_.size());
+    internal::MaximizeOptions mo;
+    mo.max_iterations = o_.max_iterations;
+    for (size_t pi = 0; pi < parts_.size(); ++pi) {
+      const Part& part = *parts_[pi];
+      if (Cancelled(o_)) break;
+      for (size_t i = 0; i < part.problem.n.size(); ++i) {
+        const int64_t n = part.problem.n[i], k = part.problem.k[i];
+        if (n == 0) continue;
+        for (int success = 0; success < 2; ++success) {
+          const int64_t w = success ? k : n - k;
+          if (w == 0) continue;
+          MleProblem del = part.problem;
+          del.n[i] = n - 1;
+          del.k[i] = k - success;
+          const MleResult r = internal::Maximize(del, part.result.p, mo);
+          out[pi].q.push_back(internal::Quantities(o_, *part.model, r.p));
+          out[pi].weight.push_back(static_cast<double>(w));
+        }
+      }
+    }
+    return out;
   }
 
  private:
+  // A start for `part` from the optimum of the nested part `np`, at the
+  // nested part's local curve c (independent) or whole (across angle).
+  std::vector<double> FromNested(const Part& part, const Part& np,
+                                 int c) const {
+    const PsyModel& m = *part.model;
+    const PsyModel& nm = *np.model;
+    const std::vector<double>& q = np.result.p;
+    std::vector<double> s = internal::DefaultStart(o_, m);
+    s[m.spread()] = q[nm.spread()];
+    s[m.guess()] = q[nm.guess()];
+    s[m.lapse()] = q[nm.lapse()];
+    if (m.rho() >= 0 && nm.rho() >= 0) s[m.rho()] = q[nm.rho()];
+    auto loc = [&](double t) {
+      return o_.family == Family::kWeibull ? std::log(std::max(t, 1e-300)) : t;
+    };
+    if (m.layout() == ThetaModel::kIndependent) {
+      s[0] = loc(nm.Threshold(q.data(), c, nullptr));
+    } else if (m.layout() == ThetaModel::kShared) {
+      for (int j = 0; j < m.num_curves(); ++j) {
+        s[j] = loc(nm.Threshold(q.data(), j, nullptr));
+      }
+    } else {
+      s[0] = q[0];
+      s[1] = q[1];
+    }
+    return s;
+  }
+
   const PsychometricFitOptions& o_;
   const std::vector<CurveData>& curves_;
-  const Bounds& b_;
-  ThetaModel model_ = ThetaModel::kIndependent;
+  const internal::Bounds& b_;
+  ThetaModel model_;
   std::vector<std::unique_ptr<Part>> parts_;
+  std::vector<PartIntervals> intervals_;
   std::vector<std::vector<double>> retry_starts_;  // shared and tanpower
 };
+
+double CurveLogLik(const Part& part, const std::vector<double>& p, int local,
+                   double* saturated) {
+  const MleProblem& pr = part.problem;
+  const double rho = part.model->rho() >= 0 ? p[part.model->rho()] : 0.0;
+  double ll = 0.0;
+  double sat = 0.0;
+  for (size_t i = 0; i < pr.n.size(); ++i) {
+    if (part.model->curve_of(static_cast<int>(i)) != local || pr.n[i] == 0) {
+      continue;
+    }
+    const double psi = part.model->Psi(p.data(), static_cast<int>(i), nullptr);
+    ll += internal::ObservationLogLik(pr.n[i], pr.k[i], psi, rho);
+    sat += internal::ObservationLogLik(
+        pr.n[i], pr.k[i], static_cast<double>(pr.k[i]) / pr.n[i], 0.0);
+  }
+  if (saturated) *saturated = sat;
+  return ll;
+}
+
+Estimate MakeEstimate(double value, std::optional<double> se, bool free,
+                      bool at_bound) {
+  Estimate e;
+  e.value = Finite(value);
+  e.free = free;
+  e.at_bound = at_bound;
+  if (free && e.value) e.se = se;
+  return e;
+}
+
+// Sets the reported interval: the first of profile/posterior, bootstrap
+// percentile, Wald that was computed.
+void ChooseReported(Estimate* e) {
+  for (IntervalKind k : {IntervalKind::kProfile, IntervalKind::kPosterior,
+                         IntervalKind::kPercentile, IntervalKind::kWald}) {
+    if (const Interval* i = e->Find(k)) {
+      e->interval = k;
+      e->lo = i->lo;
+      e->hi = i->hi;
+      return;
+    }
+  }
+}
 
 void FillBand(const PsychometricFitOptions& o, const Part& part, int local,
               const CurveData& data, const std::vector<Replicate>& reps,
@@ -693,18 +575,25 @@ void FillBand(const PsychometricFitOptions& o, const Part& part, int local,
   const double z = internal::NormalQuantile(0.5 + 0.5 * o.ci_level);
   std::vector<double> grad(np);
   const int m = std::max(o.band_points, 2);
+  bool any_rep = false;
+  for (const Replicate& r : reps) any_rep = any_rep || r.ok;
+  fit->band = any_rep       ? IntervalKind::kPercentile
+              : part.cov_ok ? IntervalKind::kWald
+                            : IntervalKind::kNone;
+  std::vector<double> values;
   for (int i = 0; i < m; ++i) {
     const double x = lo + (hi - lo) * i / (m - 1);
     const double psi =
         part.model->PsiAt(part.result.p.data(), local, x, grad.data());
     fit->band_x.push_back(x);
-    fit->band_psi.push_back(psi);
-    double blo = psi, bhi = psi;
-    std::vector<double> values;
+    fit->band_psi.push_back(std::isfinite(psi) ? psi : 0.5);
+    double blo = fit->band_psi.back(), bhi = blo;
+    values.clear();
     for (const Replicate& r : reps) {
       if (!r.ok) continue;
-      values.push_back(
-          part.model->PsiAt(r.params[part_index].data(), local, x, nullptr));
+      const double v =
+          part.model->PsiAt(r.params[part_index].data(), local, x, nullptr);
+      if (std::isfinite(v)) values.push_back(v);
     }
     if (!values.empty()) {
       blo = internal::Quantile(values, 0.5 - 0.5 * o.ci_level).value_or(psi);
@@ -712,8 +601,9 @@ void FillBand(const PsychometricFitOptions& o, const Part& part, int local,
     } else if (part.cov_ok) {
       double v = 0;
       for (int a = 0; a < np; ++a) {
-        for (int b = 0; b < np; ++b)
+        for (int b = 0; b < np; ++b) {
           v += grad[a] * part.cov[a * np + b] * grad[b];
+        }
       }
       if (std::isfinite(v) && v > 0) {
         blo = std::clamp(psi - z * std::sqrt(v), 0.0, 1.0);
@@ -725,21 +615,102 @@ void FillBand(const PsychometricFitOptions& o, const Part& part, int local,
   }
 }
 
-ModelFit Report(const PsychometricFitOptions& o, ThetaModel model,
-                const ModelBuilder& builder,
+std::string LevelText(double level) {
+  return FormatSignificant(100.0 * level, 3) + " %";
+}
+
+// Flags and warnings of a profile/posterior interval of quantity `name`.
+void IntervalWarnings(const std::string& name, const QuantityInterval& qi,
+                      double level, std::vector<std::string>* flags,
+                      std::vector<std::string>* warnings) {
+  if (!qi.computed) return;
+  if (qi.kind == IntervalKind::kProfile) {
+    if (qi.lo_unbounded && qi.hi_unbounded) {
+      flags->push_back(name + "_unbounded");
+      warnings->push_back(name +
+                          ": unbounded (the profile likelihood stays above "
+                          "its " +
+                          LevelText(level) +
+                          " level up to both of the parameter's bounds)");
+    } else if (qi.hi_unbounded) {
+      flags->push_back(name + "_lower_bound_only");
+      warnings->push_back(name +
+                          ": lower bound only (the profile likelihood "
+                          "stays above its " +
+                          LevelText(level) +
+                          " level up to the parameter's upper bound)");
+    } else if (qi.lo_unbounded) {
+      flags->push_back(name + "_upper_bound_only");
+      warnings->push_back(name +
+                          ": upper bound only (the profile likelihood "
+                          "stays above its " +
+                          LevelText(level) +
+                          " level down to the parameter's lower bound)");
+    }
+  } else if (qi.kind == IntervalKind::kPosterior) {
+    if (!qi.lo || !qi.hi) {
+      flags->push_back(name + "_posterior_failed");
+      warnings->push_back(name +
+                          ": the posterior interval could not be "
+                          "computed");
+    } else if (qi.truncated) {
+      flags->push_back(name + "_posterior_at_prior_edge");
+      warnings->push_back(name +
+                          ": the posterior interval reaches the edge of the "
+                          "prior's support (the data say little)");
+    }
+  }
+}
+
+void AddInterval(IntervalKind kind, std::optional<double> lo,
+                 std::optional<double> hi, Estimate* e) {
+  Interval i;
+  i.kind = kind;
+  i.lo = lo;
+  i.hi = hi;
+  e->intervals.push_back(i);
+}
+
+void AddWald(double z, Estimate* e) {
+  if (e->value && e->se) {
+    AddInterval(IntervalKind::kWald, *e->value - z * *e->se,
+                *e->value + z * *e->se, e);
+  }
+}
+
+void AddQuantityInterval(const QuantityInterval& qi, Estimate* e) {
+  if (qi.computed) AddInterval(qi.kind, qi.lo, qi.hi, e);
+}
+
+// The bootstrap result of one model.
+struct BootstrapResult {
+  bool ran = false;
+  bool cancelled = false;
+  std::vector<Replicate> reps;
+  std::vector<Jackknife> jack;  // per part
+};
+
+ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
                 const std::vector<CurveData>& curves,
-                const std::vector<std::vector<std::string>>& data_warnings) {
+                const std::vector<std::vector<std::string>>& data_warnings,
+                const BootstrapResult& boot) {
   ModelFit fit;
-  fit.model = model;
+  fit.model = builder.model();
   fit.fitted = true;
   fit.converged = true;
-  const int per = QuantitiesPerCurve(o);
-  std::vector<Replicate> reps;
-  if (o.bootstrap > 0) reps = builder.Bootstrap();
+  const int per = internal::QuantitiesPerCurve(o);
+  const double z = internal::NormalQuantile(0.5 + 0.5 * o.ci_level);
+  const std::vector<Replicate>& reps = boot.reps;
   int ok = 0;
   for (const Replicate& r : reps) ok += r.ok;
   fit.bootstrap_ok = ok;
-  if (o.bootstrap > 0 && ok < o.bootstrap) {
+  fit.bootstrap_cancelled = boot.cancelled;
+  if (boot.cancelled) {
+    fit.flags.push_back("bootstrap_cancelled");
+    fit.warnings.push_back(
+        "bootstrap cancelled before it finished: no bootstrap intervals");
+  }
+  if (boot.ran && !boot.cancelled && ok < o.bootstrap) {
     fit.warnings.push_back(std::to_string(o.bootstrap - ok) + " of " +
                            std::to_string(o.bootstrap) +
                            " bootstrap refits did not converge and were left "
@@ -750,42 +721,65 @@ ModelFit Report(const PsychometricFitOptions& o, ThetaModel model,
   for (size_t pi = 0; pi < builder.parts().size(); ++pi) {
     const Part& part = *builder.parts()[pi];
     const PsyModel& m = *part.model;
-    const std::vector<double> q =
-        Quantities(o, m, static_cast<int>(part.curves.size()), part.result.p);
-    const std::vector<std::optional<double>> se = QuantitySe(o, part);
-    auto interval = [&](int index, Estimate* e) {
-      if (ok == 0 || !e->free) return;
+    const PartIntervals* pint =
+        pi < builder.intervals().size() ? &builder.intervals()[pi] : nullptr;
+    const std::vector<double> q = internal::Quantities(o, m, part.result.p);
+    const std::vector<std::optional<double>> se = internal::QuantitySe(o, part);
+    const Jackknife* jack = pi < boot.jack.size() ? &boot.jack[pi] : nullptr;
+    auto bootstrap = [&](int index, Estimate* e) {
+      if (ok == 0 || !e->value) return;
       std::vector<double> v;
       for (const Replicate& r : reps) {
-        if (r.ok) v.push_back(r.q[offset + index]);
+        if (r.ok && std::isfinite(r.q[offset + index])) {
+          v.push_back(r.q[offset + index]);
+        }
       }
-      e->lo = internal::Quantile(v, 0.5 - 0.5 * o.ci_level);
-      e->hi = internal::Quantile(v, 0.5 + 0.5 * o.ci_level);
+      if (const auto pc = internal::PercentileInterval(v, o.ci_level)) {
+        AddInterval(IntervalKind::kPercentile, pc->first, pc->second, e);
+      }
+      if (jack != nullptr && !jack->q.empty()) {
+        std::vector<double> jv;
+        for (const auto& jq : jack->q) jv.push_back(jq[index]);
+        if (const auto bca = internal::BcaInterval(v, *e->value, jv,
+                                                   jack->weight, o.ci_level)) {
+          AddInterval(IntervalKind::kBca, bca->first, bca->second, e);
+        }
+      }
     };
-    std::vector<std::string> part_warnings;
+    std::vector<std::string> part_flags, part_warnings;
     if (!part.result.converged) {
       fit.converged = false;
+      part_flags.push_back("not_converged");
       part_warnings.push_back("fit did not converge: " + part.result.message);
     }
     if (part.result.ridge) {
+      part_flags.push_back("ridge");
       part_warnings.push_back(
           "the likelihood keeps rising toward an asymptote (a flat ridge, as "
           "with separated data): estimates are points on it");
     }
     for (int j = 0; j < m.num_parameters(); ++j) {
-      if (part.result.at_bound[j]) {
-        part_warnings.push_back(
-            ParameterName(m, j) +
-            " at its bound; its standard error is undefined and the others "
-            "are conditional on it");
-      }
+      if (!part.result.at_bound[j]) continue;
+      const std::string name = ParameterName(m, j);
+      const double pj = part.result.p[j];
+      const bool tan = m.layout() == ThetaModel::kTanPower;
+      const bool logged =
+          j == m.spread() || (tan && j == 0) ||
+          (!tan && j < m.num_loc() && o.family == Family::kWeibull);
+      const double shown = logged ? std::exp(pj) : pj;
+      part_flags.push_back("at_bound:" + name);
+      part_warnings.push_back(
+          name + " at its bound (" + Sig(shown) + ")" +
+          (o.prior.enabled ? " of the prior's support" : "") +
+          ": its standard error is undefined and the others are conditional "
+          "on it");
     }
     if (!part.cov_ok) {
+      part_flags.push_back("information_singular");
       part_warnings.push_back(
-          "observed information not positive definite: standard errors "
-          "undefined");
+          "observed information near singular: standard errors and Wald "
+          "intervals not reported");
     }
-    const bool loc_free = true;
     const bool spread_free = !part.result.at_bound[m.spread()];
     for (size_t c = 0; c < part.curves.size(); ++c) {
       const int ci = part.curves[c];
@@ -795,43 +789,130 @@ ModelFit Report(const PsychometricFitOptions& o, ThetaModel model,
       cf.warnings = data_warnings[ci];
       cf.warnings.insert(cf.warnings.end(), part_warnings.begin(),
                          part_warnings.end());
+      cf.flags = part_flags;
       const bool loc_ok =
           m.layout() == ThetaModel::kTanPower
               ? !(part.result.at_bound[0] || part.result.at_bound[1])
               : !part.result.at_bound[c];
-      auto est = [&](int index, bool free) {
-        Estimate e = MakeEstimate(q[base + index], se[base + index], free);
-        interval(base + index, &e);
+      auto est = [&](int index, bool free, bool at_bound) {
+        Estimate e =
+            MakeEstimate(q[base + index], se[base + index], free, at_bound);
+        AddWald(z, &e);
+        bootstrap(base + index, &e);
         return e;
       };
-      cf.threshold = est(kQThreshold, loc_free && loc_ok);
-      cf.slope = est(kQSlope, loc_ok && spread_free);
-      cf.alpha = est(kQAlpha, loc_ok && spread_free);
-      cf.beta = est(kQBeta, spread_free);
-      cf.guess = est(kQGuess, o.guess.free && !part.result.at_bound[m.guess()]);
-      cf.lapse = est(kQLapse, o.lapse.free && !part.result.at_bound[m.lapse()]);
+      cf.threshold = est(kQThreshold, loc_ok, !loc_ok);
+      cf.slope = est(kQSlope, loc_ok && spread_free, !(loc_ok && spread_free));
+      if (pint != nullptr && c < pint->threshold.size()) {
+        AddQuantityInterval(pint->threshold[c], &cf.threshold);
+        AddQuantityInterval(pint->slope[c], &cf.slope);
+        IntervalWarnings("threshold", pint->threshold[c], o.ci_level, &cf.flags,
+                         &cf.warnings);
+        IntervalWarnings("slope", pint->slope[c], o.ci_level, &cf.flags,
+                         &cf.warnings);
+      }
+      cf.alpha = est(kQAlpha, loc_ok && spread_free, !(loc_ok && spread_free));
+      cf.beta = est(kQBeta, spread_free, !spread_free);
+      cf.guess = est(kQGuess, o.guess.free && !part.result.at_bound[m.guess()],
+                     o.guess.free && part.result.at_bound[m.guess()]);
+      cf.lapse = est(kQLapse, o.lapse.free && !part.result.at_bound[m.lapse()],
+                     o.lapse.free && part.result.at_bound[m.lapse()]);
       if (o.beta_binomial) {
-        cf.rho = est(kQRho, !part.result.at_bound[m.rho()]);
+        cf.rho = est(kQRho, !part.result.at_bound[m.rho()],
+                     part.result.at_bound[m.rho()]);
       }
       for (size_t k = 0; k < o.criteria.size(); ++k) {
         cf.thresholds_at.emplace_back(
             o.criteria[k],
-            est(kQCriteria + static_cast<int>(k), loc_ok && spread_free));
+            est(kQCriteria + static_cast<int>(k), loc_ok && spread_free,
+                !(loc_ok && spread_free)));
       }
+      for (Estimate* e : {&cf.threshold, &cf.slope, &cf.alpha, &cf.beta,
+                          &cf.guess, &cf.lapse, &cf.rho}) {
+        ChooseReported(e);
+      }
+      for (auto& [crit, e] : cf.thresholds_at) ChooseReported(&e);
       double csat = 0.0;
       cf.loglik = CurveLogLik(part, part.result.p, static_cast<int>(c), &csat);
       cf.deviance = std::max(0.0, 2.0 * (csat - cf.loglik));
-      DataWarnings(curves[ci], &cf.n_trials, &cf.n_levels);
+      internal::DataWarnings(curves[ci], &cf.n_trials, &cf.n_levels);
+      // Where the threshold lies against the tested levels, and whether
+      // the rising part of the curve was sampled.
+      double xmin = kInf, xmax = -kInf, pmin = kInf;
+      int64_t rising_trials = 0;
+      int rising_levels = 0;
+      std::map<double, int64_t> by_x;
+      for (const BinomialPoint& p : curves[ci].points) {
+        if (p.n > 0) by_x[p.x] += p.n;
+      }
+      const double beta = std::exp(part.result.p[m.spread()]);
+      const double t = q[base + kQThreshold];
+      const double alpha = AlphaForThreshold(o.family, t, beta);
+      for (const auto& [x, n] : by_x) {
+        xmin = std::min(xmin, x);
+        xmax = std::max(xmax, x);
+        if (x > 0) pmin = std::min(pmin, x);
+        const double f = SigmoidF(o.family, x, alpha, beta);
+        if (f >= 0.1 && f <= 0.9) {
+          ++rising_levels;
+          rising_trials += n;
+        }
+      }
+      if (std::isfinite(xmin)) {
+        cf.x_min = xmin;
+        cf.x_max = xmax;
+        if (std::isfinite(t) && cf.n_levels >= 2) {
+          if (t > xmax) {
+            cf.flags.push_back("threshold_above_levels");
+            cf.warnings.push_back("threshold above the highest level " +
+                                  Sig(xmax) +
+                                  ": the design does not bracket it");
+          } else if (t < xmin) {
+            cf.flags.push_back("threshold_below_levels");
+            cf.warnings.push_back("threshold below the lowest level " +
+                                  Sig(xmin) +
+                                  ": the design does not bracket it");
+          } else if (xmin <= 0 && std::isfinite(pmin) && t < pmin) {
+            cf.flags.push_back("threshold_below_lowest_nonzero");
+            cf.warnings.push_back("threshold below the lowest non-zero level " +
+                                  Sig(pmin) +
+                                  ": the rise of the curve is not sampled");
+          }
+          if (rising_levels < 2 || rising_trials < 40) {
+            cf.flags.push_back("few_trials_on_slope");
+            cf.warnings.push_back(
+                "too few trials to estimate the slope: " +
+                std::to_string(rising_trials) + " trials at " +
+                std::to_string(rising_levels) +
+                " level(s) where F is between 0.1 and 0.9 (want >= 2 levels "
+                "and >= 40 trials)");
+          }
+        }
+      }
       FillBand(o, part, static_cast<int>(c), curves[ci], reps,
                static_cast<int>(pi), &cf);
       fit.curves.push_back(std::move(cf));
     }
     if (m.layout() == ThetaModel::kTanPower) {
       const int base = static_cast<int>(part.curves.size()) * per;
-      fit.kappa = MakeEstimate(q[base], se[base], !part.result.at_bound[0]);
-      fit.k = MakeEstimate(q[base + 1], se[base + 1], !part.result.at_bound[1]);
-      interval(base, &fit.kappa);
-      interval(base + 1, &fit.k);
+      fit.kappa = MakeEstimate(q[base], se[base], !part.result.at_bound[0],
+                               part.result.at_bound[0]);
+      fit.k = MakeEstimate(q[base + 1], se[base + 1], !part.result.at_bound[1],
+                           part.result.at_bound[1]);
+      AddWald(z, &fit.kappa);
+      AddWald(z, &fit.k);
+      if (pint != nullptr) {
+        AddQuantityInterval(pint->kappa, &fit.kappa);
+        AddQuantityInterval(pint->k, &fit.k);
+        IntervalWarnings("kappa", pint->kappa, o.ci_level, &fit.flags,
+                         &fit.warnings);
+        IntervalWarnings("k", pint->k, o.ci_level, &fit.flags, &fit.warnings);
+      }
+      bootstrap(base, &fit.kappa);
+      bootstrap(base + 1, &fit.k);
+      ChooseReported(&fit.kappa);
+      ChooseReported(&fit.k);
+      for (const std::string& f : part_flags) fit.flags.push_back(f);
     }
     offset += static_cast<int>(q.size());
     fit.loglik += part.result.loglik;
@@ -839,7 +920,11 @@ ModelFit Report(const PsychometricFitOptions& o, ThetaModel model,
     for (int j = 0; j < m.num_parameters(); ++j) {
       fit.num_free_parameters += !part.problem.fixed[j];
     }
-    for (int n : part.problem.n) fit.num_observations += n > 0;
+    for (int64_t n : part.problem.n) fit.num_observations += n > 0;
+  }
+  if (!fit.converged && std::find(fit.flags.begin(), fit.flags.end(),
+                                  "not_converged") == fit.flags.end()) {
+    fit.flags.push_back("not_converged");
   }
   fit.deviance = std::max(0.0, 2.0 * (sat - fit.loglik));
   fit.aic = 2.0 * fit.num_free_parameters - 2.0 * fit.loglik;
@@ -860,6 +945,24 @@ ModelFit Report(const PsychometricFitOptions& o, ThetaModel model,
 
 }  // namespace
 
+std::string_view IntervalKindName(IntervalKind kind) {
+  switch (kind) {
+    case IntervalKind::kNone:
+      return "none";
+    case IntervalKind::kWald:
+      return "wald";
+    case IntervalKind::kProfile:
+      return "profile";
+    case IntervalKind::kPosterior:
+      return "posterior";
+    case IntervalKind::kPercentile:
+      return "percentile";
+    case IntervalKind::kBca:
+      return "bca";
+  }
+  return "none";
+}
+
 std::string_view ThetaModelName(ThetaModel model) {
   switch (model) {
     case ThetaModel::kIndependent:
@@ -877,6 +980,16 @@ std::optional<ThetaModel> ParseThetaModel(std::string_view name) {
        {ThetaModel::kIndependent, ThetaModel::kShared, ThetaModel::kTanPower}) {
     if (ThetaModelName(m) == name) return m;
   }
+  return std::nullopt;
+}
+
+std::string_view BootstrapKindName(BootstrapKind kind) {
+  return kind == BootstrapKind::kParametric ? "parametric" : "nonparametric";
+}
+
+std::optional<BootstrapKind> ParseBootstrapKind(std::string_view name) {
+  if (name == "parametric") return BootstrapKind::kParametric;
+  if (name == "nonparametric") return BootstrapKind::kNonparametric;
   return std::nullopt;
 }
 
@@ -900,6 +1013,7 @@ bool PsychometricFitOptions::IsValid(std::string* why) const {
   if (beta_binomial && !(rho_max > 0 && rho_max < 1)) {
     return fail("rho_max must be in (0, 1)");
   }
+  if (!prior.IsValid(why)) return false;
   if (models.empty()) return fail("no model to fit");
   if (bootstrap < 0) return fail("bootstrap must be >= 0");
   if (threads < 0) return fail("threads must be >= 0");
@@ -922,105 +1036,259 @@ const ModelFit* PsychometricSummary::Find(ThetaModel model) const {
 
 std::string PsychometricSummary::BriefReport() const {
   std::ostringstream s;
+  auto interval = [](const Estimate& e) -> std::string {
+    if (e.interval == IntervalKind::kNone) return "";
+    if (!e.lo && !e.hi) return " [unbounded]";
+    return std::string(" [") + (e.lo ? Sig(*e.lo) : "unbounded") + ", " +
+           (e.hi ? Sig(*e.hi) : "unbounded") + "] " +
+           std::string(IntervalKindName(e.interval));
+  };
   for (const ModelFit& m : models) {
     s << ThetaModelName(m.model) << ": ";
     if (!m.fitted) {
-      s << "not fitted\n";
+      s << "not fitted";
+      for (const std::string& w : m.warnings) s << " (" << w << ")";
+      s << "\n";
       continue;
     }
-    s << "loglik " << Format("%.6g", m.loglik) << ", deviance "
-      << Format("%.6g", m.deviance) << " (df " << m.deviance_df << "), AIC "
-      << Format("%.6g", m.aic);
-    if (m.k.value) s << ", k " << Format("%.4g", *m.k.value);
+    s << "loglik " << Sig(m.loglik, 6) << ", deviance " << Sig(m.deviance, 6)
+      << " (df " << m.deviance_df << "), AIC " << Sig(m.aic, 6);
+    if (m.k.value) s << ", k " << Sig(*m.k.value) << interval(m.k);
+    if (!m.converged) s << ", NOT CONVERGED";
     s << "\n";
     for (const CurveFit& c : m.curves) {
-      s << "  theta " << (c.theta_deg ? Format("%g", *c.theta_deg) : "n/a")
+      s << "  theta " << (c.theta_deg ? Sig(*c.theta_deg, 6) : "n/a")
         << ": threshold "
-        << (c.threshold.value ? Format("%.6g", *c.threshold.value) : "n/a")
-        << " (se " << (c.threshold.se ? Format("%.3g", *c.threshold.se) : "n/a")
-        << ")\n";
+        << (c.threshold.value ? Sig(*c.threshold.value, 6) : "n/a")
+        << interval(c.threshold) << "\n";
+      for (const std::string& w : c.warnings) {
+        s << "    warning: " << w << "\n";
+      }
+    }
+    if (m.model == ThetaModel::kTanPower) {
+      for (const std::string& w : m.warnings) s << "  warning: " << w << "\n";
     }
   }
   for (const ModelComparison& c : comparisons) {
     s << ThetaModelName(c.reduced) << " vs " << ThetaModelName(c.full)
-      << ": LR " << Format("%.6g", c.statistic) << ", df " << c.df << ", p "
-      << (c.p_value ? Format("%.4g", *c.p_value) : "n/a") << "\n";
+      << ": LR " << Sig(c.statistic, 6) << ", df " << c.df << ", p "
+      << (c.p_value ? Sig(*c.p_value) : "n/a") << "\n";
   }
   return s.str();
 }
 
-PsychometricSummary FitPsychometric(const PsychometricFitOptions& options,
-                                    const std::vector<CurveData>& curves) {
-  PsychometricSummary out;
-  const Bounds bounds = MakeBounds(options, curves);
-  std::vector<std::vector<std::string>> data_warnings(curves.size());
+struct PsychometricFitter::Impl {
+  PsychometricFitOptions o;
+  std::vector<CurveData> curves;
+  internal::Bounds bounds;
+  std::vector<std::vector<std::string>> data_warnings;
   std::vector<int> usable;
-  bool all_theta = !curves.empty();
+  std::map<ThetaModel, std::unique_ptr<ModelBuilder>> builders;
+  std::map<ThetaModel, std::string> not_fitted;
+  std::map<ThetaModel, BootstrapResult> boot;
+  std::vector<std::string> warnings;
+  PsychometricSummary summary;
+  bool fitted = false;
+
+  void Summarise() {
+    summary = PsychometricSummary();
+    summary.estimator =
+        o.prior.enabled ? "maximum a posteriori" : "maximum likelihood";
+    summary.warnings = warnings;
+    for (ThetaModel model : o.models) {
+      auto it = builders.find(model);
+      if (it == builders.end() || it->second->parts().empty()) {
+        ModelFit fit;
+        fit.model = model;
+        auto nf = not_fitted.find(model);
+        fit.warnings.push_back(nf != not_fitted.end() ? nf->second : "no data");
+        summary.models.push_back(std::move(fit));
+        continue;
+      }
+      static const BootstrapResult kNone;
+      auto b = boot.find(model);
+      summary.models.push_back(Report(o, *it->second, curves, data_warnings,
+                                      b == boot.end() ? kNone : b->second));
+    }
+    const std::pair<ThetaModel, ThetaModel> nested[] = {
+        {ThetaModel::kShared, ThetaModel::kIndependent},
+        {ThetaModel::kTanPower, ThetaModel::kShared},
+        {ThetaModel::kTanPower, ThetaModel::kIndependent}};
+    for (const auto& [reduced, full] : nested) {
+      const ModelFit* r = summary.Find(reduced);
+      const ModelFit* f = summary.Find(full);
+      if (!r || !f || !r->fitted || !f->fitted) continue;
+      ModelComparison c;
+      c.reduced = reduced;
+      c.full = full;
+      c.df = f->num_free_parameters - r->num_free_parameters;
+      c.statistic = std::max(0.0, 2.0 * (f->loglik - r->loglik));
+      if (c.df > 0) {
+        c.p_value = Finite(internal::ChiSquaredSurvival(c.statistic, c.df));
+      }
+      summary.comparisons.push_back(c);
+    }
+  }
+};
+
+PsychometricFitter::PsychometricFitter(const PsychometricFitOptions& options,
+                                       std::vector<CurveData> curves)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->o = options;
+  impl_->curves = std::move(curves);
+}
+
+PsychometricFitter::~PsychometricFitter() = default;
+
+const PsychometricSummary& PsychometricFitter::summary() const {
+  return impl_->summary;
+}
+
+Status PsychometricFitter::Fit() {
+  Impl& s = *impl_;
+  PsychometricFitOptions& o = s.o;
+  RELIEF_CHECK(o.IsValid(nullptr), "PsychometricFitter needs valid options");
+  if (o.beta_binomial) {
+    for (const CurveData& c : s.curves) {
+      for (const BinomialPoint& p : c.points) {
+        if (p.n > kMaxBetaBinomialTrials && o.beta_binomial) {
+          o.beta_binomial = false;
+          s.warnings.push_back(
+              "beta-binomial overdispersion needs at most 10^6 trials at a "
+              "level; fitted binomial");
+        }
+      }
+    }
+  }
+  s.bounds = internal::MakeBounds(o, s.curves);
+  s.data_warnings.assign(s.curves.size(), {});
+  bool all_theta = !s.curves.empty();
   bool tan_ok = true;
-  for (size_t c = 0; c < curves.size(); ++c) {
-    int n = 0, levels = 0;
-    data_warnings[c] = DataWarnings(curves[c], &n, &levels);
-    if (n > 0) usable.push_back(static_cast<int>(c));
-    if (!curves[c].theta_deg) {
+  for (size_t c = 0; c < s.curves.size(); ++c) {
+    int64_t n = 0;
+    int levels = 0;
+    s.data_warnings[c] = internal::DataWarnings(s.curves[c], &n, &levels);
+    if (n > 0) s.usable.push_back(static_cast<int>(c));
+    if (!s.curves[c].theta_deg) {
       all_theta = false;
-    } else if (!(*curves[c].theta_deg > 0 && *curves[c].theta_deg < 90)) {
+    } else if (!(*s.curves[c].theta_deg > 0 && *s.curves[c].theta_deg < 90)) {
       tan_ok = false;
     }
+    if (o.family == Family::kWeibull) {
+      for (const BinomialPoint& p : s.curves[c].points) {
+        if (p.n > 0 && p.x <= 0 && p.x != 0.0) {
+          s.data_warnings[c].push_back(
+              "levels below 0: the weibull's F is 0 there");
+          break;
+        }
+      }
+    }
   }
-  if (usable.empty()) out.warnings.push_back("no trials in any curve");
-  ModelBuilder independent(options, curves, bounds);
-  independent.Fit(ThetaModel::kIndependent, usable, nullptr);
-  for (ThetaModel model : options.models) {
-    ModelFit fit;
-    fit.model = model;
-    if (usable.empty()) {
-      fit.warnings.push_back("no data");
-      out.models.push_back(std::move(fit));
+  if (s.usable.empty()) s.warnings.push_back("no trials in any curve");
+  auto wants = [&](ThetaModel m) {
+    return std::find(o.models.begin(), o.models.end(), m) != o.models.end();
+  };
+  const Status done = [&]() -> Status {
+    if (s.usable.empty()) return Status::Ok();
+    auto ind = std::make_unique<ModelBuilder>(o, s.curves, s.bounds,
+                                              ThetaModel::kIndependent);
+    ind->FitIndependent(s.usable);
+    std::string across_reason;
+    if (!all_theta || s.usable.size() < 2) {
+      across_reason = "needs at least two illumination angles";
+    } else if (static_cast<int>(s.usable.size()) > kMaxAnglesAcross) {
+      across_reason = "not fitted: " + std::to_string(s.usable.size()) +
+                      " angles, more than the " +
+                      std::to_string(kMaxAnglesAcross) +
+                      " the models across angle take";
+    }
+    std::unique_ptr<ModelBuilder> tan, shared;
+    if (wants(ThetaModel::kTanPower)) {
+      if (!across_reason.empty()) {
+        s.not_fitted[ThetaModel::kTanPower] = "tanpower " + across_reason;
+      } else if (!tan_ok || !s.bounds.positive_x) {
+        s.not_fitted[ThetaModel::kTanPower] =
+            "tanpower needs every angle in (0, 90) degrees and positive "
+            "stimulus levels";
+      } else {
+        tan = std::make_unique<ModelBuilder>(o, s.curves, s.bounds,
+                                             ThetaModel::kTanPower);
+        tan->FitAcross(s.usable, *ind, nullptr);
+      }
+    }
+    if (wants(ThetaModel::kShared)) {
+      if (!across_reason.empty()) {
+        s.not_fitted[ThetaModel::kShared] = "shared " + across_reason;
+      } else {
+        shared = std::make_unique<ModelBuilder>(o, s.curves, s.bounds,
+                                                ThetaModel::kShared);
+        shared->FitAcross(s.usable, *ind, tan.get());
+      }
+    }
+    // The bigger models from the smaller ones' optima: independent from
+    // shared (or tanpower), so that the nested likelihoods are ordered.
+    if (shared) {
+      ind->RefitFrom(*shared);
+    } else if (tan) {
+      ind->RefitFrom(*tan);
+    }
+    if (wants(ThetaModel::kIndependent)) {
+      s.builders[ThetaModel::kIndependent] = std::move(ind);
+    }
+    if (shared) s.builders[ThetaModel::kShared] = std::move(shared);
+    if (tan) s.builders[ThetaModel::kTanPower] = std::move(tan);
+    for (auto& [model, b] : s.builders) {
+      RELIEF_RETURN_IF_ERROR(b->ComputeIntervals());
+    }
+    // Intervals may have moved an optimum: keep the nesting.
+    auto find = [&](ThetaModel m) -> ModelBuilder* {
+      auto it = s.builders.find(m);
+      return it == s.builders.end() ? nullptr : it->second.get();
+    };
+    if (ModelBuilder* sh = find(ThetaModel::kShared)) {
+      if (ModelBuilder* tp = find(ThetaModel::kTanPower)) sh->RefitFrom(*tp);
+    }
+    return Status::Ok();
+  }();
+  s.fitted = true;
+  s.Summarise();
+  return done;
+}
+
+Status PsychometricFitter::Bootstrap() {
+  Impl& s = *impl_;
+  RELIEF_CHECK(s.fitted, "Bootstrap() needs Fit() first");
+  if (s.o.bootstrap == 0) return Status::Ok();
+  Status status;
+  for (auto& [model, b] : s.builders) {
+    BootstrapResult& r = s.boot[model];
+    r.ran = true;
+    if (!status.ok()) {
+      r.cancelled = true;
       continue;
     }
-    if (model == ThetaModel::kIndependent) {
-      out.models.push_back(
-          Report(options, model, independent, curves, data_warnings));
+    status = b->Bootstrap(&r.reps);
+    if (!status.ok()) {
+      r.cancelled = true;
       continue;
     }
-    if (!all_theta || usable.size() < 2) {
-      fit.warnings.push_back(std::string(ThetaModelName(model)) +
-                             " needs at least two illumination angles");
-      out.models.push_back(std::move(fit));
-      continue;
+    r.jack = b->Jackknives();
+    if (Cancelled(s.o)) {
+      r.cancelled = true;
+      r.reps.clear();
+      r.jack.clear();
+      status = Status::Cancelled("bootstrap cancelled");
     }
-    if (model == ThetaModel::kTanPower && (!tan_ok || !bounds.positive_x)) {
-      fit.warnings.push_back(
-          "tanpower needs every angle in (0, 90) degrees and positive "
-          "stimulus levels");
-      out.models.push_back(std::move(fit));
-      continue;
-    }
-    ModelBuilder builder(options, curves, bounds);
-    builder.Fit(model, usable, &independent.parts());
-    out.models.push_back(
-        Report(options, model, builder, curves, data_warnings));
   }
-  // Likelihood-ratio tests between the nested pairs that were fitted.
-  const std::pair<ThetaModel, ThetaModel> nested[] = {
-      {ThetaModel::kShared, ThetaModel::kIndependent},
-      {ThetaModel::kTanPower, ThetaModel::kShared},
-      {ThetaModel::kTanPower, ThetaModel::kIndependent}};
-  for (const auto& [reduced, full] : nested) {
-    const ModelFit* r = out.Find(reduced);
-    const ModelFit* f = out.Find(full);
-    if (!r || !f || !r->fitted || !f->fitted) continue;
-    ModelComparison c;
-    c.reduced = reduced;
-    c.full = full;
-    c.df = f->num_free_parameters - r->num_free_parameters;
-    c.statistic = std::max(0.0, 2.0 * (f->loglik - r->loglik));
-    if (c.df > 0) {
-      c.p_value = Finite(internal::ChiSquaredSurvival(c.statistic, c.df));
-    }
-    out.comparisons.push_back(c);
-  }
-  return out;
+  s.Summarise();
+  return status;
+}
+
+PsychometricSummary FitPsychometric(const PsychometricFitOptions& options,
+                                    const std::vector<CurveData>& curves) {
+  PsychometricFitter fitter(options, curves);
+  if (fitter.Fit().ok()) fitter.Bootstrap().IgnoreError();
+  return fitter.summary();
 }
 
 }  // namespace relief::analysis

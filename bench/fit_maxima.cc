@@ -7,6 +7,7 @@
 //   relief_fit_maxima [SETS] [THREADS]     (defaults 200 and 2)
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -58,8 +59,27 @@ int main(int argc, char** argv) {
       const ref::FitBox box = ref::MakeFitBox(o.family, c.curves);
       const ModelFit* ind = s.Find(ThetaModel::kIndependent);
       for (size_t k = 0; ind && k < ind->curves.size(); ++k) {
-        record(c.design + " independent", ind->curves[k].loglik,
-               ref::CurveMaximum(o, c.curves[k], box));
+        std::vector<double> at;
+        const double best = ref::CurveMaximum(o, c.curves[k], box, {}, &at);
+        record(c.design + " independent", ind->curves[k].loglik, best);
+        if (std::getenv("FIT_MAXIMA_VERBOSE") &&
+            best - ind->curves[k].loglik > 1e-6) {
+          const CurveFit& f = ind->curves[k];
+          std::lock_guard<std::mutex> lock(mu);
+          std::printf(
+              "%s #%d curve %zu: fit %.9g (t %.6g beta %.6g guess %.4g "
+              "lapse %.4g; %s) reference %.9g at",
+              c.design.c_str(), c.index, k, f.loglik,
+              f.threshold.value.value_or(-1), f.beta.value.value_or(-1),
+              f.guess.value.value_or(-1), f.lapse.value.value_or(-1),
+              ind->converged ? "converged" : "not converged", best);
+          for (double v : at) std::printf(" %.6g", v);
+          std::printf("\n   data:");
+          for (const BinomialPoint& p : c.curves[k].points) {
+            std::printf(" %g:%d/%d", p.x, p.k, p.n);
+          }
+          std::printf("\n");
+        }
       }
       const ModelFit* tan = s.Find(ThetaModel::kTanPower);
       if (tan && tan->fitted) {

@@ -1,11 +1,16 @@
 #include "mle.h"
 
 #include <ceres/ceres.h>
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <utility>
+
+#include "relief/base/check.h"
+#include "relief/base/format.h"
 
 namespace relief::analysis::internal {
 namespace {
@@ -15,7 +20,7 @@ constexpr double kPsiMax = 1.0 - 1e-12;
 
 double ClampPsi(double psi) { return std::clamp(psi, kPsiMin, kPsiMax); }
 
-double LogChoose(int n, int k) {
+double LogChoose(int64_t n, int64_t k) {
   return std::lgamma(n + 1.0) - std::lgamma(k + 1.0) - std::lgamma(n - k + 1.0);
 }
 
@@ -36,7 +41,7 @@ double Log1pMinus(double u) {
 // Half the binomial deviance of one observation, k log(psi*/psi) +
 // (n - k) log((1 - psi*)/(1 - psi)) with psi* = k/n, written so that it
 // keeps its relative precision as psi -> psi*.
-double BinomialHalfDeviance(int n, int k, double psi) {
+double BinomialHalfDeviance(int64_t n, int64_t k, double psi) {
   if (n == 0) return 0.0;
   if (k == 0) return -n * std::log1p(-psi);
   if (k == n) return -n * std::log(psi);
@@ -48,7 +53,7 @@ double BinomialHalfDeviance(int n, int k, double psi) {
 
 // The psi maximising the beta-binomial log-likelihood of (n, k) at rho (the
 // log-likelihood is concave in psi): bisection safeguarded Newton.
-double SaturatedPsi(int n, int k, double rho) {
+double SaturatedPsi(int64_t n, int64_t k, double rho) {
   if (k == 0) return kPsiMin;
   if (k == n) return kPsiMax;
   double lo = kPsiMin;
@@ -72,14 +77,56 @@ double SaturatedPsi(int n, int k, double rho) {
   return psi;
 }
 
-// All observations as one residual block; every parameter its own scalar
-// block so that it can be bounded or held constant.
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The prior term's u at p.
+double TermU(const PriorTerm& t, const double* p) {
+  double u = t.offset;
+  for (const auto& [j, c] : t.coef) u += c * p[j];
+  return u;
+}
+
+// The residual of one prior term and its derivative in u. Beta terms use
+// sqrt(1 - 2 g) (the constant changes the cost, not its minimiser), which
+// keeps a finite derivative at a mode on the boundary (Beta(1, b) at 0);
+// window and normal terms use the signed root, which is smooth through
+// their flat region or mode.
+double PriorResidual(const PriorTerm& t, double u, double* dr_du) {
+  double d1 = 0.0;
+  double d2 = 0.0;
+  const double g = PriorLogDensity(t, u, &d1, &d2);
+  if (!std::isfinite(g)) {
+    *dr_du = 0.0;
+    return kInf;
+  }
+  if (t.kind == PriorTerm::Kind::kBeta) {
+    const double r = std::sqrt(1.0 - 2.0 * g);
+    *dr_du = -d1 / r;
+    return r;
+  }
+  const double v = t.on_exp ? std::exp(u) : u;
+  double sign = 1.0;
+  if (t.kind == PriorTerm::Kind::kWindow) {
+    sign = v < t.lo ? -1.0 : 1.0;
+  } else {
+    sign = v < t.mean ? -1.0 : 1.0;
+  }
+  const double r = sign * std::sqrt(std::max(-2.0 * g, 0.0));
+  // dr/du = -g' / r; its limit where r = 0 is sqrt(-g'') (0 inside a
+  // window's flat region, where g'' = 0).
+  *dr_du = std::fabs(r) > 1e-7 ? -d1 / r : std::sqrt(std::max(-d2, 0.0));
+  return r;
+}
+
+// All observations as one residual block, then one residual per prior
+// term; every parameter its own scalar block so that it can be bounded or
+// held constant.
 class DevianceResiduals : public ceres::CostFunction {
  public:
   DevianceResiduals(const MleProblem& problem, double rho)
       : problem_(problem), rho_(rho) {
     const int m = static_cast<int>(problem.n.size());
-    set_num_residuals(m);
+    set_num_residuals(m + static_cast<int>(problem.priors.size()));
     for (int j = 0; j < problem.model->num_parameters(); ++j) {
       mutable_parameter_block_sizes()->push_back(1);
     }
@@ -95,13 +142,13 @@ class DevianceResiduals : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
     const int np = problem_.model->num_parameters();
-    const int m = num_residuals();
+    const int m = static_cast<int>(problem_.n.size());
     std::vector<double> p(np);
     for (int j = 0; j < np; ++j) p[j] = parameters[j][0];
     std::vector<double> grad(np, 0.0);
     for (int i = 0; i < m; ++i) {
-      const int n = problem_.n[i];
-      const int k = problem_.k[i];
+      const int64_t n = problem_.n[i];
+      const int64_t k = problem_.k[i];
       double r = 0.0;
       double dr_dpsi = 0.0;
       const double raw =
@@ -140,6 +187,22 @@ class DevianceResiduals : public ceres::CostFunction {
         }
       }
     }
+    for (size_t t = 0; t < problem_.priors.size(); ++t) {
+      const PriorTerm& term = problem_.priors[t];
+      double dr_du = 0.0;
+      const double r = PriorResidual(term, TermU(term, p.data()), &dr_du);
+      if (!std::isfinite(r)) return false;
+      const int row = m + static_cast<int>(t);
+      residuals[row] = r;
+      if (jacobians) {
+        for (int j = 0; j < np; ++j) {
+          if (jacobians[j] != nullptr) jacobians[j][row] = 0.0;
+        }
+        for (const auto& [j, c] : term.coef) {
+          if (jacobians[j] != nullptr) jacobians[j][row] = dr_du * c;
+        }
+      }
+    }
     return true;
   }
 
@@ -152,7 +215,7 @@ class DevianceResiduals : public ceres::CostFunction {
 
 struct InnerResult {
   std::vector<double> p;
-  double loglik = -std::numeric_limits<double>::infinity();
+  double objective = -kInf;
   bool converged = false;
   int iterations = 0;
   bool ridge = false;
@@ -169,7 +232,8 @@ InnerResult FitAtRho(const MleProblem& problem, std::vector<double> p,
   for (int j = 0; j < np; ++j) {
     if (!problem.fixed[j] && j != problem.rho_index) any_free = true;
   }
-  if (any_free && !problem.n.empty()) {
+  out.converged = true;
+  if (any_free && !problem.n.empty() && std::isfinite(Objective(problem, p))) {
     ceres::Problem::Options problem_options;
     ceres::Problem cproblem(problem_options);
     std::vector<double*> blocks(np);
@@ -212,80 +276,48 @@ InnerResult FitAtRho(const MleProblem& problem, std::vector<double> p,
       out.converged = true;
       out.ridge = true;
     }
-    if (!out.converged) out.message = summary.message;
-    out.converged = true;
+    if (!out.converged) out.message = "Ceres: " + summary.message;
   }
   out.p = p;
-  out.loglik = LogLikelihood(problem, p);
+  out.objective = Objective(problem, p);
   return out;
 }
 
 // Cholesky factorisation and inverse of a symmetric m x m matrix; false if
 // it is not positive definite.
-bool InvertPositiveDefinite(std::vector<double> a, int m,
+bool InvertPositiveDefinite(const std::vector<double>& a, int m,
                             std::vector<double>* inverse) {
-  for (int j = 0; j < m; ++j) {
-    double d = a[j * m + j];
-    for (int l = 0; l < j; ++l) d -= a[j * m + l] * a[j * m + l];
-    if (!(d > 0) || !std::isfinite(d)) return false;
-    d = std::sqrt(d);
-    a[j * m + j] = d;
-    for (int i = j + 1; i < m; ++i) {
-      double s = a[i * m + j];
-      for (int l = 0; l < j; ++l) s -= a[i * m + l] * a[j * m + l];
-      a[i * m + j] = s / d;
-    }
+  if (m == 0) {
+    inverse->clear();
+    return true;
   }
-  inverse->assign(m * m, 0.0);
-  for (int c = 0; c < m; ++c) {
-    std::vector<double> y(m, 0.0);
-    for (int i = 0; i < m; ++i) {
-      double s = i == c ? 1.0 : 0.0;
-      for (int l = 0; l < i; ++l) s -= a[i * m + l] * y[l];
-      y[i] = s / a[i * m + i];
-    }
-    for (int i = m - 1; i >= 0; --i) {
-      double s = y[i];
-      for (int l = i + 1; l < m; ++l) s -= a[l * m + i] * y[l];
-      y[i] = s / a[i * m + i];
-    }
-    for (int i = 0; i < m; ++i) (*inverse)[i * m + c] = y[i];
-  }
-  for (double v : *inverse) {
-    if (!std::isfinite(v)) return false;
-  }
+  const Eigen::Map<const Eigen::MatrixXd> mat(a.data(), m, m);
+  if (!mat.allFinite()) return false;
+  const Eigen::LLT<Eigen::MatrixXd> llt(mat);
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd inv = llt.solve(Eigen::MatrixXd::Identity(m, m));
+  if (!inv.allFinite()) return false;
+  inverse->assign(inv.data(), inv.data() + m * m);
   return true;
 }
 
-// Negative Hessian of the log-likelihood over the parameter indices `idx`,
-// by central differences of the analytic gradient.
-std::vector<double> Information(const MleProblem& problem,
-                                const std::vector<double>& p,
-                                const std::vector<int>& idx) {
-  const int m = static_cast<int>(idx.size());
-  std::vector<double> info(m * m, 0.0);
-  std::vector<double> gp;
-  std::vector<double> gm;
-  for (int c = 0; c < m; ++c) {
-    const int j = idx[c];
-    const double h = 1e-5 * std::max(std::fabs(p[j]), 1e-2);
-    std::vector<double> q = p;
-    q[j] = p[j] + h;
-    LogLikelihood(problem, q, &gp);
-    q[j] = p[j] - h;
-    LogLikelihood(problem, q, &gm);
-    for (int r = 0; r < m; ++r) {
-      info[r * m + c] = -(gp[idx[r]] - gm[idx[r]]) / (2.0 * h);
-    }
+// The smallest eigenvalue of the correlation form D^-1/2 A D^-1/2 of a
+// symmetric matrix with a positive diagonal (-inf when the diagonal is not
+// positive or the matrix not finite).
+double SmallestScaledEigenvalue(const std::vector<double>& a, int m) {
+  if (m == 0) return 1.0;
+  Eigen::MatrixXd mat = Eigen::Map<const Eigen::MatrixXd>(a.data(), m, m);
+  if (!mat.allFinite()) return -kInf;
+  Eigen::VectorXd d(m);
+  for (int i = 0; i < m; ++i) {
+    if (!(mat(i, i) > 0)) return -kInf;
+    d(i) = 1.0 / std::sqrt(mat(i, i));
   }
-  for (int r = 0; r < m; ++r) {
-    for (int c = r + 1; c < m; ++c) {
-      const double s = 0.5 * (info[r * m + c] + info[c * m + r]);
-      info[r * m + c] = s;
-      info[c * m + r] = s;
-    }
-  }
-  return info;
+  mat = d.asDiagonal() * mat * d.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
+      mat, Eigen::EigenvaluesOnly);
+  if (es.info() != Eigen::Success) return -kInf;
+  return es.eigenvalues()(0);
 }
 
 std::vector<char> AtBound(const MleProblem& problem,
@@ -302,45 +334,171 @@ std::vector<char> AtBound(const MleProblem& problem,
   return at;
 }
 
-// A few Newton steps on the free parameters away from their bounds, each
-// kept only if the likelihood does not drop: sharpens the optimum (and the
-// joint optimum in rho after the profile search).
-void Polish(const MleProblem& problem, std::vector<double>* p, double* loglik) {
-  for (int it = 0; it < 4; ++it) {
-    const std::vector<char> at = AtBound(problem, *p);
-    std::vector<int> idx;
-    for (size_t j = 0; j < p->size(); ++j) {
-      if (!problem.fixed[j] && !at[j]) idx.push_back(static_cast<int>(j));
+// The free parameters a Newton step may move: those inside their bounds
+// and those at a bound whose gradient points into the box.
+std::vector<int> MovableParameters(const MleProblem& problem,
+                                   const std::vector<double>& p,
+                                   const std::vector<double>& grad) {
+  const std::vector<char> at = AtBound(problem, p);
+  std::vector<int> idx;
+  for (size_t j = 0; j < p.size(); ++j) {
+    if (problem.fixed[j]) continue;
+    if (at[j]) {
+      const double tol = 1e-7 * std::max(1.0, std::fabs(p[j]));
+      const bool at_lower = p[j] <= problem.lower[j] + tol;
+      if (at_lower ? !(grad[j] > 0) : !(grad[j] < 0)) continue;
     }
-    if (idx.empty()) return;
+    idx.push_back(static_cast<int>(j));
+  }
+  return idx;
+}
+
+// Newton steps on the movable parameters, each kept only if the objective
+// does not drop (halving the step up to eight times): sharpens the optimum
+// (and the joint optimum in rho after the profile search), and releases a
+// parameter from a bound its gradient points away from.
+void Polish(const MleProblem& problem, std::vector<double>* p,
+            double* objective) {
+  for (int it = 0; it < 12; ++it) {
     std::vector<double> grad;
-    LogLikelihood(problem, *p, &grad);
-    std::vector<double> inv;
+    Objective(problem, *p, &grad);
+    const std::vector<int> idx = MovableParameters(problem, *p, grad);
+    if (idx.empty()) return;
     const int m = static_cast<int>(idx.size());
-    if (!InvertPositiveDefinite(Information(problem, *p, idx), m, &inv)) {
-      return;
+    const std::vector<double> info = Information(problem, *p, idx);
+    std::vector<double> d(m, 0.0);
+    std::vector<double> inv;
+    int halvings = 8;
+    if (InvertPositiveDefinite(info, m, &inv)) {
+      for (int r = 0; r < m; ++r) {
+        for (int c = 0; c < m; ++c) d[r] += inv[r * m + c] * grad[idx[c]];
+      }
+    } else {
+      // Not concave here (a flat or curving ridge): a Newton step on the
+      // information with its eigenvalues made positive, so that the step
+      // climbs, with a longer backtracking search.
+      const Eigen::Map<const Eigen::MatrixXd> h(info.data(), m, m);
+      if (!h.allFinite()) return;
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(h);
+      if (es.info() != Eigen::Success) return;
+      const Eigen::VectorXd lam = es.eigenvalues();
+      const double top = std::max(lam.cwiseAbs().maxCoeff(), 1e-300);
+      Eigen::VectorXd g(m);
+      for (int r = 0; r < m; ++r) g(r) = grad[idx[r]];
+      Eigen::VectorXd proj = es.eigenvectors().transpose() * g;
+      for (int r = 0; r < m; ++r) {
+        proj(r) /= std::max(std::fabs(lam(r)), 1e-8 * top);
+      }
+      const Eigen::VectorXd step = es.eigenvectors() * proj;
+      for (int r = 0; r < m; ++r) d[r] = step(r);
+      halvings = 40;
     }
-    std::vector<double> q = *p;
-    double step = 0.0;
-    for (int r = 0; r < m; ++r) {
-      double d = 0.0;
-      for (int c = 0; c < m; ++c) d += inv[r * m + c] * grad[idx[c]];
-      const int j = idx[r];
-      q[j] = std::clamp((*p)[j] + d, problem.lower[j], problem.upper[j]);
-      step = std::max(step, std::fabs(d) / std::max(1.0, std::fabs((*p)[j])));
+    bool moved = false;
+    double scale = 1.0;
+    for (int half = 0; half < halvings && !moved; ++half, scale *= 0.5) {
+      std::vector<double> q = *p;
+      double step = 0.0;
+      for (int r = 0; r < m; ++r) {
+        const int j = idx[r];
+        q[j] = std::clamp((*p)[j] + scale * d[r], problem.lower[j],
+                          problem.upper[j]);
+        step = std::max(step, std::fabs(q[j] - (*p)[j]) /
+                                  std::max(1.0, std::fabs((*p)[j])));
+      }
+      const double obj = Objective(problem, q);
+      if (step < 1e-13) return;
+      if (obj >= *objective) {
+        moved = true;
+        *p = q;
+        *objective = obj;
+      }
     }
-    const double ll = LogLikelihood(problem, q);
-    if (!(ll >= *loglik - 1e-12 * std::fabs(*loglik))) return;
-    *p = q;
-    *loglik = ll;
-    if (step < 1e-12) return;
+    if (!moved) return;
   }
 }
 
 }  // namespace
 
-double ObservationLogLik(int n, int k, double psi, double rho, double* d_psi,
-                         double* d2_psi, double* d_rho) {
+double PriorLogDensity(const PriorTerm& t, double u, double* d1, double* d2) {
+  const double v = t.on_exp ? std::exp(u) : u;
+  double g = 0.0;
+  double g1 = 0.0;  // d/dv
+  double g2 = 0.0;
+  switch (t.kind) {
+    case PriorTerm::Kind::kBeta: {
+      if (!(v >= 0.0 && v < 1.0) || (t.a > 1.0 && !(v > 0.0))) {
+        g = -kInf;
+        break;
+      }
+      const double a1 = t.a - 1.0, b1 = t.b - 1.0;
+      double mode = 0.0;
+      if (a1 > 0 && b1 > 0) {
+        mode = a1 / (a1 + b1);
+      } else if (a1 > 0) {
+        mode = 1.0 - 1e-12;  // b = 1: increasing; the maximum at the top
+      }
+      auto logp = [&](double x) {
+        return (a1 > 0 ? a1 * std::log(x) : 0.0) +
+               (b1 > 0 ? b1 * std::log1p(-x) : 0.0);
+      };
+      g = logp(v) - logp(mode);
+      g1 = (a1 > 0 ? a1 / v : 0.0) - (b1 > 0 ? b1 / (1.0 - v) : 0.0);
+      g2 = -(a1 > 0 ? a1 / (v * v) : 0.0) -
+           (b1 > 0 ? b1 / ((1.0 - v) * (1.0 - v)) : 0.0);
+      break;
+    }
+    case PriorTerm::Kind::kWindow: {
+      double dist = 0.0, fall = 0.0, dir = 0.0;
+      if (v < t.lo) {
+        dist = t.lo - v;
+        fall = t.fall_lo;
+        dir = -1.0;  // d(dist)/dv
+      } else if (v > t.hi) {
+        dist = v - t.hi;
+        fall = t.fall_hi;
+        dir = 1.0;
+      }
+      if (dist == 0.0) break;
+      if (!(fall > 0.0) || dist >= fall) {
+        g = -kInf;
+        break;
+      }
+      // (1 + cos w) / 2 = cos^2(w / 2): g = 2 log cos(w / 2), w = pi d / f.
+      const double w = M_PI * dist / fall;
+      const double dw = dir * M_PI / fall;
+      const double c = std::cos(0.5 * w);
+      g = 2.0 * std::log(c);
+      const double tn = std::tan(0.5 * w);
+      g1 = -tn * dw;
+      g2 = -0.5 * (1.0 + tn * tn) * dw * dw;
+      break;
+    }
+    case PriorTerm::Kind::kNormal: {
+      const double z = (v - t.mean) / t.sd;
+      g = -0.5 * z * z;
+      g1 = -z / t.sd;
+      g2 = -1.0 / (t.sd * t.sd);
+      break;
+    }
+  }
+  if (!std::isfinite(g)) {
+    if (d1) *d1 = 0.0;
+    if (d2) *d2 = 0.0;
+    return -kInf;
+  }
+  if (t.on_exp) {
+    // d/du = v d/dv; d2/du2 = v^2 d2/dv2 + v d/dv.
+    const double e1 = g1 * v;
+    g2 = g2 * v * v + g1 * v;
+    g1 = e1;
+  }
+  if (d1) *d1 = g1;
+  if (d2) *d2 = g2;
+  return g;
+}
+
+double ObservationLogLik(int64_t n, int64_t k, double psi, double rho,
+                         double* d_psi, double* d2_psi, double* d_rho) {
   psi = ClampPsi(psi);
   const double lc = LogChoose(n, k);
   if (rho == 0.0 && d_rho == nullptr) {
@@ -360,21 +518,21 @@ double ObservationLogLik(int n, int k, double psi, double rho, double* d_psi,
   double g = 0.0;
   double g2 = 0.0;
   double gr = 0.0;
-  for (int j = 0; j < k; ++j) {
+  for (int64_t j = 0; j < k; ++j) {
     const double v = a + j * rho;
     ll += std::log(v);
     g += s / v;
     g2 -= s * s / (v * v);
     gr += (j - psi) / v;
   }
-  for (int j = 0; j < n - k; ++j) {
+  for (int64_t j = 0; j < n - k; ++j) {
     const double v = b + j * rho;
     ll += std::log(v);
     g -= s / v;
     g2 -= s * s / (v * v);
     gr += (j - (1.0 - psi)) / v;
   }
-  for (int j = 0; j < n; ++j) {
+  for (int64_t j = 0; j < n; ++j) {
     const double v = s + j * rho;
     ll -= std::log(v);
     gr -= (j - 1.0) / v;
@@ -396,7 +554,11 @@ double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
     if (problem.n[i] == 0) continue;
     const double raw = problem.model->Psi(p.data(), static_cast<int>(i),
                                           grad ? g.data() : nullptr);
-    const double psi = ClampPsi(std::isfinite(raw) ? raw : 0.5);
+    if (!std::isfinite(raw)) {
+      if (grad) grad->assign(np, 0.0);
+      return -kInf;
+    }
+    const double psi = ClampPsi(raw);
     double d1 = 0.0;
     double dr = 0.0;
     ll += ObservationLogLik(problem.n[i], problem.k[i], psi, rho,
@@ -412,11 +574,45 @@ double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
   return ll;
 }
 
+double LogPrior(const MleProblem& problem, const std::vector<double>& p,
+                std::vector<double>* grad) {
+  if (grad) grad->assign(p.size(), 0.0);
+  double lp = 0.0;
+  for (const PriorTerm& t : problem.priors) {
+    double d1 = 0.0;
+    lp += PriorLogDensity(t, TermU(t, p.data()), grad ? &d1 : nullptr);
+    if (grad) {
+      for (const auto& [j, c] : t.coef) (*grad)[j] += d1 * c;
+    }
+  }
+  if (!std::isfinite(lp)) {
+    if (grad) grad->assign(p.size(), 0.0);
+    return -kInf;
+  }
+  return lp;
+}
+
+double Objective(const MleProblem& problem, const std::vector<double>& p,
+                 std::vector<double>* grad) {
+  if (problem.priors.empty()) return LogLikelihood(problem, p, grad);
+  std::vector<double> gp;
+  const double lp = LogPrior(problem, p, grad ? &gp : nullptr);
+  if (!std::isfinite(lp)) {
+    if (grad) grad->assign(p.size(), 0.0);
+    return -kInf;
+  }
+  const double ll = LogLikelihood(problem, p, grad);
+  if (grad) {
+    for (size_t j = 0; j < p.size(); ++j) (*grad)[j] += gp[j];
+  }
+  return ll + lp;
+}
+
 double SaturatedLogLikelihood(const MleProblem& problem) {
   double ll = 0.0;
   for (size_t i = 0; i < problem.n.size(); ++i) {
-    const int n = problem.n[i];
-    const int k = problem.k[i];
+    const int64_t n = problem.n[i];
+    const int64_t k = problem.k[i];
     if (n == 0) continue;
     ll += LogChoose(n, k);
     if (k > 0 && k < n) {
@@ -427,8 +623,115 @@ double SaturatedLogLikelihood(const MleProblem& problem) {
   return ll;
 }
 
+std::vector<double> Information(const MleProblem& problem,
+                                const std::vector<double>& p,
+                                const std::vector<int>& idx) {
+  const int m = static_cast<int>(idx.size());
+  std::vector<double> info(m * m, 0.0);
+  std::vector<double> gp;
+  std::vector<double> gm;
+  for (int c = 0; c < m; ++c) {
+    const int j = idx[c];
+    const double h = 1e-5 * std::max(std::fabs(p[j]), 1e-2);
+    // Central differences, one-sided where a step would leave the box.
+    double up = p[j] + h, down = p[j] - h;
+    if (up > problem.upper[j]) up = p[j];
+    if (down < problem.lower[j]) down = p[j];
+    if (up == down) {
+      up = std::min(p[j] + h, problem.upper[j]);
+      down = std::max(p[j] - h, problem.lower[j]);
+    }
+    std::vector<double> q = p;
+    q[j] = up;
+    Objective(problem, q, &gp);
+    q[j] = down;
+    Objective(problem, q, &gm);
+    const double span = up - down;
+    for (int r = 0; r < m; ++r) {
+      info[r * m + c] = span > 0 ? -(gp[idx[r]] - gm[idx[r]]) / span
+                                 : std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  for (int r = 0; r < m; ++r) {
+    for (int c = r + 1; c < m; ++c) {
+      const double s = 0.5 * (info[r * m + c] + info[c * m + r]);
+      info[r * m + c] = s;
+      info[c * m + r] = s;
+    }
+  }
+  return info;
+}
+
+OptimumCheck CheckOptimum(const MleProblem& problem,
+                          const std::vector<double>& p) {
+  OptimumCheck out;
+  std::vector<double> grad;
+  const double obj = Objective(problem, p, &grad);
+  if (!std::isfinite(obj)) {
+    out.message = "the objective is not finite at the estimate";
+    return out;
+  }
+  const std::vector<int> idx = MovableParameters(problem, p, grad);
+  const int m = static_cast<int>(idx.size());
+  if (m == 0) {
+    out.ok = true;
+    return out;
+  }
+  const std::vector<double> info = Information(problem, p, idx);
+  Eigen::MatrixXd h = Eigen::Map<const Eigen::MatrixXd>(info.data(), m, m);
+  Eigen::VectorXd g(m);
+  for (int r = 0; r < m; ++r) g(r) = grad[idx[r]];
+  if (!h.allFinite() || !g.allFinite()) {
+    out.message = "the Hessian is not finite at the estimate";
+    return out;
+  }
+  // Scale to unit diagonal where it is positive, so the eigenvalues compare
+  // across parameters of different units.
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(m);
+  for (int r = 0; r < m; ++r) {
+    if (h(r, r) > 0) d(r) = 1.0 / std::sqrt(h(r, r));
+  }
+  const Eigen::MatrixXd hs = d.asDiagonal() * h * d.asDiagonal();
+  const Eigen::VectorXd gs = d.asDiagonal() * g;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(hs);
+  if (es.info() != Eigen::Success) {
+    out.message = "the Hessian could not be decomposed";
+    return out;
+  }
+  const Eigen::VectorXd lam = es.eigenvalues();
+  const Eigen::VectorXd proj = es.eigenvectors().transpose() * gs;
+  const double top = std::max(lam.maxCoeff(), 1e-300);
+  double gain = 0.0;
+  for (int r = 0; r < m; ++r) {
+    if (lam(r) < -1e-6 * top && std::fabs(lam(r)) > 1e-10) {
+      out.saddle = true;
+    }
+    if (lam(r) > 1e-12 * top) {
+      gain += 0.5 * proj(r) * proj(r) / lam(r);
+    } else if (std::fabs(proj(r)) > 1e-6) {
+      // Rising along a flat or downward-curved direction: the step is
+      // unbounded; count the slope as the gain of a unit step.
+      gain += std::fabs(proj(r));
+    }
+  }
+  out.gain = gain;
+  if (out.saddle) {
+    out.message =
+        "the Hessian has a direction of ascent: a saddle point, not a "
+        "maximum";
+    return out;
+  }
+  if (!(gain <= 1e-7)) {
+    out.message = "the gradient is not zero: a Newton step would still gain " +
+                  FormatSignificant(gain, 3) + " in log-likelihood";
+    return out;
+  }
+  out.ok = true;
+  return out;
+}
+
 MleResult Maximize(const MleProblem& problem, std::vector<double> start,
-                   int max_iterations) {
+                   const MaximizeOptions& options) {
   const int np = problem.model->num_parameters();
   for (int j = 0; j < np; ++j) {
     start[j] = std::clamp(start[j], problem.lower[j], problem.upper[j]);
@@ -436,7 +739,7 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
   InnerResult best;
   if (problem.rho_index < 0 || problem.fixed[problem.rho_index]) {
     const double rho = problem.rho_index >= 0 ? start[problem.rho_index] : 0.0;
-    best = FitAtRho(problem, start, rho, max_iterations);
+    best = FitAtRho(problem, start, rho, options.max_iterations);
   } else {
     // Golden-section search of the profile likelihood in rho, warm started.
     const double lo0 = problem.lower[problem.rho_index];
@@ -444,11 +747,11 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
     std::vector<double> warm = start;
     int iterations = 0;
     auto profile = [&](double rho) {
-      InnerResult r = FitAtRho(problem, warm, rho, max_iterations);
+      InnerResult r = FitAtRho(problem, warm, rho, options.max_iterations);
       iterations += r.iterations;
-      if (r.loglik > best.loglik) best = r;
-      if (std::isfinite(r.loglik)) warm = r.p;
-      return r.loglik;
+      if (r.objective > best.objective) best = r;
+      if (std::isfinite(r.objective)) warm = r.p;
+      return r.objective;
     };
     profile(lo0);
     const double g = 0.5 * (std::sqrt(5.0) - 1.0);
@@ -477,13 +780,29 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
   }
   MleResult out;
   out.p = best.p;
-  out.loglik = best.loglik;
-  out.converged = best.converged && std::isfinite(best.loglik);
+  out.objective = best.objective;
   out.iterations = best.iterations;
-  out.message = best.message;
   out.ridge = best.ridge;
-  if (out.converged) Polish(problem, &out.p, &out.loglik);
+  if (std::isfinite(out.objective)) Polish(problem, &out.p, &out.objective);
+  out.loglik = LogLikelihood(problem, out.p);
   out.at_bound = AtBound(problem, out.p);
+  if (!std::isfinite(out.objective)) {
+    out.converged = false;
+    out.message = "the objective is not finite at the start";
+  } else if (!options.check) {
+    out.converged = best.converged;
+    out.message = best.message;
+  } else {
+    const OptimumCheck check = CheckOptimum(problem, out.p);
+    // Ceres' verdict stands unless the check disagrees; a run Ceres stopped
+    // at its iteration limit that the final Newton polish brought to a
+    // verified maximum counts as converged.
+    out.converged = check.ok;
+    if (!check.ok) {
+      out.message = check.message;
+      if (!best.message.empty()) out.message += " (" + best.message + ")";
+    }
+  }
   return out;
 }
 
@@ -496,14 +815,151 @@ bool Covariance(const MleProblem& problem, const std::vector<double>& p,
   }
   const int m = static_cast<int>(idx.size());
   std::vector<double> inv;
-  if (m > 0 && !InvertPositiveDefinite(Information(problem, p, idx), m, &inv)) {
-    return false;
+  if (m > 0) {
+    const std::vector<double> info = Information(problem, p, idx);
+    if (!(SmallestScaledEigenvalue(info, m) > 1e-9)) return false;
+    if (!InvertPositiveDefinite(info, m, &inv)) return false;
   }
   cov->assign(np * np, 0.0);
   for (int r = 0; r < m; ++r) {
     for (int c = 0; c < m; ++c) (*cov)[idx[r] * np + idx[c]] = inv[r * m + c];
   }
   return true;
+}
+
+bool LogDetInformation(const MleProblem& problem, const std::vector<double>& p,
+                       const std::vector<int>& idx, double* log_det) {
+  const int m = static_cast<int>(idx.size());
+  if (m == 0) {
+    *log_det = 0.0;
+    return true;
+  }
+  const std::vector<double> info = Information(problem, p, idx);
+  const Eigen::Map<const Eigen::MatrixXd> mat(info.data(), m, m);
+  if (!mat.allFinite()) return false;
+  const Eigen::LLT<Eigen::MatrixXd> llt(mat);
+  if (llt.info() != Eigen::Success) return false;
+  double s = 0.0;
+  for (int i = 0; i < m; ++i) s += 2.0 * std::log(llt.matrixL()(i, i));
+  *log_det = s;
+  return std::isfinite(s);
+}
+
+// --- LinearConstraint
+
+class LinearConstraint::Model : public ProbabilityModel {
+ public:
+  Model(const LinearConstraint& owner)
+      : owner_(owner),
+        np_(owner.full_.model->num_parameters()),
+        full_p_(np_),
+        full_g_(np_) {}
+  int num_parameters() const override { return np_ - 1; }
+  double Psi(const double* p, int i, double* grad) const override {
+    if (!owner_.ExpandInto(p, full_p_.data())) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    const double psi = owner_.full_.model->Psi(full_p_.data(), i,
+                                               grad ? full_g_.data() : nullptr);
+    if (grad) {
+      const int pv = owner_.pivot_;
+      const double gp = full_g_[pv] / owner_.a_[pv];
+      for (int j = 0, r = 0; j < np_; ++j) {
+        if (j == pv) continue;
+        grad[r++] = full_g_[j] - gp * owner_.a_[j];
+      }
+    }
+    return psi;
+  }
+
+ private:
+  const LinearConstraint& owner_;
+  int np_;
+  // Scratch space: a constrained problem is solved on one thread.
+  mutable std::vector<double> full_p_;
+  mutable std::vector<double> full_g_;
+};
+
+LinearConstraint::LinearConstraint(const MleProblem& full,
+                                   std::vector<double> a, int pivot)
+    : full_(full), a_(std::move(a)), pivot_(pivot) {
+  RELIEF_CHECK(pivot_ >= 0 && pivot_ < static_cast<int>(a_.size()) &&
+                   a_[pivot_] != 0.0 && pivot_ != full.rho_index,
+               "the pivot must carry the constraint");
+  model_ = std::make_unique<Model>(*this);
+  const int np = full.model->num_parameters();
+  reduced_.model = model_.get();
+  reduced_.n = full.n;
+  reduced_.k = full.k;
+  reduced_.rho_index = full.rho_index < 0        ? -1
+                       : full.rho_index > pivot_ ? full.rho_index - 1
+                                                 : full.rho_index;
+  for (int j = 0; j < np; ++j) {
+    if (j == pivot_) continue;
+    reduced_.lower.push_back(full.lower[j]);
+    reduced_.upper.push_back(full.upper[j]);
+    reduced_.fixed.push_back(full.fixed[j]);
+  }
+  UpdatePriors();
+}
+
+LinearConstraint::~LinearConstraint() = default;
+
+void LinearConstraint::set_value(double value) {
+  value_ = value;
+  UpdatePriors();
+}
+
+void LinearConstraint::UpdatePriors() {
+  reduced_.priors.clear();
+  const int np = static_cast<int>(a_.size());
+  for (const PriorTerm& t : full_.priors) {
+    PriorTerm r = t;
+    r.coef.clear();
+    std::vector<double> c(np, 0.0);
+    for (const auto& [j, v] : t.coef) c[j] += v;
+    const double cp = c[pivot_];
+    if (cp != 0.0) {
+      r.offset += cp * value_ / a_[pivot_];
+      for (int j = 0; j < np; ++j) {
+        if (j != pivot_) c[j] -= cp * a_[j] / a_[pivot_];
+      }
+    }
+    for (int j = 0; j < np; ++j) {
+      if (j == pivot_ || c[j] == 0.0) continue;
+      r.coef.push_back({j < pivot_ ? j : j - 1, c[j]});
+    }
+    reduced_.priors.push_back(std::move(r));
+  }
+}
+
+bool LinearConstraint::ExpandInto(const double* reduced, double* full) const {
+  const int np = static_cast<int>(a_.size());
+  double s = value_;
+  for (int j = 0, r = 0; j < np; ++j) {
+    if (j == pivot_) continue;
+    full[j] = reduced[r++];
+    s -= a_[j] * full[j];
+  }
+  full[pivot_] = s / a_[pivot_];
+  return full[pivot_] >= full_.lower[pivot_] &&
+         full[pivot_] <= full_.upper[pivot_];
+}
+
+std::vector<double> LinearConstraint::Reduce(
+    const std::vector<double>& full) const {
+  std::vector<double> out;
+  for (size_t j = 0; j < full.size(); ++j) {
+    if (static_cast<int>(j) != pivot_) out.push_back(full[j]);
+  }
+  return out;
+}
+
+std::vector<double> LinearConstraint::Expand(
+    const std::vector<double>& reduced) const {
+  std::vector<double> out(a_.size());
+  ExpandInto(reduced.data(), out.data());
+  return out;
 }
 
 }  // namespace relief::analysis::internal

@@ -57,6 +57,13 @@ double NormalQuantile(double p) {
   return boost::math::quantile(boost::math::normal_distribution<double>(), p);
 }
 
+double NormalCdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+
+double ChiSquaredQuantile(double p, int df) {
+  return boost::math::quantile(
+      boost::math::chi_squared_distribution<double>(df), p);
+}
+
 double ChiSquaredSurvival(double x, int df) {
   if (!(x > 0)) return 1.0;
   return boost::math::cdf(boost::math::complement(

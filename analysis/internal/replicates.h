@@ -29,6 +29,12 @@ std::optional<double> Quantile(std::vector<double> values, double q);
 /// Phi^-1(p) for p in (0, 1).
 double NormalQuantile(double p);
 
+/// Phi(z).
+double NormalCdf(double z);
+
+/// The chi^2_df quantile of p in (0, 1).
+double ChiSquaredQuantile(double p, int df);
+
 /// P(chi^2_df > x), df >= 1, x >= 0.
 double ChiSquaredSurvival(double x, int df);
 

@@ -101,9 +101,9 @@ inline std::vector<CorpusCase> MakeCorpus(int sets, std::uint64_t seed) {
     const double t = 0.05 + 0.05 * u01(rng);
     std::vector<double> xs;
     for (int j = 0; j < 7; ++j) xs.push_back(t * (0.4 + 0.2 * j));
-    c.curves.push_back({std::nullopt, simulate(Family::kLogistic, t,
-                                               0.1 * t * (1 + u01(rng)), 0.5,
-                                               0.04 * u01(rng), xs, 60)});
+    c.curves.push_back(
+        {std::nullopt, simulate(Family::kLogistic, t, 0.1 * t * (1 + u01(rng)),
+                                0.5, 0.04 * u01(rng), xs, 60)});
     out.push_back(c);
   }
   for (int i = 0; i < sets; ++i) {
@@ -114,9 +114,9 @@ inline std::vector<CorpusCase> MakeCorpus(int sets, std::uint64_t seed) {
     c.options.models = {ThetaModel::kIndependent};
     c.options.band_points = 2;
     const double t = -1.0 + 2.0 * u01(rng);
-    c.curves.push_back({std::nullopt, simulate(Family::kNormal, t,
-                                               0.3 + 0.7 * u01(rng), 0.0, 0.0,
-                                               {-2, -1.2, -0.4, 0.4, 1.2, 2}, 20)});
+    c.curves.push_back(
+        {std::nullopt, simulate(Family::kNormal, t, 0.3 + 0.7 * u01(rng), 0.0,
+                                0.0, {-2, -1.2, -0.4, 0.4, 1.2, 2}, 20)});
     out.push_back(c);
   }
   for (int i = 0; i < sets; ++i) {
@@ -166,7 +166,8 @@ inline std::vector<double> NelderMead(
     std::vector<double> x, const Box& box, double* best) {
   const size_t d = x.size();
   auto clamp = [&](std::vector<double> v) {
-    for (size_t j = 0; j < d; ++j) v[j] = std::clamp(v[j], box.lo[j], box.hi[j]);
+    for (size_t j = 0; j < d; ++j)
+      v[j] = std::clamp(v[j], box.lo[j], box.hi[j]);
     return v;
   };
   x = clamp(x);
@@ -251,7 +252,7 @@ inline std::vector<double> NelderMead(
 inline double GridMaximum(
     const std::function<double(const std::vector<double>&)>& f,
     const std::vector<std::vector<double>>& axes, const Box& box,
-    int refine = 6) {
+    int refine = 6, std::vector<double>* argmax = nullptr) {
   const size_t d = axes.size();
   std::vector<size_t> dims(d);
   size_t total = 1;
@@ -294,8 +295,11 @@ inline double GridMaximum(
       r /= dims[j];
     }
     double v = 0.0;
-    NelderMead(f, x, box, &v);
-    best = std::max(best, v);
+    const std::vector<double> at = NelderMead(f, x, box, &v);
+    if (v > best) {
+      best = v;
+      if (argmax) *argmax = at;
+    }
   }
   return best;
 }
@@ -356,14 +360,14 @@ struct GridSize {
 /// model with the options' family, guess and lapse.
 inline double CurveMaximum(const PsychometricFitOptions& o,
                            const CurveData& curve, const FitBox& b,
-                           const GridSize& g = {}) {
+                           const GridSize& g = {},
+                           std::vector<double>* argmax = nullptr) {
   const bool weibull = o.family == Family::kWeibull;
   auto f = [&](const std::vector<double>& p) {
     const double t = weibull ? std::exp(p[0]) : p[0];
     const double beta = std::exp(p[1]);
     const double guess = o.guess.free ? p[2] : o.guess.value;
-    const double lapse =
-        o.lapse.free ? p[o.guess.free ? 3 : 2] : o.lapse.value;
+    const double lapse = o.lapse.free ? p[o.guess.free ? 3 : 2] : o.lapse.value;
     const double alpha = AlphaForThreshold(o.family, t, beta);
     return LogLik(curve.points, [&](double x) {
       return Psi(o.family, x, alpha, beta, guess, lapse);
@@ -379,7 +383,7 @@ inline double CurveMaximum(const PsychometricFitOptions& o,
     box.lo.push_back(r->lower);
     box.hi.push_back(r->upper);
   }
-  return GridMaximum(f, axes, box);
+  return GridMaximum(f, axes, box, 6, argmax);
 }
 
 /// The reference maximum of the tanpower model over the curves (every
@@ -403,8 +407,7 @@ inline double TanPowerMaximum(const PsychometricFitOptions& o,
   auto f = [&](const std::vector<double>& p) {
     const double beta = std::exp(p[2]);
     const double guess = o.guess.free ? p[3] : o.guess.value;
-    const double lapse =
-        o.lapse.free ? p[o.guess.free ? 4 : 3] : o.lapse.value;
+    const double lapse = o.lapse.free ? p[o.guess.free ? 4 : 3] : o.lapse.value;
     double ll = 0.0;
     for (size_t c = 0; c < curves.size(); ++c) {
       const double t = std::exp(p[0] - p[1] * log_tan[c]);
@@ -417,7 +420,8 @@ inline double TanPowerMaximum(const PsychometricFitOptions& o,
   };
   std::vector<std::vector<double>> axes = {
       Linspace(std::log(pmin) - 2, std::log(pmax) + 2, g.loc / 3),
-      Linspace(-3.0, 5.0, g.k), Linspace(b.spread_lo, b.spread_hi, g.spread / 4)};
+      Linspace(-3.0, 5.0, g.k),
+      Linspace(b.spread_lo, b.spread_hi, g.spread / 4)};
   Box box{{b.logk_lo, -20.0, b.spread_lo}, {b.logk_hi, 20.0, b.spread_hi}};
   for (const RateOption* r : {&o.guess, &o.lapse}) {
     if (!r->free) continue;

@@ -1,32 +1,45 @@
-// Maximum-likelihood fits of the psychometric function of SPEC §5 to
-// binomial counts, one curve per illumination angle, under three models
-// across angle:
+// Psychometric fits of the psychometric function of SPEC §5 to binomial
+// counts, one curve per illumination angle, under three models across
+// angle:
 //
 //   independent  every curve its own threshold, spread, guess and lapse
 //   shared       per-angle thresholds; spread, guess and lapse shared
 //   tanpower     threshold(theta) = kappa * tan(theta)^(-k); spread, guess
 //                and lapse shared (theta in (0, 90) degrees)
 //
+// Maximum likelihood, or maximum a posteriori with a prior (prior.h).
 // Curves are parameterised by their threshold (the x where F = 0.5; its log
-// for weibull) and the log of beta (log-spread), so the threshold's
-// standard error comes straight from the observed information. Standard
-// errors are the square roots of the diagonal of the inverse observed
-// Fisher information (negative Hessian of the log-likelihood at the
-// maximum); derived quantities (slope, alpha, beta, kappa) by the delta
-// method. Intervals come from a parametric bootstrap (percentile method)
-// when asked for. Degenerate data give warnings and null (nullopt) values,
-// never NaN and never an exception.
+// for weibull) and the log of beta (log-spread). Every fit starts from
+// several points (a grid over threshold x spread x free rates, and the
+// optimum of the nested model) and keeps the best; its convergence is
+// Ceres' verdict checked by the gradient and Hessian at the end.
+//
+// Uncertainty (docs/ANALYSIS.md "Uncertainty"): standard errors from the
+// observed Fisher information (negative Hessian of the log-likelihood, or
+// log posterior, at the estimate; delta method for derived quantities);
+// Wald intervals from them, never where the information is near singular;
+// profile-likelihood intervals for threshold, slope, kappa and k (the
+// reported interval of maximum-likelihood fits); posterior intervals for
+// the same with a prior (the reported interval then); bootstrap intervals
+// (parametric or nonparametric; percentile and BCa) when asked for.
+// Degenerate data give warnings and null (nullopt) values, never NaN and
+// never an exception.
 #ifndef RELIEF_ANALYSIS_PSYCHOMETRIC_FIT_H_
 #define RELIEF_ANALYSIS_PSYCHOMETRIC_FIT_H_
 
+#include <atomic>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "relief/analysis/estimate.h"
+#include "relief/analysis/prior.h"
 #include "relief/analysis/psychometric_function.h"
+#include "relief/base/status.h"
 
 namespace relief::analysis {
 
@@ -58,8 +71,24 @@ enum class ThetaModel { kIndependent, kShared, kTanPower };
 std::string_view ThetaModelName(ThetaModel model);
 std::optional<ThetaModel> ParseThetaModel(std::string_view name);
 
+/// Parametric: counts drawn from the fitted curves. Nonparametric: each
+/// stimulus condition's trials resampled with replacement (counts drawn
+/// from the observed proportions).
+enum class BootstrapKind { kParametric, kNonparametric };
+
+/// "parametric", "nonparametric".
+std::string_view BootstrapKindName(BootstrapKind kind);
+std::optional<BootstrapKind> ParseBootstrapKind(std::string_view name);
+
+/// Models across angle (shared, tanpower) fit all angles at once; above
+/// this many angles they are not fitted (with a warning), so the cost stays
+/// linear in the number of angles.
+inline constexpr int kMaxAnglesAcross = 100;
+
 struct PsychometricFitOptions {
-  Family family = Family::kNormal;
+  /// weibull: a threshold and a spread that cannot be negative, the
+  /// family of `relief simulate`'s observers.
+  Family family = Family::kWeibull;
   /// Guess rate gamma; default fixed at 0. Free bounds default [0, 0.5].
   RateOption guess{false, 0.0, 0.0, 0.5};
   /// Lapse rate lambda; default fixed at 0. Free bounds default [0, 0.06].
@@ -73,19 +102,30 @@ struct PsychometricFitOptions {
   /// tanpower angles in (0, 90) degrees and positive stimulus levels.
   std::vector<ThetaModel> models = {ThetaModel::kIndependent,
                                     ThetaModel::kShared, ThetaModel::kTanPower};
-  /// Parametric bootstrap replicates (0: none); replicate b is drawn from a
-  /// generator seeded by (seed, stream, b), so results do not depend on the
-  /// thread count.
+  /// No prior (maximum likelihood) unless enabled.
+  PriorOptions prior;
+  /// Profile-likelihood (with a prior: posterior) intervals of threshold,
+  /// slope, kappa and k.
+  bool profile = true;
+  /// Bootstrap replicates (0: none); replicate b is drawn from a generator
+  /// seeded by (seed, stream, b), so results do not depend on the thread
+  /// count.
   int bootstrap = 0;
+  BootstrapKind bootstrap_kind = BootstrapKind::kParametric;
   std::uint64_t seed = 1;
   std::uint64_t stream = 0;  // distinguishes data sets within one run
   int threads = 0;           // 0: all cores
-  double ci_level = 0.95;    // bootstrap percentile interval level, (0, 1)
+  double ci_level = 0.95;    // level of every interval, (0, 1)
   /// Extra criteria c in (0, 1): the x where F = c is reported as well.
   std::vector<double> criteria;
   int max_iterations = 200;
   /// Points on the plotted curve and its band (>= 2).
   int band_points = 101;
+  /// Checked between bootstrap replicates and profile points: once true,
+  /// the work stops (Bootstrap() returns kCancelled). Not owned.
+  const std::atomic<bool>* cancel = nullptr;
+  /// Called after every bootstrap replicate, from any worker thread.
+  std::function<void()> on_replicate;
 
   bool IsValid(std::string* why) const;
 };
@@ -103,17 +143,27 @@ struct CurveFit {
   std::vector<std::pair<double, Estimate>> thresholds_at;
   double loglik = 0.0;    // this curve's share, including log C(n, k)
   double deviance = 0.0;  // against the binomial saturated model
-  int n_trials = 0;
-  int n_levels = 0;  // distinct x with trials
+  int64_t n_trials = 0;
+  int n_levels = 0;                 // distinct x with trials
+  double x_min = 0.0, x_max = 0.0;  // lowest and highest level with trials
+  /// Short machine-readable flags (fits.tsv `flags`): not_converged,
+  /// at_bound:<parameter>, threshold_above_levels, threshold_below_levels,
+  /// threshold_below_lowest_nonzero, few_trials_on_slope,
+  /// <quantity>_lower_bound_only, <quantity>_upper_bound_only,
+  /// <quantity>_unbounded, information_singular.
+  std::vector<std::string> flags;
   /// The fitted Psi on a grid and its pointwise band (bootstrap percentile
-  /// when bootstrapped, else delta-method Wald) at ci_level.
+  /// when bootstrapped, else delta-method Wald; none where the information
+  /// is near singular) at ci_level.
   std::vector<double> band_x, band_psi, band_lo, band_hi;
+  IntervalKind band = IntervalKind::kNone;
   std::vector<std::string> warnings;
 };
 
 struct ModelFit {
   ThetaModel model = ThetaModel::kIndependent;
   bool fitted = false;  // false: not applicable to these data (see warnings)
+  /// Every part converged: Ceres' verdict and the gradient/Hessian check.
   bool converged = false;
   std::vector<CurveFit> curves;
   Estimate kappa;  // tanpower only: threshold at 45 degrees
@@ -127,6 +177,10 @@ struct ModelFit {
   int num_observations = 0;
   double aic = 0.0;
   int bootstrap_ok = 0;  // replicates whose refit converged
+  /// The bootstrap was stopped (options.cancel) before it finished; its
+  /// intervals are then not reported.
+  bool bootstrap_cancelled = false;
+  std::vector<std::string> flags;  // as CurveFit::flags, for the model
   std::vector<std::string> warnings;
 };
 
@@ -140,6 +194,8 @@ struct ModelComparison {
 };
 
 struct PsychometricSummary {
+  /// "maximum likelihood" or "maximum a posteriori".
+  std::string estimator;
   std::vector<ModelFit> models;  // in the order of options.models
   std::vector<ModelComparison> comparisons;
   std::vector<std::string> warnings;  // about the data as a whole
@@ -151,8 +207,34 @@ struct PsychometricSummary {
 };
 
 /// Fits the asked-for models to the curves (one per angle; curves without
-/// an angle are fitted with the independent model only). Requires
+/// an angle are fitted with the independent model only) in two steps: the
+/// point estimates and their profile (or posterior) intervals, then the
+/// bootstrap, so that a cancelled bootstrap keeps the estimates. Requires
 /// options.IsValid(); points with n = 0 are ignored; k must be in [0, n].
+class PsychometricFitter {
+ public:
+  PsychometricFitter(const PsychometricFitOptions& options,
+                     std::vector<CurveData> curves);
+  ~PsychometricFitter();
+  PsychometricFitter(const PsychometricFitter&) = delete;
+  PsychometricFitter& operator=(const PsychometricFitter&) = delete;
+
+  /// The point estimates, standard errors and Wald, profile or posterior
+  /// intervals. kCancelled when options.cancel was set during the profiles
+  /// (the estimates stand; the intervals not computed are missing).
+  Status Fit();
+  /// The bootstrap (options.bootstrap replicates; nothing when 0) and its
+  /// intervals. Requires Fit(). kCancelled when options.cancel was set
+  /// before it finished: the summary keeps the point estimates and says so.
+  Status Bootstrap();
+  const PsychometricSummary& summary() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Fit() then Bootstrap() (cancellation leaves what was computed).
 PsychometricSummary FitPsychometric(const PsychometricFitOptions& options,
                                     const std::vector<CurveData>& curves);
 
