@@ -22,4 +22,5 @@ relief_add_library(relief_analysis relief::analysis
     plplot  # the C library under plplot-c++ (plgDevs)
     nlohmann_json::nlohmann_json
     tomlplusplus::tomlplusplus
+    OpenSSL::Crypto
 )

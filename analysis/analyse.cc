@@ -1,31 +1,84 @@
 #include "relief/analysis/analyse.h"
 
+#include <openssl/evp.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cmath>
-#include <cstdio>
+#include <fstream>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <sstream>
+
+#include "relief/base/format.h"
 
 namespace relief::analysis {
 namespace {
 
+bool Cancelled(const AnalysisOptions& o) {
+  return o.cancel != nullptr && o.cancel->load(std::memory_order_relaxed);
+}
+
+// SHA-256 of a file as 64 hex digits; empty when it cannot be read.
+std::string Sha256OfFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(),
+                                                              EVP_MD_CTX_free);
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1) {
+    return "";
+  }
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    if (in.gcount() > 0 &&
+        EVP_DigestUpdate(ctx.get(), buf.data(), in.gcount()) != 1) {
+      return "";
+    }
+  }
+  if (in.bad()) return "";
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  if (EVP_DigestFinal_ex(ctx.get(), digest, &len) != 1) return "";
+  static const char* kHex = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < len; ++i) {
+    hex += kHex[digest[i] >> 4];
+    hex += kHex[digest[i] & 15];
+  }
+  return hex;
+}
+
+// Mean, SD and SEM of the included values.
 void AddStatistic(std::vector<GroupStatistic>* out, GroupStatistic s,
                   const std::vector<double>& values) {
   s.n_observers = static_cast<int>(values.size());
-  if (values.empty()) return;
-  double mean = 0;
-  for (double v : values) mean += v;
-  mean /= values.size();
-  s.mean = mean;
-  if (values.size() >= 2) {
-    double ss = 0;
-    for (double v : values) ss += (v - mean) * (v - mean);
-    s.sd = std::sqrt(ss / (values.size() - 1));
-    s.sem = *s.sd / std::sqrt(static_cast<double>(values.size()));
+  if (values.empty() && s.n_excluded == 0) return;
+  if (!values.empty()) {
+    double mean = 0;
+    for (double v : values) mean += v;
+    mean /= values.size();
+    s.mean = mean;
+    if (values.size() >= 2) {
+      double ss = 0;
+      for (double v : values) ss += (v - mean) * (v - mean);
+      s.sd = std::sqrt(ss / (values.size() - 1));
+      s.sem = *s.sd / std::sqrt(static_cast<double>(values.size()));
+    }
   }
   out->push_back(std::move(s));
 }
 
-// Means and between-observer spreads per condition, model and angle.
+// An estimate enters a group summary only when it was estimated (not
+// fixed), is away from its bounds, and its model converged: a value at a
+// bound is where the optimiser stopped, not a measurement.
+bool Usable(const Estimate& e, const ModelFit& m) {
+  return e.value && e.free && !e.at_bound && m.converged;
+}
+
+// Means and between-observer spreads per condition, model and angle, in
+// one pass over the fits (linear in observers x angles).
 std::vector<GroupStatistic> Summarise(const std::vector<GroupFit>& fits) {
   std::vector<GroupStatistic> out;
   std::map<std::vector<std::string>, std::vector<const GroupFit*>> by_cond;
@@ -34,59 +87,73 @@ std::vector<GroupStatistic> Summarise(const std::vector<GroupFit>& fits) {
     if (!by_cond.count(g.data.condition)) order.push_back(g.data.condition);
     by_cond[g.data.condition].push_back(&g);
   }
+  const char* names[] = {"threshold", "slope", "beta", "lapse"};
   for (const auto& cond : order) {
     const auto& members = by_cond[cond];
     if (members.size() < 2) continue;
     for (const ModelFit& proto : members.front()->fit.models) {
       const ThetaModel model = proto.model;
-      // Angles seen under this model.
-      std::vector<std::optional<double>> thetas;
+      struct Cell {
+        std::vector<double> values[4];
+        int excluded[4] = {0, 0, 0, 0};
+        int outside = 0;
+      };
+      std::vector<std::optional<double>> thetas;  // first-seen order
+      std::map<std::optional<double>, Cell> cells;
       for (const GroupFit* g : members) {
         const ModelFit* m = g->fit.Find(model);
-        if (!m) continue;
+        if (!m || !m->fitted) continue;
         for (const CurveFit& c : m->curves) {
-          bool seen = false;
-          for (const auto& t : thetas) seen = seen || t == c.theta_deg;
-          if (!seen) thetas.push_back(c.theta_deg);
-        }
-      }
-      const char* names[] = {"threshold", "slope", "beta", "lapse"};
-      for (const auto& theta : thetas) {
-        for (const char* q : names) {
-          std::vector<double> values;
-          for (const GroupFit* g : members) {
-            const ModelFit* m = g->fit.Find(model);
-            if (!m) continue;
-            for (const CurveFit& c : m->curves) {
-              if (c.theta_deg != theta) continue;
-              const Estimate& e = std::string(q) == "threshold" ? c.threshold
-                                  : std::string(q) == "slope"   ? c.slope
-                                  : std::string(q) == "beta"    ? c.beta
-                                                                : c.lapse;
-              if (e.value) values.push_back(*e.value);
+          auto [it, inserted] = cells.try_emplace(c.theta_deg);
+          if (inserted) thetas.push_back(c.theta_deg);
+          Cell& cell = it->second;
+          const Estimate* es[] = {&c.threshold, &c.slope, &c.beta, &c.lapse};
+          for (int q = 0; q < 4; ++q) {
+            if (q == 3 && !es[q]->free && !es[q]->at_bound) continue;  // fixed
+            if (Usable(*es[q], *m)) {
+              cell.values[q].push_back(*es[q]->value);
+              if (q == 0 &&
+                  (*es[q]->value > c.x_max || *es[q]->value < c.x_min)) {
+                ++cell.outside;
+              }
+            } else {
+              ++cell.excluded[q];
             }
           }
+        }
+      }
+      for (const auto& theta : thetas) {
+        const Cell& cell = cells[theta];
+        for (int q = 0; q < 4; ++q) {
           GroupStatistic s;
           s.model = model;
           s.condition = cond;
           s.theta_deg = theta;
-          s.quantity = q;
-          AddStatistic(&out, s, values);
+          s.quantity = names[q];
+          s.n_excluded = cell.excluded[q];
+          if (q == 0) s.n_outside_levels = cell.outside;
+          AddStatistic(&out, s, cell.values[q]);
         }
       }
       if (model == ThetaModel::kTanPower) {
         for (const char* q : {"kappa", "k"}) {
           std::vector<double> values;
+          int excluded = 0;
           for (const GroupFit* g : members) {
             const ModelFit* m = g->fit.Find(model);
             if (!m || !m->fitted) continue;
             const Estimate& e = std::string(q) == "k" ? m->k : m->kappa;
-            if (e.value) values.push_back(*e.value);
+            if (Usable(e, *m)) {
+              values.push_back(*e.value);
+            } else {
+              ++excluded;
+            }
           }
           GroupStatistic s;
           s.model = model;
           s.condition = cond;
           s.quantity = q;
+          s.n_excluded = excluded;
           AddStatistic(&out, s, values);
         }
       }
@@ -121,7 +188,16 @@ bool AnalysisOptions::IsValid(std::string* why) const {
 std::string AnalysisSummary::BriefReport() const {
   std::ostringstream s;
   s << "input: " << InputKindName(input.kind) << ", " << input.files.size()
-    << " file(s), " << input.observers.size() << " observer(s)\n";
+    << " file(s), " << input.observers.size() << " observer(s)";
+  if (input.kind != InputKind::kPaired) {
+    s << "; " << FamilyName(fit_options.family) << ", "
+      << (fit_options.prior.enabled
+              ? "maximum a posteriori (prior: " + fit_options.prior.source +
+                    "), posterior intervals"
+              : std::string("maximum likelihood, profile-likelihood "
+                            "intervals"));
+  }
+  s << "\n";
   for (const GroupFit& g : fits) {
     s << "observer " << g.data.observer;
     for (size_t i = 0; i < g.data.condition.size(); ++i) {
@@ -132,9 +208,8 @@ std::string AnalysisSummary::BriefReport() const {
   for (const ScalingResult& r : scaling) {
     s << ScalingMethodName(r.method) << ":";
     for (const ScaleValue& v : r.items) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%.6g", v.value.value.value_or(0.0));
-      s << " " << v.item << " " << buf;
+      s << " " << v.item << " "
+        << FormatSignificant(v.value.value.value_or(0.0), 6);
     }
     s << "\n";
   }
@@ -142,24 +217,44 @@ std::string AnalysisSummary::BriefReport() const {
   return s.str();
 }
 
-bool RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary,
-                 std::string* error) {
-  if (!options.IsValid(error)) return false;
+Status RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary) {
+  std::string why;
+  if (!options.IsValid(&why)) return Status::InvalidInput(why);
   *summary = AnalysisSummary();
-  if (!ReadInputs(options.input, options.inputs, &summary->input, error)) {
-    return false;
+  std::string error;
+  if (!ReadInputs(options.input, options.inputs, &summary->input, &error)) {
+    return Status::InvalidInput(error);
+  }
+  for (const auto& [path, kind] : summary->input.files) {
+    summary->input_hashes.push_back({path, Sha256OfFile(path)});
   }
   const InputData& in = summary->input;
   summary->warnings = in.warnings;
+  const bool paired = in.kind == InputKind::kPaired;
+  if (paired && options.psychometric_given) {
+    return Status::InvalidInput(
+        "the input is paired comparisons: --family, --model, --prior, "
+        "--guess, --lapse, --overdispersion and --criterion apply to "
+        "psychometric data only");
+  }
+  if (!paired && options.scaling_given) {
+    return Status::InvalidInput(
+        "--scaling applies to paired-comparison inputs only; the input is " +
+        std::string(InputKindName(in.kind)));
+  }
   PsychometricFitOptions fo = options.fit;
   const bool trials = in.kind == InputKind::kTrialLog;
+  fo.family =
+      options.family.value_or(trials ? Family::kWeibull : Family::kNormal);
   fo.guess = options.guess.value_or(trials ? RateOption{false, 0.5, 0.0, 0.5}
                                            : RateOption{false, 0.0, 0.0, 0.5});
   fo.lapse = options.lapse.value_or(trials ? RateOption{true, 0.0, 0.0, 0.06}
                                            : RateOption{false, 0.0, 0.0, 0.06});
-  if (!fo.IsValid(error)) return false;
+  fo.cancel = options.cancel;
+  if (!fo.IsValid(&why)) return Status::InvalidInput(why);
   summary->fit_options = fo;
-  if (in.kind == InputKind::kPaired) {
+  Status status;
+  if (paired) {
     for (ScalingMethod method : options.scaling) {
       ScalingOptions so;
       so.method = method;
@@ -174,17 +269,71 @@ bool RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary,
       }
     }
   } else {
+    // Point estimates of every data set first, then the bootstraps: a
+    // cancelled bootstrap keeps every estimate.
+    const int64_t total = static_cast<int64_t>(in.groups.size()) *
+                          static_cast<int64_t>(fo.models.size()) * fo.bootstrap;
+    std::atomic<int64_t> done{0};
+    std::mutex progress_mu;
+    fo.on_replicate = [&] {
+      const int64_t d = ++done;
+      if (options.progress) {
+        std::lock_guard<std::mutex> lock(progress_mu);
+        options.progress(d, total);
+      }
+    };
+    std::vector<std::unique_ptr<PsychometricFitter>> fitters;
     for (size_t g = 0; g < in.groups.size(); ++g) {
+      if (Cancelled(options)) {
+        status = Status::Cancelled("cancelled");
+        break;
+      }
       PsychometricFitOptions go = fo;
       go.stream = g;
+      fitters.push_back(
+          std::make_unique<PsychometricFitter>(go, in.groups[g].curves));
+      const Status s = fitters.back()->Fit();
+      if (!s.ok()) status = s;
+    }
+    for (auto& f : fitters) {
+      if (!status.ok()) break;
+      const Status s = f->Bootstrap();
+      if (!s.ok()) status = s;
+    }
+    if (options.progress && total > 0 && status.ok()) {
+      options.progress(total, total);
+    }
+    for (size_t g = 0; g < fitters.size(); ++g) {
       GroupFit gf;
       gf.data = in.groups[g];
-      gf.fit = FitPsychometric(go, gf.data.curves);
+      gf.fit = fitters[g]->summary();
       summary->fits.push_back(std::move(gf));
     }
     summary->group = Summarise(summary->fits);
+    for (const GroupStatistic& g : summary->group) {
+      if (g.n_excluded > 0) {
+        summary->warnings.push_back(
+            "group " + std::string(ThetaModelName(g.model)) + " " + g.quantity +
+            (g.theta_deg ? " at " + FormatSignificant(*g.theta_deg, 4) + " deg"
+                         : std::string()) +
+            ": " + std::to_string(g.n_excluded) +
+            " observer(s) left out (estimate at a bound, not converged or "
+            "undefined)");
+      }
+    }
+    if (!status.ok()) {
+      const size_t fitted = fitters.size();
+      summary->cancelled =
+          "interrupted: point estimates of " + std::to_string(fitted) + " of " +
+          std::to_string(in.groups.size()) + " data set(s)" +
+          (fo.bootstrap > 0 ? "; the bootstrap did not finish" : "");
+      summary->warnings.push_back(summary->cancelled);
+    }
   }
-  return WriteAnalysisOutputs(options, summary, error);
+  const Status written = WriteAnalysisOutputs(options, summary);
+  if (!written.ok()) return written;
+  if (!status.ok()) return Status::Cancelled(summary->cancelled);
+  return Status::Ok();
 }
 
 }  // namespace relief::analysis

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -45,19 +46,22 @@ void SetColours(plstream& pls) {
   }
 }
 
-// Draws with `draw` on a PNG and an SVG page.
+// Draws with `draw` on a PNG page (cairo) and an SVG page (PLplot's own
+// SVG driver, which writes text as <text> elements, not glyph outlines).
+// Each file is drawn under a temporary name and renamed when whole.
 bool Render(const std::string& stem, const std::function<void(plstream&)>& draw,
             std::string* error) {
   if (!PlottingAvailable()) {
-    *error = "PLplot's cairo devices are not available";
+    *error = "PLplot's pngcairo and svg devices are not available";
     return false;
   }
-  for (const char* dev : {"pngcairo", "svgcairo"}) {
-    const std::string file =
-        stem + (std::strcmp(dev, "pngcairo") == 0 ? ".png" : ".svg");
+  for (const char* dev : {"pngcairo", "svg"}) {
+    const bool png = std::strcmp(dev, "pngcairo") == 0;
+    const std::string file = stem + (png ? ".png" : ".svg");
+    const std::string partial = file + ".partial";
     auto pls = std::make_unique<plstream>();
     pls->sdev(dev);
-    pls->sfnam(file.c_str());
+    pls->sfnam(partial.c_str());
     pls->spage(0, 0, 1000, 680, 0, 0);
     SetColours(*pls);
     pls->init();
@@ -65,12 +69,19 @@ bool Render(const std::string& stem, const std::function<void(plstream&)>& draw,
     pls->adv(0);
     draw(*pls);
     pls.reset();  // closes and writes the file
-    FILE* f = std::fopen(file.c_str(), "rb");
-    if (!f) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(partial, ec);
+    if (ec || size == 0) {
+      std::filesystem::remove(partial, ec);
       *error = file + ": the plot was not written";
       return false;
     }
-    std::fclose(f);
+    std::filesystem::rename(partial, file, ec);
+    if (ec) {
+      std::filesystem::remove(partial, ec);
+      *error = file + ": cannot write the plot";
+      return false;
+    }
   }
   return true;
 }
@@ -211,7 +222,7 @@ bool PlottingAvailable() {
     bool png = false, svg = false;
     for (int i = 0; i < n; ++i) {
       png = png || std::strcmp(names[i], "pngcairo") == 0;
-      svg = svg || std::strcmp(names[i], "svgcairo") == 0;
+      svg = svg || std::strcmp(names[i], "svg") == 0;
     }
     return png && svg;
   }();

@@ -124,6 +124,7 @@ struct QuantityInterval {
   std::optional<double> lo, hi;  // in the quantity's units
   bool lo_unbounded = false, hi_unbounded = false;
   bool truncated = false;  // posterior reaching the prior's support
+  std::string method;
 };
 
 // Intervals of one part: per local curve threshold and slope; kappa, k.
@@ -347,17 +348,16 @@ class ModelBuilder {
           }
           auto value = [&](double u) { return qf.exp ? std::exp(u) : u; };
           if (o_.prior.enabled) {
-            const internal::PosteriorOutcome r = internal::PosteriorInterval(
+            const internal::PosteriorOutcome r = internal::LaplacePosterior(
                 part.problem, part.result.p, qf.f, o_.ci_level, step, qf.u_lo,
-                qf.u_hi, part.log_jacobian, o_.cancel);
+                qf.u_hi, o_.cancel);
             if (r.cancelled) return Status::Cancelled("cancelled");
             qi->computed = true;
             qi->kind = IntervalKind::kPosterior;
-            if (r.ok) {
-              qi->lo = Finite(value(*r.lo));
-              qi->hi = Finite(value(*r.hi));
-              qi->truncated = r.truncated;
-            }
+            qi->method = r.method;
+            if (r.lo) qi->lo = Finite(value(*r.lo));
+            if (r.hi) qi->hi = Finite(value(*r.hi));
+            qi->truncated = r.truncated;
             return Status::Ok();
           }
           const internal::ProfileOutcome r = internal::ProfileInterval(
@@ -380,6 +380,36 @@ class ModelBuilder {
         const int nc = static_cast<int>(part.curves.size());
         out.threshold.resize(nc);
         out.slope.resize(nc);
+        if (o_.prior.enabled && model_ == ThetaModel::kIndependent) {
+          // One curve: the posterior integrated on a grid.
+          const internal::QuantityFunctional qt =
+              internal::MakeFunctional(part, 0, kQThreshold);
+          const internal::QuantityFunctional qs =
+              internal::MakeFunctional(part, 0, kQSlope);
+          const std::vector<internal::PosteriorOutcome> r =
+              internal::GridPosterior(part.problem, part.result.p, {qt.f, qs.f},
+                                      o_.ci_level, part.log_jacobian,
+                                      o_.cancel);
+          if (!r.empty() && r[0].cancelled)
+            return Status::Cancelled("cancelled");
+          if (!r.empty() && r[0].ok) {
+            const internal::QuantityFunctional* q[] = {&qt, &qs};
+            QuantityInterval* dst[] = {&out.threshold[0], &out.slope[0]};
+            for (int k = 0; k < 2; ++k) {
+              auto value = [&](double u) {
+                return q[k]->exp ? std::exp(u) : u;
+              };
+              dst[k]->computed = true;
+              dst[k]->kind = IntervalKind::kPosterior;
+              dst[k]->method = r[k].method;
+              dst[k]->lo = Finite(value(*r[k].lo));
+              dst[k]->hi = Finite(value(*r[k].hi));
+              dst[k]->truncated = r[k].truncated;
+            }
+            intervals_[pi] = std::move(out);
+            break;
+          }
+        }
         for (int c = 0; c < nc; ++c) {
           RELIEF_RETURN_IF_ERROR(one(c, kQThreshold, &out.threshold[c]));
           RELIEF_RETURN_IF_ERROR(one(c, kQSlope, &out.slope[c]));
@@ -648,6 +678,12 @@ void IntervalWarnings(const std::string& name, const QuantityInterval& qi,
                           " level down to the parameter's lower bound)");
     }
   } else if (qi.kind == IntervalKind::kPosterior) {
+    // A Laplace approximation that failed its check is named in the
+    // interval's method and flagged; the profile interval replacing it is
+    // the better approximation, not a fault of the data.
+    if (qi.method == "profile posterior") {
+      flags->push_back(name + "_laplace_failed");
+    }
     if (!qi.lo || !qi.hi) {
       flags->push_back(name + "_posterior_failed");
       warnings->push_back(name +
@@ -679,7 +715,10 @@ void AddWald(double z, Estimate* e) {
 }
 
 void AddQuantityInterval(const QuantityInterval& qi, Estimate* e) {
-  if (qi.computed) AddInterval(qi.kind, qi.lo, qi.hi, e);
+  if (qi.computed) {
+    AddInterval(qi.kind, qi.lo, qi.hi, e);
+    e->intervals.back().method = qi.method;
+  }
 }
 
 // The bootstrap result of one model.
@@ -746,6 +785,12 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
         }
       }
     };
+    for (const std::string& note : part.prior_notes) {
+      if (std::find(fit.prior.begin(), fit.prior.end(), note) ==
+          fit.prior.end()) {
+        fit.prior.push_back(note);
+      }
+    }
     std::vector<std::string> part_flags, part_warnings;
     if (!part.result.converged) {
       fit.converged = false;

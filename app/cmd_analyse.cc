@@ -1,14 +1,22 @@
 // relief analyse INPUT... --out DIR (SPEC §5; docs/ANALYSIS.md).
+#include <signal.h>
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
+#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "app/version.h"
 #include "command.h"
+#include "progress.h"
 #include "relief/analysis/analyse.h"
+#include "relief/base/format.h"
 
 namespace relief::app {
 namespace {
@@ -21,20 +29,47 @@ struct AnalyseFlags {
   std::string input_kind = "auto";
   std::string x = "s";
   std::vector<std::string> by;
-  std::string family = "normal";
-  std::string guess;  // empty: the input kind's default
+  std::string family;  // empty: the input kind's default
+  std::string guess;   // empty: the input kind's default
   std::string lapse;
   std::vector<double> guess_bounds = {0.0, 0.5};
   std::vector<double> lapse_bounds = {0.0, 0.06};
   std::vector<std::string> models = {"independent", "shared", "tanpower"};
   std::string overdispersion = "none";
+  std::string prior = "none";
+  std::string intervals = "profile";
   int bootstrap = 0;
+  std::string bootstrap_kind = "parametric";
   std::uint64_t seed = 1;
   int threads = 0;
   double ci = 0.95;
   std::vector<double> criteria;
   std::vector<std::string> scaling = {"bradley-terry", "thurstone"};
   bool no_plots = false;
+};
+
+// --- SIGINT: the first one asks the analysis to stop and write what it has
+// (exit 130); a second one kills as usual.
+
+std::atomic<bool> g_cancel{false};
+
+extern "C" void OnInterrupt(int) { g_cancel.store(true); }
+
+class InterruptHandler {
+ public:
+  InterruptHandler() {
+    struct sigaction action {};
+    action.sa_handler = OnInterrupt;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &action, &old_);
+  }
+  ~InterruptHandler() { sigaction(SIGINT, &old_, nullptr); }
+  InterruptHandler(const InterruptHandler&) = delete;
+  InterruptHandler& operator=(const InterruptHandler&) = delete;
+
+ private:
+  struct sigaction old_ {};
 };
 
 double ParseValue(const std::string& flag, const std::string& text) {
@@ -48,9 +83,18 @@ double ParseValue(const std::string& flag, const std::string& text) {
 
 std::optional<an::RateOption> Rate(const std::string& flag,
                                    const std::string& text,
-                                   const std::vector<double>& bounds) {
+                                   const std::vector<double>& bounds,
+                                   bool bounds_given) {
   if (bounds.size() != 2) {
     throw UsageError(flag + "-bounds takes two values: LOWER,UPPER");
+  }
+  if (bounds_given && text != "free") {
+    throw UsageError(flag + "-bounds does nothing without " + flag + " free");
+  }
+  if (!(bounds[0] <= bounds[1])) {
+    throw UsageError(flag + "-bounds " + FormatShortest(bounds[0]) + "," +
+                     FormatShortest(bounds[1]) +
+                     ": LOWER must not exceed UPPER");
   }
   if (text.empty()) return std::nullopt;
   an::RateOption r;
@@ -65,7 +109,43 @@ std::optional<an::RateOption> Rate(const std::string& flag,
   return r;
 }
 
-int Run(const AnalyseFlags& f) {
+// The command line as typed (from /proc/self/cmdline), arguments with
+// spaces or quotes single-quoted.
+std::string CommandLine() {
+  std::ifstream in("/proc/self/cmdline", std::ios::binary);
+  std::string raw((std::istreambuf_iterator<char>(in)),
+                  std::istreambuf_iterator<char>());
+  std::string out;
+  size_t start = 0;
+  while (start < raw.size()) {
+    size_t end = raw.find('\0', start);
+    if (end == std::string::npos) end = raw.size();
+    std::string arg = raw.substr(start, end - start);
+    const bool quote =
+        arg.empty() || arg.find_first_of(" \t'\"$\\*?") != std::string::npos;
+    if (quote) {
+      std::string q = "'";
+      for (char c : arg)
+        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+      arg = q + "'";
+    }
+    out += (out.empty() ? "" : " ") + arg;
+    start = end + 1;
+  }
+  return out;
+}
+
+std::string NowUtc() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+int Run(const AnalyseFlags& f, const CLI::App& app) {
+  auto given = [&](const char* name) { return app.count(name) > 0; };
   an::AnalysisOptions o;
   o.inputs = f.inputs;
   o.out_dir = f.out;
@@ -75,13 +155,15 @@ int Run(const AnalyseFlags& f) {
   o.input.kind = *kind;
   o.input.x_column = f.x;
   o.input.by = f.by;
-  const auto family = an::ParseFamily(f.family);
-  if (!family) throw UsageError("--family: unknown family '" + f.family + "'");
-  o.fit.family = *family;
-  o.guess = Rate("--guess", f.guess, f.guess_bounds);
-  o.lapse = Rate("--lapse", f.lapse, f.lapse_bounds);
-  // Free rates start inside their bounds; fixed ones keep the default
-  // bounds for the IsValid check.
+  if (!f.family.empty()) {
+    const auto family = an::ParseFamily(f.family);
+    if (!family) {
+      throw UsageError("--family: unknown family '" + f.family + "'");
+    }
+    o.family = *family;
+  }
+  o.guess = Rate("--guess", f.guess, f.guess_bounds, given("--guess-bounds"));
+  o.lapse = Rate("--lapse", f.lapse, f.lapse_bounds, given("--lapse-bounds"));
   o.fit.models.clear();
   for (const std::string& m : f.models) {
     if (m == "all") {
@@ -97,7 +179,27 @@ int Run(const AnalyseFlags& f) {
     throw UsageError("--overdispersion: expected none or beta-binomial");
   }
   o.fit.beta_binomial = f.overdispersion == "beta-binomial";
+  const Result<an::PriorOptions> prior = an::ParsePriorOption(f.prior);
+  if (!prior.ok()) throw UsageError("--prior: " + prior.status().message());
+  o.fit.prior = *prior;
+  if (f.intervals != "profile" && f.intervals != "wald") {
+    throw UsageError("--intervals: expected profile or wald");
+  }
+  o.fit.profile = f.intervals == "profile";
+  if (f.bootstrap == 0) {
+    for (const char* flag : {"--seed", "--bootstrap-kind", "--threads"}) {
+      if (given(flag)) {
+        throw UsageError(std::string(flag) +
+                         " does nothing without --bootstrap N (N > 0)");
+      }
+    }
+  }
+  const auto bkind = an::ParseBootstrapKind(f.bootstrap_kind);
+  if (!bkind) {
+    throw UsageError("--bootstrap-kind: expected parametric or nonparametric");
+  }
   o.fit.bootstrap = f.bootstrap;
+  o.fit.bootstrap_kind = *bkind;
   o.fit.seed = f.seed;
   o.fit.threads = f.threads;
   o.fit.ci_level = f.ci;
@@ -108,10 +210,47 @@ int Run(const AnalyseFlags& f) {
     if (!method) throw UsageError("--scaling: unknown method '" + s + "'");
     o.scaling.push_back(*method);
   }
+  o.scaling_given = given("--scaling");
+  for (const char* flag :
+       {"--family", "--model", "--prior", "--guess", "--lapse",
+        "--guess-bounds", "--lapse-bounds", "--overdispersion", "--criterion",
+        "--bootstrap-kind", "--intervals"}) {
+    o.psychometric_given = o.psychometric_given || given(flag);
+  }
   o.plots = !f.no_plots;
+  o.provenance.software = std::string("relief ") + kVersion;
+  o.provenance.command_line = CommandLine();
+  o.provenance.started = NowUtc();
+  o.cancel = &g_cancel;
+  ProgressBar bar("relief analyse: bootstrap");
+  const auto start = std::chrono::steady_clock::now();
+  if (bar.active()) {
+    o.progress = [&](int64_t done, int64_t total) {
+      const double elapsed = std::chrono::duration<double>(
+                                 std::chrono::steady_clock::now() - start)
+                                 .count();
+      bar.Update(static_cast<int>(done), static_cast<int>(total), elapsed);
+    };
+  }
   an::AnalysisSummary summary;
-  std::string error;
-  if (!an::RunAnalysis(o, &summary, &error)) throw UsageError(error);
+  Status status;
+  {
+    InterruptHandler interrupts;
+    status = an::RunAnalysis(o, &summary);
+  }
+  bar.Finish();
+  if (status.code() == StatusCode::kCancelled) {
+    std::fprintf(stderr, "relief analyse: %s; written to %s\n",
+                 status.message().c_str(), o.out_dir.c_str());
+    return status.ExitCode();
+  }
+  if (status.code() == StatusCode::kInvalidInput) {
+    throw UsageError(status.message());
+  }
+  if (!status.ok()) {
+    std::fprintf(stderr, "relief analyse: %s\n", status.message().c_str());
+    return status.ExitCode();
+  }
   std::fputs(summary.BriefReport().c_str(), stdout);
   std::printf("wrote %zu files to %s\n", summary.files_written.size(),
               o.out_dir.c_str());
@@ -125,8 +264,11 @@ Command AddAnalyseCommand(CLI::App& parent) {
   Command command;
   CLI::App* app = parent.add_subcommand(
       "analyse",
-      "Psychometric fits across s and illumination angle, bootstrap, "
-      "paired-comparison scaling, plots and a report (docs/ANALYSIS.md)");
+      "Psychometric fits across s and illumination angle (maximum likelihood "
+      "or, with --prior, maximum a posteriori), profile-likelihood and "
+      "bootstrap intervals, paired-comparison scaling, plots and a "
+      "self-contained report (docs/ANALYSIS.md). Ctrl-C stops a long run and "
+      "writes the estimates computed so far (exit 130).");
   app->add_option("inputs", flags->inputs,
                   "trial logs (files or folders of *_beh.tsv), aggregated "
                   "tables (x, n, k) or paired tables (a, b, a_wins, b_wins)")
@@ -142,20 +284,22 @@ Command AddAnalyseCommand(CLI::App& parent) {
                   "one), comma-separated")
       ->delimiter(',');
   app->add_option("--family", flags->family,
-                  "normal, logistic, weibull or gumbel")
-      ->capture_default_str();
+                  "normal, logistic, weibull or gumbel (default: weibull for "
+                  "trial logs, normal for tables)");
   app->add_option("--guess", flags->guess,
                   "guess rate: VALUE or free (default: 0.5 for trial logs, 0 "
                   "for tables)");
   app->add_option("--guess-bounds", flags->guess_bounds,
-                  "bounds of a free guess rate: LOWER,UPPER")
+                  "bounds of a free guess rate: LOWER,UPPER (needs --guess "
+                  "free)")
       ->delimiter(',')
       ->capture_default_str();
   app->add_option("--lapse", flags->lapse,
                   "lapse rate: VALUE or free (default: free for trial logs, "
                   "0 for tables)");
   app->add_option("--lapse-bounds", flags->lapse_bounds,
-                  "bounds of a free lapse rate: LOWER,UPPER")
+                  "bounds of a free lapse rate: LOWER,UPPER (needs --lapse "
+                  "free)")
       ->delimiter(',')
       ->capture_default_str();
   app->add_option("--model", flags->models,
@@ -166,15 +310,30 @@ Command AddAnalyseCommand(CLI::App& parent) {
   app->add_option("--overdispersion", flags->overdispersion,
                   "none or beta-binomial")
       ->capture_default_str();
+  app->add_option("--prior", flags->prior,
+                  "none (maximum likelihood), default (psignifit-style priors "
+                  "from the tested levels: maximum a posteriori and posterior "
+                  "intervals) or a prior file FILE.toml")
+      ->capture_default_str();
+  app->add_option("--intervals", flags->intervals,
+                  "profile (profile-likelihood, or posterior with a prior, "
+                  "for threshold, slope, kappa, k) or wald only")
+      ->capture_default_str();
   app->add_option("--bootstrap", flags->bootstrap,
-                  "parametric bootstrap replicates (0: none)")
+                  "bootstrap replicates (0: none); percentile and BCa "
+                  "intervals")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1000000));
+  app->add_option("--bootstrap-kind", flags->bootstrap_kind,
+                  "parametric (from the fitted curves) or nonparametric "
+                  "(trials resampled within each condition)")
+      ->capture_default_str();
   app->add_option("--seed", flags->seed, "bootstrap seed")
       ->capture_default_str();
-  app->add_option("--threads", flags->threads, "worker threads (0: all cores)")
+  app->add_option("--threads", flags->threads,
+                  "bootstrap worker threads (0: all cores)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 1024));
   app->add_option("--ci", flags->ci, "interval level in (0, 1)")
       ->capture_default_str();
   app->add_option(
@@ -188,7 +347,7 @@ Command AddAnalyseCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_flag("--no-plots", flags->no_plots, "write no plots");
   command.app = app;
-  command.run = [flags]() { return Run(*flags); };
+  command.run = [flags, app]() { return Run(*flags, *app); };
   return command;
 }
 

@@ -10,7 +10,7 @@ packages=(
   libglfw3-dev libglm-dev libepoxy-dev libgl1-mesa-dri libegl1 mesa-utils
   libopenimageio-dev openimageio-tools
   libceres-dev libboost-math-dev libtbb-dev
-  libtomlplusplus-dev nlohmann-json3-dev libcli11-dev
+  libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libssl-dev
   libimgui-dev libtinyobjloader-dev
   libplplot-dev plplot-driver-cairo libcairo2-dev
   libgtest-dev libgmock-dev libbenchmark-dev libx11-dev

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 
 #include "replicates.h"
@@ -52,18 +54,6 @@ class Profiler {
       if (std::isfinite(out.objective)) break;
     }
     return out;
-  }
-
-  // -log-det of the information over the free parameters other than the
-  // pivot at the constrained optimum p (full parameters).
-  bool LogDet(const std::vector<double>& p, double* log_det) {
-    lc_.set_value(f_.At(p) - f_.offset);
-    const std::vector<double> r = lc_.Reduce(p);
-    std::vector<int> idx;
-    for (size_t j = 0; j < r.size(); ++j) {
-      if (!lc_.problem().fixed[j]) idx.push_back(static_cast<int>(j));
-    }
-    return LogDetInformation(lc_.problem(), r, idx, log_det);
   }
 
   int fits() const { return fits_; }
@@ -120,6 +110,10 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
         at_limit = true;
       }
       Point cur = prof.At(u, prev.p, p_hat);
+      if (std::getenv("FIT_DEBUG_PROFILE")) {
+        std::fprintf(stderr, "dir %d u %.6g obj %.6g (hat %.6g target %.6g)\n", dir, u,
+                     cur.objective, obj_hat, target);
+      }
       if (cur.objective > obj_hat + better_tol) {
         out.better = true;
         out.better_p = cur.p;
@@ -189,8 +183,10 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
       const double d = std::fabs(cur.u - u_hat);
       double next = 2.0 * h;
       if (drop > 1e-12) {
+        // Never shorter than the last step: where the profile flattens
+        // before a jump, shrinking steps would never cross it.
         const double predicted = d * std::sqrt(0.5 * drop2 / drop) - d;
-        next = std::clamp(1.2 * predicted, 0.5 * h, 4.0 * h);
+        next = std::clamp(1.5 * predicted, h, 4.0 * h);
       }
       h = next;
       prev = cur;
@@ -203,96 +199,205 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
   return out;
 }
 
-PosteriorOutcome PosteriorInterval(const MleProblem& problem,
-                                   const std::vector<double>& p_hat,
-                                   const Functional& f, double level,
-                                   double step, double u_lo, double u_hi,
-                                   const std::vector<double>& log_jacobian,
-                                   const std::atomic<bool>* cancel) {
-  PosteriorOutcome out;
-  // The range: where the profiled log posterior has fallen by 9.
-  const ProfileOutcome range =
-      ProfileInterval(problem, p_hat, f, 18.0, step, u_lo, u_hi, cancel);
-  if (range.cancelled) {
-    out.cancelled = true;
-    return out;
+std::vector<PosteriorOutcome> GridPosterior(
+    const MleProblem& problem, const std::vector<double>& p_hat,
+    const std::vector<Functional>& fs, double level,
+    const std::vector<double>& log_jacobian, const std::atomic<bool>* cancel) {
+  std::vector<PosteriorOutcome> out(fs.size());
+  std::vector<int> free;
+  for (size_t j = 0; j < p_hat.size(); ++j) {
+    if (!problem.fixed[j] && static_cast<int>(j) != problem.rho_index) {
+      free.push_back(static_cast<int>(j));
+    }
   }
-  if (range.better) return out;
-  const double r_lo = range.lo.value_or(u_lo);
-  const double r_hi = range.hi.value_or(u_hi);
-  if (!std::isfinite(r_lo) || !std::isfinite(r_hi) || !(r_hi > r_lo)) {
-    return out;
+  const int d = static_cast<int>(free.size());
+  if (d == 0 || d > 4) return out;
+  for (int j : free) {
+    if (!std::isfinite(problem.lower[j]) || !std::isfinite(problem.upper[j])) {
+      return out;
+    }
   }
-  constexpr int kGrid = 41;
-  std::vector<double> u(kGrid), logm(kGrid, -kInf);
-  for (int i = 0; i < kGrid; ++i) u[i] = r_lo + (r_hi - r_lo) * i / (kGrid - 1);
-  Profiler prof(problem, f);
-  const double u_hat = f.At(p_hat);
-  int centre = 0;
-  for (int i = 1; i < kGrid; ++i) {
-    if (std::fabs(u[i] - u_hat) < std::fabs(u[centre] - u_hat)) centre = i;
-  }
-  auto jac = [&](const std::vector<double>& p) {
-    double s = 0.0;
+  auto density = [&](const std::vector<double>& p) {
+    double s = Objective(problem, p);
     for (size_t j = 0; j < log_jacobian.size(); ++j)
       s += log_jacobian[j] * p[j];
     return s;
   };
-  for (int dir : {-1, 1}) {
-    std::vector<double> warm = p_hat;
-    for (int i = dir < 0 ? centre : centre + 1; i >= 0 && i < kGrid; i += dir) {
+  // Evaluates the grid with `n[a]` points from lo[a] to hi[a] on axis a;
+  // calls visit(p, log density) for every point.
+  auto sweep = [&](const std::vector<double>& lo, const std::vector<double>& hi,
+                   const std::vector<int>& n, const auto& visit) {
+    size_t total = 1;
+    for (int a = 0; a < d; ++a) total *= n[a];
+    std::vector<double> p = p_hat;
+    for (size_t i = 0; i < total; ++i) {
+      if ((i & 4095) == 0 && Cancelled(cancel)) return false;
+      size_t r = i;
+      for (int a = d - 1; a >= 0; --a) {
+        const int k = static_cast<int>(r % n[a]);
+        r /= n[a];
+        p[free[a]] =
+            n[a] == 1 ? lo[a] : lo[a] + (hi[a] - lo[a]) * k / (n[a] - 1);
+      }
+      visit(p, density(p));
+    }
+    return true;
+  };
+  // Pass 1: where the posterior lives.
+  std::vector<double> lo(d), hi(d);
+  std::vector<int> n1(d);
+  for (int a = 0; a < d; ++a) {
+    lo[a] = problem.lower[free[a]];
+    hi[a] = problem.upper[free[a]];
+    n1[a] = a < 2 ? 41 : 9;
+  }
+  double top = density(p_hat);
+  std::vector<std::pair<std::vector<double>, double>> coarse;
+  if (!sweep(lo, hi, n1, [&](const std::vector<double>& p, double v) {
+        if (std::isfinite(v)) {
+          coarse.push_back({p, v});
+          top = std::max(top, v);
+        }
+      })) {
+    for (auto& o : out) o.cancelled = true;
+    return out;
+  }
+  if (!std::isfinite(top)) return out;
+  std::vector<double> rlo(d), rhi(d);
+  for (int a = 0; a < d; ++a) {
+    rlo[a] = p_hat[free[a]];
+    rhi[a] = p_hat[free[a]];
+  }
+  for (const auto& [p, v] : coarse) {
+    if (v < top - 12.0) continue;
+    for (int a = 0; a < d; ++a) {
+      rlo[a] = std::min(rlo[a], p[free[a]]);
+      rhi[a] = std::max(rhi[a], p[free[a]]);
+    }
+  }
+  std::vector<int> n2(d);
+  for (int a = 0; a < d; ++a) {
+    // One coarse cell beyond what carried mass, within the box.
+    const double cell = (hi[a] - lo[a]) / (n1[a] - 1);
+    rlo[a] = std::max(lo[a], rlo[a] - cell);
+    rhi[a] = std::min(hi[a], rhi[a] + cell);
+    n2[a] = a < 2 ? 81 : (d == 3 ? 17 : 11);
+  }
+  // Pass 2: integrate. Each point carries its weight and the functions.
+  struct Mass {
+    double w;
+    std::vector<double> u;
+  };
+  std::vector<Mass> masses;
+  double peak = -kInf;
+  std::vector<std::pair<std::vector<double>, double>> fine;
+  if (!sweep(rlo, rhi, n2, [&](const std::vector<double>& p, double v) {
+        if (!std::isfinite(v)) return;
+        Mass m;
+        m.w = v;
+        for (const Functional& f : fs) m.u.push_back(f.At(p));
+        masses.push_back(std::move(m));
+        peak = std::max(peak, v);
+      })) {
+    for (auto& o : out) o.cancelled = true;
+    return out;
+  }
+  if (masses.empty()) return out;
+  double total = 0.0;
+  for (Mass& m : masses) {
+    m.w = std::exp(m.w - peak);
+    total += m.w;
+  }
+  // Density left at the edge of the box in threshold or spread (the rates'
+  // bounds are their natural ends): the interval is cut there.
+  bool truncated = false;
+  for (const auto& [q, v] : coarse) {
+    if (v < peak + std::log(1e-3)) continue;
+    for (int a = 0; a < std::min(d, 2); ++a) {
+      if (q[free[a]] <= lo[a] || q[free[a]] >= hi[a]) truncated = true;
+    }
+  }
+  for (size_t k = 0; k < fs.size(); ++k) {
+    std::vector<std::pair<double, double>> uw;
+    uw.reserve(masses.size());
+    for (const Mass& m : masses) uw.push_back({m.u[k], m.w});
+    std::sort(uw.begin(), uw.end());
+    auto quantile = [&](double q) {
+      const double target = q * total;
+      double acc = 0.0;
+      for (size_t i = 0; i < uw.size(); ++i) {
+        const double next = acc + uw[i].second;
+        if (next >= target) {
+          // Spread each point's mass over the half-gaps around it.
+          const double left =
+              i == 0 ? uw[i].first : 0.5 * (uw[i - 1].first + uw[i].first);
+          const double right = i + 1 == uw.size()
+                                   ? uw[i].first
+                                   : 0.5 * (uw[i].first + uw[i + 1].first);
+          const double frac =
+              uw[i].second > 0 ? (target - acc) / uw[i].second : 0.5;
+          return left + frac * (right - left);
+        }
+        acc = next;
+      }
+      return uw.back().first;
+    };
+    out[k].lo = quantile(0.5 * (1.0 - level));
+    out[k].hi = quantile(0.5 * (1.0 + level));
+    out[k].truncated = truncated;
+    out[k].ok = true;
+    out[k].method = "grid";
+  }
+  return out;
+}
+
+PosteriorOutcome LaplacePosterior(const MleProblem& problem,
+                                  const std::vector<double>& p_hat,
+                                  const Functional& f, double level,
+                                  double se_u, double u_lo, double u_hi,
+                                  const std::atomic<bool>* cancel) {
+  PosteriorOutcome out;
+  const double z = NormalQuantile(0.5 + 0.5 * level);
+  const double drop2 = z * z;
+  const double u_hat = f.At(p_hat);
+  bool laplace_ok = se_u > 0 && std::isfinite(se_u);
+  if (laplace_ok) {
+    Profiler prof(problem, f);
+    const double obj_hat = Objective(problem, p_hat);
+    for (int dir : {-1, 1}) {
       if (Cancelled(cancel)) {
         out.cancelled = true;
         return out;
       }
-      const Point pt = prof.At(u[i], warm, p_hat);
-      if (!std::isfinite(pt.objective)) continue;
-      warm = pt.p;
-      double log_det = 0.0;
-      if (!prof.LogDet(pt.p, &log_det)) continue;
-      logm[i] = pt.objective + jac(pt.p) - 0.5 * log_det;
-    }
-  }
-  double top = -kInf;
-  for (double v : logm) top = std::max(top, v);
-  if (!std::isfinite(top)) return out;
-  std::vector<double> w(kGrid);
-  for (int i = 0; i < kGrid; ++i) {
-    w[i] = std::isfinite(logm[i]) ? std::exp(logm[i] - top) : 0.0;
-  }
-  std::vector<double> cdf(kGrid, 0.0);
-  for (int i = 1; i < kGrid; ++i) {
-    cdf[i] = cdf[i - 1] + 0.5 * (w[i] + w[i - 1]) * (u[i] - u[i - 1]);
-  }
-  const double total = cdf.back();
-  if (!(total > 0)) return out;
-  auto quantile = [&](double q) {
-    const double target = q * total;
-    for (int i = 1; i < kGrid; ++i) {
-      if (cdf[i] >= target) {
-        // Inside the trapezoid [u_{i-1}, u_i]: solve the quadratic for the
-        // linearly varying density.
-        const double du = u[i] - u[i - 1];
-        const double w0 = w[i - 1], w1 = w[i];
-        const double need = target - cdf[i - 1];
-        const double slope = (w1 - w0) / du;
-        double t;
-        if (std::fabs(slope) < 1e-12 * std::max(w0, 1e-300)) {
-          t = w0 > 0 ? need / w0 : 0.5 * du;
-        } else {
-          const double disc = w0 * w0 + 2.0 * slope * need;
-          t = (-w0 + std::sqrt(std::max(disc, 0.0))) / slope;
-        }
-        return u[i - 1] + std::clamp(t, 0.0, du);
+      const double u = u_hat + dir * z * se_u;
+      if (u < u_lo || u > u_hi) {
+        laplace_ok = false;
+        break;
       }
+      const Point pt = prof.At(u, p_hat, p_hat);
+      const double drop = 2.0 * (obj_hat - pt.objective);
+      if (!(std::fabs(drop - drop2) <= 0.3 * drop2)) laplace_ok = false;
     }
-    return u.back();
-  };
-  out.lo = quantile(0.5 * (1.0 - level));
-  out.hi = quantile(0.5 * (1.0 + level));
-  out.truncated =
-      (w.front() > 1e-3 && !range.lo) || (w.back() > 1e-3 && !range.hi);
-  out.ok = true;
+  }
+  if (laplace_ok) {
+    out.lo = u_hat - z * se_u;
+    out.hi = u_hat + z * se_u;
+    out.ok = true;
+    out.method = "laplace";
+    return out;
+  }
+  const ProfileOutcome r =
+      ProfileInterval(problem, p_hat, f, drop2, se_u, u_lo, u_hi, cancel);
+  if (r.cancelled) {
+    out.cancelled = true;
+    return out;
+  }
+  if (r.better) return out;
+  out.lo = r.lo;
+  out.hi = r.hi;
+  out.ok = r.lo.has_value() && r.hi.has_value();
+  out.truncated = !r.lo || !r.hi;
+  out.method = "profile posterior";
   return out;
 }
 

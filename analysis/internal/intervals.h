@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -52,27 +53,36 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
 
 struct PosteriorOutcome {
   std::optional<double> lo, hi;  // equal-tailed, in u
-  /// The grid's ends still carried density (> 1e-3 of the peak) where the
-  /// parameter box ends: the interval reaches the edge of the prior's
-  /// support.
+  /// The posterior still carried density (> 1e-3 of its peak) at the edge
+  /// of the parameter box (the prior's support): the data say little.
   bool truncated = false;
   bool ok = false;
   bool cancelled = false;
+  /// "grid", "laplace", or "profile posterior" (Laplace failed its check).
+  std::string method;
 };
 
-/// The equal-tailed `level` interval of the marginal posterior of u: on a
-/// grid of 41 values of u over the profile's range at drop 2 * 9 (about 4
-/// standard deviations), the other parameters integrated by the Laplace
-/// approximation at each point (the profiled log posterior minus half the
-/// log determinant of its negative Hessian in the other free parameters),
-/// plus `log_jacobian`.p (the log Jacobian of the working parameters
-/// against those the prior is stated in).
-PosteriorOutcome PosteriorInterval(const MleProblem& problem,
-                                   const std::vector<double>& p_hat,
-                                   const Functional& f, double level,
-                                   double step, double u_lo, double u_hi,
-                                   const std::vector<double>& log_jacobian,
-                                   const std::atomic<bool>* cancel);
+/// Equal-tailed `level` intervals of the marginal posteriors of several
+/// functions of the free parameters of a small problem (at most four free
+/// parameters besides a held rho), by numerical integration on a grid: a
+/// coarse grid over the box finds where the posterior lives (within 12 of
+/// its peak in log density), a finer one over that region integrates it.
+/// The density is exp(objective + log_jacobian.p).
+std::vector<PosteriorOutcome> GridPosterior(
+    const MleProblem& problem, const std::vector<double>& p_hat,
+    const std::vector<Functional>& fs, double level,
+    const std::vector<double>& log_jacobian, const std::atomic<bool>* cancel);
+
+/// The Laplace approximation's interval for u (Gaussian at p_hat with the
+/// inverse negative Hessian of the objective: u_hat +- z se_u), checked:
+/// the profiled log posterior must have fallen by z^2/2 within 30 % at both
+/// ends; if not, the interval of the profiled log posterior at the same
+/// level is returned instead (method "profile posterior").
+PosteriorOutcome LaplacePosterior(const MleProblem& problem,
+                                  const std::vector<double>& p_hat,
+                                  const Functional& f, double level,
+                                  double se_u, double u_lo, double u_hi,
+                                  const std::atomic<bool>* cancel);
 
 /// Bootstrap percentile interval of `sample` at `level`.
 std::optional<std::pair<double, double>> PercentileInterval(

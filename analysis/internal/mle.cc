@@ -819,6 +819,17 @@ bool Covariance(const MleProblem& problem, const std::vector<double>& p,
     const std::vector<double> info = Information(problem, p, idx);
     if (!(SmallestScaledEigenvalue(info, m) > 1e-9)) return false;
     if (!InvertPositiveDefinite(info, m, &inv)) return false;
+    // The data do not locate a parameter within its box: a standard error
+    // above a quarter of the box's width says the information is as good as
+    // singular in that direction.
+    for (int r = 0; r < m; ++r) {
+      const int j = idx[r];
+      const double width = problem.upper[j] - problem.lower[j];
+      if (std::isfinite(width) && width > 0 &&
+          std::sqrt(inv[r * m + r]) > 0.25 * width) {
+        return false;
+      }
+    }
   }
   cov->assign(np * np, 0.0);
   for (int r = 0; r < m; ++r) {

@@ -165,9 +165,10 @@ std::vector<double> Information(const MleProblem& problem,
 /// Covariance of the parameters flagged in `use` (others get 0 rows and
 /// columns): the inverse of the observed information of the objective over
 /// them. Returns false (cov untouched) when the information is not positive
-/// definite, not finite, or near singular (the smallest eigenvalue of its
-/// correlation form below 1e-9: some combination of the parameters is not
-/// determined by the data). cov is row-major P x P.
+/// definite, not finite, or near singular: the smallest eigenvalue of its
+/// correlation form below 1e-9 (some combination of the parameters is not
+/// determined by the data), or a standard error above a quarter of its
+/// parameter's box (the data do not locate it). cov is row-major P x P.
 bool Covariance(const MleProblem& problem, const std::vector<double>& p,
                 const std::vector<char>& use, std::vector<double>* cov);
 

@@ -4,6 +4,7 @@
 #define RELIEF_ANALYSIS_ESTIMATE_H_
 
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -35,6 +36,10 @@ struct Interval {
   /// bound (or the bootstrap could not say).
   std::optional<double> lo;
   std::optional<double> hi;
+  /// How, where the kind leaves a choice: posterior intervals by "grid"
+  /// (numerical integration), "laplace" (checked) or "profile posterior"
+  /// (the Laplace approximation failed its check).
+  std::string method;
 };
 
 struct Estimate {

@@ -1,5 +1,5 @@
-// Plots of the analysis, drawn with PLplot's cairo drivers, each written as
-// PNG and SVG (`<stem>.png`, `<stem>.svg`).
+// Plots of the analysis, drawn with PLplot, each written as PNG (cairo) and
+// SVG (PLplot's SVG driver: text as text) (`<stem>.png`, `<stem>.svg`).
 #ifndef RELIEF_ANALYSIS_PLOTS_H_
 #define RELIEF_ANALYSIS_PLOTS_H_
 
@@ -47,7 +47,7 @@ struct ScalePlot {
   std::vector<std::optional<double>> lo, hi;
 };
 
-/// True when PLplot has its pngcairo and svgcairo devices.
+/// True when PLplot has its pngcairo and svg devices.
 bool PlottingAvailable();
 
 /// Each writes stem.png and stem.svg; false with `error` if it cannot.

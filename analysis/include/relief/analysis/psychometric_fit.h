@@ -181,6 +181,8 @@ struct ModelFit {
   /// intervals are then not reported.
   bool bootstrap_cancelled = false;
   std::vector<std::string> flags;  // as CurveFit::flags, for the model
+  /// The prior of the fit, one line per parameter (empty without one).
+  std::vector<std::string> prior;
   std::vector<std::string> warnings;
 };
 
