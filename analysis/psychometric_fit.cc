@@ -71,8 +71,9 @@ void KeepBest(MleResult r, MleResult* best, bool* have) {
 // When the best fit did not converge because it creeps along a ridge
 // toward a bound (a step-like curve, a threshold running away), tries each
 // parameter whose gradient points at a bound from that bound.
-void EscapeRidge(const internal::MaximizeOptions& mo, Part* part, bool* have) {
-  if (part->result.converged) return;
+void EscapeRidge(const internal::MaximizeOptions& mo, Part* part, bool* have,
+                 bool always = false) {
+  if (part->result.converged && !always) return;
   const MleProblem& pr = part->problem;
   std::vector<double> grad;
   internal::Objective(pr, part->result.p, &grad);
@@ -97,6 +98,13 @@ void Solve(const PsychometricFitOptions& o, Part* part,
   }
   EscapeRidge(mo, part, &have);
   internal::ComputeCovariance(part);
+  if (!part->cov_ok) {
+    // A near-singular information: often a flat ridge that still rises
+    // toward a bound.
+    const double before = part->result.objective;
+    EscapeRidge(mo, part, &have, true);
+    if (part->result.objective > before) internal::ComputeCovariance(part);
+  }
 }
 
 // Refits a solved part from more starts; true when one of them is better.
@@ -335,6 +343,15 @@ class ModelBuilder {
           const internal::QuantityFunctional qf =
               internal::MakeFunctional(part, c, quantity);
           if (part.problem.fixed[qf.f.pivot]) return Status::Ok();
+          if (quantity >= 0 && model_ != ThetaModel::kTanPower) {
+            // A curve with one level has neither threshold nor slope to
+            // bound (its data warnings say so).
+            int64_t n_trials = 0;
+            int n_levels = 0;
+            internal::DataWarnings(curves_[part.curves[c]], &n_trials,
+                                   &n_levels);
+            if (n_levels < 2) return Status::Ok();
+          }
           double step = 0.0;
           if (part.cov_ok) {
             const int np = static_cast<int>(qf.f.a.size());

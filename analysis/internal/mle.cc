@@ -793,14 +793,14 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
     out.converged = best.converged;
     out.message = best.message;
   } else {
+    // Converged: Ceres says so (or the run ended on a ridge) and the
+    // gradient and Hessian agree at the polished estimate.
     const OptimumCheck check = CheckOptimum(problem, out.p);
-    // Ceres' verdict stands unless the check disagrees; a run Ceres stopped
-    // at its iteration limit that the final Newton polish brought to a
-    // verified maximum counts as converged.
-    out.converged = check.ok;
-    if (!check.ok) {
+    out.converged = best.converged && check.ok;
+    if (!best.converged) {
+      out.message = best.message;
+    } else if (!check.ok) {
       out.message = check.message;
-      if (!best.message.empty()) out.message += " (" + best.message + ")";
     }
   }
   return out;

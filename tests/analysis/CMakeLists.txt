@@ -17,3 +17,9 @@ relief_add_test(analyse_test
   SOURCES analyse_test.cc
   LIBS relief::analysis)
 add_dependencies(analyse_test relief)
+relief_add_test(fit_maxima_test
+  SOURCES fit_maxima_test.cc
+  LIBS relief::analysis)
+relief_add_test(intervals_test
+  SOURCES intervals_test.cc
+  LIBS relief::analysis)

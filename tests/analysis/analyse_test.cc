@@ -3,10 +3,17 @@
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
+#include <thread>
 
 namespace relief::analysis {
 namespace {
@@ -165,10 +172,15 @@ TEST(AnalyseCommand, WritesEveryOutputAndNoNan) {
         "curves_all.png", "curves_all.svg", "thresholds_all.png"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
   }
-  for (const char* f : {"fits.tsv", "fits.json", "models.tsv", "report.html"}) {
-    const std::string text = Read(out / f);
-    EXPECT_EQ(text.find("nan"), std::string::npos) << f;
-    EXPECT_EQ(text.find("inf\t"), std::string::npos) << f;
+  for (const char* f : {"fits.tsv", "fits.json", "models.tsv", "report.html",
+                        "intervals.tsv"}) {
+    std::string text = Read(out / f);
+    // Leave out the embedded images (base64 can spell anything).
+    for (size_t at = text.find("base64,"); at != std::string::npos;
+         at = text.find("base64,", at + 1)) {
+      text.erase(at, text.find('"', at) - at);
+    }
+    EXPECT_FALSE(std::regex_search(text, std::regex("\\b(nan|inf)\\b"))) << f;
   }
   EXPECT_NE(Read(out / "fits.tsv").find("threshold_0.75_se"),
             std::string::npos);
@@ -203,6 +215,209 @@ TEST(AnalyseCommand, PairedTableScales) {
   EXPECT_TRUE(fs::exists(dir / "o" / "scaling.tsv"));
   EXPECT_TRUE(fs::exists(dir / "o" / "scale_bradley-terry.png"));
   EXPECT_TRUE(fs::exists(dir / "o" / "scale_thurstone.svg"));
+}
+
+// Flags that would do nothing are refused (exit 2, one line).
+TEST(AnalyseCommand, FlagsThatDoNothingAreRefused) {
+  const fs::path dir = Scratch("cli_flags");
+  const std::string t =
+      Write(dir / "t.tsv", "x\tn\tk\n0.1\t10\t2\n0.2\t10\t5\n0.3\t10\t9\n");
+  const std::string out = " --out " + (dir / "o").string();
+  EXPECT_EQ(RunRelief(t + out + " --lapse-bounds 0,0.1"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --lapse 0.02 --lapse-bounds 0,0.1"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --lapse free --lapse-bounds 0.1,0.05"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --guess-bounds 0,0.2"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --seed 3"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --bootstrap-kind nonparametric"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --threads 2"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --scaling thurstone"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --prior nowhere.toml"), 2);
+  EXPECT_EQ(RunRelief(t + out + " --lapse free --lapse-bounds 0,0.1"), 0);
+  EXPECT_EQ(RunRelief(t + out + " --bootstrap 10 --seed 3 --threads 1"), 0);
+  const std::string p =
+      Write(dir / "p.tsv", "a\tb\ta_wins\tb_wins\nu\tv\t3\t5\n");
+  EXPECT_EQ(RunRelief(p + out + " --family weibull"), 2);
+  EXPECT_EQ(RunRelief(p + out + " --prior default"), 2);
+}
+
+// Estimates at a bound stay out of the group mean, and are counted.
+TEST(AnalyseCommand, GroupSummariesLeaveOutEstimatesAtBounds) {
+  const fs::path dir = Scratch("cli_group");
+  std::string table = "observer\tx\tn\tk\n";
+  for (const char* obs : {"a", "b", "c"}) {
+    const bool flat = std::string(obs) == "c";
+    const int ks[] = {22, 26, 33, 38};
+    const double xs[] = {0.02, 0.05, 0.1, 0.15};
+    for (int i = 0; i < 4; ++i) {
+      table += std::string(obs) + "\t" + std::to_string(xs[i]) + "\t40\t" +
+               std::to_string(flat ? 20 : ks[i] + (obs[0] == 'b')) + "\n";
+    }
+  }
+  const std::string t = Write(dir / "g.tsv", table);
+  const fs::path out = dir / "o";
+  ASSERT_EQ(
+      RunRelief(t + " --out " + out.string() + " --family weibull --guess 0.5"),
+      0);
+  const std::string group = Read(out / "group.tsv");
+  std::istringstream lines(group);
+  std::string line;
+  std::getline(lines, line);
+  bool seen = false;
+  while (std::getline(lines, line)) {
+    if (line.find("\tthreshold\t") == std::string::npos) continue;
+    // model, theta_deg, quantity, n_observers, n_excluded, n_outside, mean
+    std::istringstream cells(line);
+    std::string model, theta, quantity;
+    int n = 0, excluded = 0, outside = 0;
+    double mean = 0;
+    cells >> model >> theta >> quantity >> n >> excluded >> outside >> mean;
+    EXPECT_EQ(n, 2) << line;
+    EXPECT_EQ(excluded, 1) << line;
+    EXPECT_GT(mean, 0.0);
+    EXPECT_LT(mean, 0.2) << line;
+    seen = true;
+  }
+  EXPECT_TRUE(seen) << group;
+}
+
+// report.html stands alone: images embedded, links only to files that
+// exist, provenance, and words that follow what was computed.
+TEST(AnalyseCommand, ReportIsSelfContainedWithProvenance) {
+  const fs::path dir = Scratch("cli_report");
+  const std::string table =
+      Write(dir / "agg.tsv",
+            "x\tn\tk\ttheta_deg\n"
+            "0.02\t40\t22\t30\n0.05\t40\t27\t30\n0.1\t40\t36\t30\n"
+            "0.15\t40\t39\t30\n0.02\t40\t25\t60\n0.05\t40\t35\t60\n"
+            "0.1\t40\t38\t60\n0.15\t40\t40\t60\n");
+  const fs::path out = dir / "o";
+  ASSERT_EQ(RunRelief(table + " --out " + out.string() +
+                      " --family weibull --guess 0.5 --lapse free"),
+            0);
+  const std::string html = Read(out / "report.html");
+  // (std::regex recurses per character: too deep for a base64 image.)
+  auto attributes = [&](const std::string& name) {
+    std::vector<std::string> out;
+    const std::string key = name + "=\"";
+    for (size_t at = html.find(key); at != std::string::npos;
+         at = html.find(key, at + 1)) {
+      const size_t start = at + key.size();
+      out.push_back(html.substr(start, html.find('"', start) - start));
+    }
+    return out;
+  };
+  int images = 0;
+  for (const std::string& v : attributes("src")) {
+    EXPECT_EQ(v.rfind("data:image/png;base64,", 0), 0u);
+    ++images;
+  }
+  EXPECT_GE(images, 2);
+  int links = 0;
+  for (const std::string& v : attributes("href")) {
+    EXPECT_TRUE(fs::exists(out / v)) << v;
+    ++links;
+  }
+  EXPECT_GE(links, 5);
+  EXPECT_EQ(html.find("group.tsv"), std::string::npos);  // one observer
+  EXPECT_EQ(html.find("scaling.tsv"), std::string::npos);
+  EXPECT_NE(html.find("relief "), std::string::npos);
+  EXPECT_NE(html.find("relief analyse"), std::string::npos);
+  EXPECT_NE(html.find("no bootstrap was run"), std::string::npos);
+  EXPECT_EQ(html.find("bootstrap percentile"), std::string::npos);
+  EXPECT_NE(html.find("profile-likelihood"), std::string::npos);
+  // The input's SHA-256, as sha256sum would print it.
+  const std::string cmd =
+      "sha256sum " + table + " > " + (dir / "sum.txt").string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string sum = Read(dir / "sum.txt").substr(0, 64);
+  EXPECT_NE(html.find(sum), std::string::npos);
+  EXPECT_NE(Read(out / "fits.json").find(sum), std::string::npos);
+  // SVG with text, not glyph outlines.
+  EXPECT_NE(Read(out / "curves_all.svg").find("<text"), std::string::npos);
+  // Copied alone it still shows its plots: nothing refers outside it but
+  // the links to its sibling tables.
+  fs::copy_file(out / "report.html", dir / "alone.html",
+                fs::copy_options::overwrite_existing);
+  EXPECT_EQ(Read(dir / "alone.html").find("src=\"curves_"), std::string::npos);
+  // With a bootstrap, the words change.
+  ASSERT_EQ(RunRelief(table + " --out " + out.string() +
+                      " --family weibull --guess 0.5 --bootstrap 30"),
+            0);
+  const std::string boot = Read(out / "report.html");
+  EXPECT_EQ(boot.find("no bootstrap was run"), std::string::npos);
+  EXPECT_NE(boot.find("30 parametric bootstrap replicates"), std::string::npos);
+  EXPECT_NE(Read(out / "intervals.tsv").find("\tbca\t"), std::string::npos);
+}
+
+// Ctrl-C during a long bootstrap: exit 130 soon after, one line on
+// stderr, the point estimates written.
+TEST(AnalyseCommand, InterruptStopsAndWritesTheEstimates) {
+  const fs::path dir = Scratch("cli_sigint");
+  std::string table = "x\tn\tk\ttheta_deg\n";
+  for (int th : {20, 40, 60, 75}) {
+    for (int i = 1; i <= 6; ++i) {
+      table += std::to_string(0.02 * i) + "\t20\t" +
+               std::to_string(std::min(20, 8 + 2 * i + th / 20)) + "\t" +
+               std::to_string(th) + "\n";
+    }
+  }
+  const std::string t = Write(dir / "t.tsv", table);
+  const fs::path out = dir / "o";
+  const fs::path err = dir / "stderr.txt";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string relief = std::string(RELIEF_BINARY_DIR) + "/relief";
+    std::freopen(err.c_str(), "w", stderr);
+    std::freopen("/dev/null", "w", stdout);
+    execl(relief.c_str(), relief.c_str(), "analyse", t.c_str(), "--out",
+          out.c_str(), "--family", "weibull", "--guess", "0.5", "--bootstrap",
+          "1000000", "--threads", "1", "--no-plots",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until the bootstrap is under way (the first data set's fits take
+  // well under this), then interrupt.
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  const auto sent = std::chrono::steady_clock::now();
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sent)
+          .count();
+  std::printf("relief analyse stopped %.2f s after SIGINT\n", secs);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string message = Read(err);
+  EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 1) << message;
+  EXPECT_NE(message.find("interrupted"), std::string::npos) << message;
+  const std::string fits = Read(out / "fits.tsv");
+  EXPECT_NE(fits.find("tanpower"), std::string::npos);
+  EXPECT_NE(Read(out / "report.html").find("interrupted"), std::string::npos);
+  EXPECT_NE(Read(out / "fits.json").find("bootstrap_cancelled"),
+            std::string::npos);
+}
+
+// Cost linear in the number of conditions: many one-row angles are fitted
+// independently; the models across angle refuse above their limit.
+TEST(AnalyseCommand, ManyAnglesStayLinear) {
+  const fs::path dir = Scratch("cli_many");
+  std::string table = "x\tn\tk\ttheta_deg\n";
+  for (int i = 0; i < 300; ++i) {
+    table += "0.05\t10\t" + std::to_string(i % 11) + "\t" +
+             std::to_string(0.1 + 0.29 * i) + "\n";
+  }
+  const std::string t = Write(dir / "t.tsv", table);
+  const fs::path out = dir / "o";
+  ASSERT_EQ(RunRelief(t + " --out " + out.string() + " --no-plots"), 0);
+  const std::string models = Read(out / "models.tsv");
+  EXPECT_NE(models.find("more than the 100"), std::string::npos);
+  std::istringstream fits(Read(out / "fits.tsv"));
+  std::string line;
+  int rows = 0;
+  while (std::getline(fits, line)) ++rows;
+  EXPECT_EQ(rows, 301);
 }
 
 }  // namespace
