@@ -653,8 +653,12 @@ void FillBand(const PsychometricFitOptions& o, const Part& part, int local,
         }
       }
       if (std::isfinite(v) && v > 0) {
-        blo = std::clamp(psi - z * std::sqrt(v), 0.0, 1.0);
-        bhi = std::clamp(psi + z * std::sqrt(v), 0.0, 1.0);
+        // Psi cannot leave [lowest guess, 1 - lowest lapse].
+        const double floor = o.guess.free ? o.guess.lower : o.guess.value;
+        const double ceiling =
+            1.0 - (o.lapse.free ? o.lapse.lower : o.lapse.value);
+        blo = std::clamp(psi - z * std::sqrt(v), floor, ceiling);
+        bhi = std::clamp(psi + z * std::sqrt(v), floor, ceiling);
       }
     }
     fit->band_lo.push_back(blo);
@@ -830,11 +834,12 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
           (!tan && j < m.num_loc() && o.family == Family::kWeibull);
       const double shown = logged ? std::exp(pj) : pj;
       part_flags.push_back("at_bound:" + name);
+      const bool rate = j == m.guess() || j == m.lapse() || j == m.rho();
       part_warnings.push_back(
-          name + " at its bound (" + Sig(shown) + ")" +
-          (o.prior.enabled ? " of the prior's support" : "") +
-          ": its standard error is undefined and the others are conditional "
-          "on it");
+          name + " at its bound " + Sig(shown) +
+          (o.prior.enabled && !rate ? " (the edge of the prior's support)"
+                                    : "") +
+          ": no standard error; the others are conditional on it");
     }
     if (!part.cov_ok) {
       part_flags.push_back("information_singular");
@@ -843,6 +848,8 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
           "intervals not reported");
     }
     const bool spread_free = !part.result.at_bound[m.spread()];
+    int part_rising_levels = 0;
+    int64_t part_rising_trials = 0;
     for (size_t c = 0; c < part.curves.size(); ++c) {
       const int ci = part.curves[c];
       const int base = static_cast<int>(c) * per;
@@ -940,7 +947,8 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
                                   Sig(pmin) +
                                   ": the rise of the curve is not sampled");
           }
-          if (rising_levels < 2 || rising_trials < 40) {
+          if (m.layout() == ThetaModel::kIndependent &&
+              (rising_levels < 2 || rising_trials < 40)) {
             cf.flags.push_back("few_trials_on_slope");
             cf.warnings.push_back(
                 "too few trials to estimate the slope: " +
@@ -951,9 +959,22 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
           }
         }
       }
+      part_rising_levels += rising_levels;
+      part_rising_trials += rising_trials;
       FillBand(o, part, static_cast<int>(c), curves[ci], reps,
                static_cast<int>(pi), &cf);
       fit.curves.push_back(std::move(cf));
+    }
+    if (m.layout() != ThetaModel::kIndependent &&
+        (part_rising_levels < 2 || part_rising_trials < 40)) {
+      // The spread is shared: what counts is the rise over every angle.
+      fit.flags.push_back("few_trials_on_slope");
+      fit.warnings.push_back(
+          "too few trials to estimate the shared slope: " +
+          std::to_string(part_rising_trials) + " trials at " +
+          std::to_string(part_rising_levels) +
+          " level(s) over all angles where F is between 0.1 and 0.9 (want "
+          ">= 2 levels and >= 40 trials)");
     }
     if (m.layout() == ThetaModel::kTanPower) {
       const int base = static_cast<int>(part.curves.size()) * per;
@@ -989,6 +1010,7 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
     fit.flags.push_back("not_converged");
   }
   fit.deviance = std::max(0.0, 2.0 * (sat - fit.loglik));
+  fit.ml_loglik = fit.loglik;
   fit.aic = 2.0 * fit.num_free_parameters - 2.0 * fit.loglik;
   fit.deviance_df = fit.num_observations - fit.num_free_parameters;
   if (fit.deviance_df > 0) {
@@ -1149,6 +1171,9 @@ struct PsychometricFitter::Impl {
   std::map<ThetaModel, std::string> not_fitted;
   std::map<ThetaModel, BootstrapResult> boot;
   std::vector<std::string> warnings;
+  /// With a prior: the models' maximum log-likelihoods, for AIC and the
+  /// likelihood-ratio tests.
+  std::map<ThetaModel, double> ml_loglik;
   PsychometricSummary summary;
   bool fitted = false;
 
@@ -1171,6 +1196,11 @@ struct PsychometricFitter::Impl {
       auto b = boot.find(model);
       summary.models.push_back(Report(o, *it->second, curves, data_warnings,
                                       b == boot.end() ? kNone : b->second));
+      ModelFit& fit = summary.models.back();
+      if (auto ml = ml_loglik.find(model); ml != ml_loglik.end()) {
+        fit.ml_loglik = ml->second;
+        fit.aic = 2.0 * fit.num_free_parameters - 2.0 * fit.ml_loglik;
+      }
     }
     const std::pair<ThetaModel, ThetaModel> nested[] = {
         {ThetaModel::kShared, ThetaModel::kIndependent},
@@ -1184,7 +1214,7 @@ struct PsychometricFitter::Impl {
       c.reduced = reduced;
       c.full = full;
       c.df = f->num_free_parameters - r->num_free_parameters;
-      c.statistic = std::max(0.0, 2.0 * (f->loglik - r->loglik));
+      c.statistic = std::max(0.0, 2.0 * (f->ml_loglik - r->ml_loglik));
       if (c.df > 0) {
         c.p_value = Finite(internal::ChiSquaredSurvival(c.statistic, c.df));
       }
@@ -1312,6 +1342,19 @@ Status PsychometricFitter::Fit() {
     }
     return Status::Ok();
   }();
+  if (done.ok() && o.prior.enabled) {
+    // The model comparisons are between maximum-likelihood fits.
+    PsychometricFitOptions ml = o;
+    ml.prior = PriorOptions();
+    ml.profile = false;
+    ml.bootstrap = 0;
+    PsychometricFitter inner(ml, s.curves);
+    if (inner.Fit().ok()) {
+      for (const ModelFit& m : inner.summary().models) {
+        if (m.fitted) s.ml_loglik[m.model] = m.loglik;
+      }
+    }
+  }
   s.fitted = true;
   s.Summarise();
   return done;

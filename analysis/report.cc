@@ -546,6 +546,7 @@ class Writer {
           mj["deviance_p_chi2"] = J(m.deviance_p_chi2);
           mj["deviance_p_mc"] = J(m.deviance_p_mc);
           mj["aic"] = J(m.aic);
+          mj["ml_loglik"] = J(m.ml_loglik);
           mj["n_free_parameters"] = m.num_free_parameters;
           mj["n_observations"] = m.num_observations;
           mj["bootstrap_ok"] = m.bootstrap_ok;
@@ -965,18 +966,22 @@ class Writer {
         }
       }
       f << "</table>\n<table><tr><th>model</th><th>free parameters</th>"
-           "<th>log-likelihood</th><th>deviance (df)</th><th>p χ²</th>"
+           "<th>log-likelihood"
+        << (fo.prior.enabled ? " at the MAP (maximum)" : "")
+        << "</th><th>deviance (df)</th><th>p χ²</th>"
            "<th>p Monte-Carlo</th><th>AIC</th><th>κ</th><th>k</th>"
            "<th class=\"l\">notes</th></tr>\n";
       for (const ModelFit& m : g.fit.models) {
         f << "<tr><td>" << ThetaModelName(m.model) << "</td>";
         if (m.fitted) {
           f << "<td>" << m.num_free_parameters << "</td><td>"
-            << Short(m.loglik, 6) << "</td><td>" << Short(m.deviance) << " ("
-            << m.deviance_df << ")</td><td>" << Short(m.deviance_p_chi2)
-            << "</td><td>" << Short(m.deviance_p_mc) << "</td><td>"
-            << Short(m.aic, 6) << "</td><td>" << Est(m.kappa) << "</td><td>"
-            << Est(m.k) << "</td>";
+            << Short(m.loglik, 6)
+            << (fo.prior.enabled ? " (" + Short(m.ml_loglik, 6) + ")" : "")
+            << "</td><td>" << Short(m.deviance) << " (" << m.deviance_df
+            << ")</td><td>" << Short(m.deviance_p_chi2) << "</td><td>"
+            << Short(m.deviance_p_mc) << "</td><td>" << Short(m.aic, 6)
+            << "</td><td>" << Est(m.kappa) << "</td><td>" << Est(m.k)
+            << "</td>";
         } else {
           f << "<td colspan=\"8\">not fitted</td>";
         }
@@ -987,6 +992,10 @@ class Writer {
       }
       f << "</table>\n";
       if (!g.fit.comparisons.empty()) {
+        if (fo.prior.enabled) {
+          f << "<p>AIC and the likelihood-ratio tests compare the models' "
+               "maximum-likelihood fits.</p>\n";
+        }
         f << "<table><tr><th>reduced</th><th>full</th><th>LR χ²</th>"
              "<th>df</th><th>p</th></tr>\n";
         for (const ModelComparison& c : g.fit.comparisons) {

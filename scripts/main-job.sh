@@ -15,8 +15,12 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 relief="$root/build/release/relief"
 protocol="$root/protocols/roughness-2afc.toml"
-# Thresholds that follow the tan-power law (SPEC §5), as the analysis tests.
-model="psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7,realtime=false"
+# Thresholds that follow the tan-power law (docs/ANALYSIS.md), as the
+# analysis tests; the analysis fits the same family, with the default prior
+# (bounded estimates and posterior intervals even where 10 trials a level
+# say little).
+family=weibull
+model="psychometric:family=$family,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7,realtime=false"
 
 simulate=0
 case "${1:-}" in
@@ -39,5 +43,5 @@ else
     "$relief" run "$protocol" --observer sim01 --simulate "$model"
 fi
 echo "== relief analyse: psychometric fits across s and light angle"
-"$relief" analyse data --out results
+"$relief" analyse data --out results --family "$family" --prior default
 echo "== done: trial logs in data/, fits, plots and report.html in results/"

@@ -142,13 +142,13 @@ TEST(SimulateCliTest, WritesTheDocumentedFilesForEveryObserver) {
       const std::string& c = log.Get(i, "chose_test");
       ASSERT_TRUE(c == "0" || c == "1");
       chose += c == "1";
-      if (log.Get(i, "s") == "0.12" && log.Get(i, "practice") == "0") {
+      if (log.Get(i, "s") == "0.16" && log.Get(i, "practice") == "0") {
         ++high_s;
         high_chose += c == "1";
       }
     }
-    // The simulated observer sees s = 0.12 at every theta (threshold at
-    // most 0.05 / tan 20 = 0.137, alpha below 0.16): mostly "test".
+    // The simulated observer sees s = 0.16 at every theta (threshold at
+    // most 0.05 / tan 20 = 0.137): mostly "test".
     EXPECT_GT(high_chose, high_s * 6 / 10);
     const nlohmann::json sidecar =
         nlohmann::json::parse(ReadFile(p.sidecar_json));

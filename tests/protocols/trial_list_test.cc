@@ -58,10 +58,10 @@ TEST(TrialListTest, ConditionsAreNumberedInTheDocumentedOrder) {
   EXPECT_EQ(c[0].theta_deg, 20);
   EXPECT_EQ(c[0].s, 0.0);
   EXPECT_EQ(c[1].theta_deg, 20);
-  EXPECT_EQ(c[1].s, 0.02);  // s varies fastest
+  EXPECT_EQ(c[1].s, 0.01);  // s varies fastest
   EXPECT_EQ(c[6].theta_deg, 40);
   EXPECT_EQ(c[23].theta_deg, 75);
-  EXPECT_EQ(c[23].s, 0.12);
+  EXPECT_EQ(c[23].s, 0.16);
   EXPECT_EQ(c[5].test_mode, Mode::kTwoHalfD);
   EXPECT_EQ(c[5].reference_mode, Mode::kDiffuse);
 }

@@ -175,7 +175,12 @@ struct ModelFit {
   std::optional<double> deviance_p_mc;  // bootstrap (Monte-Carlo) p-value
   int num_free_parameters = 0;
   int num_observations = 0;
+  /// 2 p - 2 log L at the maximum-likelihood fit (with a prior too: the
+  /// comparisons between models are made between maximum-likelihood fits).
   double aic = 0.0;
+  /// The maximum log-likelihood of the model (equal to loglik without a
+  /// prior; from a separate maximum-likelihood fit with one).
+  double ml_loglik = 0.0;
   int bootstrap_ok = 0;  // replicates whose refit converged
   /// The bootstrap was stopped (options.cancel) before it finished; its
   /// intervals are then not reported.
@@ -186,7 +191,9 @@ struct ModelFit {
   std::vector<std::string> warnings;
 };
 
-/// Likelihood-ratio test of `reduced` nested in `full`.
+/// Likelihood-ratio test of `reduced` nested in `full`, between their
+/// maximum-likelihood fits (also when the reported fits are maximum a
+/// posteriori).
 struct ModelComparison {
   ThetaModel reduced = ThetaModel::kShared;
   ThetaModel full = ThetaModel::kIndependent;
