@@ -274,8 +274,10 @@ class ModelBuilder {
       starts.push_back(unit);
     }
     // The independent spreads can be far off (a curve whose threshold falls
-    // between two levels fits a step): add starts over a range of spreads.
-    const size_t base_starts = starts.size();
+    // between two levels fits a step): add starts over a range of spreads
+    // (tanpower's grid covers them).
+    const size_t base_starts =
+        model_ == ThetaModel::kTanPower ? 0 : starts.size();
     for (size_t s = 0; s < base_starts; ++s) {
       for (int i = 0; i < 5; ++i) {
         std::vector<double> alt = starts[s];

@@ -42,10 +42,19 @@ class Profiler {
         // the parameter with the largest other coefficient.
         continue;
       }
-      MaximizeOptions mo;
-      mo.check = false;
-      mo.max_iterations = 100;
-      const MleResult r = Maximize(lc_.problem(), s, mo);
+      // Newton from the neighbouring point first; Ceres when that does not
+      // reach a verified maximum.
+      MaximizeOptions newton;
+      newton.use_ceres = false;
+      MleResult r = Maximize(lc_.problem(), s, newton);
+      if (!r.converged) {
+        MaximizeOptions mo;
+        mo.check = false;
+        mo.polish = false;
+        mo.max_iterations = 100;
+        MleResult c = Maximize(lc_.problem(), s, mo);
+        if (!(r.objective >= c.objective)) r = std::move(c);
+      }
       ++fits_;
       if (r.objective > out.objective) {
         out.objective = r.objective;
@@ -111,8 +120,8 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
       }
       Point cur = prof.At(u, prev.p, p_hat);
       if (std::getenv("FIT_DEBUG_PROFILE")) {
-        std::fprintf(stderr, "dir %d u %.6g obj %.6g (hat %.6g target %.6g)\n", dir, u,
-                     cur.objective, obj_hat, target);
+        std::fprintf(stderr, "dir %d u %.6g obj %.6g (hat %.6g target %.6g)\n",
+                     dir, u, cur.objective, obj_hat, target);
       }
       if (cur.objective > obj_hat + better_tol) {
         out.better = true;
@@ -155,7 +164,7 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
           }
           const bool close =
               std::isfinite(m.objective) &&
-              std::fabs(m.objective - target) < 1e-4 * std::max(1.0, drop2);
+              std::fabs(m.objective - target) < 1e-3 * std::max(1.0, drop2);
           if (close ||
               std::fabs(b.u - a.u) <= 1e-10 * std::max(1.0, std::fabs(a.u))) {
             break;
@@ -196,6 +205,9 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
     }
   }
   out.fits = prof.fits();
+  if (std::getenv("FIT_DEBUG_FITS")) {
+    std::fprintf(stderr, "profile: %d fits\n", out.fits);
+  }
   return out;
 }
 

@@ -357,41 +357,59 @@ std::vector<int> MovableParameters(const MleProblem& problem,
 // does not drop (halving the step up to eight times): sharpens the optimum
 // (and the joint optimum in rho after the profile search), and releases a
 // parameter from a bound its gradient points away from.
-void Polish(const MleProblem& problem, std::vector<double>* p,
-            double* objective) {
-  for (int it = 0; it < 12; ++it) {
+bool Polish(const MleProblem& problem, std::vector<double>* p,
+            double* objective, int iterations = 12, int reuse = 1) {
+  // The information may be kept for `reuse` steps while it stays positive
+  // definite on the same parameters (a chord method: each step is cheap,
+  // convergence stays fast near the optimum, as on a profile's path).
+  std::vector<int> idx_h;
+  std::vector<double> inv;
+  bool have_h = false;
+  int age = 0;
+  for (int it = 0; it < iterations; ++it) {
     std::vector<double> grad;
     Objective(problem, *p, &grad);
     const std::vector<int> idx = MovableParameters(problem, *p, grad);
-    if (idx.empty()) return;
+    if (idx.empty()) return true;
     const int m = static_cast<int>(idx.size());
-    const std::vector<double> info = Information(problem, *p, idx);
     std::vector<double> d(m, 0.0);
-    std::vector<double> inv;
     int halvings = 8;
-    if (InvertPositiveDefinite(info, m, &inv)) {
+    bool pd = true;
+    if (!have_h || idx != idx_h || age >= reuse) {
+      const std::vector<double> info = Information(problem, *p, idx);
+      have_h = InvertPositiveDefinite(info, m, &inv);
+      idx_h = idx;
+      age = 0;
+      if (!have_h) {
+        // Not concave here (a flat or curving ridge): a Newton step on the
+        // information with its eigenvalues made positive, so that the step
+        // climbs, with a longer backtracking search.
+        pd = false;
+        const Eigen::Map<const Eigen::MatrixXd> h(info.data(), m, m);
+        if (!h.allFinite()) return false;
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(h);
+        if (es.info() != Eigen::Success) return false;
+        const Eigen::VectorXd lam = es.eigenvalues();
+        const double top = std::max(lam.cwiseAbs().maxCoeff(), 1e-300);
+        Eigen::VectorXd g(m);
+        for (int r = 0; r < m; ++r) g(r) = grad[idx[r]];
+        Eigen::VectorXd proj = es.eigenvectors().transpose() * g;
+        for (int r = 0; r < m; ++r) {
+          proj(r) /= std::max(std::fabs(lam(r)), 1e-8 * top);
+        }
+        const Eigen::VectorXd step = es.eigenvectors() * proj;
+        for (int r = 0; r < m; ++r) d[r] = step(r);
+        halvings = 40;
+      }
+    }
+    double gain = 0.0;
+    if (pd) {
       for (int r = 0; r < m; ++r) {
         for (int c = 0; c < m; ++c) d[r] += inv[r * m + c] * grad[idx[c]];
       }
-    } else {
-      // Not concave here (a flat or curving ridge): a Newton step on the
-      // information with its eigenvalues made positive, so that the step
-      // climbs, with a longer backtracking search.
-      const Eigen::Map<const Eigen::MatrixXd> h(info.data(), m, m);
-      if (!h.allFinite()) return;
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(h);
-      if (es.info() != Eigen::Success) return;
-      const Eigen::VectorXd lam = es.eigenvalues();
-      const double top = std::max(lam.cwiseAbs().maxCoeff(), 1e-300);
-      Eigen::VectorXd g(m);
-      for (int r = 0; r < m; ++r) g(r) = grad[idx[r]];
-      Eigen::VectorXd proj = es.eigenvectors().transpose() * g;
-      for (int r = 0; r < m; ++r) {
-        proj(r) /= std::max(std::fabs(lam(r)), 1e-8 * top);
-      }
-      const Eigen::VectorXd step = es.eigenvectors() * proj;
-      for (int r = 0; r < m; ++r) d[r] = step(r);
-      halvings = 40;
+      for (int r = 0; r < m; ++r) gain += 0.5 * d[r] * grad[idx[r]];
+      // Converged: a Newton step would gain almost nothing.
+      if (gain < 1e-11) return true;
     }
     bool moved = false;
     double scale = 1.0;
@@ -405,16 +423,24 @@ void Polish(const MleProblem& problem, std::vector<double>* p,
         step = std::max(step, std::fabs(q[j] - (*p)[j]) /
                                   std::max(1.0, std::fabs((*p)[j])));
       }
+      if (step < 1e-13) return pd && gain < 1e-8;
       const double obj = Objective(problem, q);
-      if (step < 1e-13) return;
       if (obj >= *objective) {
         moved = true;
         *p = q;
         *objective = obj;
       }
     }
-    if (!moved) return;
+    ++age;
+    if (!moved) {
+      if (age > 1) {
+        have_h = false;  // a stale information: recompute and try again
+        continue;
+      }
+      return pd && gain < 1e-8;
+    }
   }
+  return false;
 }
 
 }  // namespace
@@ -498,9 +524,10 @@ double PriorLogDensity(const PriorTerm& t, double u, double* d1, double* d2) {
 }
 
 double ObservationLogLik(int64_t n, int64_t k, double psi, double rho,
-                         double* d_psi, double* d2_psi, double* d_rho) {
+                         double* d_psi, double* d2_psi, double* d_rho,
+                         bool with_constant) {
   psi = ClampPsi(psi);
-  const double lc = LogChoose(n, k);
+  const double lc = with_constant ? LogChoose(n, k) : 0.0;
   if (rho == 0.0 && d_rho == nullptr) {
     if (d_psi) *d_psi = k / psi - (n - k) / (1.0 - psi);
     if (d2_psi) {
@@ -543,8 +570,11 @@ double ObservationLogLik(int64_t n, int64_t k, double psi, double rho,
   return ll;
 }
 
-double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
-                     std::vector<double>* grad) {
+namespace {
+
+double LogLikelihoodImpl(const MleProblem& problem,
+                         const std::vector<double>& p,
+                         std::vector<double>* grad, bool with_constant) {
   const int np = problem.model->num_parameters();
   const double rho = problem.rho_index >= 0 ? p[problem.rho_index] : 0.0;
   std::vector<double> g(np, 0.0);
@@ -561,9 +591,9 @@ double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
     const double psi = ClampPsi(raw);
     double d1 = 0.0;
     double dr = 0.0;
-    ll += ObservationLogLik(problem.n[i], problem.k[i], psi, rho,
-                            grad ? &d1 : nullptr, nullptr,
-                            grad && problem.rho_index >= 0 ? &dr : nullptr);
+    ll += ObservationLogLik(
+        problem.n[i], problem.k[i], psi, rho, grad ? &d1 : nullptr, nullptr,
+        grad && problem.rho_index >= 0 ? &dr : nullptr, with_constant);
     if (grad) {
       if (psi == raw) {
         for (int j = 0; j < np; ++j) (*grad)[j] += d1 * g[j];
@@ -572,6 +602,13 @@ double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
     }
   }
   return ll;
+}
+
+}  // namespace
+
+double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
+                     std::vector<double>* grad) {
+  return LogLikelihoodImpl(problem, p, grad, true);
 }
 
 double LogPrior(const MleProblem& problem, const std::vector<double>& p,
@@ -594,14 +631,14 @@ double LogPrior(const MleProblem& problem, const std::vector<double>& p,
 
 double Objective(const MleProblem& problem, const std::vector<double>& p,
                  std::vector<double>* grad) {
-  if (problem.priors.empty()) return LogLikelihood(problem, p, grad);
+  if (problem.priors.empty()) return LogLikelihoodImpl(problem, p, grad, false);
   std::vector<double> gp;
   const double lp = LogPrior(problem, p, grad ? &gp : nullptr);
   if (!std::isfinite(lp)) {
     if (grad) grad->assign(p.size(), 0.0);
     return -kInf;
   }
-  const double ll = LogLikelihood(problem, p, grad);
+  const double ll = LogLikelihoodImpl(problem, p, grad, false);
   if (grad) {
     for (size_t j = 0; j < p.size(); ++j) (*grad)[j] += gp[j];
   }
@@ -737,6 +774,19 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
     start[j] = std::clamp(start[j], problem.lower[j], problem.upper[j]);
   }
   InnerResult best;
+  if (!options.use_ceres) {
+    // Newton from a start known to be close (a profile's neighbour); the
+    // check decides whether it got there.
+    MleResult out;
+    out.p = start;
+    out.objective = Objective(problem, out.p);
+    out.converged = std::isfinite(out.objective) &&
+                    Polish(problem, &out.p, &out.objective, 30, 3);
+    out.loglik = LogLikelihood(problem, out.p);
+    out.at_bound = AtBound(problem, out.p);
+    if (!out.converged) out.message = "Newton steps did not converge";
+    return out;
+  }
   if (problem.rho_index < 0 || problem.fixed[problem.rho_index]) {
     const double rho = problem.rho_index >= 0 ? start[problem.rho_index] : 0.0;
     best = FitAtRho(problem, start, rho, options.max_iterations);
@@ -783,7 +833,9 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
   out.objective = best.objective;
   out.iterations = best.iterations;
   out.ridge = best.ridge;
-  if (std::isfinite(out.objective)) Polish(problem, &out.p, &out.objective);
+  if (std::isfinite(out.objective) && options.polish) {
+    Polish(problem, &out.p, &out.objective);
+  }
   out.loglik = LogLikelihood(problem, out.p);
   out.at_bound = AtBound(problem, out.p);
   if (!std::isfinite(out.objective)) {

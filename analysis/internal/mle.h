@@ -96,7 +96,7 @@ struct MleProblem {
 /// and second) and rho.
 double ObservationLogLik(int64_t n, int64_t k, double psi, double rho,
                          double* d_psi = nullptr, double* d2_psi = nullptr,
-                         double* d_rho = nullptr);
+                         double* d_rho = nullptr, bool with_constant = true);
 
 /// Sum of ObservationLogLik; grad (resized) gets d/dp when not null. -inf
 /// where the model's Psi is not finite.
@@ -108,7 +108,8 @@ double LogLikelihood(const MleProblem& problem, const std::vector<double>& p,
 double LogPrior(const MleProblem& problem, const std::vector<double>& p,
                 std::vector<double>* grad = nullptr);
 
-/// LogLikelihood + LogPrior: what Maximize maximises.
+/// LogLikelihood + LogPrior less the constant sum of log C(n, k): what
+/// Maximize maximises (MleResult::objective).
 double Objective(const MleProblem& problem, const std::vector<double>& p,
                  std::vector<double>* grad = nullptr);
 
@@ -147,6 +148,12 @@ struct MaximizeOptions {
   int max_iterations = 200;
   /// Run CheckOptimum at the end (profiles skip it on their inner fits).
   bool check = true;
+  /// Newton steps after Ceres (profiles skip them on their inner fits).
+  bool polish = true;
+  /// false: Newton steps only, from a start near the optimum (a profile's
+  /// neighbouring point); `converged` then says that the last Newton step
+  /// on a positive definite information would gain below 1e-8.
+  bool use_ceres = true;
 };
 
 /// Maximises the objective from `start` (within bounds; values outside are

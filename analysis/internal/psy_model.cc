@@ -127,8 +127,12 @@ std::vector<std::vector<double>> GridPeaks(
       }
     }
   }
+  // Starts far below the best (a likelihood ratio above e^8) are left out.
+  const double best = peaks.empty() ? -kInf : peaks.front().first;
   std::vector<std::vector<double>> out;
-  for (size_t i : chosen) out.push_back(point(i));
+  for (size_t i : chosen) {
+    if (values[i] >= best - 8.0) out.push_back(point(i));
+  }
   if (out.empty()) out.push_back(base);
   return out;
 }
@@ -415,8 +419,13 @@ double PsyModel::PsiAt(const double* p, int c, double x, double* grad) const {
       (family_ == Family::kWeibull && !(t > 0))) {
     return std::numeric_limits<double>::quiet_NaN();
   }
+  if (!grad) {
+    // Without derivatives: F alone (the grids and line searches).
+    return g + scale * SigmoidF(family_, x, AlphaForThreshold(family_, t, beta),
+                                beta);
+  }
   const SigmoidAtThreshold e = EvaluateAtThreshold(family_, x, t, beta);
-  if (grad) {
+  {
     std::fill(grad, grad + num_parameters(), 0.0);
     grad[j0] = scale * e.df_dthreshold * dt0;
     if (j1 >= 0) grad[j1] = scale * e.df_dthreshold * dt1;
@@ -592,7 +601,7 @@ std::vector<std::vector<double>> GridStarts(const PsychometricFitOptions& o,
     index.push_back(m.guess());
   }
   if (o.lapse.free) {
-    axes.push_back(RateAxis(o.lapse, 2));
+    axes.push_back(RateAxis(o.lapse, 1));
     index.push_back(m.lapse());
   }
   return GridPeaks(pr, base, index, axes, count);
@@ -615,9 +624,9 @@ std::vector<std::vector<double>> TanPowerGridStarts(
   }
   if (!std::isfinite(pmin)) return {base};
   std::vector<std::vector<double>> axes = {
-      Linspace(std::log(pmin) - 1.0, std::log(pmax) + 1.0, 15),
-      {-1.0, -0.5, 0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0},
-      Linspace(pr.lower[m.spread()], pr.upper[m.spread()], 7)};
+      Linspace(std::log(pmin) - 1.0, std::log(pmax) + 1.0, 11),
+      {-0.5, 0.0, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0},
+      Linspace(pr.lower[m.spread()], pr.upper[m.spread()], 6)};
   std::vector<int> index = {0, 1, m.spread()};
   if (o.guess.free) {
     axes.push_back(RateAxis(o.guess, 1));
