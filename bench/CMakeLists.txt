@@ -65,3 +65,9 @@ relief_set_warnings(relief_cost_bench)
 add_executable(relief_fit_maxima fit_maxima.cc)
 target_link_libraries(relief_fit_maxima PRIVATE relief::analysis Threads::Threads)
 relief_set_warnings(relief_fit_maxima)
+
+# The coverage study: bias, RMSE and interval coverage on simulated
+# observers (docs/ANALYSIS.md "Coverage").
+add_executable(relief_fit_coverage fit_coverage.cc)
+target_link_libraries(relief_fit_coverage PRIVATE relief::analysis Threads::Threads)
+relief_set_warnings(relief_fit_coverage)

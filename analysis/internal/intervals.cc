@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 #include "replicates.h"
@@ -119,10 +117,6 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
         at_limit = true;
       }
       Point cur = prof.At(u, prev.p, p_hat);
-      if (std::getenv("FIT_DEBUG_PROFILE")) {
-        std::fprintf(stderr, "dir %d u %.6g obj %.6g (hat %.6g target %.6g)\n",
-                     dir, u, cur.objective, obj_hat, target);
-      }
       if (cur.objective > obj_hat + better_tol) {
         out.better = true;
         out.better_p = cur.p;
@@ -205,9 +199,6 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
     }
   }
   out.fits = prof.fits();
-  if (std::getenv("FIT_DEBUG_FITS")) {
-    std::fprintf(stderr, "profile: %d fits\n", out.fits);
-  }
   return out;
 }
 

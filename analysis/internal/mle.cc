@@ -859,7 +859,8 @@ MleResult Maximize(const MleProblem& problem, std::vector<double> start,
 }
 
 bool Covariance(const MleProblem& problem, const std::vector<double>& p,
-                const std::vector<char>& use, std::vector<double>* cov) {
+                const std::vector<char>& use, std::vector<double>* cov,
+                const std::vector<char>* located) {
   const int np = static_cast<int>(p.size());
   std::vector<int> idx;
   for (int j = 0; j < np; ++j) {
@@ -874,8 +875,9 @@ bool Covariance(const MleProblem& problem, const std::vector<double>& p,
     // The data do not locate a parameter within its box: a standard error
     // above a quarter of the box's width says the information is as good as
     // singular in that direction.
-    for (int r = 0; r < m; ++r) {
+    for (int r = 0; r < m && located != nullptr; ++r) {
       const int j = idx[r];
+      if (!(*located)[j]) continue;
       const double width = problem.upper[j] - problem.lower[j];
       if (std::isfinite(width) && width > 0 &&
           std::sqrt(inv[r * m + r]) > 0.25 * width) {

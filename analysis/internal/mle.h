@@ -174,10 +174,12 @@ std::vector<double> Information(const MleProblem& problem,
 /// them. Returns false (cov untouched) when the information is not positive
 /// definite, not finite, or near singular: the smallest eigenvalue of its
 /// correlation form below 1e-9 (some combination of the parameters is not
-/// determined by the data), or a standard error above a quarter of its
-/// parameter's box (the data do not locate it). cov is row-major P x P.
+/// determined by the data), or, for the parameters flagged in `located`, a
+/// standard error above a quarter of the parameter's box (the data do not
+/// locate it). cov is row-major P x P.
 bool Covariance(const MleProblem& problem, const std::vector<double>& p,
-                const std::vector<char>& use, std::vector<double>* cov);
+                const std::vector<char>& use, std::vector<double>* cov,
+                const std::vector<char>* located = nullptr);
 
 /// log det of the information over `idx` when it is positive definite.
 bool LogDetInformation(const MleProblem& problem, const std::vector<double>& p,

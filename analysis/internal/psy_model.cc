@@ -645,8 +645,12 @@ void ComputeCovariance(Part* part) {
   for (int j = 0; j < np; ++j) {
     part->use[j] = !part->problem.fixed[j] && !part->result.at_bound[j];
   }
-  part->cov_ok =
-      Covariance(part->problem, part->result.p, part->use, &part->cov);
+  // Thresholds, spread, kappa and k must be located by the data; the rates
+  // live in their own narrow ranges.
+  std::vector<char> located(np, 0);
+  for (int j = 0; j <= part->model->spread(); ++j) located[j] = 1;
+  part->cov_ok = Covariance(part->problem, part->result.p, part->use,
+                            &part->cov, &located);
 }
 
 int QuantitiesPerCurve(const PsychometricFitOptions& o) {
