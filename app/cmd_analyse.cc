@@ -1,4 +1,4 @@
-// relief analyse INPUT... --out DIR (SPEC §5; docs/ANALYSIS.md).
+// relief analyse INPUT... --out DIR (docs/ANALYSIS.md).
 #include <signal.h>
 #include <CLI/CLI.hpp>
 

@@ -1,4 +1,4 @@
-// Psychometric fits of the psychometric function of SPEC §5 to binomial
+// Psychometric fits of the psychometric function (docs/ANALYSIS.md) to binomial
 // counts, one curve per illumination angle, under three models across
 // angle:
 //

@@ -1,5 +1,5 @@
-// The psychometric function of SPEC §5, written once for the fits in
-// analysis/ and the simulated observers in protocols/.
+// The psychometric function (docs/ANALYSIS.md "Models"), written once for the
+// fits in analysis/ and the simulated observers in protocols/.
 //
 //   Psi(x) = guess + (1 - guess - lapse) * F(x; alpha, beta)
 //
@@ -64,8 +64,8 @@ struct SigmoidAtThreshold {
 SigmoidAtThreshold EvaluateAtThreshold(Family family, double x,
                                        double threshold, double beta);
 
-/// The tan-power threshold law of SPEC §5: kappa * tan(theta)^(-k), with
-/// theta in degrees, in (0, 90).
+/// The tan-power threshold law (docs/ANALYSIS.md): kappa * tan(theta)^(-k),
+/// with theta in degrees, in (0, 90).
 inline double TanPowerThreshold(double kappa, double k, double theta_deg) {
   const double theta = theta_deg * M_PI / 180.0;
   return kappa * std::pow(std::tan(theta), -k);
