@@ -84,3 +84,15 @@ target_link_libraries(relief_end_to_end_bench PRIVATE relief::stimuli
                                                       TBB::tbb
                                                       benchmark::benchmark)
 relief_set_warnings(relief_end_to_end_bench)
+
+# Does every fit reach the maximum? The fit corpus against a dense-grid
+# reference (docs/ANALYSIS.md "Reaching the maximum").
+add_executable(relief_fit_maxima fit_maxima.cc)
+target_link_libraries(relief_fit_maxima PRIVATE relief::analysis Threads::Threads)
+relief_set_warnings(relief_fit_maxima)
+
+# The coverage study: bias, RMSE and interval coverage on simulated
+# observers (docs/ANALYSIS.md "Coverage").
+add_executable(relief_fit_coverage fit_coverage.cc)
+target_link_libraries(relief_fit_coverage PRIVATE relief::analysis Threads::Threads)
+relief_set_warnings(relief_fit_coverage)

@@ -21,3 +21,9 @@ relief_add_test(data_input_test
   SOURCES data_input_test.cc
   LIBS relief::analysis)
 add_dependencies(data_input_test relief)
+relief_add_test(fit_maxima_test
+  SOURCES fit_maxima_test.cc
+  LIBS relief::analysis)
+relief_add_test(intervals_test
+  SOURCES intervals_test.cc
+  LIBS relief::analysis)

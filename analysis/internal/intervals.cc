@@ -1,0 +1,458 @@
+#include "intervals.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "replicates.h"
+
+namespace relief::analysis::internal {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool Cancelled(const std::atomic<bool>* cancel) {
+  return cancel != nullptr && cancel->load(std::memory_order_relaxed);
+}
+
+// The constrained maximum of the objective at u, warm started from the full
+// parameters `warm` (and from `fallback` when that start is infeasible).
+struct Point {
+  double u = 0.0;
+  double objective = -kInf;
+  std::vector<double> p;  // full parameters
+};
+
+class Profiler {
+ public:
+  Profiler(const MleProblem& problem, const Functional& f)
+      : problem_(problem), f_(f), lc_(problem, f.a, f.pivot) {}
+
+  Point At(double u, const std::vector<double>& warm,
+           const std::vector<double>& fallback) {
+    lc_.set_value(u - f_.offset);
+    Point out;
+    out.u = u;
+    for (const std::vector<double>* start : {&warm, &fallback}) {
+      std::vector<double> s = lc_.Reduce(*start);
+      if (!std::isfinite(Objective(lc_.problem(), s))) {
+        // Move the start so that the pivot lands inside its bounds: shift
+        // the parameter with the largest other coefficient.
+        continue;
+      }
+      // Newton from the neighbouring point first; Ceres when that does not
+      // reach a verified maximum.
+      MaximizeOptions newton;
+      newton.use_ceres = false;
+      MleResult r = Maximize(lc_.problem(), s, newton);
+      if (!r.converged) {
+        MaximizeOptions mo;
+        mo.check = false;
+        mo.polish = false;
+        mo.max_iterations = 100;
+        MleResult c = Maximize(lc_.problem(), s, mo);
+        if (!(r.objective >= c.objective)) r = std::move(c);
+      }
+      ++fits_;
+      if (r.objective > out.objective) {
+        out.objective = r.objective;
+        out.p = lc_.Expand(r.p);
+      }
+      if (std::isfinite(out.objective)) break;
+    }
+    return out;
+  }
+
+  int fits() const { return fits_; }
+
+ private:
+  const MleProblem& problem_;
+  const Functional& f_;
+  LinearConstraint lc_;
+  int fits_ = 0;
+};
+
+}  // namespace
+
+ProfileOutcome ProfileInterval(const MleProblem& problem,
+                               const std::vector<double>& p_hat,
+                               const Functional& f, double drop2, double step,
+                               double u_lo, double u_hi,
+                               const std::atomic<bool>* cancel) {
+  ProfileOutcome out;
+  Profiler prof(problem, f);
+  const double u_hat = f.At(p_hat);
+  const double obj_hat = Objective(problem, p_hat);
+  const double target = obj_hat - 0.5 * drop2;
+  const double better_tol = 1e-6 * (1.0 + std::fabs(obj_hat));
+  const double root_target = std::sqrt(drop2);
+  auto root = [&](double obj) {
+    return std::sqrt(2.0 * std::max(0.0, obj_hat - obj)) - root_target;
+  };
+  for (int dir : {-1, 1}) {
+    const double limit = dir < 0 ? u_lo : u_hi;
+    const double room = std::fabs(limit - u_hat);
+    double h = step;
+    if (!(h > 0) || !std::isfinite(h)) {
+      h = std::isfinite(room) ? 0.1 * room
+                              : 0.1 * std::max(std::fabs(u_hat), 1.0);
+    }
+    if (std::isfinite(room)) h = std::min(h, 0.5 * room);
+    if (!(h > 0)) {
+      // The estimate sits on the edge of the box on this side.
+      continue;
+    }
+    Point prev{u_hat, obj_hat, p_hat};
+    std::optional<double> end;
+    bool unbounded = false;
+    for (int it = 0; it < 40; ++it) {
+      if (Cancelled(cancel)) {
+        out.cancelled = true;
+        return out;
+      }
+      double u = prev.u + dir * h;
+      bool at_limit = false;
+      if (dir * (u - limit) >= 0) {
+        u = limit;
+        at_limit = true;
+      }
+      Point cur = prof.At(u, prev.p, p_hat);
+      if (cur.objective > obj_hat + better_tol) {
+        out.better = true;
+        out.better_p = cur.p;
+        out.fits = prof.fits();
+        return out;
+      }
+      if (cur.objective <= target) {
+        // Bracketed between prev (above) and cur (below or infeasible):
+        // secant on the signed root where both are finite, else bisection.
+        Point a = prev, b = cur;
+        for (int r = 0; r < 30; ++r) {
+          if (Cancelled(cancel)) {
+            out.cancelled = true;
+            return out;
+          }
+          double um;
+          if (std::isfinite(b.objective)) {
+            const double ra = root(a.objective), rb = root(b.objective);
+            um = rb != ra ? a.u - ra * (b.u - a.u) / (rb - ra)
+                          : 0.5 * (a.u + b.u);
+            // Keep inside the bracket, away from its ends.
+            const double lo = std::min(a.u, b.u), hi = std::max(a.u, b.u);
+            const double margin = 0.02 * (hi - lo);
+            um = std::clamp(um, lo + margin, hi - margin);
+          } else {
+            um = 0.5 * (a.u + b.u);
+          }
+          const Point m = prof.At(um, a.p, p_hat);
+          if (m.objective > obj_hat + better_tol) {
+            out.better = true;
+            out.better_p = m.p;
+            out.fits = prof.fits();
+            return out;
+          }
+          if (m.objective > target) {
+            a = m;
+          } else {
+            b = m;
+          }
+          const bool close =
+              std::isfinite(m.objective) &&
+              std::fabs(m.objective - target) < 1e-3 * std::max(1.0, drop2);
+          if (close ||
+              std::fabs(b.u - a.u) <= 1e-10 * std::max(1.0, std::fabs(a.u))) {
+            break;
+          }
+        }
+        if (!std::isfinite(b.objective) &&
+            std::fabs(b.u - a.u) <= 1e-8 * std::max(1.0, std::fabs(a.u))) {
+          // The feasible side never fell to the level: the edge of the box.
+          unbounded = true;
+        } else if (std::isfinite(b.objective)) {
+          // Interpolate between the bracket's ends on the signed root.
+          const double ra = root(a.objective), rb = root(b.objective);
+          end = rb != ra ? a.u - ra * (b.u - a.u) / (rb - ra) : a.u;
+        } else {
+          end = a.u;
+        }
+        break;
+      }
+      if (at_limit || !std::isfinite(cur.objective)) {
+        unbounded = true;
+        break;
+      }
+      // Next step from a quadratic model of the drop.
+      const double drop = obj_hat - cur.objective;
+      const double d = std::fabs(cur.u - u_hat);
+      double next = 2.0 * h;
+      if (drop > 1e-12) {
+        // Never shorter than the last step: where the profile flattens
+        // before a jump, shrinking steps would never cross it.
+        const double predicted = d * std::sqrt(0.5 * drop2 / drop) - d;
+        next = std::clamp(1.5 * predicted, h, 4.0 * h);
+      }
+      h = next;
+      prev = cur;
+    }
+    if (!unbounded && end) {
+      (dir < 0 ? out.lo : out.hi) = *end;
+    }
+  }
+  out.fits = prof.fits();
+  return out;
+}
+
+std::vector<PosteriorOutcome> GridPosterior(
+    const MleProblem& problem, const std::vector<double>& p_hat,
+    const std::vector<Functional>& fs, double level,
+    const std::vector<double>& log_jacobian, const std::atomic<bool>* cancel) {
+  std::vector<PosteriorOutcome> out(fs.size());
+  std::vector<int> free;
+  for (size_t j = 0; j < p_hat.size(); ++j) {
+    if (!problem.fixed[j] && static_cast<int>(j) != problem.rho_index) {
+      free.push_back(static_cast<int>(j));
+    }
+  }
+  const int d = static_cast<int>(free.size());
+  if (d == 0 || d > 4) return out;
+  for (int j : free) {
+    if (!std::isfinite(problem.lower[j]) || !std::isfinite(problem.upper[j])) {
+      return out;
+    }
+  }
+  auto density = [&](const std::vector<double>& p) {
+    double s = Objective(problem, p);
+    for (size_t j = 0; j < log_jacobian.size(); ++j)
+      s += log_jacobian[j] * p[j];
+    return s;
+  };
+  // Evaluates the grid with `n[a]` points from lo[a] to hi[a] on axis a;
+  // calls visit(p, log density) for every point.
+  auto sweep = [&](const std::vector<double>& lo, const std::vector<double>& hi,
+                   const std::vector<int>& n, const auto& visit) {
+    size_t total = 1;
+    for (int a = 0; a < d; ++a) total *= n[a];
+    std::vector<double> p = p_hat;
+    for (size_t i = 0; i < total; ++i) {
+      if ((i & 4095) == 0 && Cancelled(cancel)) return false;
+      size_t r = i;
+      for (int a = d - 1; a >= 0; --a) {
+        const int k = static_cast<int>(r % n[a]);
+        r /= n[a];
+        p[free[a]] =
+            n[a] == 1 ? lo[a] : lo[a] + (hi[a] - lo[a]) * k / (n[a] - 1);
+      }
+      visit(p, density(p));
+    }
+    return true;
+  };
+  // Pass 1: where the posterior lives.
+  std::vector<double> lo(d), hi(d);
+  std::vector<int> n1(d);
+  for (int a = 0; a < d; ++a) {
+    lo[a] = problem.lower[free[a]];
+    hi[a] = problem.upper[free[a]];
+    n1[a] = a < 2 ? 41 : 9;
+  }
+  double top = density(p_hat);
+  std::vector<std::pair<std::vector<double>, double>> coarse;
+  if (!sweep(lo, hi, n1, [&](const std::vector<double>& p, double v) {
+        if (std::isfinite(v)) {
+          coarse.push_back({p, v});
+          top = std::max(top, v);
+        }
+      })) {
+    for (auto& o : out) o.cancelled = true;
+    return out;
+  }
+  if (!std::isfinite(top)) return out;
+  std::vector<double> rlo(d), rhi(d);
+  for (int a = 0; a < d; ++a) {
+    rlo[a] = p_hat[free[a]];
+    rhi[a] = p_hat[free[a]];
+  }
+  for (const auto& [p, v] : coarse) {
+    if (v < top - 12.0) continue;
+    for (int a = 0; a < d; ++a) {
+      rlo[a] = std::min(rlo[a], p[free[a]]);
+      rhi[a] = std::max(rhi[a], p[free[a]]);
+    }
+  }
+  std::vector<int> n2(d);
+  for (int a = 0; a < d; ++a) {
+    // One coarse cell beyond what carried mass, within the box.
+    const double cell = (hi[a] - lo[a]) / (n1[a] - 1);
+    rlo[a] = std::max(lo[a], rlo[a] - cell);
+    rhi[a] = std::min(hi[a], rhi[a] + cell);
+    n2[a] = a < 2 ? 81 : (d == 3 ? 17 : 11);
+  }
+  // Pass 2: integrate. Each point carries its weight and the functions.
+  struct Mass {
+    double w;
+    std::vector<double> u;
+  };
+  std::vector<Mass> masses;
+  double peak = -kInf;
+  std::vector<std::pair<std::vector<double>, double>> fine;
+  if (!sweep(rlo, rhi, n2, [&](const std::vector<double>& p, double v) {
+        if (!std::isfinite(v)) return;
+        Mass m;
+        m.w = v;
+        for (const Functional& f : fs) m.u.push_back(f.At(p));
+        masses.push_back(std::move(m));
+        peak = std::max(peak, v);
+      })) {
+    for (auto& o : out) o.cancelled = true;
+    return out;
+  }
+  if (masses.empty()) return out;
+  double total = 0.0;
+  for (Mass& m : masses) {
+    m.w = std::exp(m.w - peak);
+    total += m.w;
+  }
+  // Density left at the edge of the box in threshold or spread (the rates'
+  // bounds are their natural ends): the interval is cut there.
+  bool truncated = false;
+  for (const auto& [q, v] : coarse) {
+    if (v < peak + std::log(1e-3)) continue;
+    for (int a = 0; a < std::min(d, 2); ++a) {
+      if (q[free[a]] <= lo[a] || q[free[a]] >= hi[a]) truncated = true;
+    }
+  }
+  for (size_t k = 0; k < fs.size(); ++k) {
+    std::vector<std::pair<double, double>> uw;
+    uw.reserve(masses.size());
+    for (const Mass& m : masses) uw.push_back({m.u[k], m.w});
+    std::sort(uw.begin(), uw.end());
+    auto quantile = [&](double q) {
+      const double target = q * total;
+      double acc = 0.0;
+      for (size_t i = 0; i < uw.size(); ++i) {
+        const double next = acc + uw[i].second;
+        if (next >= target) {
+          // Spread each point's mass over the half-gaps around it.
+          const double left =
+              i == 0 ? uw[i].first : 0.5 * (uw[i - 1].first + uw[i].first);
+          const double right = i + 1 == uw.size()
+                                   ? uw[i].first
+                                   : 0.5 * (uw[i].first + uw[i + 1].first);
+          const double frac =
+              uw[i].second > 0 ? (target - acc) / uw[i].second : 0.5;
+          return left + frac * (right - left);
+        }
+        acc = next;
+      }
+      return uw.back().first;
+    };
+    out[k].lo = quantile(0.5 * (1.0 - level));
+    out[k].hi = quantile(0.5 * (1.0 + level));
+    out[k].truncated = truncated;
+    out[k].ok = true;
+    out[k].method = "grid";
+  }
+  return out;
+}
+
+PosteriorOutcome LaplacePosterior(const MleProblem& problem,
+                                  const std::vector<double>& p_hat,
+                                  const Functional& f, double level,
+                                  double se_u, double u_lo, double u_hi,
+                                  const std::atomic<bool>* cancel) {
+  PosteriorOutcome out;
+  const double z = NormalQuantile(0.5 + 0.5 * level);
+  const double drop2 = z * z;
+  const double u_hat = f.At(p_hat);
+  bool laplace_ok = se_u > 0 && std::isfinite(se_u);
+  if (laplace_ok) {
+    Profiler prof(problem, f);
+    const double obj_hat = Objective(problem, p_hat);
+    for (int dir : {-1, 1}) {
+      if (Cancelled(cancel)) {
+        out.cancelled = true;
+        return out;
+      }
+      const double u = u_hat + dir * z * se_u;
+      if (u < u_lo || u > u_hi) {
+        laplace_ok = false;
+        break;
+      }
+      const Point pt = prof.At(u, p_hat, p_hat);
+      const double drop = 2.0 * (obj_hat - pt.objective);
+      if (!(std::fabs(drop - drop2) <= 0.3 * drop2)) laplace_ok = false;
+    }
+  }
+  if (laplace_ok) {
+    out.lo = u_hat - z * se_u;
+    out.hi = u_hat + z * se_u;
+    out.ok = true;
+    out.method = "laplace";
+    return out;
+  }
+  const ProfileOutcome r =
+      ProfileInterval(problem, p_hat, f, drop2, se_u, u_lo, u_hi, cancel);
+  if (r.cancelled) {
+    out.cancelled = true;
+    return out;
+  }
+  if (r.better) return out;
+  out.lo = r.lo;
+  out.hi = r.hi;
+  out.ok = r.lo.has_value() && r.hi.has_value();
+  out.truncated = !r.lo || !r.hi;
+  out.method = "profile posterior";
+  return out;
+}
+
+std::optional<std::pair<double, double>> PercentileInterval(
+    const std::vector<double>& sample, double level) {
+  const std::optional<double> lo = Quantile(sample, 0.5 - 0.5 * level);
+  const std::optional<double> hi = Quantile(sample, 0.5 + 0.5 * level);
+  if (!lo || !hi) return std::nullopt;
+  return std::pair{*lo, *hi};
+}
+
+std::optional<std::pair<double, double>> BcaInterval(
+    const std::vector<double>& sample, double estimate,
+    const std::vector<double>& jack, const std::vector<double>& weights,
+    double level) {
+  if (sample.empty() || jack.empty() || jack.size() != weights.size()) {
+    return std::nullopt;
+  }
+  double below = 0.0;
+  for (double v : sample)
+    below += v < estimate ? 1.0 : v == estimate ? 0.5 : 0.0;
+  const double p0 = below / sample.size();
+  if (!(p0 > 0.0 && p0 < 1.0)) return std::nullopt;
+  const double z0 = NormalQuantile(p0);
+  double wsum = 0.0, mean = 0.0;
+  for (size_t i = 0; i < jack.size(); ++i) {
+    wsum += weights[i];
+    mean += weights[i] * jack[i];
+  }
+  if (!(wsum > 0)) return std::nullopt;
+  mean /= wsum;
+  double s2 = 0.0, s3 = 0.0;
+  for (size_t i = 0; i < jack.size(); ++i) {
+    const double d = mean - jack[i];
+    s2 += weights[i] * d * d;
+    s3 += weights[i] * d * d * d;
+  }
+  const double a = s2 > 0 ? s3 / (6.0 * std::pow(s2, 1.5)) : 0.0;
+  if (!std::isfinite(a)) return std::nullopt;
+  auto adjusted = [&](double q) {
+    const double z = NormalQuantile(q);
+    const double denom = 1.0 - a * (z0 + z);
+    if (!(denom > 0)) return std::optional<double>();
+    return std::optional<double>(NormalCdf(z0 + (z0 + z) / denom));
+  };
+  const std::optional<double> q_lo = adjusted(0.5 - 0.5 * level);
+  const std::optional<double> q_hi = adjusted(0.5 + 0.5 * level);
+  if (!q_lo || !q_hi) return std::nullopt;
+  const std::optional<double> lo = Quantile(sample, *q_lo);
+  const std::optional<double> hi = Quantile(sample, *q_hi);
+  if (!lo || !hi) return std::nullopt;
+  return std::pair{*lo, *hi};
+}
+
+}  // namespace relief::analysis::internal
