@@ -5,6 +5,9 @@ relief_add_library(relief_analysis relief::analysis
     internal/mle.cc
     internal/replicates.cc
     paired_scaling.cc
+    population.cc
+    internal/population_likelihood.cc
+    internal/population_report.cc
     data_input.cc
     plots.cc
     analyse.cc

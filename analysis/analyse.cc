@@ -5,6 +5,8 @@
 #include <map>
 #include <sstream>
 
+#include "internal/population_report.h"
+
 namespace relief::analysis {
 namespace {
 
@@ -115,6 +117,12 @@ bool AnalysisOptions::IsValid(std::string* why) const {
     if (why) *why = "no scaling method";
     return false;
   }
+  if (population) {  // its rates are `fit`'s, checked above
+    PopulationOptions p = *population;
+    p.guess = f.guess;
+    p.lapse = f.lapse;
+    if (!p.IsValid(why)) return false;
+  }
   return true;
 }
 
@@ -137,6 +145,13 @@ std::string AnalysisSummary::BriefReport() const {
       s << " " << v.item << " " << buf;
     }
     s << "\n";
+  }
+  for (const PopulationResult& p : population) {
+    for (size_t i = 0; i < p.condition.size(); ++i) {
+      s << (i ? ", " : "") << input.condition_columns[i] << " = "
+        << p.condition[i] << (i + 1 == p.condition.size() ? ": " : "");
+    }
+    s << p.fit.BriefReport();
   }
   for (const std::string& w : warnings) s << "warning: " << w << "\n";
   return s.str();
@@ -183,6 +198,8 @@ bool RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary,
       summary->fits.push_back(std::move(gf));
     }
     summary->group = Summarise(summary->fits);
+    // The population model across observers (population_report.cc).
+    if (!internal::FitPopulations(options, fo, summary, error)) return false;
   }
   return WriteAnalysisOutputs(options, summary, error);
 }

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "internal/population_report.h"
 #include "internal/replicates.h"
 #include "relief/analysis/analyse.h"
 #include "relief/analysis/plots.h"
@@ -442,6 +443,9 @@ class Writer {
            {"warnings", r.warnings}});
     }
     root["scaling"] = scaling;
+    if (!s_->population.empty()) {
+      root["population"] = internal::PopulationJson(*s_);
+    }
     root["warnings"] = s_->warnings;
     std::ofstream f;
     if (!Open("fits.json", &f, error)) return false;
@@ -780,6 +784,7 @@ class Writer {
         f << "<p class=\"w\">" << Html(Join(r.warnings, "; ")) << "</p>\n";
       }
     }
+    f << internal::PopulationHtml(*s_);
     f << "<p>Numbers to full precision: fits.tsv, models.tsv, tests.tsv, "
          "group.tsv, scaling.tsv, fits.json.</p>\n</body></html>\n";
     return true;
@@ -808,10 +813,12 @@ bool WriteAnalysisOutputs(const AnalysisOptions& options,
     if (!w.FitsTsv(error) || !w.ModelsTsv(error) || !w.GroupTsv(error)) {
       return false;
     }
+    if (!internal::WritePopulationTables(options, summary, error)) return false;
   } else if (!w.ScalingTsv(error)) {
     return false;
   }
   w.Plots(&group_stems, &scale_stems);
+  internal::WritePopulationPlots(options, summary);
   return w.FitsJson(error) && w.ReportHtml(group_stems, scale_stems, error);
 }
 

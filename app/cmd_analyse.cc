@@ -35,6 +35,10 @@ struct AnalyseFlags {
   std::vector<double> criteria;
   std::vector<std::string> scaling = {"bradley-terry", "thurstone"};
   bool no_plots = false;
+  // The population model (--model hierarchical); empty / 0: not given.
+  std::string random_effects;
+  std::string population_spread;
+  int quadrature_points = 0;
 };
 
 double ParseValue(const std::string& flag, const std::string& text) {
@@ -84,6 +88,10 @@ int Run(const AnalyseFlags& f) {
   // bounds for the IsValid check.
   o.fit.models.clear();
   for (const std::string& m : f.models) {
+    if (m == "hierarchical" || m == "population") {
+      o.population = an::PopulationOptions();
+      continue;
+    }
     if (m == "all") {
       o.fit.models = {an::ThetaModel::kIndependent, an::ThetaModel::kShared,
                       an::ThetaModel::kTanPower};
@@ -92,6 +100,39 @@ int Run(const AnalyseFlags& f) {
     const auto model = an::ParseThetaModel(m);
     if (!model) throw UsageError("--model: unknown model '" + m + "'");
     o.fit.models.push_back(*model);
+  }
+  // The population model: its flags, and the independent fits it plots
+  // beside it when it is the only model asked for.
+  if (o.population) {
+    if (o.fit.models.empty()) o.fit.models = {an::ThetaModel::kIndependent};
+    if (!f.random_effects.empty()) {
+      const auto form = an::ParseRandomEffectsForm(f.random_effects);
+      if (!form) {
+        throw UsageError(
+            "--random-effects: expected correlated or "
+            "independent, not '" +
+            f.random_effects + "'");
+      }
+      o.population->random_effects = *form;
+    }
+    if (!f.population_spread.empty()) {
+      const auto spread = an::ParsePopulationSpread(f.population_spread);
+      if (!spread) {
+        throw UsageError(
+            "--population-spread: expected observer or shared, "
+            "not '" +
+            f.population_spread + "'");
+      }
+      o.population->spread = *spread;
+    }
+    if (f.quadrature_points != 0) {
+      o.population->quadrature_points = f.quadrature_points;
+    }
+  } else if (!f.random_effects.empty() || !f.population_spread.empty() ||
+             f.quadrature_points != 0) {
+    throw UsageError(
+        "--random-effects, --population-spread and --quadrature-points "
+        "belong to the population model: add --model hierarchical");
   }
   if (f.overdispersion != "none" && f.overdispersion != "beta-binomial") {
     throw UsageError("--overdispersion: expected none or beta-binomial");
@@ -160,7 +201,9 @@ Command AddAnalyseCommand(CLI::App& parent) {
       ->capture_default_str();
   app->add_option("--model", flags->models,
                   "models across angle: independent, shared, tanpower or all "
-                  "(comma-separated)")
+                  "(comma-separated); hierarchical (or population): the "
+                  "tan-power law across observers with random effects on "
+                  "log kappa and k (alone, it also fits independent)")
       ->delimiter(',')
       ->capture_default_str();
   app->add_option("--overdispersion", flags->overdispersion,
@@ -187,6 +230,15 @@ Command AddAnalyseCommand(CLI::App& parent) {
       ->delimiter(',')
       ->capture_default_str();
   app->add_flag("--no-plots", flags->no_plots, "write no plots");
+  app->add_option("--random-effects", flags->random_effects,
+                  "population model: correlated (bivariate normal log kappa "
+                  "and k, the default) or independent");
+  app->add_option("--population-spread", flags->population_spread,
+                  "population model: observer (each its own spread, the "
+                  "default) or shared");
+  app->add_option("--quadrature-points", flags->quadrature_points,
+                  "population model: Gauss-Hermite nodes per random effect, "
+                  "1 to 25 (default 7)");
   command.app = app;
   command.run = [flags]() { return Run(*flags); };
   return command;

@@ -59,3 +59,10 @@ target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief_bench_stimuli
                                                 benchmark::benchmark)
 relief_set_warnings(relief_cost_bench)
+
+# Recovery of known truth by the population tan-power model
+# (docs/ANALYSIS.md "Population model").
+add_executable(relief_population_recovery population_recovery.cc)
+target_link_libraries(relief_population_recovery PRIVATE relief::analysis
+                                                         CLI11::CLI11 TBB::tbb)
+relief_set_warnings(relief_population_recovery)

@@ -11,6 +11,7 @@
 
 #include "relief/analysis/data_input.h"
 #include "relief/analysis/paired_scaling.h"
+#include "relief/analysis/population.h"
 #include "relief/analysis/psychometric_fit.h"
 
 namespace relief::analysis {
@@ -31,6 +32,11 @@ struct AnalysisOptions {
   std::vector<ScalingMethod> scaling = {ScalingMethod::kBradleyTerry,
                                         ScalingMethod::kThurstone};
   bool plots = true;
+  /// The population (hierarchical) tan-power model across observers, one
+  /// fit per condition (docs/ANALYSIS.md "Population model"); nullopt: not
+  /// fitted. Its family, guess, lapse, ci level and threads are those of
+  /// `fit` as resolved for the input.
+  std::optional<PopulationOptions> population;
   bool IsValid(std::string* why) const;
 };
 
@@ -52,12 +58,21 @@ struct GroupStatistic {
   std::optional<double> sem;  // sd / sqrt(n)
 };
 
+/// The population model of one condition (the values of the condition
+/// columns).
+struct PopulationResult {
+  std::vector<std::string> condition;
+  PopulationFit fit;
+  std::string plot;  // stem of its plot in out_dir; empty: none
+};
+
 struct AnalysisSummary {
   InputData input;
   PsychometricFitOptions fit_options;  // as used, defaults resolved
   std::vector<GroupFit> fits;
   std::vector<GroupStatistic> group;
   std::vector<ScalingResult> scaling;
+  std::vector<PopulationResult> population;
   std::vector<std::string> files_written;  // relative to out_dir
   std::vector<std::string> warnings;
   /// A few lines for a terminal.

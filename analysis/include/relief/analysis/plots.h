@@ -58,6 +58,27 @@ bool WriteThresholdPlot(const ThresholdPlot& plot, const std::string& stem,
 bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
                     std::string* error);
 
+/// The population model: every observer's thresholds against angle (dots:
+/// its own per-angle fits; thin line: its conditional tan-power curve) and
+/// the population curve with a band (the between-observer range). The
+/// threshold axis is logarithmic (the tan-power law is a straight line in
+/// log threshold against log tan theta); non-positive values are left out.
+struct PopulationPlotObserver {
+  std::string label;
+  std::vector<double> theta_deg, threshold;  // dots
+  std::vector<double> curve_theta_deg, curve_threshold;
+};
+struct PopulationPlot {
+  std::string title;
+  std::string y_label;
+  std::string note;
+  std::vector<PopulationPlotObserver> observers;
+  std::string population_label, band_label;
+  std::vector<double> theta_deg, threshold, band_lo, band_hi;
+};
+bool WritePopulationPlot(const PopulationPlot& plot, const std::string& stem,
+                         std::string* error);
+
 }  // namespace relief::analysis
 
 #endif  // RELIEF_ANALYSIS_PLOTS_H_
