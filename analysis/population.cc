@@ -75,8 +75,8 @@ struct Problem {
                                   const std::vector<ObserverRule>* prev) const {
     std::vector<ObserverRule> rules(model.NumObservers());
     for (int i = 0; i < model.NumObservers(); ++i) {
-      rules[i] = internal::AdaptRule(model, i, p.data(),
-                                     prev ? (*prev)[i] : ObserverRule());
+      rules[i] = internal::AdaptRule(
+          model, i, p.data(), prev ? (*prev)[i] : ObserverRule(), &nodes);
     }
     return rules;
   }
@@ -124,8 +124,12 @@ bool Cholesky(const Matrix& a, Matrix* l) {
   return true;
 }
 
-// -loglik over the free parameters, the rule held fixed. The free
-// parameters are transformed (v, see ToNatural) and then preconditioned:
+// -loglik over the free parameters. The quadrature rule is re-placed at
+// every evaluation (from the last one's), so the value is the adaptive
+// approximation itself; the gradient is that of the rule held fixed, which
+// differs from the approximation's own by the derivative of its quadrature
+// error (tiny where the quadrature is accurate). The free parameters are
+// transformed (v, see ToNatural) and then preconditioned:
 // v = v0 + C y with C C^T the inverse of an estimate of the Hessian in v,
 // so that BFGS, which starts from the identity, starts from a good
 // curvature model and converges in a few steps from a warm start.
@@ -168,6 +172,7 @@ class Objective : public ceres::FirstOrderFunction {
     const std::vector<double> v = V(y);
     const std::vector<double> p = Natural(v);
     std::vector<double> g;
+    rules_ = pr_.Adapt(p, &rules_);
     const double ll = pr_.LogLik(p, rules_, gradient ? &g : nullptr);
     if (!std::isfinite(ll)) return false;
     *cost = -ll;
@@ -195,7 +200,7 @@ class Objective : public ceres::FirstOrderFunction {
 
  private:
   const Problem& pr_;
-  const std::vector<ObserverRule>& rules_;
+  mutable std::vector<ObserverRule> rules_;  // the last evaluation's
   std::vector<double> base_;
   std::vector<int> index_;
   std::vector<double> v0_;
@@ -291,9 +296,8 @@ struct FitState {
 };
 
 // Maximises the marginal likelihood over the parameters marked in `free`,
-// from p: BFGS with the rule fixed, then the rule re-placed at the new
-// parameters, until a round changes the log-likelihood by < 1e-8. `hv`
-// (HessianV at a nearby point, or null) preconditions the search.
+// from p, by BFGS; `hv` (HessianV at a nearby point, or null)
+// preconditions the search.
 FitState Fit(const Problem& pr, std::vector<double> p,
              const std::vector<char>& free,
              const std::vector<ObserverRule>* start_rules,
@@ -312,48 +316,53 @@ FitState Fit(const Problem& pr, std::vector<double> p,
     return s;
   }
   const Matrix c = hv ? Preconditioner(*hv, index) : Matrix();
-  bool solver_converged = false;
-  for (int round = 0; round < 30; ++round) {
-    std::vector<double> v(index.size());
-    for (size_t j = 0; j < index.size(); ++j) {
-      v[j] = FromNatural(s.p[index[j]], pr.lo[index[j]], pr.hi[index[j]]);
-    }
-    auto* objective = new Objective(pr, s.rules, s.p, index, v, c);
-    ceres::GradientProblem problem(objective);  // takes ownership
-    ceres::GradientProblemSolver::Options options;
-    options.line_search_direction_type = ceres::BFGS;
-    options.max_num_iterations = 2000;
-    options.function_tolerance = 1e-14;
-    options.gradient_tolerance = 1e-9;
-    options.parameter_tolerance = 1e-13;
-    options.logging_type = ceres::SILENT;
-    ceres::GradientProblemSolver::Summary summary;
-    std::vector<double> y(index.size(), 0.0);
-    ceres::Solve(options, problem, y.data(), &summary);
-    const std::vector<double> next = objective->Natural(objective->V(y.data()));
-    const double ll_fixed_rule = -summary.final_cost;
-    std::vector<ObserverRule> rules = pr.Adapt(next, &s.rules);
-    const double ll = pr.LogLik(next, rules, nullptr);
-    if (!std::isfinite(ll)) break;
-    const double gain = ll - s.ll;
-    const double shift = std::fabs(ll - ll_fixed_rule);
-    solver_converged = summary.termination_type == ceres::CONVERGENCE;
-    if (!(ll >= s.ll - 1e-9 || round == 0)) break;
+  std::vector<double> v(index.size());
+  for (size_t j = 0; j < index.size(); ++j) {
+    v[j] = FromNatural(s.p[index[j]], pr.lo[index[j]], pr.hi[index[j]]);
+  }
+  auto* objective = new Objective(pr, s.rules, s.p, index, v, c);
+  ceres::GradientProblem problem(objective);  // takes ownership
+  ceres::GradientProblemSolver::Options options;
+  options.line_search_direction_type = ceres::BFGS;
+  options.max_num_iterations = 2000;
+  options.function_tolerance = 1e-14;
+  options.gradient_tolerance = 1e-9;
+  options.parameter_tolerance = 1e-13;
+  options.logging_type = ceres::SILENT;
+  ceres::GradientProblemSolver::Summary summary;
+  std::vector<double> y(index.size(), 0.0);
+  ceres::Solve(options, problem, y.data(), &summary);
+  const std::vector<double> next = objective->Natural(objective->V(y.data()));
+  std::vector<ObserverRule> rules = pr.Adapt(next, &s.rules);
+  const double ll = pr.LogLik(next, rules, nullptr);
+  const bool solver_converged = summary.termination_type == ceres::CONVERGENCE;
+  if (std::isfinite(ll) && ll >= s.ll) {
     s.p = next;
-    s.rules = rules;
+    s.rules = std::move(rules);
     s.ll = ll;
-    if (std::fabs(gain) < 1e-8 && shift < 1e-8) break;
   }
-  // Converged: the gradient in the transformed free parameters is ~0.
-  std::vector<double> g;
-  pr.LogLik(s.p, s.rules, &g);
-  double worst = 0.0;
-  for (int i : index) {
-    const double v = FromNatural(s.p[i], pr.lo[i], pr.hi[i]);
-    worst = std::max(
-        worst, std::fabs(g[i] * NaturalDerivative(v, pr.lo[i], pr.hi[i])));
+  // Converged: a Newton step from here (the gradient at the re-placed rule,
+  // the preconditioner's curvature) would gain less than 1e-4; without a
+  // preconditioner, what the solver said.
+  s.converged = std::isfinite(s.ll) && solver_converged;
+  if (!c.empty() && std::isfinite(s.ll)) {
+    std::vector<double> g;
+    pr.LogLik(s.p, s.rules, &g);
+    const size_t m = index.size();
+    std::vector<double> gv(m);
+    for (size_t j = 0; j < m; ++j) {
+      const int i = index[j];
+      const double v = FromNatural(s.p[i], pr.lo[i], pr.hi[i]);
+      gv[j] = g[i] * NaturalDerivative(v, pr.lo[i], pr.hi[i]);
+    }
+    double decrement = 0.0;
+    for (size_t j = 0; j < m; ++j) {
+      double y = 0.0;
+      for (size_t i = 0; i <= j; ++i) y += c[i][j] * gv[i];
+      decrement += 0.5 * y * y;
+    }
+    s.converged = decrement < 1e-4;
   }
-  s.converged = std::isfinite(s.ll) && (worst < 1e-3 || solver_converged);
   return s;
 }
 
@@ -495,7 +504,7 @@ ProfileSide ProfileEnd(const Problem& pr, const FitState& mle, int j, int dir,
   FitState out_state;
   bool bracketed = false;
   double distance = first;
-  for (int n = 0; n < 40; ++n) {
+  for (int n = 0; n < 25; ++n) {
     double v = mle.p[j] + dir * distance;
     const bool clipped = dir > 0 ? v >= bound : v <= bound;
     if (clipped) v = bound;
@@ -528,7 +537,7 @@ ProfileSide ProfileEnd(const Problem& pr, const FitState& mle, int j, int dir,
   }
   if (!bracketed) return out;
   int side = 0;
-  for (int it = 0; it < 30 && std::fabs(out_g) >= tol; ++it) {
+  for (int it = 0; it < 15 && std::fabs(out_g) >= tol; ++it) {
     double v = in_v - in_g * (out_v - in_v) / (out_g - in_g);
     if (!(std::isfinite(v) && (v - in_v) * (v - out_v) < 0)) {
       v = 0.5 * (in_v + out_v);
@@ -577,6 +586,11 @@ std::optional<double> Finite(double v) {
 }
 
 std::string Num(double v) { return FormatSignificant(v, 4); }
+std::string Join(const std::vector<std::string>& v) {
+  std::string out;
+  for (size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + v[i];
+  return out;
+}
 std::string Num(const std::optional<double>& v) {
   return v ? FormatSignificant(*v, 4) : std::string("n/a");
 }
@@ -589,7 +603,6 @@ struct Built {
   std::vector<long long> trials;         // per observer
   std::vector<std::set<double>> angles;  // per observer
   std::vector<double> all_angles;
-  std::vector<bool> uniform;  // all responses the same
   double x_min = 0.0, x_max = 0.0, x_pos_min = 0.0;
   long long n_trials = 0;
   std::vector<std::string> warnings;
@@ -602,7 +615,7 @@ Result<Built> Build(const PopulationOptions& o,
   b.pr.model.shared_beta = o.spread == PopulationSpread::kShared;
   std::set<double> angles;
   std::set<double> levels;
-  long long yes = 0;
+  long long all_n = 0, all_yes = 0;
   for (const ObserverCurves& obs : data) {
     std::vector<PopulationCell> cells;
     std::set<double> mine;
@@ -642,15 +655,31 @@ Result<Built> Build(const PopulationOptions& o,
                            " has no trials and is left out");
       continue;
     }
-    bool uniform = k == 0 || k == n;
+    all_n += n;
+    all_yes += k;
+    if (k == 0 || k == n) {
+      // Its thresholds lie beyond every level: it bounds the population
+      // from one side only, and its integrand (a smoothed step) defeats
+      // Gauss-Hermite quadrature. Left out, and said so.
+      b.warnings.push_back("observer " + obs.observer +
+                           " is left out: every response is " +
+                           (k == 0 ? "'no'" : "'yes'") +
+                           ", so its thresholds lie outside the tested levels");
+      continue;
+    }
     b.pr.model.observers.push_back(std::move(cells));
     b.names.push_back(obs.observer);
     b.trials.push_back(n);
     b.angles.push_back(mine);
-    b.uniform.push_back(uniform);
     angles.insert(mine.begin(), mine.end());
     b.n_trials += n;
-    yes += k;
+  }
+  if (all_n > 0 && (all_yes == 0 || all_yes == all_n)) {
+    return Status::InvalidInput(
+        std::string("population model: every response is ") +
+        (all_yes == 0 ? "'no' (chose_test 0)" : "'yes' (chose_test 1)") +
+        ", so the thresholds lie outside the tested levels and cannot be "
+        "estimated");
   }
   const int nobs = b.pr.model.NumObservers();
   if (nobs < 2) {
@@ -669,13 +698,6 @@ Result<Built> Build(const PopulationOptions& o,
     return Status::InvalidInput(
         "population model: needs at least 2 distinct stimulus levels; the "
         "input has 1");
-  }
-  if (yes == 0 || yes == b.n_trials) {
-    return Status::InvalidInput(
-        std::string("population model: every response is ") +
-        (yes == 0 ? "'no' (chose_test 0)" : "'yes' (chose_test 1)") +
-        ", so the thresholds lie outside the tested levels and cannot be "
-        "estimated");
   }
   b.all_angles.assign(angles.begin(), angles.end());
   b.x_min = *levels.begin();
@@ -831,8 +853,8 @@ bool PopulationOptions::IsValid(std::string* why) const {
   const double gmax = guess.free ? guess.upper : guess.value;
   const double lmax = lapse.free ? lapse.upper : lapse.value;
   if (!(gmax + lmax < 1)) return fail("guess + lapse must stay below 1");
-  if (quadrature_points < 1 || quadrature_points > 25) {
-    return fail("quadrature points must be in [1, 25], not " +
+  if (quadrature_points < 3 || quadrature_points > 25) {
+    return fail("quadrature points must be in [3, 25], not " +
                 std::to_string(quadrature_points));
   }
   if (!(ci_level > 0 && ci_level < 1))
@@ -901,9 +923,9 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
     starts.push_back(micro);
   }
   // The searches (starts, the null fit, the profiles' brackets) use a
-  // coarse 3 x 3 rule; what is reported is refined with the full rule.
+  // coarse 5 x 5 rule; what is reported is refined with the full rule.
   Problem coarse = pr;
-  coarse.nodes = ProductRule(std::min(3, options.quadrature_points));
+  coarse.nodes = ProductRule(std::min(5, options.quadrature_points));
   FitState best;
   {
     const auto rules = coarse.Adapt(a, nullptr);
@@ -930,7 +952,7 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
   FitState null_fit;
   std::vector<double> lrt_errors;
   std::vector<PopulationEstimate> est(4);
-  std::vector<std::optional<double>> se;
+  std::vector<std::optional<double>> se(pr.n());
   bool singular = false;
   bool settled = false;
   for (int attempt = 0; attempt < 3 && !settled; ++attempt) {
@@ -979,16 +1001,18 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
         }
         // The coarse profile finds the end roughly; the full rule's
         // search starts just inside it.
-        const ProfileSide c = ProfileEnd(coarse, best_coarse, j, dir, step, 2.0,
-                                         bound, delta, 1e-2, &hv);
         double first = step, grow = 2.0;
-        if (c.limit) {
-          first = 0.97 * std::fabs(*c.limit - best.p[j]);
-          grow = 1.06;
-        } else if (!c.better) {
-          first = std::fabs(bound - best.p[j]);  // open or at 0: check it
+        if (coarse.nodes.q < pr.nodes.q) {
+          const ProfileSide c = ProfileEnd(coarse, best_coarse, j, dir, step,
+                                           2.0, bound, delta, 1e-2, &hv);
+          if (c.limit) {
+            first = 0.97 * std::fabs(*c.limit - best.p[j]);
+            grow = 1.06;
+          } else if (!c.better) {
+            first = std::fabs(bound - best.p[j]);  // open or at 0: check it
+          }
+          if (!(first > 0)) first = step;
         }
-        if (!(first > 0)) first = step;
         sides[t] =
             ProfileEnd(pr, best, j, dir, first, grow, bound, delta, 2e-3, &hv);
       };
@@ -1097,16 +1121,29 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
   fit.num_free_parameters = nfree;
   fit.aic = 2.0 * nfree - 2.0 * fit.loglik;
   {
+    // The quadrature's error: what 4 more nodes an effect change, in all
+    // and per observer.
     const ProductRule finer(options.quadrature_points + 4);
-    const double ll = pr.LogLik(p, best.rules, nullptr, &finer);
-    fit.quadrature_error =
-        std::isfinite(ll) ? std::fabs(ll - fit.loglik) : kInf;
-    if (!(fit.quadrature_error < 0.01)) {
-      fit.warnings.push_back("the quadrature may be inaccurate: " +
-                             std::to_string(options.quadrature_points + 4) +
-                             " nodes change the log-likelihood by " +
-                             Num(fit.quadrature_error) +
-                             " (raise --quadrature-points)");
+    double total = 0.0;
+    std::vector<std::string> inexact;
+    for (int i = 0; i < nobs; ++i) {
+      const double at_q = internal::MarginalLogLik(
+          pr.model, i, p.data(), best.rules[i], pr.nodes, nullptr);
+      const double at_q4 = internal::MarginalLogLik(
+          pr.model, i, p.data(), best.rules[i], finer, nullptr);
+      total += at_q4 - at_q;
+      if (!(std::fabs(at_q4 - at_q) < 0.01)) inexact.push_back(b.names[i]);
+    }
+    fit.quadrature_error = std::isfinite(total) ? std::fabs(total) : kInf;
+    if (!(fit.quadrature_error < 0.01) || !inexact.empty()) {
+      fit.warnings.push_back(
+          "the quadrature may be inaccurate: " +
+          std::to_string(options.quadrature_points + 4) +
+          " nodes change the log-likelihood by " + Num(fit.quadrature_error) +
+          (inexact.empty()
+               ? std::string()
+               : " (by more than 0.01 for observer(s) " + Join(inexact) + ")") +
+          "; raise --quadrature-points");
     }
   }
 
@@ -1211,10 +1248,6 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
     for (double theta : b.angles[i]) {
       o.theta_deg.push_back(theta);
       o.threshold.push_back(TanPowerThreshold(std::exp(lk), kk, theta));
-    }
-    if (b.uniform[i]) {
-      o.warnings.push_back(
-          "all responses the same: its estimates come from the population");
     }
     if (b.angles[i].size() < 2) {
       o.warnings.push_back("one angle only: its k comes from the population");

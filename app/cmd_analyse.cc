@@ -238,7 +238,7 @@ Command AddAnalyseCommand(CLI::App& parent) {
                   "default) or shared");
   app->add_option("--quadrature-points", flags->quadrature_points,
                   "population model: Gauss-Hermite nodes per random effect, "
-                  "1 to 25 (default 7)");
+                  "3 to 25 (default 7)");
   command.app = app;
   command.run = [flags]() { return Run(*flags); };
   return command;

@@ -256,7 +256,8 @@ double ConditionalLogLik(const PopulationModel& model, int observer,
 }
 
 ObserverRule AdaptRule(const PopulationModel& model, int observer,
-                       const double* params, const ObserverRule& start) {
+                       const double* params, const ObserverRule& start,
+                       const ProductRule* refine) {
   // g(z) = log L_i(z) - |z|^2 / 2, maximised by Fisher scoring with step
   // halving.
   auto objective = [&](const double z[2], CondOut* c, bool info) {
@@ -333,6 +334,26 @@ ObserverRule AdaptRule(const PopulationModel& model, int observer,
   rule.scale[0][1] = -r10 / (r00 * r11);
   rule.scale[1][0] = 0.0;
   rule.scale[1][1] = 1.0 / r11;
+  if (!refine || refine->q < 3) return rule;
+  for (int it = 0; it < 2; ++it) {
+    double mean[2], cov[2][2];
+    ConditionalMoments(model, observer, params, rule, *refine, mean, cov);
+    // cov = L L^T (L lower); any square root of cov scales the rule.
+    if (!(cov[0][0] > 1e-12) || !std::isfinite(mean[0]) ||
+        !std::isfinite(mean[1])) {
+      break;
+    }
+    const double l00 = std::sqrt(cov[0][0]);
+    const double l10 = cov[1][0] / l00;
+    const double rest = cov[1][1] - l10 * l10;
+    if (!(rest > 1e-12) || !std::isfinite(rest)) break;
+    rule.centre[0] = mean[0];
+    rule.centre[1] = mean[1];
+    rule.scale[0][0] = l00;
+    rule.scale[0][1] = 0.0;
+    rule.scale[1][0] = l10;
+    rule.scale[1][1] = std::sqrt(rest);
+  }
   return rule;
 }
 

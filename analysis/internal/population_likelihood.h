@@ -112,9 +112,15 @@ double ConditionalLogLik(const PopulationModel& model, int observer,
 /// The rule for observer i at params: the mode of log L_i(z) + log phi(z)
 /// by Fisher scoring (from `start`'s centre), and the inverse square root of
 /// the negative Hessian there (central differences of the analytic gradient;
-/// the expected information if that is not positive definite).
+/// the expected information if that is not positive definite), as Liu and
+/// Pierce place it. With `refine` (Q >= 3 nodes), the rule is then moved to
+/// the conditional mean and scaled by the square root of the conditional
+/// covariance that `refine` computes, twice (Naylor and Smith's adaptive
+/// rule): the posteriors of the tan-power model are skewed, and this rule
+/// converges an order of magnitude faster in Q than the mode's.
 ObserverRule AdaptRule(const PopulationModel& model, int observer,
-                       const double* params, const ObserverRule& start);
+                       const double* params, const ObserverRule& start,
+                       const ProductRule* refine = nullptr);
 
 /// log m_i by the rule; gradient with respect to the natural parameters
 /// added to grad (NumParameters() entries) when not null.

@@ -17,3 +17,7 @@ relief_add_test(analyse_test
   SOURCES analyse_test.cc
   LIBS relief::analysis)
 add_dependencies(analyse_test relief)
+relief_add_test(population_test
+  SOURCES population_test.cc
+  LIBS relief::analysis)
+add_dependencies(population_test relief)

@@ -9,8 +9,8 @@
 // own spread beta_i (a fixed effect) unless the spread is shared; guess and
 // lapse rates are one for the population (fixed or free within bounds).
 // Parameters are estimated by maximum marginal likelihood: each observer's
-// random effects are integrated out by adaptive Gauss-Hermite quadrature
-// (Laplace with one node), and the marginal likelihood is maximised with
+// random effects are integrated out by adaptive Gauss-Hermite quadrature,
+// and the marginal likelihood is maximised with
 // Ceres (BFGS). Intervals are profile-likelihood intervals; k = 1 (the
 // micro-facet prediction) is tested at the population level by a
 // likelihood-ratio test. docs/ANALYSIS.md "Population model" has the
@@ -52,7 +52,8 @@ struct PopulationOptions {
   RateOption lapse{true, 0.0, 0.0, 0.06};
   RandomEffectsForm random_effects = RandomEffectsForm::kCorrelated;
   PopulationSpread spread = PopulationSpread::kPerObserver;
-  /// Gauss-Hermite nodes per random effect, in [1, 25] (1: Laplace).
+  /// Gauss-Hermite nodes per random effect, in [3, 25]. (One node, the
+  /// Laplace approximation, is not offered: see docs/ANALYSIS.md.)
   int quadrature_points = 7;
   /// Interval level in (0, 1).
   double ci_level = 0.95;
