@@ -1184,7 +1184,8 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
       fit.warnings.push_back(
           "the between-observer SD of " + name +
           " is at its boundary 0: the observers do not differ in " + name +
-          " beyond what their trials explain");
+          " beyond what their trials explain (their conditional " + name +
+          " is the population's, with an interval of no width)");
     } else if (std::fabs(p[j]) > kMaxSd * (1 - 1e-6)) {
       fit.warnings.push_back("the between-observer SD of " + name +
                              " is at the edge of its range (" + Num(kMaxSd) +
