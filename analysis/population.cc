@@ -950,7 +950,6 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
   std::vector<char> free_null = pr.free;
   free_null[kMuK] = 0;
   FitState null_fit;
-  std::vector<double> lrt_errors;
   std::vector<PopulationEstimate> est(4);
   std::vector<std::optional<double>> se(pr.n());
   bool singular = false;
@@ -1306,8 +1305,11 @@ std::string PopulationFit::BriefReport() const {
   };
   s << "population model (" << n_observers << " observers, " << n_trials
     << " trials; " << RandomEffectsFormName(options.random_effects)
-    << " random effects on log kappa and k, spread per "
-    << PopulationSpreadName(options.spread) << ", " << options.quadrature_points
+    << " random effects on log kappa and k, "
+    << (options.spread == PopulationSpread::kPerObserver
+            ? "a spread per observer"
+            : "one shared spread")
+    << ", " << options.quadrature_points
     << "x" << options.quadrature_points << "-node adaptive Gauss-Hermite"
     << (options.profile_intervals ? "; profile-likelihood intervals" : "")
     << "):\n";

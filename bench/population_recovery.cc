@@ -10,7 +10,7 @@
 // mean estimate, bias, RMSE (kappa on the log scale as well) and the
 // coverage of the profile-likelihood intervals; the rejection rate of the
 // chi^2 likelihood-ratio test of k = 1 (its size when the truth has k = 1);
-// and the time per fit. Replicate r uses the generator seeded by
+// and the CPU time per fit. Replicate r uses the generator seeded by
 // (seed, r), so results do not depend on the thread count.
 //
 //   relief_population_recovery --replicates 200 --observers 12 --trials 20
@@ -22,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <mutex>
 #include <random>
 #include <string>
@@ -185,10 +186,13 @@ int Main(int argc, char** argv) {
                         static_cast<std::uint64_t>(r)};
       std::mt19937_64 rng(seq);
       const auto data = Simulate(c, rng);
-      const auto a = std::chrono::steady_clock::now();
+      // CPU time of this thread: the fit runs on it alone (threads = 1),
+      // and the figure does not depend on what else the machine runs.
+      timespec a, b;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
       auto fit = an::FitPopulation(o, data);
-      const auto b = std::chrono::steady_clock::now();
-      out[r].seconds = std::chrono::duration<double>(b - a).count();
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
+      out[r].seconds = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec);
       if (fit.ok()) {
         out[r].ok = true;
         out[r].fit = std::move(fit).value();
@@ -261,7 +265,7 @@ int Main(int argc, char** argv) {
       rejected, ok, static_cast<double>(rejected) / std::max(1, ok),
       median_stat, reliable);
   std::printf(
-      "time: %.3g s per fit (one thread each), %.3g s wall on %d threads\n",
+      "time: %.3g s CPU per fit (one thread each), %.3g s wall on %d threads\n",
       seconds / std::max(1, ok), wall, threads);
   return 0;
 }
