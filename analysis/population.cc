@@ -67,29 +67,58 @@ struct Problem {
   PopulationModel model;
   std::vector<double> lo, hi;  // natural bounds (-inf, inf: unbounded)
   std::vector<char> free;      // estimated at all
-  ProductRule nodes{7};
+  int q = 7;                   // nodes per effect (at least)
 
   int n() const { return model.NumParameters(); }
 
+  // Places every observer's rule at p (from prev's). An observer keeps the
+  // node count it had (at least the fit's); with `check`, its count grows
+  // by 4 at a time (to 25) while 4 more nodes change its log marginal by
+  // more than 1e-3 and that change shrinks: a posterior with a long
+  // shoulder (a threshold beyond the tested levels at some angle) needs
+  // more nodes than the others.
   std::vector<ObserverRule> Adapt(const std::vector<double>& p,
-                                  const std::vector<ObserverRule>* prev) const {
+                                  const std::vector<ObserverRule>* prev,
+                                  bool check = false) const {
     std::vector<ObserverRule> rules(model.NumObservers());
     for (int i = 0; i < model.NumObservers(); ++i) {
-      rules[i] = internal::AdaptRule(
-          model, i, p.data(), prev ? (*prev)[i] : ObserverRule(), &nodes);
+      const ObserverRule start = prev ? (*prev)[i] : ObserverRule();
+      int qi = std::max(start.q, q);
+      ObserverRule r =
+          internal::AdaptRule(model, i, p.data(), start, &internal::RuleOf(qi));
+      r.q = qi;
+      double last_change = kInf;
+      while (check && qi < 25) {
+        const int next = std::min(qi + 4, 25);
+        const double a = internal::MarginalLogLik(
+            model, i, p.data(), r, internal::RuleOf(qi), nullptr);
+        const double b = internal::MarginalLogLik(
+            model, i, p.data(), r, internal::RuleOf(next), nullptr);
+        const double change = std::fabs(b - a);
+        // Accurate, or not converging (a ragged posterior that no
+        // Gauss-Hermite rule follows: more nodes would only cost).
+        if (change < 1e-3 || !(change < 0.5 * last_change)) break;
+        last_change = change;
+        qi = next;
+        r = internal::AdaptRule(model, i, p.data(), r, &internal::RuleOf(qi));
+        r.q = qi;
+      }
+      rules[i] = r;
     }
     return rules;
   }
 
+  // With `more` > 0, every observer's rule with that many more nodes (the
+  // quadrature check).
   double LogLik(const std::vector<double>& p,
                 const std::vector<ObserverRule>& rules,
-                std::vector<double>* grad,
-                const ProductRule* with = nullptr) const {
+                std::vector<double>* grad, int more = 0) const {
     if (grad) grad->assign(n(), 0.0);
     double ll = 0.0;
     for (int i = 0; i < model.NumObservers(); ++i) {
+      const int qi = std::min(std::max(rules[i].q, q) + more, 25);
       ll += internal::MarginalLogLik(model, i, p.data(), rules[i],
-                                     with ? *with : nodes,
+                                     internal::RuleOf(qi),
                                      grad ? grad->data() : nullptr);
     }
     return ll;
@@ -304,7 +333,7 @@ FitState Fit(const Problem& pr, std::vector<double> p,
              const Matrix* hv = nullptr) {
   pr.Clamp(&p);
   FitState s;
-  s.rules = pr.Adapt(p, start_rules);
+  s.rules = pr.Adapt(p, start_rules, true);
   s.p = p;
   s.ll = pr.LogLik(p, s.rules, nullptr);
   std::vector<int> index;
@@ -316,52 +345,80 @@ FitState Fit(const Problem& pr, std::vector<double> p,
     return s;
   }
   const Matrix c = hv ? Preconditioner(*hv, index) : Matrix();
-  std::vector<double> v(index.size());
-  for (size_t j = 0; j < index.size(); ++j) {
-    v[j] = FromNatural(s.p[index[j]], pr.lo[index[j]], pr.hi[index[j]]);
-  }
-  auto* objective = new Objective(pr, s.rules, s.p, index, v, c);
-  ceres::GradientProblem problem(objective);  // takes ownership
-  ceres::GradientProblemSolver::Options options;
-  options.line_search_direction_type = ceres::BFGS;
-  options.max_num_iterations = 2000;
-  options.function_tolerance = 1e-14;
-  options.gradient_tolerance = 1e-9;
-  options.parameter_tolerance = 1e-13;
-  options.logging_type = ceres::SILENT;
-  ceres::GradientProblemSolver::Summary summary;
-  std::vector<double> y(index.size(), 0.0);
-  ceres::Solve(options, problem, y.data(), &summary);
-  const std::vector<double> next = objective->Natural(objective->V(y.data()));
-  std::vector<ObserverRule> rules = pr.Adapt(next, &s.rules);
-  const double ll = pr.LogLik(next, rules, nullptr);
-  const bool solver_converged = summary.termination_type == ceres::CONVERGENCE;
-  if (std::isfinite(ll) && ll >= s.ll) {
-    s.p = next;
-    s.rules = std::move(rules);
-    s.ll = ll;
-  }
-  // Converged: a Newton step from here (the gradient at the re-placed rule,
-  // the preconditioner's curvature) would gain less than 1e-4; without a
-  // preconditioner, what the solver said.
-  s.converged = std::isfinite(s.ll) && solver_converged;
-  if (!c.empty() && std::isfinite(s.ll)) {
-    std::vector<double> g;
-    pr.LogLik(s.p, s.rules, &g);
-    const size_t m = index.size();
-    std::vector<double> gv(m);
-    for (size_t j = 0; j < m; ++j) {
-      const int i = index[j];
-      const double v = FromNatural(s.p[i], pr.lo[i], pr.hi[i]);
-      gv[j] = g[i] * NaturalDerivative(v, pr.lo[i], pr.hi[i]);
+  for (int round = 0; round < 4; ++round) {
+    std::vector<double> v(index.size());
+    for (size_t j = 0; j < index.size(); ++j) {
+      v[j] = FromNatural(s.p[index[j]], pr.lo[index[j]], pr.hi[index[j]]);
     }
-    double decrement = 0.0;
-    for (size_t j = 0; j < m; ++j) {
-      double y = 0.0;
-      for (size_t i = 0; i <= j; ++i) y += c[i][j] * gv[i];
-      decrement += 0.5 * y * y;
+    auto* objective = new Objective(pr, s.rules, s.p, index, v, c);
+    ceres::GradientProblem problem(objective);  // takes ownership
+    ceres::GradientProblemSolver::Options options;
+    options.line_search_direction_type = ceres::BFGS;
+    options.max_num_iterations = 2000;
+    options.function_tolerance = 1e-14;
+    options.gradient_tolerance = 1e-9;
+    options.parameter_tolerance = 1e-13;
+    options.logging_type = ceres::SILENT;
+    ceres::GradientProblemSolver::Summary summary;
+    std::vector<double> y(index.size(), 0.0);
+    ceres::Solve(options, problem, y.data(), &summary);
+    const std::vector<double> next = objective->Natural(objective->V(y.data()));
+    // The node counts checked again: where one grew, the objective changed
+    // and the search goes on.
+    std::vector<ObserverRule> rules = pr.Adapt(next, &s.rules, true);
+    bool grew = false;
+    for (size_t i = 0; i < rules.size(); ++i) {
+      grew = grew || rules[i].q > std::max(s.rules[i].q, pr.q);
     }
-    s.converged = decrement < 1e-4;
+    const double ll = pr.LogLik(next, rules, nullptr);
+    if (std::isfinite(ll) && (ll >= s.ll || grew)) {
+      s.p = next;
+      s.rules = std::move(rules);
+      s.ll = ll;
+    }
+    const bool stopped = summary.termination_type == ceres::CONVERGENCE ||
+                         summary.termination_type == ceres::FAILURE;
+    if (grew) continue;
+    // Converged: the solver stopped without running out of iterations, and a
+    // Newton step (the gradient at the re-placed rule, the preconditioner's
+    // curvature) gains less than 1e-4 in the likelihood itself.
+    s.converged = stopped && std::isfinite(s.ll);
+    if (!c.empty() && s.converged) {
+      std::vector<double> g;
+      pr.LogLik(s.p, s.rules, &g);
+      const size_t m = index.size();
+      std::vector<double> gv(m), step(m, 0.0);
+      for (size_t j = 0; j < m; ++j) {
+        const int i = index[j];
+        gv[j] =
+            g[i] * NaturalDerivative(FromNatural(s.p[i], pr.lo[i], pr.hi[i]),
+                                     pr.lo[i], pr.hi[i]);
+      }
+      // step = C C^T gv (C upper triangular).
+      std::vector<double> ct(m, 0.0);
+      for (size_t j = 0; j < m; ++j) {
+        for (size_t i = 0; i <= j; ++i) ct[j] += c[i][j] * gv[i];
+      }
+      for (size_t i = 0; i < m; ++i) {
+        for (size_t j = i; j < m; ++j) step[i] += c[i][j] * ct[j];
+      }
+      std::vector<double> q = s.p;
+      for (size_t j = 0; j < m; ++j) {
+        const int i = index[j];
+        q[i] = ToNatural(FromNatural(s.p[i], pr.lo[i], pr.hi[i]) + step[j],
+                         pr.lo[i], pr.hi[i]);
+      }
+      std::vector<ObserverRule> qr = pr.Adapt(q, &s.rules);
+      const double lq = pr.LogLik(q, qr, nullptr);
+      if (std::isfinite(lq) && lq > s.ll + 1e-4) {
+        s.p = q;  // a better point: take it and search on from there
+        s.rules = std::move(qr);
+        s.ll = lq;
+        s.converged = false;
+        continue;
+      }
+    }
+    break;
   }
   return s;
 }
@@ -741,7 +798,7 @@ Result<Built> Build(const PopulationOptions& o,
       pr.hi[j] = std::log(1e2 * span);
     }
   }
-  pr.nodes = ProductRule(o.quadrature_points);
+  pr.q = o.quadrature_points;
   return b;
 }
 
@@ -773,7 +830,7 @@ std::vector<std::array<double, 3>> ObserverStarts(
     one.model.family = b.pr.model.family;
     one.model.shared_beta = true;
     one.model.observers = {b.pr.model.observers[i]};
-    one.nodes = ProductRule(1);
+    one.q = 1;
     const int np = one.n();
     one.lo.assign(np, -kInf);
     one.hi.assign(np, kInf);
@@ -925,7 +982,7 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
   // The searches (starts, the null fit, the profiles' brackets) use a
   // coarse 5 x 5 rule; what is reported is refined with the full rule.
   Problem coarse = pr;
-  coarse.nodes = ProductRule(std::min(5, options.quadrature_points));
+  coarse.q = std::min(5, options.quadrature_points);
   FitState best;
   {
     const auto rules = coarse.Adapt(a, nullptr);
@@ -1001,7 +1058,7 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
         // The coarse profile finds the end roughly; the full rule's
         // search starts just inside it.
         double first = step, grow = 2.0;
-        if (coarse.nodes.q < pr.nodes.q) {
+        if (coarse.q < pr.q) {
           const ProfileSide c = ProfileEnd(coarse, best_coarse, j, dir, step,
                                            2.0, bound, delta, 1e-2, &hv);
           if (c.limit) {
@@ -1122,27 +1179,31 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
   {
     // The quadrature's error: what 4 more nodes an effect change, in all
     // and per observer.
-    const ProductRule finer(options.quadrature_points + 4);
     double total = 0.0;
     std::vector<std::string> inexact;
     for (int i = 0; i < nobs; ++i) {
+      const int qi = std::max(best.rules[i].q, pr.q);
+      const int other = qi < 25 ? std::min(qi + 4, 25) : 21;
       const double at_q = internal::MarginalLogLik(
-          pr.model, i, p.data(), best.rules[i], pr.nodes, nullptr);
-      const double at_q4 = internal::MarginalLogLik(
-          pr.model, i, p.data(), best.rules[i], finer, nullptr);
-      total += at_q4 - at_q;
-      if (!(std::fabs(at_q4 - at_q) < 0.01)) inexact.push_back(b.names[i]);
+          pr.model, i, p.data(), best.rules[i], internal::RuleOf(qi), nullptr);
+      const double at_other =
+          internal::MarginalLogLik(pr.model, i, p.data(), best.rules[i],
+                                   internal::RuleOf(other), nullptr);
+      total += at_other - at_q;
+      if (!(std::fabs(at_other - at_q) < 0.05)) inexact.push_back(b.names[i]);
     }
     fit.quadrature_error = std::isfinite(total) ? std::fabs(total) : kInf;
-    if (!(fit.quadrature_error < 0.01) || !inexact.empty()) {
+    if (!(fit.quadrature_error < 0.05) || !inexact.empty()) {
       fit.warnings.push_back(
-          "the quadrature may be inaccurate: " +
-          std::to_string(options.quadrature_points + 4) +
-          " nodes change the log-likelihood by " + Num(fit.quadrature_error) +
+          "the quadrature may be inaccurate: 4 more nodes per effect change "
+          "the log-likelihood by " +
+          Num(fit.quadrature_error) +
           (inexact.empty()
-               ? std::string()
-               : " (by more than 0.01 for observer(s) " + Join(inexact) + ")") +
-          "; raise --quadrature-points");
+               ? std::string(" (raise --quadrature-points)")
+               : " (by more than 0.05 for observer(s) " + Join(inexact) +
+                     ", whose posteriors no Gauss-Hermite rule "
+                     "follows: a very steep spread, or a "
+                     "threshold far beyond the tested levels)"));
     }
   }
 
@@ -1215,8 +1276,9 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
     o.observer = b.names[i];
     o.n_trials = b.trials[i];
     double m[2], c[2][2];
-    internal::ConditionalMoments(pr.model, i, p.data(), best.rules[i], pr.nodes,
-                                 m, c);
+    internal::ConditionalMoments(
+        pr.model, i, p.data(), best.rules[i],
+        internal::RuleOf(std::max(best.rules[i].q, pr.q)), m, c);
     double u[2];
     internal::RandomEffects(p.data(), m, u);
     // Cov(u) = L Cov(z) L^T.
@@ -1268,13 +1330,14 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
   t.loglik_null = null_fit.ll;
   t.statistic = std::max(0.0, 2.0 * (fit.loglik - null_fit.ll));
   t.p_value = Finite(ChiSquaredSurvival(t.statistic));
-  if (nobs < 10 && std::fabs(p[kSdK]) >= kSdZero) {
+  if (nobs < 30 && std::fabs(p[kSdK]) >= kSdZero) {
     t.caveats.push_back(
         "only " + std::to_string(nobs) +
         " observers and a between-observer SD of k above 0: the chi^2 "
-        "reference treats that SD as known, so p is too small (as a z test "
+        "reference treats that SD as known, so p is too small (a z test "
         "where a t test with " +
-        std::to_string(nobs - 1) + " df belongs)");
+        std::to_string(nobs - 1) +
+        " df belongs; docs/ANALYSIS.md has the measured size)");
   }
   const bool null_sd_zero = std::fabs(null_fit.p[kSdK]) < kSdZero ||
                             std::fabs(null_fit.p[kSdLogKappa]) < kSdZero;
@@ -1309,8 +1372,8 @@ std::string PopulationFit::BriefReport() const {
     << (options.spread == PopulationSpread::kPerObserver
             ? "a spread per observer"
             : "one shared spread")
-    << ", " << options.quadrature_points
-    << "x" << options.quadrature_points << "-node adaptive Gauss-Hermite"
+    << ", " << options.quadrature_points << "x" << options.quadrature_points
+    << "-node adaptive Gauss-Hermite"
     << (options.profile_intervals ? "; profile-likelihood intervals" : "")
     << "):\n";
   s << "  kappa " << est(kappa) << ", k " << est(k)

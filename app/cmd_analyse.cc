@@ -234,8 +234,8 @@ Command AddAnalyseCommand(CLI::App& parent) {
                   "population model: correlated (bivariate normal log kappa "
                   "and k, the default) or independent");
   app->add_option("--population-spread", flags->population_spread,
-                  "population model: observer (each its own spread, the "
-                  "default) or shared");
+                  "population model: shared (one spread, the default) or "
+                  "observer (each its own)");
   app->add_option("--quadrature-points", flags->quadrature_points,
                   "population model: Gauss-Hermite nodes per random effect, "
                   "3 to 25 (default 7)");

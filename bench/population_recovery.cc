@@ -53,7 +53,10 @@ struct Config {
   double lapse = 0.02;
   int quadrature = 7;
   std::string random_effects = "correlated";
+  std::string spread = "shared";
   bool profile = true;
+  bool verbose = false;
+  int first = 0;  // index of the first replicate
   int threads = 0;
   std::uint64_t seed = 1;
 };
@@ -151,14 +154,25 @@ int Main(int argc, char** argv) {
   app.add_option("--random-effects", c.random_effects,
                  "correlated or independent")
       ->capture_default_str();
+  app.add_option("--population-spread", c.spread, "shared or observer")
+      ->capture_default_str();
   app.add_flag("!--no-profile", c.profile, "skip the profile intervals");
+  app.add_flag("--verbose", c.verbose,
+               "one line per replicate (estimates, intervals, warnings) on "
+               "stderr");
+  app.add_option("--first", c.first,
+                 "index of the first replicate (to rerun one)")
+      ->capture_default_str();
   app.add_option("--threads", c.threads, "replicates in parallel (0: all)")
       ->capture_default_str();
   app.add_option("--seed", c.seed, "seed")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   const auto form = an::ParseRandomEffectsForm(c.random_effects);
-  if (!form) {
-    std::fprintf(stderr, "--random-effects: correlated or independent\n");
+  const auto spread = an::ParsePopulationSpread(c.spread);
+  if (!form || !spread) {
+    std::fprintf(stderr,
+                 "--random-effects: correlated or independent; "
+                 "--population-spread: shared or observer\n");
     return 2;
   }
 
@@ -167,6 +181,7 @@ int Main(int argc, char** argv) {
   o.guess = {false, 0.5, 0.0, 0.5};
   o.lapse = {true, 0.0, 0.0, 0.06};
   o.random_effects = *form;
+  o.spread = *spread;
   o.quadrature_points = c.quadrature;
   o.profile_intervals = c.profile;
   o.threads = 1;
@@ -183,7 +198,7 @@ int Main(int argc, char** argv) {
   arena.execute([&] {
     tbb::parallel_for(0, c.replicates, [&](int r) {
       std::seed_seq seq{static_cast<std::uint64_t>(c.seed),
-                        static_cast<std::uint64_t>(r)};
+                        static_cast<std::uint64_t>(r + c.first)};
       std::mt19937_64 rng(seq);
       const auto data = Simulate(c, rng);
       // CPU time of this thread: the fit runs on it alone (threads = 1),
@@ -210,7 +225,26 @@ int Main(int argc, char** argv) {
   int ok = 0, converged = 0, rejected = 0, reliable = 0;
   double seconds = 0.0;
   std::vector<double> stats;
-  for (const Outcome& r : out) {
+  for (size_t ri = 0; ri < out.size(); ++ri) {
+    const Outcome& r = out[ri];
+    if (c.verbose && r.ok) {
+      const an::PopulationFit& f = r.fit;
+      auto e = [](const an::PopulationEstimate& x) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%.4g [%.4g, %.4g]",
+                      x.value.value_or(NAN), x.lo.value_or(NAN),
+                      x.hi.value_or(NAN));
+        return std::string(buf);
+      };
+      std::string w;
+      for (const std::string& x : f.warnings) w += " | " + x;
+      std::fprintf(stderr,
+                   "replicate %zu: converged %d kappa %s k %s sd1 %s sd2 %s "
+                   "lrt %.3g cpu %.2fs%s\n",
+                   ri + c.first, f.converged ? 1 : 0, e(f.kappa).c_str(),
+                   e(f.k).c_str(), e(f.sd_log_kappa).c_str(), e(f.sd_k).c_str(),
+                   f.k_test.statistic, r.seconds, w.c_str());
+    }
     if (!r.ok) {
       std::fprintf(stderr, "refused: %s\n", r.error.c_str());
       continue;
@@ -234,11 +268,12 @@ int Main(int argc, char** argv) {
   std::printf(
       "# %d replicates x %d observers x %zu angles x %zu levels x %d "
       "trials; kappa %g, k %g, SD log kappa %g, SD k %g, correlation %g, "
-      "beta %g (SD log beta %g), lapse %g; fit: %s, %d nodes, %s\n",
+      "beta %g (SD log beta %g), lapse %g; fit: %s, spread %s, %d nodes, "
+      "%s\n",
       c.replicates, c.observers, c.theta.size(), c.levels.size(), c.trials,
       c.kappa, c.k, c.sd_log_kappa, c.sd_k, c.correlation, c.beta,
-      c.sd_log_beta, c.lapse, c.random_effects.c_str(), c.quadrature,
-      c.profile ? "profile intervals" : "no intervals");
+      c.sd_log_beta, c.lapse, c.random_effects.c_str(), c.spread.c_str(),
+      c.quadrature, c.profile ? "profile intervals" : "no intervals");
   std::printf("fitted %d, converged %d\n", ok, converged);
   std::printf(
       "| quantity | truth | mean | bias | RMSE | 95%% coverage | open ends "

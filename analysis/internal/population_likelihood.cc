@@ -232,6 +232,16 @@ ProductRule::ProductRule(int points) : q(points) {
   }
 }
 
+const ProductRule& RuleOf(int q) {
+  RELIEF_CHECK(q >= 1 && q <= 25, "product rules have 1 to 25 nodes");
+  static const std::vector<ProductRule> rules = [] {
+    std::vector<ProductRule> r;
+    for (int i = 1; i <= 25; ++i) r.emplace_back(i);
+    return r;
+  }();
+  return rules[q - 1];
+}
+
 void RandomEffects(const double* params, const double z[2], double u[2]) {
   const double sw = std::sin(params[kCorrAngle]);
   const double cw = std::cos(params[kCorrAngle]);

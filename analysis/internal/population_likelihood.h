@@ -97,7 +97,12 @@ struct ProductRule {
 struct ObserverRule {
   double centre[2] = {0.0, 0.0};
   double scale[2][2] = {{1.0, 0.0}, {0.0, 1.0}};  // B: B B^T = H^-1
+  int q = 0;  // nodes per effect this observer needs; 0: the fit's default
 };
+
+/// The product rule of q x q nodes, q in [1, 25], built once and shared
+/// (thread-safe).
+const ProductRule& RuleOf(int q);
 
 /// The random effects (log kappa_i - mu1, k_i - mu2) at standardised z.
 void RandomEffects(const double* params, const double z[2], double u[2]);

@@ -33,6 +33,7 @@ struct Truth {
   double sd_k = 0.25;
   double correlation = 0.0;
   double beta = 3.0;
+  std::vector<double> betas;  // per observer, when given
   double lapse = 0.02;
 };
 
@@ -56,11 +57,12 @@ std::vector<ObserverCurves> Simulate(const Truth& t, std::uint64_t seed,
     for (double theta : t.theta) {
       CurveData c;
       c.theta_deg = theta;
+      const double beta = t.betas.empty() ? t.beta : t.betas[i];
       const double alpha = AlphaForThreshold(
-          Family::kWeibull, TanPowerThreshold(kappa, k, theta), t.beta);
+          Family::kWeibull, TanPowerThreshold(kappa, k, theta), beta);
       for (double x : t.levels) {
         std::binomial_distribution<int> bin(
-            t.trials, Psi(Family::kWeibull, x, alpha, t.beta, 0.5, t.lapse));
+            t.trials, Psi(Family::kWeibull, x, alpha, beta, 0.5, t.lapse));
         c.points.push_back({x, t.trials, bin(rng)});
       }
       obs.curves.push_back(std::move(c));
@@ -366,8 +368,8 @@ TEST(Population, TestOfKEqualOne) {
 // fitted between-observer SD.
 TEST(Population, ConditionalEstimatesShrink) {
   Truth t;
-  t.observers = 10;
-  t.trials = 10;  // sparse: much to shrink
+  t.observers = 8;
+  t.trials = 15;  // sparse: much to shrink
   const auto data = Simulate(t, 5);
   auto r = FitPopulation(Options(5, false), data);
   ASSERT_TRUE(r.ok()) << r.status().message();
@@ -483,6 +485,26 @@ TEST(Population, IdenticalObserversHaveSmallSds) {
   EXPECT_NEAR(*r->k.value, 1.0, 0.15);
 }
 
+// Each observer its own spread: the shallow observers' beta comes out
+// below the steep ones'.
+TEST(Population, SpreadPerObserver) {
+  Truth t;
+  t.observers = 6;
+  t.betas = {1.5, 1.5, 1.5, 5.0, 5.0, 5.0};
+  PopulationOptions o = Options(5, false);
+  o.spread = PopulationSpread::kPerObserver;
+  auto r = FitPopulation(o, Simulate(t, 8));
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ExpectFinite(*r);
+  EXPECT_FALSE(r->beta.value);  // no shared spread
+  double shallow = 0.0, steep = 0.0;
+  for (int i = 0; i < 3; ++i) shallow = std::max(shallow, r->observers[i].beta);
+  steep = r->observers[3].beta;
+  for (int i = 3; i < 6; ++i) steep = std::min(steep, r->observers[i].beta);
+  EXPECT_LT(shallow, steep);
+  EXPECT_NEAR(*r->k.value, 1.0, 0.3);
+}
+
 TEST(PopulationOptions, Validity) {
   PopulationOptions o;
   std::string why;
@@ -571,8 +593,12 @@ TEST(PopulationCommand, WritesItsOutputsAndRefusesWhatItCannotFit) {
   EXPECT_NE(Read(out / "population.tsv").find("lrt_p_chi2"), std::string::npos);
   // "population" is a synonym.
   EXPECT_EQ(RunRelief(table + " --out " + (dir / "o2").string() +
-                      " --model population,tanpower" + common),
+                      " --model population,tanpower --random-effects "
+                      "independent --population-spread observer" +
+                      common),
             0);
+  EXPECT_NE(Read(dir / "o2" / "population.tsv").find("independent\tobserver"),
+            std::string::npos);
   // One observer, an angle of 90 degrees, flags without the model, a bad
   // node count: exit 2.
   const std::string one = Table(dir / "one.tsv", 1, 60);

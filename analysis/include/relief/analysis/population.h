@@ -5,9 +5,9 @@
 //
 // and (log kappa_i, k_i) are random effects, bivariate normal across
 // observers with population means (log kappa, k), SDs and a correlation
-// (or independent normals: correlation fixed at 0). Each observer has its
-// own spread beta_i (a fixed effect) unless the spread is shared; guess and
-// lapse rates are one for the population (fixed or free within bounds).
+// (or independent normals: correlation fixed at 0). The spread beta is one
+// for all observers unless each is given its own (a fixed effect); guess
+// and lapse rates are one for the population (fixed or free within bounds).
 // Parameters are estimated by maximum marginal likelihood: each observer's
 // random effects are integrated out by adaptive Gauss-Hermite quadrature,
 // and the marginal likelihood is maximised with
@@ -51,7 +51,7 @@ struct PopulationOptions {
   RateOption guess{false, 0.5, 0.0, 0.5};
   RateOption lapse{true, 0.0, 0.0, 0.06};
   RandomEffectsForm random_effects = RandomEffectsForm::kCorrelated;
-  PopulationSpread spread = PopulationSpread::kPerObserver;
+  PopulationSpread spread = PopulationSpread::kShared;
   /// Gauss-Hermite nodes per random effect, in [3, 25]. (One node, the
   /// Laplace approximation, is not offered: see docs/ANALYSIS.md.)
   int quadrature_points = 7;
