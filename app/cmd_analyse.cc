@@ -35,10 +35,10 @@ struct AnalyseFlags {
   std::vector<double> criteria;
   std::vector<std::string> scaling = {"bradley-terry", "thurstone"};
   bool no_plots = false;
-  // The population model (--model hierarchical); empty / 0: not given.
+  // The population model (--model hierarchical); empty / -1: not given.
   std::string random_effects;
   std::string population_spread;
-  int quadrature_points = 0;
+  int quadrature_points = -1;
 };
 
 double ParseValue(const std::string& flag, const std::string& text) {
@@ -125,11 +125,11 @@ int Run(const AnalyseFlags& f) {
       }
       o.population->spread = *spread;
     }
-    if (f.quadrature_points != 0) {
+    if (f.quadrature_points != -1) {
       o.population->quadrature_points = f.quadrature_points;
     }
   } else if (!f.random_effects.empty() || !f.population_spread.empty() ||
-             f.quadrature_points != 0) {
+             f.quadrature_points != -1) {
     throw UsageError(
         "--random-effects, --population-spread and --quadrature-points "
         "belong to the population model: add --model hierarchical");
