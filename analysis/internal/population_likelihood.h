@@ -16,13 +16,14 @@
 //   m_i = int L_i(mu + L z) phi(z) dz
 //
 // is approximated by a product Gauss-Hermite rule of Q x Q nodes placed at
-// the mode c_i of log L_i + log phi and scaled by the inverse square root
-// B_i of the negative Hessian there (B_i B_i^T = H_i^-1): nodes
-// z = c_i + sqrt(2) B_i t, weights w_t exp(|t|^2) 2 |det B_i| phi(z).
-// Q = 1 is the Laplace approximation. With the rule held fixed the
-// approximation is a smooth function of the parameters with an exact
-// analytic gradient (the fits alternate between fitting with the rule fixed
-// and re-placing the rule at the new parameters).
+// a centre c_i and scaled by B_i (AdaptRule: the mode and the inverse square
+// root of the negative Hessian there, then the conditional mean and the
+// square root of the conditional covariance): nodes z = c_i + sqrt(2) B_i t,
+// weights w_t exp(|t|^2) 2 |det B_i| phi(z). One node at the mode is the
+// Laplace approximation. With the rule held fixed the approximation is a
+// smooth function of the parameters with an exact analytic gradient
+// (MarginalLogLik); the fits re-place the rule at every evaluation
+// (population.cc).
 #ifndef RELIEF_ANALYSIS_INTERNAL_POPULATION_LIKELIHOOD_H_
 #define RELIEF_ANALYSIS_INTERNAL_POPULATION_LIKELIHOOD_H_
 
