@@ -8,6 +8,9 @@ relief_add_library(relief_analysis relief::analysis
     prior.cc
     internal/replicates.cc
     paired_scaling.cc
+    population.cc
+    internal/population_likelihood.cc
+    internal/population_report.cc
     data_input.cc
     plots.cc
     analyse.cc

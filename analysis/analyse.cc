@@ -11,6 +11,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "internal/population_report.h"
 #include "relief/base/format.h"
 
 namespace relief::analysis {
@@ -182,6 +183,12 @@ bool AnalysisOptions::IsValid(std::string* why) const {
     if (why) *why = "no scaling method";
     return false;
   }
+  if (population) {  // its rates are `fit`'s, checked above
+    PopulationOptions p = *population;
+    p.guess = f.guess;
+    p.lapse = f.lapse;
+    if (!p.IsValid(why)) return false;
+  }
   return true;
 }
 
@@ -212,6 +219,13 @@ std::string AnalysisSummary::BriefReport() const {
         << FormatSignificant(v.value.value.value_or(0.0), 6);
     }
     s << "\n";
+  }
+  for (const PopulationResult& p : population) {
+    for (size_t i = 0; i < p.condition.size(); ++i) {
+      s << (i ? ", " : "") << input.condition_columns[i] << " = "
+        << p.condition[i] << (i + 1 == p.condition.size() ? ": " : "");
+    }
+    s << p.fit.BriefReport();
   }
   for (const std::string& w : warnings) s << "warning: " << w << "\n";
   return s.str();
@@ -328,6 +342,12 @@ Status RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary) {
           std::to_string(in.groups.size()) + " data set(s)" +
           (fo.bootstrap > 0 ? "; the bootstrap did not finish" : "");
       summary->warnings.push_back(summary->cancelled);
+    }
+    // The population model across observers (population_report.cc).
+    if (status.ok()) {
+      if (!internal::FitPopulations(options, fo, summary, &error)) {
+        return Status::InvalidInput(error);
+      }
     }
   }
   const Status written = WriteAnalysisOutputs(options, summary);

@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "internal/population_report.h"
 #include "internal/replicates.h"
 #include "relief/analysis/analyse.h"
 #include "relief/analysis/plots.h"
@@ -617,6 +618,9 @@ class Writer {
     root["scaling"] = scaling;
     root["cancelled"] =
         s_->cancelled.empty() ? json(nullptr) : json(s_->cancelled);
+    if (!s_->population.empty()) {
+      root["population"] = internal::PopulationJson(*s_);
+    }
     root["warnings"] = s_->warnings;
     return Emit("fits.json", root.dump(2) + "\n");
   }
@@ -1051,6 +1055,7 @@ class Writer {
         f << "<p class=\"w\">" << Html(Join(r.warnings, "; ")) << "</p>\n";
       }
     }
+    f << internal::PopulationHtml(*s_);
     // The other files of this run; the report itself comes last.
     f << "<h2>Files</h2>\n<p>Numbers to full precision:";
     bool first = true;
@@ -1134,10 +1139,15 @@ Status WriteAnalysisOutputs(const AnalysisOptions& options,
     RELIEF_RETURN_IF_ERROR(w.IntervalsTsv());
     RELIEF_RETURN_IF_ERROR(w.ModelsTsv());
     RELIEF_RETURN_IF_ERROR(w.GroupTsv());
+    std::string error;
+    if (!internal::WritePopulationTables(options, summary, &error)) {
+      return Status::IoError(error);
+    }
   } else {
     RELIEF_RETURN_IF_ERROR(w.ScalingTsv());
   }
   w.Plots(&group_stems, &scale_stems);
+  internal::WritePopulationPlots(options, summary);
   RELIEF_RETURN_IF_ERROR(w.FitsJson());
   return w.ReportHtml(group_stems, scale_stems);
 }

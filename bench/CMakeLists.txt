@@ -96,3 +96,10 @@ relief_set_warnings(relief_fit_maxima)
 add_executable(relief_fit_coverage fit_coverage.cc)
 target_link_libraries(relief_fit_coverage PRIVATE relief::analysis Threads::Threads)
 relief_set_warnings(relief_fit_coverage)
+
+# Recovery of known truth by the population tan-power model
+# (docs/ANALYSIS.md "Population model").
+add_executable(relief_population_recovery population_recovery.cc)
+target_link_libraries(relief_population_recovery PRIVATE relief::analysis
+                                                         CLI11::CLI11 TBB::tbb)
+relief_set_warnings(relief_population_recovery)

@@ -27,3 +27,7 @@ relief_add_test(fit_maxima_test
 relief_add_test(intervals_test
   SOURCES intervals_test.cc
   LIBS relief::analysis)
+relief_add_test(population_test
+  SOURCES population_test.cc
+  LIBS relief::analysis)
+add_dependencies(population_test relief)

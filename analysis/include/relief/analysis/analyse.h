@@ -14,6 +14,7 @@
 
 #include "relief/analysis/data_input.h"
 #include "relief/analysis/paired_scaling.h"
+#include "relief/analysis/population.h"
 #include "relief/analysis/psychometric_fit.h"
 #include "relief/base/status.h"
 
@@ -61,6 +62,11 @@ struct AnalysisOptions {
   /// and model; called from one thread at a time.
   std::function<void(int64_t done, int64_t total)> progress;
   Provenance provenance;
+  /// The population (hierarchical) tan-power model across observers, one
+  /// fit per condition (docs/ANALYSIS.md "Population model"); nullopt: not
+  /// fitted. Its family, guess, lapse, ci level and threads are those of
+  /// `fit` as resolved for the input.
+  std::optional<PopulationOptions> population;
   bool IsValid(std::string* why) const;
 };
 
@@ -88,12 +94,21 @@ struct GroupStatistic {
   std::optional<double> sem;  // sd / sqrt(n)
 };
 
+/// The population model of one condition (the values of the condition
+/// columns).
+struct PopulationResult {
+  std::vector<std::string> condition;
+  PopulationFit fit;
+  std::string plot;  // stem of its plot in out_dir; empty: none
+};
+
 struct AnalysisSummary {
   InputData input;
   PsychometricFitOptions fit_options;  // as used, defaults resolved
   std::vector<GroupFit> fits;
   std::vector<GroupStatistic> group;
   std::vector<ScalingResult> scaling;
+  std::vector<PopulationResult> population;
   std::vector<std::string> files_written;  // relative to out_dir
   /// Input files and their SHA-256 (hex), in the order read.
   std::vector<std::pair<std::string, std::string>> input_hashes;
