@@ -565,7 +565,7 @@ _TABLES = ("fits", "models", "tests", "group", "scaling")
 
 
 def analyse(data, out=None, *, input_kind="auto", x="s", by=(),
-            family="normal", guess=None, lapse=None, guess_bounds=(0.0, 0.5),
+            family=None, guess=None, lapse=None, guess_bounds=(0.0, 0.5),
             lapse_bounds=(0.0, 0.06),
             models=("independent", "shared", "tanpower"),
             overdispersion="none", bootstrap=0, seed=1, threads=0, ci=0.95,
@@ -604,7 +604,7 @@ def analyse(data, out=None, *, input_kind="auto", x="s", by=(),
 
     options = {
         "input_kind": str(input_kind), "x": str(x), "by": as_list(by),
-        "family": str(family),
+        "family": None if family is None else str(family),
         "guess": None if guess is None else (guess if isinstance(guess, str) else _number_text(guess, "--guess")),
         "lapse": None if lapse is None else (lapse if isinstance(lapse, str) else _number_text(lapse, "--lapse")),
         "guess_bounds": [float(v) for v in guess_bounds],

@@ -239,12 +239,15 @@ py::dict Analyse(const std::vector<std::string>& inputs, const std::string& out,
   options.input.kind = *kind;
   options.input.x_column = get("x").cast<std::string>();
   options.input.by = get("by").cast<std::vector<std::string>>();
-  const std::string family_name = get("family").cast<std::string>();
-  const auto family = an::ParseFamily(family_name);
-  if (!family) {
-    throw InputError("--family: unknown family '" + family_name + "'");
+  // None: the input kind's default (weibull for trial logs, normal for
+  // tables), as on the command line.
+  if (const auto family_name = get("family").cast<std::optional<std::string>>()) {
+    const auto family = an::ParseFamily(*family_name);
+    if (!family) {
+      throw InputError("--family: unknown family '" + *family_name + "'");
+    }
+    options.family = *family;
   }
-  options.fit.family = *family;
   options.guess =
       Rate("--guess", get("guess").cast<std::optional<std::string>>(),
            get("guess_bounds").cast<std::vector<double>>());
@@ -290,14 +293,13 @@ py::dict Analyse(const std::vector<std::string>& inputs, const std::string& out,
   }
   options.plots = get("plots").cast<bool>();
   an::AnalysisSummary summary;
-  std::string error;
-  bool ok = false;
+  Status status;
   {
     // Fits and bootstraps run without the GIL.
     py::gil_scoped_release release;
-    ok = an::RunAnalysis(options, &summary, &error);
+    status = an::RunAnalysis(options, &summary);
   }
-  if (!ok) throw InputError(error);
+  if (!status.ok()) throw InputError(status.message());
   return SummaryDict(summary);
 }
 

@@ -278,9 +278,11 @@ TEST(DatasetTest, ConcurrentObserversLoseNoParticipantRow) {
   for (int i = 0; i < kObservers; ++i) {
     threads.emplace_back([&, i] {
       start.arrive_and_wait();
-      errors[static_cast<size_t>(i)] =
-          OpenSession(p, dir.path(), "c" + std::to_string(i), "",
-                      "relief run --observer c" + std::to_string(i));
+      // snprintf: GCC 12 warns falsely (-Wrestrict) on "c" + to_string(i).
+      char id[16];
+      std::snprintf(id, sizeof id, "c%d", i);
+      errors[static_cast<size_t>(i)] = OpenSession(
+          p, dir.path(), id, "", std::string("relief run --observer ") + id);
     });
   }
   for (std::thread& t : threads) t.join();

@@ -13,7 +13,7 @@ relief_add_test(stimuli_test
     shading_test.cc
     statistics_test.cc
     texture_test.cc
-  LIBS relief::stimuli relief_test_util
+  LIBS relief::stimuli relief_test_util TBB::tbb
   FULL_LEAK_STACKS
 )
 target_compile_definitions(stimuli_test PRIVATE
