@@ -348,9 +348,9 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
         Status status;
         {
           ::relief::ScopedStage stage("encode+write");
-          status = stimuli::WriteImageFile(
-              target, image.width, image.height, image.channels,
-              image.pixels.data(), image.format, write, &result);
+          status = stimuli::WriteImageFile(target, image.width, image.height,
+                                           image.channels, image.pixels.data(),
+                                           image.format, write, &result);
         }
         ok = status.ok();
         if (!ok) {

@@ -241,7 +241,8 @@ py::dict Analyse(const std::vector<std::string>& inputs, const std::string& out,
   options.input.by = get("by").cast<std::vector<std::string>>();
   // None: the input kind's default (weibull for trial logs, normal for
   // tables), as on the command line.
-  if (const auto family_name = get("family").cast<std::optional<std::string>>()) {
+  if (const auto family_name =
+          get("family").cast<std::optional<std::string>>()) {
     const auto family = an::ParseFamily(*family_name);
     if (!family) {
       throw InputError("--family: unknown family '" + *family_name + "'");

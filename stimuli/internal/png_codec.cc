@@ -287,8 +287,8 @@ void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
   auto four = [&](const float* p) {
     const __m128 v = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(p), zero), one);
     const __m128d lo = _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(v), scale), half);
-    const __m128d hi = _mm_add_pd(
-        _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale), half);
+    const __m128d hi =
+        _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale), half);
     return _mm_unpacklo_epi64(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi));
   };
   for (; i + 16 <= n; i += 16) {
@@ -317,8 +317,8 @@ void QuantizeTo16(const float* in, size_t n, uint16_t* out) {
   auto four = [&](const float* p) {
     const __m128 v = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(p), zero), one);
     const __m128d lo = _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(v), scale), half);
-    const __m128d hi = _mm_add_pd(
-        _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale), half);
+    const __m128d hi =
+        _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(v, v)), scale), half);
     // Shifted into the signed range, so that a signed pack keeps it.
     return _mm_sub_epi32(
         _mm_unpacklo_epi64(_mm_cvttpd_epi32(lo), _mm_cvttpd_epi32(hi)), bias);
@@ -416,14 +416,14 @@ void ApplyFilter(Filter f, const uint8_t* __restrict cur,
         const __m128i use_a = _mm_andnot_si128(
             _mm_or_si128(_mm_cmpgt_epi16(pa, pb), _mm_cmpgt_epi16(pa, pc)),
             _mm_set1_epi16(-1));
-        const __m128i use_b = _mm_andnot_si128(_mm_cmpgt_epi16(pb, pc),
-                                               _mm_set1_epi16(-1));
-        const __m128i bc = _mm_or_si128(_mm_and_si128(use_b, b),
-                                        _mm_andnot_si128(use_b, c));
-        const __m128i pred = _mm_or_si128(_mm_and_si128(use_a, a),
-                                          _mm_andnot_si128(use_a, bc));
-        const __m128i d = _mm_and_si128(_mm_sub_epi16(x, pred),
-                                        _mm_set1_epi16(0xff));
+        const __m128i use_b =
+            _mm_andnot_si128(_mm_cmpgt_epi16(pb, pc), _mm_set1_epi16(-1));
+        const __m128i bc =
+            _mm_or_si128(_mm_and_si128(use_b, b), _mm_andnot_si128(use_b, c));
+        const __m128i pred =
+            _mm_or_si128(_mm_and_si128(use_a, a), _mm_andnot_si128(use_a, bc));
+        const __m128i d =
+            _mm_and_si128(_mm_sub_epi16(x, pred), _mm_set1_epi16(0xff));
         _mm_storel_epi64(reinterpret_cast<__m128i*>(out + i),
                          _mm_packus_epi16(d, zero));
       }
