@@ -72,10 +72,15 @@ void AddStatistic(std::vector<GroupStatistic>* out, GroupStatistic s,
 }
 
 // An estimate enters a group summary only when it was estimated (not
-// fixed), is away from its bounds, and its model converged: a value at a
-// bound is where the optimiser stopped, not a measurement.
+// fixed), is away from its bounds, its model converged and its interval (if
+// one was computed) is bounded on both sides: a value at a bound is where
+// the optimiser stopped, and one whose interval is unbounded is not
+// determined by the data (a flat observer's threshold anywhere above the
+// levels fits as well), so neither is a measurement to average.
 bool Usable(const Estimate& e, const ModelFit& m) {
-  return e.value && e.free && !e.at_bound && m.converged;
+  const bool bounded = e.interval == IntervalKind::kNone ||
+                       (e.lo.has_value() && e.hi.has_value());
+  return e.value && e.free && !e.at_bound && m.converged && bounded;
 }
 
 // Means and between-observer spreads per condition, model and angle, in
@@ -331,8 +336,8 @@ Status RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary) {
             (g.theta_deg ? " at " + FormatSignificant(*g.theta_deg, 4) + " deg"
                          : std::string()) +
             ": " + std::to_string(g.n_excluded) +
-            " observer(s) left out (estimate at a bound, not converged or "
-            "undefined)");
+            " observer(s) left out (estimate at a bound, not converged, "
+            "undefined or not bounded by the data)");
       }
     }
     if (!status.ok()) {

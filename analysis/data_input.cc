@@ -747,8 +747,7 @@ class Collector {
             where("theta") + ": more than " +
             std::to_string(limits.max_angles) + " angles for observer " +
             Quote(observer) +
-            " (the limit of the models across angle, per observer and "
-            "condition)");
+            " (the limit of one observer and condition)");
       }
       g.curves.push_back({theta, {}, {}, 0});
       curve = &g.curves.back();

@@ -224,6 +224,14 @@ Status CommitTemporary(const std::string& temporary, const std::string& path,
 
 Status WriteFileAtomic(const std::string& path, std::string_view content,
                        Durability durability) {
+  // The rename would replace a folder, device or FIFO (/dev/null) with the
+  // file: refused, the path named.
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    return Status::InvalidInput(path +
+                                ": exists and is not a regular file (a "
+                                "folder, device or FIFO); not replaced");
+  }
   const std::string temp = TemporaryPathFor(path);
   const int fd =
       ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);

@@ -520,8 +520,7 @@ TEST(DataInputLimits, DocumentedLimitsAreCheckedUpFront) {
   o.limits.max_angles = 2;
   EXPECT_EQ(Error("x,n,k,theta_deg\n0.1,1,1,10\n0.1,1,1,20\n0.1,1,1,30\n", o),
             ":4: column 'theta_deg': more than 2 angles for observer 'all' "
-            "(the limit of the models across angle, per observer and "
-            "condition)");
+            "(the limit of one observer and condition)");
   o = InputOptions();
   o.limits.max_groups = 2;
   o.by = {"c"};

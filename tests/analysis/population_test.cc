@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <regex>
 #include <sstream>
 
 #include "analysis/internal/population_likelihood.h"
@@ -583,7 +584,10 @@ TEST(PopulationCommand, WritesItsOutputsAndRefusesWhatItCannotFit) {
   for (const char* f :
        {"population.tsv", "population_observers.tsv", "fits.json"}) {
     const std::string text = Read(out / f);
-    EXPECT_EQ(text.find("nan"), std::string::npos) << f;
+    // "nan" as a value, not inside a word ("provenance").
+    EXPECT_FALSE(
+        std::regex_search(text, std::regex("(^|[^A-Za-z])nan($|[^A-Za-z])")))
+        << f;
     EXPECT_EQ(text.find("\tinf"), std::string::npos) << f;
     EXPECT_EQ(text.find("-inf"), std::string::npos) << f;
   }

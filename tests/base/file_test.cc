@@ -69,6 +69,23 @@ TEST(WriteFileAtomicTest, FailureIsAnIoErrorNamingThePath) {
   EXPECT_EQ(s.ExitCode(), 1);
 }
 
+TEST(WriteFileAtomicTest, NeverReplacesAFolderDeviceOrFifo) {
+  TempDir dir;
+  const std::string fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  fs::create_directory(dir / "sub");
+  for (const std::string& path : {fifo, dir / "sub"}) {
+    const Status s = WriteFileAtomic(path, "x");
+    EXPECT_EQ(s.code(), StatusCode::kInvalidInput) << path;
+    EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
+  }
+  struct stat st;
+  ASSERT_EQ(::stat(fifo.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode));
+  EXPECT_TRUE(fs::is_directory(dir / "sub"));
+  EXPECT_EQ(CountEntries(dir.path()), 2);  // no temporary left
+}
+
 TEST(DurableAppenderTest, FullDiskIsAnIoError) {
   // /dev/full fails every write with ENOSPC.
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";

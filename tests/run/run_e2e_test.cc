@@ -318,8 +318,14 @@ TEST_F(RunTest, AnUnsyncedDisplayIsRefused) {
   EXPECT_EQ(r.err.rfind("relief run: the display failed the sync test: ", 0),
             0u)
       << r.err;
-  const bool named = r.err.find("swaps do not block") != std::string::npos ||
-                     r.err.find("missed a refresh") != std::string::npos;
+  // Which figure fails under Xvfb depends on the machine's load; each
+  // failure names its figure.
+  bool named = false;
+  for (const char* figure :
+       {"swaps do not block", "missed a refresh", "one-refresh swap intervals",
+        "off the nominal", "swap intervals' SD"}) {
+    named = named || r.err.find(figure) != std::string::npos;
+  }
   EXPECT_TRUE(named) << r.err;
   EXPECT_NE(r.err.find("--allow-unsynced"), std::string::npos) << r.err;
   EXPECT_EQ(r.out, "");

@@ -158,11 +158,11 @@ TEST(StimuliCliTest, OneChangedLevelRendersOnlyItsStimuli) {
   const std::string out = dir / "out";
   ASSERT_EQ(Relief({"stimuli", protocol, "--out", out}, dir).status, 0);
   const std::vector<ManifestRow> before = Manifest(out + "/manifest.tsv");
-  text.replace(text.find("0.06, 0.09"), 10, "0.07, 0.09");
+  text.replace(text.find("0.04, 0.08"), 10, "0.05, 0.08");
   WriteFile(protocol, text);
   const RunResult r = Relief({"stimuli", protocol, "--out", out}, dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  // s = 0.07 at four theta: four new 2.5d stimuli; the rest is up to date.
+  // s = 0.05 at four theta: four new 2.5d stimuli; the rest is up to date.
   EXPECT_EQ(Counts(r), std::make_pair(4, 24));
   const std::vector<ManifestRow> after = Manifest(out + "/manifest.tsv");
   ASSERT_EQ(after.size(), 28u);
@@ -172,7 +172,7 @@ TEST(StimuliCliTest, OneChangedLevelRendersOnlyItsStimuli) {
   for (const ManifestRow& row : after) {
     if (!old_files.count(row[1])) {
       ++fresh;
-      EXPECT_EQ(ManifestValue(row, "s"), "0.070000000000000007");
+      EXPECT_EQ(ManifestValue(row, "s"), "0.050000000000000003");
     }
   }
   EXPECT_EQ(fresh, 4);

@@ -72,9 +72,10 @@ struct InputLimits {
   /// Curve groups (observer x condition) over all inputs; each is fitted
   /// and plotted on its own.
   int max_groups = 1000;
-  /// Illumination angles of one observer and condition (the models across
-  /// angle take one threshold per angle).
-  int max_angles = 100;
+  /// Illumination angles of one observer and condition, each a curve fitted
+  /// on its own (the models across angle take at most kMaxAnglesAcross of
+  /// them; above, only the independent model is fitted).
+  int max_angles = 5000;
   bool IsValid(std::string* why) const;
 };
 

@@ -56,7 +56,8 @@ enum class Durability {
 /// beside it (".NAME.PID.N.tmp") is written in full, closed and renamed over
 /// `path`. Any failure (a full disk, a read-only folder) removes the
 /// temporary file, leaves `path` as it was and returns kIoError naming the
-/// path.
+/// path. A `path` that exists and is not a regular file (a folder, a device
+/// such as /dev/null, a FIFO) is not replaced: kInvalidInput.
 Status WriteFileAtomic(const std::string& path, std::string_view content,
                        Durability durability = Durability::kSync);
 
