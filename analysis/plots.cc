@@ -211,21 +211,25 @@ void Dot(plstream& pls, double x, double y, double scale) {
 
 }  // namespace
 
-bool PlottingAvailable() {
-  static const bool available = [] {
-    const char* menu_storage[128];
-    const char* name_storage[128];
-    const char** menus = menu_storage;
-    const char** names = name_storage;
-    int n = 128;
-    plgDevs(&menus, &names, &n);
-    bool png = false, svg = false;
-    for (int i = 0; i < n; ++i) {
-      png = png || std::strcmp(names[i], "pngcairo") == 0;
-      svg = svg || std::strcmp(names[i], "svg") == 0;
+bool PlplotHasDevices(std::initializer_list<const char*> devices) {
+  const char* menu_storage[128];
+  const char* name_storage[128];
+  const char** menus = menu_storage;
+  const char** names = name_storage;
+  int n = 128;
+  plgDevs(&menus, &names, &n);
+  for (const char* device : devices) {
+    bool found = false;
+    for (int i = 0; i < n && !found; ++i) {
+      found = std::strcmp(names[i], device) == 0;
     }
-    return png && svg;
-  }();
+    if (!found) return false;
+  }
+  return true;
+}
+
+bool PlottingAvailable() {
+  static const bool available = PlplotHasDevices({"pngcairo", "svg"});
   return available;
 }
 

@@ -13,6 +13,7 @@
 #include "command.h"
 #include "figure_plots.h"
 #include "reference_flags.h"
+#include "relief/base/format.h"
 #include "relief/stimuli/calibration.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/shading.h"
@@ -39,11 +40,8 @@ struct FiguresFlags {
 
 using stimuli::FormatStatistic;
 
-std::string Num(double v, const char* format = "%g") {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
+// Six significant digits (printf's %g), for titles.
+std::string Num(double v) { return FormatSignificant(v, 6); }
 
 // One method's images and statistics over theta.
 struct MethodSet {
@@ -251,7 +249,7 @@ void DrawSmith(FigureCanvas& c, const std::vector<std::string>& names,
     a.xtick = 10, a.ytick = 0.2;
     a.xlabel = "\u03b8 (deg)";
     a.ylabel = "fraction of the surface in shadow";
-    a.title = names[k] + " relief, \u03b1 = " + Num(alphas[k], "%.4f") +
+    a.title = names[k] + " relief, \u03b1 = " + FormatFixed(alphas[k], 4) +
               " along the light";
     a.legend = 1;
     a.text_scale = 1.6;
@@ -286,14 +284,14 @@ void DrawCalibration(FigureCanvas& c, const std::vector<std::string>& names,
     a.xtick = 10;
     a.xlabel = "\u03b8 (deg)";
     a.ylabel = "contrast (p95\u2212p5)/(2 p50)";
-    a.title = names[k] + " relief: fitted s = " + Num(fits[k].s, "%.4f") +
-              (fits[k].s_se ? " \u00b1 " + Num(*fits[k].s_se, "%.4f") : "");
+    a.title = names[k] + " relief: fitted s = " + FormatFixed(fits[k].s, 4) +
+              (fits[k].s_se ? " \u00b1 " + FormatFixed(*fits[k].s_se, 4) : "");
     a.legend = 1;
     a.text_scale = 1.6;
     c.LinePlot(90 + k * 560, 90, 440, 380, a,
                {{thetas, ref[k], kBlack, 1, 2.0, 17, "reference"},
                 {thetas, fitted[k], kBlue, 1, 2.0, 4,
-                 "2\u00bdD, fitted s = " + Num(fits[k].s, "%.3f")},
+                 "2\u00bdD, fitted s = " + FormatFixed(fits[k].s, 3)},
                 {thetas, paper[k], kOrange, 2, 1.5, -1, "2\u00bdD, s = 0.09"}});
   }
 }

@@ -10,6 +10,7 @@
 #include "app/version.h"
 #include "command.h"
 #include "reference_flags.h"
+#include "relief/base/format.h"
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/shading.h"
 #include "relief/stimuli/statistics.h"
@@ -27,11 +28,8 @@ struct ReferenceCommandFlags {
   double black_level = 2.0 / 255.0;
 };
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+// Six significant digits (printf's %g), for names and messages.
+std::string Num(double v) { return FormatSignificant(v, 6); }
 
 int RunReference(const ReferenceCommandFlags& f) {
   const std::vector<double> thetas = ParseNumberList(f.theta, "--theta");

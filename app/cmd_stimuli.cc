@@ -20,6 +20,7 @@
 #include "backend.h"
 #include "command.h"
 #include "progress.h"
+#include "relief/base/format.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/stimulus_export.h"
 #include "relief/protocols/stimulus_generate.h"
@@ -84,11 +85,7 @@ std::string Join(const std::vector<std::string>& v, const std::string& sep) {
 }
 
 // The shortest text that reads back as `x`.
-std::string Shortest(double x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
+std::string Shortest(double x) { return FormatShortest(x); }
 
 std::vector<std::string> SplitOn(const std::string& text, char sep) {
   std::vector<std::string> parts;

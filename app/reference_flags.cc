@@ -6,16 +6,14 @@
 #include <cmath>
 
 #include "command.h"
+#include "relief/base/format.h"
 
 namespace relief::app {
 
 namespace {
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+// Six significant digits (printf's %g), for names and messages.
+std::string Num(double v) { return FormatSignificant(v, 6); }
 
 bool SameOptions(const stimuli::ReferenceOptions& a,
                  const stimuli::ReferenceOptions& b) {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "command.h"
+#include "relief/base/format.h"
 #include "relief/stimuli/builtin_meshes.h"
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/mesh.h"
@@ -105,11 +106,7 @@ struct ViewStats {
 };
 
 // The shortest text that reads back as `v`.
-std::string Num(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
+std::string Num(double v) { return FormatShortest(v); }
 
 // Drains glGetError; false and `error` when an error was pending.
 bool CheckGl(std::string* error) {

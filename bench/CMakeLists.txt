@@ -47,7 +47,7 @@ endif()
 
 # The run-time-against-error study (docs/PERFORMANCE.md).
 add_executable(relief_tradeoff tradeoff.cc tradeoff_errors.cc tradeoff_plot.cc)
-target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
+target_link_libraries(relief_tradeoff PRIVATE relief::stimuli relief::analysis CLI11::CLI11
                                               PkgConfig::PLPLOT plplot)
 relief_set_warnings(relief_tradeoff)
 

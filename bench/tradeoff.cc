@@ -34,6 +34,7 @@
 #include <thread>
 
 #include "bench/tradeoff.h"
+#include "relief/base/format.h"
 #include "relief/stimuli/normal_map.h"
 #include "relief/stimuli/reference.h"
 #include "relief/stimuli/renderer.h"
@@ -64,11 +65,7 @@ double BestOf(int reps, F&& f) {
   return best;
 }
 
-std::string Fmt(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+std::string Fmt(double v) { return FormatFull(v); }
 
 std::string Fmt(const std::optional<double>& v) {
   return v ? Fmt(*v) : std::string("n/a");

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "bench/tradeoff.h"
+#include "relief/analysis/plots.h"
 
 namespace relief::bench {
 namespace {
@@ -179,28 +180,13 @@ void DrawLegend(plstream& pls, const std::vector<std::string>& methods,
   }
 }
 
-bool Available() {
-  const char* menu_storage[128];
-  const char* name_storage[128];
-  const char** menus = menu_storage;
-  const char** names = name_storage;
-  int n = 128;
-  plgDevs(&menus, &names, &n);
-  bool png = false, svg = false;
-  for (int i = 0; i < n; ++i) {
-    png = png || std::strcmp(names[i], "pngcairo") == 0;
-    svg = svg || std::strcmp(names[i], "svgcairo") == 0;
-  }
-  return png && svg;
-}
-
 }  // namespace
 
 bool WriteParetoPlot(const std::vector<TradeoffRow>& rows,
                      const std::vector<std::string>& methods,
                      const std::string& title, const std::string& stem,
                      std::string* error) {
-  if (!Available()) {
+  if (!analysis::PlplotHasDevices({"pngcairo", "svgcairo"})) {
     *error = "PLplot's cairo devices are not available";
     return false;
   }

@@ -1,4 +1,5 @@
 #include "relief/stimuli/normal_map.h"
+#include "relief/base/format.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -14,11 +15,8 @@ namespace relief::stimuli {
 
 namespace {
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+// Six significant digits (printf's %g), for names and messages.
+std::string Num(double v) { return FormatSignificant(v, 6); }
 
 template <typename F>
 void RunWithThreads(int threads, F&& f) {

@@ -1,4 +1,5 @@
 #include "relief/stimuli/reference.h"
+#include "relief/base/format.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -21,11 +22,8 @@ namespace {
 using internal::MarchOutcome;
 using internal::MarchView;
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+// Six significant digits (printf's %g), for names and messages.
+std::string Num(double v) { return FormatSignificant(v, 6); }
 
 // The samples of a field as the marches read them: heights and gradients
 // as float (the march's memory traffic halved; every method reads the same

@@ -1,4 +1,5 @@
 #include "relief/stimuli/rough_surface.h"
+#include "relief/base/format.h"
 
 #include <algorithm>
 #include <cmath>
@@ -19,11 +20,8 @@ int SignedFrequency(int i, int n, bool* nyquist) {
   return i <= n / 2 ? i : i - n;
 }
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+// Six significant digits (printf's %g), for names and messages.
+std::string Num(double v) { return FormatSignificant(v, 6); }
 
 // Seeds are mixed with a fixed key so that a surface's noise differs from
 // the other users of SplitMix64 with the same seed (the built-in plaster).

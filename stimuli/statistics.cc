@@ -552,9 +552,7 @@ ImageStatistics ComputeStatistics(const std::vector<float>& values,
 
 std::string FormatStatistic(const std::optional<double>& value) {
   if (!value || !std::isfinite(*value)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", *value);
-  return buf;
+  return FormatFull(*value);
 }
 
 }  // namespace relief::stimuli

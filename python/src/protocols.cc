@@ -22,6 +22,7 @@
 #include "app/version.h"
 #include "common.h"
 #include "relief/base/bids.h"
+#include "relief/base/format.h"
 #include "relief/protocols/observers.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/session.h"
@@ -41,11 +42,7 @@ namespace fs = std::filesystem;
 namespace pr = relief::protocols;
 using ProtocolPtr = std::shared_ptr<pr::Protocol>;
 
-std::string Shortest(double x) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
+std::string Shortest(double x) { return FormatShortest(x); }
 
 py::object Duration(const std::optional<pr::Duration>& d) {
   if (!d) return py::none();

@@ -336,7 +336,12 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   int kills_that_landed = 0;
   int kills_mid_session = 0;  // left a log with some but not all trials
   int rows_lost = 0;          // logs cut back after a kill
-  for (int round = 0; round < rounds; ++round) {
+  // Losing rows needs a kill while a session is unfinished, which the random
+  // delays do not always give (start-up takes milliseconds): up to five
+  // times the rounds until one has.
+  for (int round = 0; round < rounds || (lose_unsynced_rows && rows_lost == 0 &&
+                                         round < 5 * rounds);
+       ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
     const std::string data = dir / ("data" + std::to_string(round));
     const int kills = 1 + static_cast<int>(rng.Below(4));
@@ -450,7 +455,7 @@ TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
 TEST(SimulateCliTest, ResumeRegeneratesRowsACrashLost) {
   KillAndResume(Lengthen(testing::SmallConstantProtocol(), "repetitions = 4",
                          "repetitions = 8"),
-                "small", 4, 3, /*lose_unsynced_rows=*/true);
+                "small", 8, 3, /*lose_unsynced_rows=*/true);
 }
 
 // Starts relief with `args`, stdout and stderr to files in `dir` named

@@ -3,6 +3,7 @@
 #ifndef RELIEF_ANALYSIS_PLOTS_H_
 #define RELIEF_ANALYSIS_PLOTS_H_
 
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,7 +48,11 @@ struct ScalePlot {
   std::vector<std::optional<double>> lo, hi;
 };
 
-/// True when PLplot has its pngcairo and svg devices.
+/// True when PLplot has every one of the named output devices ("pngcairo",
+/// "svg", "svgcairo", ...).
+bool PlplotHasDevices(std::initializer_list<const char*> devices);
+
+/// True when PLplot has its pngcairo and svg devices (the analysis plots).
 bool PlottingAvailable();
 
 /// Each writes stem.png and stem.svg; false with `error` if it cannot.
