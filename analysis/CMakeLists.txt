@@ -14,6 +14,7 @@ relief_add_library(relief_analysis relief::analysis
     data_input.cc
     plots.cc
     analyse.cc
+    analyse_arguments.cc
     report.cc
   DEPS
     relief::base

@@ -16,59 +16,13 @@
 #include "command.h"
 #include "progress.h"
 #include "relief/analysis/analyse.h"
+#include "relief/analysis/analyse_arguments.h"
 #include "relief/base/format.h"
 
 namespace relief::app {
 namespace {
 
 namespace an = relief::analysis;
-
-struct AnalyseFlags {
-  std::vector<std::string> inputs;
-  std::string out;
-  std::string input_kind = "auto";
-  std::string x = "s";
-  std::vector<std::string> by;
-  std::string family;  // empty: the input kind's default
-  std::string guess;   // empty: the input kind's default
-  std::string lapse;
-  std::vector<double> guess_bounds = {0.0, 0.5};
-  std::vector<double> lapse_bounds = {0.0, 0.06};
-  std::vector<std::string> models = {"independent", "shared", "tanpower"};
-  std::string overdispersion = "none";
-  std::string prior = "none";
-  std::string intervals = "profile";
-  int bootstrap = 0;
-  std::string bootstrap_kind = "parametric";
-  std::uint64_t seed = 1;
-  int threads = 0;
-  double ci = 0.95;
-  std::vector<double> criteria;
-  std::vector<std::string> scaling = {"bradley-terry", "thurstone"};
-  bool no_plots = false;
-  // Input column mapping and limits (docs/ANALYSIS.md, "Inputs").
-  std::string response;  // COL[=VALUE]
-  std::string correct;
-  std::string observer;
-  std::string theta = "theta_deg";
-  int max_input_mib = 16;
-  // The population model (--model hierarchical); empty / -1: not given.
-  std::string random_effects;
-  std::string population_spread;
-  int quadrature_points = -1;
-};
-
-// The input mapping flags into the reader's options.
-void ApplyInputFlags(const AnalyseFlags& f, an::InputOptions* input) {
-  if (!f.response.empty()) {
-    const Status s = an::ParseResponseMapping(f.response, input);
-    if (!s.ok()) throw UsageError(s.message());
-  }
-  input->correct_column = f.correct;
-  input->observer_column = f.observer;
-  input->theta_column = f.theta;
-  input->limits.max_file_bytes = int64_t{f.max_input_mib} << 20;
-}
 
 // --- SIGINT: the first one asks the analysis to stop and write what it has
 // (exit 130); a second one kills as usual.
@@ -93,43 +47,6 @@ class InterruptHandler {
  private:
   struct sigaction old_ {};
 };
-
-double ParseValue(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size()) {
-    throw UsageError(flag + ": '" + text + "' is neither a number nor 'free'");
-  }
-  return v;
-}
-
-std::optional<an::RateOption> Rate(const std::string& flag,
-                                   const std::string& text,
-                                   const std::vector<double>& bounds,
-                                   bool bounds_given) {
-  if (bounds.size() != 2) {
-    throw UsageError(flag + "-bounds takes two values: LOWER,UPPER");
-  }
-  if (bounds_given && text != "free") {
-    throw UsageError(flag + "-bounds does nothing without " + flag + " free");
-  }
-  if (!(bounds[0] <= bounds[1])) {
-    throw UsageError(flag + "-bounds " + FormatShortest(bounds[0]) + "," +
-                     FormatShortest(bounds[1]) +
-                     ": LOWER must not exceed UPPER");
-  }
-  if (text.empty()) return std::nullopt;
-  an::RateOption r;
-  r.lower = bounds[0];
-  r.upper = bounds[1];
-  if (text == "free") {
-    r.free = true;
-    r.value = bounds[0];
-  } else {
-    r.value = ParseValue(flag, text);
-  }
-  return r;
-}
 
 // The command line as typed (from /proc/self/cmdline), arguments with
 // spaces or quotes single-quoted.
@@ -166,118 +83,17 @@ std::string NowUtc() {
   return buf;
 }
 
-int Run(const AnalyseFlags& f, const CLI::App& app) {
-  auto given = [&](const char* name) { return app.count(name) > 0; };
-  an::AnalysisOptions o;
-  o.inputs = f.inputs;
-  o.out_dir = f.out;
-  const auto kind = an::ParseInputKind(f.input_kind);
-  if (!kind)
-    throw UsageError("--input-kind: unknown kind '" + f.input_kind + "'");
-  o.input.kind = *kind;
-  o.input.x_column = f.x;
-  o.input.by = f.by;
-  ApplyInputFlags(f, &o.input);
-  if (!f.family.empty()) {
-    const auto family = an::ParseFamily(f.family);
-    if (!family) {
-      throw UsageError("--family: unknown family '" + f.family + "'");
-    }
-    o.family = *family;
-  }
-  o.guess = Rate("--guess", f.guess, f.guess_bounds, given("--guess-bounds"));
-  o.lapse = Rate("--lapse", f.lapse, f.lapse_bounds, given("--lapse-bounds"));
-  o.fit.models.clear();
-  for (const std::string& m : f.models) {
-    if (m == "hierarchical" || m == "population") {
-      o.population = an::PopulationOptions();
-      continue;
-    }
-    if (m == "all") {
-      o.fit.models = {an::ThetaModel::kIndependent, an::ThetaModel::kShared,
-                      an::ThetaModel::kTanPower};
-      continue;
-    }
-    const auto model = an::ParseThetaModel(m);
-    if (!model) throw UsageError("--model: unknown model '" + m + "'");
-    o.fit.models.push_back(*model);
-  }
-  // The population model: its flags, and the independent fits it plots
-  // beside it when it is the only model asked for.
-  if (o.population) {
-    if (o.fit.models.empty()) o.fit.models = {an::ThetaModel::kIndependent};
-    if (!f.random_effects.empty()) {
-      const auto form = an::ParseRandomEffectsForm(f.random_effects);
-      if (!form) {
-        throw UsageError(
-            "--random-effects: expected correlated or "
-            "independent, not '" +
-            f.random_effects + "'");
-      }
-      o.population->random_effects = *form;
-    }
-    if (!f.population_spread.empty()) {
-      const auto spread = an::ParsePopulationSpread(f.population_spread);
-      if (!spread) {
-        throw UsageError(
-            "--population-spread: expected observer or shared, "
-            "not '" +
-            f.population_spread + "'");
-      }
-      o.population->spread = *spread;
-    }
-    if (f.quadrature_points != -1) {
-      o.population->quadrature_points = f.quadrature_points;
-    }
-  } else if (!f.random_effects.empty() || !f.population_spread.empty() ||
-             f.quadrature_points != -1) {
-    throw UsageError(
-        "--random-effects, --population-spread and --quadrature-points "
-        "belong to the population model: add --model hierarchical");
-  }
-  if (f.overdispersion != "none" && f.overdispersion != "beta-binomial") {
-    throw UsageError("--overdispersion: expected none or beta-binomial");
-  }
-  o.fit.beta_binomial = f.overdispersion == "beta-binomial";
-  const Result<an::PriorOptions> prior = an::ParsePriorOption(f.prior);
-  if (!prior.ok()) throw UsageError("--prior: " + prior.status().message());
-  o.fit.prior = *prior;
-  if (f.intervals != "profile" && f.intervals != "wald") {
-    throw UsageError("--intervals: expected profile or wald");
-  }
-  o.fit.profile = f.intervals == "profile";
-  if (f.bootstrap == 0) {
-    for (const char* flag : {"--seed", "--bootstrap-kind", "--threads"}) {
-      if (given(flag)) {
-        throw UsageError(std::string(flag) +
-                         " does nothing without --bootstrap N (N > 0)");
-      }
+int Run(an::AnalyseArguments f, const CLI::App& app) {
+  // Which flags were typed: those that would do nothing are refused.
+  for (const CLI::Option* option : app.get_options()) {
+    if (option->count() == 0) continue;
+    for (const std::string& name : option->get_lnames()) {
+      f.given.insert("--" + name);
     }
   }
-  const auto bkind = an::ParseBootstrapKind(f.bootstrap_kind);
-  if (!bkind) {
-    throw UsageError("--bootstrap-kind: expected parametric or nonparametric");
-  }
-  o.fit.bootstrap = f.bootstrap;
-  o.fit.bootstrap_kind = *bkind;
-  o.fit.seed = f.seed;
-  o.fit.threads = f.threads;
-  o.fit.ci_level = f.ci;
-  o.fit.criteria = f.criteria;
-  o.scaling.clear();
-  for (const std::string& s : f.scaling) {
-    const auto method = an::ParseScalingMethod(s);
-    if (!method) throw UsageError("--scaling: unknown method '" + s + "'");
-    o.scaling.push_back(*method);
-  }
-  o.scaling_given = given("--scaling");
-  for (const char* flag :
-       {"--family", "--model", "--prior", "--guess", "--lapse",
-        "--guess-bounds", "--lapse-bounds", "--overdispersion", "--criterion",
-        "--bootstrap-kind", "--intervals"}) {
-    o.psychometric_given = o.psychometric_given || given(flag);
-  }
-  o.plots = !f.no_plots;
+  Result<an::AnalysisOptions> options = an::MakeAnalysisOptions(f);
+  if (!options.ok()) throw UsageError(options.status().message());
+  an::AnalysisOptions& o = *options;
   o.provenance.software = std::string("relief ") + kVersion;
   o.provenance.command_line = CommandLine();
   o.provenance.started = NowUtc();
@@ -320,7 +136,7 @@ int Run(const AnalyseFlags& f, const CLI::App& app) {
 }  // namespace
 
 Command AddAnalyseCommand(CLI::App& parent) {
-  auto flags = std::make_shared<AnalyseFlags>();
+  auto flags = std::make_shared<an::AnalyseArguments>();
   Command command;
   CLI::App* app = parent.add_subcommand(
       "analyse",
@@ -427,7 +243,8 @@ Command AddAnalyseCommand(CLI::App& parent) {
                   "(comma-separated)")
       ->delimiter(',')
       ->capture_default_str();
-  app->add_flag("--no-plots", flags->no_plots, "write no plots");
+  app->add_flag_callback(
+      "--no-plots", [flags] { flags->plots = false; }, "write no plots");
   app->add_option("--random-effects", flags->random_effects,
                   "population model: correlated (bivariate normal log kappa "
                   "and k, the default) or independent");

@@ -564,31 +564,37 @@ class Analysis:
 _TABLES = ("fits", "models", "tests", "group", "scaling")
 
 
-def analyse(data, out=None, *, input_kind="auto", x="s", by=(),
-            family=None, guess=None, lapse=None, guess_bounds=(0.0, 0.5),
-            lapse_bounds=(0.0, 0.06),
-            models=("independent", "shared", "tanpower"),
-            overdispersion="none", bootstrap=0, seed=1, threads=0, ci=0.95,
-            criteria=(), scaling=("bradley-terry", "thurstone"), plots=None):
+def analyse(data, out=None, *, input_kind=None, x=None, by=None,
+            family=None, guess=None, lapse=None, guess_bounds=None,
+            lapse_bounds=None, models=None, overdispersion=None, prior=None,
+            intervals=None, bootstrap=None, bootstrap_kind=None, seed=None,
+            threads=None, ci=None, criteria=None, scaling=None, response=None,
+            correct=None, observer=None, theta=None, max_input_mib=None,
+            random_effects=None, population_spread=None,
+            quadrature_points=None, plots=None):
     """Psychometric fits, as ``relief analyse INPUT... --out OUT`` does
     (docs/ANALYSIS.md), returning the fits as Python objects.
 
     ``data``: a file or folder name (trial logs, aggregated x/n/k tables,
-    paired tables), a pandas DataFrame or a dict of columns with the same
-    columns as such a file, or a list of these. A DataFrame is handed over
-    as the table ``dataframe.tsv`` (``dataframeN.tsv`` for the N-th of
-    several), so its observers are named as a file's (an ``observer`` or
-    ``participant_id`` column; else "all" for an aggregated table, the file
-    name "dataframe" for trial logs), and a message about line L means row
-    L - 2.
+    paired tables, PsychoPy or jsPsych files), a pandas DataFrame or a dict
+    of columns with the same columns as such a file, or a list of these. A
+    DataFrame is handed over as the table ``dataframe.tsv``
+    (``dataframeN.tsv`` for the N-th of several), so its observers are named
+    as a file's (an ``observer`` or ``participant_id`` column; else "all"
+    for an aggregated table, the file name "dataframe" for trial logs), and a
+    message about line L means row L - 2.
     ``out``: the folder for fits.tsv, fits.json, the plots and report.html;
     None writes them to a temporary folder that is removed (and makes no
-    plots unless ``plots=True``). The other keywords are the command's flags:
-    ``guess`` and ``lapse`` are a number or "free" (None: the input kind's
-    default), ``models`` any of independent, shared, tanpower, all;
-    ``overdispersion`` none or beta-binomial; ``bootstrap`` replicates with
-    ``seed``; ``criteria`` extra threshold criteria; ``scaling`` thurstone,
-    bradley-terry.
+    plots unless ``plots=True``).
+
+    Every other keyword is the command's flag of that name (``models`` is
+    ``--model``, ``criteria`` ``--criterion``), checked by the same library
+    function as the command line, so the same values are accepted, refused
+    and defaulted; a keyword left at None is a flag not given. ``guess`` and
+    ``lapse`` are a number or "free"; ``models`` any of independent, shared,
+    tanpower, all, hierarchical; ``prior`` none, default or a TOML file;
+    ``intervals`` profile or wald; ``bootstrap`` replicates with ``seed`` and
+    ``bootstrap_kind``; ``scaling`` thurstone, bradley-terry.
 
     Returns an :class:`Analysis`. The estimates equal those of ``relief
     analyse`` on the same table. Raises InputError with the command's
@@ -600,21 +606,44 @@ def analyse(data, out=None, *, input_kind="auto", x="s", by=(),
     frames = [d for d in items if not isinstance(d, (str, _os.PathLike))]
 
     def as_list(value):
-        return [value] if isinstance(value, str) else list(value)
+        return [value] if isinstance(value, (str, _numbers.Real)) else list(value)
 
-    options = {
-        "input_kind": str(input_kind), "x": str(x), "by": as_list(by),
-        "family": None if family is None else str(family),
-        "guess": None if guess is None else (guess if isinstance(guess, str) else _number_text(guess, "--guess")),
-        "lapse": None if lapse is None else (lapse if isinstance(lapse, str) else _number_text(lapse, "--lapse")),
-        "guess_bounds": [float(v) for v in guess_bounds],
-        "lapse_bounds": [float(v) for v in lapse_bounds],
-        "models": as_list(models), "overdispersion": str(overdispersion),
-        "bootstrap": int(bootstrap), "seed": int(seed), "threads": int(threads),
-        "ci": float(ci), "criteria": [float(c) for c in as_list(criteria)] if not isinstance(criteria, _numbers.Real) else [float(criteria)],
-        "scaling": as_list(scaling),
-        "plots": bool(plots) if plots is not None else out is not None,
+    def rate(value, what):
+        return value if isinstance(value, str) else _number_text(value, what)
+
+    given = {
+        "input_kind": input_kind, "x": x, "by": by, "family": family,
+        "guess": guess, "lapse": lapse, "guess_bounds": guess_bounds,
+        "lapse_bounds": lapse_bounds, "models": models,
+        "overdispersion": overdispersion, "prior": prior,
+        "intervals": intervals, "bootstrap": bootstrap,
+        "bootstrap_kind": bootstrap_kind, "seed": seed, "threads": threads,
+        "ci": ci, "criteria": criteria, "scaling": scaling,
+        "response": response, "correct": correct, "observer": observer,
+        "theta": theta, "max_input_mib": max_input_mib,
+        "random_effects": random_effects,
+        "population_spread": population_spread,
+        "quadrature_points": quadrature_points,
     }
+    convert = {
+        "by": lambda v: [str(c) for c in as_list(v)],
+        "models": lambda v: [str(m) for m in as_list(v)],
+        "scaling": lambda v: [str(m) for m in as_list(v)],
+        "criteria": lambda v: [float(c) for c in as_list(v)],
+        "guess_bounds": lambda v: [float(b) for b in v],
+        "lapse_bounds": lambda v: [float(b) for b in v],
+        "guess": lambda v: rate(v, "--guess"),
+        "lapse": lambda v: rate(v, "--lapse"),
+        "bootstrap": int, "seed": int, "threads": int, "max_input_mib": int,
+        "quadrature_points": int, "ci": float,
+        "prior": _os.fspath,
+    }
+    options = {}
+    for key, value in given.items():
+        if value is None:
+            continue
+        options[key] = convert.get(key, str)(value)
+    options["plots"] = bool(plots) if plots is not None else out is not None
     with _tempfile.TemporaryDirectory(prefix="relief-analyse-") as scratch:
         inputs = []
         names = {}

@@ -5,48 +5,21 @@
 // is one line.
 #include <pybind11/stl.h>
 
-#include <cstdlib>
+#include <algorithm>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common.h"
 #include "relief/analysis/analyse.h"
+#include "relief/analysis/analyse_arguments.h"
 
 namespace relief::python {
 
 namespace {
 
 namespace an = relief::analysis;
-
-double ParseValue(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end != text.c_str() + text.size()) {
-    throw InputError(flag + ": '" + text + "' is neither a number nor 'free'");
-  }
-  return v;
-}
-
-// As `relief analyse --guess/--lapse VALUE|free` with their bounds.
-std::optional<an::RateOption> Rate(const std::string& flag,
-                                   const std::optional<std::string>& text,
-                                   const std::vector<double>& bounds) {
-  if (bounds.size() != 2) {
-    throw InputError(flag + "-bounds takes two values: LOWER,UPPER");
-  }
-  if (!text) return std::nullopt;
-  an::RateOption r;
-  r.lower = bounds[0];
-  r.upper = bounds[1];
-  if (*text == "free") {
-    r.free = true;
-    r.value = bounds[0];
-  } else {
-    r.value = ParseValue(flag, *text);
-  }
-  return r;
-}
 
 py::dict EstimateDict(const an::Estimate& e) {
   py::dict d;
@@ -221,84 +194,92 @@ py::dict SummaryDict(const an::AnalysisSummary& s) {
   return d;
 }
 
-// `relief analyse INPUT... --out OUT` with the options of `options` (the
-// command's flags, spelled with underscores); the same checks, messages and
-// files.
+// `relief analyse INPUT... --out OUT` with the flags in `o` (keyed by the
+// flag's name with underscores; only the flags given): the same checks,
+// messages and files, through analysis::MakeAnalysisOptions.
 py::dict Analyse(const std::vector<std::string>& inputs, const std::string& out,
                  const py::dict& o) {
-  auto get = [&o](const char* key) -> py::object {
-    return o.contains(key) ? py::object(o[key]) : py::object(py::none());
-  };
-  an::AnalysisOptions options;
-  options.inputs = inputs;
-  options.out_dir = out;
-  const std::string input_kind = get("input_kind").cast<std::string>();
-  const auto kind = an::ParseInputKind(input_kind);
-  if (!kind)
-    throw InputError("--input-kind: unknown kind '" + input_kind + "'");
-  options.input.kind = *kind;
-  options.input.x_column = get("x").cast<std::string>();
-  options.input.by = get("by").cast<std::vector<std::string>>();
-  // None: the input kind's default (weibull for trial logs, normal for
-  // tables), as on the command line.
-  if (const auto family_name =
-          get("family").cast<std::optional<std::string>>()) {
-    const auto family = an::ParseFamily(*family_name);
-    if (!family) {
-      throw InputError("--family: unknown family '" + *family_name + "'");
-    }
-    options.family = *family;
-  }
-  options.guess =
-      Rate("--guess", get("guess").cast<std::optional<std::string>>(),
-           get("guess_bounds").cast<std::vector<double>>());
-  options.lapse =
-      Rate("--lapse", get("lapse").cast<std::optional<std::string>>(),
-           get("lapse_bounds").cast<std::vector<double>>());
-  options.fit.models.clear();
-  for (const std::string& m : get("models").cast<std::vector<std::string>>()) {
-    if (m == "all") {
-      options.fit.models = {an::ThetaModel::kIndependent,
-                            an::ThetaModel::kShared, an::ThetaModel::kTanPower};
+  an::AnalyseArguments a;
+  a.inputs = inputs;
+  a.out = out;
+  for (const auto& [key_handle, value] : o) {
+    const std::string key = py::str(key_handle);
+    if (key == "plots") {
+      a.plots = value.cast<bool>();
       continue;
     }
-    const auto model = an::ParseThetaModel(m);
-    if (!model) throw InputError("--model: unknown model '" + m + "'");
-    options.fit.models.push_back(*model);
+    // The flag as typed: input_kind is --input-kind, models --model,
+    // criteria --criterion.
+    std::string flag = "--" + key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    if (key == "models") flag = "--model";
+    if (key == "criteria") flag = "--criterion";
+    a.given.insert(flag);
+    if (key == "input_kind")
+      a.input_kind = value.cast<std::string>();
+    else if (key == "x")
+      a.x = value.cast<std::string>();
+    else if (key == "by")
+      a.by = value.cast<std::vector<std::string>>();
+    else if (key == "response")
+      a.response = value.cast<std::string>();
+    else if (key == "correct")
+      a.correct = value.cast<std::string>();
+    else if (key == "observer")
+      a.observer = value.cast<std::string>();
+    else if (key == "theta")
+      a.theta = value.cast<std::string>();
+    else if (key == "max_input_mib")
+      a.max_input_mib = value.cast<int>();
+    else if (key == "family")
+      a.family = value.cast<std::string>();
+    else if (key == "guess")
+      a.guess = value.cast<std::string>();
+    else if (key == "lapse")
+      a.lapse = value.cast<std::string>();
+    else if (key == "guess_bounds")
+      a.guess_bounds = value.cast<std::vector<double>>();
+    else if (key == "lapse_bounds")
+      a.lapse_bounds = value.cast<std::vector<double>>();
+    else if (key == "models")
+      a.models = value.cast<std::vector<std::string>>();
+    else if (key == "overdispersion")
+      a.overdispersion = value.cast<std::string>();
+    else if (key == "prior")
+      a.prior = value.cast<std::string>();
+    else if (key == "intervals")
+      a.intervals = value.cast<std::string>();
+    else if (key == "bootstrap")
+      a.bootstrap = value.cast<int>();
+    else if (key == "bootstrap_kind")
+      a.bootstrap_kind = value.cast<std::string>();
+    else if (key == "seed")
+      a.seed = value.cast<std::uint64_t>();
+    else if (key == "threads")
+      a.threads = value.cast<int>();
+    else if (key == "ci")
+      a.ci = value.cast<double>();
+    else if (key == "criteria")
+      a.criteria = value.cast<std::vector<double>>();
+    else if (key == "scaling")
+      a.scaling = value.cast<std::vector<std::string>>();
+    else if (key == "random_effects")
+      a.random_effects = value.cast<std::string>();
+    else if (key == "population_spread")
+      a.population_spread = value.cast<std::string>();
+    else if (key == "quadrature_points")
+      a.quadrature_points = value.cast<int>();
+    else
+      throw InputError("unknown option '" + key + "'");
   }
-  const std::string overdispersion = get("overdispersion").cast<std::string>();
-  if (overdispersion != "none" && overdispersion != "beta-binomial") {
-    throw InputError("--overdispersion: expected none or beta-binomial");
-  }
-  options.fit.beta_binomial = overdispersion == "beta-binomial";
-  const int bootstrap = get("bootstrap").cast<int>();
-  const int threads = get("threads").cast<int>();
-  if (bootstrap < 0) {
-    throw InputError("--bootstrap: Value " + std::to_string(bootstrap) +
-                     " should not be negative");
-  }
-  if (threads < 0) {
-    throw InputError("--threads: Value " + std::to_string(threads) +
-                     " should not be negative");
-  }
-  options.fit.bootstrap = bootstrap;
-  options.fit.seed = get("seed").cast<std::uint64_t>();
-  options.fit.threads = threads;
-  options.fit.ci_level = get("ci").cast<double>();
-  options.fit.criteria = get("criteria").cast<std::vector<double>>();
-  options.scaling.clear();
-  for (const std::string& s : get("scaling").cast<std::vector<std::string>>()) {
-    const auto method = an::ParseScalingMethod(s);
-    if (!method) throw InputError("--scaling: unknown method '" + s + "'");
-    options.scaling.push_back(*method);
-  }
-  options.plots = get("plots").cast<bool>();
+  Result<an::AnalysisOptions> options = an::MakeAnalysisOptions(a);
+  if (!options.ok()) throw InputError(options.status().message());
   an::AnalysisSummary summary;
   Status status;
   {
     // Fits and bootstraps run without the GIL.
     py::gil_scoped_release release;
-    status = an::RunAnalysis(options, &summary);
+    status = an::RunAnalysis(*options, &summary);
   }
   if (!status.ok()) throw InputError(status.message());
   return SummaryDict(summary);

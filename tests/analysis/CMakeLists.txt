@@ -17,6 +17,9 @@ relief_add_test(analyse_test
   SOURCES analyse_test.cc
   LIBS relief::analysis)
 add_dependencies(analyse_test relief)
+relief_add_test(analyse_arguments_test
+  SOURCES analyse_arguments_test.cc
+  LIBS relief::analysis)
 relief_add_test(data_input_test
   SOURCES data_input_test.cc
   LIBS relief::analysis)

@@ -108,3 +108,22 @@ def test_bad_input_raises_the_cli_message(cli, tmp_path):
         relief.analyse({"x": [1, 2], "n": [3], "k": [1]})
     with pytest.raises(relief.InputError, match="missing.tsv"):
         relief.analyse(tmp_path / "missing.tsv")
+
+
+def test_keywords_are_the_command_flags():
+    # The same library function checks both: the command's refusals.
+    with pytest.raises(relief.InputError,
+                       match="--seed does nothing without --bootstrap N"):
+        relief.analyse(aggregated(), seed=3)
+    with pytest.raises(relief.InputError,
+                       match="--lapse-bounds does nothing without --lapse free"):
+        relief.analyse(aggregated(), lapse_bounds=(0, 0.1))
+    with pytest.raises(relief.InputError, match="--intervals: expected profile or wald"):
+        relief.analyse(aggregated(), intervals="exact")
+    # Flags that only the command line had before: a prior, Wald intervals.
+    result = relief.analyse(aggregated(), prior="default", intervals="wald",
+                            models="independent")
+    (fit,) = result.fits
+    assert set(fit.models) == {"independent"}
+    assert all(c.threshold.value is not None
+               for c in fit.models["independent"].curves)
