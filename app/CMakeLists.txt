@@ -35,10 +35,11 @@ set_target_properties(relief PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 relief_set_warnings(relief)
 # The GL and window parts (RELIEF_WITH_GL; left unindented below).
 if(RELIEF_WITH_GL)
-# Issue 4: relief view and relief render --backend gl.
+# The GL side (docs/GL.md): relief view and relief render --backend gl.
 target_sources(relief PRIVATE cmd_view.cc viewer.cc)
 target_link_libraries(relief PRIVATE relief::stimuli_gl glfw PkgConfig::EPOXY PkgConfig::IMGUI)
-# Issue 5: relief run, the experiment runner. Its display-free arithmetic
+# relief run, the experiment runner (protocols/README.md "Running an
+# experiment"). Its display-free arithmetic
 # (display transfer, frame timing, key names) is a library of its own, so
 # that tests link it without the window.
 add_library(relief_presentation STATIC presentation.cc)

@@ -1,7 +1,9 @@
 // The calibration of s (relief calibrate, relief figures): least squares
 // with Ceres so that the 2.5D contrast curve of a texture (the 40-degree
 // reference image) follows a target contrast curve (the reference's) over
-// theta. The only translation unit that includes Ceres' headers.
+// theta. Its source, calibration_fit.cc, is the only file of app/ that
+// includes Ceres' headers (analysis/internal/mle.cc and
+// analysis/population.cc are the others in the project).
 #ifndef RELIEF_APP_CALIBRATION_FIT_H_
 #define RELIEF_APP_CALIBRATION_FIT_H_
 

@@ -1,4 +1,5 @@
-// relief protocol check FILE: validates a protocol (SPEC §4, §6).
+// relief protocol check FILE: validates a protocol (protocols/README.md
+// "Checking a protocol").
 #include <CLI/CLI.hpp>
 
 #include <cstdio>

@@ -1,5 +1,5 @@
-// relief reference: the physical reference of SPEC §3 over a list of light
-// angles, with the statistics of every image and the Smith comparison.
+// relief reference: the physical reference (docs/REFERENCE.md) over a list of
+// light angles, with the statistics of every image and the Smith comparison.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -115,10 +115,10 @@ Command AddReferenceCommand(CLI::App& parent) {
   auto flags = std::make_shared<ReferenceCommandFlags>();
   CLI::App* app = parent.add_subcommand(
       "reference",
-      "The physical reference (SPEC §3): a periodic Gaussian random surface, "
-      "matte white, seen from straight above under a collimated light with "
-      "cast shadows, rendered at a list of light angles, with SPEC §1 "
-      "statistics and Smith's shadowing prediction per angle.");
+      "The physical reference (docs/REFERENCE.md): a periodic Gaussian random "
+      "surface, matte white, seen from straight above under a collimated "
+      "light with cast shadows, rendered at a list of light angles, with the "
+      "image statistics and Smith's shadowing prediction per angle.");
   AddReferenceFlags(app, &flags->reference);
   app->add_option("--theta", flags->theta,
                   "light angles from the surface normal, degrees in [0, "
@@ -135,7 +135,7 @@ Command AddReferenceCommand(CLI::App& parent) {
       ->capture_default_str();
   app->footer(
       "Writes <preset>_theta<deg>.<ext>, stats.tsv (one row per angle: the "
-      "SPEC §1 statistics of the unquantised image; shadowed = the fraction "
+      "image statistics of the unquantised image; shadowed = the fraction "
       "of surface samples in attached or cast shadow, smith = Smith's "
       "f(theta) for alpha = sqrt(2) x the RMS slope along the light's "
       "azimuth) and surface.json (the surface's parameters and measured "

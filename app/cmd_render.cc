@@ -1,4 +1,4 @@
-// relief render: one stimulus image (SPEC §6).
+// relief render: one stimulus image (docs/STIMULI.md).
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -115,7 +115,8 @@ Command AddRenderCommand(CLI::App& parent) {
                   "EXR, ...), the texture's bit depth is kept where possible")
       ->required();
   app->add_option("--stats", flags->stats,
-                  "also write SPEC §1 statistics of the object pixels as JSON");
+                  "also write the image statistics (p5, p50, p95, contrast, "
+                  "...) of the object pixels as JSON");
   app->add_option("--mask", flags->mask,
                   "also write the object mask as an image (each pixel's "
                   "coverage, 8-bit; 255 = object, what --stats counts)");

@@ -1,5 +1,5 @@
 // relief simulate PROTOCOL --model SPEC --observers N --data DIR: simulated
-// observers, headless (SPEC §4).
+// observers, headless (protocols/README.md "Simulated observers").
 #include <CLI/CLI.hpp>
 
 #include <cstdio>

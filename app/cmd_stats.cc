@@ -1,4 +1,5 @@
-// relief stats: SPEC §1 statistics of image files as TSV.
+// relief stats: image statistics of image files as TSV (docs/STIMULI.md
+// "Statistics").
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -150,7 +151,7 @@ Command AddStatsCommand(CLI::App& parent) {
   auto flags = std::make_shared<StatsFlags>();
   CLI::App* app = parent.add_subcommand(
       "stats",
-      "SPEC §1 statistics of image files as TSV on stdout: file, pixels, "
+      "Image statistics of image files as TSV on stdout: file, pixels, "
       "mean, sd, p5, p50, p95, contrast, blackshot (values in [0, 1]; colour "
       "reduced with Rec. 709 weights), over the object's pixels: those of "
       "--mask, else the object mask relief render stored in a PNG, else "

@@ -1,6 +1,7 @@
 // relief stimuli: every distinct stimulus of a protocol, or of a parameter
 // grid, rendered once into a folder with a manifest; reruns render only what
-// changed; shards split a set across machines and merge back (SPEC §6, §7).
+// changed; shards split a set across machines and merge back
+// (protocols/README.md "Generating stimuli").
 #include <signal.h>
 #include <CLI/CLI.hpp>
 

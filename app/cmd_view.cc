@@ -1,4 +1,4 @@
-// relief view: the interactive viewer of Figure 2 (SPEC §6).
+// relief view: the interactive viewer of Figure 2 (docs/GL.md "relief view").
 #include <CLI/CLI.hpp>
 
 #include <memory>

@@ -74,7 +74,8 @@ class FigureCanvas {
   void LinePlot(double x, double y, double w, double h, const PlotAxes& axes,
                 const std::vector<PlotSeries>& series);
 
-  /// A histogram of gray values over [0, 1] from the 256 bins of SPEC §1
+  /// A histogram of gray values over [0, 1] from the 256 bins of the image
+  /// statistics (docs/STIMULI.md "Statistics")
   /// (bin k: round(255 v) = k), shown as 64 bins of 4 levels, bars scaled
   /// to the largest bin above the first; the first (black) bar is clipped
   /// at the top when it is larger, its share written beside it.

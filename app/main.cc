@@ -1,4 +1,4 @@
-// relief: one executable, one subcommand per job (SPEC §6).
+// relief: one executable, one subcommand per job (docs/ARCHITECTURE.md).
 //
 // Exit status: 0 success, 2 bad input, 1 internal failure (write errors
 // included), each failure with one line on stderr. Nothing thrown anywhere
@@ -75,7 +75,8 @@ int Main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // One line, exit status 2 (SPEC §6).
+    // One line, exit status 2 (docs/ARCHITECTURE.md "Errors and exit
+    // statuses").
     PrintError("relief: ", std::string(e.what()) + " (see relief --help)");
     return 2;
   }

@@ -1,4 +1,4 @@
-// The flags of the physical reference (SPEC §3), shared by `relief
+// The flags of the physical reference (docs/REFERENCE.md), shared by `relief
 // reference`, `relief calibrate` and `relief figures`: the surface (a
 // preset or its parameters) and how it is rendered.
 #ifndef RELIEF_APP_REFERENCE_FLAGS_H_

@@ -97,7 +97,7 @@ struct ViewState {
   bool operator==(const ViewState&) const = default;
 };
 
-// Statistics of one view's object pixels (SPEC §1).
+// Statistics of one view's object pixels (docs/STIMULI.md "Statistics").
 struct ViewStats {
   bool valid = false;
   stimuli::ImageStatistics stats;
@@ -753,7 +753,8 @@ void Viewer::DrawPanel() {
   ImGui::End();
 }
 
-// Under each view: the SPEC §1 statistics of its object pixels and their
+// Under each view: the image statistics (docs/STIMULI.md "Statistics") of
+// its object pixels and their
 // histogram.
 void Viewer::DrawStats() {
   if (!show_panel_) return;

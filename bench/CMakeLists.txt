@@ -38,7 +38,7 @@ target_link_libraries(relief_stimuli_bench PRIVATE relief_bench_stimuli
                                                    benchmark::benchmark)
 relief_set_warnings(relief_stimuli_bench)
 
-# GL frame time, diffuse against 2.5d (issue 4; docs/PERFORMANCE.md).
+# GL frame time, diffuse against 2.5d (docs/PERFORMANCE.md "GL frame time").
 add_executable(relief_gl_frame_bench gl_frame_bench.cc)
 target_link_libraries(relief_gl_frame_bench PRIVATE relief_bench_gl
                                                     benchmark::benchmark)
@@ -52,9 +52,9 @@ target_link_libraries(relief_tradeoff PRIVATE relief::stimuli CLI11::CLI11
 relief_set_warnings(relief_tradeoff)
 
 if(RELIEF_WITH_GL)  # its GL cases need relief::stimuli_gl
-# Every cost ratio of SPEC §7 in one run (docs/PERFORMANCE.md "Cost
-# ratios"); the GL cases are in cost_gl.cc, the `relief stimuli` ones in
-# cost_stimuli.cc.
+# Every cost ratio of the targets (docs/PERFORMANCE.md "Targets") in one
+# run (docs/PERFORMANCE.md "Cost ratios"); the GL cases are in cost_gl.cc,
+# the `relief stimuli` ones in cost_stimuli.cc.
 add_executable(relief_cost_bench cost_bench.cc cost_gl.cc cost_stimuli.cc)
 target_link_libraries(relief_cost_bench PRIVATE relief::stimuli
                                                 relief::analysis

@@ -1,5 +1,6 @@
-// relief_cost_bench: every cost ratio of SPEC §7 in one Google Benchmark
-// run (docs/PERFORMANCE.md "Cost ratios"; JSON with
+// relief_cost_bench: every cost ratio of the targets (docs/PERFORMANCE.md
+// "Targets") in one Google Benchmark run (docs/PERFORMANCE.md "Cost
+// ratios"; JSON with
 // --benchmark_out=FILE --benchmark_out_format=json, summarised by
 // bench/cost_summary.py).
 //

@@ -2,11 +2,12 @@
 // of relief_cost_bench, bench/cost_gl.cc): one offscreen context per
 // process, and frames timed three ways.
 //
-//   gpu    GL_TIME_ELAPSED timer queries around the draw: what SPEC §7 asks
-//          for on a GPU (an offscreen context has no vsync). On a software
-//          rasterizer (Mesa's llvmpipe) they are not meaningful: the
-//          rasterizer threads run outside the query's interval, and the
-//          queries report a fraction of the frame.
+//   gpu    GL_TIME_ELAPSED timer queries around the draw: on a GPU, the
+//          clock the target is stated in (docs/PERFORMANCE.md "Targets"; an
+//          offscreen context has no vsync). On a software rasterizer (Mesa's
+//          llvmpipe) they are not meaningful: the rasterizer threads run
+//          outside the query's interval, and the queries report a fraction of
+//          the frame.
 //   wall   the CPU's wall clock around a glFinish-bracketed draw.
 //   cpu    the process's CPU time over the same interval: on a software
 //          rasterizer, the time its threads spent rendering, which time

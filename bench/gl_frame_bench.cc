@@ -1,9 +1,9 @@
-// GL frame time (issue 4, SPEC §7): the same scene drawn in `diffuse` (the
-// plain Lambertian shader, t max(cos theta, 0) and nothing else) and in
-// `2.5d` (the A/B shader), alternately in one run, at 1920 x 1080 into an
-// RGBA8 offscreen target like a window's, timed with GPU timer queries
-// (GL_TIME_ELAPSED; an offscreen context has no vsync). Each iteration
-// draws one frame of each; the counters are the medians over the
+// GL frame time (docs/PERFORMANCE.md "GL frame time" and "Targets"): the same
+// scene drawn in `diffuse` (the plain Lambertian shader, t max(cos theta, 0)
+// and nothing else) and in `2.5d` (the A/B shader), alternately in one run, at
+// 1920 x 1080 into an RGBA8 offscreen target like a window's, timed with GPU
+// timer queries (GL_TIME_ELAPSED; an offscreen context has no vsync). Each
+// iteration draws one frame of each; the counters are the medians over the
 // iterations:
 //   gpu_diffuse_ms, gpu_2.5d_ms   GPU time of one frame (timer queries)
 //   gpu_ratio                     the median of 2.5d / diffuse time of

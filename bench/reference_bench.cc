@@ -1,4 +1,4 @@
-// The physical reference's shadow test (issue 3, docs/PERFORMANCE.md
+// The physical reference's shadow test (docs/PERFORMANCE.md
 // "Shadows: fast against brute force"): the accelerated horizon-bound
 // method against the brute-force march, which make identical decisions
 // (tests/stimuli/reference_test.cc). A 1024 x 1024 field of each preset's

@@ -1,7 +1,7 @@
-// CPU renderer cost per mode (issue 2, SPEC §7): ns per image pixel of a
-// 1024 x 1024 orthographic cylinder with the built-in plaster texture, one
-// thread and all threads. Each mode's benchmark is named like its diffuse
-// twin: BM_RenderCylinder1024/<mode>/threads:<n> (0 = all cores).
+// CPU renderer cost per mode (docs/PERFORMANCE.md "Targets"): ns per image
+// pixel of a 1024 x 1024 orthographic cylinder with the built-in plaster
+// texture, one thread and all threads. Each mode's benchmark is named like its
+// diffuse twin: BM_RenderCylinder1024/<mode>/threads:<n> (0 = all cores).
 //
 // The geometry pass is cached by the renderer (it does not depend on the
 // light or the mode), so an iteration is what a new light or mode costs:

@@ -1,4 +1,4 @@
-// relief_tradeoff: run time against error (SPEC §7, docs/PERFORMANCE.md
+// relief_tradeoff: run time against error (docs/PERFORMANCE.md
 // "Run time against error").
 //
 // For both Gaussian presets, every way of rendering the rough surface at

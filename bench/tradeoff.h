@@ -1,4 +1,4 @@
-// The run-time-against-error study (SPEC §7, docs/PERFORMANCE.md "Run time
+// The run-time-against-error study (docs/PERFORMANCE.md "Run time
 // against error"): the error measures and the Pareto plot of
 // relief_tradeoff.
 #ifndef RELIEF_BENCH_TRADEOFF_H_
@@ -26,8 +26,9 @@ double PercentileError(const std::vector<stimuli::ImageStatistics>& method,
                        const std::vector<stimuli::ImageStatistics>& reference);
 
 /// The earth mover's (Wasserstein-1) distance between two 256-bin
-/// histograms of SPEC §1, each normalised to unit mass, in 8-bit levels:
-/// sum over k < 255 of |F(k) - F_ref(k)|, F the cumulative fractions.
+/// histograms of the image statistics (docs/STIMULI.md "Statistics"), each
+/// normalised to unit mass, in 8-bit levels: sum over k < 255 of |F(k) -
+/// F_ref(k)|, F the cumulative fractions.
 double HistogramDistance(const std::array<int64_t, 256>& a,
                          const std::array<int64_t, 256>& b);
 

@@ -118,11 +118,13 @@ const ColumnInfo kColumns[] = {
     {"reference_hash", "Reference stimulus hash",
      "Content hash of the reference stimulus.", ""},
     {"test_contrast", "Test texture contrast",
-     "SPEC §1 contrast (p95 - p5) / (2 p50) of the rendered test stimulus; "
+     "Texture contrast (p95 - p5) / (2 p50) over the object pixels of the "
+     "rendered test stimulus; "
      "n/a when nothing was rendered or p50 = 0.",
      ""},
     {"reference_contrast", "Reference texture contrast",
-     "SPEC §1 contrast of the rendered reference stimulus; n/a when nothing "
+     "Texture contrast (p95 - p5) / (2 p50) over the object pixels of the "
+     "rendered reference stimulus; n/a when nothing "
      "was rendered or p50 = 0.",
      ""},
 };
@@ -273,7 +275,7 @@ std::string SidecarJson(const Protocol& p) {
           {"diffuse", "conventional 2D texture mapping (Lambertian)"},
           {"blackshot", "diffuse with blackshot clipping"},
           {"2.5d", "2.5D texture mapping (Pont, Sen & Hanrahan 2007)"},
-          {"physical", "the SPEC §3 physically rendered rough surface"}};
+          {"physical", "the physically rendered rough surface"}};
       for (const auto& d : descriptions) levels[d[0]] = d[1];
     } else if (name == "test_side") {
       if (p.layout == Layout::kSequential) {

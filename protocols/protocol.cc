@@ -551,7 +551,7 @@ class SchemaParser {
           if (o != "plane") {
             t.Error("object",
                     "the physical reference is rendered on planes "
-                    "only (SPEC §3), got " +
+                    "only, got " +
                         Quote(o));
             break;
           }

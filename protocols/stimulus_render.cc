@@ -31,7 +31,8 @@ class CpuBackend : public ImageBackend {
   stimuli::Renderer renderer_;
 };
 
-// `physical` stimuli (SPEC §3 rough surfaces at the trial's theta) are
+// `physical` stimuli (the rough surfaces of docs/REFERENCE.md at the
+// trial's theta) are
 // checked and rendered here, and only here: the preset's height field
 // (seeded by spec.surface_seed) rendered by stimuli::ReferenceRenderer with
 // the built-in textures' options (stimuli::BuiltinReferenceOptions) at the

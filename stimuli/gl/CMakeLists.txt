@@ -2,7 +2,7 @@
 # (libepoxy; offscreen contexts through EGL, or a hidden GLFW window).
 
 # The shared shading formulas, embedded into the binary at build time from
-# the one source the CPU renderer also compiles (STYLE.md lesson 5).
+# the one source the CPU renderer also compiles (docs/GL.md "One formula").
 set(relief_formula_in ${PROJECT_SOURCE_DIR}/stimuli/internal/shading_formula.inc)
 set(relief_formula_out
     ${PROJECT_BINARY_DIR}/generated/stimuli/gl/shading_formula_glsl.h)

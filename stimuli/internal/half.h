@@ -1,5 +1,6 @@
 // IEEE 754 binary16 ("half") conversions, portable, for the 2.5D tables
-// (SPEC §1 allows A and B in 16-bit float; the CPU kernels gather them as
+// (docs/STIMULI.md "Precision and the A/B identity": A and B are stored in
+// binary16; the CPU kernels gather them as
 // one 32-bit word per texel).
 #ifndef RELIEF_STIMULI_INTERNAL_HALF_H_
 #define RELIEF_STIMULI_INTERNAL_HALF_H_

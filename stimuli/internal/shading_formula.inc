@@ -1,4 +1,5 @@
-// The per-pixel shading formulas of SPEC §1, written once in the common
+// The per-pixel shading formulas (docs/STIMULI.md "The four modes";
+// docs/GL.md "One formula"), written once in the common
 // subset of GLSL 3.30 and C++ with GLM. The CPU renderer includes this file
 // inside a C++ namespace (stimuli/internal/formula.h); the GL backend
 // prepends it to its fragment shaders. Inputs are the per-texel tables

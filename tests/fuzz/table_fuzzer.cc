@@ -1,7 +1,7 @@
 // libFuzzer target: the analysis input reader (analysis::ReadInputs: trial
 // logs, aggregated x/n/k tables, paired-comparison tables, detected from
 // the header) on any file, and the fits of what it accepts: never NaN,
-// never a crash (SPEC §5).
+// never a crash (docs/ANALYSIS.md "Uncertainty and fit quality").
 #include <cmath>
 #include <cstddef>
 #include <cstdint>

@@ -1,6 +1,6 @@
 // Helpers for the GL tests: one offscreen context per test process (a test
 // fails, never skips, when none can be had), and the CPU-against-GL parity
-// measure of issue 4.
+// measure (docs/GL.md "Parity with the CPU renderer").
 #ifndef RELIEF_TESTS_GL_GL_TEST_UTIL_H_
 #define RELIEF_TESTS_GL_GL_TEST_UTIL_H_
 

@@ -1,4 +1,5 @@
-// The GL renderer against the CPU renderer (issue 4): the plane contract in
+// The GL renderer against the CPU renderer (docs/GL.md "Parity with the
+// CPU renderer"): the plane contract in
 // every mode over a theta sweep (at most 1/255), the analytic objects and a
 // mesh away from silhouettes (at most 2/255 on at least 99.5% of the
 // pixels), colour, 16-bit and float textures, supersampling, tiles,

@@ -1,6 +1,7 @@
 // relief reference, relief calibrate and relief figures end to end: files,
 // formats, fast against brute, bad flags (exit 2, one line), and the
-// claims of issue 3 on the default figure3.tsv.
+// claims of docs/REFERENCE.md "6. Figure 3 regenerated" on the default
+// figure3.tsv.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -173,7 +174,8 @@ TEST(CalibrateCliTest, FitsSAndPrintsTheResidualCurve) {
   EXPECT_EQ(ReadTsv(dir.File("cal.tsv")).size(), 9u);
 }
 
-// The checks of issue 3 on a figures run: columns, the 2D contrast constant
+// The checks of docs/REFERENCE.md "6. Figure 3 regenerated" on a figures
+// run: columns, the 2D contrast constant
 // over theta, the reference's and 2.5D's rising monotonically and steepest
 // near grazing, and Sarle's bimodality of 2.5D at grazing above 5/9 where
 // 2D's is not.

@@ -1,6 +1,7 @@
-// The shading models of SPEC §1 against hand values, the A/B identity, the
-// float tables against the double formula, and sweeps over every 8-bit t
-// and the edge cases of SPEC §7.
+// The shading models (docs/STIMULI.md "The four modes") against hand values,
+// the A/B identity, the float tables against the double formula, and sweeps
+// over every 8-bit t and the edge cases of docs/PERFORMANCE.md "Targets"
+// (numerical stability).
 #include "relief/stimuli/shading.h"
 
 #include <gtest/gtest.h>
@@ -122,7 +123,8 @@ TEST(IdentityTest, DirectEqualsAB) {
 
 // The float tables and the shared formula (what the renderer evaluates)
 // against the double-precision direct formula, all modes, every 8-bit t,
-// the edge angles of SPEC §7: finite, in [0, 1], within 0.5/255.
+// the edge angles of docs/PERFORMANCE.md "Targets": finite, in [0, 1], within
+// 0.5/255.
 TEST(SweepTest, FloatTablesAgainstDouble) {
   std::vector<double> gray(256);
   for (int v = 0; v < 256; ++v) gray[v] = v / 255.0;

@@ -1,4 +1,5 @@
-# Numerical stress tests (SPEC §7, docs/PERFORMANCE.md "Numerical stress"):
+# Numerical stress tests (docs/PERFORMANCE.md "Targets" and "Numerical
+# stress"):
 # finite and in range everywhere, float against double. Thorough but fast
 # (seconds); no wall-clock assertions.
 relief_add_test(stress_test
@@ -9,10 +10,10 @@ relief_add_test(stress_test
 )
 
 # The GL renderer against the CPU renderer on the plane contract over the
-# same cases, to 1/255 (SPEC §7). Under Xvfb like the other GL tests that
-# need a display (the context is EGL surfaceless when it can be, Mesa's
-# llvmpipe without a GPU); see tests/gl/CMakeLists.txt for the ASan
-# unwinder setting that llvmpipe's JIT needs.
+# same cases, to 1/255 (docs/PERFORMANCE.md "Targets"). Under Xvfb like
+# the other GL tests that need a display (the context is EGL surfaceless
+# when it can be, Mesa's llvmpipe without a GPU); see tests/gl/CMakeLists.txt
+# for the ASan unwinder setting that llvmpipe's JIT needs.
 if(RELIEF_WITH_GL)
 relief_add_test(gl_stress_test
   SOURCES gl_stress_test.cc

@@ -1,8 +1,9 @@
-// The analysis on extreme data (SPEC §5: warnings, never NaN, never a
-// crash): every family, model and rate setting on all-correct, all-wrong,
-// single-level, single-trial and 10^6-trial data sets, with a few
-// bootstrap replicates; paired scaling with an item that always wins,
-// ties, no trials and 10^6 trials. Every reported number is finite.
+// The analysis on extreme data (docs/ANALYSIS.md "Uncertainty and fit
+// quality": warnings, never NaN, never a crash): every family, model and rate
+// setting on all-correct, all-wrong, single-level, single-trial and 10^6-trial
+// data sets, with a few bootstrap replicates; paired scaling with an item that
+// always wins, ties, no trials and 10^6 trials. Every reported number is
+// finite.
 #include <gtest/gtest.h>
 
 #include <cmath>

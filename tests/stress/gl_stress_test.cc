@@ -1,7 +1,7 @@
-// The GL side of the numerical stress tests (SPEC §7 "Numerical
-// stability"): the OpenGL renderer (relief::stimuli_gl) against the CPU
-// renderer on the plane contract (pixel = texel, theta exact), over the
-// cases of stress_cases.h: the special float texels and the special
+// The GL side of the numerical stress tests (docs/PERFORMANCE.md
+// "Targets", numerical stability): the OpenGL renderer (relief::stimuli_gl)
+// against the CPU renderer on the plane contract (pixel = texel, theta exact),
+// over the cases of stress_cases.h: the special float texels and the special
 // colours with every StressParams() (every mode; 2.5d with every fiducial,
 // s and profile) at every EdgeThetasDeg() angle; every 8-bit level with
 // every StressParams() over the whole sweep of StressThetasDeg(); every

@@ -1,4 +1,5 @@
-// Numerical stress of the shading models (SPEC §7 "Numerical stability"):
+// Numerical stress of the shading models (docs/PERFORMANCE.md "Targets",
+// numerical stability):
 // every mode, through the whole CPU renderer on every instruction set this
 // CPU has and through the kernels directly, over every 8-bit and 16-bit
 // level, special float and colour texels, fiducials from 0 to 1, s in {0,

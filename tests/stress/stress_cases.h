@@ -1,9 +1,9 @@
-// The inputs of the numerical stress tests (SPEC §7 "Numerical
-// stability"), shared by the CPU cases (shading_stress_test.cc) and the GL
-// cases (gl_stress_test.cc): textures that hold every 8-bit and 16-bit
-// level and the special float values, fiducials from 0 to 1 (0 and 1e-7
-// included), s in {0, 1e-6, 0.09, 1}, both profiles, and angles at 0, 90
-// and 180 degrees, one ulp around each, and a sweep.
+// The inputs of the numerical stress tests (docs/PERFORMANCE.md
+// "Targets", numerical stability), shared by the CPU cases
+// (shading_stress_test.cc) and the GL cases (gl_stress_test.cc): textures that
+// hold every 8-bit and 16-bit level and the special float values, fiducials
+// from 0 to 1 (0 and 1e-7 included), s in {0, 1e-6, 0.09, 1}, both profiles,
+// and angles at 0, 90 and 180 degrees, one ulp around each, and a sweep.
 #ifndef RELIEF_TESTS_STRESS_STRESS_CASES_H_
 #define RELIEF_TESTS_STRESS_STRESS_CASES_H_
 

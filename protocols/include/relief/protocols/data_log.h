@@ -1,4 +1,5 @@
-// The data files of a session (SPEC §4): BIDS-style names, the trial log
+// The data files of a session (protocols/README.md "Data files"):
+// BIDS-style names, the trial log
 // (`_beh.tsv`) and its column dictionary (`_beh.json`).
 //
 //   DATA/sub-<observer>/ses-<n>/beh/sub-<observer>_ses-<n>_task-<task>_beh.tsv

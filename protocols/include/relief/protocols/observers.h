@@ -1,4 +1,5 @@
-// Simulated observers (SPEC §4), named on the command line as
+// Simulated observers (protocols/README.md "Simulated observers"), named
+// on the command line as
 // `MODEL:key=value,...`:
 //
 //   psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7
@@ -62,7 +63,8 @@ ModelParse ParseObserverModel(std::string_view spec);
 class StimulusMeasure {
  public:
   virtual ~StimulusMeasure() = default;
-  /// The SPEC §1 texture contrast (p95 − p5) / (2·p50) over the object's
+  /// The texture contrast (p95 − p5) / (2·p50) (docs/STIMULI.md
+  /// "Statistics") over the object's
   /// pixels of `spec` rendered; nullopt when undefined (p50 = 0) or when the
   /// stimulus cannot be rendered.
   virtual std::optional<double> Contrast(const StimulusSpec& spec) = 0;
@@ -84,7 +86,8 @@ class SimulatedObserver {
   virtual SimulatedDecision Decide(const Trial& trial) = 0;
 };
 
-/// The psychometric observer: P(chose test) = Ψ(x) (SPEC §5) with
+/// The psychometric observer: P(chose test) = Ψ(x) (docs/ANALYSIS.md
+/// "Models") with
 /// x = x(test) − x(reference), where a 2.5d stimulus's x is its s and the
 /// others' are the x_MODE keys (default 0); alpha from `alpha` or from the
 /// tan-power law at the trial's θ via AlphaForThreshold.

@@ -2,7 +2,7 @@
 // and QUEST (Watson & Pelli 1983).
 //
 // A procedure is an object with Next() and AddResponse() and no hidden
-// state elsewhere (STYLE lesson 8): Next() proposes the level of its next
+// state elsewhere: Next() proposes the level of its next
 // trial or says, as a value, that it has ended; AddResponse() records the
 // outcome of a trial run at a level. Its guess rate is a member. Replaying
 // the same (level, response) sequence into a fresh procedure reproduces its
@@ -93,7 +93,8 @@ class UpDownStaircase : public AdaptiveProcedure {
 };
 
 /// QUEST: a Bayesian procedure over a grid of candidate thresholds, with
-/// the SPEC §5 psychometric function (analysis::Psi) as its likelihood and
+/// the psychometric function Ψ of docs/ANALYSIS.md "Models" (analysis::Psi)
+/// as its likelihood and
 /// `threshold` the x where F = 0.5.
 class QuestProcedure : public AdaptiveProcedure {
  public:

@@ -1,4 +1,4 @@
-// A Relief experiment protocol (SPEC §4): the TOML schema documented in
+// A Relief experiment protocol: the TOML schema documented in
 // protocols/README.md, parsed and validated into plain data.
 //
 // LoadProtocol() reads a file; ParseProtocol() reads text. Both check every

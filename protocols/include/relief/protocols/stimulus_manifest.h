@@ -28,10 +28,10 @@ inline constexpr int kManifestVersion = 2;
 /// The columns, in order: index, file, stimulus_hash, input_hash, mode,
 /// texture, object, s, theta_deg, phi_deg, width_px, height_px, offset_x,
 /// offset_y, texture_scale, fiducial, profile, roughness, background,
-/// surface_preset, surface_seed, conditions, roles, slots, then the SPEC §1
-/// statistics pixels, mean, sd, p5, p50, p95, contrast, blackshot, then
-/// file_bytes and file_sha256 (the image file's size and the SHA-256 of its
-/// bytes, read back after it was written).
+/// surface_preset, surface_seed, conditions, roles, slots, then the image
+/// statistics (docs/STIMULI.md "Statistics") pixels, mean, sd, p5, p50, p95,
+/// contrast, blackshot, then file_bytes and file_sha256 (the image file's size
+/// and the SHA-256 of its bytes, read back after it was written).
 const std::vector<std::string>& ManifestColumns();
 /// The index of the first statistics column (`pixels`).
 size_t FirstStatisticsColumn();

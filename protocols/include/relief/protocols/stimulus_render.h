@@ -99,7 +99,8 @@ using BackendFactory = std::function<std::unique_ptr<ImageBackend>()>;
 /// The CPU renderer (stimuli::Renderer) as a backend.
 std::unique_ptr<ImageBackend> MakeCpuBackend();
 
-/// A rendered stimulus and its SPEC §1 statistics.
+/// A rendered stimulus and its image statistics (docs/STIMULI.md
+/// "Statistics").
 struct RenderedStimulus {
   stimuli::RenderResult image;
   /// Over the object's pixels, from the unquantised values, default black
@@ -139,7 +140,8 @@ class StimulusRenderer {
   std::vector<std::unique_ptr<ImageBackend>> idle_;
 };
 
-/// The image-computable observer's measure: the SPEC §1 contrast of a spec
+/// The image-computable observer's measure: the contrast (docs/STIMULI.md
+/// "Statistics") of a spec
 /// rendered by `renderer`, cached by ContentHash() so that each distinct
 /// stimulus is rendered once. Thread-safe.
 class RenderedContrast : public StimulusMeasure {

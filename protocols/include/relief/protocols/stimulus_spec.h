@@ -15,8 +15,9 @@
 
 namespace relief::protocols {
 
-/// The shading modes of SPEC §1, plus `physical`: the SPEC §3 rough-surface
-/// reference rendered at the trial's θ (planes only).
+/// The shading modes (docs/STIMULI.md "The four modes"), plus `physical`:
+/// the rough-surface reference of docs/REFERENCE.md rendered at the trial's θ
+/// (planes only).
 enum class Mode { kWarp, kDiffuse, kBlackshot, kTwoHalfD, kPhysical };
 
 /// "warp", "diffuse", "blackshot", "2.5d", "physical".
@@ -24,7 +25,8 @@ std::string_view ModeName(Mode mode);
 /// Parses a mode name exactly as written above; nullopt if unknown.
 std::optional<Mode> ParseMode(std::string_view name);
 
-/// The 2½D Δ(t) profile (SPEC §1): the paper's (default) or the smooth one.
+/// The 2½D Δ(t) profile (docs/STIMULI.md "The four modes"): the paper's
+/// (default) or the smooth one.
 enum class Profile { kPaper, kSmooth };
 std::string_view ProfileName(Profile profile);
 
@@ -82,12 +84,13 @@ struct StimulusSpec {
   /// 2½D fiducial and profile (used by kTwoHalfD only).
   Fiducial fiducial;
   Profile profile = Profile::kPaper;
-  /// Blackshot roughness α (SPEC §1, > 0; used by kBlackshot only).
+  /// Blackshot roughness α (docs/STIMULI.md "The four modes", > 0; used by
+  /// kBlackshot only).
   double roughness = 0.3;
   /// Gray level in [0, 1] of pixels outside the object.
   double background = 0.5;
-  /// The SPEC §3 surface of a `physical` stimulus: preset ("low" or
-  /// "high") and the height field's seed. Unused by other modes.
+  /// The surface of a `physical` stimulus (docs/REFERENCE.md "Presets"): preset
+  /// ("low" or "high") and the height field's seed. Unused by other modes.
   std::string surface_preset;
   uint64_t surface_seed = 0;
 

@@ -1,7 +1,7 @@
 // What the calibration of s (relief calibrate) evaluates many times: the
-// percentiles and contrast of a texture's plane-contract image (SPEC §2:
-// pixel = texel, theta everywhere) in a shading mode, straight from the
-// texel values.
+// percentiles and contrast of a texture's plane-contract image (the plane
+// contract of docs/STIMULI.md "Scenes": pixel = texel, theta everywhere) in a
+// shading mode, straight from the texel values.
 #ifndef RELIEF_STIMULI_CALIBRATION_H_
 #define RELIEF_STIMULI_CALIBRATION_H_
 
@@ -30,10 +30,10 @@ class PlaneStatistics {
   /// Number of distinct texel values.
   size_t groups() const { return values_.size(); }
 
-  /// p5, p50, p95 and contrast (SPEC §1, numpy's linear percentiles) of
-  /// ShadeDirect(texture, params, t, theta) over every texel t, in double
-  /// precision, theta_deg in degrees. `params` must be valid. Equal to
-  /// ComputeStatistics of the same per-texel values; the renderer's float
+  /// p5, p50, p95 and contrast (docs/STIMULI.md "Statistics", numpy's linear
+  /// percentiles) of ShadeDirect(texture, params, t, theta) over every texel t,
+  /// in double precision, theta_deg in degrees. `params` must be valid. Equal
+  /// to ComputeStatistics of the same per-texel values; the renderer's float
   /// tables differ from these by float rounding (about 1e-7 relative).
   PlanePoint At(const ShadingParams& params, double theta_deg) const;
 

@@ -1,5 +1,6 @@
-// The physical reference of SPEC §3: a periodic Gaussian random surface
-// (relief/stimuli/rough_surface.h) rendered as seen from straight above.
+// The physical reference (docs/REFERENCE.md): a periodic Gaussian random
+// surface (relief/stimuli/rough_surface.h) rendered as seen from straight
+// above.
 //
 // Model. Orthographic view along -z, one image pixel per texel of the
 // field. Each of the supersample^2 samples of a pixel is a point of the
@@ -123,9 +124,9 @@ class ReferenceRenderer {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Smith's prediction for a surface: f(theta) of SPEC §1 with alpha = sqrt(2)
-/// times the field's RMS slope along the light's azimuth (the nominal alpha
-/// for an isotropic field).
+/// Smith's prediction for a surface: f(theta) of docs/STIMULI.md "The four
+/// modes" (blackshot) with alpha = sqrt(2) times the field's RMS slope along
+/// the light's azimuth (the nominal alpha for an isotropic field).
 double SmithForField(const HeightField& field, double theta_deg,
                      double phi_deg);
 

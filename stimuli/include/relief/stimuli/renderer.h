@@ -50,7 +50,8 @@ struct RenderResult {
   int width = 0;
   int height = 0;
   int channels = 1;  // 1 for gray textures, 3 for colour
-  /// The texture's sample format, which an output file keeps (SPEC §2).
+  /// The texture's sample format, which an output file keeps (docs/STIMULI.md
+  /// "Scenes", outputs).
   SampleFormat format = SampleFormat::kUInt8;
   /// Row-major, channels interleaved, unquantised values in [0, 1]; pixels
   /// outside the object hold the background level.

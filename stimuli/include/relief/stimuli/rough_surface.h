@@ -1,5 +1,5 @@
 // Periodic Gaussian random height fields: the surfaces of the physical
-// reference (SPEC §3).
+// reference (docs/REFERENCE.md "1. The surface").
 //
 // Units: horizontal positions and heights are in texels of the field (one
 // texel = one pixel of the reference image seen from straight above);

@@ -1,5 +1,5 @@
-// Scenes of SPEC §2: one object, a camera, a texture mapping and a
-// collimated light.
+// Scenes (docs/STIMULI.md "Scenes"): one object, a camera, a texture mapping
+// and a collimated light.
 //
 // Right-handed coordinates, camera on +z looking toward -z, image x right
 // and y up. The view spans y in [-1, 1] at z = 0 (x in [-aspect, aspect]),
@@ -73,8 +73,8 @@ struct SceneOptions {
   /// range or non-finite.
   bool IsValid(std::string* why) const;
 
-  /// True when the plane contract of SPEC §2 applies: pixel (x, y) takes
-  /// exactly texel (x, y) and theta equals theta_deg everywhere.
+  /// True when the plane contract (docs/STIMULI.md "Scenes") applies: pixel (x,
+  /// y) takes exactly texel (x, y) and theta equals theta_deg everywhere.
   bool IsPlaneContract() const;
 };
 

@@ -1,4 +1,5 @@
-// The four shading models of SPEC §1 and the quantities behind them.
+// The four shading models (docs/STIMULI.md "The four modes") and the
+// quantities behind them.
 //
 // Angles are in radians unless a name says _deg. Gray values are in [0, 1].
 // The functions here are the exact reference, in double precision; the
@@ -25,7 +26,7 @@ std::string_view ModeName(Mode mode);
 std::optional<Mode> ParseMode(std::string_view name);
 
 /// The shape of Delta(t): the paper's equation (default) or the continuous
-/// variant of SPEC §1.
+/// variant (docs/STIMULI.md "The four modes").
 ///   paper:  Delta = s sign(t - m) acos(clamp((t - m) / m, -1, 1))
 ///   smooth: Delta = s asin(clamp((t - m) / m, -1, 1))
 /// The paper's profile jumps from -s pi/2 to +s pi/2 across t = m (and is 0
@@ -72,8 +73,8 @@ struct ShadingParams {
 /// The fiducial m of `texture` under `fiducial` (cached statistics).
 double ResolveFiducial(const Texture& texture, const Fiducial& fiducial);
 
-/// Delta(t) of SPEC §1 for fiducial m and magnitude s; 0 when m <=
-/// kMinFiducial. Never NaN for finite inputs.
+/// Delta(t) (docs/STIMULI.md "The four modes") for fiducial m and magnitude s;
+/// 0 when m <= kMinFiducial. Never NaN for finite inputs.
 double Delta(double t, double m, double s, Profile profile);
 
 /// The largest |Delta| over all t: s pi / 2 for both profiles.
@@ -84,7 +85,8 @@ double ThetaFromCos(double cos_theta);
 
 /// Smith's (1967) shadowed fraction f(theta) of a Gaussian surface of
 /// Beckmann roughness alpha > 0: 0 at theta = 0, 1 for theta >= pi/2,
-/// increasing in between (SPEC §1).
+/// increasing in between (docs/STIMULI.md "The four modes",
+/// blackshot).
 double SmithShadowFraction(double theta, double alpha);
 
 /// The largest illumination angle with SmithShadowFraction(theta, alpha) <=

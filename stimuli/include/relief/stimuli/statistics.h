@@ -1,5 +1,5 @@
-// Image statistics of SPEC §1 (Pont & Koenderink 2005), over the pixels of
-// the object only.
+// Image statistics (docs/STIMULI.md "Statistics"; Pont & Koenderink 2005), over
+// the pixels of the object only.
 #ifndef RELIEF_STIMULI_STATISTICS_H_
 #define RELIEF_STIMULI_STATISTICS_H_
 

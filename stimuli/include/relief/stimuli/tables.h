@@ -1,11 +1,13 @@
 // Per-texture shading tables: everything a mode needs per texel, computed
-// once in double precision and stored as float (SPEC §1 "Precision").
+// once in double precision and stored as float (docs/STIMULI.md "Precision and
+// the A/B identity").
 //
 //   warp, diffuse:  t
 //   blackshot:      t and the threshold cosine: the texel is clipped to 0
 //                   where cos(theta) < black_cos, i.e. where Smith's
 //                   shadowed fraction f(theta) exceeds the texel's rank
-//                   (t < Q(f(theta)) of SPEC §1)
+//                   (t < Q(f(theta)), docs/STIMULI.md "The four
+//                   modes")
 //   2.5d:           A = t cos Delta(t), B = t sin Delta(t), signed, as
 //                   packed binary16 (and the same values as float)
 //

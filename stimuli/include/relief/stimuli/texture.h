@@ -1,4 +1,5 @@
-// Textures: the gray values `t` of SPEC §1, their fiducial and quantiles.
+// Textures: the gray values `t` (docs/STIMULI.md "The four modes"), their
+// fiducial and quantiles.
 //
 // A texture holds, for every texel in file order (row 0 is the file's first
 // row), its gray value t in [0, 1] computed in double precision from the
@@ -19,17 +20,19 @@
 namespace relief::stimuli {
 
 /// How a texture's samples were stored; outputs keep it where the file
-/// format allows (SPEC §2).
+/// format allows (docs/STIMULI.md "Scenes", outputs).
 enum class SampleFormat { kUInt8, kUInt16, kFloat };
 
-/// Rec. 709 luma of stored values, in double precision (SPEC §1).
+/// Rec. 709 luma of stored values, in double precision (docs/STIMULI.md "The
+/// four modes").
 inline double Luma709(double r, double g, double b) {
   return 0.2126 * r + 0.7152 * g + 0.0722 * b;
 }
 
 struct TextureLoadOptions {
-  /// Decode sRGB-encoded 8/16-bit samples to linear before use (SPEC §1
-  /// allows it as an option; off by default, values are used as stored).
+  /// Decode sRGB-encoded 8/16-bit samples to linear before use (`--linear`;
+  /// docs/STIMULI.md "The four modes"; off by default, values are used as
+  /// stored).
   bool decode_srgb = false;
   /// Files declaring more texels than this are rejected before any pixel
   /// data is read.
