@@ -32,12 +32,12 @@ class CpuBackend : public ImageBackend {
 };
 
 // `physical` stimuli (the rough surfaces of docs/REFERENCE.md at the
-// trial's theta) are
-// checked and rendered here, and only here: the preset's height field
-// (seeded by spec.surface_seed) rendered by stimuli::ReferenceRenderer with
-// the built-in textures' options (stimuli::BuiltinReferenceOptions) at the
-// spec's theta and phi, one pixel per texel, and the spec's patch cut from
-// it at its offset (the field is periodic). Fields and renders are cached
+// trial's theta) are checked and rendered here, and only here: the preset's
+// height field (seeded by spec.surface_seed) rendered by
+// stimuli::ReferenceRenderer with the built-in textures' options
+// (stimuli::BuiltinReferenceOptions) at the spec's theta and phi, one pixel
+// per texel, and the spec's patch cut from it at its offset (the field is
+// periodic). Fields and renders are cached
 // per (preset, seed) and (preset, seed, theta, phi): a protocol's physical
 // references are few and reused across trials.
 constexpr double kMaxPhysicalTheta = 89.5;
