@@ -746,8 +746,7 @@ class Collector {
         return Status::InvalidInput(
             where("theta") + ": more than " +
             std::to_string(limits.max_angles) + " angles for observer " +
-            Quote(observer) +
-            " (the limit of one observer and condition)");
+            Quote(observer) + " (the limit of one observer and condition)");
       }
       g.curves.push_back({theta, {}, {}, 0});
       curve = &g.curves.back();
