@@ -6,6 +6,8 @@
 #include <cmath>
 #include <memory>
 
+#include "relief/base/check.h"
+
 namespace relief::app {
 
 namespace {
@@ -45,6 +47,7 @@ struct ContrastResidual {
 }  // namespace
 
 bool CalibrationOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   const size_t params = fit_fiducial ? 2 : 1;
   if (theta_deg.size() != target_contrast.size() ||
       theta_deg.size() < params + 1) {

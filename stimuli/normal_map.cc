@@ -1,5 +1,4 @@
 #include "relief/stimuli/normal_map.h"
-#include "relief/base/format.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -10,6 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+
+#include "relief/base/check.h"
+#include "relief/base/format.h"
 
 namespace relief::stimuli {
 
@@ -49,6 +51,7 @@ double HeightAt(const std::vector<double>& h, int n, double x, double r) {
 }  // namespace
 
 bool HorizonMapOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (azimuths < 1 || azimuths > 64) {
     *why = "horizon azimuths = " + std::to_string(azimuths) +
            " is outside [1, 64]";
@@ -67,6 +70,7 @@ bool HorizonMapOptions::IsValid(std::string* why) const {
 }
 
 bool NormalMapOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!(theta_deg >= 0.0 && theta_deg <= 90.0)) {
     *why = "theta = " + Num(theta_deg) + " deg is outside [0, 90]";
     return false;

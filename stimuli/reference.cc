@@ -1,5 +1,4 @@
 #include "relief/stimuli/reference.h"
-#include "relief/base/format.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -12,6 +11,8 @@
 #include <mutex>
 
 #include "internal/shadow.h"
+#include "relief/base/check.h"
+#include "relief/base/format.h"
 #include "relief/stimuli/random_field.h"
 #include "relief/stimuli/shading.h"
 
@@ -164,6 +165,7 @@ std::optional<ShadowMethod> ParseShadowMethod(std::string_view name) {
 }
 
 bool ReferenceOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!(theta_deg >= 0.0 && theta_deg <= 89.5)) {
     *why = "theta = " + Num(theta_deg) +
            " deg is outside [0, 89.5] for the physical reference";

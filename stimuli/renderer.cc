@@ -10,6 +10,7 @@
 #include "internal/geometry.h"
 #include "internal/huge_pages.h"
 #include "internal/kernels.h"
+#include "relief/base/check.h"
 #include "relief/base/stage_timer.h"
 #include "relief/stimuli/mesh.h"
 #include "relief/stimuli/tables.h"
@@ -17,6 +18,7 @@
 namespace relief::stimuli {
 
 bool RenderOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!scene.IsValid(why) || !shading.IsValid(why)) return false;
   if (threads < 0 || threads > 1024) {
     *why = "threads = " + std::to_string(threads) + " is outside [0, 1024]";

@@ -1,10 +1,11 @@
 #include "relief/stimuli/rough_surface.h"
-#include "relief/base/format.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "internal/fft.h"
+#include "relief/base/check.h"
+#include "relief/base/format.h"
 #include "relief/stimuli/random_field.h"
 
 namespace relief::stimuli {
@@ -30,6 +31,7 @@ constexpr uint64_t kSeedKey = 0x5265666572656e63ULL;  // "Referenc"
 }  // namespace
 
 bool SurfaceParams::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (size < 8 || size > 4096) {
     *why = "surface size " + std::to_string(size) + " is outside [8, 4096]";
     return false;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 
@@ -60,6 +61,7 @@ bool Finite(double v, const char* name, std::string* why) {
 }  // namespace
 
 bool SceneOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!Finite(theta_deg, "theta", why) || !Finite(phi_deg, "phi", why) ||
       !Finite(fov_deg, "fov", why) ||
       !Finite(texture_scale, "texture scale", why) ||

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 #include "relief/stimuli/texture.h"
@@ -78,6 +79,7 @@ std::string FiducialName(const Fiducial& fiducial) {
 }
 
 bool ShadingParams::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!(s >= 0.0 && s <= 1.0)) {
     *why = "s = " + ::relief::FormatShortest(s) + " is outside [0, 1]";
     return false;

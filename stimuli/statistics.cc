@@ -12,6 +12,7 @@
 
 #include "internal/kernels.h"
 #include "internal/statistics_pass.h"
+#include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/base/stage_timer.h"
 #include "relief/base/text.h"
@@ -19,6 +20,7 @@
 namespace relief::stimuli {
 
 bool StatisticsOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!(black_level >= 0.0 && black_level <= 1.0)) {
     *why = "black level " + ::relief::FormatShortest(black_level) +
            " is outside [0, 1]";

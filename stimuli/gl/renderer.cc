@@ -15,6 +15,7 @@
 #include "internal/gl_objects.h"
 #include "internal/mipmap.h"
 #include "internal/shaders.h"
+#include "relief/base/check.h"
 #include "relief/stimuli/tables.h"
 
 namespace relief::stimuli::gl {
@@ -39,6 +40,7 @@ std::optional<Filter> ParseFilter(std::string_view name) {
 }
 
 bool GlRenderOptions::IsValid(std::string* why) const {
+  why = ReasonSink(why);
   if (!(max_anisotropy >= 1.0f && max_anisotropy <= 64.0f)) {
     *why = "max anisotropy = " + std::to_string(max_anisotropy) +
            " is outside [1, 64]";

@@ -11,6 +11,10 @@
 #include <limits>
 #include <vector>
 
+#include "relief/stimuli/renderer.h"
+#include "relief/stimuli/rough_surface.h"
+#include "relief/stimuli/scene.h"
+#include "relief/stimuli/statistics.h"
 #include "relief/stimuli/tables.h"
 #include "relief/stimuli/texture.h"
 #include "stimuli/internal/formula.h"
@@ -308,6 +312,27 @@ TEST(ParamsTest, Validation) {
   p.s = 0.09;
   p.roughness = 0;
   EXPECT_FALSE(p.IsValid(&why));
+}
+
+// Every options type answers IsValid(nullptr) (no reason wanted) without
+// writing through the null pointer.
+TEST(ParamsTest, NullReasonIsAllowed) {
+  ShadingParams shading;
+  EXPECT_TRUE(shading.IsValid(nullptr));
+  shading.s = 2;
+  EXPECT_FALSE(shading.IsValid(nullptr));
+  RenderOptions render;
+  render.threads = -1;
+  EXPECT_FALSE(render.IsValid(nullptr));
+  SceneOptions scene;
+  scene.theta_deg = 200;
+  EXPECT_FALSE(scene.IsValid(nullptr));
+  StatisticsOptions statistics;
+  statistics.black_level = -1;
+  EXPECT_FALSE(statistics.IsValid(nullptr));
+  SurfaceParams surface;
+  surface.size = 3;
+  EXPECT_FALSE(surface.IsValid(nullptr));
 }
 
 }  // namespace

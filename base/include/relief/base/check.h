@@ -5,6 +5,7 @@
 #ifndef RELIEF_BASE_CHECK_H_
 #define RELIEF_BASE_CHECK_H_
 
+#include <string>
 #include <string_view>
 
 namespace relief::internal {
@@ -22,5 +23,18 @@ namespace relief::internal {
                                       (reason));                      \
     }                                                                 \
   } while (0)
+
+namespace relief {
+
+/// For the options' `bool IsValid(std::string* why) const`: `why`, or a
+/// per-thread scratch string when the caller passed null (and so does not
+/// want the reason). Every IsValid starts with `why = ReasonSink(why);`, so
+/// that a null `why` is never written through.
+inline std::string* ReasonSink(std::string* why) {
+  thread_local std::string scratch;
+  return why != nullptr ? why : &scratch;
+}
+
+}  // namespace relief
 
 #endif  // RELIEF_BASE_CHECK_H_
