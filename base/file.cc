@@ -14,6 +14,8 @@
 #include <cstring>
 #include <thread>
 
+#include "relief/base/format.h"
+
 namespace relief {
 namespace {
 
@@ -222,6 +224,21 @@ Status CommitTemporary(const std::string& temporary, const std::string& path,
   return Status::Ok();
 }
 
+Status WriteNewFile(const std::string& path, std::string_view content,
+                    Durability durability) {
+  const int fd =
+      ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) return Status::IoError(Errno("cannot create", path));
+  Status status = WriteAll(fd, content, path);
+  if (status.ok() && durability == Durability::kSync && ::fsync(fd) != 0) {
+    status = Status::IoError(Errno("cannot sync", path));
+  }
+  if (::close(fd) != 0 && status.ok()) {
+    status = Status::IoError(Errno("cannot write", path));
+  }
+  return status;
+}
+
 Status WriteFileAtomic(const std::string& path, std::string_view content,
                        Durability durability) {
   const std::string temp = TemporaryPathFor(path);
@@ -284,6 +301,94 @@ Status DurableAppender::Sync() {
 
 void DurableAppender::Close() {
   if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+FileLock::~FileLock() { Release(); }
+
+namespace {
+
+// "PID HOST" of this process, as a holder writes it into its lock file.
+std::string HolderLine() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof(host) - 1) != 0) host[0] = '\0';
+  return std::to_string(::getpid()) + " " + host + "\n";
+}
+
+// "process PID on HOST" from a lock file's "PID HOST" line; empty when the
+// file holds no such line, or names a process of this host that is gone.
+std::string ReadHolder(int fd) {
+  char buffer[300] = {};
+  const ssize_t n = ::pread(fd, buffer, sizeof(buffer) - 1, 0);
+  if (n <= 0) return "";
+  const std::string line(buffer, static_cast<size_t>(n));
+  const size_t space = line.find(' ');
+  const size_t end = line.find('\n');
+  if (space == std::string::npos || end == std::string::npos || space == 0 ||
+      end < space) {
+    return "";
+  }
+  const std::string pid = line.substr(0, space);
+  const std::string host = line.substr(space + 1, end - space - 1);
+  if (pid.find_first_not_of("0123456789") != std::string::npos ||
+      pid.size() > 9) {
+    return "";
+  }
+  char here[256] = {};
+  if (::gethostname(here, sizeof(here) - 1) == 0 && host == here &&
+      ::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
+    return "";
+  }
+  return "process " + pid + (host.empty() ? "" : " on " + host);
+}
+
+}  // namespace
+
+Status FileLock::Acquire(const std::string& path, int wait_ms) {
+  Release();
+  busy_ = false;
+  holder_.clear();
+  path_ = path;
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    return Status::IoError(Errno("cannot create the lock file", path));
+  }
+  for (int waited = 0;; waited += 10) {
+    if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) {
+      // Who holds it, for the message of a process that finds it taken; a
+      // failure to say so leaves the lock held all the same.
+      const std::string line = HolderLine();
+      if (::ftruncate(fd_, 0) == 0) {
+        (void)!::pwrite(fd_, line.data(), line.size(), 0);
+      }
+      return Status::Ok();
+    }
+    if (errno != EWOULDBLOCK && errno != EINTR) {
+      const Status error = Status::IoError(Errno("cannot lock", path));
+      ::close(fd_);
+      fd_ = -1;
+      return error;
+    }
+    if (waited >= wait_ms) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  busy_ = true;
+  holder_ = ReadHolder(fd_);
+  ::close(fd_);
+  fd_ = -1;
+  std::string message = path + " is held by another process";
+  if (!holder_.empty()) message += " (" + holder_ + ")";
+  if (wait_ms > 0) {
+    message += " for more than " + FormatNumber(wait_ms / 1000.0) + " s";
+  }
+  return Status::IoError(message);
+}
+
+void FileLock::Release() {
+  if (fd_ < 0) return;
+  // Emptied while still held, so that no later reader names this process.
+  (void)!::ftruncate(fd_, 0);
+  ::close(fd_);  // closing releases the flock
   fd_ = -1;
 }
 

@@ -1,23 +1,14 @@
 #include "relief/protocols/dataset.h"
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cerrno>
-#include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <optional>
-#include <thread>
 #include <utility>
 
 #include "relief/base/bids.h"
 #include "relief/base/file.h"
-#include "relief/base/format.h"
 #include "relief/base/text.h"
 
 namespace relief::protocols {
@@ -142,39 +133,6 @@ std::string FormatTable(const Table& table) {
   for (const std::vector<std::string>& row : table.rows) line(row);
   return out;
 }
-
-// The exclusive dataset lock, held while the object lives.
-class DatasetLock {
- public:
-  DatasetLock() = default;
-  ~DatasetLock() {
-    if (fd_ >= 0) ::close(fd_);  // closing releases the flock
-  }
-  DatasetLock(const DatasetLock&) = delete;
-  DatasetLock& operator=(const DatasetLock&) = delete;
-
-  Status Acquire(const std::string& path, int wait_ms) {
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) {
-      return Status::IoError("cannot open the dataset lock " + path + ": " +
-                             std::strerror(errno));
-    }
-    for (int waited = 0;; waited += 10) {
-      if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return Status::Ok();
-      if (errno != EWOULDBLOCK && errno != EINTR) {
-        return Status::IoError("cannot lock " + path + ": " +
-                               std::strerror(errno));
-      }
-      if (waited >= wait_ms) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return Status::IoError(path + " is held by another process for more than " +
-                           FormatNumber(wait_ms / 1000.0) + " s");
-  }
-
- private:
-  int fd_ = -1;
-};
 
 // Who a subject is, from the earliest of its session JSONs.
 struct Observer {
@@ -365,7 +323,7 @@ Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
   if (ec) {
     return Status::IoError("cannot create " + dir + ": " + ec.message());
   }
-  DatasetLock lock;
+  FileLock lock;
   RELIEF_RETURN_IF_ERROR(
       lock.Acquire(PathIn(dir, kDatasetLockName), update.lock_wait_ms));
 

@@ -2,10 +2,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -13,7 +9,6 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
-#include <thread>
 
 #include "relief/base/bids.h"
 #include "relief/base/check.h"
@@ -63,85 +58,6 @@ std::string UpdateDatasetFiles(const Protocol& protocol,
 
 std::string LockPath(const SessionPaths& paths, int session) {
   return paths.subject_dir + "/.ses-" + std::to_string(session) + ".lock";
-}
-
-// An exclusive advisory lock (flock) on a session's lock file, held while
-// the object lives (and released by the kernel when the process dies).
-class SessionLock {
- public:
-  SessionLock() = default;
-  ~SessionLock() { Release(); }
-  SessionLock(const SessionLock&) = delete;
-  SessionLock& operator=(const SessionLock&) = delete;
-
-  // Creates `path` if needed and locks it, waiting up to `wait_ms` for
-  // another holder. kIoError when the file cannot be created; with *busy
-  // set when another process holds the lock.
-  Status Acquire(const std::string& path, int wait_ms, bool* busy) {
-    Release();
-    *busy = false;
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) {
-      return Status::IoError("cannot create " + path + ": " +
-                             std::strerror(errno));
-    }
-    for (int waited = 0;; waited += 10) {
-      if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return Status::Ok();
-      if (errno != EWOULDBLOCK && errno != EINTR) {
-        const Status error = Status::IoError("cannot lock " + path + ": " +
-                                             std::strerror(errno));
-        Release();
-        return error;
-      }
-      if (waited >= wait_ms) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    Release();
-    *busy = true;
-    return Status::IoError("in use by another process");
-  }
-
-  void Release() {
-    if (fd_ >= 0) ::close(fd_);
-    fd_ = -1;
-  }
-
- private:
-  int fd_ = -1;
-};
-
-// Writes a new file `path` whole and fsyncs it; kIoError naming it when any
-// step fails.
-Status WriteSynced(const std::string& path, std::string_view content) {
-  const int fd =
-      ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    return Status::IoError("cannot create " + path + ": " +
-                           std::strerror(errno));
-  }
-  size_t done = 0;
-  while (done < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const Status error =
-          Status::IoError("cannot write " + path + ": " + std::strerror(errno));
-      ::close(fd);
-      return error;
-    }
-    done += static_cast<size_t>(n);
-  }
-  if (::fsync(fd) != 0) {
-    const Status error =
-        Status::IoError("cannot sync " + path + ": " + std::strerror(errno));
-    ::close(fd);
-    return error;
-  }
-  if (::close(fd) != 0) {
-    return Status::IoError("cannot write " + path + ": " +
-                           std::strerror(errno));
-  }
-  return Status::Ok();
 }
 
 SessionOpen Failure(StatusCode code, std::string message) {
@@ -215,7 +131,7 @@ bool SessionCompleted(const std::string& data_dir, const std::string& observer,
 
 struct Session::State {
   // Declared first, so released last: after the log is closed.
-  SessionLock lock;
+  FileLock lock;
   Protocol protocol;
   SessionOptions options;
   SessionPaths paths;
@@ -376,7 +292,7 @@ SessionOpen Session::Open(const Protocol& protocol,
 
   // Takes session `number`'s lock (creating the subject folder for it),
   // waiting up to `wait_ms`; sets s.session and s.paths.
-  auto lock = [&](int number, int wait_ms, bool* busy) -> Status {
+  auto lock = [&](int number, int wait_ms) -> Status {
     s.session = number;
     s.paths =
         MakeSessionPaths(options.data_dir, options.observer, number, task);
@@ -386,14 +302,16 @@ SessionOpen Session::Open(const Protocol& protocol,
       return Status::IoError("cannot create " + s.paths.subject_dir + ": " +
                              ec.message());
     }
-    return s.lock.Acquire(LockPath(s.paths, number), wait_ms, busy);
+    return s.lock.Acquire(LockPath(s.paths, number), wait_ms);
   };
-  auto lock_failure = [&](const Status& status, bool busy) {
-    if (!busy) return Failure(status.code(), status.message());
+  auto lock_failure = [&](const Status& status) {
+    if (!s.lock.busy()) return Failure(status.code(), status.message());
+    const std::string holder =
+        s.lock.holder().empty() ? "" : ", " + s.lock.holder();
     return Failure(StatusCode::kIoError,
                    SessionLabel(options.observer, s.session) + " under " +
-                       options.data_dir +
-                       " is in use by another process (wait for it to end)");
+                       options.data_dir + " is in use by another process" +
+                       holder + " (wait for it to end)");
   };
 
   // Resumes the locked session s.session, whose session file exists.
@@ -619,7 +537,7 @@ SessionOpen Session::Open(const Protocol& protocol,
     // The staged folder is this process's alone (under the lock): each file
     // is written in place and fsynced, then the two folders once each.
     for (const auto& [path, content] : files) {
-      const std::string error = WriteSynced(staged(path), content).message();
+      const std::string error = WriteNewFile(staged(path), content).message();
       if (!error.empty()) {
         fs::remove_all(staged_dir, ec);
         return Failure(StatusCode::kIoError, error);
@@ -673,9 +591,8 @@ SessionOpen Session::Open(const Protocol& protocol,
       if (!options.create_if_missing && !fs::exists(paths.session_json, ec)) {
         return Failure(StatusCode::kInvalidInput, missing);
       }
-      bool busy = false;
-      const Status locked = lock(*number, options.lock_wait_ms, &busy);
-      if (!locked.ok()) return lock_failure(locked, busy);
+      const Status locked = lock(*number, options.lock_wait_ms);
+      if (!locked.ok()) return lock_failure(locked);
       // Decided under the lock: the session may have been begun or
       // finished by another process meanwhile.
       if (fs::exists(s.paths.session_json, ec)) return resume_locked();
@@ -692,20 +609,18 @@ SessionOpen Session::Open(const Protocol& protocol,
   // A new session: the one asked for, or the next free number (skipping
   // numbers another process holds or has just taken).
   if (options.session) {
-    bool busy = false;
-    const Status locked = lock(*options.session, options.lock_wait_ms, &busy);
-    if (!locked.ok()) return lock_failure(locked, busy);
+    const Status locked = lock(*options.session, options.lock_wait_ms);
+    if (!locked.ok()) return lock_failure(locked);
     return create_locked();
   }
   const std::vector<int> existing =
       ExistingSessions(options.data_dir, options.observer);
   int number = existing.empty() ? 1 : existing.back() + 1;
   for (int tries = 0;; ++tries, ++number) {
-    bool busy = false;
-    const Status locked = lock(number, 0, &busy);
+    const Status locked = lock(number, 0);
     std::error_code ec;
     if (locked.ok() && !fs::exists(s.paths.session_dir, ec)) break;
-    if (!locked.ok() && !busy) return lock_failure(locked, busy);
+    if (!locked.ok() && !s.lock.busy()) return lock_failure(locked);
     if (tries >= 1000 || number >= 1000000) {
       return Failure(StatusCode::kIoError,
                      "no free session number for observer " + options.observer +

@@ -1,14 +1,19 @@
 #include "relief/base/file.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 
 namespace relief {
 namespace {
@@ -144,6 +149,99 @@ TEST(DurableAppenderTest, SecondWriterIsRefused) {
   EXPECT_EQ(s.message(), path + " is in use by another process");
   first.Close();
   EXPECT_TRUE(second.Open(path, 20).ok());
+}
+
+TEST(WriteNewFileTest, WritesANewFileAndRefusesAnExistingOne) {
+  TempDir dir;
+  const std::string path = dir / "new.txt";
+  ASSERT_TRUE(WriteNewFile(path, "one\n").ok());
+  EXPECT_EQ(Slurp(path), "one\n");
+  const Status again = WriteNewFile(path, "two\n", Durability::kNoSync);
+  EXPECT_EQ(again.code(), StatusCode::kIoError);
+  EXPECT_EQ(again.message().rfind("cannot create " + path + ": ", 0), 0u)
+      << again.message();
+  EXPECT_EQ(Slurp(path), "one\n");
+}
+
+std::string HostName() {
+  char host[256] = {};
+  EXPECT_EQ(::gethostname(host, sizeof(host) - 1), 0);
+  return host;
+}
+
+TEST(FileLockTest, ASecondHolderIsToldWhoHoldsIt) {
+  TempDir dir;
+  const std::string path = dir / "x.lock";
+  FileLock first, second;
+  ASSERT_TRUE(first.Acquire(path, 0).ok());
+  EXPECT_TRUE(first.held());
+  EXPECT_EQ(Slurp(path), std::to_string(::getpid()) + " " + HostName() + "\n");
+  const Status busy = second.TryAcquire(path);
+  EXPECT_EQ(busy.code(), StatusCode::kIoError);
+  EXPECT_TRUE(second.busy());
+  EXPECT_FALSE(second.held());
+  const std::string holder =
+      "process " + std::to_string(::getpid()) + " on " + HostName();
+  EXPECT_EQ(second.holder(), holder);
+  EXPECT_EQ(busy.message(),
+            path + " is held by another process (" + holder + ")");
+  const Status waited = second.Acquire(path, 30);
+  EXPECT_EQ(waited.message(), path + " is held by another process (" + holder +
+                                  ") for more than 0.03 s");
+  first.Release();
+  EXPECT_FALSE(first.held());
+  EXPECT_EQ(Slurp(path), "");  // emptied: names no one once released
+  ASSERT_TRUE(second.TryAcquire(path).ok());
+  EXPECT_FALSE(second.busy());
+  EXPECT_TRUE(second.held());
+}
+
+TEST(FileLockTest, TheDestructorReleasesAndAWaiterGetsTheLock) {
+  TempDir dir;
+  const std::string path = dir / "x.lock";
+  auto first = std::make_unique<FileLock>();
+  ASSERT_TRUE(first->Acquire(path, 0).ok());
+  std::thread releaser([&first] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    first.reset();
+  });
+  FileLock second;
+  // Waits (polling) until the destructor lets go; the generous bound is
+  // never reached unless the release is lost.
+  const Status s = second.Acquire(path, 60000);
+  releaser.join();
+  EXPECT_TRUE(s.ok()) << s.message();
+  EXPECT_TRUE(second.held());
+}
+
+TEST(FileLockTest, AnotherKindOfLockerIsReportedWithoutAName) {
+  TempDir dir;
+  const std::string path = dir / "x.lock";
+  // A stale line of a process that no longer exists names no one.
+  Put(path, "999999999 " + HostName() + "\n");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);
+  FileLock lock;
+  const Status s = lock.TryAcquire(path);
+  ::close(fd);
+  EXPECT_TRUE(lock.busy());
+  EXPECT_EQ(lock.holder(), "");
+  EXPECT_EQ(s.message(), path + " is held by another process");
+  EXPECT_TRUE(lock.TryAcquire(path).ok());  // released with its descriptor
+}
+
+TEST(FileLockTest, AMissingFolderIsAnIoErrorNotBusy) {
+  TempDir dir;
+  FileLock lock;
+  const std::string path = dir / "no/such/folder/x.lock";
+  const Status s = lock.Acquire(path, 1000);
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_FALSE(lock.busy());
+  EXPECT_FALSE(lock.held());
+  EXPECT_EQ(s.message().rfind("cannot create the lock file " + path + ": ", 0),
+            0u)
+      << s.message();
 }
 
 TEST(TruncateTornLineTest, KeepsWholeLines) {

@@ -283,6 +283,11 @@ TEST(SessionTest, OneSessionHasOneWriterAtATime) {
   EXPECT_EQ(second.session, nullptr);
   EXPECT_NE(second.error.find("in use by another process"), std::string::npos)
       << second.error;
+  // The message names the holder, as it wrote itself into the lock file.
+  EXPECT_NE(
+      second.error.find(", process " + std::to_string(::getpid()) + " on "),
+      std::string::npos)
+      << second.error;
   first.session.reset();  // the writer goes away: now it can be resumed
   const SessionOpen third = Session::Open(p, o);
   EXPECT_NE(third.session, nullptr) << third.error;

@@ -5,7 +5,8 @@
 // a directory or a socket is refused before anything blocks), and never more
 // than the caller's byte limit. Writing: WriteFileAtomic writes a temporary
 // file beside the target, checks every write, flush and close, optionally
-// fsyncs, and renames it into place; DurableAppender appends whole records.
+// fsyncs, and renames it into place; DurableAppender appends whole records;
+// FileLock keeps two processes out of one file or folder.
 // Every failure comes back as a Status whose one-line message names the
 // file; write failures are StatusCode::kIoError (exit status 1), unreadable
 // or oversized inputs kInvalidInput (exit status 2).
@@ -60,6 +61,15 @@ enum class Durability {
 Status WriteFileAtomic(const std::string& path, std::string_view content,
                        Durability durability = Durability::kSync);
 
+/// Creates the new file `path` (refusing one that exists), writes `content`
+/// in full, fsyncs it with kSync and closes it; no temporary file and no
+/// rename, for files in a folder that only this process writes (a staged
+/// folder renamed into place later). kIoError "cannot create|write|sync
+/// PATH: REASON" on failure (a partly written file is left for the caller's
+/// clean-up of its folder).
+Status WriteNewFile(const std::string& path, std::string_view content,
+                    Durability durability = Durability::kSync);
+
 /// A temporary file name beside `path` for writers that cannot take a
 /// buffer (image encoders): write it, then CommitTemporary().
 std::string TemporaryPathFor(const std::string& path);
@@ -103,6 +113,52 @@ class DurableAppender {
 
  private:
   int fd_ = -1;
+  std::string path_;
+};
+
+/// An exclusive advisory lock (flock) on a lock file, held while the object
+/// lives or until Release(); the kernel releases it when the process dies,
+/// so a killed holder never leaves a stale lock. The holder writes "PID
+/// HOST" into the lock file (and empties it on Release), so that a process
+/// that finds the lock taken can say who holds it. Locks taken through two
+/// FileLock objects (or two open() calls) exclude each other even within
+/// one process.
+class FileLock {
+ public:
+  FileLock() = default;
+  ~FileLock();
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+  /// Releases any lock this object holds, creates `path` if needed and locks
+  /// it, polling every 10 ms for up to `wait_ms` while another holder keeps
+  /// it. On failure kIoError: "cannot create the lock file PATH: REASON",
+  /// "cannot lock PATH: REASON", or, with busy() true, "PATH is held by
+  /// another process (HOLDER) for more than S s" (without "(HOLDER)" when
+  /// the holder did not say; "for more than" only when `wait_ms` > 0).
+  Status Acquire(const std::string& path, int wait_ms);
+  /// Acquire without waiting.
+  Status TryAcquire(const std::string& path) { return Acquire(path, 0); }
+
+  /// Whether this object holds its lock now.
+  bool held() const { return fd_ >= 0; }
+  /// After a failed Acquire: whether it failed because another holder kept
+  /// the lock (not because the file could not be created or locked).
+  bool busy() const { return busy_; }
+  /// After a busy failure: "process PID on HOST" as the holder wrote it
+  /// into the lock file; empty when it did not (another kind of locker, or
+  /// one that has not written yet).
+  const std::string& holder() const { return holder_; }
+  /// The lock file of the last Acquire.
+  const std::string& path() const { return path_; }
+
+  /// Empties the lock file and releases the lock (nothing when not held).
+  void Release();
+
+ private:
+  int fd_ = -1;
+  bool busy_ = false;
+  std::string holder_;
   std::string path_;
 };
 
