@@ -67,6 +67,10 @@ SessionOpen Failure(StatusCode code, std::string message) {
   return out;
 }
 
+SessionOpen Failure(const Status& status) {
+  return Failure(status.code(), status.message());
+}
+
 }  // namespace
 
 bool SessionOptions::IsValid(std::string* why) const {
@@ -236,6 +240,34 @@ struct Session::State {
     return WriteFileAtomic(paths.session_json, json.dump(2) + "\n").message();
   }
 
+  // Opening (Session::Open): the members above from the protocol and
+  // options; then the session to resume, or a new one.
+  void Init(const Protocol& p, const SessionOptions& o);
+  SessionOpen OpenToResume();
+  SessionOpen OpenNew();
+  // Takes session `number`'s lock (creating the subject folder for it),
+  // waiting up to `wait_ms`; sets `session` and `paths`.
+  Status Lock(int number, int wait_ms);
+  SessionOpen LockFailure(const Status& status) const;
+  // Resumes the locked session, whose session file exists: checks it,
+  // reloads the trial list, replays the log, starts a new run.
+  SessionOpen Resume();
+  Status LoadSessionJson();
+  Status LoadTrialList();
+  Result<LogTable> OpenLogToResume(const std::string& label);
+  // Replays every logged trial; the highest run number seen.
+  Result<int> Replay(const LogTable& table);
+  Status CheckPlannedColumns(const std::vector<std::string>& fields,
+                             const Trial& trial,
+                             const std::string& where) const;
+  Result<std::optional<bool>> ReplayedChoice(const LogTable& table, size_t row,
+                                             const Trial& trial,
+                                             const std::string& where);
+  // Begins the locked session: stages its files, renames them into place.
+  SessionOpen Create();
+  Json NewSessionJson(uint64_t seed) const;
+  Status WriteStaged();
+
   Json RunEntry() const {
     Json r;
     r["run"] = run;
@@ -276,358 +308,384 @@ SessionOpen Session::Open(const Protocol& protocol,
   if (!options.IsValid(&why)) return Failure(StatusCode::kInvalidInput, why);
   if (const Status dataset = CheckDatasetFiles(options.data_dir);
       !dataset.ok()) {
-    return Failure(dataset.code(), dataset.message());
+    return Failure(dataset);
   }
   auto state = std::make_unique<State>();
-  State& s = *state;
-  s.protocol = protocol;
-  s.options = options;
-  s.conditions = Conditions(protocol);
-  s.tracks = Tracks(protocol);
-  for (const Track& track : s.tracks) {
-    s.procedures.push_back(MakeProcedure(protocol, track.start));
+  state->Init(protocol, options);
+  SessionOpen out = options.resume ? state->OpenToResume() : state->OpenNew();
+  if (out.code == StatusCode::kOk)
+    out.session.reset(new Session(std::move(state)));
+  return out;
+}
+
+void Session::State::Init(const Protocol& p, const SessionOptions& o) {
+  protocol = p;
+  options = o;
+  conditions = Conditions(p);
+  tracks = Tracks(p);
+  for (const Track& track : tracks) {
+    procedures.push_back(MakeProcedure(p, track.start));
   }
-  s.refresh_hz = options.refresh_hz.value_or(protocol.display.refresh_hz);
+  refresh_hz = o.refresh_hz.value_or(p.display.refresh_hz);
+}
+
+Status Session::State::Lock(int number, int wait_ms) {
+  session = number;
+  paths = MakeSessionPaths(options.data_dir, options.observer, number,
+                           protocol.experiment.task);
+  std::error_code ec;
+  fs::create_directories(paths.subject_dir, ec);
+  if (ec) {
+    return Status::IoError("cannot create " + paths.subject_dir + ": " +
+                           ec.message());
+  }
+  return lock.Acquire(LockPath(paths, number), wait_ms);
+}
+
+SessionOpen Session::State::LockFailure(const Status& status) const {
+  if (!lock.busy()) return Failure(status);
+  const std::string holder = lock.holder().empty() ? "" : ", " + lock.holder();
+  return Failure(StatusCode::kIoError, SessionLabel(options.observer, session) +
+                                           " under " + options.data_dir +
+                                           " is in use by another process" +
+                                           holder + " (wait for it to end)");
+}
+
+SessionOpen Session::State::OpenToResume() {
   const std::string& task = protocol.experiment.task;
-
-  // Takes session `number`'s lock (creating the subject folder for it),
-  // waiting up to `wait_ms`; sets s.session and s.paths.
-  auto lock = [&](int number, int wait_ms) -> Status {
-    s.session = number;
-    s.paths =
-        MakeSessionPaths(options.data_dir, options.observer, number, task);
-    std::error_code ec;
-    fs::create_directories(s.paths.subject_dir, ec);
-    if (ec) {
-      return Status::IoError("cannot create " + s.paths.subject_dir + ": " +
-                             ec.message());
-    }
-    return s.lock.Acquire(LockPath(s.paths, number), wait_ms);
-  };
-  auto lock_failure = [&](const Status& status) {
-    if (!s.lock.busy()) return Failure(status.code(), status.message());
-    const std::string holder =
-        s.lock.holder().empty() ? "" : ", " + s.lock.holder();
-    return Failure(StatusCode::kIoError,
-                   SessionLabel(options.observer, s.session) + " under " +
-                       options.data_dir + " is in use by another process" +
-                       holder + " (wait for it to end)");
-  };
-
-  // Resumes the locked session s.session, whose session file exists.
-  auto resume_locked = [&]() -> SessionOpen {
-    const std::string label = SessionLabel(options.observer, s.session);
-    SessionOpen out;
-    std::string text, error;
-    if (Result<std::string> r = ReadFile(s.paths.session_json); r.ok()) {
-      text = std::move(*r);
-    } else {
-      return Failure(StatusCode::kInvalidInput, r.status().message());
-    }
-    s.json = Json::parse(text, nullptr, false);
-    if (!s.json.is_object() || !s.json.contains("protocol") ||
-        !s.json["protocol"].is_object() || !s.json.contains("runs") ||
-        !s.json["runs"].is_array() || !s.json.contains("trial_list_seed") ||
-        !s.json["trial_list_seed"].is_number_unsigned()) {
-      return Failure(StatusCode::kInvalidInput,
-                     s.paths.session_json + ": not a relief session file");
-    }
-    const std::string then = s.json["protocol"].value("sha256", "");
-    if (then != protocol.sha256) {
-      return Failure(
-          StatusCode::kInvalidInput,
-          "cannot resume " + label + ": the protocol " + protocol.file +
-              " changed since the session began (sha256 " + then.substr(0, 12) +
-              "... then, " + protocol.sha256.substr(0, 12) +
-              "... now); start a new session instead");
-    }
-    if (s.json.value("status", "") == "completed") {
-      SessionOpen done =
-          Failure(StatusCode::kInvalidInput,
-                  "cannot resume " + label + ": it is already complete");
-      done.already_complete = true;
-      done.session_number = s.session;
-      return done;
-    }
-    const std::string model_then =
-        s.json["observer_model"].is_string()
-            ? s.json["observer_model"].get<std::string>()
-            : "";
-    if (model_then != options.observer_model) {
-      return Failure(StatusCode::kInvalidInput,
-                     "cannot resume " + label +
-                         ": it began with observer model '" + model_then +
-                         "', not '" + options.observer_model + "'");
-    }
-    // Leftovers of an atomic write that a kill interrupted.
-    RemoveStaleTemporaries(s.paths.session_json);
-    const uint64_t seed = s.json["trial_list_seed"].get<uint64_t>();
-    if (Result<std::string> r = ReadFile(s.paths.trial_list_tsv); r.ok()) {
-      text = std::move(*r);
-    } else {
-      return Failure(StatusCode::kInvalidInput, r.status().message());
-    }
-    TrialListParse parsed = ParseTrialList(text, protocol, seed);
-    if (!parsed.list) {
-      return Failure(StatusCode::kInvalidInput,
-                     s.paths.trial_list_tsv + ": " + parsed.error);
-    }
-    s.list = std::move(*parsed.list);
-    // Lock the log before reading it, so no other writer can append to it.
-    error = s.log.Open(s.paths.log_tsv, options.lock_wait_ms).message();
-    if (!error.empty()) {
-      return Failure(StatusCode::kIoError,
-                     "cannot resume " + label + ": " + error);
-    }
-    size_t removed = 0;
-    error = TruncateTornLine(s.paths.log_tsv, &removed).message();
-    if (!error.empty()) {
-      return Failure(StatusCode::kIoError, error);
-    }
-    // The log of a long session may exceed the text-file limit.
-    if (Result<std::string> r = ReadFile(s.paths.log_tsv, int64_t{1} << 40);
-        r.ok()) {
-      text = std::move(*r);
-    } else {
-      return Failure(StatusCode::kInvalidInput, r.status().message());
-    }
-    LogRead log = ParseLog(text);
-    if (!log.table) {
-      return Failure(StatusCode::kInvalidInput,
-                     s.paths.log_tsv + ": " + log.error);
-    }
-    if (log.table->header != LogColumns()) {
-      return Failure(StatusCode::kInvalidInput,
-                     s.paths.log_tsv + ": unexpected header");
-    }
-    // Replay every logged trial through the same state machine.
-    int max_run = 0;
-    for (const Json& r : s.json["runs"]) {
-      if (r.is_object() && r.contains("run") && r["run"].is_number_integer()) {
-        max_run = std::max(max_run, r["run"].get<int>());
-      }
-    }
-    const std::vector<std::string>& columns = LogColumns();
-    for (size_t row = 0; row < log.table->rows.size(); ++row) {
-      const std::vector<std::string>& fields = log.table->rows[row];
-      const std::string where =
-          s.paths.log_tsv + ": line " + std::to_string(row + 2);
-      s.SkipEnded();
-      if (s.cursor >= s.list.trials.size()) {
-        return Failure(StatusCode::kInvalidInput,
-                       where + ": more trials than the trial list has");
-      }
-      const Trial trial = s.BuildTrial(s.list.trials[s.cursor]);
-      const std::vector<std::string> expected =
-          ::relief::Split(FormatLogRow(trial, TrialOutcome{}), '\t');
-      for (size_t c = 0; c < columns.size(); ++c) {
-        if (std::find(kOutcomeColumns.begin(), kOutcomeColumns.end(),
-                      columns[c]) != kOutcomeColumns.end()) {
-          continue;
-        }
-        std::string want = expected[c];
-        if (!want.empty() && want.back() == '\n') want.pop_back();
-        if (fields[c] != want) {
-          return Failure(StatusCode::kInvalidInput,
-                         where + ": column " + columns[c] + " is '" +
-                             fields[c] + "' but the trial list gives '" + want +
-                             "'");
-        }
-      }
-      const std::string& chose = log.table->Get(row, "chose_test");
-      const std::string& key = log.table->Get(row, "response");
-      std::optional<bool> chose_test;
-      if (chose == "1" || chose == "0") {
-        chose_test = chose == "1";
-        const std::string& want = trial.keys[static_cast<size_t>(
-            *chose_test ? trial.test_interval : 1 - trial.test_interval)];
-        if (key != want) {
-          return Failure(StatusCode::kInvalidInput,
-                         where + ": response '" + key +
-                             "' does not give chose_test " + chose);
-        }
-      } else if (chose != "n/a" || key != "n/a") {
-        return Failure(StatusCode::kInvalidInput,
-                       where + ": bad chose_test '" + chose + "'");
-      }
-      const auto run_number =
-          ::relief::ParseInteger(log.table->Get(row, "run"));
-      if (!run_number || *run_number < 1) {
-        return Failure(
-            StatusCode::kInvalidInput,
-            where + ": bad run '" + log.table->Get(row, "run") + "'");
-      }
-      max_run = std::max(max_run, static_cast<int>(*run_number));
-      s.Apply(trial, chose_test);
-    }
-    s.trials_replayed = s.trials_done;
-    s.run = max_run + 1;
-    for (Json& r : s.json["runs"]) {
-      if (r.is_object() && r.value("status", "") == "running") {
-        r["status"] = "interrupted";
-      }
-    }
-    s.json["status"] = "running";
-    s.json["runs"].push_back(s.RunEntry());
-    error = s.WriteJson();
-    if (error.empty()) error = UpdateDatasetFiles(protocol, options);
-    if (!error.empty()) {
-      return Failure(StatusCode::kIoError, error);
-    }
-    out.session.reset(new Session(std::move(state)));
-    return out;
-  };
-
-  // Begins the locked session s.session.
-  auto create_locked = [&]() -> SessionOpen {
-    const std::string label = SessionLabel(options.observer, s.session);
-    SessionOpen out;
-    std::error_code ec;
-    if (fs::exists(s.paths.session_dir, ec)) {
-      return Failure(
-          StatusCode::kInvalidInput,
-          label + " already exists under " + options.data_dir +
-              " (resume it with --resume, or choose another --session)");
-    }
-    // Stage everything in a hidden folder, then rename it into place whole.
-    const std::string staged_dir =
-        s.paths.subject_dir + "/.ses-" + std::to_string(s.session) + ".partial";
-    fs::remove_all(staged_dir, ec);
-    auto staged = [&](const std::string& path) {
-      return staged_dir + path.substr(s.paths.session_dir.size());
-    };
-    fs::create_directories(staged(s.paths.beh_dir), ec);
-    if (ec) {
-      return Failure(
-          StatusCode::kIoError,
-          "cannot create " + staged(s.paths.beh_dir) + ": " + ec.message());
-    }
-    const uint64_t seed =
-        SessionSeed(protocol.experiment.seed, options.observer, s.session);
-    s.list = GenerateTrialList(protocol, seed);
-    s.json = Json::object();
-    s.json["Name"] = "relief session";
-    s.json["schema"] = 1;
-    s.json["task"] = task;
-    s.json["observer"] = options.observer;
-    s.json["session"] = s.session;
-    s.json["status"] = "running";
-    s.json["software"] = {{"name", "relief"},
-                          {"version", options.software_version}};
-    s.json["protocol"] = {{"file", protocol.file},
-                          {"directory", protocol.directory},
-                          {"sha256", protocol.sha256},
-                          {"text", protocol.text}};
-    s.json["design"] = std::string(DesignName(protocol.design));
-    s.json["seed"] = protocol.experiment.seed;
-    s.json["trial_list_seed"] = seed;
-    s.json["trials_planned"] = s.list.trials.size();
-    s.json["observer_model"] = options.observer_model.empty()
-                                   ? Json(nullptr)
-                                   : Json(options.observer_model);
-    s.json["started"] = UtcNow();
-    s.json["ended"] = nullptr;
-    s.json["trials_logged"] = 0;
-    s.json["runs"] = Json::array({s.RunEntry()});
-    const std::pair<std::string, std::string> files[] = {
-        {s.paths.trial_list_tsv, FormatTrialList(s.list, protocol)},
-        {s.paths.sidecar_json, SidecarJson(protocol)},
-        {s.paths.log_tsv, LogHeader()},
-        {s.paths.session_json, s.json.dump(2) + "\n"}};
-    // The staged folder is this process's alone (under the lock): each file
-    // is written in place and fsynced, then the two folders once each.
-    for (const auto& [path, content] : files) {
-      const std::string error = WriteNewFile(staged(path), content).message();
-      if (!error.empty()) {
-        fs::remove_all(staged_dir, ec);
-        return Failure(StatusCode::kIoError, error);
-      }
-    }
-    std::string error = SyncDirectory(staged(s.paths.beh_dir)).message();
-    if (error.empty()) error = SyncDirectory(staged_dir).message();
-    if (error.empty() &&
-        std::rename(staged_dir.c_str(), s.paths.session_dir.c_str()) != 0) {
-      error = "cannot rename " + staged_dir + " to " + s.paths.session_dir +
-              ": " + std::strerror(errno);
-    }
-    if (error.empty()) error = SyncDirectory(s.paths.subject_dir).message();
-    if (!error.empty()) {
-      fs::remove_all(staged_dir, ec);
-      return Failure(StatusCode::kIoError, error);
-    }
-    error = UpdateDatasetFiles(protocol, options);
-    if (!error.empty()) {
-      return Failure(
-          StatusCode::kIoError,
-          error + " (" + label + " was created: continue it with --resume)");
-    }
-    error = s.log.Open(s.paths.log_tsv).message();
-    if (!error.empty()) {
-      return Failure(StatusCode::kIoError, error);
-    }
-    out.session.reset(new Session(std::move(state)));
-    return out;
-  };
-
-  if (options.resume) {
-    const std::vector<int> of_task =
-        ExistingSessions(options.data_dir, options.observer, task);
-    std::optional<int> number = options.session;
-    if (!number && !of_task.empty()) number = of_task.back();
-    if (!number && options.create_if_missing) {
-      // Begin the next free one, waiting for its lock: a process that is
-      // beginning that same session now is waited for, then resumed.
-      const std::vector<int> all =
-          ExistingSessions(options.data_dir, options.observer);
-      number = all.empty() ? 1 : all.back() + 1;
-    }
-    if (number) {
-      const SessionPaths paths =
-          MakeSessionPaths(options.data_dir, options.observer, *number, task);
-      const std::string missing =
-          "no " + SessionLabel(options.observer, *number) + " under " +
-          options.data_dir + " to resume (missing " + paths.session_json + ")";
-      std::error_code ec;
-      if (!options.create_if_missing && !fs::exists(paths.session_json, ec)) {
-        return Failure(StatusCode::kInvalidInput, missing);
-      }
-      const Status locked = lock(*number, options.lock_wait_ms);
-      if (!locked.ok()) return lock_failure(locked);
-      // Decided under the lock: the session may have been begun or
-      // finished by another process meanwhile.
-      if (fs::exists(s.paths.session_json, ec)) return resume_locked();
-      if (!options.create_if_missing) {
-        return Failure(StatusCode::kInvalidInput, missing);
-      }
-      return create_locked();
-    }
+  const std::vector<int> of_task =
+      ExistingSessions(options.data_dir, options.observer, task);
+  std::optional<int> number = options.session;
+  if (!number && !of_task.empty()) number = of_task.back();
+  if (!number && options.create_if_missing) {
+    // Begin the next free one, waiting for its lock: a process that is
+    // beginning that same session now is waited for, then resumed.
+    const std::vector<int> all =
+        ExistingSessions(options.data_dir, options.observer);
+    number = all.empty() ? 1 : all.back() + 1;
+  }
+  if (!number) {
     return Failure(StatusCode::kInvalidInput,
                    "observer " + options.observer + " has no session of task " +
                        task + " under " + options.data_dir + " to resume");
   }
+  const SessionPaths wanted =
+      MakeSessionPaths(options.data_dir, options.observer, *number, task);
+  const std::string missing =
+      "no " + SessionLabel(options.observer, *number) + " under " +
+      options.data_dir + " to resume (missing " + wanted.session_json + ")";
+  std::error_code ec;
+  if (!options.create_if_missing && !fs::exists(wanted.session_json, ec)) {
+    return Failure(StatusCode::kInvalidInput, missing);
+  }
+  const Status locked = Lock(*number, options.lock_wait_ms);
+  if (!locked.ok()) return LockFailure(locked);
+  // Decided under the lock: the session may have been begun or finished by
+  // another process meanwhile.
+  if (fs::exists(paths.session_json, ec)) return Resume();
+  if (!options.create_if_missing) {
+    return Failure(StatusCode::kInvalidInput, missing);
+  }
+  return Create();
+}
 
-  // A new session: the one asked for, or the next free number (skipping
-  // numbers another process holds or has just taken).
+SessionOpen Session::State::OpenNew() {
+  // The session asked for, or the next free number (skipping numbers
+  // another process holds or has just taken).
   if (options.session) {
-    const Status locked = lock(*options.session, options.lock_wait_ms);
-    if (!locked.ok()) return lock_failure(locked);
-    return create_locked();
+    const Status locked = Lock(*options.session, options.lock_wait_ms);
+    if (!locked.ok()) return LockFailure(locked);
+    return Create();
   }
   const std::vector<int> existing =
       ExistingSessions(options.data_dir, options.observer);
   int number = existing.empty() ? 1 : existing.back() + 1;
   for (int tries = 0;; ++tries, ++number) {
-    const Status locked = lock(number, 0);
+    const Status locked = Lock(number, 0);
     std::error_code ec;
-    if (locked.ok() && !fs::exists(s.paths.session_dir, ec)) break;
-    if (!locked.ok() && !s.lock.busy()) return lock_failure(locked);
+    if (locked.ok() && !fs::exists(paths.session_dir, ec)) break;
+    if (!locked.ok() && !lock.busy()) return LockFailure(locked);
     if (tries >= 1000 || number >= 1000000) {
       return Failure(StatusCode::kIoError,
                      "no free session number for observer " + options.observer +
                          " under " + options.data_dir);
     }
   }
-  return create_locked();
+  return Create();
+}
+
+SessionOpen Session::State::Resume() {
+  const std::string label = SessionLabel(options.observer, session);
+  if (const Status loaded = LoadSessionJson(); !loaded.ok()) {
+    return Failure(loaded);
+  }
+  if (json.value("status", "") == "completed") {
+    SessionOpen done =
+        Failure(StatusCode::kInvalidInput,
+                "cannot resume " + label + ": it is already complete");
+    done.already_complete = true;
+    done.session_number = session;
+    return done;
+  }
+  const std::string model_then = json["observer_model"].is_string()
+                                     ? json["observer_model"].get<std::string>()
+                                     : "";
+  if (model_then != options.observer_model) {
+    return Failure(StatusCode::kInvalidInput,
+                   "cannot resume " + label +
+                       ": it began with observer model '" + model_then +
+                       "', not '" + options.observer_model + "'");
+  }
+  // Leftovers of an atomic write that a kill interrupted.
+  RemoveStaleTemporaries(paths.session_json);
+  if (const Status loaded = LoadTrialList(); !loaded.ok()) {
+    return Failure(loaded);
+  }
+  Result<LogTable> logged = OpenLogToResume(label);
+  if (!logged.ok()) return Failure(logged.status());
+  Result<int> max_run = Replay(*logged);
+  if (!max_run.ok()) return Failure(max_run.status());
+  trials_replayed = trials_done;
+  run = *max_run + 1;
+  for (Json& r : json["runs"]) {
+    if (r.is_object() && r.value("status", "") == "running") {
+      r["status"] = "interrupted";
+    }
+  }
+  json["status"] = "running";
+  json["runs"].push_back(RunEntry());
+  std::string error = WriteJson();
+  if (error.empty()) error = UpdateDatasetFiles(protocol, options);
+  if (!error.empty()) return Failure(StatusCode::kIoError, error);
+  return SessionOpen{};
+}
+
+Status Session::State::LoadSessionJson() {
+  const std::string label = SessionLabel(options.observer, session);
+  Result<std::string> text = ReadFile(paths.session_json);
+  if (!text.ok()) return Status::InvalidInput(text.status().message());
+  json = Json::parse(*text, nullptr, false);
+  if (!json.is_object() || !json.contains("protocol") ||
+      !json["protocol"].is_object() || !json.contains("runs") ||
+      !json["runs"].is_array() || !json.contains("trial_list_seed") ||
+      !json["trial_list_seed"].is_number_unsigned()) {
+    return Status::InvalidInput(paths.session_json +
+                                ": not a relief session file");
+  }
+  const std::string then = json["protocol"].value("sha256", "");
+  if (then != protocol.sha256) {
+    return Status::InvalidInput(
+        "cannot resume " + label + ": the protocol " + protocol.file +
+        " changed since the session began (sha256 " + then.substr(0, 12) +
+        "... then, " + protocol.sha256.substr(0, 12) +
+        "... now); start a new session instead");
+  }
+  return Status::Ok();
+}
+
+Status Session::State::LoadTrialList() {
+  const uint64_t seed = json["trial_list_seed"].get<uint64_t>();
+  Result<std::string> text = ReadFile(paths.trial_list_tsv);
+  if (!text.ok()) return Status::InvalidInput(text.status().message());
+  TrialListParse parsed = ParseTrialList(*text, protocol, seed);
+  if (!parsed.list) {
+    return Status::InvalidInput(paths.trial_list_tsv + ": " + parsed.error);
+  }
+  list = std::move(*parsed.list);
+  return Status::Ok();
+}
+
+Result<LogTable> Session::State::OpenLogToResume(const std::string& label) {
+  // Lock the log before reading it, so no other writer can append to it.
+  std::string error = log.Open(paths.log_tsv, options.lock_wait_ms).message();
+  if (!error.empty()) {
+    return Status::IoError("cannot resume " + label + ": " + error);
+  }
+  size_t removed = 0;
+  error = TruncateTornLine(paths.log_tsv, &removed).message();
+  if (!error.empty()) return Status::IoError(error);
+  // The log of a long session may exceed the text-file limit.
+  Result<std::string> text = ReadFile(paths.log_tsv, int64_t{1} << 40);
+  if (!text.ok()) return Status::InvalidInput(text.status().message());
+  LogRead read = ParseLog(*text);
+  if (!read.table) {
+    return Status::InvalidInput(paths.log_tsv + ": " + read.error);
+  }
+  if (read.table->header != LogColumns()) {
+    return Status::InvalidInput(paths.log_tsv + ": unexpected header");
+  }
+  return std::move(*read.table);
+}
+
+Result<int> Session::State::Replay(const LogTable& table) {
+  // Every logged trial goes through the same state machine as a new one.
+  int max_run = 0;
+  for (const Json& r : json["runs"]) {
+    if (r.is_object() && r.contains("run") && r["run"].is_number_integer()) {
+      max_run = std::max(max_run, r["run"].get<int>());
+    }
+  }
+  for (size_t row = 0; row < table.rows.size(); ++row) {
+    const std::string where =
+        paths.log_tsv + ": line " + std::to_string(row + 2);
+    SkipEnded();
+    if (cursor >= list.trials.size()) {
+      return Status::InvalidInput(where +
+                                  ": more trials than the trial list has");
+    }
+    const Trial trial = BuildTrial(list.trials[cursor]);
+    RELIEF_RETURN_IF_ERROR(CheckPlannedColumns(table.rows[row], trial, where));
+    RELIEF_ASSIGN_OR_RETURN(const std::optional<bool> chose_test,
+                            ReplayedChoice(table, row, trial, where));
+    const auto run_number = ::relief::ParseInteger(table.Get(row, "run"));
+    if (!run_number || *run_number < 1) {
+      return Status::InvalidInput(where + ": bad run '" +
+                                  table.Get(row, "run") + "'");
+    }
+    max_run = std::max(max_run, static_cast<int>(*run_number));
+    Apply(trial, chose_test);
+  }
+  return max_run;
+}
+
+Status Session::State::CheckPlannedColumns(
+    const std::vector<std::string>& fields, const Trial& trial,
+    const std::string& where) const {
+  const std::vector<std::string>& columns = LogColumns();
+  const std::vector<std::string> expected =
+      ::relief::Split(FormatLogRow(trial, TrialOutcome{}), '\t');
+  for (size_t c = 0; c < columns.size(); ++c) {
+    if (std::find(kOutcomeColumns.begin(), kOutcomeColumns.end(), columns[c]) !=
+        kOutcomeColumns.end()) {
+      continue;
+    }
+    std::string want = expected[c];
+    if (!want.empty() && want.back() == '\n') want.pop_back();
+    if (fields[c] != want) {
+      return Status::InvalidInput(where + ": column " + columns[c] + " is '" +
+                                  fields[c] + "' but the trial list gives '" +
+                                  want + "'");
+    }
+  }
+  return Status::Ok();
+}
+
+Result<std::optional<bool>> Session::State::ReplayedChoice(
+    const LogTable& table, size_t row, const Trial& trial,
+    const std::string& where) {
+  const std::string& chose = table.Get(row, "chose_test");
+  const std::string& key = table.Get(row, "response");
+  if (chose == "1" || chose == "0") {
+    const bool chose_test = chose == "1";
+    const std::string& want = trial.keys[static_cast<size_t>(
+        chose_test ? trial.test_interval : 1 - trial.test_interval)];
+    if (key != want) {
+      return Status::InvalidInput(where + ": response '" + key +
+                                  "' does not give chose_test " + chose);
+    }
+    return std::optional<bool>(chose_test);
+  }
+  if (chose != "n/a" || key != "n/a") {
+    return Status::InvalidInput(where + ": bad chose_test '" + chose + "'");
+  }
+  return std::optional<bool>();
+}
+
+SessionOpen Session::State::Create() {
+  const std::string label = SessionLabel(options.observer, session);
+  std::error_code ec;
+  if (fs::exists(paths.session_dir, ec)) {
+    return Failure(
+        StatusCode::kInvalidInput,
+        label + " already exists under " + options.data_dir +
+            " (resume it with --resume, or choose another --session)");
+  }
+  const uint64_t seed =
+      SessionSeed(protocol.experiment.seed, options.observer, session);
+  list = GenerateTrialList(protocol, seed);
+  json = NewSessionJson(seed);
+  if (const Status staged = WriteStaged(); !staged.ok()) {
+    return Failure(staged);
+  }
+  std::string error = UpdateDatasetFiles(protocol, options);
+  if (!error.empty()) {
+    return Failure(
+        StatusCode::kIoError,
+        error + " (" + label + " was created: continue it with --resume)");
+  }
+  error = log.Open(paths.log_tsv).message();
+  if (!error.empty()) return Failure(StatusCode::kIoError, error);
+  return SessionOpen{};
+}
+
+Json Session::State::NewSessionJson(uint64_t seed) const {
+  Json j = Json::object();
+  j["Name"] = "relief session";
+  j["schema"] = 1;
+  j["task"] = protocol.experiment.task;
+  j["observer"] = options.observer;
+  j["session"] = session;
+  j["status"] = "running";
+  j["software"] = {{"name", "relief"}, {"version", options.software_version}};
+  j["protocol"] = {{"file", protocol.file},
+                   {"directory", protocol.directory},
+                   {"sha256", protocol.sha256},
+                   {"text", protocol.text}};
+  j["design"] = std::string(DesignName(protocol.design));
+  j["seed"] = protocol.experiment.seed;
+  j["trial_list_seed"] = seed;
+  j["trials_planned"] = list.trials.size();
+  j["observer_model"] = options.observer_model.empty()
+                            ? Json(nullptr)
+                            : Json(options.observer_model);
+  j["started"] = UtcNow();
+  j["ended"] = nullptr;
+  j["trials_logged"] = 0;
+  j["runs"] = Json::array({RunEntry()});
+  return j;
+}
+
+Status Session::State::WriteStaged() {
+  // Everything is staged in a hidden folder, then renamed into place whole.
+  const std::string staged_dir =
+      paths.subject_dir + "/.ses-" + std::to_string(session) + ".partial";
+  std::error_code ec;
+  fs::remove_all(staged_dir, ec);
+  auto staged = [&](const std::string& path) {
+    return staged_dir + path.substr(paths.session_dir.size());
+  };
+  fs::create_directories(staged(paths.beh_dir), ec);
+  if (ec) {
+    return Status::IoError("cannot create " + staged(paths.beh_dir) + ": " +
+                           ec.message());
+  }
+  const std::pair<std::string, std::string> files[] = {
+      {paths.trial_list_tsv, FormatTrialList(list, protocol)},
+      {paths.sidecar_json, SidecarJson(protocol)},
+      {paths.log_tsv, LogHeader()},
+      {paths.session_json, json.dump(2) + "\n"}};
+  // The staged folder is this process's alone (under the lock): each file
+  // is written in place and fsynced, then the two folders once each.
+  for (const auto& [path, content] : files) {
+    const Status written = WriteNewFile(staged(path), content);
+    if (!written.ok()) {
+      fs::remove_all(staged_dir, ec);
+      return Status::IoError(written.message());
+    }
+  }
+  std::string error = SyncDirectory(staged(paths.beh_dir)).message();
+  if (error.empty()) error = SyncDirectory(staged_dir).message();
+  if (error.empty() &&
+      std::rename(staged_dir.c_str(), paths.session_dir.c_str()) != 0) {
+    error = "cannot rename " + staged_dir + " to " + paths.session_dir + ": " +
+            std::strerror(errno);
+  }
+  if (error.empty()) error = SyncDirectory(paths.subject_dir).message();
+  if (!error.empty()) {
+    fs::remove_all(staged_dir, ec);
+    return Status::IoError(error);
+  }
+  return Status::Ok();
 }
 
 Event Session::Next() {

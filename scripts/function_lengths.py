@@ -26,6 +26,7 @@ syntax may be missed or mis-named, so treat the output as a guide.
 import argparse
 import os
 import re
+import signal
 import sys
 
 DEFAULT_DIRS = ["base", "stimuli", "protocols", "analysis", "app", "bench",
@@ -202,6 +203,7 @@ def source_files(paths):
 
 
 def main():
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # quiet under "| head"
     parser = argparse.ArgumentParser(
         description=__doc__.split("\n")[0],
         formatter_class=argparse.RawDescriptionHelpFormatter)
