@@ -12,6 +12,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
@@ -139,329 +140,415 @@ bool GenerateOptions::IsValid(std::string* why) const {
   return true;
 }
 
-GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
-                                const GenerateOptions& options) {
-  const Clock::time_point start = Clock::now();
-  GenerateSummary summary;
-  auto fail = [&summary](const std::string& what, bool input) {
-    summary.error = what;
-    summary.input_error = input;
-    return summary;
-  };
-  std::string why;
-  if (!options.IsValid(&why)) return fail(why, true);
-  for (const StimulusItem& item : items) {
-    if (!CheckRenderable(item.spec, &why)) return fail(why, true);
-  }
+namespace {
 
-  // The output folder and the locked staging folder.
-  const fs::path out(options.out_dir);
-  std::error_code ec;
-  const bool created = !fs::exists(out, ec);
-  fs::create_directories(out, ec);
-  if (!fs::is_directory(out, ec)) {
-    return fail("--out " + options.out_dir + ": cannot create the folder" +
-                    (ec ? ": " + ec.message() : std::string()),
-                true);
-  }
-  if (::access(out.c_str(), W_OK | X_OK) != 0) {
-    return fail("--out " + options.out_dir + ": not writable", true);
-  }
-  // Temporaries of writes that a kill interrupted (never under a final
-  // name, but not to be left lying around).
-  RemoveStaleTemporariesIn(out.string());
-  Staging staging;
-  why = staging.Open(
-      out / (".relief-stimuli-" + ShardTag(options.shard) + ".partial"));
-  if (!why.empty()) return fail(why, true);
+// One run of GenerateStimuli, step by step: the output folder, the input
+// hashes, the plan (what is up to date), the renders, the manifest.
+class Generation {
+ public:
+  Generation(const std::vector<StimulusItem>& items,
+             const GenerateOptions& options)
+      : items_(items), options_(options), out_(options.out_dir) {}
 
-  // Input hashes of the whole set (the fingerprint covers every stimulus,
-  // so that shards of different sets never merge).
-  StimulusInputHasher hasher(
-      "backend=" + options.backend_name + "\nformat=" + options.format +
-      "\nmanifest_version=" + std::to_string(kManifestVersion));
-  std::vector<std::string> input_hashes(items.size());
-  std::string fingerprint_text;
-  for (const auto& [key, value] : options.generator) {
-    fingerprint_text += key + "=" + value + "\n";
-  }
-  fingerprint_text +=
-      "backend=" + options.backend_name + "\nformat=" + options.format +
-      "\nrenderer_version=" + std::to_string(stimuli::kRendererVersion) +
-      "\nmapping_version=" + std::to_string(kStimulusMappingVersion) +
-      "\nmanifest_version=" + std::to_string(kManifestVersion) + "\n";
-  for (size_t i = 0; i < items.size(); ++i) {
-    if (!hasher.Hash(items[i].spec, &input_hashes[i], &why)) {
-      staging.Remove();
-      if (created) fs::remove(out, ec);
-      return fail(why, true);
-    }
-    fingerprint_text += items[i].hash + " " + input_hashes[i] + "\n";
-  }
-  summary.fingerprint = internal::Sha256Hex(fingerprint_text);
-  summary.total = static_cast<int>(items.size());
+  GenerateSummary Run();
 
-  // Rows that earlier runs left, by input hash and file.
-  std::map<std::pair<std::string, std::string>, ManifestRow> previous;
-  if (!options.force) {
-    for (const fs::directory_entry& e : fs::directory_iterator(out, ec)) {
-      const std::string name = e.path().filename().string();
-      if (name.rfind("manifest", 0) != 0 || e.path().extension() != ".tsv") {
-        continue;
-      }
-      std::string error;
-      std::vector<ManifestRow> rows;
-      const Result<std::string> text = ReadFile(e.path().string());
-      if (!text.ok() || !ParseManifest(*text, &rows, &error)) {
-        continue;  // another version's table: its stimuli are rendered again
-      }
-      for (ManifestRow& row : rows) {
-        std::pair<std::string, std::string> key(
-            ManifestValue(row, "input_hash"), ManifestValue(row, "file"));
-        previous.emplace(std::move(key), std::move(row));
-      }
-    }
-  }
-
-  // Which stimuli of the shard are up to date, which to render.
+ private:
   struct Planned {
     size_t item;
     std::string file;
     std::optional<ManifestRow> row;
   };
-  std::vector<Planned> plan;
-  std::vector<size_t> to_render;            // indices into plan
+  using PreviousRows =
+      std::map<std::pair<std::string, std::string>, ManifestRow>;
+
+  // Records the run's error; false, for "return Fail(...)" in the steps.
+  bool Fail(const std::string& what, bool input) {
+    summary_.error = what;
+    summary_.input_error = input;
+    return false;
+  }
+  bool CheckInputs();
+  bool OpenOutput();
+  bool HashInputs();
+  PreviousRows ReadPreviousRows() const;
+  void Plan(const PreviousRows& previous);
+  void FillManifestInfo();
+  std::string WriteManifest(bool final);
+  bool ProbeFormat();
+  void RenderAll();
+  void RenderOne(StimulusRenderer& renderer, size_t k);
+  void WatchProgress(const bool& finished);
+  // Keeps the first error of the renders and checkpoints; stops the others.
+  void RecordError(const std::string& error, bool input);
+
+  const std::vector<StimulusItem>& items_;
+  const GenerateOptions& options_;
+  const fs::path out_;
+  GenerateSummary summary_;
+  bool created_ = false;  // the run made `out_` (removed if still empty)
+  Staging staging_;
+  std::vector<std::string> input_hashes_;
+  std::vector<Planned> plan_;
+  std::vector<size_t> to_render_;  // indices into plan_
+  std::string tsv_path_, json_path_;
+  ManifestInfo info_;
+
+  std::mutex mutex_;  // guards plan_[].row, counters, first_error_, warnings_
+  std::condition_variable done_cv_;
+  std::string first_error_;
+  bool first_error_input_ = true;
+  std::set<std::string> warnings_;
+  int rendered_ = 0;
+  std::atomic<bool> stop_{false};
+};
+
+GenerateSummary Generation::Run() {
+  const Clock::time_point start = Clock::now();
+  if (!CheckInputs() || !OpenOutput() || !HashInputs()) return summary_;
+  Plan(options_.force ? PreviousRows() : ReadPreviousRows());
+  FillManifestInfo();
+  if (!to_render_.empty()) {
+    if (!ProbeFormat()) return summary_;
+    RenderAll();
+  } else if (options_.progress) {
+    GenerateProgress progress;
+    progress.up_to_date = summary_.up_to_date;
+    options_.progress(progress);
+  }
+  summary_.rendered = rendered_;
+  summary_.cancelled = first_error_.empty() && options_.cancel &&
+                       options_.cancel->load() &&
+                       rendered_ < static_cast<int>(to_render_.size());
+  summary_.warnings.assign(warnings_.begin(), warnings_.end());
+  const std::string write_error = WriteManifest(first_error_.empty());
+  staging_.Remove();
+  summary_.seconds =
+      std::chrono::duration<double>(Clock::now() - start).count();
+  if (!first_error_.empty()) {
+    Fail(first_error_, first_error_input_);
+  } else if (!write_error.empty()) {
+    Fail(write_error, false);
+  }
+  return summary_;
+}
+
+// The options and every stimulus, before anything is written.
+bool Generation::CheckInputs() {
+  std::string why;
+  if (!options_.IsValid(&why)) return Fail(why, true);
+  for (const StimulusItem& item : items_) {
+    if (!CheckRenderable(item.spec, &why)) return Fail(why, true);
+  }
+  return true;
+}
+
+// The output folder and the locked staging folder.
+bool Generation::OpenOutput() {
+  std::error_code ec;
+  created_ = !fs::exists(out_, ec);
+  fs::create_directories(out_, ec);
+  if (!fs::is_directory(out_, ec)) {
+    return Fail("--out " + options_.out_dir + ": cannot create the folder" +
+                    (ec ? ": " + ec.message() : std::string()),
+                true);
+  }
+  if (::access(out_.c_str(), W_OK | X_OK) != 0) {
+    return Fail("--out " + options_.out_dir + ": not writable", true);
+  }
+  // Temporaries of writes that a kill interrupted (never under a final
+  // name, but not to be left lying around).
+  RemoveStaleTemporariesIn(out_.string());
+  const std::string why = staging_.Open(
+      out_ / (".relief-stimuli-" + ShardTag(options_.shard) + ".partial"));
+  if (!why.empty()) return Fail(why, true);
+  return true;
+}
+
+// Input hashes of the whole set (the fingerprint covers every stimulus, so
+// that shards of different sets never merge).
+bool Generation::HashInputs() {
+  StimulusInputHasher hasher(
+      "backend=" + options_.backend_name + "\nformat=" + options_.format +
+      "\nmanifest_version=" + std::to_string(kManifestVersion));
+  input_hashes_.assign(items_.size(), std::string());
+  std::string fingerprint_text;
+  for (const auto& [key, value] : options_.generator) {
+    fingerprint_text += key + "=" + value + "\n";
+  }
+  fingerprint_text +=
+      "backend=" + options_.backend_name + "\nformat=" + options_.format +
+      "\nrenderer_version=" + std::to_string(stimuli::kRendererVersion) +
+      "\nmapping_version=" + std::to_string(kStimulusMappingVersion) +
+      "\nmanifest_version=" + std::to_string(kManifestVersion) + "\n";
+  for (size_t i = 0; i < items_.size(); ++i) {
+    std::string why;
+    if (!hasher.Hash(items_[i].spec, &input_hashes_[i], &why)) {
+      staging_.Remove();
+      std::error_code ec;
+      if (created_) fs::remove(out_, ec);
+      return Fail(why, true);
+    }
+    fingerprint_text += items_[i].hash + " " + input_hashes_[i] + "\n";
+  }
+  summary_.fingerprint = internal::Sha256Hex(fingerprint_text);
+  summary_.total = static_cast<int>(items_.size());
+  return true;
+}
+
+// Rows that earlier runs left, by input hash and file.
+Generation::PreviousRows Generation::ReadPreviousRows() const {
+  PreviousRows previous;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(out_, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("manifest", 0) != 0 || e.path().extension() != ".tsv") {
+      continue;
+    }
+    std::string error;
+    std::vector<ManifestRow> rows;
+    const Result<std::string> text = ReadFile(e.path().string());
+    if (!text.ok() || !ParseManifest(*text, &rows, &error)) {
+      continue;  // another version's table: its stimuli are rendered again
+    }
+    for (ManifestRow& row : rows) {
+      std::pair<std::string, std::string> key(ManifestValue(row, "input_hash"),
+                                              ManifestValue(row, "file"));
+      previous.emplace(std::move(key), std::move(row));
+    }
+  }
+  return previous;
+}
+
+// Which stimuli of the shard are up to date, which to render.
+void Generation::Plan(const PreviousRows& previous) {
   std::vector<const ManifestRow*> earlier;  // per plan entry, or nullptr
-  for (size_t i = 0; i < items.size(); ++i) {
-    if (!options.shard.Contains(items[i].hash)) continue;
-    Planned p{i, StimulusFileName(items[i], options.format), std::nullopt};
-    const auto it = previous.find({input_hashes[i], p.file});
+  for (size_t i = 0; i < items_.size(); ++i) {
+    if (!options_.shard.Contains(items_[i].hash)) continue;
+    Planned p{i, StimulusFileName(items_[i], options_.format), std::nullopt};
+    const auto it = previous.find({input_hashes_[i], p.file});
     earlier.push_back(it != previous.end() ? &it->second : nullptr);
-    plan.push_back(std::move(p));
+    plan_.push_back(std::move(p));
   }
   // Up to date only if the file is the one its row describes, whole (its
   // size and SHA-256): a file that a full disk truncated, or that was
   // changed since, is rendered again.
-  std::vector<uint8_t> verified(plan.size(), 0);
-  tbb::parallel_for(size_t{0}, plan.size(), [&](size_t k) {
+  std::vector<uint8_t> verified(plan_.size(), 0);
+  tbb::parallel_for(size_t{0}, plan_.size(), [&](size_t k) {
     verified[k] = earlier[k] != nullptr &&
-                  FileMatchesRow((out / plan[k].file).string(), *earlier[k]);
+                  FileMatchesRow((out_ / plan_[k].file).string(), *earlier[k]);
   });
-  for (size_t k = 0; k < plan.size(); ++k) {
-    Planned& p = plan[k];
+  for (size_t k = 0; k < plan_.size(); ++k) {
+    Planned& p = plan_[k];
     if (verified[k]) {
       p.row = RedescribeRow(*earlier[k], static_cast<int>(p.item) + 1, p.file,
-                            input_hashes[p.item], items[p.item]);
-      ++summary.up_to_date;
+                            input_hashes_[p.item], items_[p.item]);
+      ++summary_.up_to_date;
     } else {
-      to_render.push_back(k);
+      to_render_.push_back(k);
     }
   }
-  summary.in_shard = static_cast<int>(plan.size());
+  summary_.in_shard = static_cast<int>(plan_.size());
+}
 
-  const std::string tsv_path = (out / ManifestFileName(options.shard)).string();
-  const std::string json_path =
-      (out / ManifestInfoFileName(options.shard)).string();
-  summary.manifest_path = tsv_path;
-  ManifestInfo info;
-  info.generator = options.generator;
-  info.fingerprint = summary.fingerprint;
-  info.shard = options.shard;
-  info.stimuli_total = summary.total;
-  info.stimuli_in_shard = summary.in_shard;
-  info.software_version = options.software_version;
+void Generation::FillManifestInfo() {
+  tsv_path_ = (out_ / ManifestFileName(options_.shard)).string();
+  json_path_ = (out_ / ManifestInfoFileName(options_.shard)).string();
+  summary_.manifest_path = tsv_path_;
+  info_.generator = options_.generator;
+  info_.fingerprint = summary_.fingerprint;
+  info_.shard = options_.shard;
+  info_.stimuli_total = summary_.total;
+  info_.stimuli_in_shard = summary_.in_shard;
+  info_.software_version = options_.software_version;
+}
 
-  std::mutex mutex;  // guards plan[].row, counters, first_error, warnings
-  std::condition_variable done_cv;
-  std::string first_error;
-  bool first_error_input = true;
-  std::set<std::string> warnings;
-  int rendered = 0;
-  std::atomic<bool> stop{false};
-
-  auto write_manifest = [&](bool final) -> std::string {
-    std::vector<ManifestRow> rows;
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      for (const Planned& p : plan) {
-        if (p.row) rows.push_back(*p.row);
-      }
+std::string Generation::WriteManifest(bool final) {
+  std::vector<ManifestRow> rows;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const Planned& p : plan_) {
+      if (p.row) rows.push_back(*p.row);
     }
-    // Every image was fsynced before its rename; the renames reach the
-    // disk before the rows that list them.
-    if (const Status synced = SyncDirectory(out.string()); !synced.ok()) {
-      return synced.message();
-    }
-    const std::string text = FormatManifest(rows);
-    info.rows = static_cast<int>(rows.size());
-    info.complete = final && info.rows == info.stimuli_in_shard;
-    info.manifest_sha256 = internal::Sha256Hex(text);
-    std::string error = WriteIfChanged(tsv_path, text);
-    if (error.empty())
-      error = WriteIfChanged(json_path, FormatManifestInfo(info));
-    return error;
-  };
+  }
+  // Every image was fsynced before its rename; the renames reach the disk
+  // before the rows that list them.
+  if (const Status synced = SyncDirectory(out_.string()); !synced.ok()) {
+    return synced.message();
+  }
+  const std::string text = FormatManifest(rows);
+  info_.rows = static_cast<int>(rows.size());
+  info_.complete = final && info_.rows == info_.stimuli_in_shard;
+  info_.manifest_sha256 = internal::Sha256Hex(text);
+  std::string error = WriteIfChanged(tsv_path_, text);
+  if (error.empty())
+    error = WriteIfChanged(json_path_, FormatManifestInfo(info_));
+  return error;
+}
 
-  if (!to_render.empty()) {
-    // A format the image writer cannot write is bad input, found before
-    // anything is rendered.
-    const float probe = 0.5f;
-    stimuli::ImageWriteOptions probe_options;
-    probe_options.durability = Durability::kNoSync;
-    const Status probed = stimuli::WriteImageFile(
-        (staging.path() / ("probe." + options.format)).string(), 1, 1, 1,
-        &probe, stimuli::SampleFormat::kUInt8, probe_options);
-    if (!probed.ok()) {
-      staging.Remove();
-      if (created) fs::remove(out, ec);  // only if still empty
-      return fail("--format " + options.format + ": " + probed.message(),
-                  probed.code() != StatusCode::kIoError);
-    }
-    fs::remove(staging.path() / ("probe." + options.format), ec);
+// A format the image writer cannot write is bad input, found before
+// anything is rendered.
+bool Generation::ProbeFormat() {
+  const float probe = 0.5f;
+  stimuli::ImageWriteOptions probe_options;
+  probe_options.durability = Durability::kNoSync;
+  const Status probed = stimuli::WriteImageFile(
+      (staging_.path() / ("probe." + options_.format)).string(), 1, 1, 1,
+      &probe, stimuli::SampleFormat::kUInt8, probe_options);
+  std::error_code ec;
+  if (!probed.ok()) {
+    staging_.Remove();
+    if (created_) fs::remove(out_, ec);  // only if still empty
+    return Fail("--format " + options_.format + ": " + probed.message(),
+                probed.code() != StatusCode::kIoError);
+  }
+  fs::remove(staging_.path() / ("probe." + options_.format), ec);
+  return true;
+}
 
-    StimulusRendererOptions renderer_options;
-    renderer_options.backend = options.backend;
-    renderer_options.threads_per_render = 0;  // within the arena below
-    StimulusRenderer renderer(renderer_options);
-    const int jobs = options.jobs > 0
-                         ? options.jobs
-                         : std::max(1, tbb::info::default_concurrency());
-    auto render_one = [&](size_t k) {
-      Planned& p = plan[to_render[k]];
-      const StimulusItem& item = items[p.item];
-      RenderedStimulus rendered_stimulus;
-      std::string error;
-      bool input = true;
-      bool ok = renderer.Render(item.spec, &rendered_stimulus, &error);
-      WrittenFile written;
-      if (ok) {
-        // Written to the staging folder, checked, renamed into place, then
-        // read back: its size and SHA-256 go into its row.
-        const stimuli::RenderResult& image = rendered_stimulus.image;
-        const std::string target = (out / p.file).string();
-        stimuli::ImageWriteOptions write;
-        write.png_level = options.png_level;
-        write.object_mask = &image.mask();
-        write.temporary_path = (staging.path() / p.file).string();
-        write.sync_folder = false;  // once, before the manifest lists it
-        stimuli::ImageWriteResult result;
-        Status status;
-        {
-          ::relief::ScopedStage stage("encode+write");
-          status = stimuli::WriteImageFile(target, image.width, image.height,
-                                           image.channels, image.pixels.data(),
-                                           image.format, write, &result);
-        }
-        ok = status.ok();
-        if (!ok) {
-          error = status.message();
-          input = status.code() == StatusCode::kInvalidInput;
-        } else if (!DescribeWrittenFile(target, &written, &error) ||
-                   written.bytes != result.bytes) {
-          ok = false;
-          input = false;
-          if (error.empty()) {
-            error = target + ": cannot write: the file on disk has " +
-                    std::to_string(written.bytes) + " bytes, not " +
-                    std::to_string(result.bytes);
-          }
-        }
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      if (!ok) {
-        if (first_error.empty()) {
-          first_error = error;
-          first_error_input = input;
-        }
-        stop = true;
-      } else {
-        p.row = MakeManifestRow(static_cast<int>(p.item) + 1, p.file,
-                                input_hashes[p.item], item,
-                                rendered_stimulus.statistics, written);
-        for (const std::string& w : rendered_stimulus.image.warnings) {
-          warnings.insert(w);
-        }
-        ++rendered;
-      }
-      done_cv.notify_all();
-    };
-    bool finished = false;
-    std::thread worker([&] {
-      tbb::task_arena arena(jobs);
-      arena.execute([&] {
-        tbb::parallel_for(
-            tbb::blocked_range<size_t>(0, to_render.size(), 1),
-            [&](const tbb::blocked_range<size_t>& r) {
-              for (size_t k = r.begin(); k != r.end(); ++k) {
-                if (stop || (options.cancel && options.cancel->load())) {
-                  continue;
-                }
-                // Isolated, so that a thread waiting inside one render never
-                // starts another stimulus on its stack.
-                tbb::this_task_arena::isolate([&] { render_one(k); });
+void Generation::RecordError(const std::string& error, bool input) {
+  if (first_error_.empty()) {
+    first_error_ = error;
+    first_error_input_ = input;
+  }
+  stop_ = true;
+}
+
+// Renders every stimulus of to_render_ on a worker thread (a TBB arena of
+// options_.jobs threads) while this thread reports progress and writes
+// checkpoints.
+void Generation::RenderAll() {
+  StimulusRendererOptions renderer_options;
+  renderer_options.backend = options_.backend;
+  renderer_options.threads_per_render = 0;  // within the arena below
+  StimulusRenderer renderer(renderer_options);
+  const int jobs = options_.jobs > 0
+                       ? options_.jobs
+                       : std::max(1, tbb::info::default_concurrency());
+  bool finished = false;
+  std::thread worker([&] {
+    tbb::task_arena arena(jobs);
+    arena.execute([&] {
+      tbb::parallel_for(
+          tbb::blocked_range<size_t>(0, to_render_.size(), 1),
+          [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t k = r.begin(); k != r.end(); ++k) {
+              if (stop_ || (options_.cancel && options_.cancel->load())) {
+                continue;
               }
-            },
-            tbb::simple_partitioner());
-      });
-      std::lock_guard<std::mutex> lock(mutex);
-      finished = true;
-      done_cv.notify_all();
+              // Isolated, so that a thread waiting inside one render never
+              // starts another stimulus on its stack.
+              tbb::this_task_arena::isolate([&] { RenderOne(renderer, k); });
+            }
+          },
+          tbb::simple_partitioner());
     });
+    std::lock_guard<std::mutex> lock(mutex_);
+    finished = true;
+    done_cv_.notify_all();
+  });
+  WatchProgress(finished);
+  worker.join();
+}
 
-    const Clock::time_point render_start = Clock::now();
-    Clock::time_point last_checkpoint = render_start;
-    int checkpointed = 0;
-    while (true) {
-      GenerateProgress progress;
-      bool all_done = false;
-      {
-        std::unique_lock<std::mutex> lock(mutex);
-        done_cv.wait_for(lock, std::chrono::milliseconds(100),
-                         [&] { return finished; });
-        all_done = finished;
-        progress.done = rendered;
-      }
-      progress.to_render = static_cast<int>(to_render.size());
-      progress.up_to_date = summary.up_to_date;
-      progress.elapsed_s =
-          std::chrono::duration<double>(Clock::now() - render_start).count();
-      if (options.progress) options.progress(progress);
-      if (all_done) break;
-      const Clock::time_point now = Clock::now();
-      if (progress.done > checkpointed &&
-          std::chrono::duration<double>(now - last_checkpoint).count() >=
-              options.checkpoint_s) {
-        const std::string error = write_manifest(false);
-        if (!error.empty()) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (first_error.empty()) {
-            first_error = error;
-            first_error_input = false;
-          }
-          stop = true;
-        }
-        checkpointed = progress.done;
-        last_checkpoint = now;
+void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
+  Planned& p = plan_[to_render_[k]];
+  const StimulusItem& item = items_[p.item];
+  RenderedStimulus rendered_stimulus;
+  std::string error;
+  bool input = true;
+  bool ok = renderer.Render(item.spec, &rendered_stimulus, &error);
+  WrittenFile written;
+  if (ok) {
+    // Written to the staging folder, checked, renamed into place, then read
+    // back: its size and SHA-256 go into its row.
+    const stimuli::RenderResult& image = rendered_stimulus.image;
+    const std::string target = (out_ / p.file).string();
+    stimuli::ImageWriteOptions write;
+    write.png_level = options_.png_level;
+    write.object_mask = &image.mask();
+    write.temporary_path = (staging_.path() / p.file).string();
+    write.sync_folder = false;  // once, before the manifest lists it
+    stimuli::ImageWriteResult result;
+    Status status;
+    {
+      ::relief::ScopedStage stage("encode+write");
+      status = stimuli::WriteImageFile(target, image.width, image.height,
+                                       image.channels, image.pixels.data(),
+                                       image.format, write, &result);
+    }
+    ok = status.ok();
+    if (!ok) {
+      error = status.message();
+      input = status.code() == StatusCode::kInvalidInput;
+    } else if (!DescribeWrittenFile(target, &written, &error) ||
+               written.bytes != result.bytes) {
+      ok = false;
+      input = false;
+      if (error.empty()) {
+        error = target + ": cannot write: the file on disk has " +
+                std::to_string(written.bytes) + " bytes, not " +
+                std::to_string(result.bytes);
       }
     }
-    worker.join();
-  } else if (options.progress) {
-    GenerateProgress progress;
-    progress.up_to_date = summary.up_to_date;
-    options.progress(progress);
   }
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!ok) {
+    RecordError(error, input);
+  } else {
+    p.row = MakeManifestRow(static_cast<int>(p.item) + 1, p.file,
+                            input_hashes_[p.item], item,
+                            rendered_stimulus.statistics, written);
+    for (const std::string& w : rendered_stimulus.image.warnings) {
+      warnings_.insert(w);
+    }
+    ++rendered_;
+  }
+  done_cv_.notify_all();
+}
 
-  summary.rendered = rendered;
-  summary.cancelled = first_error.empty() && options.cancel &&
-                      options.cancel->load() &&
-                      rendered < static_cast<int>(to_render.size());
-  summary.warnings.assign(warnings.begin(), warnings.end());
-  const std::string write_error = write_manifest(first_error.empty());
-  staging.Remove();
-  summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  if (!first_error.empty()) return fail(first_error, first_error_input);
-  if (!write_error.empty()) return fail(write_error, false);
-  return summary;
+// Until the worker has `finished`: progress every 100 ms, a checkpoint of
+// the manifest every options_.checkpoint_s while stimuli are being done.
+void Generation::WatchProgress(const bool& finished) {
+  const Clock::time_point render_start = Clock::now();
+  Clock::time_point last_checkpoint = render_start;
+  int checkpointed = 0;
+  while (true) {
+    GenerateProgress progress;
+    bool all_done = false;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      done_cv_.wait_for(lock, std::chrono::milliseconds(100),
+                        [&] { return finished; });
+      all_done = finished;
+      progress.done = rendered_;
+    }
+    progress.to_render = static_cast<int>(to_render_.size());
+    progress.up_to_date = summary_.up_to_date;
+    progress.elapsed_s =
+        std::chrono::duration<double>(Clock::now() - render_start).count();
+    if (options_.progress) options_.progress(progress);
+    if (all_done) break;
+    const Clock::time_point now = Clock::now();
+    if (progress.done > checkpointed &&
+        std::chrono::duration<double>(now - last_checkpoint).count() >=
+            options_.checkpoint_s) {
+      const std::string error = WriteManifest(false);
+      if (!error.empty()) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        RecordError(error, false);
+      }
+      checkpointed = progress.done;
+      last_checkpoint = now;
+    }
+  }
+}
+
+}  // namespace
+
+GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
+                                const GenerateOptions& options) {
+  Generation generation(items, options);
+  return generation.Run();
 }
 
 }  // namespace relief::protocols
