@@ -587,16 +587,14 @@ struct GlRenderer::Impl {
     return true;
   }
 
-  // Draws `region` of the scene's sample grid into `target` (whose size is
-  // the region's). `contract`: the plane contract applies.
-  bool DrawRegion(const TexturePtr& texture, const RenderOptions& options,
-                  const GlRenderOptions& gl, bool contract,
-                  const Region& region, GlTarget* target,
-                  std::vector<std::string>* warnings, std::string* error) {
+  // The program that draws `texture` for `options`. `contract`: the plane
+  // contract applies.
+  static ProgramKey KeyFor(const TexturePtr& texture,
+                           const RenderOptions& options,
+                           const GlRenderOptions& gl, bool contract) {
     const SceneOptions& scene = options.scene;
-    const ShadingParams& shading = options.shading;
     ProgramKey key;
-    key.mode = shading.mode;
+    key.mode = options.shading.mode;
     key.color = texture->is_color();
     if (contract) {
       key.surface = Surface::kPlaneContract;
@@ -623,28 +621,17 @@ struct GlRenderer::Impl {
       }
     }
     key.mipmap = gl.filter == Filter::kMipmap &&
-                 shading.mode != Mode::kBlackshot &&
+                 options.shading.mode != Mode::kBlackshot &&
                  key.surface != Surface::kPlaneContract;
+    return key;
+  }
 
-    const ProgramEntry* program = nullptr;
-    if (!GetProgram(key, &program, error)) return false;
-    TextureEntry* tex = nullptr;
-    float skip_cos = -2.0f;
-    std::vector<std::string> mode_warnings;
-    if (!PrepareTexture(texture, shading, key.mipmap, &tex, &skip_cos,
-                        &mode_warnings, error)) {
-      return false;
-    }
-    if (warnings) *warnings = mode_warnings;
-    MeshEntry* mesh = nullptr;
-    if (key.surface == Surface::kMesh &&
-        !PrepareMesh(scene, gl, &mesh, error)) {
-      return false;
-    }
-
-    // State: everything this draw depends on, set explicitly.
-    glBindFramebuffer(GL_FRAMEBUFFER, target->framebuffer());
-    glViewport(0, 0, target->width(), target->height());
+  // State: everything a draw depends on, set explicitly; `target` bound and
+  // cleared to `background`, depth testing only for meshes.
+  static void ResetDrawState(const GlTarget& target, double background,
+                             bool depth_test) {
+    glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer());
+    glViewport(0, 0, target.width(), target.height());
     glDisable(GL_BLEND);
     glDisable(GL_SCISSOR_TEST);
     glDisable(GL_CULL_FACE);
@@ -655,19 +642,21 @@ struct GlRenderer::Impl {
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     glDepthMask(GL_TRUE);
-    const float bg = static_cast<float>(scene.background);
+    const float bg = static_cast<float>(background);
     glClearColor(bg, bg, bg, 0.0f);
     glClearDepth(1.0);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    if (mesh) {
+    if (depth_test) {
       glEnable(GL_DEPTH_TEST);
       glDepthFunc(GL_LESS);
     } else {
       glDisable(GL_DEPTH_TEST);
     }
+  }
 
-    const Locations& loc = program->loc;
-    glUseProgram(program->program.get());
+  // The camera, object and light uniforms of `region`.
+  static void SetViewUniforms(const Locations& loc, const SceneOptions& scene,
+                              const Region& region) {
     // The region's origin in the full grid (see the shader's
     // SamplePosition): x = fragment x + x0, y from the top = y0 + h - frag y.
     glUniform4f(loc.viewport, float(-region.x0),
@@ -689,65 +678,116 @@ struct GlRenderer::Impl {
     SetMat3(loc.inv_rot, glm::transpose(rot));
     const glm::dvec3 l = LightDirection(scene.theta_deg, scene.phi_deg);
     glUniform3f(loc.light, float(l.x), float(l.y), float(l.z));
-    glUniform1f(loc.skip_cos, skip_cos);
+  }
+
+  // How the texture maps onto the surface: scale, size and offset.
+  static void SetMappingUniforms(const Locations& loc,
+                                 const SceneOptions& scene,
+                                 const Texture& texture) {
     glUniform1i(loc.mapping, scene.mapping == Mapping::kUv);
     glUniform1f(loc.per_unit,
-                float(0.5 * texture->height() / scene.texture_scale));
+                float(0.5 * texture.height() / scene.texture_scale));
     glUniform1f(loc.scale, float(scene.texture_scale));
-    glUniform2i(loc.tex_size, texture->width(), texture->height());
+    glUniform2i(loc.tex_size, texture.width(), texture.height());
     // floor(coord + offset) = floor(coord + frac) + int: the integer part
     // is wrapped here in double, the fraction goes to the shader.
     const double fx = std::floor(scene.offset_x),
                  fy = std::floor(scene.offset_y);
-    const double tw = texture->width(), th = texture->height();
+    const double tw = texture.width(), th = texture.height();
     glUniform2f(loc.offset_frac, float(scene.offset_x - fx),
                 float(scene.offset_y - fy));
     glUniform2i(loc.offset_int, int(fx - tw * std::floor(fx / tw)),
                 int(fy - th * std::floor(fy / th)));
+  }
 
-    // Exact texel columns / rows where a coordinate depends on one axis.
+  // Exact texel columns / rows where a coordinate depends on one axis.
+  void SetAxisTables(const Locations& loc, const ProgramKey& key,
+                     const SceneOptions& scene, const Region& region,
+                     const Texture& texture) {
     const bool raycast =
         key.surface != Surface::kMesh && key.surface != Surface::kPlaneContract;
     const bool ortho = scene.camera == CameraKind::kOrthographic &&
                        scene.mapping == Mapping::kOrthographic;
     const bool by_column = raycast && ortho && scene.rotate_y_deg == 0.0;
     const bool by_row = raycast && ortho && scene.rotate_x_deg == 0.0;
-    const double per_unit = 0.5 * texture->height() / scene.texture_scale;
+    const double aspect = double(region.full_w) / region.full_h;
+    const double per_unit = 0.5 * texture.height() / scene.texture_scale;
     if (by_column) {
       PrepareAxisTable(&col_table, true, region.full_w, aspect, per_unit,
-                       scene.offset_x, texture->width());
+                       scene.offset_x, texture.width());
     }
     if (by_row) {
       PrepareAxisTable(&row_table, false, region.full_h, aspect, per_unit,
-                       scene.offset_y, texture->height());
+                       scene.offset_y, texture.height());
     }
     glUniform2i(loc.axis_texels, by_column, by_row);
+  }
 
-    if (key.mipmap && max_anisotropy > 1.0f) {
-      const float a = std::clamp(gl.max_anisotropy, 1.0f, max_anisotropy);
-      for (const GlTexture* t :
-           {&tex->t, &tex->ab, &tex->t_rgb, &tex->a_rgb, &tex->b_rgb}) {
-        if (!*t) continue;
-        glBindTexture(GL_TEXTURE_2D, t->get());
-        glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT, a);
-      }
-      glBindTexture(GL_TEXTURE_2D, 0);
+  // Anisotropic filtering of a mipmapped texture's levels, when supported.
+  void SetAnisotropy(const TextureEntry& tex, const GlRenderOptions& gl) const {
+    if (max_anisotropy <= 1.0f) return;
+    const float a = std::clamp(gl.max_anisotropy, 1.0f, max_anisotropy);
+    for (const GlTexture* t :
+         {&tex.t, &tex.ab, &tex.t_rgb, &tex.a_rgb, &tex.b_rgb}) {
+      if (!*t) continue;
+      glBindTexture(GL_TEXTURE_2D, t->get());
+      glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT, a);
     }
+    glBindTexture(GL_TEXTURE_2D, 0);
+  }
 
+  // Every texture the shaders sample, each on its unit.
+  void BindTextures(const TextureEntry& tex) const {
     auto bind = [](int unit, const GlTexture& t) {
       glActiveTexture(GLenum(GL_TEXTURE0 + unit));
       glBindTexture(GL_TEXTURE_2D, t.get());
     };
-    bind(internal::kUnitT, tex->t);
-    bind(internal::kUnitAB, tex->ab);
-    bind(internal::kUnitBlack, tex->black);
-    bind(internal::kUnitGain, tex->gain);
-    bind(internal::kUnitTRgb, tex->t_rgb);
-    bind(internal::kUnitARgb, tex->a_rgb);
-    bind(internal::kUnitBRgb, tex->b_rgb);
+    bind(internal::kUnitT, tex.t);
+    bind(internal::kUnitAB, tex.ab);
+    bind(internal::kUnitBlack, tex.black);
+    bind(internal::kUnitGain, tex.gain);
+    bind(internal::kUnitTRgb, tex.t_rgb);
+    bind(internal::kUnitARgb, tex.a_rgb);
+    bind(internal::kUnitBRgb, tex.b_rgb);
     bind(internal::kUnitColTexel, col_table.texture);
     bind(internal::kUnitRowTexel, row_table.texture);
     glActiveTexture(GL_TEXTURE0);
+  }
+
+  // Draws `region` of the scene's sample grid into `target` (whose size is
+  // the region's). `contract`: the plane contract applies.
+  bool DrawRegion(const TexturePtr& texture, const RenderOptions& options,
+                  const GlRenderOptions& gl, bool contract,
+                  const Region& region, GlTarget* target,
+                  std::vector<std::string>* warnings, std::string* error) {
+    const SceneOptions& scene = options.scene;
+    const ShadingParams& shading = options.shading;
+    const ProgramKey key = KeyFor(texture, options, gl, contract);
+    const ProgramEntry* program = nullptr;
+    if (!GetProgram(key, &program, error)) return false;
+    TextureEntry* tex = nullptr;
+    float skip_cos = -2.0f;
+    std::vector<std::string> mode_warnings;
+    if (!PrepareTexture(texture, shading, key.mipmap, &tex, &skip_cos,
+                        &mode_warnings, error)) {
+      return false;
+    }
+    if (warnings) *warnings = mode_warnings;
+    MeshEntry* mesh = nullptr;
+    if (key.surface == Surface::kMesh &&
+        !PrepareMesh(scene, gl, &mesh, error)) {
+      return false;
+    }
+
+    ResetDrawState(*target, scene.background, mesh != nullptr);
+    const Locations& loc = program->loc;
+    glUseProgram(program->program.get());
+    SetViewUniforms(loc, scene, region);
+    glUniform1f(loc.skip_cos, skip_cos);
+    SetMappingUniforms(loc, scene, *texture);
+    SetAxisTables(loc, key, scene, region, *texture);
+    if (key.mipmap) SetAnisotropy(*tex, gl);
+    BindTextures(*tex);
 
     if (mesh) {
       glBindVertexArray(mesh->vao.get());
