@@ -147,6 +147,34 @@ class Runner : public protocols::StimulusMeasure {
   bool Pause(int done, int planned);  // true: quit
   Outcome Screen(const Event& e);
   Outcome PresentTrial(const Trial& trial, int done, int planned);
+  // One trial as it is shown (PresentTrial's phases): where the run stands,
+  // its scenes, its response keys, its simulated decision and its onsets.
+  struct TrialShow {
+    const Trial* trial = nullptr;
+    int done = 0, planned = 0;
+    bool sequential = false;
+    double start = 0;  // glfwGetTime() before its first frame
+    Scene fixation, both, one[2], isi, blank, iti;
+    std::optional<int> codes[2];
+    std::optional<int> simulated_interval;  // none: the answer times out
+    double simulated_rt = 0;
+    int stimulus_frames = 0;  // 0: shown until a key
+    double first_onset = 0, last_onset = 0;
+  };
+  void SimulateDecision(TrialShow* show);
+  void MakeScenes(const Shown& first, const Shown& second,
+                  TrialShow* show) const;
+  void WarnIfCut(const TrialShow& show);
+  double TrialFrame(const Scene& scene);
+  std::optional<Outcome> Interrupted(const TrialShow& show);
+  std::optional<Outcome> ShowStimuli(TrialShow* show);
+  std::optional<Outcome> AwaitResponse(const TrialShow& show,
+                                       std::optional<int>* chosen,
+                                       double* response_at);
+  void RecordResponse(const TrialShow& show, const std::optional<int>& chosen,
+                      double response_at, std::optional<double> test_contrast,
+                      std::optional<double> reference_contrast);
+  Outcome InterTrial(const TrialShow& show);
   const Shown& Prepare(const protocols::StimulusSpec& spec);
   void Layout(int interval, Scene* scene) const;
   int Wait(int frames) const;
@@ -663,166 +691,211 @@ std::optional<int> Runner::ResponseInterval(const std::optional<int> codes[2],
 
 Runner::Outcome Runner::PresentTrial(const Trial& trial, int done,
                                      int planned) {
+  TrialShow show;
+  show.trial = &trial;
+  show.done = done;
+  show.planned = planned;
+  show.sequential = trial.layout == protocols::Layout::kSequential;
   const Shown& first = Prepare(trial.Interval(0));
   const Shown& second = Prepare(trial.Interval(1));
   const Shown& test = Prepare(trial.test);
   const Shown& reference = Prepare(trial.reference);
-  std::optional<int> codes[2];
   for (int i = 0; i < 2; ++i) {
-    codes[i] = GlfwKeyForName(trial.keys[static_cast<size_t>(i)]);
+    show.codes[i] = GlfwKeyForName(trial.keys[static_cast<size_t>(i)]);
   }
-  const protocols::TrialTiming& timing = trial.timing;
-  const bool sequential = trial.layout == protocols::Layout::kSequential;
-
-  // The simulated decision, as relief simulate makes it.
-  std::optional<int> simulated_interval;
-  double simulated_rt = 0;
-  if (Simulated()) {
-    const protocols::SimulatedDecision decision = observer_->Decide(trial);
-    const protocols::SimulatedResponseTiming answer =
-        protocols::SimulatedResponse(*options_.model, timing);
-    simulated_rt = answer.response_time_s;
-    if (!answer.times_out) {
-      simulated_interval =
-          decision.chose_test ? trial.test_interval : 1 - trial.test_interval;
-    }
-  }
-
-  auto tagged = [&](FrameContent content) {
-    Scene scene;
-    scene.content = content;
-    scene.trial = trial.number;
-    return scene;
-  };
-  Scene fixation = tagged(FrameContent::kFixation);
-  fixation.kind = Scene::Kind::kFixation;
-  Scene both = tagged(FrameContent::kSideBySide);
-  both.stimuli[0] = &first;
-  both.stimuli[1] = &second;
-  Layout(-1, &both);
-  Scene one[2] = {tagged(FrameContent::kInterval1),
-                  tagged(FrameContent::kInterval2)};
-  for (int i = 0; i < 2; ++i) {
-    one[i].stimuli[0] = i == 0 ? &first : &second;
-    Layout(i, &one[i]);
-  }
-  const Scene isi = tagged(FrameContent::kIsi);
-  const Scene blank = tagged(FrameContent::kBlank);
-  const Scene iti = tagged(FrameContent::kIti);
-  if (!warned_fit_) {
-    for (const Scene* scene : {&both, &one[0], &one[1]}) {
-      if ((scene == &both) == sequential) continue;  // not shown
-      for (int i = 0; i < scene->count; ++i) {
-        const PixelRect& r = scene->rects[i];
-        if (r.x < 0 || r.y < 0 || r.x + r.w > fb_w_ || r.y + r.h > fb_h_) {
-          warned_fit_ = true;
-        }
-      }
-    }
-    if (warned_fit_) {
-      std::fprintf(stderr,
-                   "relief run: warning: the stimuli do not fit the %dx%d "
-                   "window and are cut at its edges\n",
-                   fb_w_, fb_h_);
-    }
-  }
+  if (Simulated()) SimulateDecision(&show);
+  MakeScenes(first, second, &show);
+  if (!warned_fit_) WarnIfCut(show);
 
   dropped_ = 0;
   count_drops_ = false;
   keys_.clear();
-  const double trial_start = glfwGetTime();
-  // One frame of the trial: from its first swap on, missed frames count.
-  auto frame = [&](const Scene& scene) {
-    const double t = ShowFrame(scene);
-    count_drops_ = true;
-    return t;
-  };
-  // The pause key or a closed window: kRepeat (resumed; the unrecorded
-  // trial is shown again) or kQuit.
-  auto interrupted = [&]() -> std::optional<Outcome> {
-    const Poll poll = PollInput(trial_start);
-    if (poll == Poll::kNone) return std::nullopt;
-    count_drops_ = false;
-    if (poll == Poll::kClose || Pause(done, planned)) return Outcome::kQuit;
-    return Outcome::kRepeat;
-  };
-
-  const int fixation_frames = Wait(timing.fixation_frames);
-  for (int f = 0; f < fixation_frames; ++f) {
-    frame(fixation);
-    if (auto o = interrupted()) return *o;
-  }
-  const int stimulus_frames = Wait(timing.stimulus_frames);  // 0: until key
-  double first_onset = 0, last_onset = 0;
-  if (sequential) {
-    first_onset = frame(one[0]);
-    for (int f = 1; f < stimulus_frames; ++f) {
-      if (auto o = interrupted()) return *o;
-      frame(one[0]);
-    }
-    const int isi_frames = Wait(timing.isi_frames);
-    for (int f = 0; f < isi_frames; ++f) {
-      if (auto o = interrupted()) return *o;
-      frame(isi);
-    }
-    if (auto o = interrupted()) return *o;
-    last_onset = frame(one[1]);
-  } else {
-    first_onset = frame(both);
-    last_onset = first_onset;
-  }
-  const Scene& last = sequential ? one[1] : both;
-
-  // The response: keys pressed after the last interval's onset.
-  const int timeout_frames = Wait(timing.response_timeout_frames);
+  show.start = glfwGetTime();
+  if (const std::optional<Outcome> o = ShowStimuli(&show)) return *o;
   std::optional<int> chosen;
   double response_at = 0;
+  if (const std::optional<Outcome> o =
+          AwaitResponse(show, &chosen, &response_at)) {
+    return *o;
+  }
+  count_drops_ = false;
+  RecordResponse(show, chosen, response_at, test.contrast, reference.contrast);
+  return InterTrial(show);
+}
+
+// The simulated decision, as relief simulate makes it.
+void Runner::SimulateDecision(TrialShow* show) {
+  const Trial& trial = *show->trial;
+  const protocols::SimulatedDecision decision = observer_->Decide(trial);
+  const protocols::SimulatedResponseTiming answer =
+      protocols::SimulatedResponse(*options_.model, trial.timing);
+  show->simulated_rt = answer.response_time_s;
+  if (!answer.times_out) {
+    show->simulated_interval =
+        decision.chose_test ? trial.test_interval : 1 - trial.test_interval;
+  }
+}
+
+void Runner::MakeScenes(const Shown& first, const Shown& second,
+                        TrialShow* show) const {
+  auto tagged = [&](FrameContent content) {
+    Scene scene;
+    scene.content = content;
+    scene.trial = show->trial->number;
+    return scene;
+  };
+  show->fixation = tagged(FrameContent::kFixation);
+  show->fixation.kind = Scene::Kind::kFixation;
+  show->both = tagged(FrameContent::kSideBySide);
+  show->both.stimuli[0] = &first;
+  show->both.stimuli[1] = &second;
+  Layout(-1, &show->both);
+  show->one[0] = tagged(FrameContent::kInterval1);
+  show->one[1] = tagged(FrameContent::kInterval2);
+  for (int i = 0; i < 2; ++i) {
+    show->one[i].stimuli[0] = i == 0 ? &first : &second;
+    Layout(i, &show->one[i]);
+  }
+  show->isi = tagged(FrameContent::kIsi);
+  show->blank = tagged(FrameContent::kBlank);
+  show->iti = tagged(FrameContent::kIti);
+}
+
+// Warns (once per run) when a shown scene's stimuli do not fit the window.
+void Runner::WarnIfCut(const TrialShow& show) {
+  for (const Scene* scene : {&show.both, &show.one[0], &show.one[1]}) {
+    if ((scene == &show.both) == show.sequential) continue;  // not shown
+    for (int i = 0; i < scene->count; ++i) {
+      const PixelRect& r = scene->rects[i];
+      if (r.x < 0 || r.y < 0 || r.x + r.w > fb_w_ || r.y + r.h > fb_h_) {
+        warned_fit_ = true;
+      }
+    }
+  }
+  if (warned_fit_) {
+    std::fprintf(stderr,
+                 "relief run: warning: the stimuli do not fit the %dx%d "
+                 "window and are cut at its edges\n",
+                 fb_w_, fb_h_);
+  }
+}
+
+// One frame of the trial: from its first swap on, missed frames count.
+double Runner::TrialFrame(const Scene& scene) {
+  const double t = ShowFrame(scene);
+  count_drops_ = true;
+  return t;
+}
+
+// The pause key or a closed window: kRepeat (resumed; the unrecorded trial
+// is shown again) or kQuit.
+std::optional<Runner::Outcome> Runner::Interrupted(const TrialShow& show) {
+  const Poll poll = PollInput(show.start);
+  if (poll == Poll::kNone) return std::nullopt;
+  count_drops_ = false;
+  if (poll == Poll::kClose || Pause(show.done, show.planned)) {
+    return Outcome::kQuit;
+  }
+  return Outcome::kRepeat;
+}
+
+// The fixation, then both intervals (side by side: one frame of the two);
+// sets the stimulus frames and the onsets.
+std::optional<Runner::Outcome> Runner::ShowStimuli(TrialShow* show) {
+  const protocols::TrialTiming& timing = show->trial->timing;
+  const int fixation_frames = Wait(timing.fixation_frames);
+  for (int f = 0; f < fixation_frames; ++f) {
+    TrialFrame(show->fixation);
+    if (auto o = Interrupted(*show)) return *o;
+  }
+  show->stimulus_frames = Wait(timing.stimulus_frames);  // 0: until key
+  if (!show->sequential) {
+    show->first_onset = TrialFrame(show->both);
+    show->last_onset = show->first_onset;
+    return std::nullopt;
+  }
+  show->first_onset = TrialFrame(show->one[0]);
+  for (int f = 1; f < show->stimulus_frames; ++f) {
+    if (auto o = Interrupted(*show)) return *o;
+    TrialFrame(show->one[0]);
+  }
+  const int isi_frames = Wait(timing.isi_frames);
+  for (int f = 0; f < isi_frames; ++f) {
+    if (auto o = Interrupted(*show)) return *o;
+    TrialFrame(show->isi);
+  }
+  if (auto o = Interrupted(*show)) return *o;
+  show->last_onset = TrialFrame(show->one[1]);
+  return std::nullopt;
+}
+
+// The response: keys pressed after the last interval's onset (or the
+// simulated one), until one is chosen or the response times out.
+std::optional<Runner::Outcome> Runner::AwaitResponse(const TrialShow& show,
+                                                     std::optional<int>* chosen,
+                                                     double* response_at) {
+  const Scene& last = show.sequential ? show.one[1] : show.both;
+  const int timeout_frames = Wait(show.trial->timing.response_timeout_frames);
   int after = 0;  // frames shown since the last onset
   while (true) {
-    if (auto o = interrupted()) return *o;
+    if (auto o = Interrupted(show)) return *o;
     if (Simulated()) {
       const double now = glfwGetTime();
       const bool due =
-          Realtime() ? now - last_onset >= simulated_rt : after >= 1;
-      if (simulated_interval && due) {
-        chosen = simulated_interval;
-        response_at = now;
+          Realtime() ? now - show.last_onset >= show.simulated_rt : after >= 1;
+      if (show.simulated_interval && due) {
+        *chosen = show.simulated_interval;
+        *response_at = now;
       }
     } else {
-      chosen = ResponseInterval(codes, last_onset, &response_at);
+      *chosen = ResponseInterval(show.codes, show.last_onset, response_at);
     }
-    if (chosen) break;
+    if (*chosen) break;
     if (timeout_frames > 0 && after >= timeout_frames) break;
-    const bool showing = stimulus_frames == 0 || after + 1 < stimulus_frames;
-    frame(showing ? last : blank);
+    const bool showing =
+        show.stimulus_frames == 0 || after + 1 < show.stimulus_frames;
+    TrialFrame(showing ? last : show.blank);
     ++after;
   }
-  count_drops_ = false;
+  return std::nullopt;
+}
 
+// Logs the trial (after its frames reach the disk); throws on a write
+// error.
+void Runner::RecordResponse(const TrialShow& show,
+                            const std::optional<int>& chosen,
+                            double response_at,
+                            std::optional<double> test_contrast,
+                            std::optional<double> reference_contrast) {
+  const Trial& trial = *show.trial;
   protocols::Response response;
   if (chosen) {
     response.key = trial.keys[static_cast<size_t>(*chosen)];
-    response.response_time_s = std::max(0.0, response_at - last_onset);
+    response.response_time_s = std::max(0.0, response_at - show.last_onset);
   }
-  response.onset_s = first_onset - run_start_;
+  response.onset_s = show.first_onset - run_start_;
   response.dropped_frames = dropped_;
-  response.test_contrast = test.contrast;
-  response.reference_contrast = reference.contrast;
+  response.test_contrast = test_contrast;
+  response.reference_contrast = reference_contrast;
   // The trial's frames reach the disk before its log line.
   FlushRecord();
   const std::string error = session_->Record(response);
   if (!error.empty()) throw std::runtime_error(error);
   logged_.push_back(trial.number);
+}
 
-  // The inter-trial interval; the trial is saved, so a pause here only
-  // delays the next one.
+// The inter-trial interval; the trial is saved, so a pause here only delays
+// the next one.
+Runner::Outcome Runner::InterTrial(const TrialShow& show) {
   const double iti_start = glfwGetTime();
-  const int iti_frames = Wait(timing.iti_frames);
+  const int iti_frames = Wait(show.trial->timing.iti_frames);
   for (int f = 0; f < iti_frames; ++f) {
-    frame(iti);
+    TrialFrame(show.iti);
     const Poll poll = PollInput(iti_start);
     if (poll == Poll::kClose) return Outcome::kQuit;
-    if (poll == Poll::kPause && Pause(done + 1, planned)) return Outcome::kQuit;
+    if (poll == Poll::kPause && Pause(show.done + 1, show.planned)) {
+      return Outcome::kQuit;
+    }
   }
   count_drops_ = false;
   return Outcome::kDone;
