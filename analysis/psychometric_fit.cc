@@ -752,15 +752,300 @@ struct BootstrapResult {
   std::vector<Jackknife> jack;  // per part
 };
 
-ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
-                const std::vector<CurveData>& curves,
-                const std::vector<std::vector<std::string>>& data_warnings,
-                const BootstrapResult& boot) {
+// One part of a model as BuildModelFit reads it: its quantities (per curve
+// QuantitiesPerCurve of them, then those of the angle model), their
+// standard errors, its profile intervals and the bootstrap replicates.
+struct PartView {
+  const PsychometricFitOptions& o;
+  const Part& part;
+  const PsyModel& m;
+  const PartIntervals* pint;  // may be null
+  std::vector<double> q;
+  std::vector<std::optional<double>> se;
+  const Jackknife* jack;  // may be null
+  const std::vector<Replicate>& reps;
+  int ok;      // converged replicates
+  int offset;  // of this part's quantities in each replicate's
+  double z;    // the Wald multiplier
+
+  // Percentile and BCa intervals of quantity `index` from the replicates.
+  void Bootstrap(int index, Estimate* e) const {
+    if (ok == 0 || !e->value) return;
+    std::vector<double> v;
+    for (const Replicate& r : reps) {
+      if (r.ok && std::isfinite(r.q[offset + index])) {
+        v.push_back(r.q[offset + index]);
+      }
+    }
+    if (const auto pc = internal::PercentileInterval(v, o.ci_level)) {
+      AddInterval(IntervalKind::kPercentile, pc->first, pc->second, e);
+    }
+    if (jack != nullptr && !jack->q.empty()) {
+      std::vector<double> jv;
+      for (const auto& jq : jack->q) jv.push_back(jq[index]);
+      if (const auto bca = internal::BcaInterval(v, *e->value, jv, jack->weight,
+                                                 o.ci_level)) {
+        AddInterval(IntervalKind::kBca, bca->first, bca->second, e);
+      }
+    }
+  }
+
+  // Quantity `index` with its Wald and bootstrap intervals.
+  Estimate Est(int index, bool free, bool at_bound) const {
+    Estimate e = MakeEstimate(q[index], se[index], free, at_bound);
+    AddWald(z, &e);
+    Bootstrap(index, &e);
+    return e;
+  }
+};
+
+// The flags and warnings of a part, given to each of its curves.
+struct PartNotes {
+  std::vector<std::string> flags, warnings;
+};
+
+// Not converged, on a ridge, parameters at their bounds, singular
+// information.
+PartNotes NotesOfPart(const PartView& v) {
+  const PsychometricFitOptions& o = v.o;
+  const Part& part = v.part;
+  const PsyModel& m = v.m;
+  PartNotes notes;
+  if (!part.result.converged) {
+    notes.flags.push_back("not_converged");
+    notes.warnings.push_back("fit did not converge: " + part.result.message);
+  }
+  if (part.result.ridge) {
+    notes.flags.push_back("ridge");
+    notes.warnings.push_back(
+        "the likelihood keeps rising toward an asymptote (a flat ridge, as "
+        "with separated data): estimates are points on it");
+  }
+  for (int j = 0; j < m.num_parameters(); ++j) {
+    if (!part.result.at_bound[j]) continue;
+    const std::string name = ParameterName(m, j);
+    const double pj = part.result.p[j];
+    const bool tan = m.layout() == ThetaModel::kTanPower;
+    const bool logged =
+        j == m.spread() || (tan && j == 0) ||
+        (!tan && j < m.num_loc() && o.family == Family::kWeibull);
+    const double shown = logged ? std::exp(pj) : pj;
+    notes.flags.push_back("at_bound:" + name);
+    const bool rate = j == m.guess() || j == m.lapse() || j == m.rho();
+    notes.warnings.push_back(
+        name + " at its bound " + Sig(shown) +
+        (o.prior.enabled && !rate ? " (the edge of the prior's support)" : "") +
+        ": no standard error; the others are conditional on it");
+  }
+  if (!part.cov_ok) {
+    notes.flags.push_back("information_singular");
+    notes.warnings.push_back(
+        "observed information near singular: standard errors and Wald "
+        "intervals not reported");
+  }
+  return notes;
+}
+
+// The estimates of curve `c` of the part (threshold, slope, parameters,
+// thresholds at the criteria), each with its intervals.
+void AddCurveEstimates(const PartView& v, int c, CurveFit* cf) {
+  const PsychometricFitOptions& o = v.o;
+  const Part& part = v.part;
+  const PsyModel& m = v.m;
+  const int base = c * internal::QuantitiesPerCurve(o);
+  const bool spread_free = !part.result.at_bound[m.spread()];
+  const bool loc_ok =
+      m.layout() == ThetaModel::kTanPower
+          ? !(part.result.at_bound[0] || part.result.at_bound[1])
+          : !part.result.at_bound[c];
+  auto est = [&](int index, bool free, bool at_bound) {
+    return v.Est(base + index, free, at_bound);
+  };
+  cf->threshold = est(kQThreshold, loc_ok, !loc_ok);
+  cf->slope = est(kQSlope, loc_ok && spread_free, !(loc_ok && spread_free));
+  if (v.pint != nullptr && static_cast<size_t>(c) < v.pint->threshold.size()) {
+    AddQuantityInterval(v.pint->threshold[c], &cf->threshold);
+    AddQuantityInterval(v.pint->slope[c], &cf->slope);
+    IntervalWarnings("threshold", v.pint->threshold[c], o.ci_level, &cf->flags,
+                     &cf->warnings);
+    IntervalWarnings("slope", v.pint->slope[c], o.ci_level, &cf->flags,
+                     &cf->warnings);
+  }
+  cf->alpha = est(kQAlpha, loc_ok && spread_free, !(loc_ok && spread_free));
+  cf->beta = est(kQBeta, spread_free, !spread_free);
+  cf->guess = est(kQGuess, o.guess.free && !part.result.at_bound[m.guess()],
+                  o.guess.free && part.result.at_bound[m.guess()]);
+  cf->lapse = est(kQLapse, o.lapse.free && !part.result.at_bound[m.lapse()],
+                  o.lapse.free && part.result.at_bound[m.lapse()]);
+  if (o.beta_binomial) {
+    cf->rho = est(kQRho, !part.result.at_bound[m.rho()],
+                  part.result.at_bound[m.rho()]);
+  }
+  for (size_t k = 0; k < o.criteria.size(); ++k) {
+    cf->thresholds_at.emplace_back(
+        o.criteria[k], est(kQCriteria + static_cast<int>(k),
+                           loc_ok && spread_free, !(loc_ok && spread_free)));
+  }
+  for (Estimate* e : {&cf->threshold, &cf->slope, &cf->alpha, &cf->beta,
+                      &cf->guess, &cf->lapse, &cf->rho}) {
+    ChooseReported(e);
+  }
+  for (auto& [crit, e] : cf->thresholds_at) ChooseReported(&e);
+}
+
+// The levels where the fitted F of curve `c` is between 0.1 and 0.9.
+struct Rise {
+  int levels = 0;
+  int64_t trials = 0;
+};
+
+// Where the threshold of curve `c` lies against the tested levels, and
+// whether the rising part of the curve was sampled: flags and warnings in
+// `cf`; the curve's rise.
+Rise AddDesignWarnings(const PartView& v, int c, const CurveData& curve,
+                       CurveFit* cf) {
+  const PsychometricFitOptions& o = v.o;
+  const PsyModel& m = v.m;
+  double xmin = kInf, xmax = -kInf, pmin = kInf;
+  Rise rise;
+  std::map<double, int64_t> by_x;
+  for (const BinomialPoint& p : curve.points) {
+    if (p.n > 0) by_x[p.x] += p.n;
+  }
+  const double beta = std::exp(v.part.result.p[m.spread()]);
+  const double t = v.q[c * internal::QuantitiesPerCurve(o) + kQThreshold];
+  const double alpha = AlphaForThreshold(o.family, t, beta);
+  for (const auto& [x, n] : by_x) {
+    xmin = std::min(xmin, x);
+    xmax = std::max(xmax, x);
+    if (x > 0) pmin = std::min(pmin, x);
+    const double f = SigmoidF(o.family, x, alpha, beta);
+    if (f >= 0.1 && f <= 0.9) {
+      ++rise.levels;
+      rise.trials += n;
+    }
+  }
+  if (!std::isfinite(xmin)) return rise;
+  cf->x_min = xmin;
+  cf->x_max = xmax;
+  if (!std::isfinite(t) || cf->n_levels < 2) return rise;
+  if (t > xmax) {
+    cf->flags.push_back("threshold_above_levels");
+    cf->warnings.push_back("threshold above the highest level " + Sig(xmax) +
+                           ": the design does not bracket it");
+  } else if (t < xmin) {
+    cf->flags.push_back("threshold_below_levels");
+    cf->warnings.push_back("threshold below the lowest level " + Sig(xmin) +
+                           ": the design does not bracket it");
+  } else if (xmin <= 0 && std::isfinite(pmin) && t < pmin) {
+    cf->flags.push_back("threshold_below_lowest_nonzero");
+    cf->warnings.push_back("threshold below the lowest non-zero level " +
+                           Sig(pmin) +
+                           ": the rise of the curve is not sampled");
+  }
+  if (m.layout() == ThetaModel::kIndependent &&
+      (rise.levels < 2 || rise.trials < 40)) {
+    cf->flags.push_back("few_trials_on_slope");
+    cf->warnings.push_back(
+        "too few trials to estimate the slope: " + std::to_string(rise.trials) +
+        " trials at " + std::to_string(rise.levels) +
+        " level(s) where F is between 0.1 and 0.9 (want >= 2 levels "
+        "and >= 40 trials)");
+  }
+  return rise;
+}
+
+// kappa and k of the tan-power model, with their intervals.
+void AddTanPowerEstimates(const PartView& v, const PartNotes& notes,
+                          ModelFit* fit) {
+  const Part& part = v.part;
+  const int base =
+      static_cast<int>(part.curves.size()) * internal::QuantitiesPerCurve(v.o);
+  fit->kappa = MakeEstimate(v.q[base], v.se[base], !part.result.at_bound[0],
+                            part.result.at_bound[0]);
+  fit->k = MakeEstimate(v.q[base + 1], v.se[base + 1], !part.result.at_bound[1],
+                        part.result.at_bound[1]);
+  AddWald(v.z, &fit->kappa);
+  AddWald(v.z, &fit->k);
+  if (v.pint != nullptr) {
+    AddQuantityInterval(v.pint->kappa, &fit->kappa);
+    AddQuantityInterval(v.pint->k, &fit->k);
+    IntervalWarnings("kappa", v.pint->kappa, v.o.ci_level, &fit->flags,
+                     &fit->warnings);
+    IntervalWarnings("k", v.pint->k, v.o.ci_level, &fit->flags, &fit->warnings);
+  }
+  v.Bootstrap(base, &fit->kappa);
+  v.Bootstrap(base + 1, &fit->k);
+  ChooseReported(&fit->kappa);
+  ChooseReported(&fit->k);
+  for (const std::string& f : notes.flags) fit->flags.push_back(f);
+}
+
+// The curves of one part (and, for the tan-power model, its angle
+// parameters) into `fit`.
+void AddPart(const PartView& v, int part_index,
+             const std::vector<CurveData>& curves,
+             const std::vector<std::vector<std::string>>& data_warnings,
+             ModelFit* fit) {
+  const Part& part = v.part;
+  for (const std::string& note : part.prior_notes) {
+    if (std::find(fit->prior.begin(), fit->prior.end(), note) ==
+        fit->prior.end()) {
+      fit->prior.push_back(note);
+    }
+  }
+  const PartNotes notes = NotesOfPart(v);
+  if (!part.result.converged) fit->converged = false;
+  Rise part_rise;
+  for (size_t c = 0; c < part.curves.size(); ++c) {
+    const int ci = part.curves[c];
+    CurveFit cf;
+    cf.theta_deg = curves[ci].theta_deg;
+    cf.warnings = data_warnings[ci];
+    cf.warnings.insert(cf.warnings.end(), notes.warnings.begin(),
+                       notes.warnings.end());
+    cf.flags = notes.flags;
+    AddCurveEstimates(v, static_cast<int>(c), &cf);
+    double csat = 0.0;
+    cf.loglik = CurveLogLik(part, part.result.p, static_cast<int>(c), &csat);
+    cf.deviance = std::max(0.0, 2.0 * (csat - cf.loglik));
+    internal::DataWarnings(curves[ci], &cf.n_trials, &cf.n_levels);
+    const Rise rise =
+        AddDesignWarnings(v, static_cast<int>(c), curves[ci], &cf);
+    part_rise.levels += rise.levels;
+    part_rise.trials += rise.trials;
+    FillBand(v.o, part, static_cast<int>(c), curves[ci], v.reps, part_index,
+             &cf);
+    fit->curves.push_back(std::move(cf));
+  }
+  if (v.m.layout() != ThetaModel::kIndependent &&
+      (part_rise.levels < 2 || part_rise.trials < 40)) {
+    // The spread is shared: what counts is the rise over every angle.
+    fit->flags.push_back("few_trials_on_slope");
+    fit->warnings.push_back(
+        "too few trials to estimate the shared slope: " +
+        std::to_string(part_rise.trials) + " trials at " +
+        std::to_string(part_rise.levels) +
+        " level(s) over all angles where F is between 0.1 and 0.9 (want "
+        ">= 2 levels and >= 40 trials)");
+  }
+  if (v.m.layout() == ThetaModel::kTanPower) {
+    AddTanPowerEstimates(v, notes, fit);
+  }
+}
+
+// Builds the reported fit of one model from its fitted parts, their
+// profile intervals and the bootstrap: estimates with their intervals,
+// flags and warnings per curve and per model, likelihood, deviance, AIC.
+ModelFit BuildModelFit(
+    const PsychometricFitOptions& o, const ModelBuilder& builder,
+    const std::vector<CurveData>& curves,
+    const std::vector<std::vector<std::string>>& data_warnings,
+    const BootstrapResult& boot) {
   ModelFit fit;
   fit.model = builder.model();
   fit.fitted = true;
   fit.converged = true;
-  const int per = internal::QuantitiesPerCurve(o);
   const double z = internal::NormalQuantile(0.5 + 0.5 * o.ci_level);
   const std::vector<Replicate>& reps = boot.reps;
   int ok = 0;
@@ -783,223 +1068,20 @@ ModelFit Report(const PsychometricFitOptions& o, const ModelBuilder& builder,
   for (size_t pi = 0; pi < builder.parts().size(); ++pi) {
     const Part& part = *builder.parts()[pi];
     const PsyModel& m = *part.model;
-    const PartIntervals* pint =
-        pi < builder.intervals().size() ? &builder.intervals()[pi] : nullptr;
-    const std::vector<double> q = internal::Quantities(o, m, part.result.p);
-    const std::vector<std::optional<double>> se = internal::QuantitySe(o, part);
-    const Jackknife* jack = pi < boot.jack.size() ? &boot.jack[pi] : nullptr;
-    auto bootstrap = [&](int index, Estimate* e) {
-      if (ok == 0 || !e->value) return;
-      std::vector<double> v;
-      for (const Replicate& r : reps) {
-        if (r.ok && std::isfinite(r.q[offset + index])) {
-          v.push_back(r.q[offset + index]);
-        }
-      }
-      if (const auto pc = internal::PercentileInterval(v, o.ci_level)) {
-        AddInterval(IntervalKind::kPercentile, pc->first, pc->second, e);
-      }
-      if (jack != nullptr && !jack->q.empty()) {
-        std::vector<double> jv;
-        for (const auto& jq : jack->q) jv.push_back(jq[index]);
-        if (const auto bca = internal::BcaInterval(v, *e->value, jv,
-                                                   jack->weight, o.ci_level)) {
-          AddInterval(IntervalKind::kBca, bca->first, bca->second, e);
-        }
-      }
-    };
-    for (const std::string& note : part.prior_notes) {
-      if (std::find(fit.prior.begin(), fit.prior.end(), note) ==
-          fit.prior.end()) {
-        fit.prior.push_back(note);
-      }
-    }
-    std::vector<std::string> part_flags, part_warnings;
-    if (!part.result.converged) {
-      fit.converged = false;
-      part_flags.push_back("not_converged");
-      part_warnings.push_back("fit did not converge: " + part.result.message);
-    }
-    if (part.result.ridge) {
-      part_flags.push_back("ridge");
-      part_warnings.push_back(
-          "the likelihood keeps rising toward an asymptote (a flat ridge, as "
-          "with separated data): estimates are points on it");
-    }
-    for (int j = 0; j < m.num_parameters(); ++j) {
-      if (!part.result.at_bound[j]) continue;
-      const std::string name = ParameterName(m, j);
-      const double pj = part.result.p[j];
-      const bool tan = m.layout() == ThetaModel::kTanPower;
-      const bool logged =
-          j == m.spread() || (tan && j == 0) ||
-          (!tan && j < m.num_loc() && o.family == Family::kWeibull);
-      const double shown = logged ? std::exp(pj) : pj;
-      part_flags.push_back("at_bound:" + name);
-      const bool rate = j == m.guess() || j == m.lapse() || j == m.rho();
-      part_warnings.push_back(
-          name + " at its bound " + Sig(shown) +
-          (o.prior.enabled && !rate ? " (the edge of the prior's support)"
-                                    : "") +
-          ": no standard error; the others are conditional on it");
-    }
-    if (!part.cov_ok) {
-      part_flags.push_back("information_singular");
-      part_warnings.push_back(
-          "observed information near singular: standard errors and Wald "
-          "intervals not reported");
-    }
-    const bool spread_free = !part.result.at_bound[m.spread()];
-    int part_rising_levels = 0;
-    int64_t part_rising_trials = 0;
-    for (size_t c = 0; c < part.curves.size(); ++c) {
-      const int ci = part.curves[c];
-      const int base = static_cast<int>(c) * per;
-      CurveFit cf;
-      cf.theta_deg = curves[ci].theta_deg;
-      cf.warnings = data_warnings[ci];
-      cf.warnings.insert(cf.warnings.end(), part_warnings.begin(),
-                         part_warnings.end());
-      cf.flags = part_flags;
-      const bool loc_ok =
-          m.layout() == ThetaModel::kTanPower
-              ? !(part.result.at_bound[0] || part.result.at_bound[1])
-              : !part.result.at_bound[c];
-      auto est = [&](int index, bool free, bool at_bound) {
-        Estimate e =
-            MakeEstimate(q[base + index], se[base + index], free, at_bound);
-        AddWald(z, &e);
-        bootstrap(base + index, &e);
-        return e;
-      };
-      cf.threshold = est(kQThreshold, loc_ok, !loc_ok);
-      cf.slope = est(kQSlope, loc_ok && spread_free, !(loc_ok && spread_free));
-      if (pint != nullptr && c < pint->threshold.size()) {
-        AddQuantityInterval(pint->threshold[c], &cf.threshold);
-        AddQuantityInterval(pint->slope[c], &cf.slope);
-        IntervalWarnings("threshold", pint->threshold[c], o.ci_level, &cf.flags,
-                         &cf.warnings);
-        IntervalWarnings("slope", pint->slope[c], o.ci_level, &cf.flags,
-                         &cf.warnings);
-      }
-      cf.alpha = est(kQAlpha, loc_ok && spread_free, !(loc_ok && spread_free));
-      cf.beta = est(kQBeta, spread_free, !spread_free);
-      cf.guess = est(kQGuess, o.guess.free && !part.result.at_bound[m.guess()],
-                     o.guess.free && part.result.at_bound[m.guess()]);
-      cf.lapse = est(kQLapse, o.lapse.free && !part.result.at_bound[m.lapse()],
-                     o.lapse.free && part.result.at_bound[m.lapse()]);
-      if (o.beta_binomial) {
-        cf.rho = est(kQRho, !part.result.at_bound[m.rho()],
-                     part.result.at_bound[m.rho()]);
-      }
-      for (size_t k = 0; k < o.criteria.size(); ++k) {
-        cf.thresholds_at.emplace_back(
-            o.criteria[k],
-            est(kQCriteria + static_cast<int>(k), loc_ok && spread_free,
-                !(loc_ok && spread_free)));
-      }
-      for (Estimate* e : {&cf.threshold, &cf.slope, &cf.alpha, &cf.beta,
-                          &cf.guess, &cf.lapse, &cf.rho}) {
-        ChooseReported(e);
-      }
-      for (auto& [crit, e] : cf.thresholds_at) ChooseReported(&e);
-      double csat = 0.0;
-      cf.loglik = CurveLogLik(part, part.result.p, static_cast<int>(c), &csat);
-      cf.deviance = std::max(0.0, 2.0 * (csat - cf.loglik));
-      internal::DataWarnings(curves[ci], &cf.n_trials, &cf.n_levels);
-      // Where the threshold lies against the tested levels, and whether
-      // the rising part of the curve was sampled.
-      double xmin = kInf, xmax = -kInf, pmin = kInf;
-      int64_t rising_trials = 0;
-      int rising_levels = 0;
-      std::map<double, int64_t> by_x;
-      for (const BinomialPoint& p : curves[ci].points) {
-        if (p.n > 0) by_x[p.x] += p.n;
-      }
-      const double beta = std::exp(part.result.p[m.spread()]);
-      const double t = q[base + kQThreshold];
-      const double alpha = AlphaForThreshold(o.family, t, beta);
-      for (const auto& [x, n] : by_x) {
-        xmin = std::min(xmin, x);
-        xmax = std::max(xmax, x);
-        if (x > 0) pmin = std::min(pmin, x);
-        const double f = SigmoidF(o.family, x, alpha, beta);
-        if (f >= 0.1 && f <= 0.9) {
-          ++rising_levels;
-          rising_trials += n;
-        }
-      }
-      if (std::isfinite(xmin)) {
-        cf.x_min = xmin;
-        cf.x_max = xmax;
-        if (std::isfinite(t) && cf.n_levels >= 2) {
-          if (t > xmax) {
-            cf.flags.push_back("threshold_above_levels");
-            cf.warnings.push_back("threshold above the highest level " +
-                                  Sig(xmax) +
-                                  ": the design does not bracket it");
-          } else if (t < xmin) {
-            cf.flags.push_back("threshold_below_levels");
-            cf.warnings.push_back("threshold below the lowest level " +
-                                  Sig(xmin) +
-                                  ": the design does not bracket it");
-          } else if (xmin <= 0 && std::isfinite(pmin) && t < pmin) {
-            cf.flags.push_back("threshold_below_lowest_nonzero");
-            cf.warnings.push_back("threshold below the lowest non-zero level " +
-                                  Sig(pmin) +
-                                  ": the rise of the curve is not sampled");
-          }
-          if (m.layout() == ThetaModel::kIndependent &&
-              (rising_levels < 2 || rising_trials < 40)) {
-            cf.flags.push_back("few_trials_on_slope");
-            cf.warnings.push_back(
-                "too few trials to estimate the slope: " +
-                std::to_string(rising_trials) + " trials at " +
-                std::to_string(rising_levels) +
-                " level(s) where F is between 0.1 and 0.9 (want >= 2 levels "
-                "and >= 40 trials)");
-          }
-        }
-      }
-      part_rising_levels += rising_levels;
-      part_rising_trials += rising_trials;
-      FillBand(o, part, static_cast<int>(c), curves[ci], reps,
-               static_cast<int>(pi), &cf);
-      fit.curves.push_back(std::move(cf));
-    }
-    if (m.layout() != ThetaModel::kIndependent &&
-        (part_rising_levels < 2 || part_rising_trials < 40)) {
-      // The spread is shared: what counts is the rise over every angle.
-      fit.flags.push_back("few_trials_on_slope");
-      fit.warnings.push_back(
-          "too few trials to estimate the shared slope: " +
-          std::to_string(part_rising_trials) + " trials at " +
-          std::to_string(part_rising_levels) +
-          " level(s) over all angles where F is between 0.1 and 0.9 (want "
-          ">= 2 levels and >= 40 trials)");
-    }
-    if (m.layout() == ThetaModel::kTanPower) {
-      const int base = static_cast<int>(part.curves.size()) * per;
-      fit.kappa = MakeEstimate(q[base], se[base], !part.result.at_bound[0],
-                               part.result.at_bound[0]);
-      fit.k = MakeEstimate(q[base + 1], se[base + 1], !part.result.at_bound[1],
-                           part.result.at_bound[1]);
-      AddWald(z, &fit.kappa);
-      AddWald(z, &fit.k);
-      if (pint != nullptr) {
-        AddQuantityInterval(pint->kappa, &fit.kappa);
-        AddQuantityInterval(pint->k, &fit.k);
-        IntervalWarnings("kappa", pint->kappa, o.ci_level, &fit.flags,
-                         &fit.warnings);
-        IntervalWarnings("k", pint->k, o.ci_level, &fit.flags, &fit.warnings);
-      }
-      bootstrap(base, &fit.kappa);
-      bootstrap(base + 1, &fit.k);
-      ChooseReported(&fit.kappa);
-      ChooseReported(&fit.k);
-      for (const std::string& f : part_flags) fit.flags.push_back(f);
-    }
-    offset += static_cast<int>(q.size());
+    const PartView v{
+        o,
+        part,
+        m,
+        pi < builder.intervals().size() ? &builder.intervals()[pi] : nullptr,
+        internal::Quantities(o, m, part.result.p),
+        internal::QuantitySe(o, part),
+        pi < boot.jack.size() ? &boot.jack[pi] : nullptr,
+        reps,
+        ok,
+        offset,
+        z};
+    AddPart(v, static_cast<int>(pi), curves, data_warnings, &fit);
+    offset += static_cast<int>(v.q.size());
     fit.loglik += part.result.loglik;
     sat += internal::SaturatedLogLikelihood(part.problem);
     for (int j = 0; j < m.num_parameters(); ++j) {
@@ -1196,8 +1278,9 @@ struct PsychometricFitter::Impl {
       }
       static const BootstrapResult kNone;
       auto b = boot.find(model);
-      summary.models.push_back(Report(o, *it->second, curves, data_warnings,
-                                      b == boot.end() ? kNone : b->second));
+      summary.models.push_back(
+          BuildModelFit(o, *it->second, curves, data_warnings,
+                        b == boot.end() ? kNone : b->second));
       ModelFit& fit = summary.models.back();
       if (auto ml = ml_loglik.find(model); ml != ml_loglik.end()) {
         fit.ml_loglik = ml->second;
