@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include "internal/sha256.h"
 #include "relief/base/file.h"
@@ -327,159 +328,191 @@ std::string ManifestInfoFileName(const Shard& shard) {
   return name.substr(0, name.size() - 4) + ".json";
 }
 
-MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
-                                 const std::string& out_dir) {
-  MergeSummary summary;
-  auto fail = [&summary](const std::string& what, bool input = true) {
-    summary.error = what;
-    summary.input_error = input;
-    return summary;
-  };
-  struct ShardTable {
-    fs::path dir;
-    fs::path tsv;
-    std::string text;
-    ManifestInfo info;
-    std::vector<ManifestRow> rows;
-  };
-  if (dirs.empty()) return fail("--merge needs at least one folder");
-  std::map<int, ShardTable> shards;  // by shard index
-  std::optional<ShardTable> first;
+namespace {
+
+// One shard's manifest as --merge reads it.
+struct ShardTable {
+  fs::path dir;
+  fs::path tsv;
+  std::string text;
+  ManifestInfo info;
+  std::vector<ManifestRow> rows;
+};
+
+// A row of the merged set, in the shard folder that holds its file.
+struct Placed {
+  long long index;
+  const ManifestRow* row;
+  const fs::path* dir;
+};
+
+// Reads the shard manifest `tsv` of `dir` and its sidecar, and checks that
+// they agree and are complete. kInvalidInput naming the file otherwise.
+Status ReadShardTable(const std::string& dir, const fs::path& tsv,
+                      ShardTable* t) {
+  const std::string name = tsv.string();
+  const Shard shard = *ShardOfFileName(tsv.filename().string());
+  const fs::path json = tsv.parent_path() / ManifestInfoFileName(shard);
+  t->dir = dir;
+  t->tsv = tsv;
+  std::string error;
+  if (Result<std::string> r = ReadFile(name); r.ok()) {
+    t->text = std::move(*r);
+  } else {
+    return Status::InvalidInput(r.status().message());
+  }
+  const Result<std::string> json_text = ReadFile(json.string());
+  if (!json_text.ok()) {
+    return Status::InvalidInput(json.string() +
+                                ": missing sidecar (rerun that shard)");
+  }
+  if (!ParseManifestInfo(*json_text, &t->info, &error)) {
+    return Status::InvalidInput(json.string() + ": " + error);
+  }
+  if (t->info.shard.index != shard.index ||
+      t->info.shard.count != shard.count) {
+    return Status::InvalidInput(json.string() + ": says shard " +
+                                std::to_string(t->info.shard.index) + "/" +
+                                std::to_string(t->info.shard.count));
+  }
+  if (internal::Sha256Hex(t->text) != t->info.manifest_sha256) {
+    return Status::InvalidInput(
+        name +
+        ": does not match its sidecar (an interrupted run? rerun that shard)");
+  }
+  if (!ParseManifest(t->text, &t->rows, &error)) {
+    return Status::InvalidInput(name + ": " + error);
+  }
+  if (!t->info.complete ||
+      static_cast<int>(t->rows.size()) != t->info.stimuli_in_shard) {
+    return Status::InvalidInput(name + ": incomplete (" +
+                                std::to_string(t->rows.size()) + " of " +
+                                std::to_string(t->info.stimuli_in_shard) +
+                                " stimuli; rerun that shard)");
+  }
+  return Status::Ok();
+}
+
+// Shard `t` belongs to the same set, cut into as many shards, as `first`.
+Status CheckSameSet(const ShardTable& t, const ShardTable& first) {
+  const std::string name = t.tsv.string();
+  if (t.info.fingerprint != first.info.fingerprint ||
+      t.info.generator != first.info.generator ||
+      t.info.stimuli_total != first.info.stimuli_total) {
+    return Status::InvalidInput(name + ": another stimulus set than " +
+                                first.tsv.string() +
+                                " (generator fingerprint differs)");
+  }
+  if (t.info.shard.count != first.info.shard.count) {
+    return Status::InvalidInput(name + ": shard of " +
+                                std::to_string(t.info.shard.count) + ", but " +
+                                first.tsv.string() + " is a shard of " +
+                                std::to_string(first.info.shard.count));
+  }
+  return Status::Ok();
+}
+
+// Every shard manifest of `dirs`, by shard index; `first` is the first
+// one read. A table found twice must be the same.
+Status CollectShards(const std::vector<std::string>& dirs,
+                     std::map<int, ShardTable>* shards,
+                     std::optional<ShardTable>* first) {
   for (const std::string& dir : dirs) {
     std::error_code ec;
-    if (!fs::is_directory(dir, ec)) return fail(dir + ": not a folder");
+    if (!fs::is_directory(dir, ec)) {
+      return Status::InvalidInput(dir + ": not a folder");
+    }
     std::vector<fs::path> tables;
     for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
       if (ShardOfFileName(e.path().filename().string())) {
         tables.push_back(e.path());
       }
     }
-    if (ec) return fail(dir + ": cannot list: " + ec.message());
+    if (ec) return Status::InvalidInput(dir + ": cannot list: " + ec.message());
     if (tables.empty()) {
-      return fail(dir + ": no shard manifest (manifest-shard-I-of-N.tsv)");
+      return Status::InvalidInput(
+          dir + ": no shard manifest (manifest-shard-I-of-N.tsv)");
     }
     std::sort(tables.begin(), tables.end());
     for (const fs::path& tsv : tables) {
-      const std::string name = tsv.string();
       const Shard shard = *ShardOfFileName(tsv.filename().string());
-      const fs::path json = tsv.parent_path() / ManifestInfoFileName(shard);
       ShardTable t;
-      t.dir = dir;
-      t.tsv = tsv;
-      std::string error;
-      if (Result<std::string> r = ReadFile(name); r.ok()) {
-        t.text = std::move(*r);
+      RELIEF_RETURN_IF_ERROR(ReadShardTable(dir, tsv, &t));
+      if (!*first) {
+        *first = t;
       } else {
-        return fail(r.status().message());
+        RELIEF_RETURN_IF_ERROR(CheckSameSet(t, **first));
       }
-      const Result<std::string> json_text = ReadFile(json.string());
-      if (!json_text.ok()) {
-        return fail(json.string() + ": missing sidecar (rerun that shard)");
-      }
-      if (!ParseManifestInfo(*json_text, &t.info, &error)) {
-        return fail(json.string() + ": " + error);
-      }
-      if (t.info.shard.index != shard.index ||
-          t.info.shard.count != shard.count) {
-        return fail(json.string() + ": says shard " +
-                    std::to_string(t.info.shard.index) + "/" +
-                    std::to_string(t.info.shard.count));
-      }
-      if (internal::Sha256Hex(t.text) != t.info.manifest_sha256) {
-        return fail(name +
-                    ": does not match its sidecar (an interrupted run? rerun "
-                    "that shard)");
-      }
-      if (!ParseManifest(t.text, &t.rows, &error)) {
-        return fail(name + ": " + error);
-      }
-      if (!t.info.complete ||
-          static_cast<int>(t.rows.size()) != t.info.stimuli_in_shard) {
-        return fail(name + ": incomplete (" + std::to_string(t.rows.size()) +
-                    " of " + std::to_string(t.info.stimuli_in_shard) +
-                    " stimuli; rerun that shard)");
-      }
-      if (!first) {
-        first = t;
-      } else {
-        if (t.info.fingerprint != first->info.fingerprint ||
-            t.info.generator != first->info.generator ||
-            t.info.stimuli_total != first->info.stimuli_total) {
-          return fail(name + ": another stimulus set than " +
-                      first->tsv.string() + " (generator fingerprint differs)");
-        }
-        if (t.info.shard.count != first->info.shard.count) {
-          return fail(name + ": shard of " +
-                      std::to_string(t.info.shard.count) + ", but " +
-                      first->tsv.string() + " is a shard of " +
-                      std::to_string(first->info.shard.count));
-        }
-      }
-      const auto it = shards.find(shard.index);
-      if (it != shards.end()) {
+      const auto it = shards->find(shard.index);
+      if (it != shards->end()) {
         if (it->second.text != t.text) {
-          return fail(name + ": shard " + std::to_string(shard.index) +
-                      " also in " + it->second.tsv.string() +
-                      " with other rows");
+          return Status::InvalidInput(
+              tsv.string() + ": shard " + std::to_string(shard.index) +
+              " also in " + it->second.tsv.string() + " with other rows");
         }
         continue;  // the same table twice (e.g. a folder given twice)
       }
-      shards.emplace(shard.index, std::move(t));
+      shards->emplace(shard.index, std::move(t));
     }
   }
-  const int count = first->info.shard.count;
+  return Status::Ok();
+}
+
+// The rows of every shard in stimulus order, checked to cover the set
+// (`count` shards, `total` stimuli) exactly once.
+Result<std::vector<Placed>> PlaceRows(const std::map<int, ShardTable>& shards,
+                                      int count, int total) {
   for (int i = 1; i <= count; ++i) {
     if (shards.find(i) == shards.end()) {
-      return fail("shard " + std::to_string(i) + "/" + std::to_string(count) +
-                  " is missing");
+      return Status::InvalidInput("shard " + std::to_string(i) + "/" +
+                                  std::to_string(count) + " is missing");
     }
   }
-  struct Placed {
-    long long index;
-    const ManifestRow* row;
-    const fs::path* dir;
-  };
   std::vector<Placed> placed;
   for (const auto& [index, t] : shards) {
     for (const ManifestRow& row : t.rows) {
       const auto n = ::relief::ParseInteger(row[0]);
-      if (!n) return fail(t.tsv.string() + ": bad index " + row[0]);
+      if (!n)
+        return Status::InvalidInput(t.tsv.string() + ": bad index " + row[0]);
       placed.push_back({*n, &row, &t.dir});
     }
   }
   std::sort(placed.begin(), placed.end(),
             [](const Placed& a, const Placed& b) { return a.index < b.index; });
-  const int total = first->info.stimuli_total;
   if (static_cast<int>(placed.size()) != total) {
-    return fail("the shards hold " + std::to_string(placed.size()) +
-                " stimuli, the set has " + std::to_string(total));
+    return Status::InvalidInput(
+        "the shards hold " + std::to_string(placed.size()) +
+        " stimuli, the set has " + std::to_string(total));
   }
   for (size_t i = 0; i < placed.size(); ++i) {
     if (placed[i].index != static_cast<long long>(i) + 1) {
-      return fail("the shards do not cover stimulus " + std::to_string(i + 1) +
-                  " exactly once");
+      return Status::InvalidInput("the shards do not cover stimulus " +
+                                  std::to_string(i + 1) + " exactly once");
     }
   }
+  return placed;
+}
 
+// Copies each placed file that is not already in `out_dir` (checked
+// against its row before and after); the rows in order into *rows.
+Status CopyImages(const std::vector<Placed>& placed, const std::string& out_dir,
+                  int* copied, std::vector<ManifestRow>* rows) {
   std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (!fs::is_directory(out_dir, ec)) {
-    return fail("--out " + out_dir + ": cannot create the folder");
-  }
   const fs::path staging = fs::path(out_dir) / ".relief-merge.partial";
-  std::vector<ManifestRow> rows;
-  rows.reserve(placed.size());
+  rows->reserve(placed.size());
   for (const Placed& p : placed) {
     const std::string& file = (*p.row)[1];
     const fs::path src = *p.dir / file;
     const fs::path dst = fs::path(out_dir) / file;
     if (!fs::exists(src, ec)) {
-      return fail(src.string() + ": listed in its manifest but missing");
+      return Status::InvalidInput(src.string() +
+                                  ": listed in its manifest but missing");
     }
     if (!FileMatchesRow(src.string(), *p.row)) {
-      return fail(src.string() +
-                  ": does not match its manifest row (size or SHA-256; rerun "
-                  "that shard)");
+      return Status::InvalidInput(
+          src.string() +
+          ": does not match its manifest row (size or SHA-256; rerun that "
+          "shard)");
     }
     const bool same_place = fs::equivalent(src, dst, ec);
     if (!same_place && !FileMatchesRow(dst.string(), *p.row)) {
@@ -497,16 +530,52 @@ MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
       }
       if (!status.ok()) {
         fs::remove_all(staging, ec);
-        return fail(status.message(), status.code() != StatusCode::kIoError);
+        return status;
       }
-      ++summary.copied;
+      ++*copied;
     }
-    rows.push_back(*p.row);
+    rows->push_back(*p.row);
   }
   fs::remove_all(staging, ec);
-  if (summary.copied > 0) {
+  if (*copied > 0) {
     const Status synced = SyncDirectory(out_dir);
-    if (!synced.ok()) return fail(synced.message(), false);
+    if (!synced.ok()) return Status::IoError(synced.message());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
+                                 const std::string& out_dir) {
+  MergeSummary summary;
+  // Bad input unless writing failed.
+  auto fail = [&summary](const Status& status) {
+    summary.error = status.message();
+    summary.input_error = status.code() != StatusCode::kIoError;
+    return summary;
+  };
+  if (dirs.empty()) {
+    return fail(Status::InvalidInput("--merge needs at least one folder"));
+  }
+  std::map<int, ShardTable> shards;  // by shard index
+  std::optional<ShardTable> first;
+  if (Status s = CollectShards(dirs, &shards, &first); !s.ok()) return fail(s);
+  const int count = first->info.shard.count;
+  const int total = first->info.stimuli_total;
+  Result<std::vector<Placed>> placed = PlaceRows(shards, count, total);
+  if (!placed.ok()) return fail(placed.status());
+
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (!fs::is_directory(out_dir, ec)) {
+    return fail(Status::InvalidInput("--out " + out_dir +
+                                     ": cannot create the folder"));
+  }
+  std::vector<ManifestRow> rows;
+  if (Status s = CopyImages(*placed, out_dir, &summary.copied, &rows);
+      !s.ok()) {
+    return fail(s);
   }
 
   ManifestInfo info = first->info;
@@ -525,7 +594,7 @@ MergeSummary MergeShardManifests(const std::vector<std::string>& dirs,
                 FormatManifestInfo(info))
                 .message();
   }
-  if (!error.empty()) return fail(error, false);
+  if (!error.empty()) return fail(Status::IoError(error));
   summary.shards = count;
   summary.rows = total;
   summary.manifest_path = tsv_path;
