@@ -378,6 +378,152 @@ std::string Sibling(const std::string& log_tsv, const std::string& suffix) {
   return log_tsv.substr(0, log_tsv.size() - tail.size()) + suffix;
 }
 
+// What the session file says that a timing check needs.
+struct SessionFacts {
+  Protocol protocol;
+  std::optional<ObserverModel> model;
+  std::map<int, double> refresh;  // run -> refresh rate (Hz)
+};
+
+Result<SessionFacts> ReadSessionFacts(const std::string& session_json) {
+  RELIEF_ASSIGN_OR_RETURN(const std::string session_text,
+                          ReadFile(session_json, kMaxTextFileBytes, "session"));
+  const Json session = Json::parse(session_text, nullptr, false);
+  if (!session.is_object() || !session.contains("protocol") ||
+      !session["protocol"].is_object() ||
+      !session["protocol"].contains("text") ||
+      !session["protocol"]["text"].is_string() || !session.contains("runs") ||
+      !session["runs"].is_array()) {
+    return Status::InvalidInput(session_json + ": not a relief session file");
+  }
+  LoadOptions load;
+  load.require_assets = false;
+  const std::string protocol_file =
+      session["protocol"].value("file", std::string("protocol.toml"));
+  LoadResult loaded = ParseProtocol(
+      session["protocol"]["text"].get<std::string>(), protocol_file, load);
+  if (!loaded.ok()) {
+    return Status::InvalidInput(
+        session_json + ": its protocol does not parse: " +
+        (loaded.diagnostics.empty() ? std::string("invalid")
+                                    : loaded.diagnostics.front().ToString()));
+  }
+  SessionFacts facts;
+  facts.protocol = std::move(*loaded.protocol);
+  if (session.contains("observer_model") &&
+      session["observer_model"].is_string()) {
+    const ModelParse parsed =
+        ParseObserverModel(session["observer_model"].get<std::string>());
+    if (!parsed.model) {
+      return Status::InvalidInput(session_json +
+                                  ": observer_model: " + parsed.error);
+    }
+    facts.model = parsed.model;
+  }
+  for (const Json& r : session["runs"]) {
+    if (r.is_object() && r.contains("run") && r["run"].is_number_integer() &&
+        r.contains("refresh_hz") && r["refresh_hz"].is_number()) {
+      facts.refresh[r["run"].get<int>()] = r["refresh_hz"].get<double>();
+    }
+  }
+  return facts;
+}
+
+// The record is whole: frames numbered 1, 2, ..., runs in order, time
+// never going back within a run. The first problem only.
+void CheckRecordIsWhole(const std::vector<Frame>& frames,
+                        const std::string& frames_tsv,
+                        std::vector<std::string>* problems) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const Frame& f = frames[i];
+    const std::string where =
+        frames_tsv + ": line " + std::to_string(i + 2) + ": ";
+    if (f.frame != static_cast<int64_t>(i) + 1) {
+      problems->push_back(where + "frame " + std::to_string(f.frame) +
+                          " where " + std::to_string(i + 1) +
+                          " was due (frames lost or repeated)");
+      return;
+    }
+    if (i > 0 && f.run < frames[i - 1].run) {
+      problems->push_back(where + "run " + std::to_string(f.run) +
+                          " after run " + std::to_string(frames[i - 1].run));
+      return;
+    }
+    if (i > 0 && f.run == frames[i - 1].run &&
+        f.time_s < frames[i - 1].time_s) {
+      problems->push_back(where + "time goes back");
+      return;
+    }
+  }
+}
+
+// The ITI of trial `t` of run `r`, whose presentation ended at frame
+// `last`, unless the run ended in it.
+void CheckIti(const std::vector<Frame>& frames, size_t last, int r, int t,
+              const Expected& e, const std::string& who,
+              std::vector<std::string>* problems) {
+  int iti = 0;
+  size_t after = last + 1;
+  for (; after < frames.size() && frames[after].run == r; ++after) {
+    if (frames[after].trial == t &&
+        frames[after].content == FrameContent::kIti) {
+      ++iti;
+    } else if (frames[after].trial != 0 && frames[after].trial != t) {
+      break;  // the next trial
+    }
+  }
+  const bool ran_on = after < frames.size() && frames[after].run == r;
+  if (iti > e.iti || (ran_on && iti != e.iti)) {
+    problems->push_back(who + ": ITI " + Plural(iti, "frame") +
+                        ", the protocol asks " + std::to_string(e.iti));
+  }
+}
+
+// Each logged trial against its frames; the trials of each run into
+// *logged, the log's timing verdict of each run into *timing_of_run.
+Status CheckLoggedTrials(const LogTable& table, const std::string& log_tsv,
+                         const std::vector<Frame>& frames,
+                         const SessionFacts& facts, TimingCheck* check,
+                         std::map<int, std::vector<int>>* logged,
+                         std::map<int, std::string>* timing_of_run) {
+  for (size_t row = 0; row < table.rows.size(); ++row) {
+    const auto trial = ParseInteger(table.Get(row, "trial"));
+    const auto run = ParseInteger(table.Get(row, "run"));
+    const auto onset = ParseDouble(table.Get(row, "onset"));
+    const auto dropped = ParseInteger(table.Get(row, "dropped_frames"));
+    const std::string where =
+        log_tsv + ": line " + std::to_string(row + 2) + ": ";
+    if (!trial || !run || !onset || !dropped) {
+      return Status::InvalidInput(where +
+                                  "trial, run, onset or dropped_frames is "
+                                  "missing or not a number");
+    }
+    const int r = static_cast<int>(*run), t = static_cast<int>(*trial);
+    (*logged)[r].push_back(t);
+    (*timing_of_run)[r] = table.Get(row, "timing");
+    ++check->trials;
+    const std::string who =
+        "trial " + std::to_string(t) + " (run " + std::to_string(r) + ")";
+    const auto hz = facts.refresh.find(r);
+    if (hz == facts.refresh.end() || !(hz->second > 0)) {
+      check->problems.push_back(who +
+                                ": the session file has no refresh "
+                                "rate for its run");
+      continue;
+    }
+    const auto p = LastPresentation(frames, r, t);
+    if (!p) {
+      check->problems.push_back(who + ": no frames in the record");
+      continue;
+    }
+    const Expected e = ExpectedFrames(facts.protocol, hz->second, facts.model);
+    CheckPresentation(frames, p->first, p->second, e, *onset,
+                      static_cast<int>(*dropped), who, &check->problems);
+    CheckIti(frames, p->second, r, t, e, who, &check->problems);
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<TimingCheck> CheckSessionTiming(const std::string& log_tsv) {
@@ -405,127 +551,15 @@ Result<TimingCheck> CheckSessionTiming(const std::string& log_tsv) {
       ReadFile(check.frames_tsv, int64_t{1} << 40, "frame record"));
   RELIEF_ASSIGN_OR_RETURN(const std::vector<Frame> frames,
                           ParseFrameRecord(frames_text, check.frames_tsv));
-  RELIEF_ASSIGN_OR_RETURN(const std::string session_text,
-                          ReadFile(session_json, kMaxTextFileBytes, "session"));
-  const Json session = Json::parse(session_text, nullptr, false);
-  if (!session.is_object() || !session.contains("protocol") ||
-      !session["protocol"].is_object() ||
-      !session["protocol"].contains("text") ||
-      !session["protocol"]["text"].is_string() || !session.contains("runs") ||
-      !session["runs"].is_array()) {
-    return Status::InvalidInput(session_json + ": not a relief session file");
-  }
-  LoadOptions load;
-  load.require_assets = false;
-  const std::string protocol_file =
-      session["protocol"].value("file", std::string("protocol.toml"));
-  const LoadResult loaded = ParseProtocol(
-      session["protocol"]["text"].get<std::string>(), protocol_file, load);
-  if (!loaded.ok()) {
-    return Status::InvalidInput(
-        session_json + ": its protocol does not parse: " +
-        (loaded.diagnostics.empty() ? std::string("invalid")
-                                    : loaded.diagnostics.front().ToString()));
-  }
-  const Protocol& protocol = *loaded.protocol;
-  std::optional<ObserverModel> model;
-  if (session.contains("observer_model") &&
-      session["observer_model"].is_string()) {
-    const ModelParse parsed =
-        ParseObserverModel(session["observer_model"].get<std::string>());
-    if (!parsed.model) {
-      return Status::InvalidInput(session_json +
-                                  ": observer_model: " + parsed.error);
-    }
-    model = parsed.model;
-  }
-  std::map<int, double> refresh;
-  for (const Json& r : session["runs"]) {
-    if (r.is_object() && r.contains("run") && r["run"].is_number_integer() &&
-        r.contains("refresh_hz") && r["refresh_hz"].is_number()) {
-      refresh[r["run"].get<int>()] = r["refresh_hz"].get<double>();
-    }
-  }
+  RELIEF_ASSIGN_OR_RETURN(const SessionFacts facts,
+                          ReadSessionFacts(session_json));
 
-  // The record is whole.
   check.frames = static_cast<int64_t>(frames.size());
-  for (size_t i = 0; i < frames.size(); ++i) {
-    const Frame& f = frames[i];
-    const std::string where =
-        check.frames_tsv + ": line " + std::to_string(i + 2) + ": ";
-    if (f.frame != static_cast<int64_t>(i) + 1) {
-      check.problems.push_back(where + "frame " + std::to_string(f.frame) +
-                               " where " + std::to_string(i + 1) +
-                               " was due (frames lost or repeated)");
-      break;
-    }
-    if (i > 0 && f.run < frames[i - 1].run) {
-      check.problems.push_back(where + "run " + std::to_string(f.run) +
-                               " after run " +
-                               std::to_string(frames[i - 1].run));
-      break;
-    }
-    if (i > 0 && f.run == frames[i - 1].run &&
-        f.time_s < frames[i - 1].time_s) {
-      check.problems.push_back(where + "time goes back");
-      break;
-    }
-  }
-
-  // Each logged trial.
-  const LogTable& table = *log.table;
+  CheckRecordIsWhole(frames, check.frames_tsv, &check.problems);
   std::map<int, std::vector<int>> logged;  // run -> trials
   std::map<int, std::string> timing_of_run;
-  for (size_t row = 0; row < table.rows.size(); ++row) {
-    const auto trial = ParseInteger(table.Get(row, "trial"));
-    const auto run = ParseInteger(table.Get(row, "run"));
-    const auto onset = ParseDouble(table.Get(row, "onset"));
-    const auto dropped = ParseInteger(table.Get(row, "dropped_frames"));
-    const std::string where =
-        log_tsv + ": line " + std::to_string(row + 2) + ": ";
-    if (!trial || !run || !onset || !dropped) {
-      return Status::InvalidInput(where +
-                                  "trial, run, onset or dropped_frames is "
-                                  "missing or not a number");
-    }
-    const int r = static_cast<int>(*run), t = static_cast<int>(*trial);
-    logged[r].push_back(t);
-    timing_of_run[r] = table.Get(row, "timing");
-    ++check.trials;
-    const std::string who =
-        "trial " + std::to_string(t) + " (run " + std::to_string(r) + ")";
-    const auto hz = refresh.find(r);
-    if (hz == refresh.end() || !(hz->second > 0)) {
-      check.problems.push_back(who +
-                               ": the session file has no refresh "
-                               "rate for its run");
-      continue;
-    }
-    const auto p = LastPresentation(frames, r, t);
-    if (!p) {
-      check.problems.push_back(who + ": no frames in the record");
-      continue;
-    }
-    const Expected e = ExpectedFrames(protocol, hz->second, model);
-    CheckPresentation(frames, p->first, p->second, e, *onset,
-                      static_cast<int>(*dropped), who, &check.problems);
-    // Its ITI, unless the run ended in it.
-    int iti = 0;
-    size_t after = p->second + 1;
-    for (; after < frames.size() && frames[after].run == r; ++after) {
-      if (frames[after].trial == t &&
-          frames[after].content == FrameContent::kIti) {
-        ++iti;
-      } else if (frames[after].trial != 0 && frames[after].trial != t) {
-        break;  // the next trial
-      }
-    }
-    const bool ran_on = after < frames.size() && frames[after].run == r;
-    if (iti > e.iti || (ran_on && iti != e.iti)) {
-      check.problems.push_back(who + ": ITI " + Plural(iti, "frame") +
-                               ", the protocol asks " + std::to_string(e.iti));
-    }
-  }
+  RELIEF_RETURN_IF_ERROR(CheckLoggedTrials(*log.table, log_tsv, frames, facts,
+                                           &check, &logged, &timing_of_run));
   std::vector<int> runs;
   for (const Frame& f : frames) {
     if (runs.empty() || runs.back() != f.run) runs.push_back(f.run);
