@@ -7,6 +7,7 @@
 
 #include "internal/random.h"
 #include "relief/base/format.h"
+#include "relief/base/status.h"
 #include "relief/base/text.h"
 
 namespace relief::protocols {
@@ -43,6 +44,125 @@ double CounterUniform(uint64_t seed, int observer_index, int trial_number,
                              static_cast<uint64_t>(trial_number), stream}));
 }
 
+namespace {
+
+// The keys a model takes.
+std::vector<std::string> AllowedKeys(bool psychometric) {
+  std::vector<std::string> allowed = {"lapse", "seed", "realtime", "rt"};
+  if (psychometric) {
+    for (const char* key :
+         {"family", "alpha", "beta", "kappa", "k", "guess", "x_warp",
+          "x_diffuse", "x_blackshot", "x_physical"}) {
+      allowed.emplace_back(key);
+    }
+  } else {
+    allowed.emplace_back("noise");
+  }
+  return allowed;
+}
+
+// `value` of `key` as a number in the interval from lo to hi (open or
+// closed at each end); the error is "KEY=VALUE: ...".
+Result<double> Number(const std::string& key, const std::string& value,
+                      double lo, double hi, bool lo_open, bool hi_open) {
+  const std::optional<double> v = ::relief::ParseDouble(value);
+  if (!v) return Status::InvalidInput(key + "=" + value + ": not a number");
+  const bool ok =
+      (lo_open ? *v > lo : *v >= lo) && (hi_open ? *v < hi : *v <= hi);
+  if (!ok) {
+    return Status::InvalidInput(
+        key + "=" + value + ": must be in " + (lo_open ? "(" : "[") +
+        ::relief::FormatNumber(lo) + ", " + ::relief::FormatNumber(hi) +
+        (hi_open ? ")" : "]"));
+  }
+  return *v;
+}
+
+// Sets `key` (one of AllowedKeys) of `m` from `value`.
+Status SetModelKey(const std::string& key, const std::string& value,
+                   ObserverModel* m) {
+  if (key == "family") {
+    const auto family = analysis::ParseFamily(value);
+    if (!family) {
+      return Status::InvalidInput(
+          "family=" + value + ": must be normal, logistic, weibull or gumbel");
+    }
+    m->family = *family;
+  } else if (key == "alpha") {
+    RELIEF_ASSIGN_OR_RETURN(m->alpha,
+                            Number(key, value, -1e6, 1e6, false, false));
+  } else if (key == "beta") {
+    RELIEF_ASSIGN_OR_RETURN(m->beta, Number(key, value, 0, 1e6, true, false));
+  } else if (key == "kappa") {
+    RELIEF_ASSIGN_OR_RETURN(m->kappa, Number(key, value, 0, 1e6, true, false));
+  } else if (key == "k") {
+    RELIEF_ASSIGN_OR_RETURN(m->k, Number(key, value, -100, 100, false, false));
+  } else if (key == "guess") {
+    RELIEF_ASSIGN_OR_RETURN(m->guess, Number(key, value, 0, 1, false, true));
+  } else if (key.rfind("x_", 0) == 0) {
+    RELIEF_ASSIGN_OR_RETURN(m->x_of_mode[*ParseMode(key.substr(2))],
+                            Number(key, value, -1e6, 1e6, false, false));
+  } else if (key == "noise") {
+    RELIEF_ASSIGN_OR_RETURN(m->noise, Number(key, value, 0, 1e6, false, false));
+  } else if (key == "lapse") {
+    RELIEF_ASSIGN_OR_RETURN(m->lapse, Number(key, value, 0, 1, false, true));
+  } else if (key == "seed") {
+    const auto v = ::relief::ParseInteger(value);
+    if (!v || *v < 0) {
+      return Status::InvalidInput("seed=" + value +
+                                  ": must be a whole number >= 0");
+    }
+    m->seed = static_cast<uint64_t>(*v);
+  } else if (key == "realtime") {
+    if (value == "true") {
+      m->realtime = true;
+    } else if (value == "false") {
+      m->realtime = false;
+    } else {
+      return Status::InvalidInput("realtime=" + value +
+                                  ": must be true or false");
+    }
+  } else if (key == "rt") {
+    RELIEF_ASSIGN_OR_RETURN(m->response_time_s,
+                            Number(key, value, 0, 3600, true, false));
+  }
+  return Status::Ok();
+}
+
+// The psychometric model's keys together: beta, and alpha or the tan-power
+// law, and a guess and lapse rate that leave room for the curve.
+Status CheckPsychometricModel(const ObserverModel& m,
+                              const std::set<std::string>& seen) {
+  if (seen.count("beta") == 0) {
+    return Status::InvalidInput(
+        "the psychometric model needs beta= (the family's spread)");
+  }
+  const bool has_alpha = seen.count("alpha") != 0;
+  const bool has_law = seen.count("kappa") != 0 || seen.count("k") != 0;
+  if (has_alpha && has_law) {
+    return Status::InvalidInput(
+        "give alpha= or kappa= and k= (the tan-power law), not both");
+  }
+  if (!has_alpha && !has_law) {
+    return Status::InvalidInput(
+        "the psychometric model needs alpha= or kappa= and k=");
+  }
+  if (has_law && (!m.kappa || !m.k)) {
+    return Status::InvalidInput("the tan-power law needs both kappa= and k=");
+  }
+  if (m.alpha && m.family == analysis::Family::kWeibull && *m.alpha <= 0) {
+    return Status::InvalidInput("alpha=" + ::relief::FormatNumber(*m.alpha) +
+                                ": must be > 0 for the weibull family");
+  }
+  const double guess = m.guess.value_or(0);
+  if (guess + m.lapse >= 1) {
+    return Status::InvalidInput("guess + lapse must be below 1");
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 ModelParse ParseObserverModel(std::string_view spec) {
   ModelParse result;
   auto fail = [&result](std::string message) {
@@ -63,17 +183,7 @@ ModelParse ParseObserverModel(std::string_view spec) {
                 "contrast:KEY=VALUE,...)");
   }
   const bool psychometric = m.kind == ObserverModel::Kind::kPsychometric;
-  const std::vector<std::string> common = {"lapse", "seed", "realtime", "rt"};
-  std::vector<std::string> allowed = common;
-  if (psychometric) {
-    for (const char* key :
-         {"family", "alpha", "beta", "kappa", "k", "guess", "x_warp",
-          "x_diffuse", "x_blackshot", "x_physical"}) {
-      allowed.emplace_back(key);
-    }
-  } else {
-    allowed.emplace_back("noise");
-  }
+  const std::vector<std::string> allowed = AllowedKeys(psychometric);
   std::string allowed_text;
   for (const std::string& a : allowed) {
     allowed_text += (allowed_text.empty() ? "" : ", ") + a;
@@ -97,106 +207,14 @@ ModelParse ParseObserverModel(std::string_view spec) {
       if (!seen.insert(key).second) {
         return fail("key " + Quote(key) + " given twice");
       }
-      auto number = [&](double lo, double hi, bool lo_open,
-                        bool hi_open) -> std::optional<double> {
-        const std::optional<double> v = ::relief::ParseDouble(value);
-        if (!v) {
-          result.error = key + "=" + value + ": not a number";
-          return std::nullopt;
-        }
-        const bool ok =
-            (lo_open ? *v > lo : *v >= lo) && (hi_open ? *v < hi : *v <= hi);
-        if (!ok) {
-          result.error = key + "=" + value + ": must be in " +
-                         (lo_open ? "(" : "[") + ::relief::FormatNumber(lo) +
-                         ", " + ::relief::FormatNumber(hi) +
-                         (hi_open ? ")" : "]");
-          return std::nullopt;
-        }
-        return v;
-      };
-      if (key == "family") {
-        const auto family = analysis::ParseFamily(value);
-        if (!family) {
-          return fail("family=" + value +
-                      ": must be normal, logistic, weibull or gumbel");
-        }
-        m.family = *family;
-      } else if (key == "alpha") {
-        auto v = number(-1e6, 1e6, false, false);
-        if (!v) return result;
-        m.alpha = *v;
-      } else if (key == "beta") {
-        auto v = number(0, 1e6, true, false);
-        if (!v) return result;
-        m.beta = *v;
-      } else if (key == "kappa") {
-        auto v = number(0, 1e6, true, false);
-        if (!v) return result;
-        m.kappa = *v;
-      } else if (key == "k") {
-        auto v = number(-100, 100, false, false);
-        if (!v) return result;
-        m.k = *v;
-      } else if (key == "guess") {
-        auto v = number(0, 1, false, true);
-        if (!v) return result;
-        m.guess = *v;
-      } else if (key.rfind("x_", 0) == 0) {
-        auto v = number(-1e6, 1e6, false, false);
-        if (!v) return result;
-        m.x_of_mode[*ParseMode(key.substr(2))] = *v;
-      } else if (key == "noise") {
-        auto v = number(0, 1e6, false, false);
-        if (!v) return result;
-        m.noise = *v;
-      } else if (key == "lapse") {
-        auto v = number(0, 1, false, true);
-        if (!v) return result;
-        m.lapse = *v;
-      } else if (key == "seed") {
-        const auto v = ::relief::ParseInteger(value);
-        if (!v || *v < 0) {
-          return fail("seed=" + value + ": must be a whole number >= 0");
-        }
-        m.seed = static_cast<uint64_t>(*v);
-      } else if (key == "realtime") {
-        if (value == "true") {
-          m.realtime = true;
-        } else if (value == "false") {
-          m.realtime = false;
-        } else {
-          return fail("realtime=" + value + ": must be true or false");
-        }
-      } else if (key == "rt") {
-        auto v = number(0, 3600, true, false);
-        if (!v) return result;
-        m.response_time_s = *v;
+      if (const Status set = SetModelKey(key, value, &m); !set.ok()) {
+        return fail(set.message());
       }
     }
   }
   if (psychometric) {
-    if (seen.count("beta") == 0) {
-      return fail("the psychometric model needs beta= (the family's spread)");
-    }
-    const bool has_alpha = seen.count("alpha") != 0;
-    const bool has_law = seen.count("kappa") != 0 || seen.count("k") != 0;
-    if (has_alpha && has_law) {
-      return fail("give alpha= or kappa= and k= (the tan-power law), not both");
-    }
-    if (!has_alpha && !has_law) {
-      return fail("the psychometric model needs alpha= or kappa= and k=");
-    }
-    if (has_law && (!m.kappa || !m.k)) {
-      return fail("the tan-power law needs both kappa= and k=");
-    }
-    if (m.alpha && m.family == analysis::Family::kWeibull && *m.alpha <= 0) {
-      return fail("alpha=" + ::relief::FormatNumber(*m.alpha) +
-                  ": must be > 0 for the weibull family");
-    }
-    const double guess = m.guess.value_or(0);
-    if (guess + m.lapse >= 1) {
-      return fail("guess + lapse must be below 1");
+    if (const Status ok = CheckPsychometricModel(m, seen); !ok.ok()) {
+      return fail(ok.message());
     }
   }
   result.model = m;
