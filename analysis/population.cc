@@ -923,22 +923,15 @@ bool PopulationOptions::IsValid(std::string* why) const {
   return true;
 }
 
-Result<PopulationFit> FitPopulation(const PopulationOptions& options,
-                                    const std::vector<ObserverCurves>& data) {
-  std::string why;
-  RELIEF_CHECK(options.IsValid(&why), why);
-  RELIEF_ASSIGN_OR_RETURN(Built b, Build(options, data));
+namespace {
+
+// The starting points of the search: the medians of the observers' own
+// fits, the same with smaller SDs, and (with several angles) k = 1, the
+// micro-facet k.
+std::vector<std::vector<double>> PopulationStarts(
+    const Built& b, const PopulationOptions& options) {
   const Problem& pr = b.pr;
   const int nobs = pr.model.NumObservers();
-  PopulationFit fit;
-  fit.options = options;
-  fit.warnings = b.warnings;
-  fit.n_observers = nobs;
-  fit.n_trials = b.n_trials;
-  fit.x_min = b.x_min;
-  fit.x_max = b.x_max;
-
-  // Starts.
   std::vector<double> p0(pr.n(), 0.0);
   p0[kGuess] = options.guess.free
                    ? std::clamp(options.guess.value, options.guess.lower,
@@ -979,39 +972,124 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
     micro[kMuK] = 1.0;
     starts.push_back(micro);
   }
-  // The searches (starts, the null fit, the profiles' brackets) use a
-  // coarse 5 x 5 rule; what is reported is refined with the full rule.
-  Problem coarse = pr;
-  coarse.q = std::min(5, options.quadrature_points);
+  return starts;
+}
+
+// The best fit from `starts`: searched with the coarse rule, refined with
+// the full one.
+FitState MaximumFromStarts(const Problem& pr, const Problem& coarse,
+                           const std::vector<std::vector<double>>& starts) {
   FitState best;
   {
-    const auto rules = coarse.Adapt(a, nullptr);
-    const Matrix h0 = HessianV(coarse, a, rules);
+    const auto rules = coarse.Adapt(starts.front(), nullptr);
+    const Matrix h0 = HessianV(coarse, starts.front(), rules);
     for (const auto& st : starts) {
       FitState s = Fit(coarse, st, pr.free, nullptr, &h0);
       if (s.ll > best.ll) best = s;
     }
   }
-  {
-    const Matrix h = HessianV(coarse, best.p, best.rules);
-    best = Fit(pr, best.p, pr.free, &best.rules, &h);
-  }
-  if (!std::isfinite(best.ll)) {
-    return Status::Internal(
-        "population model: the marginal likelihood is not finite at any "
-        "start");
-  }
+  const Matrix h = HessianV(coarse, best.p, best.rules);
+  return Fit(pr, best.p, pr.free, &best.rules, &h);
+}
 
-  // The test of k = k0: the null fit from the maximum and from the start.
+// The profile-likelihood ends of mu log kappa, mu k, SD log kappa and SD k,
+// each side (8, in that order, lower end first), in parallel.
+std::vector<ProfileSide> ProfileSides(
+    const Problem& pr, const Problem& coarse, const FitState& best,
+    const FitState& best_coarse, const std::vector<std::optional<double>>& se,
+    const Matrix& hv, double delta, int threads_option) {
+  const int targets[] = {kMuLogKappa, kMuK, kSdLogKappa, kSdK};
+  std::vector<ProfileSide> sides(8);
+  auto run = [&](int t) {
+    const int j = targets[t / 2];
+    const int dir = t % 2 ? 1 : -1;
+    const bool sd = j == kSdLogKappa || j == kSdK;
+    double step = se[j].value_or(0.0);
+    if (!(step > 0)) step = sd ? std::max(0.05, 0.3 * best.p[j]) : 0.1;
+    step = std::min(step, sd ? 1.0 : 2.0);
+    double bound = dir > 0 ? pr.hi[j] : pr.lo[j];
+    if (sd && dir < 0) bound = 0.0;
+    if (dir < 0 ? best.p[j] <= bound : best.p[j] >= bound) {
+      sides[t].limit = bound;
+      sides[t].at_zero = sd && dir < 0;
+      if (!sides[t].at_zero) sides[t].limit.reset();
+      return;
+    }
+    // The coarse profile finds the end roughly; the full rule's search
+    // starts just inside it.
+    double first = step, grow = 2.0;
+    if (coarse.q < pr.q) {
+      const ProfileSide c = ProfileEnd(coarse, best_coarse, j, dir, step, 2.0,
+                                       bound, delta, 1e-2, &hv);
+      if (c.limit) {
+        first = 0.97 * std::fabs(*c.limit - best.p[j]);
+        grow = 1.06;
+      } else if (!c.better) {
+        first = std::fabs(bound - best.p[j]);  // open or at 0: check it
+      }
+      if (!(first > 0)) first = step;
+    }
+    sides[t] =
+        ProfileEnd(pr, best, j, dir, first, grow, bound, delta, 2e-3, &hv);
+  };
+  const int threads = threads_option > 0
+                          ? threads_option
+                          : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(std::max(1, threads));
+  arena.execute([&] { tbb::parallel_for(0, 8, run); });
+  return sides;
+}
+
+// The profile intervals and their notes, from ProfileSides, into
+// est[0..3].
+void ApplyProfileSides(const std::vector<ProfileSide>& sides,
+                       std::vector<PopulationEstimate>* est) {
+  for (int t = 0; t < 8; ++t) {
+    PopulationEstimate& e = (*est)[t / 2];
+    const ProfileSide& s = sides[t];
+    if (t % 2 == 0) {
+      e.lo = s.limit;
+    } else {
+      e.hi = s.limit;
+    }
+    if (s.at_zero) e.note = "interval reaches the boundary 0";
+    if (!s.limit) {
+      const std::string side = t % 2 ? "upper" : "lower";
+      e.note += std::string(e.note.empty() ? "" : "; ") + side +
+                " end open (the profile stays within the interval up to "
+                "the parameter's range)";
+    }
+  }
+}
+
+// The maximum with what is reported about it: the null fit of k = k0, the
+// Wald errors and the profile intervals.
+struct Settled {
+  FitState best;
+  FitState null_fit;
+  std::vector<PopulationEstimate> est;  // mu log kappa, mu k, the two SDs
+  std::vector<std::optional<double>> se;
+  bool singular = false;
+  // False when constrained fits kept finding higher likelihoods.
+  bool settled = false;
+};
+
+// Fits k = k0 and the profiles from `start`; when one of them finds a
+// higher likelihood than the maximum, refits from there and begins again
+// (3 attempts at most).
+Settled SettleMaximum(const Problem& pr, const Problem& coarse,
+                      const std::vector<std::vector<double>>& starts,
+                      FitState start, const PopulationOptions& options) {
+  Settled out;
+  out.best = std::move(start);
+  out.est.resize(4);
+  out.se.resize(pr.n());
+  FitState& best = out.best;
+  FitState& null_fit = out.null_fit;
   const double delta = 0.5 * ChiSquaredQuantile(options.ci_level);
   std::vector<char> free_null = pr.free;
   free_null[kMuK] = 0;
-  FitState null_fit;
-  std::vector<PopulationEstimate> est(4);
-  std::vector<std::optional<double>> se(pr.n());
-  bool singular = false;
-  bool settled = false;
-  for (int attempt = 0; attempt < 3 && !settled; ++attempt) {
+  for (int attempt = 0; attempt < 3 && !out.settled; ++attempt) {
     // s1, s2 >= 0 (the same likelihood); the rules re-placed for it.
     Normalise(&best.p);
     best.rules = pr.Adapt(best.p, nullptr);
@@ -1034,49 +1112,11 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
       best = Fit(pr, null_fit.p, pr.free, &null_fit.rules, &hv);
       continue;
     }
-    se = WaldErrors(pr, best, &singular);
-    // Profiles: mu log kappa, mu k, SD log kappa, SD k; each side.
-    std::optional<FitState> better;
+    out.se = WaldErrors(pr, best, &out.singular);
     if (options.profile_intervals) {
-      const int targets[] = {kMuLogKappa, kMuK, kSdLogKappa, kSdK};
-      std::vector<ProfileSide> sides(8);
-      auto run = [&](int t) {
-        const int j = targets[t / 2];
-        const int dir = t % 2 ? 1 : -1;
-        const bool sd = j == kSdLogKappa || j == kSdK;
-        double step = se[j].value_or(0.0);
-        if (!(step > 0)) step = sd ? std::max(0.05, 0.3 * best.p[j]) : 0.1;
-        step = std::min(step, sd ? 1.0 : 2.0);
-        double bound = dir > 0 ? pr.hi[j] : pr.lo[j];
-        if (sd && dir < 0) bound = 0.0;
-        if (dir < 0 ? best.p[j] <= bound : best.p[j] >= bound) {
-          sides[t].limit = bound;
-          sides[t].at_zero = sd && dir < 0;
-          if (!sides[t].at_zero) sides[t].limit.reset();
-          return;
-        }
-        // The coarse profile finds the end roughly; the full rule's
-        // search starts just inside it.
-        double first = step, grow = 2.0;
-        if (coarse.q < pr.q) {
-          const ProfileSide c = ProfileEnd(coarse, best_coarse, j, dir, step,
-                                           2.0, bound, delta, 1e-2, &hv);
-          if (c.limit) {
-            first = 0.97 * std::fabs(*c.limit - best.p[j]);
-            grow = 1.06;
-          } else if (!c.better) {
-            first = std::fabs(bound - best.p[j]);  // open or at 0: check it
-          }
-          if (!(first > 0)) first = step;
-        }
-        sides[t] =
-            ProfileEnd(pr, best, j, dir, first, grow, bound, delta, 2e-3, &hv);
-      };
-      const int threads = options.threads > 0
-                              ? options.threads
-                              : tbb::this_task_arena::max_concurrency();
-      tbb::task_arena arena(std::max(1, threads));
-      arena.execute([&] { tbb::parallel_for(0, 8, run); });
+      const std::vector<ProfileSide> sides = ProfileSides(
+          pr, coarse, best, best_coarse, out.se, hv, delta, options.threads);
+      std::optional<FitState> better;
       for (int t = 0; t < 8; ++t) {
         if (sides[t].better && (!better || sides[t].better->ll > better->ll)) {
           better = sides[t].better;
@@ -1086,249 +1126,246 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
         best = Fit(pr, better->p, pr.free, &better->rules, &hv);
         continue;
       }
-      for (int t = 0; t < 8; ++t) {
-        PopulationEstimate& e = est[t / 2];
-        const ProfileSide& s = sides[t];
-        if (t % 2 == 0) {
-          e.lo = s.limit;
-        } else {
-          e.hi = s.limit;
-        }
-        if (s.at_zero) e.note = "interval reaches the boundary 0";
-        if (!s.limit) {
-          const std::string side = t % 2 ? "upper" : "lower";
-          e.note += std::string(e.note.empty() ? "" : "; ") + side +
-                    " end open (the profile stays within the interval up to "
-                    "the parameter's range)";
-        }
-      }
+      ApplyProfileSides(sides, &out.est);
     }
-    settled = true;
+    out.settled = true;
   }
-  if (!settled) {
-    fit.warnings.push_back(
-        "constrained fits kept finding higher likelihoods than the maximum: "
-        "the estimates and intervals may not be the global maximum's");
-  }
-  fit.converged = best.converged;
-  fit.loglik = best.ll;
-  const std::vector<double>& p = best.p;
+  return out;
+}
 
-  // Population estimates.
+// An SD of the random effects is at its boundary 0.
+bool SdAtZero(const std::vector<double>& p) {
+  return std::fabs(p[kSdLogKappa]) < kSdZero || std::fabs(p[kSdK]) < kSdZero;
+}
+
+// The population estimates (kappa, k, the SDs and their correlation, the
+// guess and lapse rates, a shared beta) and the AIC.
+void SetPopulationEstimates(const Problem& pr, const PopulationOptions& options,
+                            const Settled& s, PopulationFit* fit) {
+  const std::vector<double>& p = s.best.p;
+  const std::vector<std::optional<double>>& se = s.se;
   auto set = [&](PopulationEstimate* e, int j, double value) {
     e->value = Finite(value);
     e->se = se[j];
     e->free = pr.free[j] != 0;
   };
-  fit.kappa = est[0];
-  set(&fit.kappa, kMuLogKappa, std::exp(p[kMuLogKappa]));
-  if (fit.kappa.se) fit.kappa.se = *fit.kappa.se * std::exp(p[kMuLogKappa]);
-  if (fit.kappa.lo) fit.kappa.lo = std::exp(*fit.kappa.lo);
-  if (fit.kappa.hi) fit.kappa.hi = std::exp(*fit.kappa.hi);
-  fit.k = est[1];
-  set(&fit.k, kMuK, p[kMuK]);
-  fit.sd_log_kappa = est[2];
-  set(&fit.sd_log_kappa, kSdLogKappa, std::fabs(p[kSdLogKappa]));
-  fit.sd_k = est[3];
-  set(&fit.sd_k, kSdK, std::fabs(p[kSdK]));
-  const bool sd_zero =
-      std::fabs(p[kSdLogKappa]) < kSdZero || std::fabs(p[kSdK]) < kSdZero;
+  fit->kappa = s.est[0];
+  set(&fit->kappa, kMuLogKappa, std::exp(p[kMuLogKappa]));
+  if (fit->kappa.se) fit->kappa.se = *fit->kappa.se * std::exp(p[kMuLogKappa]);
+  if (fit->kappa.lo) fit->kappa.lo = std::exp(*fit->kappa.lo);
+  if (fit->kappa.hi) fit->kappa.hi = std::exp(*fit->kappa.hi);
+  fit->k = s.est[1];
+  set(&fit->k, kMuK, p[kMuK]);
+  fit->sd_log_kappa = s.est[2];
+  set(&fit->sd_log_kappa, kSdLogKappa, std::fabs(p[kSdLogKappa]));
+  fit->sd_k = s.est[3];
+  set(&fit->sd_k, kSdK, std::fabs(p[kSdK]));
   if (options.random_effects == RandomEffectsForm::kCorrelated) {
-    fit.correlation.free = true;
-    if (!sd_zero) {
+    fit->correlation.free = true;
+    if (!SdAtZero(p)) {
       const double rho = std::sin(p[kCorrAngle]);
-      fit.correlation.value = rho;
+      fit->correlation.value = rho;
       if (se[kCorrAngle]) {
-        fit.correlation.se =
+        fit->correlation.se =
             std::fabs(std::cos(p[kCorrAngle])) * *se[kCorrAngle];
       }
       if (std::fabs(rho) > 0.99) {
-        fit.correlation.note = "at +-1: not identified by these data";
-        fit.warnings.push_back(
+        fit->correlation.note = "at +-1: not identified by these data";
+        fit->warnings.push_back(
             "the correlation of log kappa and k is at " + Num(rho) +
             ": the data do not identify it (try --random-effects "
             "independent)");
       }
     } else {
-      fit.correlation.note = "not identified: an SD is 0";
+      fit->correlation.note = "not identified: an SD is 0";
     }
   } else {
-    fit.correlation.value = 0.0;
-    fit.correlation.note = "fixed at 0 (independent random effects)";
+    fit->correlation.value = 0.0;
+    fit->correlation.note = "fixed at 0 (independent random effects)";
   }
-  set(&fit.guess, kGuess, p[kGuess]);
-  set(&fit.lapse, kLapse, p[kLapse]);
+  set(&fit->guess, kGuess, p[kGuess]);
+  set(&fit->lapse, kLapse, p[kLapse]);
   for (auto [e, j, name] :
-       {std::tuple{&fit.guess, static_cast<int>(kGuess), "guess"},
-        std::tuple{&fit.lapse, static_cast<int>(kLapse), "lapse"}}) {
+       {std::tuple{&fit->guess, static_cast<int>(kGuess), "guess"},
+        std::tuple{&fit->lapse, static_cast<int>(kLapse), "lapse"}}) {
     if (pr.free[j] && AtBound(pr, p, j)) {
       e->note = "at a bound";
-      fit.warnings.push_back(std::string(name) + " rate at a bound (" +
-                             Num(p[j]) + "); its SE is not defined");
+      fit->warnings.push_back(std::string(name) + " rate at a bound (" +
+                              Num(p[j]) + "); its SE is not defined");
     }
     if (!pr.free[j]) e->note = "fixed";
   }
   if (pr.model.shared_beta) {
-    set(&fit.beta, kFirstLogBeta, std::exp(p[kFirstLogBeta]));
-    if (fit.beta.se) fit.beta.se = *fit.beta.se * std::exp(p[kFirstLogBeta]);
+    set(&fit->beta, kFirstLogBeta, std::exp(p[kFirstLogBeta]));
+    if (fit->beta.se) {
+      fit->beta.se = *fit->beta.se * std::exp(p[kFirstLogBeta]);
+    }
   }
   int nfree = 0;
   for (int j = 0; j < pr.n(); ++j) nfree += pr.free[j] ? 1 : 0;
-  fit.num_free_parameters = nfree;
-  fit.aic = 2.0 * nfree - 2.0 * fit.loglik;
-  {
-    // The quadrature's error: what 4 more nodes an effect change, in all
-    // and per observer.
-    double total = 0.0;
-    std::vector<std::string> inexact;
-    for (int i = 0; i < nobs; ++i) {
-      const int qi = std::max(best.rules[i].q, pr.q);
-      const int other = qi < 25 ? std::min(qi + 4, 25) : 21;
-      const double at_q = internal::MarginalLogLik(
-          pr.model, i, p.data(), best.rules[i], internal::RuleOf(qi), nullptr);
-      const double at_other =
-          internal::MarginalLogLik(pr.model, i, p.data(), best.rules[i],
-                                   internal::RuleOf(other), nullptr);
-      total += at_other - at_q;
-      if (!(std::fabs(at_other - at_q) < 0.05)) inexact.push_back(b.names[i]);
-    }
-    fit.quadrature_error = std::isfinite(total) ? std::fabs(total) : kInf;
-    if (!(fit.quadrature_error < 0.05) || !inexact.empty()) {
-      fit.warnings.push_back(
-          "the quadrature may be inaccurate: 4 more nodes per effect change "
-          "the log-likelihood by " +
-          Num(fit.quadrature_error) +
-          (inexact.empty()
-               ? std::string(" (raise --quadrature-points)")
-               : " (by more than 0.05 for observer(s) " + Join(inexact) +
-                     ", whose posteriors no Gauss-Hermite rule "
-                     "follows: a very steep spread, or a "
-                     "threshold far beyond the tested levels)"));
-    }
-  }
+  fit->num_free_parameters = nfree;
+  fit->aic = 2.0 * nfree - 2.0 * fit->loglik;
+}
 
-  // Warnings about the population fit.
-  if (!fit.converged) {
-    fit.warnings.push_back(
+// The quadrature's error: what 4 more nodes an effect change, in all and
+// per observer; a warning when it matters.
+void CheckQuadrature(const Problem& pr, const Built& b, const FitState& best,
+                     PopulationFit* fit) {
+  const std::vector<double>& p = best.p;
+  double total = 0.0;
+  std::vector<std::string> inexact;
+  for (int i = 0; i < pr.model.NumObservers(); ++i) {
+    const int qi = std::max(best.rules[i].q, pr.q);
+    const int other = qi < 25 ? std::min(qi + 4, 25) : 21;
+    const double at_q = internal::MarginalLogLik(
+        pr.model, i, p.data(), best.rules[i], internal::RuleOf(qi), nullptr);
+    const double at_other = internal::MarginalLogLik(
+        pr.model, i, p.data(), best.rules[i], internal::RuleOf(other), nullptr);
+    total += at_other - at_q;
+    if (!(std::fabs(at_other - at_q) < 0.05)) inexact.push_back(b.names[i]);
+  }
+  fit->quadrature_error = std::isfinite(total) ? std::fabs(total) : kInf;
+  if (!(fit->quadrature_error < 0.05) || !inexact.empty()) {
+    fit->warnings.push_back(
+        "the quadrature may be inaccurate: 4 more nodes per effect change "
+        "the log-likelihood by " +
+        Num(fit->quadrature_error) +
+        (inexact.empty()
+             ? std::string(" (raise --quadrature-points)")
+             : " (by more than 0.05 for observer(s) " + Join(inexact) +
+                   ", whose posteriors no Gauss-Hermite rule "
+                   "follows: a very steep spread, or a "
+                   "threshold far beyond the tested levels)"));
+  }
+}
+
+// Warnings about the population fit, and its threshold at each angle.
+void AddFitWarnings(const Problem& pr, const Built& b,
+                    const std::vector<double>& p, bool singular,
+                    PopulationFit* fit) {
+  const int nobs = pr.model.NumObservers();
+  if (!fit->converged) {
+    fit->warnings.push_back(
         "the marginal likelihood's maximisation did not converge (gradient "
         "not ~0)");
   }
   if (singular) {
-    fit.warnings.push_back(
+    fit->warnings.push_back(
         "the observed information matrix is not positive definite: no "
         "standard errors");
   }
   if (nobs < 5) {
-    fit.warnings.push_back(
+    fit->warnings.push_back(
         "only " + std::to_string(nobs) +
         " observers: the between-observer SDs rest on few values, their "
         "intervals are wide and approximate");
   }
   if (AtBound(pr, p, kMuLogKappa)) {
-    fit.warnings.push_back(
+    fit->warnings.push_back(
         "the population kappa is at the edge of its range: the data do not "
         "bracket the thresholds");
   }
   if (AtBound(pr, p, kMuK)) {
-    fit.warnings.push_back("the population k is at the edge of its range (" +
-                           Num(p[kMuK]) + ")");
+    fit->warnings.push_back("the population k is at the edge of its range (" +
+                            Num(p[kMuK]) + ")");
   }
   for (int j : {static_cast<int>(kSdLogKappa), static_cast<int>(kSdK)}) {
     const std::string name = j == kSdK ? "k" : "log kappa";
+    PopulationEstimate& sd = j == kSdK ? fit->sd_k : fit->sd_log_kappa;
     if (std::fabs(p[j]) < kSdZero) {
-      (j == kSdK ? fit.sd_k : fit.sd_log_kappa).note =
-          std::string("at the boundary 0") +
-          ((j == kSdK ? fit.sd_k : fit.sd_log_kappa).note.empty()
-               ? ""
-               : "; " + (j == kSdK ? fit.sd_k : fit.sd_log_kappa).note);
-      fit.warnings.push_back(
+      sd.note = std::string("at the boundary 0") +
+                (sd.note.empty() ? "" : "; " + sd.note);
+      fit->warnings.push_back(
           "the between-observer SD of " + name +
           " is at its boundary 0: the observers do not differ in " + name +
           " beyond what their trials explain (their conditional " + name +
           " is the population's, with an interval of no width)");
     } else if (std::fabs(p[j]) > kMaxSd * (1 - 1e-6)) {
-      fit.warnings.push_back("the between-observer SD of " + name +
-                             " is at the edge of its range (" + Num(kMaxSd) +
-                             ")");
+      fit->warnings.push_back("the between-observer SD of " + name +
+                              " is at the edge of its range (" + Num(kMaxSd) +
+                              ")");
     }
   }
   for (double theta : b.all_angles) {
     const double t =
         TanPowerThreshold(std::exp(p[kMuLogKappa]), p[kMuK], theta);
-    fit.theta_deg.push_back(theta);
-    fit.threshold.push_back(t);
+    fit->theta_deg.push_back(theta);
+    fit->threshold.push_back(t);
     if (t > b.x_max) {
-      fit.warnings.push_back("population threshold at theta " +
-                             FormatNumber(theta) + " (" + Num(t) +
-                             ") is above the highest level " + Num(b.x_max));
+      fit->warnings.push_back("population threshold at theta " +
+                              FormatNumber(theta) + " (" + Num(t) +
+                              ") is above the highest level " + Num(b.x_max));
     } else if (t < b.x_pos_min) {
-      fit.warnings.push_back(
+      fit->warnings.push_back(
           "population threshold at theta " + FormatNumber(theta) + " (" +
           Num(t) + ") is below the lowest positive level " + Num(b.x_pos_min));
     }
   }
+}
 
-  // Observers' conditional estimates.
-  const double z = boost::math::quantile(boost::math::normal(),
-                                         0.5 + 0.5 * options.ci_level);
-  for (int i = 0; i < nobs; ++i) {
-    PopulationObserver o;
-    o.observer = b.names[i];
-    o.n_trials = b.trials[i];
-    double m[2], c[2][2];
-    internal::ConditionalMoments(
-        pr.model, i, p.data(), best.rules[i],
-        internal::RuleOf(std::max(best.rules[i].q, pr.q)), m, c);
-    double u[2];
-    internal::RandomEffects(p.data(), m, u);
-    // Cov(u) = L Cov(z) L^T.
-    const double sw = std::sin(p[kCorrAngle]), cw = std::cos(p[kCorrAngle]);
-    const double l[2][2] = {{p[kSdLogKappa], 0.0},
-                            {p[kSdK] * sw, p[kSdK] * cw}};
-    double cu[2][2] = {{0, 0}, {0, 0}};
-    for (int r = 0; r < 2; ++r) {
-      for (int s = 0; s < 2; ++s) {
-        for (int x = 0; x < 2; ++x) {
-          for (int y = 0; y < 2; ++y) cu[r][s] += l[r][x] * c[x][y] * l[s][y];
-        }
+// Observer i's conditional estimates of kappa, k and their thresholds, with
+// intervals of +-z conditional SDs.
+PopulationObserver ConditionalObserver(const Problem& pr, const Built& b,
+                                       const FitState& best, int i, double z) {
+  const std::vector<double>& p = best.p;
+  PopulationObserver o;
+  o.observer = b.names[i];
+  o.n_trials = b.trials[i];
+  double m[2], c[2][2];
+  internal::ConditionalMoments(
+      pr.model, i, p.data(), best.rules[i],
+      internal::RuleOf(std::max(best.rules[i].q, pr.q)), m, c);
+  double u[2];
+  internal::RandomEffects(p.data(), m, u);
+  // Cov(u) = L Cov(z) L^T.
+  const double sw = std::sin(p[kCorrAngle]), cw = std::cos(p[kCorrAngle]);
+  const double l[2][2] = {{p[kSdLogKappa], 0.0}, {p[kSdK] * sw, p[kSdK] * cw}};
+  double cu[2][2] = {{0, 0}, {0, 0}};
+  for (int r = 0; r < 2; ++r) {
+    for (int s = 0; s < 2; ++s) {
+      for (int x = 0; x < 2; ++x) {
+        for (int y = 0; y < 2; ++y) cu[r][s] += l[r][x] * c[x][y] * l[s][y];
       }
     }
-    const double lk = p[kMuLogKappa] + u[0];
-    const double kk = p[kMuK] + u[1];
-    o.log_kappa_sd = std::sqrt(std::max(cu[0][0], 0.0));
-    o.k_sd = std::sqrt(std::max(cu[1][1], 0.0));
-    o.kappa.value = Finite(std::exp(lk));
-    o.kappa.lo = Finite(std::exp(lk - z * o.log_kappa_sd));
-    o.kappa.hi = Finite(std::exp(lk + z * o.log_kappa_sd));
-    o.k.value = Finite(kk);
-    o.k.lo = Finite(kk - z * o.k_sd);
-    o.k.hi = Finite(kk + z * o.k_sd);
-    o.kappa.free = o.k.free = true;
-    const int bj = pr.model.BetaIndex(i);
-    o.beta = std::exp(p[bj]);
-    o.beta_at_bound = AtBound(pr, p, bj);
-    for (double theta : b.angles[i]) {
-      o.theta_deg.push_back(theta);
-      o.threshold.push_back(TanPowerThreshold(std::exp(lk), kk, theta));
-    }
-    if (b.angles[i].size() < 2) {
-      o.warnings.push_back("one angle only: its k comes from the population");
-    }
-    if (o.beta_at_bound && !pr.model.shared_beta) {
-      o.warnings.push_back("spread at a bound of its range (" + Num(o.beta) +
-                           ")");
-    }
-    for (const std::string& w : o.warnings) {
-      fit.warnings.push_back("observer " + o.observer + ": " + w);
-    }
-    fit.observers.push_back(std::move(o));
   }
+  const double lk = p[kMuLogKappa] + u[0];
+  const double kk = p[kMuK] + u[1];
+  o.log_kappa_sd = std::sqrt(std::max(cu[0][0], 0.0));
+  o.k_sd = std::sqrt(std::max(cu[1][1], 0.0));
+  o.kappa.value = Finite(std::exp(lk));
+  o.kappa.lo = Finite(std::exp(lk - z * o.log_kappa_sd));
+  o.kappa.hi = Finite(std::exp(lk + z * o.log_kappa_sd));
+  o.k.value = Finite(kk);
+  o.k.lo = Finite(kk - z * o.k_sd);
+  o.k.hi = Finite(kk + z * o.k_sd);
+  o.kappa.free = o.k.free = true;
+  const int bj = pr.model.BetaIndex(i);
+  o.beta = std::exp(p[bj]);
+  o.beta_at_bound = AtBound(pr, p, bj);
+  for (double theta : b.angles[i]) {
+    o.theta_deg.push_back(theta);
+    o.threshold.push_back(TanPowerThreshold(std::exp(lk), kk, theta));
+  }
+  if (b.angles[i].size() < 2) {
+    o.warnings.push_back("one angle only: its k comes from the population");
+  }
+  if (o.beta_at_bound && !pr.model.shared_beta) {
+    o.warnings.push_back("spread at a bound of its range (" + Num(o.beta) +
+                         ")");
+  }
+  return o;
+}
 
-  // The likelihood-ratio test of k = k0.
-  PopulationTest& t = fit.k_test;
+// The likelihood-ratio test of k = k0, with the caveats of its chi^2
+// reference.
+void TestK(const Problem& pr, const PopulationOptions& options,
+           const std::vector<double>& p, const FitState& null_fit,
+           PopulationFit* fit) {
+  const int nobs = pr.model.NumObservers();
+  PopulationTest& t = fit->k_test;
   t.k0 = options.test_k;
   t.loglik_null = null_fit.ll;
-  t.statistic = std::max(0.0, 2.0 * (fit.loglik - null_fit.ll));
+  t.statistic = std::max(0.0, 2.0 * (fit->loglik - null_fit.ll));
   t.p_value = Finite(ChiSquaredSurvival(t.statistic));
   if (nobs < 30 && std::fabs(p[kSdK]) >= kSdZero) {
     t.caveats.push_back(
@@ -1339,9 +1376,7 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
         std::to_string(nobs - 1) +
         " df belongs; docs/ANALYSIS.md has the measured size)");
   }
-  const bool null_sd_zero = std::fabs(null_fit.p[kSdK]) < kSdZero ||
-                            std::fabs(null_fit.p[kSdLogKappa]) < kSdZero;
-  if (sd_zero || null_sd_zero) {
+  if (SdAtZero(p) || SdAtZero(null_fit.p)) {
     t.caveats.push_back(
         "a between-observer SD is at its boundary 0 in the full or the "
         "k = " +
@@ -1349,13 +1384,65 @@ Result<PopulationFit> FitPopulation(const PopulationOptions& options,
         " fit: the statistic's null distribution is then not exactly "
         "chi^2 with 1 df");
   }
-  if (!fit.converged || !null_fit.converged) {
+  if (!fit->converged || !null_fit.converged) {
     t.caveats.push_back("a fit did not converge");
   }
   if (AtBound(pr, p, kMuK)) {
     t.caveats.push_back("the population k is at the edge of its range");
   }
   t.chi2_reliable = t.caveats.empty();
+}
+
+}  // namespace
+
+Result<PopulationFit> FitPopulation(const PopulationOptions& options,
+                                    const std::vector<ObserverCurves>& data) {
+  std::string why;
+  RELIEF_CHECK(options.IsValid(&why), why);
+  RELIEF_ASSIGN_OR_RETURN(Built b, Build(options, data));
+  const Problem& pr = b.pr;
+  const int nobs = pr.model.NumObservers();
+  PopulationFit fit;
+  fit.options = options;
+  fit.warnings = b.warnings;
+  fit.n_observers = nobs;
+  fit.n_trials = b.n_trials;
+  fit.x_min = b.x_min;
+  fit.x_max = b.x_max;
+
+  const std::vector<std::vector<double>> starts = PopulationStarts(b, options);
+  // The searches (starts, the null fit, the profiles' brackets) use a
+  // coarse 5 x 5 rule; what is reported is refined with the full rule.
+  Problem coarse = pr;
+  coarse.q = std::min(5, options.quadrature_points);
+  FitState best = MaximumFromStarts(pr, coarse, starts);
+  if (!std::isfinite(best.ll)) {
+    return Status::Internal(
+        "population model: the marginal likelihood is not finite at any "
+        "start");
+  }
+  const Settled settled =
+      SettleMaximum(pr, coarse, starts, std::move(best), options);
+  if (!settled.settled) {
+    fit.warnings.push_back(
+        "constrained fits kept finding higher likelihoods than the maximum: "
+        "the estimates and intervals may not be the global maximum's");
+  }
+  fit.converged = settled.best.converged;
+  fit.loglik = settled.best.ll;
+  SetPopulationEstimates(pr, options, settled, &fit);
+  CheckQuadrature(pr, b, settled.best, &fit);
+  AddFitWarnings(pr, b, settled.best.p, settled.singular, &fit);
+  const double z = boost::math::quantile(boost::math::normal(),
+                                         0.5 + 0.5 * options.ci_level);
+  for (int i = 0; i < nobs; ++i) {
+    PopulationObserver o = ConditionalObserver(pr, b, settled.best, i, z);
+    for (const std::string& w : o.warnings) {
+      fit.warnings.push_back("observer " + o.observer + ": " + w);
+    }
+    fit.observers.push_back(std::move(o));
+  }
+  TestK(pr, options, settled.best.p, settled.null_fit, &fit);
   return fit;
 }
 
