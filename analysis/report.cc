@@ -854,8 +854,6 @@ class Writer {
   Status ReportHtml(const std::vector<std::vector<std::string>>& group_stems,
                     const std::vector<std::string>& scale_stems) {
     std::ostringstream f;
-    const PsychometricFitOptions& fo = s_->fit_options;
-    const bool paired = s_->input.kind == InputKind::kPaired;
     f << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>relief "
          "analyse</title>\n<style>body{font-family:sans-serif;max-width:"
          "1150px;margin:auto;padding:0 1em}table{border-collapse:collapse;"
@@ -867,7 +865,28 @@ class Writer {
     if (!s_->cancelled.empty()) {
       f << "<p class=\"w\"><b>" << Html(s_->cancelled) << ".</b></p>\n";
     }
-    // Provenance.
+    HtmlProvenance(f);
+    if (s_->input.kind != InputKind::kPaired) HtmlMethods(f);
+    if (!s_->warnings.empty()) {
+      f << "<ul class=\"w\">";
+      for (const std::string& w : s_->warnings) {
+        f << "<li>" << Html(w) << "</li>";
+      }
+      f << "</ul>\n";
+    }
+    for (size_t gi = 0; gi < s_->fits.size(); ++gi) {
+      HtmlObserver(f, s_->fits[gi],
+                   gi < group_stems.size() ? &group_stems[gi] : nullptr);
+    }
+    HtmlGroupStatistics(f);
+    HtmlScaling(f, scale_stems);
+    f << internal::PopulationHtml(*s_);
+    HtmlFiles(f);
+    return Emit("report.html", f.str());
+  }
+
+  // The software, command, date and input files of the run.
+  void HtmlProvenance(std::ostringstream& f) const {
     f << "<h2>Provenance</h2>\n<table><tr><th class=\"l\">software</th><td "
          "class=\"l\">"
       << Html(o_.provenance.software.empty() ? "relief"
@@ -892,126 +911,129 @@ class Writer {
       << (o_.input.kind == InputKind::kAuto ? "detected from the headers"
                                             : "forced by --input-kind")
       << ").</p>\n";
-    // Methods, as computed.
-    if (!paired) {
-      auto rate = [](const RateOption& r) {
-        return r.free ? "free in [" + FormatSignificant(r.lower, 4) + ", " +
-                            FormatSignificant(r.upper, 4) + "]"
-                      : "fixed at " + FormatSignificant(r.value, 4);
-      };
-      f << "<h2>Methods</h2>\n<p>Family <b>" << FamilyName(fo.family)
-        << "</b>; guess rate " << rate(fo.guess) << "; lapse rate "
-        << rate(fo.lapse) << "; overdispersion "
-        << (fo.beta_binomial ? "beta-binomial" : "none (binomial)")
-        << ". Estimates: <b>"
-        << (fo.prior.enabled ? "maximum a posteriori" : "maximum likelihood")
-        << "</b>"
-        << (fo.prior.enabled ? " (prior: " + Html(fo.prior.source) + ")" : "")
-        << ", from several starting points (a grid over threshold, spread and "
-           "free rates, and the optimum of the nested model); convergence as "
-           "Ceres reports it, checked by the gradient and Hessian at the "
-           "end. Standard errors (±) from the observed Fisher information "
-           "(the negative Hessian of the "
-        << (fo.prior.enabled ? "log posterior" : "log-likelihood")
-        << "); none where it is near singular. Intervals: "
-        << Html(IntervalsInWords())
-        << ". Bootstrap: " << Html(BootstrapInWords()) << ".</p>\n";
-      std::vector<std::string> prior_lines;
-      for (const GroupFit& g : s_->fits) {
-        for (const ModelFit& m : g.fit.models) {
-          for (const std::string& p : m.prior) {
-            if (prior_lines.size() < 12 &&
-                std::find(prior_lines.begin(), prior_lines.end(), p) ==
-                    prior_lines.end()) {
-              prior_lines.push_back(p);
-            }
+  }
+
+  // The methods, as computed: family, rates, estimator, intervals,
+  // bootstrap and the priors used.
+  void HtmlMethods(std::ostringstream& f) const {
+    const PsychometricFitOptions& fo = s_->fit_options;
+    auto rate = [](const RateOption& r) {
+      return r.free ? "free in [" + FormatSignificant(r.lower, 4) + ", " +
+                          FormatSignificant(r.upper, 4) + "]"
+                    : "fixed at " + FormatSignificant(r.value, 4);
+    };
+    f << "<h2>Methods</h2>\n<p>Family <b>" << FamilyName(fo.family)
+      << "</b>; guess rate " << rate(fo.guess) << "; lapse rate "
+      << rate(fo.lapse) << "; overdispersion "
+      << (fo.beta_binomial ? "beta-binomial" : "none (binomial)")
+      << ". Estimates: <b>"
+      << (fo.prior.enabled ? "maximum a posteriori" : "maximum likelihood")
+      << "</b>"
+      << (fo.prior.enabled ? " (prior: " + Html(fo.prior.source) + ")" : "")
+      << ", from several starting points (a grid over threshold, spread and "
+         "free rates, and the optimum of the nested model); convergence as "
+         "Ceres reports it, checked by the gradient and Hessian at the "
+         "end. Standard errors (±) from the observed Fisher information "
+         "(the negative Hessian of the "
+      << (fo.prior.enabled ? "log posterior" : "log-likelihood")
+      << "); none where it is near singular. Intervals: "
+      << Html(IntervalsInWords()) << ". Bootstrap: " << Html(BootstrapInWords())
+      << ".</p>\n";
+    std::vector<std::string> prior_lines;
+    for (const GroupFit& g : s_->fits) {
+      for (const ModelFit& m : g.fit.models) {
+        for (const std::string& p : m.prior) {
+          if (prior_lines.size() < 12 &&
+              std::find(prior_lines.begin(), prior_lines.end(), p) ==
+                  prior_lines.end()) {
+            prior_lines.push_back(p);
           }
         }
       }
-      if (!prior_lines.empty()) {
-        f << "<p>Prior (per curve, from its tested levels):</p><ul>";
-        for (const std::string& p : prior_lines) {
-          f << "<li>" << Html(p) << "</li>";
-        }
-        f << "</ul>\n";
-      }
     }
-    if (!s_->warnings.empty()) {
-      f << "<ul class=\"w\">";
-      for (const std::string& w : s_->warnings) {
-        f << "<li>" << Html(w) << "</li>";
+    if (!prior_lines.empty()) {
+      f << "<p>Prior (per curve, from its tested levels):</p><ul>";
+      for (const std::string& p : prior_lines) {
+        f << "<li>" << Html(p) << "</li>";
       }
       f << "</ul>\n";
     }
-    for (size_t gi = 0; gi < s_->fits.size(); ++gi) {
-      const GroupFit& g = s_->fits[gi];
-      f << "<h2>Observer " << Html(g.data.observer);
-      for (size_t i = 0; i < g.data.condition.size(); ++i) {
-        f << ", " << Html(s_->input.condition_columns[i]) << " "
-          << Html(g.data.condition[i]);
+  }
+
+  // One observer (and condition): plots, the curves of every model, the
+  // models' fit statistics, their comparisons, the bootstrap.
+  void HtmlObserver(std::ostringstream& f, const GroupFit& g,
+                    const std::vector<std::string>* stems) const {
+    const PsychometricFitOptions& fo = s_->fit_options;
+    f << "<h2>Observer " << Html(g.data.observer);
+    for (size_t i = 0; i < g.data.condition.size(); ++i) {
+      f << ", " << Html(s_->input.condition_columns[i]) << " "
+        << Html(g.data.condition[i]);
+    }
+    f << "</h2>\n";
+    if (stems != nullptr) {
+      for (const std::string& st : *stems) f << Image(st);
+    }
+    f << "<table><tr><th>model</th><th>θ (deg)</th><th>threshold</th>"
+         "<th>slope</th><th>β</th><th>guess</th><th>lapse</th><th>n</th>"
+         "<th>deviance</th><th class=\"l\">warnings</th></tr>\n";
+    for (const ModelFit& m : g.fit.models) {
+      if (!m.fitted) continue;
+      for (const CurveFit& c : m.curves) {
+        f << "<tr><td>" << ThetaModelName(m.model) << "</td><td>"
+          << Short(c.theta_deg, 6) << "</td><td>" << Est(c.threshold)
+          << "</td><td>" << Est(c.slope) << "</td><td>" << Est(c.beta)
+          << "</td><td>" << Est(c.guess) << "</td><td>" << Est(c.lapse)
+          << "</td><td>" << c.n_trials << "</td><td>" << Short(c.deviance)
+          << "</td><td class=\"l w\">" << Html(Join(c.warnings, "; "))
+          << "</td></tr>\n";
       }
-      f << "</h2>\n";
-      if (gi < group_stems.size()) {
-        for (const std::string& st : group_stems[gi]) f << Image(st);
+    }
+    f << "</table>\n<table><tr><th>model</th><th>free parameters</th>"
+         "<th>log-likelihood"
+      << (fo.prior.enabled ? " at the MAP (maximum)" : "")
+      << "</th><th>deviance (df)</th><th>p χ²</th>"
+         "<th>p Monte-Carlo</th><th>AIC</th><th>κ</th><th>k</th>"
+         "<th class=\"l\">notes</th></tr>\n";
+    for (const ModelFit& m : g.fit.models) {
+      f << "<tr><td>" << ThetaModelName(m.model) << "</td>";
+      if (m.fitted) {
+        f << "<td>" << m.num_free_parameters << "</td><td>"
+          << Short(m.loglik, 6)
+          << (fo.prior.enabled ? " (" + Short(m.ml_loglik, 6) + ")" : "")
+          << "</td><td>" << Short(m.deviance) << " (" << m.deviance_df
+          << ")</td><td>" << Short(m.deviance_p_chi2) << "</td><td>"
+          << Short(m.deviance_p_mc) << "</td><td>" << Short(m.aic, 6)
+          << "</td><td>" << Est(m.kappa) << "</td><td>" << Est(m.k) << "</td>";
+      } else {
+        f << "<td colspan=\"8\">not fitted</td>";
       }
-      f << "<table><tr><th>model</th><th>θ (deg)</th><th>threshold</th>"
-           "<th>slope</th><th>β</th><th>guess</th><th>lapse</th><th>n</th>"
-           "<th>deviance</th><th class=\"l\">warnings</th></tr>\n";
-      for (const ModelFit& m : g.fit.models) {
-        if (!m.fitted) continue;
-        for (const CurveFit& c : m.curves) {
-          f << "<tr><td>" << ThetaModelName(m.model) << "</td><td>"
-            << Short(c.theta_deg, 6) << "</td><td>" << Est(c.threshold)
-            << "</td><td>" << Est(c.slope) << "</td><td>" << Est(c.beta)
-            << "</td><td>" << Est(c.guess) << "</td><td>" << Est(c.lapse)
-            << "</td><td>" << c.n_trials << "</td><td>" << Short(c.deviance)
-            << "</td><td class=\"l w\">" << Html(Join(c.warnings, "; "))
-            << "</td></tr>\n";
-        }
+      std::vector<std::string> notes = m.warnings;
+      if (m.fitted && !m.converged)
+        notes.insert(notes.begin(), "NOT CONVERGED");
+      f << "<td class=\"l w\">" << Html(Join(notes, "; ")) << "</td></tr>\n";
+    }
+    f << "</table>\n";
+    if (!g.fit.comparisons.empty()) {
+      if (fo.prior.enabled) {
+        f << "<p>AIC and the likelihood-ratio tests compare the models' "
+             "maximum-likelihood fits.</p>\n";
       }
-      f << "</table>\n<table><tr><th>model</th><th>free parameters</th>"
-           "<th>log-likelihood"
-        << (fo.prior.enabled ? " at the MAP (maximum)" : "")
-        << "</th><th>deviance (df)</th><th>p χ²</th>"
-           "<th>p Monte-Carlo</th><th>AIC</th><th>κ</th><th>k</th>"
-           "<th class=\"l\">notes</th></tr>\n";
-      for (const ModelFit& m : g.fit.models) {
-        f << "<tr><td>" << ThetaModelName(m.model) << "</td>";
-        if (m.fitted) {
-          f << "<td>" << m.num_free_parameters << "</td><td>"
-            << Short(m.loglik, 6)
-            << (fo.prior.enabled ? " (" + Short(m.ml_loglik, 6) + ")" : "")
-            << "</td><td>" << Short(m.deviance) << " (" << m.deviance_df
-            << ")</td><td>" << Short(m.deviance_p_chi2) << "</td><td>"
-            << Short(m.deviance_p_mc) << "</td><td>" << Short(m.aic, 6)
-            << "</td><td>" << Est(m.kappa) << "</td><td>" << Est(m.k)
-            << "</td>";
-        } else {
-          f << "<td colspan=\"8\">not fitted</td>";
-        }
-        std::vector<std::string> notes = m.warnings;
-        if (m.fitted && !m.converged)
-          notes.insert(notes.begin(), "NOT CONVERGED");
-        f << "<td class=\"l w\">" << Html(Join(notes, "; ")) << "</td></tr>\n";
+      f << "<table><tr><th>reduced</th><th>full</th><th>LR χ²</th>"
+           "<th>df</th><th>p</th></tr>\n";
+      for (const ModelComparison& c : g.fit.comparisons) {
+        f << "<tr><td>" << ThetaModelName(c.reduced) << "</td><td>"
+          << ThetaModelName(c.full) << "</td><td>" << Short(c.statistic)
+          << "</td><td>" << c.df << "</td><td>" << Short(c.p_value)
+          << "</td></tr>\n";
       }
       f << "</table>\n";
-      if (!g.fit.comparisons.empty()) {
-        if (fo.prior.enabled) {
-          f << "<p>AIC and the likelihood-ratio tests compare the models' "
-               "maximum-likelihood fits.</p>\n";
-        }
-        f << "<table><tr><th>reduced</th><th>full</th><th>LR χ²</th>"
-             "<th>df</th><th>p</th></tr>\n";
-        for (const ModelComparison& c : g.fit.comparisons) {
-          f << "<tr><td>" << ThetaModelName(c.reduced) << "</td><td>"
-            << ThetaModelName(c.full) << "</td><td>" << Short(c.statistic)
-            << "</td><td>" << c.df << "</td><td>" << Short(c.p_value)
-            << "</td></tr>\n";
-        }
-        f << "</table>\n";
-      }
-      BootstrapTable(f, g);
     }
+    BootstrapTable(f, g);
+  }
+
+  // The statistics across observers.
+  void HtmlGroupStatistics(std::ostringstream& f) const {
     if (!s_->group.empty()) {
       f << "<h2>Across observers</h2>\n<p>Mean and between-observer SD of "
            "the estimates that were free, away from their bounds and from "
@@ -1029,6 +1051,11 @@ class Writer {
       }
       f << "</table>\n";
     }
+  }
+
+  // The paired-comparison scales.
+  void HtmlScaling(std::ostringstream& f,
+                   const std::vector<std::string>& scale_stems) const {
     for (size_t i = 0; i < s_->scaling.size(); ++i) {
       const ScalingResult& r = s_->scaling[i];
       f << "<h2>Paired-comparison scaling: " << ScalingMethodName(r.method)
@@ -1055,8 +1082,10 @@ class Writer {
         f << "<p class=\"w\">" << Html(Join(r.warnings, "; ")) << "</p>\n";
       }
     }
-    f << internal::PopulationHtml(*s_);
-    // The other files of this run; the report itself comes last.
+  }
+
+  // Links to the other files of this run; the report itself comes last.
+  void HtmlFiles(std::ostringstream& f) const {
     f << "<h2>Files</h2>\n<p>Numbers to full precision:";
     bool first = true;
     for (const std::string& name : s_->files_written) {
@@ -1076,7 +1105,6 @@ class Writer {
     }
     if (first) f << " none";
     f << ".</p>\n</body></html>\n";
-    return Emit("report.html", f.str());
   }
 
   // Bootstrap intervals of threshold, slope, kappa and k, when run.
