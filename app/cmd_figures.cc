@@ -323,9 +323,9 @@ void WriteFigureSet(const std::filesystem::path& dir, const std::string& stem,
   }
 }
 
-int RunFigures(const FiguresFlags& f) {
-  const std::vector<double> thetas = ParseNumberList(f.theta, "--theta");
-  CheckReferenceAngles(thetas, "--theta");
+// The flags that no figure checks itself; the shading of the 2\u00bdD
+// figures.
+stimuli::ShadingParams FiguresShading(const FiguresFlags& f) {
   if (f.vector != "pdf" && f.vector != "svg" && f.vector != "both" &&
       f.vector != "none") {
     throw UsageError("--vector '" + f.vector +
@@ -348,82 +348,75 @@ int RunFigures(const FiguresFlags& f) {
   }
   shading.profile = *profile;
   if (!shading.IsValid(&why)) throw UsageError("--" + why);
-  // Validates the reference flags before any work.
-  MakeReferenceSetup(f.reference, "low");
-  std::error_code ec;
-  std::filesystem::create_directories(f.out, ec);
-  if (!std::filesystem::is_directory(f.out)) {
-    throw UsageError("--out " + f.out + ": cannot create the folder");
-  }
-  const std::filesystem::path dir(f.out);
-  std::vector<std::string> written;
+  return shading;
+}
 
-  // Figure 1: four cylinders, orthographically projected plaster texture.
-  {
-    std::string error;
-    const stimuli::TexturePtr plaster =
-        stimuli::LoadTexture("builtin:plaster", {}, &error);
-    if (!plaster) throw UsageError(error);
-    stimuli::Renderer renderer;
-    const int size = f.figure1_size;
-    struct Panel {
-      stimuli::Mode mode;
-      std::string label;
-    };
-    const Panel panels[] = {{stimuli::Mode::kWarp, "warp (texture only)"},
-                            {stimuli::Mode::kDiffuse, "diffuse (2D)"},
-                            {stimuli::Mode::kBlackshot, "blackshot"},
-                            {stimuli::Mode::k25D, "2\u00bdD, s = 0.09"}};
-    std::vector<std::vector<float>> images;
-    for (const Panel& p : panels) {
-      stimuli::RenderOptions o;
-      o.scene.object = stimuli::ObjectKind::kCylinder;
-      o.scene.mapping = stimuli::Mapping::kOrthographic;
-      o.scene.width = size;
-      o.scene.height = size;
-      o.scene.theta_deg = f.figure1_theta;
-      o.scene.phi_deg = f.figure1_phi;
-      o.scene.background = 1.0;
-      o.scene.rotate_x_deg = f.figure1_tilt;
-      o.scene.supersample = 2;
-      o.shading.mode = p.mode;
-      o.shading.s = 0.09;
-      if (!o.IsValid(&error)) throw UsageError("--figure1-" + error);
-      stimuli::RenderResult r;
-      if (!renderer.Render(plaster, o, &r, &error)) throw UsageError(error);
-      images.push_back(r.Gray());
-    }
-    const double cell = 400, gap = 24;
-    const int width = int(4 * cell + 5 * gap);
-    const int height = int(cell + 130);
-    WriteFigureSet(
-        dir, "figure1", width, height, f.vector,
-        [&](FigureCanvas& c) {
-          c.Text(gap, 34,
-                 "Figure 1, regenerated: cylinders with an "
-                 "orthographically projected plaster texture, "
-                 "one light (\u03b8 = " +
-                     Num(f.figure1_theta) +
-                     "\u00b0, \u03c6 = " + Num(f.figure1_phi) + "\u00b0)" +
-                     (f.figure1_tilt != 0
-                          ? ", tilted " + Num(f.figure1_tilt) + "\u00b0"
-                          : std::string()),
-                 20, 0, true);
-          for (int k = 0; k < 4; ++k) {
-            const double x = gap + k * (cell + gap);
-            c.GrayImage(x, 60, cell, cell, images[k], size, size);
-            c.Text(x + cell / 2, 60 + cell + 32, panels[k].label, 20, 0.5,
-                   true);
-          }
-        },
-        &written);
+// Figure 1: four cylinders, orthographically projected plaster texture.
+void WriteFigure1(const FiguresFlags& f, const std::filesystem::path& dir,
+                  std::vector<std::string>* written) {
+  std::string error;
+  const stimuli::TexturePtr plaster =
+      stimuli::LoadTexture("builtin:plaster", {}, &error);
+  if (!plaster) throw UsageError(error);
+  stimuli::Renderer renderer;
+  const int size = f.figure1_size;
+  struct Panel {
+    stimuli::Mode mode;
+    std::string label;
+  };
+  const Panel panels[] = {{stimuli::Mode::kWarp, "warp (texture only)"},
+                          {stimuli::Mode::kDiffuse, "diffuse (2D)"},
+                          {stimuli::Mode::kBlackshot, "blackshot"},
+                          {stimuli::Mode::k25D, "2\u00bdD, s = 0.09"}};
+  std::vector<std::vector<float>> images;
+  for (const Panel& p : panels) {
+    stimuli::RenderOptions o;
+    o.scene.object = stimuli::ObjectKind::kCylinder;
+    o.scene.mapping = stimuli::Mapping::kOrthographic;
+    o.scene.width = size;
+    o.scene.height = size;
+    o.scene.theta_deg = f.figure1_theta;
+    o.scene.phi_deg = f.figure1_phi;
+    o.scene.background = 1.0;
+    o.scene.rotate_x_deg = f.figure1_tilt;
+    o.scene.supersample = 2;
+    o.shading.mode = p.mode;
+    o.shading.s = 0.09;
+    if (!o.IsValid(&error)) throw UsageError("--figure1-" + error);
+    stimuli::RenderResult r;
+    if (!renderer.Render(plaster, o, &r, &error)) throw UsageError(error);
+    images.push_back(r.Gray());
   }
+  const double cell = 400, gap = 24;
+  const int width = int(4 * cell + 5 * gap);
+  const int height = int(cell + 130);
+  WriteFigureSet(
+      dir, "figure1", width, height, f.vector,
+      [&](FigureCanvas& c) {
+        c.Text(gap, 34,
+               "Figure 1, regenerated: cylinders with an "
+               "orthographically projected plaster texture, "
+               "one light (\u03b8 = " +
+                   Num(f.figure1_theta) +
+                   "\u00b0, \u03c6 = " + Num(f.figure1_phi) + "\u00b0)" +
+                   (f.figure1_tilt != 0
+                        ? ", tilted " + Num(f.figure1_tilt) + "\u00b0"
+                        : std::string()),
+               20, 0, true);
+        for (int k = 0; k < 4; ++k) {
+          const double x = gap + k * (cell + gap);
+          c.GrayImage(x, 60, cell, cell, images[k], size, size);
+          c.Text(x + cell / 2, 60 + cell + 32, panels[k].label, 20, 0.5, true);
+        }
+      },
+      written);
+}
 
-  // Figure 3 and its numbers.
-  std::vector<SurfaceSet> sets;
-  for (const char* preset : {"low", "high"}) {
-    sets.push_back(MakeSurfaceSet(f, preset, thetas, shading));
-  }
+// Figure 3 and its numbers (figure3.tsv).
+void WriteFigure3(const FiguresFlags& f, const std::filesystem::path& dir,
+                  const std::vector<double>& thetas,
+                  const std::vector<SurfaceSet>& sets,
+                  std::vector<std::string>* written) {
   std::string tsv =
       "surface\tmethod\ttheta_deg\tp5\tp50\tp95\tcontrast\tblackshot\t"
       "bimodality\n";
@@ -441,118 +434,145 @@ int RunFigures(const FiguresFlags& f) {
     }
   }
   WriteFileAtomic((dir / "figure3.tsv").string(), tsv);
-  written.push_back("figure3.tsv");
+  written->push_back("figure3.tsv");
   {
     const int n = int(thetas.size());
     const int width = int(190 + n * 160 + 70 + 300 + 90 + 300 + 40);
     const int height = 96 + 6 * 252 + 50;
     WriteFigureSet(
         dir, "figure3", width, height, f.vector,
-        [&](FigureCanvas& c) { DrawFigure3(c, sets, thetas, f.s); }, &written);
+        [&](FigureCanvas& c) { DrawFigure3(c, sets, thetas, f.s); }, written);
   }
+}
 
-  // The Smith comparison: every 5 degrees from 5 to 85.
-  {
-    std::vector<std::string> names;
-    std::vector<std::vector<double>> th, meas, att, sm, sma;
-    std::vector<double> alphas;
-    std::string smith_tsv =
-        "surface\ttheta_deg\tshadowed\tattached\tcast\tsmith\t"
-        "smith_attached\talpha_along_light\n";
-    for (const char* preset : {"low", "high"}) {
-      ReferenceSetup setup = MakeReferenceSetup(f.reference, preset);
-      const double alpha =
-          std::sqrt(2.0) * setup.field->RmsSlopeAlong(setup.options.phi_deg);
-      names.push_back(preset);
-      alphas.push_back(alpha);
-      th.emplace_back(), meas.emplace_back(), att.emplace_back();
-      sm.emplace_back(), sma.emplace_back();
-      for (double theta = 5; theta <= 85; theta += 5) {
-        stimuli::ReferenceOptions o = setup.options;
-        o.theta_deg = theta;
-        stimuli::ReferenceResult r;
-        std::string error;
-        if (!setup.renderer->Shadows(o, &r, &error)) throw UsageError(error);
-        const double rad = theta * M_PI / 180;
-        const double smith = stimuli::SmithShadowFraction(rad, alpha);
-        const double smith_att = 0.5 * std::erfc(1.0 / (alpha * std::tan(rad)));
-        th.back().push_back(theta);
-        meas.back().push_back(r.ShadowedFraction());
-        att.back().push_back(r.AttachedFraction());
-        sm.back().push_back(smith);
-        sma.back().push_back(smith_att);
-        smith_tsv += std::string(preset) + "\t" + FormatStatistic(theta) +
-                     "\t" + FormatStatistic(r.ShadowedFraction()) + "\t" +
-                     FormatStatistic(r.AttachedFraction()) + "\t" +
-                     FormatStatistic(double(r.cast) / double(r.samples)) +
-                     "\t" + FormatStatistic(smith) + "\t" +
-                     FormatStatistic(smith_att) + "\t" +
-                     FormatStatistic(alpha) + "\n";
+// The Smith comparison: every 5 degrees from 5 to 85 (smith.tsv).
+void WriteSmith(const FiguresFlags& f, const std::filesystem::path& dir,
+                std::vector<std::string>* written) {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> th, meas, att, sm, sma;
+  std::vector<double> alphas;
+  std::string smith_tsv =
+      "surface\ttheta_deg\tshadowed\tattached\tcast\tsmith\t"
+      "smith_attached\talpha_along_light\n";
+  for (const char* preset : {"low", "high"}) {
+    ReferenceSetup setup = MakeReferenceSetup(f.reference, preset);
+    const double alpha =
+        std::sqrt(2.0) * setup.field->RmsSlopeAlong(setup.options.phi_deg);
+    names.push_back(preset);
+    alphas.push_back(alpha);
+    th.emplace_back(), meas.emplace_back(), att.emplace_back();
+    sm.emplace_back(), sma.emplace_back();
+    for (double theta = 5; theta <= 85; theta += 5) {
+      stimuli::ReferenceOptions o = setup.options;
+      o.theta_deg = theta;
+      stimuli::ReferenceResult r;
+      std::string error;
+      if (!setup.renderer->Shadows(o, &r, &error)) throw UsageError(error);
+      const double rad = theta * M_PI / 180;
+      const double smith = stimuli::SmithShadowFraction(rad, alpha);
+      const double smith_att = 0.5 * std::erfc(1.0 / (alpha * std::tan(rad)));
+      th.back().push_back(theta);
+      meas.back().push_back(r.ShadowedFraction());
+      att.back().push_back(r.AttachedFraction());
+      sm.back().push_back(smith);
+      sma.back().push_back(smith_att);
+      smith_tsv += std::string(preset) + "\t" + FormatStatistic(theta) + "\t" +
+                   FormatStatistic(r.ShadowedFraction()) + "\t" +
+                   FormatStatistic(r.AttachedFraction()) + "\t" +
+                   FormatStatistic(double(r.cast) / double(r.samples)) + "\t" +
+                   FormatStatistic(smith) + "\t" + FormatStatistic(smith_att) +
+                   "\t" + FormatStatistic(alpha) + "\n";
+    }
+  }
+  WriteFileAtomic((dir / "smith.tsv").string(), smith_tsv);
+  written->push_back("smith.tsv");
+  WriteFigureSet(
+      dir, "smith", 1160, 540, f.vector,
+      [&](FigureCanvas& c) {
+        DrawSmith(c, names, th, meas, att, sm, sma, alphas);
+      },
+      written);
+}
+
+// The calibration of s per surface (calibration.tsv).
+void WriteCalibration(const FiguresFlags& f, const std::filesystem::path& dir,
+                      const std::vector<double>& thetas,
+                      const std::vector<SurfaceSet>& sets,
+                      const stimuli::ShadingParams& shading,
+                      std::vector<std::string>* written) {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> ref, paper, fitted;
+  std::vector<CalibrationResult> fits;
+  std::string cal_tsv =
+      "surface\ttheta_deg\treference_contrast\tfitted_contrast\t"
+      "paper_s_contrast\tfitted_s\tfitted_s_se\n";
+  std::string error;
+  for (const SurfaceSet& set : sets) {
+    const stimuli::PlaneStatistics plane(set.texture);
+    CalibrationOptions options;
+    options.shading = shading;
+    for (size_t i = 0; i < thetas.size(); ++i) {
+      const auto& c = set.methods[0].stats[i].contrast;
+      if (c) {
+        options.theta_deg.push_back(thetas[i]);
+        options.target_contrast.push_back(*c);
       }
     }
-    WriteFileAtomic((dir / "smith.tsv").string(), smith_tsv);
-    written.push_back("smith.tsv");
-    WriteFigureSet(
-        dir, "smith", 1160, 540, f.vector,
-        [&](FigureCanvas& c) {
-          DrawSmith(c, names, th, meas, att, sm, sma, alphas);
-        },
-        &written);
-  }
-
-  // The calibration of s per surface.
-  {
-    std::vector<std::string> names;
-    std::vector<std::vector<double>> ref, paper, fitted;
-    std::vector<CalibrationResult> fits;
-    std::string cal_tsv =
-        "surface\ttheta_deg\treference_contrast\tfitted_contrast\t"
-        "paper_s_contrast\tfitted_s\tfitted_s_se\n";
-    std::string error;
-    for (const SurfaceSet& set : sets) {
-      const stimuli::PlaneStatistics plane(set.texture);
-      CalibrationOptions options;
-      options.shading = shading;
-      for (size_t i = 0; i < thetas.size(); ++i) {
-        const auto& c = set.methods[0].stats[i].contrast;
-        if (c) {
-          options.theta_deg.push_back(thetas[i]);
-          options.target_contrast.push_back(*c);
-        }
-      }
-      if (!options.IsValid(&error)) throw UsageError(error);
-      fits.push_back(FitCalibration(plane, options));
-      for (const std::string& w : fits.back().warnings) {
-        WarnOnce(set.surface + " calibration: " + w);
-      }
-      names.push_back(set.surface);
-      ref.push_back(options.target_contrast);
-      fitted.push_back(fits.back().fitted_contrast);
-      stimuli::ShadingParams at_paper = shading;
-      at_paper.s = 0.09;
-      paper.emplace_back();
-      for (size_t i = 0; i < options.theta_deg.size(); ++i) {
-        paper.back().push_back(
-            plane.At(at_paper, options.theta_deg[i]).contrast.value_or(0));
-        cal_tsv += set.surface + "\t" + FormatStatistic(options.theta_deg[i]) +
-                   "\t" + FormatStatistic(options.target_contrast[i]) + "\t" +
-                   FormatStatistic(fits.back().fitted_contrast[i]) + "\t" +
-                   FormatStatistic(paper.back().back()) + "\t" +
-                   FormatStatistic(fits.back().s) + "\t" +
-                   FormatStatistic(fits.back().s_se) + "\n";
-      }
+    if (!options.IsValid(&error)) throw UsageError(error);
+    fits.push_back(FitCalibration(plane, options));
+    for (const std::string& w : fits.back().warnings) {
+      WarnOnce(set.surface + " calibration: " + w);
     }
-    WriteFileAtomic((dir / "calibration.tsv").string(), cal_tsv);
-    written.push_back("calibration.tsv");
-    const std::vector<double> cal_theta = thetas;
-    WriteFigureSet(
-        dir, "calibration", 1160, 540, f.vector,
-        [&](FigureCanvas& c) {
-          DrawCalibration(c, names, cal_theta, ref, paper, fitted, fits);
-        },
-        &written);
+    names.push_back(set.surface);
+    ref.push_back(options.target_contrast);
+    fitted.push_back(fits.back().fitted_contrast);
+    stimuli::ShadingParams at_paper = shading;
+    at_paper.s = 0.09;
+    paper.emplace_back();
+    for (size_t i = 0; i < options.theta_deg.size(); ++i) {
+      paper.back().push_back(
+          plane.At(at_paper, options.theta_deg[i]).contrast.value_or(0));
+      cal_tsv += set.surface + "\t" + FormatStatistic(options.theta_deg[i]) +
+                 "\t" + FormatStatistic(options.target_contrast[i]) + "\t" +
+                 FormatStatistic(fits.back().fitted_contrast[i]) + "\t" +
+                 FormatStatistic(paper.back().back()) + "\t" +
+                 FormatStatistic(fits.back().s) + "\t" +
+                 FormatStatistic(fits.back().s_se) + "\n";
+    }
   }
+  WriteFileAtomic((dir / "calibration.tsv").string(), cal_tsv);
+  written->push_back("calibration.tsv");
+  const std::vector<double> cal_theta = thetas;
+  WriteFigureSet(
+      dir, "calibration", 1160, 540, f.vector,
+      [&](FigureCanvas& c) {
+        DrawCalibration(c, names, cal_theta, ref, paper, fitted, fits);
+      },
+      written);
+}
 
+int RunFigures(const FiguresFlags& f) {
+  const std::vector<double> thetas = ParseNumberList(f.theta, "--theta");
+  CheckReferenceAngles(thetas, "--theta");
+  const stimuli::ShadingParams shading = FiguresShading(f);
+  // Validates the reference flags before any work.
+  MakeReferenceSetup(f.reference, "low");
+  std::error_code ec;
+  std::filesystem::create_directories(f.out, ec);
+  if (!std::filesystem::is_directory(f.out)) {
+    throw UsageError("--out " + f.out + ": cannot create the folder");
+  }
+  const std::filesystem::path dir(f.out);
+  std::vector<std::string> written;
+
+  WriteFigure1(f, dir, &written);
+  std::vector<SurfaceSet> sets;
+  for (const char* preset : {"low", "high"}) {
+    sets.push_back(MakeSurfaceSet(f, preset, thetas, shading));
+  }
+  WriteFigure3(f, dir, thetas, sets, &written);
+  WriteSmith(f, dir, &written);
+  WriteCalibration(f, dir, thetas, sets, shading, &written);
   std::string list;
   for (const std::string& w : written) list += (list.empty() ? "" : ", ") + w;
   std::printf("relief figures: %s in %s\n", list.c_str(), f.out.c_str());
