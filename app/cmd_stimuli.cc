@@ -486,7 +486,8 @@ int WriteExports(const StimuliFlags& flags, const protocols::Protocol& protocol,
   return 0;
 }
 
-int Run(CLI::App* app, const StimuliFlags& flags) {
+// The flags that belong to another kind of run than the one asked for.
+void CheckFlagsOfRun(CLI::App* app, const StimuliFlags& flags) {
   const bool merging = !flags.merge.empty();
   const bool gridding = !flags.grid.empty();
   const bool protocol_given = !flags.protocol.empty();
@@ -518,12 +519,11 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
         throw UsageError(std::string(name) + " is not used with --merge");
       }
     }
-    return RunMerge(flags);
   }
-  if (flags.out.empty()) throw UsageError("--out DIR is required");
-  const std::vector<protocols::ExportFormat> exports =
-      ExportFormats(app, flags);
+}
 
+// The generation options of the flags (checked).
+protocols::GenerateOptions GenerateOptionsOf(const StimuliFlags& flags) {
   ApplyImageFlags(flags.image);
   protocols::GenerateOptions options;
   options.png_level = flags.image.png_level;
@@ -541,65 +541,82 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   options.jobs = BackendIsSerial(flags.backend) ? 1 : flags.jobs;
   options.software_version = std::string(kVersion);
   if (!options.IsValid(&why)) throw UsageError(why);
+  return options;
+}
 
-  std::vector<protocols::StimulusItem> items;
-  std::optional<protocols::Protocol> exported_protocol;
-  if (gridding) {
-    SpecOfFlags(flags.render, "--");  // the base values, named as flags
-    const std::vector<GridAxis> axes = ParseGrid(flags.grid, flags.render);
-    items = GridStimuli(axes, flags.render);
-    const RenderFlags& b = flags.render;
-    options.generator = {{"source", "grid"},
-                         {"grid", GridText(axes)},
-                         {"texture", b.texture},
-                         {"object", b.object},
-                         {"mode", b.mode},
-                         {"s", Shortest(b.s)},
-                         {"theta", Shortest(b.theta)},
-                         {"phi", Shortest(b.phi)},
-                         {"size", b.size.empty() ? "default" : b.size},
-                         {"fiducial", b.fiducial},
-                         {"profile", b.profile},
-                         {"roughness", Shortest(b.roughness)},
-                         {"texture_scale", Shortest(b.texture_scale)},
-                         {"offset", b.offset.empty() ? "0,0" : b.offset},
-                         {"background", Shortest(b.background)}};
-  } else {
-    const protocols::LoadResult loaded =
-        protocols::LoadProtocol(flags.protocol);
-    if (!loaded.ok()) {
-      for (const protocols::Diagnostic& d : loaded.diagnostics) {
-        std::fprintf(stderr, "%s\n", d.ToString().c_str());
-      }
-      return 2;
+// The stimuli of --grid, and its generator description.
+std::vector<protocols::StimulusItem> GridItems(
+    const StimuliFlags& flags, protocols::GenerateOptions* options) {
+  SpecOfFlags(flags.render, "--");  // the base values, named as flags
+  const std::vector<GridAxis> axes = ParseGrid(flags.grid, flags.render);
+  const RenderFlags& b = flags.render;
+  options->generator = {{"source", "grid"},
+                        {"grid", GridText(axes)},
+                        {"texture", b.texture},
+                        {"object", b.object},
+                        {"mode", b.mode},
+                        {"s", Shortest(b.s)},
+                        {"theta", Shortest(b.theta)},
+                        {"phi", Shortest(b.phi)},
+                        {"size", b.size.empty() ? "default" : b.size},
+                        {"fiducial", b.fiducial},
+                        {"profile", b.profile},
+                        {"roughness", Shortest(b.roughness)},
+                        {"texture_scale", Shortest(b.texture_scale)},
+                        {"offset", b.offset.empty() ? "0,0" : b.offset},
+                        {"background", Shortest(b.background)}};
+  return GridStimuli(axes, flags.render);
+}
+
+// The stimuli of the protocol, and its generator description; the
+// protocol into *exported when `exports` are asked for. False (with the
+// diagnostics on stderr) when the protocol does not load.
+bool ProtocolStimuli(const StimuliFlags& flags,
+                     const std::vector<protocols::ExportFormat>& exports,
+                     protocols::GenerateOptions* options,
+                     std::vector<protocols::StimulusItem>* items,
+                     std::optional<protocols::Protocol>* exported) {
+  const protocols::LoadResult loaded = protocols::LoadProtocol(flags.protocol);
+  if (!loaded.ok()) {
+    for (const protocols::Diagnostic& d : loaded.diagnostics) {
+      std::fprintf(stderr, "%s\n", d.ToString().c_str());
     }
-    const protocols::Protocol& protocol = *loaded.protocol;
-    if (!exports.empty()) {
-      protocols::ExportOptions check;
-      check.observer = flags.observer;
-      const Status exportable = protocols::CheckExportable(protocol, check);
-      if (!exportable.ok()) throw UsageError(exportable.message());
-      exported_protocol = protocol;
-    }
-    items = ProtocolItems(flags, protocol);
-    std::vector<std::string> levels;
-    for (double v : protocols::StaircaseCandidateLevels(
-             protocol, flags.levels.empty()
-                           ? std::vector<double>{}
-                           : ParseNumberList(flags.levels, "--levels"))) {
-      levels.push_back(Shortest(v));
-    }
-    options.generator = {
-        {"source", "protocol"},
-        {"protocol_sha256", protocol.sha256},
-        {"task", protocol.experiment.task},
-        {"policy", flags.observer.empty() ? "conditions" : "session"},
-        {"observer", flags.observer.empty() ? "n/a" : flags.observer},
-        {"session",
-         flags.observer.empty() ? "n/a" : std::to_string(flags.session)},
-        {"staircase_levels", levels.empty() ? "n/a" : Join(levels, ",")}};
+    return false;
   }
+  const protocols::Protocol& protocol = *loaded.protocol;
+  if (!exports.empty()) {
+    protocols::ExportOptions check;
+    check.observer = flags.observer;
+    const Status exportable = protocols::CheckExportable(protocol, check);
+    if (!exportable.ok()) throw UsageError(exportable.message());
+    *exported = protocol;
+  }
+  *items = ProtocolItems(flags, protocol);
+  std::vector<std::string> levels;
+  for (double v : protocols::StaircaseCandidateLevels(
+           protocol, flags.levels.empty()
+                         ? std::vector<double>{}
+                         : ParseNumberList(flags.levels, "--levels"))) {
+    levels.push_back(Shortest(v));
+  }
+  options->generator = {
+      {"source", "protocol"},
+      {"protocol_sha256", protocol.sha256},
+      {"task", protocol.experiment.task},
+      {"policy", flags.observer.empty() ? "conditions" : "session"},
+      {"observer", flags.observer.empty() ? "n/a" : flags.observer},
+      {"session",
+       flags.observer.empty() ? "n/a" : std::to_string(flags.session)},
+      {"staircase_levels", levels.empty() ? "n/a" : Join(levels, ",")}};
+  return true;
+}
 
+// Renders the stimuli with a progress bar (interruptible); the exit status
+// with its line: 0 done, 130 interrupted, 1 internal failure (bad input
+// throws UsageError).
+int Generate(const StimuliFlags& flags,
+             const std::vector<protocols::StimulusItem>& items,
+             protocols::GenerateOptions options) {
   ProgressBar bar("relief stimuli");
   options.progress = [&bar](const protocols::GenerateProgress& p) {
     bar.Update(p.done, p.to_render, p.elapsed_s);
@@ -635,6 +652,27 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
                 flags.out.c_str(), scope.c_str(), summary.rendered,
                 summary.up_to_date, summary.seconds,
                 summary.manifest_path.c_str());
+  }
+  return 0;
+}
+
+int Run(CLI::App* app, const StimuliFlags& flags) {
+  CheckFlagsOfRun(app, flags);
+  if (!flags.merge.empty()) return RunMerge(flags);
+  if (flags.out.empty()) throw UsageError("--out DIR is required");
+  const std::vector<protocols::ExportFormat> exports =
+      ExportFormats(app, flags);
+  protocols::GenerateOptions options = GenerateOptionsOf(flags);
+  std::vector<protocols::StimulusItem> items;
+  std::optional<protocols::Protocol> exported_protocol;
+  if (!flags.grid.empty()) {
+    items = GridItems(flags, &options);
+  } else if (!ProtocolStimuli(flags, exports, &options, &items,
+                              &exported_protocol)) {
+    return 2;
+  }
+  if (const int status = Generate(flags, items, options); status != 0) {
+    return status;
   }
   if (exported_protocol) {
     return WriteExports(flags, *exported_protocol, items, exports);
