@@ -53,6 +53,187 @@ int Find(std::vector<int>& parent, int i) {
   return i;
 }
 
+// The pairs with trials, by item index (items in order of first
+// appearance), and each item's wins and losses.
+struct Comparisons {
+  std::vector<std::string> names;
+  std::vector<int> ia, ib;
+  std::vector<int64_t> n, k;
+  std::vector<int> wins, losses;
+};
+
+// The comparisons of `pairs`; out->items named and counted, a warning for
+// the rows left out.
+Comparisons CollectPairs(const std::vector<PairCount>& pairs,
+                         ScalingResult* out) {
+  Comparisons c;
+  std::map<std::string, int> index;
+  auto item = [&](const std::string& name) {
+    auto [it, inserted] = index.emplace(name, static_cast<int>(c.names.size()));
+    if (inserted) c.names.push_back(name);
+    return it->second;
+  };
+  int skipped = 0;
+  for (const PairCount& pc : pairs) {
+    const int a = item(pc.a);
+    const int b = item(pc.b);
+    if (a == b || pc.a_wins + pc.b_wins == 0) {
+      ++skipped;
+      continue;
+    }
+    c.ia.push_back(a);
+    c.ib.push_back(b);
+    c.n.push_back(pc.a_wins + pc.b_wins);
+    c.k.push_back(pc.a_wins);
+  }
+  if (skipped > 0) {
+    out->warnings.push_back(std::to_string(skipped) +
+                            " rows with no trials or an item against itself "
+                            "ignored");
+  }
+  const int m = static_cast<int>(c.names.size());
+  out->items.resize(m);
+  c.wins.assign(m, 0);
+  c.losses.assign(m, 0);
+  for (size_t i = 0; i < c.n.size(); ++i) {
+    out->items[c.ia[i]].comparisons += c.n[i];
+    out->items[c.ib[i]].comparisons += c.n[i];
+    c.wins[c.ia[i]] += c.k[i];
+    c.losses[c.ia[i]] += c.n[i] - c.k[i];
+    c.wins[c.ib[i]] += c.n[i] - c.k[i];
+    c.losses[c.ib[i]] += c.k[i];
+  }
+  for (int j = 0; j < m; ++j) out->items[j].item = c.names[j];
+  return c;
+}
+
+// Which items the comparison graph connects to the first; a warning for
+// each other one.
+std::vector<char> ConnectedToFirst(const Comparisons& c, ScalingResult* out) {
+  const int m = static_cast<int>(c.names.size());
+  std::vector<int> parent(m);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (size_t i = 0; i < c.n.size(); ++i) {
+    parent[Find(parent, c.ia[i])] = Find(parent, c.ib[i]);
+  }
+  std::vector<char> connected(m, 0);
+  for (int j = 0; j < m; ++j) connected[j] = Find(parent, j) == Find(parent, 0);
+  for (int j = 0; j < m; ++j) {
+    if (!connected[j]) {
+      out->warnings.push_back("item " + c.names[j] + " is not connected to " +
+                              c.names[0] +
+                              " by comparisons: its scale value is not "
+                              "identified");
+    }
+  }
+  return connected;
+}
+
+// Items that never won or never lost run to the bound: warnings.
+void WarnUnbounded(const Comparisons& c, const internal::MleResult& fit,
+                   double bound, ScalingResult* out) {
+  const int m = static_cast<int>(c.names.size());
+  for (int j = 1; j < m; ++j) {
+    if (c.wins[j] == 0 || c.losses[j] == 0 || fit.at_bound[j]) {
+      out->warnings.push_back("item " + c.names[j] +
+                              (c.wins[j] == 0     ? " never won"
+                               : c.losses[j] == 0 ? " never lost"
+                                                  : " at the bound") +
+                              ": its scale value runs to the bound +-" +
+                              std::to_string(static_cast<int>(bound)) +
+                              " and has no standard error");
+    }
+  }
+  if (c.wins[0] == 0 || c.losses[0] == 0) {
+    out->warnings.push_back("the reference item " + c.names[0] +
+                            (c.wins[0] == 0 ? " never won" : " never lost") +
+                            ": the other values run to their bounds");
+  }
+}
+
+// The scale values with their standard errors (where `use`), the
+// log-likelihood and the deviance with its chi^2 p.
+void SetScaleEstimates(const internal::MleProblem& problem,
+                       const internal::MleResult& fit,
+                       const std::vector<char>& use, ScalingResult* out) {
+  const int m = static_cast<int>(use.size());
+  std::vector<double> cov;
+  const bool cov_ok = internal::Covariance(problem, fit.p, use, &cov);
+  if (!cov_ok) {
+    out->warnings.push_back(
+        "observed information not positive definite: standard errors "
+        "undefined");
+  }
+  for (int j = 0; j < m; ++j) {
+    Estimate& e = out->items[j].value;
+    e.value = fit.p[j];
+    e.free = use[j] != 0;
+    if (cov_ok && use[j] && cov[j * m + j] > 0)
+      e.se = std::sqrt(cov[j * m + j]);
+  }
+  out->loglik = fit.loglik;
+  out->deviance = std::max(
+      0.0, 2.0 * (internal::SaturatedLogLikelihood(problem) - fit.loglik));
+  out->deviance_df = static_cast<int>(problem.n.size()) - (m - 1);
+  if (out->deviance_df > 0) {
+    out->deviance_p_chi2 =
+        internal::ChiSquaredSurvival(out->deviance, out->deviance_df);
+  }
+}
+
+// The parametric bootstrap: percentile intervals of the values in `use`,
+// the Monte-Carlo p of the deviance.
+void BootstrapScale(const ScalingOptions& options,
+                    const internal::MleProblem& problem, const PairModel& model,
+                    const internal::MleResult& fit,
+                    const std::vector<char>& use, ScalingResult* out) {
+  const int m = static_cast<int>(use.size());
+  struct Rep {
+    bool ok = false;
+    std::vector<double> p;
+    double deviance = 0;
+  };
+  std::vector<Rep> reps(options.bootstrap);
+  internal::ParallelFor(options.bootstrap, options.threads, [&](int b) {
+    std::mt19937_64 rng(internal::ReplicateSeed(options.seed, 0x5ca1e, b));
+    internal::MleProblem sim = problem;
+    for (size_t i = 0; i < sim.n.size(); ++i) {
+      std::binomial_distribution<int64_t> bin(
+          sim.n[i], model.Psi(fit.p.data(), static_cast<int>(i), nullptr));
+      sim.k[i] = bin(rng);
+    }
+    internal::MleResult r = internal::Maximize(sim, fit.p);
+    reps[b].ok = r.converged;
+    reps[b].p = r.p;
+    reps[b].deviance = 2.0 * (internal::SaturatedLogLikelihood(sim) - r.loglik);
+  });
+  int ok = 0, exceed = 0;
+  for (const Rep& r : reps) {
+    ok += r.ok;
+    exceed += r.ok && r.deviance >= out->deviance - 1e-9;
+  }
+  out->bootstrap_ok = ok;
+  if (ok < options.bootstrap) {
+    out->warnings.push_back(std::to_string(options.bootstrap - ok) +
+                            " bootstrap refits did not converge");
+  }
+  if (ok == 0) return;
+  out->deviance_p_mc = (1.0 + exceed) / (1.0 + ok);
+  for (int j = 1; j < m; ++j) {
+    if (!use[j]) continue;
+    std::vector<double> v;
+    for (const Rep& r : reps) {
+      if (r.ok) v.push_back(r.p[j]);
+    }
+    const double a = 0.5 - 0.5 * options.ci_level;
+    Estimate& e = out->items[j].value;
+    e.lo = internal::Quantile(v, a);
+    e.hi = internal::Quantile(v, 1 - a);
+    e.interval = IntervalKind::kPercentile;
+    e.intervals.push_back({IntervalKind::kPercentile, e.lo, e.hi});
+  }
+}
+
 }  // namespace
 
 std::string_view ScalingMethodName(ScalingMethod method) {
@@ -81,72 +262,20 @@ ScalingResult FitScaling(const ScalingOptions& options,
                          const std::vector<PairCount>& pairs) {
   ScalingResult out;
   out.method = options.method;
-  std::map<std::string, int> index;
-  std::vector<std::string> names;
-  auto item = [&](const std::string& name) {
-    auto [it, inserted] = index.emplace(name, static_cast<int>(names.size()));
-    if (inserted) names.push_back(name);
-    return it->second;
-  };
-  std::vector<int> ia, ib;
-  std::vector<int64_t> n, k;
-  int skipped = 0;
-  for (const PairCount& pc : pairs) {
-    const int a = item(pc.a);
-    const int b = item(pc.b);
-    if (a == b || pc.a_wins + pc.b_wins == 0) {
-      ++skipped;
-      continue;
-    }
-    ia.push_back(a);
-    ib.push_back(b);
-    n.push_back(pc.a_wins + pc.b_wins);
-    k.push_back(pc.a_wins);
-  }
-  if (skipped > 0) {
-    out.warnings.push_back(std::to_string(skipped) +
-                           " rows with no trials or an item against itself "
-                           "ignored");
-  }
-  const int m = static_cast<int>(names.size());
-  out.items.resize(m);
-  std::vector<int> wins(m, 0), losses(m, 0);
-  for (size_t i = 0; i < n.size(); ++i) {
-    out.items[ia[i]].comparisons += n[i];
-    out.items[ib[i]].comparisons += n[i];
-    wins[ia[i]] += k[i];
-    losses[ia[i]] += n[i] - k[i];
-    wins[ib[i]] += n[i] - k[i];
-    losses[ib[i]] += k[i];
-  }
-  for (int j = 0; j < m; ++j) out.items[j].item = names[j];
-  if (m < 2 || n.empty()) {
+  const Comparisons c = CollectPairs(pairs, &out);
+  const int m = static_cast<int>(c.names.size());
+  if (m < 2 || c.n.empty()) {
     out.warnings.push_back("fewer than two items with comparisons: no scale");
     if (m >= 1) out.items[0].value.value = 0.0;
     return out;
   }
-  // Connectivity of the comparison graph.
-  std::vector<int> parent(m);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (size_t i = 0; i < n.size(); ++i) {
-    parent[Find(parent, ia[i])] = Find(parent, ib[i]);
-  }
-  std::vector<char> connected(m, 0);
-  for (int j = 0; j < m; ++j) connected[j] = Find(parent, j) == Find(parent, 0);
-  for (int j = 0; j < m; ++j) {
-    if (!connected[j]) {
-      out.warnings.push_back("item " + names[j] + " is not connected to " +
-                             names[0] +
-                             " by comparisons: its scale value is not "
-                             "identified");
-    }
-  }
+  const std::vector<char> connected = ConnectedToFirst(c, &out);
   PairModel model(options.method, m);
-  for (size_t i = 0; i < n.size(); ++i) model.Add(ia[i], ib[i]);
+  for (size_t i = 0; i < c.n.size(); ++i) model.Add(c.ia[i], c.ib[i]);
   internal::MleProblem problem;
   problem.model = &model;
-  problem.n = n;
-  problem.k = k;
+  problem.n = c.n;
+  problem.k = c.k;
   const double bound = options.method == ScalingMethod::kThurstone ? 5.0 : 15.0;
   problem.lower.assign(m, -bound);
   problem.upper.assign(m, bound);
@@ -158,95 +287,15 @@ ScalingResult FitScaling(const ScalingOptions& options,
   out.converged = fit.converged;
   if (!fit.converged)
     out.warnings.push_back("fit did not converge: " + fit.message);
-  for (int j = 1; j < m; ++j) {
-    if (wins[j] == 0 || losses[j] == 0 || fit.at_bound[j]) {
-      out.warnings.push_back("item " + names[j] +
-                             (wins[j] == 0     ? " never won"
-                              : losses[j] == 0 ? " never lost"
-                                               : " at the bound") +
-                             ": its scale value runs to the bound +-" +
-                             std::to_string(static_cast<int>(bound)) +
-                             " and has no standard error");
-    }
-  }
-  if (wins[0] == 0 || losses[0] == 0) {
-    out.warnings.push_back("the reference item " + names[0] +
-                           (wins[0] == 0 ? " never won" : " never lost") +
-                           ": the other values run to their bounds");
-  }
+  WarnUnbounded(c, fit, bound, &out);
   std::vector<char> use(m, 0);
   for (int j = 1; j < m; ++j) {
-    use[j] = connected[j] && !fit.at_bound[j] && wins[j] > 0 && losses[j] > 0;
+    use[j] =
+        connected[j] && !fit.at_bound[j] && c.wins[j] > 0 && c.losses[j] > 0;
   }
-  std::vector<double> cov;
-  const bool cov_ok = internal::Covariance(problem, fit.p, use, &cov);
-  if (!cov_ok) {
-    out.warnings.push_back(
-        "observed information not positive definite: standard errors "
-        "undefined");
-  }
-  for (int j = 0; j < m; ++j) {
-    Estimate& e = out.items[j].value;
-    e.value = fit.p[j];
-    e.free = use[j] != 0;
-    if (cov_ok && use[j] && cov[j * m + j] > 0)
-      e.se = std::sqrt(cov[j * m + j]);
-  }
-  out.loglik = fit.loglik;
-  out.deviance = std::max(
-      0.0, 2.0 * (internal::SaturatedLogLikelihood(problem) - fit.loglik));
-  out.deviance_df = static_cast<int>(n.size()) - (m - 1);
-  if (out.deviance_df > 0) {
-    out.deviance_p_chi2 =
-        internal::ChiSquaredSurvival(out.deviance, out.deviance_df);
-  }
+  SetScaleEstimates(problem, fit, use, &out);
   if (options.bootstrap > 0) {
-    struct Rep {
-      bool ok = false;
-      std::vector<double> p;
-      double deviance = 0;
-    };
-    std::vector<Rep> reps(options.bootstrap);
-    internal::ParallelFor(options.bootstrap, options.threads, [&](int b) {
-      std::mt19937_64 rng(internal::ReplicateSeed(options.seed, 0x5ca1e, b));
-      internal::MleProblem sim = problem;
-      for (size_t i = 0; i < sim.n.size(); ++i) {
-        std::binomial_distribution<int64_t> bin(
-            sim.n[i], model.Psi(fit.p.data(), static_cast<int>(i), nullptr));
-        sim.k[i] = bin(rng);
-      }
-      internal::MleResult r = internal::Maximize(sim, fit.p);
-      reps[b].ok = r.converged;
-      reps[b].p = r.p;
-      reps[b].deviance =
-          2.0 * (internal::SaturatedLogLikelihood(sim) - r.loglik);
-    });
-    int ok = 0, exceed = 0;
-    for (const Rep& r : reps) {
-      ok += r.ok;
-      exceed += r.ok && r.deviance >= out.deviance - 1e-9;
-    }
-    out.bootstrap_ok = ok;
-    if (ok < options.bootstrap) {
-      out.warnings.push_back(std::to_string(options.bootstrap - ok) +
-                             " bootstrap refits did not converge");
-    }
-    if (ok > 0) {
-      out.deviance_p_mc = (1.0 + exceed) / (1.0 + ok);
-      for (int j = 1; j < m; ++j) {
-        if (!use[j]) continue;
-        std::vector<double> v;
-        for (const Rep& r : reps) {
-          if (r.ok) v.push_back(r.p[j]);
-        }
-        const double a = 0.5 - 0.5 * options.ci_level;
-        Estimate& e = out.items[j].value;
-        e.lo = internal::Quantile(v, a);
-        e.hi = internal::Quantile(v, 1 - a);
-        e.interval = IntervalKind::kPercentile;
-        e.intervals.push_back({IntervalKind::kPercentile, e.lo, e.hi});
-      }
-    }
+    BootstrapScale(options, problem, model, fit, use, &out);
   }
   return out;
 }
