@@ -315,20 +315,13 @@ Status CheckDatasetFiles(const std::string& data_dir) {
   return Status::Ok();
 }
 
-Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
-  const std::string& dir = update.data_dir;
-  if (dir.empty()) return Status::InvalidInput("the data folder is empty");
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) {
-    return Status::IoError("cannot create " + dir + ": " + ec.message());
-  }
-  FileLock lock;
-  RELIEF_RETURN_IF_ERROR(
-      lock.Acquire(PathIn(dir, kDatasetLockName), update.lock_wait_ms));
+namespace {
 
-  // dataset_description.json: the keys that are missing, one GeneratedBy
-  // entry per distinct (version, command line).
+// dataset_description.json: the keys that are missing, one GeneratedBy
+// entry per distinct (version, command line).
+// The description as written.
+Result<Json> UpdateDescription(const std::string& dir, const Protocol& protocol,
+                               const DatasetUpdate& update) {
   const std::string description_path = PathIn(dir, kDescriptionFile);
   RELIEF_ASSIGN_OR_RETURN(const std::optional<std::string> description_text,
                           ReadIfPresent(description_path));
@@ -356,8 +349,11 @@ Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
   }
   RELIEF_RETURN_IF_ERROR(WriteIfChanged(description_path, description_text,
                                         description.dump(2) + "\n"));
+  return description;
+}
 
-  // participants.json: a description for each of Relief's columns.
+// participants.json: a description for each of Relief's columns.
+Status UpdateDictionary(const std::string& dir) {
   const std::string dictionary_path = PathIn(dir, kParticipantsJson);
   RELIEF_ASSIGN_OR_RETURN(const std::optional<std::string> dictionary_text,
                           ReadIfPresent(dictionary_path));
@@ -372,9 +368,12 @@ Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
   }
   RELIEF_RETURN_IF_ERROR(WriteIfChanged(dictionary_path, dictionary_text,
                                         dictionary.dump(2) + "\n"));
+  return Status::Ok();
+}
 
-  // participants.tsv: Relief's columns added where missing, a row for every
-  // subject on disk, "n/a" values filled in from the subject's sessions.
+// participants.tsv: Relief's columns added where missing, a row for every
+// subject on disk, "n/a" values filled in from the subject's sessions.
+Status UpdateParticipants(const std::string& dir) {
   const std::string table_path = PathIn(dir, kParticipantsTsv);
   RELIEF_ASSIGN_OR_RETURN(const std::optional<std::string> table_text,
                           ReadIfPresent(table_path));
@@ -411,12 +410,17 @@ Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
   }
   RELIEF_RETURN_IF_ERROR(
       WriteIfChanged(table_path, table_text, FormatTable(table)));
+  return Status::Ok();
+}
 
-  // README: a stub, then one line per protocol (identified by its SHA-256).
+// README: a stub, then one line per protocol (identified by its SHA-256).
+Status UpdateReadme(const std::string& dir, const Protocol& protocol,
+                    const Json& description) {
+  std::error_code ec;
   std::string readme_path = PathIn(dir, kReadmeNames[0]);
-  for (const char* name : kReadmeNames) {
-    if (fs::exists(PathIn(dir, name), ec)) {
-      readme_path = PathIn(dir, name);
+  for (const char* file : kReadmeNames) {
+    if (fs::exists(PathIn(dir, file), ec)) {
+      readme_path = PathIn(dir, file);
       break;
     }
   }
@@ -434,8 +438,11 @@ Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
     readme += ProtocolLine(protocol);
   }
   RELIEF_RETURN_IF_ERROR(WriteIfChanged(readme_path, readme_text, readme));
+  return Status::Ok();
+}
 
-  // .bidsignore: Relief's patterns added where missing.
+// .bidsignore: Relief's patterns added where missing.
+Status UpdateBidsIgnore(const std::string& dir) {
   const std::string ignore_path = PathIn(dir, kBidsIgnore);
   RELIEF_ASSIGN_OR_RETURN(const std::optional<std::string> ignore_text,
                           ReadIfPresent(ignore_path));
@@ -454,6 +461,27 @@ Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
     ignore += pattern + "\n";
   }
   return WriteIfChanged(ignore_path, ignore_text, ignore);
+}
+
+}  // namespace
+
+Status UpdateDataset(const Protocol& protocol, const DatasetUpdate& update) {
+  const std::string& dir = update.data_dir;
+  if (dir.empty()) return Status::InvalidInput("the data folder is empty");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    return Status::IoError("cannot create " + dir + ": " + ec.message());
+  }
+  FileLock lock;
+  RELIEF_RETURN_IF_ERROR(
+      lock.Acquire(PathIn(dir, kDatasetLockName), update.lock_wait_ms));
+  RELIEF_ASSIGN_OR_RETURN(const Json description,
+                          UpdateDescription(dir, protocol, update));
+  RELIEF_RETURN_IF_ERROR(UpdateDictionary(dir));
+  RELIEF_RETURN_IF_ERROR(UpdateParticipants(dir));
+  RELIEF_RETURN_IF_ERROR(UpdateReadme(dir, protocol, description));
+  return UpdateBidsIgnore(dir);
 }
 
 }  // namespace relief::protocols
