@@ -75,6 +75,115 @@ void FillBackground(const internal::GBuffer& g, int nch, float bg,
   }
 }
 
+// The geometry of `scene`: the cached one when only light, mode or
+// background changed since the last render (key in *cached_key).
+bool CachedGeometry(const SceneOptions& scene, int width, int height,
+                    const Texture& texture, std::string* cached_key,
+                    std::shared_ptr<const internal::GBuffer>* cached,
+                    std::shared_ptr<const internal::GBuffer>* g,
+                    std::string* error) {
+  const std::string key = internal::GeometryKey(
+      scene, width, height, texture.width(), texture.height());
+  if (*cached && *cached_key == key) {
+    *g = *cached;
+    return true;
+  }
+  std::shared_ptr<const Mesh> mesh;
+  if (scene.object == ObjectKind::kMesh) {
+    mesh = LoadObjMesh(scene.mesh_path, error);
+    if (!mesh) return false;
+  }
+  ::relief::ScopedStage stage("geometry");
+  *g = internal::BuildGBuffer(scene, width, height, texture.width(),
+                              texture.height(), mesh.get());
+  *cached = *g;
+  *cached_key = key;
+  return true;
+}
+
+// The plane contract: rows of constant normal and consecutive texels
+// (wrapped at the texture's edge), in runs of kRun samples. kRun is a
+// multiple of every kernel width, so that the same samples go to the
+// vector and to the scalar code as in one run per row.
+template <typename Parallel, typename ShadeRunFn>
+void ShadePlaneContract(const internal::GBuffer& g, const Texture& texture,
+                        int width, int height, int nch,
+                        const internal::KernelInput& light, float* grid,
+                        const Parallel& parallel, const ShadeRunFn& shade_run) {
+  constexpr int kRun = 1024;
+  const std::vector<float> nx(kRun, g.normal[0]), ny(kRun, g.normal[1]),
+      nz(kRun, g.normal[2]);
+  const int tw = texture.width(), th = texture.height();
+  parallel(size_t(height), 4, [&](size_t begin, size_t end) {
+    uint32_t texel[kRun];
+    std::vector<float> gray;
+    for (size_t y = begin; y < end; ++y) {
+      const uint32_t row =
+          uint32_t((y + size_t(g.shift_y)) % size_t(th)) * uint32_t(tw);
+      float* out = grid + y * size_t(width) * nch;
+      for (int x0 = 0; x0 < width; x0 += kRun) {
+        const int count = std::min(kRun, width - x0);
+        uint32_t tx = uint32_t((x0 + g.shift_x) % tw);
+        for (int i = 0; i < count; ++i) {
+          texel[i] = row + tx;
+          tx = tx + 1 == uint32_t(tw) ? 0 : tx + 1;
+        }
+        internal::KernelInput in = light;
+        in.nx = nx.data();
+        in.ny = ny.data();
+        in.nz = nz.data();
+        in.texel = texel;
+        in.count = size_t(count);
+        shade_run(in, out + size_t(x0) * nch, &gray);
+      }
+    }
+  });
+}
+
+// Every span of the grid's rows; the samples between spans take the
+// background.
+template <typename Parallel, typename ShadeRunFn>
+void ShadeSpans(const internal::GBuffer& g, int nch, float bg,
+                const internal::KernelInput& light, float* grid,
+                const Parallel& parallel, const ShadeRunFn& shade_run) {
+  FillBackground(g, nch, bg, grid);
+  parallel(g.spans.size(), 16, [&](size_t begin, size_t end) {
+    std::vector<float> gray;
+    for (size_t s = begin; s < end; ++s) {
+      const internal::Span& span = g.spans[s];
+      internal::KernelInput in = light;
+      in.nx = g.nx + span.first;
+      in.ny = g.ny + span.first;
+      in.nz = g.nz + span.first;
+      in.texel = g.texel + span.first;
+      in.count = size_t(span.count);
+      shade_run(in, grid + (size_t(span.row) * g.width + span.x0) * nch, &gray);
+    }
+  });
+}
+
+// The box-filtered pixels of the ss x ss supersampled grid.
+void BoxFilter(const float* grid, const internal::GBuffer& g, int width,
+               int height, int ss, int nch, RenderResult* result) {
+  const size_t npix = size_t(width) * height;
+  const int per_pixel = ss * ss;
+  result->pixels.assign(npix * nch, 0.0f);
+  const float inv = 1.0f / per_pixel;
+  tbb::parallel_for(0, height, [&](int py) {
+    for (int px = 0; px < width; ++px) {
+      for (int c = 0; c < nch; ++c) {
+        double sum = 0;
+        for (int sy = 0; sy < ss; ++sy) {
+          const float* src =
+              grid + ((size_t(py) * ss + sy) * g.width + size_t(px) * ss) * nch;
+          for (int sx = 0; sx < ss; ++sx) sum += src[sx * nch + c];
+        }
+        result->pixels[(size_t(py) * width + px) * nch + c] = float(sum) * inv;
+      }
+    }
+  });
+}
+
 }  // namespace
 
 Renderer::Renderer() : impl_(std::make_unique<Impl>()) {}
@@ -108,25 +217,10 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
     return false;
   }
 
-  // Geometry: reused when only light, mode or background changed.
   std::shared_ptr<const internal::GBuffer> g;
-  {
-    const std::string key = internal::GeometryKey(
-        scene, width, height, texture->width(), texture->height());
-    if (impl_->gbuffer && impl_->geometry_key == key) {
-      g = impl_->gbuffer;
-    } else {
-      std::shared_ptr<const Mesh> mesh;
-      if (scene.object == ObjectKind::kMesh) {
-        mesh = LoadObjMesh(scene.mesh_path, error);
-        if (!mesh) return false;
-      }
-      ::relief::ScopedStage stage("geometry");
-      g = internal::BuildGBuffer(scene, width, height, texture->width(),
-                                 texture->height(), mesh.get());
-      impl_->gbuffer = g;
-      impl_->geometry_key = key;
-    }
+  if (!CachedGeometry(scene, width, height, *texture, &impl_->geometry_key,
+                      &impl_->gbuffer, &g, error)) {
+    return false;
   }
 
   std::shared_ptr<const ShadingTables> tables;
@@ -203,78 +297,12 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
 
   ::relief::ScopedStage stage("render");
   if (g->identity) {
-    // The plane contract: rows of constant normal and consecutive texels
-    // (wrapped at the texture's edge), in runs of kRun samples. kRun is a
-    // multiple of every kernel width, so that the same samples go to the
-    // vector and to the scalar code as in one run per row.
-    constexpr int kRun = 1024;
-    const std::vector<float> nx(kRun, g->normal[0]), ny(kRun, g->normal[1]),
-        nz(kRun, g->normal[2]);
-    const int tw = texture->width(), th = texture->height();
-    parallel(size_t(height), 4, [&](size_t begin, size_t end) {
-      uint32_t texel[kRun];
-      std::vector<float> gray;
-      for (size_t y = begin; y < end; ++y) {
-        const uint32_t row =
-            uint32_t((y + size_t(g->shift_y)) % size_t(th)) * uint32_t(tw);
-        float* out = grid + y * size_t(width) * nch;
-        for (int x0 = 0; x0 < width; x0 += kRun) {
-          const int count = std::min(kRun, width - x0);
-          uint32_t tx = uint32_t((x0 + g->shift_x) % tw);
-          for (int i = 0; i < count; ++i) {
-            texel[i] = row + tx;
-            tx = tx + 1 == uint32_t(tw) ? 0 : tx + 1;
-          }
-          internal::KernelInput in = light;
-          in.nx = nx.data();
-          in.ny = ny.data();
-          in.nz = nz.data();
-          in.texel = texel;
-          in.count = size_t(count);
-          shade_run(in, out + size_t(x0) * nch, &gray);
-        }
-      }
-    });
+    ShadePlaneContract(*g, *texture, width, height, nch, light, grid, parallel,
+                       shade_run);
   } else {
-    FillBackground(*g, nch, bg, grid);
-    parallel(g->spans.size(), 16, [&](size_t begin, size_t end) {
-      std::vector<float> gray;
-      for (size_t s = begin; s < end; ++s) {
-        const internal::Span& span = g->spans[s];
-        internal::KernelInput in = light;
-        in.nx = g->nx + span.first;
-        in.ny = g->ny + span.first;
-        in.nz = g->nz + span.first;
-        in.texel = g->texel + span.first;
-        in.count = size_t(span.count);
-        shade_run(in, grid + (size_t(span.row) * g->width + span.x0) * nch,
-                  &gray);
-      }
-    });
+    ShadeSpans(*g, nch, bg, light, grid, parallel, shade_run);
   }
-
-  // With supersampling, the box-filtered pixels.
-  const size_t npix = size_t(width) * height;
-  const int per_pixel = ss * ss;
-  if (ss > 1) {
-    result->pixels.assign(npix * nch, 0.0f);
-    const float inv = 1.0f / per_pixel;
-    tbb::parallel_for(0, height, [&](int py) {
-      for (int px = 0; px < width; ++px) {
-        for (int c = 0; c < nch; ++c) {
-          double sum = 0;
-          for (int sy = 0; sy < ss; ++sy) {
-            const float* src =
-                grid +
-                ((size_t(py) * ss + sy) * g->width + size_t(px) * ss) * nch;
-            for (int sx = 0; sx < ss; ++sx) sum += src[sx * nch + c];
-          }
-          result->pixels[(size_t(py) * width + px) * nch + c] =
-              float(sum) * inv;
-        }
-      }
-    });
-  }
+  if (ss > 1) BoxFilter(grid, *g, width, height, ss, nch, result);
   return true;
 }
 
