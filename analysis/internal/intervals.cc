@@ -202,6 +202,121 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
   return out;
 }
 
+namespace {
+
+// The posterior of a problem's free parameters (at most 4, each in a
+// finite box) on a regular grid.
+class PosteriorGrid {
+ public:
+  PosteriorGrid(const MleProblem& problem, const std::vector<double>& p_hat,
+                const std::vector<int>& free,
+                const std::vector<double>& log_jacobian,
+                const std::atomic<bool>* cancel)
+      : problem_(problem),
+        p_hat_(p_hat),
+        free_(free),
+        d_(static_cast<int>(free.size())),
+        log_jacobian_(log_jacobian),
+        cancel_(cancel) {}
+
+  // The log posterior density at p (up to a constant).
+  double Density(const std::vector<double>& p) const {
+    double s = Objective(problem_, p);
+    for (size_t j = 0; j < log_jacobian_.size(); ++j)
+      s += log_jacobian_[j] * p[j];
+    return s;
+  }
+
+  // Evaluates the grid with `n[a]` points from lo[a] to hi[a] on axis a;
+  // calls visit(p, log density) for every point. False when cancelled.
+  template <typename Visit>
+  bool Sweep(const std::vector<double>& lo, const std::vector<double>& hi,
+             const std::vector<int>& n, const Visit& visit) const {
+    size_t total = 1;
+    for (int a = 0; a < d_; ++a) total *= n[a];
+    std::vector<double> p = p_hat_;
+    for (size_t i = 0; i < total; ++i) {
+      if ((i & 4095) == 0 && Cancelled(cancel_)) return false;
+      size_t r = i;
+      for (int a = d_ - 1; a >= 0; --a) {
+        const int k = static_cast<int>(r % n[a]);
+        r /= n[a];
+        p[free_[a]] =
+            n[a] == 1 ? lo[a] : lo[a] + (hi[a] - lo[a]) * k / (n[a] - 1);
+      }
+      visit(p, Density(p));
+    }
+    return true;
+  }
+
+ private:
+  const MleProblem& problem_;
+  const std::vector<double>& p_hat_;
+  const std::vector<int>& free_;
+  const int d_;
+  const std::vector<double>& log_jacobian_;
+  const std::atomic<bool>* cancel_;
+};
+
+// The q-quantile of the values of `uw` (value, weight; sorted by value,
+// weights summing to `total`), each point's mass spread over the half-gaps
+// around it.
+double WeightedQuantile(const std::vector<std::pair<double, double>>& uw,
+                        double total, double q) {
+  const double target = q * total;
+  double acc = 0.0;
+  for (size_t i = 0; i < uw.size(); ++i) {
+    const double next = acc + uw[i].second;
+    if (next >= target) {
+      const double left =
+          i == 0 ? uw[i].first : 0.5 * (uw[i - 1].first + uw[i].first);
+      const double right = i + 1 == uw.size()
+                               ? uw[i].first
+                               : 0.5 * (uw[i].first + uw[i + 1].first);
+      const double frac =
+          uw[i].second > 0 ? (target - acc) / uw[i].second : 0.5;
+      return left + frac * (right - left);
+    }
+    acc = next;
+  }
+  return uw.back().first;
+}
+
+// The box of the second pass: the first pass's points within 12 log units
+// of the top (and p_hat), one coarse cell wider, within the full box
+// lo..hi; with its point counts.
+void FineBox(const std::vector<std::pair<std::vector<double>, double>>& coarse,
+             double top, const std::vector<double>& p_hat,
+             const std::vector<int>& free, const std::vector<double>& lo,
+             const std::vector<double>& hi, const std::vector<int>& n1,
+             std::vector<double>* rlo, std::vector<double>* rhi,
+             std::vector<int>* n2) {
+  const int d = static_cast<int>(free.size());
+  rlo->assign(d, 0.0);
+  rhi->assign(d, 0.0);
+  n2->assign(d, 0);
+  for (int a = 0; a < d; ++a) {
+    (*rlo)[a] = p_hat[free[a]];
+    (*rhi)[a] = p_hat[free[a]];
+  }
+  for (const auto& [p, v] : coarse) {
+    if (v < top - 12.0) continue;
+    for (int a = 0; a < d; ++a) {
+      (*rlo)[a] = std::min((*rlo)[a], p[free[a]]);
+      (*rhi)[a] = std::max((*rhi)[a], p[free[a]]);
+    }
+  }
+  for (int a = 0; a < d; ++a) {
+    // One coarse cell beyond what carried mass, within the box.
+    const double cell = (hi[a] - lo[a]) / (n1[a] - 1);
+    (*rlo)[a] = std::max(lo[a], (*rlo)[a] - cell);
+    (*rhi)[a] = std::min(hi[a], (*rhi)[a] + cell);
+    (*n2)[a] = a < 2 ? 81 : (d == 3 ? 17 : 11);
+  }
+}
+
+}  // namespace
+
 std::vector<PosteriorOutcome> GridPosterior(
     const MleProblem& problem, const std::vector<double>& p_hat,
     const std::vector<Functional>& fs, double level,
@@ -220,32 +335,7 @@ std::vector<PosteriorOutcome> GridPosterior(
       return out;
     }
   }
-  auto density = [&](const std::vector<double>& p) {
-    double s = Objective(problem, p);
-    for (size_t j = 0; j < log_jacobian.size(); ++j)
-      s += log_jacobian[j] * p[j];
-    return s;
-  };
-  // Evaluates the grid with `n[a]` points from lo[a] to hi[a] on axis a;
-  // calls visit(p, log density) for every point.
-  auto sweep = [&](const std::vector<double>& lo, const std::vector<double>& hi,
-                   const std::vector<int>& n, const auto& visit) {
-    size_t total = 1;
-    for (int a = 0; a < d; ++a) total *= n[a];
-    std::vector<double> p = p_hat;
-    for (size_t i = 0; i < total; ++i) {
-      if ((i & 4095) == 0 && Cancelled(cancel)) return false;
-      size_t r = i;
-      for (int a = d - 1; a >= 0; --a) {
-        const int k = static_cast<int>(r % n[a]);
-        r /= n[a];
-        p[free[a]] =
-            n[a] == 1 ? lo[a] : lo[a] + (hi[a] - lo[a]) * k / (n[a] - 1);
-      }
-      visit(p, density(p));
-    }
-    return true;
-  };
+  const PosteriorGrid grid(problem, p_hat, free, log_jacobian, cancel);
   // Pass 1: where the posterior lives.
   std::vector<double> lo(d), hi(d);
   std::vector<int> n1(d);
@@ -254,9 +344,9 @@ std::vector<PosteriorOutcome> GridPosterior(
     hi[a] = problem.upper[free[a]];
     n1[a] = a < 2 ? 41 : 9;
   }
-  double top = density(p_hat);
+  double top = grid.Density(p_hat);
   std::vector<std::pair<std::vector<double>, double>> coarse;
-  if (!sweep(lo, hi, n1, [&](const std::vector<double>& p, double v) {
+  if (!grid.Sweep(lo, hi, n1, [&](const std::vector<double>& p, double v) {
         if (std::isfinite(v)) {
           coarse.push_back({p, v});
           top = std::max(top, v);
@@ -266,26 +356,9 @@ std::vector<PosteriorOutcome> GridPosterior(
     return out;
   }
   if (!std::isfinite(top)) return out;
-  std::vector<double> rlo(d), rhi(d);
-  for (int a = 0; a < d; ++a) {
-    rlo[a] = p_hat[free[a]];
-    rhi[a] = p_hat[free[a]];
-  }
-  for (const auto& [p, v] : coarse) {
-    if (v < top - 12.0) continue;
-    for (int a = 0; a < d; ++a) {
-      rlo[a] = std::min(rlo[a], p[free[a]]);
-      rhi[a] = std::max(rhi[a], p[free[a]]);
-    }
-  }
-  std::vector<int> n2(d);
-  for (int a = 0; a < d; ++a) {
-    // One coarse cell beyond what carried mass, within the box.
-    const double cell = (hi[a] - lo[a]) / (n1[a] - 1);
-    rlo[a] = std::max(lo[a], rlo[a] - cell);
-    rhi[a] = std::min(hi[a], rhi[a] + cell);
-    n2[a] = a < 2 ? 81 : (d == 3 ? 17 : 11);
-  }
+  std::vector<double> rlo, rhi;
+  std::vector<int> n2;
+  FineBox(coarse, top, p_hat, free, lo, hi, n1, &rlo, &rhi, &n2);
   // Pass 2: integrate. Each point carries its weight and the functions.
   struct Mass {
     double w;
@@ -293,8 +366,7 @@ std::vector<PosteriorOutcome> GridPosterior(
   };
   std::vector<Mass> masses;
   double peak = -kInf;
-  std::vector<std::pair<std::vector<double>, double>> fine;
-  if (!sweep(rlo, rhi, n2, [&](const std::vector<double>& p, double v) {
+  if (!grid.Sweep(rlo, rhi, n2, [&](const std::vector<double>& p, double v) {
         if (!std::isfinite(v)) return;
         Mass m;
         m.w = v;
@@ -325,28 +397,8 @@ std::vector<PosteriorOutcome> GridPosterior(
     uw.reserve(masses.size());
     for (const Mass& m : masses) uw.push_back({m.u[k], m.w});
     std::sort(uw.begin(), uw.end());
-    auto quantile = [&](double q) {
-      const double target = q * total;
-      double acc = 0.0;
-      for (size_t i = 0; i < uw.size(); ++i) {
-        const double next = acc + uw[i].second;
-        if (next >= target) {
-          // Spread each point's mass over the half-gaps around it.
-          const double left =
-              i == 0 ? uw[i].first : 0.5 * (uw[i - 1].first + uw[i].first);
-          const double right = i + 1 == uw.size()
-                                   ? uw[i].first
-                                   : 0.5 * (uw[i].first + uw[i + 1].first);
-          const double frac =
-              uw[i].second > 0 ? (target - acc) / uw[i].second : 0.5;
-          return left + frac * (right - left);
-        }
-        acc = next;
-      }
-      return uw.back().first;
-    };
-    out[k].lo = quantile(0.5 * (1.0 - level));
-    out[k].hi = quantile(0.5 * (1.0 + level));
+    out[k].lo = WeightedQuantile(uw, total, 0.5 * (1.0 - level));
+    out[k].hi = WeightedQuantile(uw, total, 0.5 * (1.0 + level));
     out[k].truncated = truncated;
     out[k].ok = true;
     out[k].method = "grid";
