@@ -166,9 +166,27 @@ std::string NowUtc() {
   return buf;
 }
 
-// The models of --model and the population model's flags.
-void ApplyModelFlags(const AnalyseFlags& f, an::AnalysisOptions* options) {
-  an::AnalysisOptions& o = *options;
+int Run(const AnalyseFlags& f, const CLI::App& app) {
+  auto given = [&](const char* name) { return app.count(name) > 0; };
+  an::AnalysisOptions o;
+  o.inputs = f.inputs;
+  o.out_dir = f.out;
+  const auto kind = an::ParseInputKind(f.input_kind);
+  if (!kind)
+    throw UsageError("--input-kind: unknown kind '" + f.input_kind + "'");
+  o.input.kind = *kind;
+  o.input.x_column = f.x;
+  o.input.by = f.by;
+  ApplyInputFlags(f, &o.input);
+  if (!f.family.empty()) {
+    const auto family = an::ParseFamily(f.family);
+    if (!family) {
+      throw UsageError("--family: unknown family '" + f.family + "'");
+    }
+    o.family = *family;
+  }
+  o.guess = Rate("--guess", f.guess, f.guess_bounds, given("--guess-bounds"));
+  o.lapse = Rate("--lapse", f.lapse, f.lapse_bounds, given("--lapse-bounds"));
   o.fit.models.clear();
   for (const std::string& m : f.models) {
     if (m == "hierarchical" || m == "population") {
@@ -217,14 +235,6 @@ void ApplyModelFlags(const AnalyseFlags& f, an::AnalysisOptions* options) {
         "--random-effects, --population-spread and --quadrature-points "
         "belong to the population model: add --model hierarchical");
   }
-}
-
-// How the psychometric fits are made and summarised: overdispersion, prior,
-// intervals, bootstrap, criteria, scaling.
-void ApplyFitFlags(const AnalyseFlags& f, const CLI::App& app,
-                   an::AnalysisOptions* options) {
-  auto given = [&](const char* name) { return app.count(name) > 0; };
-  an::AnalysisOptions& o = *options;
   if (f.overdispersion != "none" && f.overdispersion != "beta-binomial") {
     throw UsageError("--overdispersion: expected none or beta-binomial");
   }
@@ -267,11 +277,11 @@ void ApplyFitFlags(const AnalyseFlags& f, const CLI::App& app,
         "--bootstrap-kind", "--intervals"}) {
     o.psychometric_given = o.psychometric_given || given(flag);
   }
-}
-
-// Runs the analysis (interruptible, with a progress bar for the bootstrap)
-// and reports it: the exit status.
-int RunAndReport(an::AnalysisOptions o) {
+  o.plots = !f.no_plots;
+  o.provenance.software = std::string("relief ") + kVersion;
+  o.provenance.command_line = CommandLine();
+  o.provenance.started = NowUtc();
+  o.cancel = &g_cancel;
   ProgressBar bar("relief analyse: bootstrap");
   const auto start = std::chrono::steady_clock::now();
   if (bar.active()) {
@@ -305,37 +315,6 @@ int RunAndReport(an::AnalysisOptions o) {
   std::printf("wrote %zu files to %s\n", summary.files_written.size(),
               o.out_dir.c_str());
   return 0;
-}
-
-int Run(const AnalyseFlags& f, const CLI::App& app) {
-  auto given = [&](const char* name) { return app.count(name) > 0; };
-  an::AnalysisOptions o;
-  o.inputs = f.inputs;
-  o.out_dir = f.out;
-  const auto kind = an::ParseInputKind(f.input_kind);
-  if (!kind)
-    throw UsageError("--input-kind: unknown kind '" + f.input_kind + "'");
-  o.input.kind = *kind;
-  o.input.x_column = f.x;
-  o.input.by = f.by;
-  ApplyInputFlags(f, &o.input);
-  if (!f.family.empty()) {
-    const auto family = an::ParseFamily(f.family);
-    if (!family) {
-      throw UsageError("--family: unknown family '" + f.family + "'");
-    }
-    o.family = *family;
-  }
-  o.guess = Rate("--guess", f.guess, f.guess_bounds, given("--guess-bounds"));
-  o.lapse = Rate("--lapse", f.lapse, f.lapse_bounds, given("--lapse-bounds"));
-  ApplyModelFlags(f, &o);
-  ApplyFitFlags(f, app, &o);
-  o.plots = !f.no_plots;
-  o.provenance.software = std::string("relief ") + kVersion;
-  o.provenance.command_line = CommandLine();
-  o.provenance.started = NowUtc();
-  o.cancel = &g_cancel;
-  return RunAndReport(std::move(o));
 }
 
 }  // namespace
