@@ -119,6 +119,136 @@ inline unsigned PackedSample(const uint8_t* row, size_t x, int bits) {
   return (row[bit / 8] >> shift) & ((1u << bits) - 1);
 }
 
+// The Expand functions widen the rows of a layout that libspng does not
+// decode in place (`raw`, `row_bytes` apart) to Relief's `n` samples: 8 or
+// 16 bits a sample, alpha from tRNS, palettes expanded.
+
+// Gray or RGB with a tRNS colour: alpha 0 where the pixel equals it.
+void Expand16WithTrns(const std::vector<uint8_t>& raw, size_t row_bytes,
+                      size_t n, size_t w, size_t h, int nch, int ct,
+                      const spng_trns& trns, std::vector<uint16_t>* u16) {
+  u16->resize(n);
+  const int color = nch - 1;
+  const uint16_t key[3] = {
+      ct == SPNG_COLOR_TYPE_GRAYSCALE ? trns.gray : trns.red, trns.green,
+      trns.blue};
+  for (size_t y = 0; y < h; ++y) {
+    const uint16_t* in =
+        reinterpret_cast<const uint16_t*>(raw.data() + y * row_bytes);
+    uint16_t* out = u16->data() + y * w * nch;
+    for (size_t x = 0; x < w; ++x) {
+      bool transparent = true;
+      for (int c = 0; c < color; ++c) {
+        out[x * nch + c] = in[x * color + c];
+        transparent &= in[x * color + c] == key[c];
+      }
+      out[x * nch + color] = transparent ? 0 : 65535;
+    }
+  }
+}
+
+// Palette to RGB(A). Indices past the palette are black and opaque,
+// as libpng makes them.
+void ExpandPalette(const std::vector<uint8_t>& raw, size_t row_bytes, size_t n,
+                   size_t w, size_t h, int nch, int bits, const spng_plte& plte,
+                   const spng_trns& trns, std::vector<uint8_t>* u8) {
+  u8->resize(n);
+  for (size_t y = 0; y < h; ++y) {
+    const uint8_t* in = raw.data() + y * row_bytes;
+    uint8_t* out = u8->data() + y * w * nch;
+    for (size_t x = 0; x < w; ++x) {
+      const unsigned index = PackedSample(in, x, bits);
+      uint8_t* px = out + x * nch;
+      if (index < plte.n_entries) {
+        px[0] = plte.entries[index].red;
+        px[1] = plte.entries[index].green;
+        px[2] = plte.entries[index].blue;
+      } else {
+        px[0] = px[1] = px[2] = 0;
+      }
+      if (nch == 4) {
+        px[3] = index < trns.n_type3_entries ? trns.type3_alpha[index] : 255;
+      }
+    }
+  }
+}
+
+// 1/2/4/8-bit gray, scaled to 8 bits (v * 255 / (2^bits - 1), exact
+// by bit replication); with tRNS, alpha 0 where the stored value is
+// the tRNS one.
+void ExpandGray(const std::vector<uint8_t>& raw, size_t row_bytes, size_t n,
+                size_t w, size_t h, int nch, int bits, const spng_trns& trns,
+                std::vector<uint8_t>* u8) {
+  u8->resize(n);
+  const unsigned scale = bits == 1   ? 255
+                         : bits == 2 ? 0x55
+                         : bits == 4 ? 0x11
+                                     : 1;
+  for (size_t y = 0; y < h; ++y) {
+    const uint8_t* in = raw.data() + y * row_bytes;
+    uint8_t* out = u8->data() + y * w * nch;
+    for (size_t x = 0; x < w; ++x) {
+      const unsigned v = PackedSample(in, x, bits);
+      out[x * nch] = static_cast<uint8_t>(v * scale);
+      if (nch == 2) out[x * nch + 1] = v == trns.gray ? 0 : 255;
+    }
+  }
+}
+
+// 8-bit RGB with a tRNS colour.
+void ExpandRgb8WithTrns(const std::vector<uint8_t>& raw, size_t row_bytes,
+                        size_t n, size_t w, size_t h, const spng_trns& trns,
+                        std::vector<uint8_t>* u8) {
+  u8->resize(n);
+  for (size_t y = 0; y < h; ++y) {
+    const uint8_t* in = raw.data() + y * row_bytes;
+    uint8_t* out = u8->data() + y * w * 4;
+    for (size_t x = 0; x < w; ++x) {
+      const uint8_t* p = in + x * 3;
+      std::memcpy(out + x * 4, p, 3);
+      out[x * 4 + 3] =
+          p[0] == trns.red && p[1] == trns.green && p[2] == trns.blue ? 0 : 255;
+    }
+  }
+}
+
+// The object mask of a Relief render (an rlMK chunk), if the file has one.
+Status ReadObjectMask(spng_ctx* ctx, size_t w, size_t h,
+                      std::vector<uint8_t>* mask) {
+  mask->clear();
+  uint32_t count = 0;
+  if (spng_get_unknown_chunks(ctx, nullptr, &count) == 0 && count > 0) {
+    std::vector<spng_unknown_chunk> chunks(count);
+    if (spng_get_unknown_chunks(ctx, chunks.data(), &count) == 0) {
+      for (const spng_unknown_chunk& c : chunks) {
+        if (std::memcmp(c.type, kMaskChunk, 4) != 0) continue;
+        const auto* data = static_cast<const uint8_t*>(c.data);
+        const size_t row = (w + 7) / 8;
+        std::vector<uint8_t> bits_in(row * h);
+        libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+        const bool ok =
+            d != nullptr && c.length >= 1 && data[0] == kMaskVersion &&
+            libdeflate_zlib_decompress(d, data + 1, c.length - 1,
+                                       bits_in.data(), bits_in.size(),
+                                       nullptr) == LIBDEFLATE_SUCCESS;
+        if (d) libdeflate_free_decompressor(d);
+        if (!ok) {
+          return Status::InvalidInput(
+              "its object mask (rlMK chunk) is corrupt");
+        }
+        mask->resize(w * h);
+        for (size_t y = 0; y < h; ++y) {
+          for (size_t x = 0; x < w; ++x) {
+            (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
+          }
+        }
+        break;
+      }
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
@@ -160,117 +290,17 @@ Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
     if (ret != 0) return Status::InvalidInput(SpngError(ret));
     const size_t row_bytes = raw_size / h;
     if (bits == 16) {
-      // Gray or RGB with a tRNS colour: alpha 0 where the pixel equals it.
-      u16->resize(n);
-      const int color = nch - 1;
-      const uint16_t key[3] = {
-          ct == SPNG_COLOR_TYPE_GRAYSCALE ? m.trns.gray : m.trns.red,
-          m.trns.green, m.trns.blue};
-      for (size_t y = 0; y < h; ++y) {
-        const uint16_t* in =
-            reinterpret_cast<const uint16_t*>(raw.data() + y * row_bytes);
-        uint16_t* out = u16->data() + y * w * nch;
-        for (size_t x = 0; x < w; ++x) {
-          bool transparent = true;
-          for (int c = 0; c < color; ++c) {
-            out[x * nch + c] = in[x * color + c];
-            transparent &= in[x * color + c] == key[c];
-          }
-          out[x * nch + color] = transparent ? 0 : 65535;
-        }
-      }
+      Expand16WithTrns(raw, row_bytes, n, w, h, nch, ct, m.trns, u16);
     } else if (ct == SPNG_COLOR_TYPE_INDEXED) {
-      // Palette to RGB(A). Indices past the palette are black and opaque,
-      // as libpng makes them.
-      u8->resize(n);
-      for (size_t y = 0; y < h; ++y) {
-        const uint8_t* in = raw.data() + y * row_bytes;
-        uint8_t* out = u8->data() + y * w * nch;
-        for (size_t x = 0; x < w; ++x) {
-          const unsigned index = PackedSample(in, x, bits);
-          uint8_t* px = out + x * nch;
-          if (index < m.plte.n_entries) {
-            px[0] = m.plte.entries[index].red;
-            px[1] = m.plte.entries[index].green;
-            px[2] = m.plte.entries[index].blue;
-          } else {
-            px[0] = px[1] = px[2] = 0;
-          }
-          if (nch == 4) {
-            px[3] = index < m.trns.n_type3_entries ? m.trns.type3_alpha[index]
-                                                   : 255;
-          }
-        }
-      }
+      ExpandPalette(raw, row_bytes, n, w, h, nch, bits, m.plte, m.trns, u8);
     } else if (ct == SPNG_COLOR_TYPE_GRAYSCALE) {
-      // 1/2/4/8-bit gray, scaled to 8 bits (v * 255 / (2^bits - 1), exact
-      // by bit replication); with tRNS, alpha 0 where the stored value is
-      // the tRNS one.
-      u8->resize(n);
-      const unsigned scale = bits == 1   ? 255
-                             : bits == 2 ? 0x55
-                             : bits == 4 ? 0x11
-                                         : 1;
-      for (size_t y = 0; y < h; ++y) {
-        const uint8_t* in = raw.data() + y * row_bytes;
-        uint8_t* out = u8->data() + y * w * nch;
-        for (size_t x = 0; x < w; ++x) {
-          const unsigned v = PackedSample(in, x, bits);
-          out[x * nch] = static_cast<uint8_t>(v * scale);
-          if (nch == 2) out[x * nch + 1] = v == m.trns.gray ? 0 : 255;
-        }
-      }
+      ExpandGray(raw, row_bytes, n, w, h, nch, bits, m.trns, u8);
     } else {
-      // 8-bit RGB with a tRNS colour.
-      u8->resize(n);
-      for (size_t y = 0; y < h; ++y) {
-        const uint8_t* in = raw.data() + y * row_bytes;
-        uint8_t* out = u8->data() + y * w * 4;
-        for (size_t x = 0; x < w; ++x) {
-          const uint8_t* p = in + x * 3;
-          std::memcpy(out + x * 4, p, 3);
-          out[x * 4 + 3] =
-              p[0] == m.trns.red && p[1] == m.trns.green && p[2] == m.trns.blue
-                  ? 0
-                  : 255;
-        }
-      }
+      ExpandRgb8WithTrns(raw, row_bytes, n, w, h, m.trns, u8);
     }
   }
 
-  // The object mask of a Relief render.
-  mask->clear();
-  uint32_t count = 0;
-  if (spng_get_unknown_chunks(m.ctx, nullptr, &count) == 0 && count > 0) {
-    std::vector<spng_unknown_chunk> chunks(count);
-    if (spng_get_unknown_chunks(m.ctx, chunks.data(), &count) == 0) {
-      for (const spng_unknown_chunk& c : chunks) {
-        if (std::memcmp(c.type, kMaskChunk, 4) != 0) continue;
-        const auto* data = static_cast<const uint8_t*>(c.data);
-        const size_t row = (w + 7) / 8;
-        std::vector<uint8_t> bits_in(row * h);
-        libdeflate_decompressor* d = libdeflate_alloc_decompressor();
-        const bool ok =
-            d != nullptr && c.length >= 1 && data[0] == kMaskVersion &&
-            libdeflate_zlib_decompress(d, data + 1, c.length - 1,
-                                       bits_in.data(), bits_in.size(),
-                                       nullptr) == LIBDEFLATE_SUCCESS;
-        if (d) libdeflate_free_decompressor(d);
-        if (!ok) {
-          return Status::InvalidInput(
-              "its object mask (rlMK chunk) is corrupt");
-        }
-        mask->resize(w * h);
-        for (size_t y = 0; y < h; ++y) {
-          for (size_t x = 0; x < w; ++x) {
-            (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
-          }
-        }
-        break;
-      }
-    }
-  }
-  return Status::Ok();
+  return ReadObjectMask(m.ctx, w, h, mask);
 }
 
 // ---------------------------------------------------------------------------
