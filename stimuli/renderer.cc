@@ -75,6 +75,25 @@ void FillBackground(const internal::GBuffer& g, int nch, float bg,
   }
 }
 
+// Runs body(begin, end) over [0, count) as parallel ranges of at least
+// `grain`, on `threads` threads (1: this one; 0: all).
+template <typename Body>
+void ParallelRanges(int threads, size_t count, size_t grain, const Body& body) {
+  auto run = [&] {
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, count, grain),
+        [&](const tbb::blocked_range<size_t>& r) { body(r.begin(), r.end()); });
+  };
+  if (threads == 1) {
+    body(size_t{0}, count);
+  } else if (threads > 1) {
+    tbb::task_arena arena(threads);
+    arena.execute(run);
+  } else {
+    run();
+  }
+}
+
 // The geometry of `scene`: the cached one when only light, mode or
 // background changed since the last render (key in *cached_key).
 bool CachedGeometry(const SceneOptions& scene, int width, int height,
@@ -276,23 +295,8 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
                             in.count, out);
     }
   };
-  // Runs the body over [0, count) as parallel ranges, on the threads the
-  // options ask for.
   auto parallel = [&](size_t count, size_t grain, const auto& body) {
-    auto run = [&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, count, grain),
-                        [&](const tbb::blocked_range<size_t>& r) {
-                          body(r.begin(), r.end());
-                        });
-    };
-    if (options.threads == 1) {
-      body(size_t{0}, count);
-    } else if (options.threads > 1) {
-      tbb::task_arena arena(options.threads);
-      arena.execute(run);
-    } else {
-      run();
-    }
+    ParallelRanges(options.threads, count, grain, body);
   };
 
   ::relief::ScopedStage stage("render");
