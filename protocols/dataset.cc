@@ -74,6 +74,12 @@ Result<Json> ParseDescription(std::string_view text, const std::string& path) {
     return Status::InvalidInput(path +
                                 ": GeneratedBy must be an array of objects");
   }
+  // The fields BIDS defines as strings, which the update reads or keeps.
+  for (const char* key : {"Name", "BIDSVersion", "DatasetType"}) {
+    if (j.contains(key) && !j[key].is_string()) {
+      return Status::InvalidInput(path + ": " + key + " must be a string");
+    }
+  }
   return j;
 }
 

@@ -218,6 +218,8 @@ TEST(DatasetTest, MalformedDatasetFilesAreRefusedBeforeASessionIsWritten) {
        "dataset_description.json: not a JSON object"},
       {"dataset_description.json", R"({"GeneratedBy": {"Name": "x"}})",
        "dataset_description.json: GeneratedBy must be an array of objects"},
+      {"dataset_description.json", R"({"Name": 7})",
+       "dataset_description.json: Name must be a string"},
       {"participants.json", "{", "participants.json: not valid JSON"},
       {"participants.tsv", "participant_id\tage\nsub-a\t1\nsub-b\n",
        "participants.tsv: line 3 has 1 fields, the header 2"},
