@@ -48,9 +48,10 @@ target_link_libraries(relief_presentation PUBLIC relief::protocols
 relief_set_warnings(relief_presentation)
 # The window of relief run, relief view and relief display-test, and the
 # runner's display program: its fragment shader embeds the display
-# transfer's shared source (display_transfer.inc), which presentation.cc
-# compiles as C++.
-set(relief_display_in ${CMAKE_CURRENT_SOURCE_DIR}/display_transfer.inc)
+# transfer's shared source (stimuli/include/relief/stimuli/
+# display_transfer.inc), which presentation.cc compiles as C++.
+set(relief_display_in
+    ${PROJECT_SOURCE_DIR}/stimuli/include/relief/stimuli/display_transfer.inc)
 set(relief_display_out
     ${PROJECT_BINARY_DIR}/generated/app/display_transfer_glsl.h)
 add_custom_command(
@@ -60,7 +61,7 @@ add_custom_command(
           -DNAMESPACE=relief::app
           -P ${PROJECT_SOURCE_DIR}/stimuli/gl/embed_text.cmake
   DEPENDS ${relief_display_in} ${PROJECT_SOURCE_DIR}/stimuli/gl/embed_text.cmake
-  COMMENT "Embedding app/display_transfer.inc into the display program"
+  COMMENT "Embedding display_transfer.inc into the display program"
   VERBATIM)
 add_library(relief_display STATIC window.cc display_program.cc
             x11_readback.cc ${relief_display_out})

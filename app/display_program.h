@@ -1,9 +1,10 @@
 // What the experiment runner draws with: one GL program that shows constant
 // grays, stimulus images and stripe patterns through the display transfer
 // (gamma or a calibration table, optional dithering) of the shared source
-// app/display_transfer.inc, evaluated per pixel in the fragment shader, and
-// raw 8-bit patches that bypass it (the photodiode marker). The C++ side of
-// the same source is DisplayTransfer (app/presentation.h).
+// stimuli/include/relief/stimuli/display_transfer.inc, evaluated per pixel in
+// the fragment shader, and raw 8-bit patches that bypass it (the photodiode
+// marker). The C++ side of the same source is DisplayTransfer
+// (app/presentation.h).
 #ifndef RELIEF_APP_DISPLAY_PROGRAM_H_
 #define RELIEF_APP_DISPLAY_PROGRAM_H_
 

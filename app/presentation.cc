@@ -93,24 +93,7 @@ double DisplayTransfer::Map(double linear) const {
 }
 
 double DisplayTransfer::Luminance(double drive) const {
-  if (!(drive >= 0)) drive = 0;
-  drive = std::min(drive, 1.0);
-  switch (kind_) {
-    case Kind::kIdentity:
-      return drive;
-    case Kind::kGamma:
-      return std::pow(drive, gamma_);
-    case Kind::kCalibration: {
-      const double d = drive * 255.0;
-      size_t i = 1;
-      while (i + 1 < table_.size() && table_[i].first < d) ++i;
-      const auto& [d0, l0] = table_[i - 1];
-      const auto& [d1, l1] = table_[i];
-      const double f = std::clamp((d - d0) / double(d1 - d0), 0.0, 1.0);
-      return l0 + f * (l1 - l0);
-    }
-  }
-  return drive;
+  return formula_.ReliefDisplayLuminance(drive);
 }
 
 double BayerThreshold(int x, int y) {

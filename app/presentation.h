@@ -3,9 +3,9 @@
 // luminance calibration table, spatial dithering), how frame timing is read
 // from buffer swaps (the refresh rate, dropped frames), and which GLFW key a
 // protocol key name is. DisplayTransfer's formulas are written once
-// (app/display_transfer.inc): this class evaluates them in double, the
-// runner's shader (app/display_program.h) in float, and a test sweeps every
-// 8-bit level through both.
+// (stimuli/include/relief/stimuli/display_transfer.inc): this class evaluates
+// them in double, the runner's shader (app/display_program.h) in float, and a
+// test sweeps every 8-bit level through both.
 #ifndef RELIEF_APP_PRESENTATION_H_
 #define RELIEF_APP_PRESENTATION_H_
 
@@ -16,11 +16,13 @@
 #include <utility>
 #include <vector>
 
-#include "display_formula.h"
 #include "relief/protocols/frame_record.h"
 #include "relief/protocols/protocol.h"
+#include "relief/stimuli/display_formula.h"
 
 namespace relief::app {
+
+namespace display_formula = stimuli::display_formula;
 
 /// Maps a rendered gray value, read as linear luminance relative to the
 /// display's range (0 = the lowest, 1 = the highest luminance it shows),
@@ -56,7 +58,8 @@ class DisplayTransfer {
   int dither_bits() const { return dither_bits_; }
   /// kCalibration: the table's (digital value, cd/m²) points; else empty.
   const std::vector<std::pair<int, double>>& table() const { return table_; }
-  /// The parameters of the shared source (app/display_transfer.inc).
+  /// The parameters of the shared source
+  /// (stimuli/include/relief/stimuli/display_transfer.inc).
   const display_formula::Formula& formula() const { return formula_; }
 
   /// The drive value in [0, 1] for `linear` (clamped to [0, 1]; NaN gives

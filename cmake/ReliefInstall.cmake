@@ -62,10 +62,11 @@ function(relief_install_library target component public_deps)
   endif()
   install(TARGETS ${target} EXPORT Relief-${component}-targets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  # include/relief/<component>/ only: internal/ headers are not installed.
+  # include/relief/<component>/ only (with the shared sources the public
+  # headers include): internal/ headers are not installed.
   install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/
     DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-    FILES_MATCHING PATTERN "*.h")
+    FILES_MATCHING PATTERN "*.h" PATTERN "*.inc")
   install(EXPORT Relief-${component}-targets NAMESPACE Relief::
     DESTINATION ${RELIEF_INSTALL_CMAKEDIR})
 endfunction()

@@ -1,9 +1,9 @@
 // The display transfer on the GPU against the CPU: every 8-bit level
 // through the runner's display program (app/display_program.h, the shared
-// source app/display_transfer.inc in float GLSL) and through
-// DisplayTransfer (the same source in double C++), for gamma, calibration
-// tables and each dither depth, at every 4 x 4 dither phase; plus the raw
-// marker levels and the stripe pattern. Offscreen (EGL, llvmpipe here).
+// source stimuli/include/relief/stimuli/display_transfer.inc in float GLSL) and
+// through DisplayTransfer (the same source in double C++), for gamma,
+// calibration tables and each dither depth, at every 4 x 4 dither phase; plus
+// the raw marker levels and the stripe pattern. Offscreen (EGL, llvmpipe here).
 #include <epoxy/gl.h>
 #include <gtest/gtest.h>
 

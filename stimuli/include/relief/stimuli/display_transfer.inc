@@ -3,10 +3,12 @@
 // relative to the display's range (0 = its lowest, 1 = its highest), becomes
 // the 8-bit value a pixel shows (docs/GL.md, "The display transfer").
 //
-// The C++ side (app/display_formula.h) includes this file inside a class,
-// in double precision; the runner's fragment shader (app/display_program.cc)
-// gets it embedded at build time, in float, with the parameters as a
-// uniform. The macros:
+// The C++ side (relief/stimuli/display_formula.h) includes this file inside
+// a class, in double precision: relief run's DisplayTransfer
+// (app/presentation.h) and the encodings of image files for a display
+// (relief/stimuli/image_encoding.h) evaluate it there. The runner's fragment
+// shader (app/display_program.cc) gets it embedded at build time, in float,
+// with the parameters as a uniform. The macros:
 //   RELIEF_FLOAT    double in C++, float in GLSL
 //   RELIEF_STORAGE  empty in C++ (a member), `uniform` in GLSL
 //   RELIEF_CONST    `const` in C++ (the functions are const members), empty
@@ -48,6 +50,30 @@ RELIEF_FLOAT ReliefDisplayMap(RELIEF_FLOAT linear) RELIEF_CONST {
     return (d0 + f * (d1 - d0)) / 255.0;
   }
   return linear;
+}
+
+// The forward transfer, ReliefDisplayMap's inverse: what drive value `drive`
+// (clamped to [0, 1]; NaN gives 0) shows. For a calibration table, the
+// luminance in cd/m2, interpolated linearly between the table's points;
+// otherwise the relative luminance drive^gamma (or drive).
+RELIEF_FLOAT ReliefDisplayLuminance(RELIEF_FLOAT drive) RELIEF_CONST {
+  if (!(drive >= 0.0)) drive = 0.0;
+  drive = min(drive, 1.0);
+  if (relief_transfer.kind == 1) return pow(drive, relief_transfer.gamma);
+  if (relief_transfer.kind == 2) {
+    RELIEF_FLOAT d = drive * 255.0;
+    int i = 1;
+    while (i + 1 < relief_transfer.table_n && relief_transfer.table_d[i] < d) {
+      ++i;
+    }
+    RELIEF_FLOAT d0 = relief_transfer.table_d[i - 1];
+    RELIEF_FLOAT d1 = relief_transfer.table_d[i];
+    RELIEF_FLOAT l0 = relief_transfer.table_l[i - 1];
+    RELIEF_FLOAT l1 = relief_transfer.table_l[i];
+    RELIEF_FLOAT f = clamp((d - d0) / (d1 - d0), 0.0, 1.0);
+    return l0 + f * (l1 - l0);
+  }
+  return drive;
 }
 
 // The rank 0..15 of pixel (x, y) in the 4 x 4 Bayer matrix
