@@ -1,7 +1,9 @@
 // relief render: one stimulus image (SPEC §6).
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 
 #include "backend.h"
@@ -20,6 +22,7 @@ namespace {
 struct RenderCommandFlags {
   RenderFlags render;
   ImageFlags image;
+  EncodeFlags encode;
   std::string out;
   std::string stats;
   std::string mask;
@@ -37,6 +40,15 @@ int RunRender(const RenderCommandFlags& f) {
   stats_options.black_level = f.black_level;
   std::string why;
   if (!stats_options.IsValid(&why)) throw UsageError("--black-level: " + why);
+  std::string extension = std::filesystem::path(f.out).extension().string();
+  if (!extension.empty()) extension = extension.substr(1);
+  for (char& c : extension) c = static_cast<char>(std::tolower(c));
+  const stimuli::ImageEncoding encoding = ParseEncodeFlags(f.encode, extension);
+  if (!encoding.is_none() && f.render.linear) {
+    throw UsageError(
+        "--encode and --linear both encode the output; give one (--linear "
+        "writes sRGB values untagged, --encode srgb tags them)");
+  }
   RequireOutputFolder(f.out, "--out");
   if (!f.mask.empty()) RequireOutputFolder(f.mask, "--mask");
   if (!f.stats.empty()) RequireOutputFolder(f.stats, "--stats");
@@ -63,6 +75,9 @@ int RunRender(const RenderCommandFlags& f) {
     stats_json["phi_deg"] = options.scene.phi_deg;
     stats_json["width"] = result.width;
     stats_json["height"] = result.height;
+    if (!encoding.is_none()) {  // the statistics are of the linear values
+      stats_json["image_encoding"] = encoding.Name();
+    }
   }
 
   const float* pixels = result.pixels.data();
@@ -81,12 +96,18 @@ int RunRender(const RenderCommandFlags& f) {
   stimuli::ImageWriteOptions write;
   write.png_level = f.image.png_level;
   write.object_mask = &result.mask();
+  write.encoding = &encoding;
+  const stimuli::SampleFormat format =
+      f.encode.bit_depth == 8    ? stimuli::SampleFormat::kUInt8
+      : f.encode.bit_depth == 16 ? stimuli::SampleFormat::kUInt16
+                                 : result.format;
   Status status =
       stimuli::WriteImageFile(f.out, result.width, result.height,
-                              result.channels, pixels, result.format, write);
+                              result.channels, pixels, format, write);
   if (!status.ok()) return WriteFailure("render", status);
   if (!f.mask.empty()) {
     write.object_mask = nullptr;
+    write.encoding = nullptr;  // coverage, not luminance
     status = stimuli::WriteImageFile(f.mask, result.width, result.height, 1,
                                      result.coverage->fraction.data(),
                                      stimuli::SampleFormat::kUInt8, write);
@@ -109,6 +130,7 @@ Command AddRenderCommand(CLI::App& parent) {
       "in one shading mode (warp, diffuse, blackshot, 2.5d).");
   AddRenderFlags(app, &flags->render);
   AddPngLevelFlag(app, &flags->image);
+  AddEncodeFlags(app, &flags->encode);
   AddMemoryFlag(app, &flags->image);
   app->add_option("--out", flags->out,
                   "output image; its extension picks the format (PNG, TIFF, "

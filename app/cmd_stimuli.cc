@@ -45,7 +45,8 @@ struct StimuliFlags {
   int session = 1;
   std::string levels;
   std::string format = "png";
-  ImageFlags image;  // --png-level, --max-memory
+  ImageFlags image;    // --png-level, --max-memory
+  EncodeFlags encode;  // --encode, --bit-depth
   bool force = false;
   int jobs = 0;
   std::string backend = "cpu";
@@ -452,8 +453,10 @@ std::vector<protocols::ExportFormat> ExportFormats(CLI::App* app,
 
 int WriteExports(const StimuliFlags& flags, const protocols::Protocol& protocol,
                  const std::vector<protocols::StimulusItem>& items,
-                 const std::vector<protocols::ExportFormat>& formats) {
+                 const std::vector<protocols::ExportFormat>& formats,
+                 const stimuli::ImageEncoding& encoding) {
   protocols::ExportOptions options;
+  options.encoding = encoding;
   options.out_dir = flags.out;
   options.image_extension = flags.format;
   options.path_prefix = flags.export_prefix;
@@ -512,8 +515,8 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
     throw UsageError("--session needs --observer");
   }
   if (merging) {
-    for (const char* name :
-         {"--force", "--jobs", "--backend", "--shard", "--format"}) {
+    for (const char* name : {"--force", "--jobs", "--backend", "--shard",
+                             "--format", "--encode", "--bit-depth"}) {
       if (app->get_option(name)->count() > 0) {
         throw UsageError(std::string(name) + " is not used with --merge");
       }
@@ -540,6 +543,8 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   // A GL context serves one thread at a time: one job.
   options.jobs = BackendIsSerial(flags.backend) ? 1 : flags.jobs;
   options.software_version = std::string(kVersion);
+  options.encoding = ParseEncodeFlags(flags.encode, flags.format);
+  options.bit_depth = flags.encode.bit_depth;
   if (!options.IsValid(&why)) throw UsageError(why);
 
   std::vector<protocols::StimulusItem> items;
@@ -600,6 +605,20 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
         {"staircase_levels", levels.empty() ? "n/a" : Join(levels, ",")}};
   }
 
+  // The encoding and bit depth in the sidecar (only when given, so that
+  // the default's sidecar is as it always was).
+  if (!options.encoding.is_none()) {
+    options.generator.emplace_back("image_encoding", options.encoding.Name());
+    if (options.encoding.kind() == stimuli::ImageEncoding::Kind::kCalibration) {
+      options.generator.emplace_back("calibration",
+                                     options.encoding.TableText());
+    }
+  }
+  if (options.bit_depth != 0) {
+    options.generator.emplace_back("bit_depth",
+                                   std::to_string(options.bit_depth));
+  }
+
   ProgressBar bar("relief stimuli");
   options.progress = [&bar](const protocols::GenerateProgress& p) {
     bar.Update(p.done, p.to_render, p.elapsed_s);
@@ -637,7 +656,8 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
                 summary.manifest_path.c_str());
   }
   if (exported_protocol) {
-    return WriteExports(flags, *exported_protocol, items, exports);
+    return WriteExports(flags, *exported_protocol, items, exports,
+                        options.encoding);
   }
   return 0;
 }
@@ -677,6 +697,7 @@ Command AddStimuliCommand(CLI::App& parent) {
                   "bit depth is kept where the format allows)")
       ->capture_default_str();
   AddPngLevelFlag(app, &flags->image);
+  AddEncodeFlags(app, &flags->encode);
   AddMemoryFlag(app, &flags->image);
   app->add_flag("--force", flags->force,
                 "render every stimulus, also those that are up to date");
@@ -697,16 +718,18 @@ Command AddStimuliCommand(CLI::App& parent) {
                   "manifest.tsv (refused unless they are all the shards of one "
                   "set)")
       ->expected(1, -1);
-  app->add_option("--export", flags->exports,
-                  "also write files for another presenter (PROTOCOL only, "
-                  "the whole set): psychopy (a Builder conditions file, "
-                  "psychopy-conditions.csv, and psychopy-practice.csv), "
-                  "jspsych (a jsPsych 7 timeline with its preload list, "
-                  "jspsych-timeline.json and .js); one row per condition and "
-                  "test placement (staircases: per level too), or with "
-                  "--observer per trial of that session (psychopy-sub-ID_ses-"
-                  "N.csv, jspsych-sub-ID_ses-N.json). Images are linear gray "
-                  "values, untagged (docs/INTEROP.md)")
+  app->add_option(
+         "--export", flags->exports,
+         "also write files for another presenter (PROTOCOL only, "
+         "the whole set): psychopy (a Builder conditions file, "
+         "psychopy-conditions.csv, and psychopy-practice.csv), "
+         "jspsych (a jsPsych 7 timeline with its preload list, "
+         "jspsych-timeline.json and .js); one row per condition and "
+         "test placement (staircases: per level too), or with "
+         "--observer per trial of that session (psychopy-sub-ID_ses-"
+         "N.csv, jspsych-sub-ID_ses-N.json). The images are as --encode "
+         "writes them; the jsPsych file says how in image_encoding "
+         "(docs/INTEROP.md)")
       ->delimiter(',');
   app->add_option("--export-prefix", flags->export_prefix,
                   "put this in front of every image path of --export (e.g. "
@@ -727,9 +750,18 @@ Command AddStimuliCommand(CLI::App& parent) {
       "image (the same content hash) are rendered once.\n"
       "Skip what is done: a stimulus whose file exists with the same input "
       "hash (spec, texture and mesh file bytes, renderer version, backend, "
-      "format) in a manifest in DIR is not rendered again. An image under its "
+      "format, --encode, --bit-depth) in a manifest in DIR is not rendered "
+      "again. An image under its "
       "final name is always whole; after an interruption (Ctrl-C: clean "
       "stop; kill) run again to complete the set.\n"
+      "The images' values: by default the renderer's linear values "
+      "(proportional to the intended luminance, 0 and 1 the display's lowest "
+      "and highest), untagged, which relief run shows through the protocol's "
+      "gamma or calibration table. For a presenter that sends values to the "
+      "screen unchanged (a browser, PsychoPy without a calibrated monitor), "
+      "--encode writes what the display must be sent instead, and tags it "
+      "(gAMA, sRGB, iCCP). The manifest's statistics are those of the "
+      "linear values either way.\n"
       "Exit status: 0 success, 2 bad input, 1 internal error, 130 "
       "interrupted. See protocols/README.md, \"Generating stimuli\".");
   return {app, [app, flags] { return Run(app, *flags); }};

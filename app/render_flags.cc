@@ -107,6 +107,43 @@ void ApplyImageFlags(const ImageFlags& f) {
   }
 }
 
+void AddEncodeFlags(CLI::App* app, EncodeFlags* f) {
+  app->add_option(
+      "--encode", f->encode,
+      "write the values a display must be sent for the intended luminance, "
+      "tagged in the PNG: linear (the values, gAMA 1.0), gamma:G (v = "
+      "t^(1/G), G in [0.5, 5], gAMA 1/G), srgb (the sRGB encoding, sRGB "
+      "chunk), calibration:FILE (the inverse of a luminance table, as relief "
+      "run applies it, with an ICC profile; FILE: lines 'value cd_m2', "
+      "digital values 0..255). Default: the linear values, untagged, as "
+      "relief run expects them. PNG only; statistics are always those of "
+      "the linear values (docs/INTEROP.md)");
+  app->add_option("--bit-depth", f->bit_depth,
+                  "8 or 16 bits per sample (default: the texture's), e.g. 16 "
+                  "so that encoded values keep their precision");
+}
+
+stimuli::ImageEncoding ParseEncodeFlags(const EncodeFlags& f,
+                                        const std::string& extension) {
+  if (f.bit_depth != 0 && f.bit_depth != 8 && f.bit_depth != 16) {
+    throw UsageError("--bit-depth " + std::to_string(f.bit_depth) +
+                     " is not 8 or 16");
+  }
+  if (f.encode.empty()) return {};
+  Result<stimuli::ImageEncoding> encoding =
+      stimuli::ImageEncoding::Parse(f.encode);
+  if (!encoding.ok()) {
+    throw UsageError("--encode " + encoding.status().message());
+  }
+  if (extension != "png") {
+    throw UsageError("--encode " + encoding->Name() +
+                     " writes PNG files only (their tags declare the "
+                     "encoding), not ." +
+                     extension);
+  }
+  return std::move(*encoding);
+}
+
 void RequireOutputFolder(const std::string& path, const std::string& flag) {
   const size_t slash = path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? "."

@@ -7,6 +7,7 @@
 
 #include "relief/base/status.h"
 
+#include "relief/stimuli/image_encoding.h"
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/texture.h"
@@ -64,6 +65,21 @@ void AddPngLevelFlag(CLI::App* app, ImageFlags* flags);
 /// Applies --max-memory (stimuli::SetMemoryBudget) and checks --png-level;
 /// throws UsageError naming the flag.
 void ApplyImageFlags(const ImageFlags& flags);
+
+/// How rendered values are written for a display: `--encode` and
+/// `--bit-depth` (relief/stimuli/image_encoding.h, docs/INTEROP.md).
+struct EncodeFlags {
+  std::string encode;  // empty: linear values, untagged (the default)
+  int bit_depth = 0;   // 8 or 16; 0: the render's (the texture's)
+};
+/// Declares --encode and --bit-depth on `app`.
+void AddEncodeFlags(CLI::App* app, EncodeFlags* flags);
+/// The encoding --encode asks for (kNone without it), checked with the
+/// output's file extension `extension` (lower case, no dot): encodings are
+/// written as PNG only. Throws UsageError naming the flag and the value
+/// (or the calibration file and its line).
+stimuli::ImageEncoding ParseEncodeFlags(const EncodeFlags& flags,
+                                        const std::string& extension);
 
 /// Refuses (UsageError, exit status 2) an output path whose folder does not
 /// exist, naming `flag`; checked before anything is rendered.

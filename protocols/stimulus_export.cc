@@ -234,6 +234,24 @@ double Milliseconds(const Duration& d, double refresh_hz) {
                                                  : d.value * 1000 / refresh_hz;
 }
 
+// The PNG tag that declares `encoding`.
+std::string EncodingTag(const stimuli::ImageEncoding& encoding) {
+  using Kind = stimuli::ImageEncoding::Kind;
+  switch (encoding.kind()) {
+    case Kind::kNone:
+      return "none";
+    case Kind::kLinear:
+      return "gAMA 1.0";
+    case Kind::kGamma:
+      return "gAMA 1/" + FormatShortest(encoding.gamma());
+    case Kind::kSrgb:
+      return "sRGB";
+    case Kind::kCalibration:
+      return "iCCP";
+  }
+  return "none";
+}
+
 Json Timeline(const Context& x, const std::vector<Row>& trials,
               const std::vector<Row>& practice, bool per_trial) {
   const Protocol& p = x.protocol;
@@ -249,14 +267,11 @@ Json Timeline(const Context& x, const std::vector<Row>& trials,
                    ? "one per trial of sub-" + x.options.observer + " ses-" +
                          std::to_string(x.options.session)
                    : std::string("one per condition and test placement")}};
+  const stimuli::ImageEncoding& encoding = x.options.encoding;
   j["image_encoding"] = {
-      {"values", "linear"},
-      {"description",
-       "8-bit or 16-bit gray values as the renderer computed them, "
-       "proportional to the intended luminance, with no gamma, sRGB or ICC "
-       "tag; relief run shows them through the display's gamma or "
-       "calibration table. A presenter that sends them to the screen "
-       "unchanged shows other luminances (docs/INTEROP.md)."}};
+      {"values", encoding.is_none() ? "linear" : encoding.Name()},
+      {"tag", EncodingTag(encoding)},
+      {"description", encoding.Description() + " (docs/INTEROP.md)."}};
   j["design"] = std::string(DesignName(p.design));
   j["layout"] = std::string(LayoutName(p.layout));
   j["question"] = p.experiment.question;

@@ -121,6 +121,27 @@ std::string WriteIfChanged(const std::string& path,
   return WriteFileAtomic(path, content).message();
 }
 
+// What the encoding and bit depth add to every input hash: nothing for the
+// defaults, so that their hashes (and manifests) stay as they were.
+std::string EncodingContext(const GenerateOptions& options) {
+  std::string context;
+  if (!options.encoding.is_none()) {
+    context += "\nencoding=" + options.encoding.Key();
+  }
+  if (options.bit_depth != 0) {
+    context += "\nbit_depth=" + std::to_string(options.bit_depth);
+  }
+  return context;
+}
+
+// The files' sample format: the render's, or the one --bit-depth asks for.
+stimuli::SampleFormat FileSampleFormat(stimuli::SampleFormat rendered,
+                                       int bit_depth) {
+  if (bit_depth == 8) return stimuli::SampleFormat::kUInt8;
+  if (bit_depth == 16) return stimuli::SampleFormat::kUInt16;
+  return rendered;
+}
+
 }  // namespace
 
 bool GenerateOptions::IsValid(std::string* why) const {
@@ -134,6 +155,14 @@ bool GenerateOptions::IsValid(std::string* why) const {
                 "' is not an image file extension (png, tif, exr, ...)");
   }
   if (jobs < 0 || jobs > 4096) return fail("--jobs must be in [0, 4096]");
+  if (bit_depth != 0 && bit_depth != 8 && bit_depth != 16) {
+    return fail("--bit-depth " + std::to_string(bit_depth) + " is not 8 or 16");
+  }
+  if (!encoding.is_none() && format != "png") {
+    return fail("--encode " + encoding.Name() +
+                " needs --format png (the tags that declare the encoding are "
+                "PNG's)");
+  }
   if (!shard.IsValid(why)) return false;
   if (!(checkpoint_s > 0)) return fail("checkpoint_s must be > 0");
   return true;
@@ -179,7 +208,8 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
   // so that shards of different sets never merge).
   StimulusInputHasher hasher(
       "backend=" + options.backend_name + "\nformat=" + options.format +
-      "\nmanifest_version=" + std::to_string(kManifestVersion));
+      "\nmanifest_version=" + std::to_string(kManifestVersion) +
+      EncodingContext(options));
   std::vector<std::string> input_hashes(items.size());
   std::string fingerprint_text;
   for (const auto& [key, value] : options.generator) {
@@ -344,13 +374,16 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
         write.object_mask = &image.mask();
         write.temporary_path = (staging.path() / p.file).string();
         write.sync_folder = false;  // once, before the manifest lists it
+        write.encoding = &options.encoding;
         stimuli::ImageWriteResult result;
         Status status;
         {
           ::relief::ScopedStage stage("encode+write");
-          status = stimuli::WriteImageFile(target, image.width, image.height,
-                                           image.channels, image.pixels.data(),
-                                           image.format, write, &result);
+          status = stimuli::WriteImageFile(
+              target, image.width, image.height, image.channels,
+              image.pixels.data(),
+              FileSampleFormat(image.format, options.bit_depth), write,
+              &result);
         }
         ok = status.ok();
         if (!ok) {

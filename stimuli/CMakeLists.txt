@@ -7,6 +7,7 @@ relief_add_library(relief_stimuli relief::stimuli
     builtin_meshes.cc
     builtin_textures.cc
     calibration.cc
+    image_encoding.cc
     image_io.cc
     mesh.cc
     random_field.cc

@@ -20,6 +20,7 @@
 #include "internal/png_codec.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
+#include "relief/stimuli/image_encoding.h"
 
 namespace relief::stimuli {
 
@@ -728,13 +729,39 @@ Status WriteImageFile(const std::string& path, int width, int height,
                                : options.temporary_path;
   const Durability durability = options.durability;
 
+  const ImageEncoding* encoding =
+      options.encoding != nullptr && !options.encoding->is_none()
+          ? options.encoding
+          : nullptr;
+  if (encoding != nullptr && ext != "png") {
+    return Status::InvalidInput(path + ": images encoded for a display (" +
+                                encoding->Name() +
+                                ") are written as PNG only, whose tags "
+                                "declare the encoding");
+  }
   if (ext == "png" || ext == "pgm" || ext == "ppm" || ext == "pnm") {
     std::string bytes;
     if (ext == "png") {
       const int bits = format == SampleFormat::kUInt8 ? 8 : 16;
-      const Status s =
-          in::EncodePng(width, height, channels, bits, pixels,
-                        options.png_level, options.object_mask, &bytes);
+      std::vector<float> encoded;
+      if (encoding != nullptr) {
+        const size_t n = size_t(width) * size_t(height) * size_t(channels);
+        encoded.resize(n);
+        // Alpha (the last channel of 2 or 4) is coverage, not luminance.
+        const bool alpha = channels == 2 || channels == 4;
+        for (size_t i = 0; i < n; ++i) {
+          const bool is_alpha =
+              alpha && i % size_t(channels) == size_t(channels) - 1;
+          encoded[i] = is_alpha
+                           ? pixels[i]
+                           : static_cast<float>(encoding->Encode(pixels[i]));
+        }
+      }
+      const Status s = in::EncodePng(
+          width, height, channels, bits,
+          encoding != nullptr ? encoded.data() : pixels, options.png_level,
+          options.object_mask, &bytes,
+          encoding != nullptr ? encoding->PngChunks(channels) : std::string());
       if (!s.ok()) return Status::Internal(path + ": " + s.message());
     } else {
       if (channels != 1 && channels != 3) {

@@ -343,13 +343,22 @@ void Put32(std::string* s, uint32_t v) {
   s->append(b, 4);
 }
 
-void AppendChunk(std::string* out, const char type[4], const void* data,
-                 size_t size) {
+}  // namespace
+
+void AppendPngChunk(std::string* out, const char type[4], const void* data,
+                    size_t size) {
   Put32(out, static_cast<uint32_t>(size));
   const size_t start = out->size();
   out->append(type, 4);
   if (size > 0) out->append(static_cast<const char*>(data), size);
   Put32(out, libdeflate_crc32(0, out->data() + start, size + 4));
+}
+
+namespace {
+
+void AppendChunk(std::string* out, const char type[4], const void* data,
+                 size_t size) {
+  AppendPngChunk(out, type, data, size);
 }
 
 enum Filter : uint8_t {
@@ -460,7 +469,8 @@ Filter FixedFilter(int level) { return level == 0 ? kNone : kPaeth; }
 
 Status EncodePng(int width, int height, int channels, int bit_depth,
                  const float* pixels, int level,
-                 const std::vector<uint8_t>* mask, std::string* out) {
+                 const std::vector<uint8_t>* mask, std::string* out,
+                 std::string_view color_chunks) {
   if (width <= 0 || height <= 0 || channels < 1 || channels > 4 ||
       (bit_depth != 8 && bit_depth != 16) || level < kMinPngLevel ||
       level > kMaxPngLevel) {
@@ -545,7 +555,7 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   }
 
   out->clear();
-  out->reserve(idat_size + mask_chunk.size() + 128);
+  out->reserve(idat_size + mask_chunk.size() + color_chunks.size() + 128);
   out->append(reinterpret_cast<const char*>(kSignature), 8);
   uint8_t ihdr[13];
   const uint32_t wh[2] = {uint32_t(width), uint32_t(height)};
@@ -559,6 +569,7 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   ihdr[10] = ihdr[11] = ihdr[12] = 0;  // deflate, adaptive filtering, no
                                        // interlace
   AppendChunk(out, "IHDR", ihdr, sizeof(ihdr));
+  out->append(color_chunks);
   if (!mask_chunk.empty()) {
     AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
   }

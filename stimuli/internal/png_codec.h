@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "relief/base/status.h"
@@ -53,12 +54,18 @@ class PngReader {
 /// top to bottom; clamped to [0, 1], NaN as 0) as a PNG of `bit_depth` 8
 /// (round(255 v)) or 16 (round(65535 v)) into `out`. With `mask` (width x
 /// height, nonzero = object) that is not all object, the mask is stored in
-/// an rlMK chunk (docs/STIMULI.md) for relief stats.
+/// an rlMK chunk (docs/STIMULI.md) for relief stats. `color_chunks`
+/// (whole chunks, e.g. ImageEncoding::PngChunks) go right after IHDR.
 Status EncodePng(int width, int height, int channels, int bit_depth,
                  const float* pixels, int level,
-                 const std::vector<uint8_t>* mask, std::string* out);
+                 const std::vector<uint8_t>* mask, std::string* out,
+                 std::string_view color_chunks = {});
 // `level`: 0 (stored, no compression) to 12 (smallest, slowest), as
 // ImageWriteOptions::png_level.
+
+/// Appends a PNG chunk: its length, `type`, `data` and CRC.
+void AppendPngChunk(std::string* out, const char type[4], const void* data,
+                    size_t size);
 
 /// Rounds floats to 8 or 16 bits as EncodePng does (clamped, NaN as 0,
 /// halves away from zero): round(255 v) or round(65535 v).

@@ -32,6 +32,7 @@
 #include "relief/base/status.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/image_encoding.h"
 
 namespace relief::protocols {
 
@@ -57,6 +58,9 @@ struct ExportOptions {
   std::vector<double> staircase_levels;
   /// Written to the jsPsych file's "generator".
   std::string software_version = "unknown";
+  /// How the images were encoded (GenerateOptions::encoding), for the
+  /// jsPsych file's "image_encoding".
+  stimuli::ImageEncoding encoding;
 };
 
 /// The conditions-file columns, in order, for rows per trial or not.

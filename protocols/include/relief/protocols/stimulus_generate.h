@@ -7,7 +7,8 @@
 //                                manifest-shard-I-of-N.tsv and .json)
 //
 // Skip what is done: a stimulus whose input hash (the StimulusInputHasher of
-// its spec, texture and mesh bytes, versions, backend and format) equals
+// its spec, texture and mesh bytes, versions, backend, format and, when
+// given, encoding and bit depth) equals
 // that of a row of any manifest*.tsv in DIR, and whose file is the one that
 // row describes (its size and SHA-256), is not rendered again; its
 // statistics are taken from that row. A missing, truncated or changed file
@@ -38,6 +39,7 @@
 
 #include "relief/protocols/stimulus_render.h"
 #include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/image_encoding.h"
 #include "relief/stimuli/image_io.h"
 
 namespace relief::protocols {
@@ -56,6 +58,14 @@ struct GenerateOptions {
   std::string format = "png";
   /// PNG compression level (stimuli::ImageWriteOptions::png_level).
   int png_level = stimuli::kDefaultPngLevel;
+  /// The files' encoding for a display (relief/stimuli/image_encoding.h):
+  /// the default (kNone) writes the linear values untagged, as always;
+  /// another encoding needs format png and is part of every input hash.
+  /// Statistics stay those of the linear values.
+  stimuli::ImageEncoding encoding;
+  /// The files' bit depth: 8 or 16, or 0 for the render's (the texture's);
+  /// part of every input hash when not 0.
+  int bit_depth = 0;
   /// Render every stimulus, even those that are up to date.
   bool force = false;
   /// Concurrent renders (and the cap on the threads they use); 0: every

@@ -19,6 +19,8 @@
 
 namespace relief::stimuli {
 
+class ImageEncoding;
+
 // ---------------------------------------------------------------------------
 // The memory budget.
 
@@ -156,7 +158,13 @@ struct ImageWriteOptions {
   const std::vector<uint8_t>* object_mask = nullptr;
   /// Where the file is written before it is renamed onto its path (same
   /// file system); empty = TemporaryPathFor(path).
-  std::string temporary_path;
+  std::string temporary_path;  /// The values' encoding for a display
+                               /// (relief/stimuli/image_encoding.h):
+  /// null or kNone writes the values as given, untagged. Otherwise each
+  /// value t is written as encoding->Encode(t) and the PNG tagged
+  /// (encoding->PngChunks); only PNG files can be encoded (InvalidInput
+  /// for other formats).
+  const ImageEncoding* encoding = nullptr;
 };
 
 /// What was written.
