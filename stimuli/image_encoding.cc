@@ -58,7 +58,7 @@ Status CheckTable(const CalibrationTable& table, size_t* bad) {
                                   " is outside 0..255");
     }
     if (!(l >= 0 && l <= kMaxLuminance)) {
-      return Status::InvalidInput("luminance " + FormatShortest(l) +
+      return Status::InvalidInput("luminance " + FormatNumber(l) +
                                   " is outside [0, 100000] cd/m2");
     }
     if (i > 0 && d <= table[i - 1].first) {
@@ -70,7 +70,7 @@ Status CheckTable(const CalibrationTable& table, size_t* bad) {
     if (i > 0 && l <= table[i - 1].second) {
       return Status::InvalidInput(
           "the luminances must increase strictly (" +
-          FormatShortest(table[i - 1].second) + " then " + FormatShortest(l) +
+          FormatNumber(table[i - 1].second) + " then " + FormatNumber(l) +
           " cd/m2 at digital values " + std::to_string(table[i - 1].first) +
           " and " + std::to_string(d) + ")");
     }

@@ -50,3 +50,13 @@ relief_add_test(image_io_test
   LIBS relief::stimuli relief_test_util PkgConfig::SPNG
   FULL_LEAK_STACKS
 )
+
+# Images encoded for a display (--encode): decoded with their tags, read
+# from the chunk bytes, they give the linear values; and through the
+# executable.
+relief_add_test(image_encoding_test
+  SOURCES image_encoding_test.cc
+  LIBS relief::stimuli relief_test_util PkgConfig::DEFLATE
+       nlohmann_json::nlohmann_json
+)
+add_dependencies(image_encoding_test relief)
