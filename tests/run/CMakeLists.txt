@@ -9,6 +9,14 @@ relief_add_test(run_presentation_test
   LABELS run
 )
 
+# Images encoded for a display (relief stimuli --encode), decoded with their
+# PNG tags, against the luminance DisplayTransfer shows.
+relief_add_test(run_image_encoding_test
+  SOURCES image_encoding_run_test.cc
+  LIBS relief_presentation relief_test_util PkgConfig::DEFLATE
+  LABELS run
+)
+
 # The display transfer on the GPU (the runner's display program) against
 # the CPU over every 8-bit level; offscreen, llvmpipe here.
 relief_add_test(run_display_transfer_gl_test
