@@ -201,5 +201,29 @@ TEST(StimuliExportCliTest, FlagErrorsAreOneLineAndStatus2) {
   }
 }
 
+// The jsPsych file says how the images are encoded (--encode).
+TEST(StimuliExportCliTest, TheTimelineSaysHowTheImagesAreEncoded) {
+  TempDir dir;
+  const std::string out = dir / "stimuli";
+  Exit e = Relief(
+      {"stimuli", SmallProtocol(dir), "--out", out, "--export", "jspsych"},
+      dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  nlohmann::json j =
+      nlohmann::json::parse(ReadFile(out + "/jspsych-timeline.json"));
+  EXPECT_EQ(j["image_encoding"]["values"], "linear");
+  EXPECT_EQ(j["image_encoding"]["tag"], "none");
+  e = Relief({"stimuli", SmallProtocol(dir), "--out", out, "--export",
+              "jspsych", "--encode", "srgb"},
+             dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  j = nlohmann::json::parse(ReadFile(out + "/jspsych-timeline.json"));
+  EXPECT_EQ(j["image_encoding"]["values"], "srgb");
+  EXPECT_EQ(j["image_encoding"]["tag"], "sRGB");
+  EXPECT_NE(j["image_encoding"]["description"].get<std::string>().find(
+                "sRGB-encoded"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace relief::protocols
