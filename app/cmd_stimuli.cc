@@ -420,6 +420,20 @@ int RunMerge(const StimuliFlags& flags) {
 
 // --- Exports for other presenters.
 
+// --encode display: the transfer relief run applies for `protocol`
+// (DisplayTransfer::FromDisplay): its calibration table, else its gamma,
+// else the identity (linear).
+stimuli::ImageEncoding DisplayEncoding(const protocols::Protocol& protocol,
+                                       const std::string& path) {
+  const protocols::DisplaySettings& d = protocol.display;
+  if (!d.calibration.empty()) {
+    return stimuli::ImageEncoding::Calibration(d.calibration,
+                                               path + " [display]");
+  }
+  if (d.gamma) return stimuli::ImageEncoding::Gamma(*d.gamma);
+  return stimuli::ImageEncoding::Linear();
+}
+
 // The --export formats, checked against the other flags.
 std::vector<protocols::ExportFormat> ExportFormats(CLI::App* app,
                                                    const StimuliFlags& flags) {
@@ -543,7 +557,16 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   // A GL context serves one thread at a time: one job.
   options.jobs = BackendIsSerial(flags.backend) ? 1 : flags.jobs;
   options.software_version = std::string(kVersion);
-  options.encoding = ParseEncodeFlags(flags.encode, flags.format);
+  // --encode display: the protocol's own transfer, set once it is loaded.
+  const bool display_encoding = flags.encode.encode == "display";
+  if (display_encoding && !protocol_given) {
+    throw UsageError(
+        "--encode display needs a PROTOCOL (its [display] gamma or "
+        "calibration table)");
+  }
+  EncodeFlags encode = flags.encode;
+  if (display_encoding) encode.encode.clear();
+  options.encoding = ParseEncodeFlags(encode, flags.format);
   options.bit_depth = flags.encode.bit_depth;
   if (!options.IsValid(&why)) throw UsageError(why);
 
@@ -587,6 +610,10 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
       exported_protocol = protocol;
     }
     items = ProtocolItems(flags, protocol);
+    if (display_encoding) {
+      options.encoding = DisplayEncoding(protocol, flags.protocol);
+      if (!options.IsValid(&why)) throw UsageError(why);
+    }
     std::vector<std::string> levels;
     for (double v : protocols::StaircaseCandidateLevels(
              protocol, flags.levels.empty()

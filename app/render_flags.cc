@@ -115,8 +115,10 @@ void AddEncodeFlags(CLI::App* app, EncodeFlags* f) {
       "t^(1/G), G in [0.5, 5], gAMA 1/G), srgb (the sRGB encoding, sRGB "
       "chunk), calibration:FILE (the inverse of a luminance table, as relief "
       "run applies it, with an ICC profile; FILE: lines 'value cd_m2', "
-      "digital values 0..255). Default: the linear values, untagged, as "
-      "relief run expects them. PNG only; statistics are always those of "
+      "digital values 0..255). relief stimuli also takes display: the "
+      "PROTOCOL's own [display] gamma or calibration table, as relief run "
+      "applies it. Default: the linear values, untagged, as relief run "
+      "expects them. PNG only; statistics are always those of "
       "the linear values (docs/INTEROP.md)");
   app->add_option("--bit-depth", f->bit_depth,
                   "8 or 16 bits per sample (default: the texture's), e.g. 16 "

@@ -13,7 +13,7 @@ add_dependencies(stimuli_cmd_cli_test relief)
 # conditions files are read back as PsychoPy's loop reads them (pandas).
 relief_add_test(stimuli_cmd_export_test
   SOURCES export_test.cc
-  LIBS relief::protocols nlohmann_json::nlohmann_json
+  LIBS relief::protocols nlohmann_json::nlohmann_json PkgConfig::DEFLATE
   LABELS stimuli_cmd
   TIMEOUT 300
 )

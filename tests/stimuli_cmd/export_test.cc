@@ -12,6 +12,7 @@
 #include <set>
 
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/png_tags.h"
 
 namespace relief::protocols {
 namespace {
@@ -223,6 +224,50 @@ TEST(StimuliExportCliTest, TheTimelineSaysHowTheImagesAreEncoded) {
   EXPECT_NE(j["image_encoding"]["description"].get<std::string>().find(
                 "sRGB-encoded"),
             std::string::npos);
+}
+
+// --encode display: the protocol's own transfer, as relief run applies it.
+TEST(StimuliExportCliTest, EncodeDisplayUsesTheProtocolsTransfer) {
+  TempDir dir;
+  const std::string table = dir / "table.toml";
+  WriteFile(table, testing::SmallConstantProtocol() +
+                       "[stimulus]\nsize_px = 24\n[display]\ncalibration = "
+                       "[[0, 0.5], [128, 20], [255, 120]]\n");
+  const std::string out = dir / "stimuli";
+  Exit e = Relief({"stimuli", table, "--out", out, "--export", "jspsych",
+                   "--encode", "display", "--bit-depth", "16"},
+                  dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  nlohmann::json j =
+      nlohmann::json::parse(ReadFile(out + "/jspsych-timeline.json"));
+  EXPECT_EQ(j["image_encoding"]["values"],
+            "calibration:" + table + " [display]");
+  EXPECT_EQ(j["image_encoding"]["tag"], "iCCP");
+  const std::string image = out + "/" + j["preload"][0].get<std::string>();
+  const relief::testing::PngTags tags = relief::testing::ReadPngTags(image);
+  EXPECT_EQ(tags.bit_depth, 16);
+  const relief::testing::IccProfile icc = relief::testing::ParseIcc(tags.icc);
+  ASSERT_EQ(icc.curve.size(), 256u);
+  EXPECT_EQ(icc.curve[0], std::lround(65535 * 0.5 / 120));
+  EXPECT_EQ(icc.curve[128], std::lround(65535 * 20.0 / 120));
+  EXPECT_EQ(icc.curve[255], 65535);
+  // Without a table: the protocol's gamma (2.2 by default).
+  e = Relief({"stimuli", SmallProtocol(dir), "--out", dir / "gamma", "--export",
+              "jspsych", "--encode", "display"},
+             dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  j = nlohmann::json::parse(ReadFile(dir / "gamma/jspsych-timeline.json"));
+  EXPECT_EQ(j["image_encoding"]["values"], "gamma:2.2");
+  const std::string gamma_image =
+      dir / ("gamma/" + j["preload"][0].get<std::string>());
+  EXPECT_EQ(relief::testing::ReadPngTags(gamma_image).gama, 45455u);
+  // A grid has no display.
+  e = Relief({"stimuli", "--grid", "s=0,0.1", "--out", dir / "grid", "--encode",
+              "display"},
+             dir);
+  EXPECT_EQ(e.status, 2);
+  EXPECT_NE(e.err.find("--encode display needs a PROTOCOL"), std::string::npos)
+      << e.err;
 }
 
 }  // namespace
