@@ -204,12 +204,14 @@ Result<CalibrationTable> ReadCalibrationTable(const std::string& path) {
     }
     const std::optional<long long> d = ParseInteger(fields[0]);
     if (!d || *d < 0 || *d > 255) {
-      return Status::InvalidInput(where + "digital value '" + fields[0] +
+      return Status::InvalidInput(where + "digital value '" +
+                                  EscapeOneLine(fields[0]) +
                                   "' is not a whole number in 0..255");
     }
     const std::optional<double> l = ParseDouble(fields[1]);
     if (!l) {
-      return Status::InvalidInput(where + "luminance '" + fields[1] +
+      return Status::InvalidInput(where + "luminance '" +
+                                  EscapeOneLine(fields[1]) +
                                   "' is not a number (cd/m2)");
     }
     table.emplace_back(static_cast<int>(*d), *l);
