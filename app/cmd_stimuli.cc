@@ -181,8 +181,8 @@ int WholeTexels(double v, const std::string& name) {
 protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
                                     const std::string& prefix) {
   protocols::StimulusSpec spec;
-  const std::optional<protocols::Mode> mode = protocols::ParseMode(f.mode);
-  if (!mode || *mode == protocols::Mode::kPhysical) {
+  const std::optional<stimuli::Mode> mode = stimuli::ParseMode(f.mode);
+  if (!mode || !stimuli::IsShadingModel(*mode)) {
     throw UsageError(prefix + "mode '" + f.mode +
                      "' is not warp, diffuse, blackshot or 2.5d");
   }
@@ -193,8 +193,8 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
     const std::vector<std::string> names = stimuli::BuiltinTextureNames();
     if (!Contains(names, f.texture.substr(8))) {
       throw UsageError(prefix + "texture '" + f.texture +
-                       "' is not a built-in texture of this build (builtin:" +
-                       Join(names, ", builtin:") + ")");
+                       "' is not a built-in texture of this build (" +
+                       stimuli::BuiltinTextureList() + ")");
     }
   } else {
     std::error_code ec;
@@ -215,7 +215,7 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
   if (*object == stimuli::ObjectKind::kMesh) {
     spec.object_file = fs::absolute(f.object).lexically_normal().string();
   }
-  spec.s = spec.mode == protocols::Mode::kTwoHalfD ? f.s : 0.0;
+  spec.s = spec.mode == stimuli::Mode::k25D ? f.s : 0.0;
   if (!(f.s >= 0 && f.s <= 1)) {
     throw UsageError(prefix + "s = " + Shortest(f.s) + " is outside [0, 1]");
   }
@@ -239,14 +239,14 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
   if (!fiducial) {
     throw UsageError(prefix.empty() ? why : prefix + "fiducial: " + why);
   }
-  spec.fiducial = protocols::FromRendererFiducial(*fiducial);
+  spec.fiducial = *fiducial;
   const std::optional<stimuli::Profile> profile =
       stimuli::ParseProfile(f.profile);
   if (!profile) {
     throw UsageError(prefix + "profile '" + f.profile +
                      "' is not paper or smooth");
   }
-  spec.profile = protocols::FromRendererProfile(*profile);
+  spec.profile = *profile;
   spec.roughness = f.roughness;
   spec.background = f.background;
   // Everything else the renderer checks (naming the value).

@@ -28,7 +28,7 @@ struct ViewCommandFlags {
 
 stimuli::Mode ParseModeFlag(const std::string& name, const std::string& flag) {
   const auto mode = stimuli::ParseMode(name);
-  if (!mode) {
+  if (!mode || !stimuli::IsShadingModel(*mode)) {
     throw UsageError(flag + " '" + name +
                      "' is not warp, diffuse, blackshot or 2.5d");
   }

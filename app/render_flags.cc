@@ -138,7 +138,7 @@ stimuli::RenderOptions ToRenderOptions(const RenderFlags& f) {
   sc.object = *object;
   if (sc.object == stimuli::ObjectKind::kMesh) sc.mesh_path = f.object;
   const auto mode = stimuli::ParseMode(f.mode);
-  if (!mode) {
+  if (!mode || !stimuli::IsShadingModel(*mode)) {
     throw UsageError("--mode '" + f.mode +
                      "' is not warp, diffuse, blackshot or 2.5d");
   }

@@ -61,20 +61,73 @@ constexpr ObjectKind kObjects[] = {ObjectKind::kPlane, ObjectKind::kCylinder,
                                    ObjectKind::kMesh};
 const char* const kObjectNames[] = {"plane", "cylinder", "sphere", "torus",
                                     "mesh"};
-constexpr Mode kModes[] = {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot,
-                           Mode::k25D};
-const char* const kModeNames[] = {"warp", "diffuse", "blackshot", "2.5d"};
-const char* const kProfileNames[] = {"paper", "smooth"};
-const char* const kFiducialNames[] = {"median", "mean", "value"};
 const char* const kMappingNames[] = {"orthographic", "uv"};
 const char* const kCameraNames[] = {"orthographic", "perspective"};
 const char* const kFilterNames[] = {"nearest", "mipmap"};
 
-int ModeIndex(Mode m) {
-  for (int i = 0; i < 4; ++i) {
-    if (kModes[i] == m) return i;
+// A combo box's choices: stimuli's values, labelled by stimuli's name
+// functions (the one vocabulary of modes, profiles and fiducials); the UI
+// state keeps the index.
+template <typename T, size_t N>
+class Choices {
+ public:
+  template <typename NameOf>
+  Choices(const T (&values)[N], NameOf name_of) {
+    for (size_t i = 0; i < N; ++i) {
+      values_[i] = values[i];
+      names_[i] = std::string(name_of(values[i]));
+      labels_[i] = names_[i].c_str();
+    }
   }
-  return 1;
+  Choices(const Choices&) = delete;  // labels_ point into names_
+  Choices& operator=(const Choices&) = delete;
+
+  int count() const { return static_cast<int>(N); }
+  const char* const* labels() const { return labels_.data(); }
+  const char* label(int i) const { return labels_[Clamp(i)]; }
+  T value(int i) const { return values_[Clamp(i)]; }
+  /// The index of `v`, or `fallback` if it is not a choice.
+  int index(T v, int fallback) const {
+    for (size_t i = 0; i < N; ++i) {
+      if (values_[i] == v) return static_cast<int>(i);
+    }
+    return fallback;
+  }
+
+ private:
+  static size_t Clamp(int i) {
+    return static_cast<size_t>(std::clamp(i, 0, static_cast<int>(N) - 1));
+  }
+  std::array<T, N> values_{};
+  std::array<std::string, N> names_;
+  std::array<const char*, N> labels_{};
+};
+
+const Choices<Mode, 4>& ModeChoices() {
+  static const auto* choices =
+      new Choices<Mode, 4>(stimuli::kShadingModes, stimuli::ModeName);
+  return *choices;
+}
+
+const Choices<stimuli::Profile, 2>& ProfileChoices() {
+  static constexpr stimuli::Profile kProfiles[] = {stimuli::Profile::kPaper,
+                                                   stimuli::Profile::kSmooth};
+  static const auto* choices =
+      new Choices<stimuli::Profile, 2>(kProfiles, stimuli::ProfileName);
+  return *choices;
+}
+
+using FiducialKind = stimuli::Fiducial::Kind;
+const Choices<FiducialKind, 3>& FiducialChoices() {
+  static constexpr FiducialKind kKinds[] = {
+      FiducialKind::kMedian, FiducialKind::kMean, FiducialKind::kValue};
+  static const auto* choices =
+      new Choices<FiducialKind, 3>(kKinds, [](FiducialKind kind) {
+        return kind == FiducialKind::kValue
+                   ? std::string("value")
+                   : stimuli::FiducialName(stimuli::Fiducial{kind, 0});
+      });
+  return *choices;
 }
 
 // Everything the user can change; a change makes the statistics stale.
@@ -219,11 +272,11 @@ void Viewer::ResetState() {
   s.rotate_y = o.scene.rotate_y_deg;
   s.theta = o.scene.theta_deg;
   s.phi = o.scene.phi_deg;
-  s.left_mode = ModeIndex(options_.left_mode);
-  s.right_mode = ModeIndex(options_.right_mode);
+  s.left_mode = ModeChoices().index(options_.left_mode, 1);
+  s.right_mode = ModeChoices().index(options_.right_mode, 1);
   s.s = o.shading.s;
-  s.profile = o.shading.profile == stimuli::Profile::kSmooth;
-  s.fiducial = int(o.shading.fiducial.kind);
+  s.profile = ProfileChoices().index(o.shading.profile, 0);
+  s.fiducial = FiducialChoices().index(o.shading.fiducial.kind, 0);
   s.fiducial_value = o.shading.fiducial.value;
   s.roughness = o.shading.roughness;
   s.mapping = o.scene.mapping == stimuli::Mapping::kUv;
@@ -307,11 +360,10 @@ stimuli::RenderOptions Viewer::OptionsFor(int side) const {
   sc.texture_scale = s.texture_scale;
   sc.background = s.background;
   sc.supersample = 1;
-  o.shading.mode = kModes[side == 0 ? s.left_mode : s.right_mode];
+  o.shading.mode = ModeChoices().value(side == 0 ? s.left_mode : s.right_mode);
   o.shading.s = std::clamp(s.s, 0.0, 1.0);
-  o.shading.profile =
-      s.profile ? stimuli::Profile::kSmooth : stimuli::Profile::kPaper;
-  o.shading.fiducial.kind = stimuli::Fiducial::Kind(s.fiducial);
+  o.shading.profile = ProfileChoices().value(s.profile);
+  o.shading.fiducial.kind = FiducialChoices().value(s.fiducial);
   o.shading.fiducial.value = s.fiducial_value;
   o.shading.roughness = s.roughness;
   return o;
@@ -545,9 +597,9 @@ void Viewer::OnKey(GLFWwindow* w, int key, int /*scancode*/, int action,
       break;
     case GLFW_KEY_M:
       if (shift) {
-        s.right_mode = (s.right_mode + 1) % 4;
+        s.right_mode = (s.right_mode + 1) % ModeChoices().count();
       } else {
-        s.left_mode = (s.left_mode + 1) % 4;
+        s.left_mode = (s.left_mode + 1) % ModeChoices().count();
       }
       break;
     case GLFW_KEY_LEFT_BRACKET:
@@ -716,12 +768,18 @@ void Viewer::DrawPanel() {
     }
   }
   if (ImGui::CollapsingHeader("Shading", ImGuiTreeNodeFlags_DefaultOpen)) {
-    ImGui::Combo("left mode", &s.left_mode, kModeNames, 4);
-    ImGui::Combo("right mode", &s.right_mode, kModeNames, 4);
+    const auto& modes = ModeChoices();
+    ImGui::Combo("left mode", &s.left_mode, modes.labels(), modes.count());
+    ImGui::Combo("right mode", &s.right_mode, modes.labels(), modes.count());
     SliderDouble("s", &s.s, 0.0f, 1.0f, "%.3f");
-    ImGui::Combo("profile", &s.profile, kProfileNames, 2);
-    ImGui::Combo("fiducial", &s.fiducial, kFiducialNames, 3);
-    if (s.fiducial == 2) SliderDouble("m", &s.fiducial_value, 0, 1, "%.3f");
+    ImGui::Combo("profile", &s.profile, ProfileChoices().labels(),
+                 ProfileChoices().count());
+    const auto& fiducials = FiducialChoices();
+    ImGui::Combo("fiducial", &s.fiducial, fiducials.labels(),
+                 fiducials.count());
+    if (fiducials.value(s.fiducial) == FiducialKind::kValue) {
+      SliderDouble("m", &s.fiducial_value, 0, 1, "%.3f");
+    }
     SliderDouble("roughness", &s.roughness, 0.01f, 10.0f, "%.3f",
                  ImGuiSliderFlags_Logarithmic);
     ImGui::Combo("texels", &s.filter, kFilterNames, 2);
@@ -776,10 +834,11 @@ void Viewer::DrawStats() {
       }
       return std::string(buf);
     };
-    ImGui::Text("%s: p5 %s  p50 %s  p95 %s  contrast %s",
-                kModeNames[side == 0 ? state_.left_mode : state_.right_mode],
-                f(st.p5).c_str(), f(st.p50).c_str(), f(st.p95).c_str(),
-                f(st.contrast).c_str());
+    ImGui::Text(
+        "%s: p5 %s  p50 %s  p95 %s  contrast %s",
+        ModeChoices().label(side == 0 ? state_.left_mode : state_.right_mode),
+        f(st.p5).c_str(), f(st.p50).c_str(), f(st.p95).c_str(),
+        f(st.contrast).c_str());
     ImGui::Text("mean %s  sd %s  blackshot %s  bimodality %s  (%lld px)",
                 f(st.mean).c_str(), f(st.sd).c_str(), f(st.blackshot).c_str(),
                 f(st.bimodality).c_str(), static_cast<long long>(st.pixels));
@@ -811,8 +870,8 @@ void Viewer::DrawLabels() {
     char label[160];
     if (o.shading.mode == Mode::k25D) {
       std::snprintf(label, sizeof label, "2.5d, s = %.3f (%s, m %s)",
-                    o.shading.s, kProfileNames[state_.profile],
-                    kFiducialNames[state_.fiducial]);
+                    o.shading.s, ProfileChoices().label(state_.profile),
+                    FiducialChoices().label(state_.fiducial));
     } else {
       std::snprintf(label, sizeof label, "%s",
                     std::string(stimuli::ModeName(o.shading.mode)).c_str());

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto mode = st::ParseMode(mode_name);
-  if (!mode) return 2;
+  if (!mode || !st::IsShadingModel(*mode)) return 2;
   st::RenderOptions options;
   options.shading.mode = *mode;
   options.threads = std::atoi(argv[6]);

@@ -8,6 +8,8 @@
 
 namespace relief::protocols {
 
+using stimuli::Mode;
+
 using ::relief::FormatNumber;
 
 namespace {

@@ -10,6 +10,9 @@
 #include "relief/base/text.h"
 
 namespace relief::protocols {
+
+using stimuli::Mode;
+using stimuli::ParseMode;
 namespace {
 
 // Streams of the counter-based uniforms.
@@ -211,7 +214,7 @@ PsychometricObserver::PsychometricObserver(const ObserverModel& model,
       observer_index_(observer_index) {}
 
 double PsychometricObserver::X(const StimulusSpec& spec) const {
-  if (spec.mode == Mode::kTwoHalfD) return spec.s;
+  if (spec.mode == Mode::k25D) return spec.s;
   const auto it = model_.x_of_mode.find(spec.mode);
   return it == model_.x_of_mode.end() ? 0.0 : it->second;
 }

@@ -16,8 +16,14 @@
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 #include "relief/stimuli/mesh.h"
+#include "relief/stimuli/texture.h"
 
 namespace relief::protocols {
+
+using stimuli::Fiducial;
+using stimuli::Mode;
+using stimuli::ParseMode;
+using stimuli::Profile;
 
 using internal::DiagnosticSink;
 using internal::Range;
@@ -225,7 +231,7 @@ class SchemaParser {
 
   void ReadTest(TableReader& t) {
     if (auto m = ReadMode(t, "mode", false)) p_->test_mode = *m;
-    if (type_ == DesignType::kStaircase && p_->test_mode != Mode::kTwoHalfD) {
+    if (type_ == DesignType::kStaircase && p_->test_mode != Mode::k25D) {
       t.Error("mode",
               "staircase designs adapt s, so the test mode must be "
               "'2.5d'");
@@ -236,7 +242,7 @@ class SchemaParser {
   void ReadReference(TableReader& t) {
     if (auto m = ReadMode(t, "mode", true)) p_->reference_mode = *m;
     const Mode mode = p_->reference_mode;
-    if (mode == Mode::kTwoHalfD) {
+    if (mode == Mode::k25D) {
       if (auto v = t.Number("s", Range{0, 1})) p_->reference_s = *v;
     } else {
       t.Forbid("s", "only used when reference.mode is '2.5d'");
@@ -430,7 +436,10 @@ class SchemaParser {
       return;
     }
     if (!is_mesh && name.rfind("builtin:", 0) == 0) {
-      const auto& known = BuiltinTextures();
+      std::vector<std::string> known;
+      for (const std::string& n : stimuli::BuiltinTextureNames()) {
+        known.push_back("builtin:" + n);
+      }
       if (std::find(known.begin(), known.end(), name) == known.end()) {
         sink_->Add(line, key,
                    "unknown built-in texture " + Quote(name) +
@@ -500,10 +509,10 @@ class SchemaParser {
   }
 
   bool UsesFactorS() const {
-    if (type_ == DesignType::kConstant) return p_->test_mode == Mode::kTwoHalfD;
+    if (type_ == DesignType::kConstant) return p_->test_mode == Mode::k25D;
     if (type_ == DesignType::kPaired) {
       return std::find(p_->paired_modes.begin(), p_->paired_modes.end(),
-                       Mode::kTwoHalfD) != p_->paired_modes.end();
+                       Mode::k25D) != p_->paired_modes.end();
     }
     return false;
   }
@@ -806,10 +815,8 @@ class SchemaParser {
       }
     }
     if (auto v = t.String("profile")) {
-      if (*v == "paper") {
-        s.profile = Profile::kPaper;
-      } else if (*v == "smooth") {
-        s.profile = Profile::kSmooth;
+      if (const std::optional<Profile> profile = stimuli::ParseProfile(*v)) {
+        s.profile = *profile;
       } else {
         t.Error("profile", "must be 'paper' or 'smooth', got " + Quote(*v));
       }
@@ -988,8 +995,7 @@ class SchemaParser {
         size_t pairs = 0;
         for (size_t i = 0; i < m.size(); ++i) {
           for (size_t j = i + 1; j < m.size(); ++j) {
-            const bool has_2_5d =
-                m[i] == Mode::kTwoHalfD || m[j] == Mode::kTwoHalfD;
+            const bool has_2_5d = m[i] == Mode::k25D || m[j] == Mode::k25D;
             pairs += has_2_5d ? std::max<size_t>(1, f.s.size()) : 1;
           }
         }
@@ -1075,13 +1081,6 @@ int Duration::Frames(double refresh_hz) const {
 bool LoadOptions::IsValid(std::string* why) const {
   (void)why;
   return true;
-}
-
-const std::vector<std::string>& BuiltinTextures() {
-  static const std::vector<std::string> kNames = {
-      "builtin:plaster", "builtin:gaussian", "builtin:gaussian-low",
-      "builtin:gaussian-high"};
-  return kNames;
 }
 
 const std::vector<std::string>& BuiltinObjects() {

@@ -321,6 +321,7 @@ GenerateSummary GenerateStimuli(const std::vector<StimulusItem>& items,
 
     StimulusRendererOptions renderer_options;
     renderer_options.backend = options.backend;
+    renderer_options.caches = options.caches;
     renderer_options.threads_per_render = 0;  // within the arena below
     StimulusRenderer renderer(renderer_options);
     const int jobs = options.jobs > 0

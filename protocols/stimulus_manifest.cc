@@ -16,6 +16,9 @@
 
 namespace relief::protocols {
 
+using stimuli::Fiducial;
+using stimuli::Mode;
+
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
@@ -48,7 +51,8 @@ std::string JoinStrings(const std::vector<std::string>& v) {
 }
 
 std::string FiducialText(const Fiducial& f) {
-  return f.kind == Fiducial::Kind::kValue ? G17(f.value) : f.ToString();
+  return f.kind == Fiducial::Kind::kValue ? G17(f.value)
+                                          : stimuli::FiducialName(f);
 }
 
 // The columns before the statistics.
@@ -57,7 +61,7 @@ ManifestRow Description(int index, const std::string& file,
                         const StimulusItem& item) {
   const StimulusSpec& s = item.spec;
   const bool physical = s.mode == Mode::kPhysical;
-  const bool two_half_d = s.mode == Mode::kTwoHalfD;
+  const bool two_half_d = s.mode == Mode::k25D;
   const bool lit = s.mode != Mode::kWarp;
   return {std::to_string(index),
           ::relief::TsvField(file),
@@ -166,7 +170,7 @@ std::string StimulusFileName(const StimulusItem& item,
                              const std::string& extension) {
   const StimulusSpec& s = item.spec;
   std::string name(ModeName(s.mode));
-  if (s.mode == Mode::kTwoHalfD) name += "_s" + ::relief::FormatNumber(s.s);
+  if (s.mode == Mode::k25D) name += "_s" + ::relief::FormatNumber(s.s);
   if (s.mode != Mode::kWarp) {
     name += "_th" + ::relief::FormatNumber(s.theta_deg);
     if (s.phi_deg != 0) name += "_ph" + ::relief::FormatNumber(s.phi_deg);

@@ -17,10 +17,13 @@
 
 namespace relief::protocols {
 
+using stimuli::Mode;
+
 namespace {
 
 class CpuBackend : public ImageBackend {
  public:
+  explicit CpuBackend(stimuli::Caches* caches) : renderer_(caches) {}
   bool Render(const stimuli::TexturePtr& texture,
               const stimuli::RenderOptions& options,
               stimuli::RenderResult* result, std::string* error) override {
@@ -36,8 +39,9 @@ class CpuBackend : public ImageBackend {
 // (seeded by spec.surface_seed) rendered by stimuli::ReferenceRenderer with
 // the built-in textures' options (stimuli::BuiltinReferenceOptions) at the
 // spec's theta and phi, one pixel per texel, and the spec's patch cut from
-// it at its offset (the field is periodic). Fields and renders are cached
-// per (preset, seed) and (preset, seed, theta, phi): a protocol's physical
+// it at its offset (the field is periodic). Fields and renders are kept in
+// the renderer's stimuli::Caches (surfaces() per (preset, seed),
+// references() per (preset, seed, theta, phi)): a protocol's physical
 // references are few and reused across trials.
 constexpr double kMaxPhysicalTheta = 89.5;
 
@@ -69,42 +73,25 @@ bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
   return true;
 }
 
-struct PhysicalCache {
-  std::mutex mutex;
-  std::map<std::pair<int, uint64_t>,
-           std::shared_ptr<const stimuli::HeightField>>
-      fields;
-  std::map<std::tuple<int, uint64_t, double, double>,
-           std::shared_ptr<const stimuli::ReferenceResult>>
-      renders;
-};
-
-PhysicalCache& Physical() {
-  static PhysicalCache cache;
-  return cache;
-}
-
 std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
-    stimuli::SurfacePreset preset, uint64_t seed, double theta, double phi,
-    std::string* error) {
-  PhysicalCache& cache = Physical();
+    stimuli::Caches& caches, stimuli::SurfacePreset preset, uint64_t seed,
+    double theta, double phi, std::string* error) {
   // One render at a time: each is multi-threaded, and a render computed by
   // another caller meanwhile is then found in the cache.
-  std::lock_guard<std::mutex> lock(cache.mutex);
+  static std::mutex render_mutex;
+  std::lock_guard<std::mutex> lock(render_mutex);
   const auto key = std::make_tuple(int(preset), seed, theta, phi);
-  if (auto it = cache.renders.find(key); it != cache.renders.end()) {
-    return it->second;
-  }
-  std::shared_ptr<const stimuli::HeightField>& field =
-      cache.fields[{int(preset), seed}];
-  if (!field) {
+  if (auto hit = caches.references().Find(key)) return *hit;
+  const std::pair<int, uint64_t> field_key{int(preset), seed};
+  std::shared_ptr<const stimuli::HeightField> field;
+  if (auto hit = caches.surfaces().Find(field_key)) {
+    field = *hit;
+  } else {
     stimuli::SurfaceParams params = stimuli::PresetSurface(preset);
     params.seed = seed;
     field = stimuli::HeightField::Generate(params, error);
-    if (!field) {
-      cache.fields.erase({int(preset), seed});
-      return nullptr;
-    }
+    if (!field) return nullptr;
+    field = caches.surfaces().Insert(field_key, field);
   }
   stimuli::ReferenceRenderer renderer(field);
   stimuli::ReferenceOptions options = stimuli::BuiltinReferenceOptions();
@@ -112,17 +99,16 @@ std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
   options.phi_deg = phi;
   auto result = std::make_shared<stimuli::ReferenceResult>();
   if (!renderer.Render(options, result.get(), error)) return nullptr;
-  cache.renders.emplace(key, result);
-  return result;
+  return caches.references().Insert(key, std::move(result));
 }
 
-bool RenderPhysical(const StimulusSpec& spec, RenderedStimulus* out,
-                    std::string* error) {
+bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
+                    RenderedStimulus* out, std::string* error) {
   if (!CheckPhysical(spec, error)) return false;
   const stimuli::SurfacePreset preset =
       *stimuli::ParsePreset(spec.surface_preset);
   const std::shared_ptr<const stimuli::ReferenceResult> ref = PhysicalRender(
-      preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, error);
+      caches, preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, error);
   if (!ref) return false;
   const int w = spec.width_px, h = spec.height_px, n = ref->width;
   stimuli::RenderResult& image = out->image;
@@ -151,70 +137,9 @@ bool RenderPhysical(const StimulusSpec& spec, RenderedStimulus* out,
 
 }  // namespace
 
-std::optional<stimuli::Mode> ToRendererMode(Mode mode) {
-  switch (mode) {
-    case Mode::kWarp:
-      return stimuli::Mode::kWarp;
-    case Mode::kDiffuse:
-      return stimuli::Mode::kDiffuse;
-    case Mode::kBlackshot:
-      return stimuli::Mode::kBlackshot;
-    case Mode::kTwoHalfD:
-      return stimuli::Mode::k25D;
-    case Mode::kPhysical:
-      return std::nullopt;
-  }
-  return std::nullopt;
-}
-
-stimuli::Profile ToRendererProfile(Profile profile) {
-  return profile == Profile::kSmooth ? stimuli::Profile::kSmooth
-                                     : stimuli::Profile::kPaper;
-}
-
-stimuli::Fiducial ToRendererFiducial(const Fiducial& fiducial) {
-  stimuli::Fiducial out;
-  switch (fiducial.kind) {
-    case Fiducial::Kind::kMedian:
-      out.kind = stimuli::Fiducial::Kind::kMedian;
-      break;
-    case Fiducial::Kind::kMean:
-      out.kind = stimuli::Fiducial::Kind::kMean;
-      break;
-    case Fiducial::Kind::kValue:
-      out.kind = stimuli::Fiducial::Kind::kValue;
-      out.value = fiducial.value;
-      break;
-  }
-  return out;
-}
-
-Profile FromRendererProfile(stimuli::Profile profile) {
-  return profile == stimuli::Profile::kSmooth ? Profile::kSmooth
-                                              : Profile::kPaper;
-}
-
-Fiducial FromRendererFiducial(const stimuli::Fiducial& fiducial) {
-  Fiducial out;
-  switch (fiducial.kind) {
-    case stimuli::Fiducial::Kind::kMedian:
-      out.kind = Fiducial::Kind::kMedian;
-      break;
-    case stimuli::Fiducial::Kind::kMean:
-      out.kind = Fiducial::Kind::kMean;
-      break;
-    case stimuli::Fiducial::Kind::kValue:
-      out.kind = Fiducial::Kind::kValue;
-      out.value = fiducial.value;
-      break;
-  }
-  return out;
-}
-
 bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
                  std::string* error) {
-  const std::optional<stimuli::Mode> mode = ToRendererMode(spec.mode);
-  if (!mode) {
+  if (!stimuli::IsShadingModel(spec.mode)) {
     *error = std::string(kPhysicalNotTextured);
     return false;
   }
@@ -242,10 +167,10 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   sc.theta_deg = spec.theta_deg;
   sc.phi_deg = spec.phi_deg;
   stimuli::ShadingParams& sh = m.options.shading;
-  sh.mode = *mode;
+  sh.mode = spec.mode;
   sh.s = spec.s;
-  sh.profile = ToRendererProfile(spec.profile);
-  sh.fiducial = ToRendererFiducial(spec.fiducial);
+  sh.profile = spec.profile;
+  sh.fiducial = spec.fiducial;
   sh.roughness = spec.roughness;
   m.options.threads = 0;
   if (!m.options.IsValid(error)) return false;
@@ -260,12 +185,18 @@ bool CheckRenderable(const StimulusSpec& spec, std::string* error) {
 }
 
 std::unique_ptr<ImageBackend> MakeCpuBackend() {
-  return std::make_unique<CpuBackend>();
+  return std::make_unique<CpuBackend>(nullptr);
+}
+
+BackendFactory CpuBackendFactory(stimuli::Caches* caches) {
+  return [caches]() -> std::unique_ptr<ImageBackend> {
+    return std::make_unique<CpuBackend>(caches);
+  };
 }
 
 StimulusRenderer::StimulusRenderer(StimulusRendererOptions options)
     : options_(std::move(options)) {
-  if (!options_.backend) options_.backend = MakeCpuBackend;
+  if (!options_.backend) options_.backend = CpuBackendFactory(options_.caches);
 }
 
 StimulusRenderer::~StimulusRenderer() = default;
@@ -290,13 +221,18 @@ void StimulusRenderer::Release(std::unique_ptr<ImageBackend> backend) {
 bool StimulusRenderer::Render(const StimulusSpec& spec, RenderedStimulus* out,
                               std::string* error) {
   if (spec.mode == Mode::kPhysical) {
-    if (!RenderPhysical(spec, out, error)) return false;
+    if (!RenderPhysical(stimuli::Caches::Or(options_.caches), spec, out,
+                        error)) {
+      return false;
+    }
   } else {
     MappedStimulus mapped;
     if (!MapStimulus(spec, &mapped, error)) return false;
     mapped.options.threads = options_.threads_per_render;
+    stimuli::TextureLoadOptions load;
+    load.caches = options_.caches;
     const stimuli::TexturePtr texture =
-        stimuli::LoadTexture(mapped.texture_source, {}, error);
+        stimuli::LoadTexture(mapped.texture_source, load, error);
     if (!texture) return false;
     std::unique_ptr<ImageBackend> backend = Acquire();
     if (!backend) {

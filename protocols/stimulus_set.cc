@@ -9,6 +9,8 @@
 
 namespace relief::protocols {
 
+using stimuli::Mode;
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -85,7 +87,7 @@ StimulusSpec MakeStimulusSpec(const Protocol& p, const Condition& c, Mode mode,
   spec.texture_file = ResolveAsset(p, c.texture, false);
   spec.object = c.object;
   spec.object_file = ResolveAsset(p, c.object, true);
-  spec.s = mode == Mode::kTwoHalfD ? s : 0.0;
+  spec.s = mode == Mode::k25D ? s : 0.0;
   spec.theta_deg = c.theta_deg;
   spec.phi_deg = c.phi_deg;
   spec.width_px = p.stimulus.width_px;
@@ -110,8 +112,8 @@ StimulusSpec MakeStimulusSpec(const Protocol& p, const Condition& c, Mode mode,
 IntervalLevels LevelsOfTrial(const Protocol& p, const Condition& c,
                              std::optional<double> s) {
   IntervalLevels out;
-  const bool test_2_5d = c.test_mode == Mode::kTwoHalfD;
-  const bool reference_2_5d = c.reference_mode == Mode::kTwoHalfD;
+  const bool test_2_5d = c.test_mode == Mode::k25D;
+  const bool reference_2_5d = c.reference_mode == Mode::k25D;
   if (p.design == DesignType::kPaired) {
     out.test_s = (test_2_5d || reference_2_5d) ? s : std::nullopt;
     if (reference_2_5d) out.reference_s = s;

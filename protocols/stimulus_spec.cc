@@ -1,7 +1,5 @@
 #include "relief/protocols/stimulus_spec.h"
 
-#include <array>
-
 #include "internal/sha256.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
@@ -10,50 +8,7 @@ namespace relief::protocols {
 
 using ::relief::FormatNumber;
 
-namespace {
-constexpr std::array<Mode, 5> kModes = {Mode::kWarp, Mode::kDiffuse,
-                                        Mode::kBlackshot, Mode::kTwoHalfD,
-                                        Mode::kPhysical};
-}  // namespace
-
-std::string_view ModeName(Mode mode) {
-  switch (mode) {
-    case Mode::kWarp:
-      return "warp";
-    case Mode::kDiffuse:
-      return "diffuse";
-    case Mode::kBlackshot:
-      return "blackshot";
-    case Mode::kTwoHalfD:
-      return "2.5d";
-    case Mode::kPhysical:
-      return "physical";
-  }
-  return "diffuse";
-}
-
-std::optional<Mode> ParseMode(std::string_view name) {
-  for (Mode m : kModes) {
-    if (ModeName(m) == name) return m;
-  }
-  return std::nullopt;
-}
-
-std::string_view ProfileName(Profile profile) {
-  return profile == Profile::kSmooth ? "smooth" : "paper";
-}
-
-std::string Fiducial::ToString() const {
-  switch (kind) {
-    case Kind::kMedian:
-      return "median";
-    case Kind::kMean:
-      return "mean";
-    case Kind::kValue:
-      return FormatNumber(value);
-  }
-  return "median";
-}
+using stimuli::Mode;
 
 std::string StimulusSpec::CanonicalText() const {
   std::string text;
@@ -63,7 +18,7 @@ std::string StimulusSpec::CanonicalText() const {
     text.append(value);
     text.push_back('\n');
   };
-  line("mode", std::string(ModeName(mode)));
+  line("mode", std::string(stimuli::ModeName(mode)));
   if (mode == Mode::kPhysical) {
     line("surface_preset", surface_preset);
     line("surface_seed", std::to_string(surface_seed));
@@ -72,10 +27,10 @@ std::string StimulusSpec::CanonicalText() const {
     line("texture_scale", FormatNumber(texture_scale));
   }
   line("object", object);
-  if (mode == Mode::kTwoHalfD) {
+  if (mode == Mode::k25D) {
     line("s", FormatNumber(s));
-    line("fiducial", fiducial.ToString());
-    line("profile", std::string(ProfileName(profile)));
+    line("fiducial", stimuli::FiducialName(fiducial));
+    line("profile", std::string(stimuli::ProfileName(profile)));
   }
   if (mode == Mode::kBlackshot) line("roughness", FormatNumber(roughness));
   if (mode != Mode::kWarp) {

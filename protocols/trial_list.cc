@@ -8,6 +8,8 @@
 
 namespace relief::protocols {
 
+using stimuli::Mode;
+
 using ::relief::FormatNumber;
 
 namespace {
@@ -93,8 +95,7 @@ std::vector<Condition> Conditions(const Protocol& p) {
   std::vector<Condition> out;
   for (const auto& [test, reference] : pairs) {
     // In paired designs s only matters to pairs with a 2.5d item.
-    const bool has_2_5d =
-        test == Mode::kTwoHalfD || reference == Mode::kTwoHalfD;
+    const bool has_2_5d = test == Mode::k25D || reference == Mode::k25D;
     const std::vector<std::optional<double>>& levels =
         (p.design == DesignType::kPaired && !has_2_5d) ? no_s : s_levels;
     for (const std::string& object : p.factors.object) {

@@ -6,6 +6,7 @@ relief_add_library(relief_stimuli relief::stimuli
   SOURCES
     builtin_meshes.cc
     builtin_textures.cc
+    caches.cc
     calibration.cc
     image_io.cc
     mesh.cc

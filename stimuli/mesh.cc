@@ -523,27 +523,20 @@ std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
 
 std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
                                         std::string* error,
-                                        size_t max_triangles, bool use_cache) {
+                                        size_t max_triangles, bool use_cache,
+                                        MeshCache* cache) {
   if (!use_cache) return ObjReader(path, max_triangles).Read(error);
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const Mesh>> cache;
+  MeshCache& meshes = cache ? *cache : Caches::Default().meshes();
   // Keyed by the file's identity as well as its path, so that an edited
   // file is read again; and by the limit it was read under.
-  struct stat st;
   std::string key;
-  if (::stat(path.c_str(), &st) == 0) {
-    key = path + '\0' + std::to_string(st.st_size) + ':' +
-          std::to_string(st.st_mtim.tv_sec) + '.' +
-          std::to_string(st.st_mtim.tv_nsec) + ':' + std::to_string(st.st_ino) +
-          ':' + std::to_string(max_triangles);
-    std::lock_guard<std::mutex> lock(mutex);
-    auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
+  if (const std::optional<std::string> stamp = FileStamp(path)) {
+    key = path + '\0' + *stamp + ':' + std::to_string(max_triangles);
+    if (auto hit = meshes.Find(key)) return *hit;
   }
   std::shared_ptr<const Mesh> mesh = ObjReader(path, max_triangles).Read(error);
   if (!mesh || key.empty()) return mesh;
-  std::lock_guard<std::mutex> lock(mutex);
-  return cache.emplace(key, mesh).first->second;
+  return meshes.Insert(key, std::move(mesh));
 }
 
 Mesh TessellateObject(ObjectKind kind, int segments) {

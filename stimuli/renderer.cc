@@ -52,6 +52,7 @@ ImageStatistics GrayStatistics(const RenderResult& result,
 }
 
 struct Renderer::Impl {
+  Caches* caches = nullptr;  // nullptr: Caches::Default()
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;
   std::vector<float> grid;  // supersampled shading buffer, reused
@@ -78,6 +79,9 @@ void FillBackground(const internal::GBuffer& g, int nch, float bg,
 }  // namespace
 
 Renderer::Renderer() : impl_(std::make_unique<Impl>()) {}
+Renderer::Renderer(Caches* caches) : impl_(std::make_unique<Impl>()) {
+  impl_->caches = caches;
+}
 Renderer::~Renderer() = default;
 
 void Renderer::ResolveSize(const SceneOptions& scene, const Texture& texture,
@@ -118,7 +122,8 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
     } else {
       std::shared_ptr<const Mesh> mesh;
       if (scene.object == ObjectKind::kMesh) {
-        mesh = LoadObjMesh(scene.mesh_path, error);
+        mesh = LoadObjMesh(scene.mesh_path, error, kMaxObjTriangles, true,
+                           &Caches::Or(impl_->caches).meshes());
         if (!mesh) return false;
       }
       ::relief::ScopedStage stage("geometry");
@@ -132,7 +137,8 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   std::shared_ptr<const ShadingTables> tables;
   {
     ::relief::ScopedStage stage("tables");
-    tables = GetShadingTables(texture, options.shading);
+    tables = GetShadingTables(texture, options.shading,
+                              &Caches::Or(impl_->caches).tables());
   }
   internal::KernelTables kt;
   kt.t = tables->t.data();

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
 #include "relief/stimuli/texture.h"
@@ -20,12 +21,14 @@ std::string_view ModeName(Mode mode) {
       return "blackshot";
     case Mode::k25D:
       return "2.5d";
+    case Mode::kPhysical:
+      return "physical";
   }
-  return "2.5d";
+  return "unknown";
 }
 
 std::optional<Mode> ParseMode(std::string_view name) {
-  for (Mode m : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+  for (Mode m : kAllModes) {
     if (ModeName(m) == name) return m;
   }
   return std::nullopt;
@@ -72,12 +75,18 @@ std::string FiducialName(const Fiducial& fiducial) {
     case Fiducial::Kind::kMean:
       return "mean";
     case Fiducial::Kind::kValue:
-      return ::relief::FormatShortest(fiducial.value);
+      return ::relief::FormatNumber(fiducial.value);
   }
   return "median";
 }
 
 bool ShadingParams::IsValid(std::string* why) const {
+  if (!IsShadingModel(mode)) {
+    *why =
+        "mode 'physical' is rendered by the rough-surface reference, not "
+        "by a shading model";
+    return false;
+  }
   if (!(s >= 0.0 && s <= 1.0)) {
     *why = "s = " + ::relief::FormatShortest(s) + " is outside [0, 1]";
     return false;
@@ -183,7 +192,10 @@ double ShadeDirect(const Texture& texture, const ShadingParams& params,
     case Mode::k25D:
       return Shade25D(t, theta, ResolveFiducial(texture, params.fiducial),
                       params.s, params.profile);
+    case Mode::kPhysical:
+      break;
   }
+  RELIEF_CHECK(false, "ShadeDirect: 'physical' is not a shading model");
   return t;
 }
 

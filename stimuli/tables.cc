@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <exception>
 #include <future>
 #include <map>
@@ -10,8 +9,10 @@
 #include <tuple>
 
 #include "internal/half.h"
+#include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
+#include "relief/stimuli/caches.h"
 
 namespace relief::stimuli {
 
@@ -125,6 +126,9 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
           &tables->ab_half, 1);
       break;
     }
+    case Mode::kPhysical:
+      RELIEF_CHECK(false, "shading tables: 'physical' is not a shading model");
+      break;
   }
   if (texture.is_color()) {
     const std::vector<float>& rgb = texture.rgb();
@@ -140,44 +144,25 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
 }
 
 std::shared_ptr<const ShadingTables> GetShadingTables(
-    const TexturePtr& texture, const ShadingParams& params) {
-  using Key = std::tuple<uint64_t, int, double, int, int, double, double>;
+    const TexturePtr& texture, const ShadingParams& params, TableCache* cache) {
   using Entry = std::shared_future<std::shared_ptr<const ShadingTables>>;
-  static std::mutex mutex;
-  static std::map<Key, Entry> cache;
-  static std::deque<Key> order;  // oldest first
-  constexpr size_t kMaxEntries = 32;
+  TableCache& tables_cache = cache ? *cache : Caches::Default().tables();
   // Only the parameters a mode depends on are part of its key.
   const bool is25d = params.mode == Mode::k25D;
   const bool isblack = params.mode == Mode::kBlackshot;
-  const Key key{texture->id(),
-                static_cast<int>(params.mode),
-                is25d ? params.s : 0.0,
-                is25d ? static_cast<int>(params.profile) : 0,
-                is25d ? static_cast<int>(params.fiducial.kind) : 0,
-                is25d ? params.fiducial.value : 0.0,
-                isblack ? params.roughness : 0.0};
+  const TableKey key{texture->id(),
+                     static_cast<int>(params.mode),
+                     is25d ? params.s : 0.0,
+                     is25d ? static_cast<int>(params.profile) : 0,
+                     is25d ? static_cast<int>(params.fiducial.kind) : 0,
+                     is25d ? params.fiducial.value : 0.0,
+                     isblack ? params.roughness : 0.0};
   // The first caller builds; concurrent callers with the same key (the
   // renders of one stimulus set) wait for it instead of building again.
   std::promise<std::shared_ptr<const ShadingTables>> promise;
-  Entry entry;
   bool build = false;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    auto it = cache.find(key);
-    if (it != cache.end()) {
-      entry = it->second;
-    } else {
-      entry = promise.get_future().share();
-      cache.emplace(key, entry);
-      order.push_back(key);
-      if (order.size() > kMaxEntries) {
-        cache.erase(order.front());
-        order.pop_front();
-      }
-      build = true;
-    }
-  }
+  const Entry entry = tables_cache.FindOrInsert(
+      key, [&promise] { return promise.get_future().share(); }, &build);
   if (!build) return entry.get();
   try {
     auto tables = BuildShadingTables(*texture, params);
@@ -185,9 +170,7 @@ std::shared_ptr<const ShadingTables> GetShadingTables(
     return tables;
   } catch (...) {
     promise.set_exception(std::current_exception());
-    std::lock_guard<std::mutex> lock(mutex);
-    cache.erase(key);
-    order.erase(std::remove(order.begin(), order.end(), key), order.end());
+    tables_cache.Erase(key);
     throw;
   }
 }

@@ -7,10 +7,12 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <optional>
 
 #include "relief/base/format.h"
 #include "relief/base/stage_timer.h"
 #include "relief/base/text.h"
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/image_io.h"
 
 namespace relief::stimuli {
@@ -337,20 +339,31 @@ void RegisterBuiltinTexture(const std::string& name,
 TexturePtr LoadTexture(const std::string& source,
                        const TextureLoadOptions& options, std::string* error) {
   ::relief::ScopedStage stage("load");
-  static std::mutex cache_mutex;
-  static std::map<std::string, TexturePtr> cache;
   EnsureCoreBuiltins();
 
-  const std::string key =
-      source + (options.decode_srgb ? "\x01srgb" : "\x01stored");
+  const std::string prefix = "builtin:";
+  const bool builtin = source.rfind(prefix, 0) == 0;
+  TextureCache& cache = Caches::Or(options.caches).textures();
+  // A file's key has its size, time and inode: a rewritten file is read
+  // again (one that cannot be stat'ed is not cached: its load fails).
+  std::optional<std::string> key;
   if (options.use_cache) {
-    std::lock_guard<std::mutex> lock(cache_mutex);
-    auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
+    const std::optional<std::string> stamp =
+        builtin ? std::optional<std::string>("") : FileStamp(source);
+    if (stamp) {
+      key = source + (options.decode_srgb ? "\x01srgb\x01" : "\x01stored\x01") +
+            *stamp;
+      if (std::optional<TexturePtr> hit = cache.Find(*key)) return *hit;
+    }
   }
   TexturePtr texture;
-  const std::string prefix = "builtin:";
-  if (source.rfind(prefix, 0) == 0) {
+  if (builtin && key && &cache != &Caches::Default().textures()) {
+    // Built-ins are deterministic: generated once, in the process-wide
+    // cache, and shared by every other (so an alias stays the same object).
+    TextureLoadOptions shared = options;
+    shared.caches = nullptr;
+    texture = LoadTexture(source, shared, error);
+  } else if (builtin) {
     const std::string name = source.substr(prefix.size());
     TexturePtr (*generate)(std::string*) = nullptr;
     {
@@ -374,10 +387,8 @@ TexturePtr LoadTexture(const std::string& source,
     }
   }
   if (!texture) return nullptr;
-  if (!options.use_cache) return texture;
-  std::lock_guard<std::mutex> lock(cache_mutex);
-  cache.emplace(key, texture);
-  return texture;
+  if (!key) return texture;
+  return cache.Insert(*key, std::move(texture));
 }
 
 }  // namespace relief::stimuli

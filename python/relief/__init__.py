@@ -52,6 +52,7 @@ __all__ = [
     "Texture",
     "analyse",
     "builtin_textures",
+    "clear_caches",
     "generate_stimuli",
     "load_protocol",
     "load_texture",
@@ -135,8 +136,8 @@ def load_texture(texture, *, linear=False):
     copy of it is made) into the texture's double-precision gray values.
     ``linear=True`` decodes 8/16-bit sRGB values to linear (``--linear``).
     Built-ins are made once per process; a file is read again when it
-    changed on disk (its modification time or size), the last 16 files being
-    kept. Raises InputError for a missing or invalid file, a bad dtype or
+    changed on disk (its size, modification time or inode), the last 16
+    files being kept (:func:`clear_caches` forgets them). Raises InputError for a missing or invalid file, a bad dtype or
     shape, or values outside [0, 1] (naming the texel).
     """
     if isinstance(texture, Texture):
@@ -147,31 +148,19 @@ def load_texture(texture, *, linear=False):
     return _relief._texture_from_array(array, bool(linear), "array")
 
 
-# Textures of files, by (path, linear): ((mtime, size), Texture), newest
-# last. A notebook that rewrites a file gets the new texture.
-_FILE_TEXTURES = {}
-_FILE_TEXTURES_KEPT = 16
+def clear_caches():
+    """Forgets every kept texture, mesh, shading table and physical reference
+    (they are made again when next needed), freeing their memory."""
+    _relief._clear_caches()
 
 
 def _load_texture_source(source, linear):
-    if source.startswith("builtin:"):
-        return _relief._load_texture(source, linear, True)
-    try:
-        st = _os.stat(source)
-        stamp = (st.st_mtime_ns, st.st_size)
-    except OSError:
-        stamp = None  # the loader reports what is wrong
-    key = (_os.path.abspath(source), linear)
-    cached = _FILE_TEXTURES.pop(key, None)
-    if stamp is not None and cached is not None and cached[0] == stamp:
-        texture = cached[1]
-    else:
-        texture = _relief._load_texture(source, linear, False)
-    if stamp is not None:
-        _FILE_TEXTURES[key] = (stamp, texture)
-        while len(_FILE_TEXTURES) > _FILE_TEXTURES_KEPT:
-            _FILE_TEXTURES.pop(next(iter(_FILE_TEXTURES)))
-    return texture
+    # The module's texture cache keys a file by its absolute path, size,
+    # modification time and inode: a notebook that rewrites a file gets the
+    # new texture.
+    if not source.startswith("builtin:"):
+        source = _os.path.abspath(source)
+    return _relief._load_texture(source, linear, True)
 
 
 class Render:

@@ -68,13 +68,13 @@ py::dict Settings(const pr::Protocol& p) {
   design["repetitions"] = p.repetitions;
   design["blocks"] = p.blocks;
   design["guess_rate"] = p.guess_rate;
-  design["test_mode"] = std::string(pr::ModeName(p.test_mode));
-  design["reference_mode"] = std::string(pr::ModeName(p.reference_mode));
+  design["test_mode"] = std::string(stimuli::ModeName(p.test_mode));
+  design["reference_mode"] = std::string(stimuli::ModeName(p.reference_mode));
   design["reference_s"] = p.reference_s;
   design["break_every"] = p.break_every;
   py::list paired;
-  for (pr::Mode mode : p.paired_modes) {
-    paired.append(std::string(pr::ModeName(mode)));
+  for (stimuli::Mode mode : p.paired_modes) {
+    paired.append(std::string(stimuli::ModeName(mode)));
   }
   design["paired_modes"] = paired;
   if (p.design == pr::DesignType::kStaircase) {
@@ -112,8 +112,8 @@ py::dict Settings(const pr::Protocol& p) {
   stimulus["height_px"] = p.stimulus.height_px;
   stimulus["gap_px"] = p.stimulus.gap_px;
   stimulus["texture_scale"] = p.stimulus.texture_scale;
-  stimulus["fiducial"] = p.stimulus.fiducial.ToString();
-  stimulus["profile"] = std::string(pr::ProfileName(p.stimulus.profile));
+  stimulus["fiducial"] = stimuli::FiducialName(p.stimulus.fiducial);
+  stimulus["profile"] = std::string(stimuli::ProfileName(p.stimulus.profile));
   stimulus["roughness"] = p.stimulus.roughness;
   stimulus["offset_range"] = p.stimulus.offset_range;
   stimulus["layout"] = std::string(pr::LayoutName(p.layout));
@@ -163,8 +163,8 @@ py::list ConditionList(const pr::Protocol& p) {
     d["theta_deg"] = c.theta_deg;
     d["phi_deg"] = c.phi_deg;
     d["s"] = OptionalNumber(c.s);
-    d["test_mode"] = std::string(pr::ModeName(c.test_mode));
-    d["reference_mode"] = std::string(pr::ModeName(c.reference_mode));
+    d["test_mode"] = std::string(stimuli::ModeName(c.test_mode));
+    d["reference_mode"] = std::string(stimuli::ModeName(c.reference_mode));
     list.append(d);
   }
   return list;
@@ -377,8 +377,8 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
     }
   }
   pr::StimulusSpec spec;
-  const std::optional<pr::Mode> mode = pr::ParseMode(f.mode);
-  if (!mode || *mode == pr::Mode::kPhysical) {
+  const std::optional<stimuli::Mode> mode = stimuli::ParseMode(f.mode);
+  if (!mode || !stimuli::IsShadingModel(*mode)) {
     throw InputError("mode '" + f.mode +
                      "' is not warp, diffuse, blackshot or 2.5d");
   }
@@ -389,13 +389,9 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
     const std::vector<std::string> names = stimuli::BuiltinTextureNames();
     if (std::find(names.begin(), names.end(), f.texture.substr(8)) ==
         names.end()) {
-      std::string list;
-      for (const std::string& n : names) {
-        list += (list.empty() ? "builtin:" : ", builtin:") + n;
-      }
       throw InputError("texture '" + f.texture +
-                       "' is not a built-in texture of this build (" + list +
-                       ")");
+                       "' is not a built-in texture of this build (" +
+                       stimuli::BuiltinTextureList() + ")");
     }
   } else {
     spec.texture_file = fs::absolute(f.texture).lexically_normal().string();
@@ -413,7 +409,7 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
   if (!(f.s >= 0 && f.s <= 1)) {
     throw InputError("s = " + Shortest(f.s) + " is outside [0, 1]");
   }
-  spec.s = spec.mode == pr::Mode::kTwoHalfD ? f.s : 0.0;
+  spec.s = spec.mode == stimuli::Mode::k25D ? f.s : 0.0;
   spec.theta_deg = f.theta;
   spec.phi_deg = f.phi;
   spec.width_px = spec.height_px = 0;
@@ -433,13 +429,13 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
   const std::optional<stimuli::Fiducial> fiducial =
       stimuli::ParseFiducial(f.fiducial, &why);
   if (!fiducial) throw InputError(why);
-  spec.fiducial = pr::FromRendererFiducial(*fiducial);
+  spec.fiducial = *fiducial;
   const std::optional<stimuli::Profile> profile =
       stimuli::ParseProfile(f.profile);
   if (!profile) {
     throw InputError("profile '" + f.profile + "' is not paper or smooth");
   }
-  spec.profile = pr::FromRendererProfile(*profile);
+  spec.profile = *profile;
   spec.roughness = f.roughness;
   spec.background = f.background;
   pr::StimulusSpec sized = spec;

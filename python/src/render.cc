@@ -19,6 +19,7 @@
 #include "app/command.h"
 #include "app/render_flags.h"
 #include "common.h"
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/statistics.h"
@@ -192,11 +193,24 @@ stimuli::TexturePtr TextureFromArray(const py::array& array, bool decode_srgb,
   return texture;
 }
 
+// The module's caches: the last 16 texture files (a file rewritten on disk
+// is read again), the renders' meshes and tables. Built-ins are generated
+// once per process (stimuli::Caches::Default()).
+stimuli::Caches& ModuleCaches() {
+  static stimuli::Caches* const caches = [] {
+    stimuli::CacheCapacities capacities;
+    capacities.textures = 16;
+    return new stimuli::Caches(capacities);  // never destroyed
+  }();
+  return *caches;
+}
+
 stimuli::TexturePtr LoadTextureSource(const std::string& source,
                                       bool decode_srgb, bool use_cache) {
   stimuli::TextureLoadOptions options;
   options.decode_srgb = decode_srgb;
   options.use_cache = use_cache;
+  options.caches = &ModuleCaches();
   std::string error;
   stimuli::TexturePtr texture;
   {
@@ -279,7 +293,7 @@ app::RenderFlags FlagsFromDict(const py::dict& options) {
 // One renderer per Python thread, keeping its geometry between renders as
 // the commands' renderers do.
 stimuli::Renderer& ThreadRenderer() {
-  thread_local stimuli::Renderer renderer;
+  thread_local stimuli::Renderer renderer(&ModuleCaches());
   return renderer;
 }
 
@@ -535,6 +549,13 @@ void RegisterRender(py::module_& m) {
       },
       py::arg("array"), py::arg("linear"), py::arg("name"));
   m.def("_builtin_textures", &stimuli::BuiltinTextureNames);
+  m.def(
+      "_clear_caches",
+      [] {
+        ModuleCaches().Clear();
+        stimuli::Caches::Default().Clear();
+      },
+      py::call_guard<py::gil_scoped_release>());
   m.def(
       "_render",
       [](const std::shared_ptr<stimuli::Texture>& texture,

@@ -491,6 +491,9 @@ struct GlRenderer::Impl {
         *skip_cos = e.black_tables->skip_cos;
         *warnings = e.black_tables->warnings;
         break;
+      case Mode::kPhysical:  // refused by ShadingParams::IsValid
+        *error = "mode 'physical' is not a shading model";
+        return false;
     }
     if (!internal::CheckGlError(texture->name() + ": uploading its tables",
                                 error)) {

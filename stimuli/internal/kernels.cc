@@ -12,6 +12,7 @@
 #include "formula.h"
 #include "half.h"
 #include "kernels_simd.h"
+#include "relief/base/check.h"
 
 namespace relief::stimuli::internal {
 
@@ -153,7 +154,10 @@ void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
       }
       Shade25DScalar(tables, in, done, out);
       return;
+    case Mode::kPhysical:
+      break;
   }
+  RELIEF_CHECK(false, "ShadeRun: 'physical' is not a shading model");
 }
 
 void ShadeRun(Mode mode, const KernelTables& tables, const KernelInput& in,

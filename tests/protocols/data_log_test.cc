@@ -9,6 +9,8 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Mode;
+
 TEST(DataLogTest, ColumnsIncludeTheContract) {
   const std::vector<std::string>& c = LogColumns();
   for (const char* name : {"trial",
@@ -90,7 +92,7 @@ TEST(DataLogTest, RowsHaveOneFieldPerColumnAndNaForMissing) {
   t.design = DesignType::kConstant;
   t.condition = 2;
   t.s = 0.09;
-  t.test.mode = Mode::kTwoHalfD;
+  t.test.mode = Mode::k25D;
   t.test.s = 0.09;
   t.test.object = "cylinder";
   t.test.texture = "builtin:plaster";

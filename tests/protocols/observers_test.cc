@@ -9,6 +9,8 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Mode;
+
 Protocol Example(const std::string& name) {
   LoadResult r = LoadProtocol(testing::ExamplesDir() + "/" + name);
   EXPECT_TRUE(r.ok()) << name;
@@ -24,7 +26,7 @@ ObserverModel Model(const std::string& spec) {
 Trial MakeTrial(int number, double s, double theta, Mode reference_mode) {
   Trial t;
   t.number = number;
-  t.test.mode = Mode::kTwoHalfD;
+  t.test.mode = Mode::k25D;
   t.test.s = s;
   t.test.theta_deg = theta;
   t.reference.mode = reference_mode;
@@ -89,7 +91,7 @@ TEST(PsychometricObserverTest, ProbabilityIsPsiOfTheTrialsS) {
         analysis::Psi(analysis::Family::kLogistic, s, 0.05, 0.02, 0.5, 0.04));
   }
   // Against a 2.5d reference, x is the difference of the two s.
-  Trial t = MakeTrial(1, 0.08, 40, Mode::kTwoHalfD);
+  Trial t = MakeTrial(1, 0.08, 40, Mode::k25D);
   t.reference.s = 0.03;
   EXPECT_DOUBLE_EQ(
       o.Probability(t),
@@ -161,7 +163,7 @@ class FakeMeasure : public StimulusMeasure {
     ++calls;
     if (spec.texture == "builtin:gaussian-high") return std::nullopt;
     const double base = 0.2;
-    if (spec.mode != Mode::kTwoHalfD) return base;
+    if (spec.mode != Mode::k25D) return base;
     return base + spec.s * std::tan(spec.theta_deg * M_PI / 180);
   }
   int calls = 0;

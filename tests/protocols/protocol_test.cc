@@ -17,6 +17,8 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Mode;
+
 using testing::ExamplesDir;
 using testing::TempDir;
 using testing::WriteFile;
@@ -85,7 +87,7 @@ TEST(ProtocolTest, BaseIsValid) {
   EXPECT_EQ(p.design, DesignType::kConstant);
   EXPECT_EQ(p.repetitions, 2);
   EXPECT_EQ(p.factors.s, (std::vector<double>{0.0, 0.1}));
-  EXPECT_EQ(p.test_mode, Mode::kTwoHalfD);
+  EXPECT_EQ(p.test_mode, Mode::k25D);
   EXPECT_EQ(p.reference_mode, Mode::kDiffuse);
   EXPECT_DOUBLE_EQ(p.guess_rate, 0.5);
   EXPECT_EQ(p.factors.phi_deg, (std::vector<double>{0}));

@@ -11,6 +11,8 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Mode;
+
 namespace fs = std::filesystem;
 using testing::ReadFile;
 using testing::TempDir;
@@ -57,7 +59,7 @@ GenerateSummary Generate(const std::vector<StimulusItem>& items,
 
 TEST(StimulusManifestTest, FileNamesAreReadableAndUnique) {
   StimulusItem item;
-  item.spec.mode = Mode::kTwoHalfD;
+  item.spec.mode = Mode::k25D;
   item.spec.s = 0.09;
   item.spec.theta_deg = 40;
   item.hash = "0123456789abcdef";

@@ -12,6 +12,10 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Fiducial;
+using stimuli::Mode;
+using stimuli::Profile;
+
 using testing::TempDir;
 using testing::WriteFile;
 
@@ -27,7 +31,7 @@ StimulusSpec Spec(Mode mode) {
 }
 
 TEST(StimulusRenderTest, MapsEveryField) {
-  StimulusSpec s = Spec(Mode::kTwoHalfD);
+  StimulusSpec s = Spec(Mode::k25D);
   s.texture = "textures/t.png";
   s.texture_file = "/abs/textures/t.png";
   s.object = "meshes/bunny.obj";
@@ -84,21 +88,24 @@ TEST(StimulusRenderTest, MapsEveryField) {
   EXPECT_EQ(m.options.shading.mode, stimuli::Mode::kBlackshot);
 }
 
-TEST(StimulusRenderTest, EnumsConvertBothWays) {
-  EXPECT_EQ(ToRendererMode(Mode::kWarp), stimuli::Mode::kWarp);
-  EXPECT_EQ(ToRendererMode(Mode::kDiffuse), stimuli::Mode::kDiffuse);
-  EXPECT_EQ(ToRendererMode(Mode::kBlackshot), stimuli::Mode::kBlackshot);
-  EXPECT_EQ(ToRendererMode(Mode::kTwoHalfD), stimuli::Mode::k25D);
-  EXPECT_EQ(ToRendererMode(Mode::kPhysical), std::nullopt);
-  for (Profile p : {Profile::kPaper, Profile::kSmooth}) {
-    EXPECT_EQ(FromRendererProfile(ToRendererProfile(p)), p);
-    EXPECT_EQ(stimuli::ProfileName(ToRendererProfile(p)), ProfileName(p));
+TEST(StimulusRenderTest, SpecsUseTheRenderersVocabulary) {
+  // One vocabulary: a spec's mode, profile and fiducial are the renderer's
+  // own values, passed through unchanged; `physical` is no shading model.
+  for (Mode mode : stimuli::kShadingModes) {
+    StimulusSpec s = Spec(mode);
+    s.profile = Profile::kSmooth;
+    s.fiducial = Fiducial{Fiducial::Kind::kValue, 0.3};
+    MappedStimulus m;
+    std::string error;
+    ASSERT_TRUE(MapStimulus(s, &m, &error)) << error;
+    EXPECT_EQ(m.options.shading.mode, mode);
+    EXPECT_EQ(m.options.shading.profile, Profile::kSmooth);
+    EXPECT_EQ(m.options.shading.fiducial, s.fiducial);
   }
-  for (const Fiducial& f : {Fiducial{Fiducial::Kind::kMedian, 0},
-                            Fiducial{Fiducial::Kind::kMean, 0},
-                            Fiducial{Fiducial::Kind::kValue, 0.3}}) {
-    EXPECT_EQ(FromRendererFiducial(ToRendererFiducial(f)), f);
-  }
+  MappedStimulus m;
+  std::string error;
+  EXPECT_FALSE(MapStimulus(Spec(Mode::kPhysical), &m, &error));
+  EXPECT_EQ(error, kPhysicalNotTextured);
 }
 
 TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
@@ -167,7 +174,7 @@ TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
   EXPECT_TRUE(out.image.pixels.empty());
   EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp), &error));
 
-  StimulusSpec bad = Spec(Mode::kTwoHalfD);
+  StimulusSpec bad = Spec(Mode::k25D);
   bad.s = 1.5;
   EXPECT_FALSE(MapStimulus(bad, &m, &error));
   EXPECT_NE(error.find("s = 1.5"), std::string::npos) << error;
@@ -183,7 +190,7 @@ TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
 }
 
 TEST(StimulusRenderTest, RendersWhatTheRendererRendersWithStatistics) {
-  StimulusSpec s = Spec(Mode::kTwoHalfD);
+  StimulusSpec s = Spec(Mode::k25D);
   s.object = "cylinder";
   s.offset_x = 5;
   s.offset_y = 700;  // beyond the texture: it repeats
@@ -211,7 +218,7 @@ TEST(StimulusRenderTest, RendersWhatTheRendererRendersWithStatistics) {
 TEST(StimulusRenderTest, ConcurrentRendersEqualSerialOnes) {
   std::vector<StimulusSpec> specs;
   for (Mode mode :
-       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::kTwoHalfD}) {
+       {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
     for (double theta : {20.0, 70.0}) {
       StimulusSpec s = Spec(mode);
       s.object = theta > 30 ? "sphere" : "plane";
@@ -252,7 +259,7 @@ TEST(StimulusRenderTest, ConcurrentRendersEqualSerialOnes) {
 TEST(StimulusRenderTest, ContrastIsMeasuredOncePerDistinctStimulus) {
   StimulusRenderer renderer;
   RenderedContrast measure(&renderer);
-  StimulusSpec a = Spec(Mode::kTwoHalfD);
+  StimulusSpec a = Spec(Mode::k25D);
   StimulusSpec b = Spec(Mode::kDiffuse);
   RenderedStimulus out;
   std::string error;

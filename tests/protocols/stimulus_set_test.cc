@@ -12,6 +12,8 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Mode;
+
 using testing::TempDir;
 
 Protocol Load(const std::string& text,
@@ -48,7 +50,7 @@ TEST(StimulusSetTest, ConstantDesignConditionsAtOffsetZero) {
   EXPECT_EQ(hashes.size(), items.size());
   // Order: condition 1 (s 0, theta 30) test, its reference, then condition
   // 2's test (the reference is shared)...
-  EXPECT_EQ(items[0].spec.mode, Mode::kTwoHalfD);
+  EXPECT_EQ(items[0].spec.mode, Mode::k25D);
   EXPECT_EQ(items[0].spec.s, 0.0);
   EXPECT_EQ(items[0].spec.theta_deg, 30);
   EXPECT_EQ(items[1].spec.mode, Mode::kDiffuse);

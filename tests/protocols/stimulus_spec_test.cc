@@ -7,6 +7,12 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Fiducial;
+using stimuli::Mode;
+using stimuli::ModeName;
+using stimuli::ParseMode;
+using stimuli::Profile;
+
 TEST(Sha256Test, KnownVectors) {
   // FIPS 180-2 examples, and a message that needs two padding blocks.
   EXPECT_EQ(internal::Sha256Hex(""),
@@ -22,7 +28,7 @@ TEST(Sha256Test, KnownVectors) {
 
 StimulusSpec Example() {
   StimulusSpec s;
-  s.mode = Mode::kTwoHalfD;
+  s.mode = Mode::k25D;
   s.texture = "builtin:plaster";
   s.object = "cylinder";
   s.s = 0.09;
@@ -95,7 +101,7 @@ TEST(StimulusSpecTest, FieldsAModeIgnoresDoNotChangeTheHash) {
 }
 
 TEST(StimulusSpecTest, ModeNamesRoundTrip) {
-  for (Mode m : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::kTwoHalfD,
+  for (Mode m : {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D,
                  Mode::kPhysical}) {
     EXPECT_EQ(ParseMode(ModeName(m)), m);
   }

@@ -14,6 +14,8 @@
 namespace relief::protocols {
 namespace {
 
+using stimuli::Mode;
+
 Protocol Load(const std::string& text) {
   LoadResult r = ParseProtocol(text, "/tmp/p.toml");
   EXPECT_TRUE(r.ok());
@@ -62,7 +64,7 @@ TEST(TrialListTest, ConditionsAreNumberedInTheDocumentedOrder) {
   EXPECT_EQ(c[6].theta_deg, 40);
   EXPECT_EQ(c[23].theta_deg, 75);
   EXPECT_EQ(c[23].s, 0.16);
-  EXPECT_EQ(c[5].test_mode, Mode::kTwoHalfD);
+  EXPECT_EQ(c[5].test_mode, Mode::k25D);
   EXPECT_EQ(c[5].reference_mode, Mode::kDiffuse);
 }
 
@@ -74,7 +76,7 @@ TEST(TrialListTest, PairedConditionsPairEveryTwoModesOnce) {
   EXPECT_EQ(c[0].reference_mode, Mode::kDiffuse);
   EXPECT_FALSE(c[0].s.has_value());  // no 2.5d item in this pair
   EXPECT_EQ(c[11].test_mode, Mode::kBlackshot);
-  EXPECT_EQ(c[11].reference_mode, Mode::kTwoHalfD);
+  EXPECT_EQ(c[11].reference_mode, Mode::k25D);
   EXPECT_EQ(c[11].s, 0.09);
   std::set<std::pair<Mode, Mode>> pairs;
   for (const Condition& x : c) pairs.insert({x.test_mode, x.reference_mode});

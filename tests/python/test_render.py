@@ -121,6 +121,17 @@ def test_a_changed_file_is_read_again(tmp_path):
     assert t2 is not t1 and (t2.width, t2.median()) == (6, pytest.approx(0.6, abs=1 / 255))
 
 
+def test_clear_caches_forgets_kept_textures(tmp_path):
+    path = tmp_path / "t.png"
+    relief.render(np.full((4, 4), 0.3), mode="warp").save(path)
+    t1 = relief.load_texture(path)
+    assert relief.load_texture(path) is t1
+    relief.clear_caches()
+    t2 = relief.load_texture(path)
+    assert t2 is not t1 and t2.median() == pytest.approx(t1.median(), abs=0)
+    assert relief.load_texture("builtin:plaster").median() == pytest.approx(0.55, abs=0.01)
+
+
 def test_linear_equals_cli(cli, tmp_path):
     out = tmp_path / "lin.png"
     cli.ok("render", "--texture", "builtin:plaster", "--size", "16x16",

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "relief/stimuli/tables.h"
@@ -168,6 +169,8 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
                           internal::HalfToFloat(tables->ab_half[v] >> 16), c),
                       ref, 0.1 / 255);
                   break;
+                case Mode::kPhysical:  // not a shading model
+                  FAIL();
               }
               ASSERT_TRUE(std::isfinite(ref) && std::isfinite(got));
               ASSERT_GE(got, 0.0f);
@@ -291,6 +294,31 @@ TEST(ParseTest, ModesProfilesFiducials) {
   EXPECT_NE(why.find("1.5"), std::string::npos);
   EXPECT_FALSE(ParseFiducial("nan", &why));
   EXPECT_FALSE(ParseFiducial("median2", &why));
+}
+
+// The one vocabulary: every mode, `physical` included, by one name; the
+// fiducial's text is the data-file form that stimulus hashes use.
+TEST(ParseTest, OneVocabulary) {
+  std::vector<std::string> names;
+  for (Mode m : kAllModes) {
+    EXPECT_EQ(ParseMode(ModeName(m)), m);
+    names.emplace_back(ModeName(m));
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"warp", "diffuse", "blackshot",
+                                             "2.5d", "physical"}));
+  EXPECT_EQ(ModeName(static_cast<Mode>(99)), "unknown");
+  for (Mode m : kShadingModes) EXPECT_TRUE(IsShadingModel(m));
+  EXPECT_FALSE(IsShadingModel(Mode::kPhysical));
+  ShadingParams physical;
+  physical.mode = Mode::kPhysical;
+  std::string why;
+  EXPECT_FALSE(physical.IsValid(&why));
+  EXPECT_NE(why.find("physical"), std::string::npos) << why;
+  EXPECT_EQ(FiducialName({Fiducial::Kind::kMedian, 0}), "median");
+  EXPECT_EQ(FiducialName({Fiducial::Kind::kMean, 0}), "mean");
+  EXPECT_EQ(FiducialName({Fiducial::Kind::kValue, 0.0001}), "0.0001");
+  EXPECT_EQ(FiducialName({Fiducial::Kind::kValue, 1e-5}), "1e-05");
+  EXPECT_EQ(ParseFiducial("0", &why)->value, 0.0);  // [0, 1] for flags
 }
 
 TEST(ParamsTest, Validation) {

@@ -47,6 +47,8 @@ double Direct(const Texture& texture, const ShadingParams& params, double t,
                  : stimuli::ShadeDiffuse(t, theta);
     case Mode::k25D:
       return stimuli::Shade25D(t, theta, m, params.s, params.profile);
+    case Mode::kPhysical:  // not a shading model; never generated
+      break;
   }
   return t;
 }

@@ -54,6 +54,8 @@ std::string_view ModeDefine(Mode m) {
       return "RELIEF_MODE_BLACKSHOT";
     case Mode::k25D:
       return "RELIEF_MODE_25D";
+    case Mode::kPhysical:
+      break;
   }
   return "RELIEF_MODE_UNKNOWN";
 }

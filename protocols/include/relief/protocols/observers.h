@@ -39,7 +39,7 @@ struct ObserverModel {
   std::optional<double> guess;  // default: the protocol's design.guess_rate
   /// The x of a non-2.5d stimulus (x_warp, x_diffuse, x_blackshot,
   /// x_physical); a 2.5d stimulus's x is its s. Default 0.
-  std::map<Mode, double> x_of_mode;
+  std::map<stimuli::Mode, double> x_of_mode;
   // contrast
   double noise = 0.1;  // SD of the internal noise on each contrast, >= 0
   // both

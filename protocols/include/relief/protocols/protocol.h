@@ -103,8 +103,8 @@ struct StimulusSettings {
   int gap_px = 64;                       // edge-to-edge, side by side
   double gap_deg = 0;                    // when the gap was given in degrees
   double texture_scale = 1;
-  Fiducial fiducial;
-  Profile profile = Profile::kPaper;
+  stimuli::Fiducial fiducial;
+  stimuli::Profile profile = stimuli::Profile::kPaper;
   double roughness = 0.3;
   int offset_range = 1024;  // offsets uniform in [0, offset_range) texels
 };
@@ -166,12 +166,12 @@ struct Protocol {
   int blocks = 1;
   double guess_rate = 0.5;  // of the design's 2AFC decision
   FactorLevels factors;
-  Mode test_mode = Mode::kTwoHalfD;
-  Mode reference_mode = Mode::kDiffuse;
+  stimuli::Mode test_mode = stimuli::Mode::k25D;
+  stimuli::Mode reference_mode = stimuli::Mode::kDiffuse;
   double reference_s = 0;
   std::string reference_preset = "low";  // physical references
   uint64_t reference_surface_seed = 1;
-  std::vector<Mode> paired_modes;
+  std::vector<stimuli::Mode> paired_modes;
   StaircaseSettings staircase;
   StimulusSettings stimulus;
   Layout layout = Layout::kSideBySide;
@@ -221,9 +221,6 @@ LoadResult LoadProtocol(const std::string& path,
 /// and as the base of relative paths; the file itself is not read).
 LoadResult ParseProtocol(std::string_view text, const std::string& path,
                          const LoadOptions& options = {});
-
-/// Built-in texture names ("builtin:plaster", ...).
-const std::vector<std::string>& BuiltinTextures();
 
 /// Built-in objects ("plane", "cylinder", "sphere", "torus").
 const std::vector<std::string>& BuiltinObjects();

@@ -66,6 +66,9 @@ struct GenerateOptions {
   /// the CPU renderer).
   std::string backend_name = "cpu";
   BackendFactory backend;
+  /// The caches the renders use (StimulusRendererOptions::caches; not
+  /// owned). nullptr: stimuli::Caches::Default().
+  stimuli::Caches* caches = nullptr;
   /// What generated the set (source, protocol SHA-256 or grid, policy...),
   /// written to the sidecar and fingerprinted with the set.
   std::vector<std::pair<std::string, std::string>> generator;

@@ -35,6 +35,7 @@
 
 #include "relief/protocols/observers.h"
 #include "relief/protocols/stimulus_spec.h"
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/shading.h"
 #include "relief/stimuli/statistics.h"
@@ -50,17 +51,6 @@ inline constexpr int kStimulusMappingVersion = 2;  // 2: physical stimuli
 inline constexpr std::string_view kPhysicalNotTextured =
     "physical stimuli are rendered by the rough-surface reference, not "
     "through a texture";
-
-/// protocols' enums as the renderer's (protocols predates stimuli and keeps
-/// its own: it also knows `physical`, which the texture renderer does not).
-/// nullopt for Mode::kPhysical.
-std::optional<stimuli::Mode> ToRendererMode(Mode mode);
-stimuli::Profile ToRendererProfile(Profile profile);
-stimuli::Fiducial ToRendererFiducial(const Fiducial& fiducial);
-/// The other way, for specs built from renderer flags (`relief stimuli
-/// --grid`).
-Profile FromRendererProfile(stimuli::Profile profile);
-Fiducial FromRendererFiducial(const stimuli::Fiducial& fiducial);
 
 /// What the texture renderer needs to draw a spec.
 struct MappedStimulus {
@@ -96,8 +86,12 @@ class ImageBackend {
 /// default; the app supplies others (the GL backend).
 using BackendFactory = std::function<std::unique_ptr<ImageBackend>()>;
 
-/// The CPU renderer (stimuli::Renderer) as a backend.
+/// The CPU renderer (stimuli::Renderer) as a backend, on the process-wide
+/// caches (stimuli::Caches::Default()).
 std::unique_ptr<ImageBackend> MakeCpuBackend();
+/// Makes CPU backends whose meshes and shading tables come from `caches`
+/// (not owned; nullptr: the process-wide ones).
+BackendFactory CpuBackendFactory(stimuli::Caches* caches);
 
 /// A rendered stimulus and its SPEC §1 statistics.
 struct RenderedStimulus {
@@ -108,8 +102,12 @@ struct RenderedStimulus {
 };
 
 struct StimulusRendererOptions {
-  /// Default (empty): MakeCpuBackend.
+  /// Default (empty): CpuBackendFactory(caches).
   BackendFactory backend;
+  /// Where textures, physical references (their height fields and renders)
+  /// and, with the default backend, meshes and shading tables are kept (not
+  /// owned; must outlive the renderer). nullptr: stimuli::Caches::Default().
+  stimuli::Caches* caches = nullptr;
   /// RenderOptions::threads of each render: 0 uses every core (through
   /// oneTBB, so concurrent renders share the cores), 1 renders serially.
   int threads_per_render = 0;

@@ -33,8 +33,8 @@ namespace relief::protocols {
 /// is 2.5d) for condition `condition`, at texture offset `offset`. Texture
 /// and mesh paths are resolved against the protocol's folder.
 StimulusSpec MakeStimulusSpec(const Protocol& protocol,
-                              const Condition& condition, Mode mode, double s,
-                              const Offset& offset);
+                              const Condition& condition, stimuli::Mode mode,
+                              double s, const Offset& offset);
 
 /// The s of a trial's two intervals, from the trial's level `s` (the
 /// condition's, practice's or staircase's; nullopt when none): `test_s`

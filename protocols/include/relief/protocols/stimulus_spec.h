@@ -9,43 +9,20 @@
 #define RELIEF_PROTOCOLS_STIMULUS_SPEC_H_
 
 #include <cstdint>
-#include <optional>
 #include <string>
-#include <string_view>
+
+#include "relief/stimuli/shading.h"
 
 namespace relief::protocols {
-
-/// The shading modes of SPEC §1, plus `physical`: the SPEC §3 rough-surface
-/// reference rendered at the trial's θ (planes only).
-enum class Mode { kWarp, kDiffuse, kBlackshot, kTwoHalfD, kPhysical };
-
-/// "warp", "diffuse", "blackshot", "2.5d", "physical".
-std::string_view ModeName(Mode mode);
-/// Parses a mode name exactly as written above; nullopt if unknown.
-std::optional<Mode> ParseMode(std::string_view name);
-
-/// The 2½D Δ(t) profile (SPEC §1): the paper's (default) or the smooth one.
-enum class Profile { kPaper, kSmooth };
-std::string_view ProfileName(Profile profile);
-
-/// The fiducial gray value m of 2½D shading: the texture's median (default),
-/// its mean, or a given value in (0, 1].
-struct Fiducial {
-  enum class Kind { kMedian, kMean, kValue };
-  Kind kind = Kind::kMedian;
-  double value = 0;  // used when kind == kValue
-  /// "median", "mean" or the value's shortest decimal text.
-  std::string ToString() const;
-  bool operator==(const Fiducial&) const = default;
-};
 
 /// How the stimulus size in pixels was obtained.
 enum class SizeSource { kPixels, kDegrees };
 
 /// One interval's stimulus.
 struct StimulusSpec {
-  /// Shading mode.
-  Mode mode = Mode::kDiffuse;
+  /// Shading mode, or `physical`: the rough-surface reference rendered at
+  /// the trial's θ (planes only). Names: stimuli::ModeName.
+  stimuli::Mode mode = stimuli::Mode::kDiffuse;
   /// Texture as written in the protocol: "builtin:NAME" or a path relative
   /// to the protocol's folder. Unused by `physical`.
   std::string texture;
@@ -58,7 +35,7 @@ struct StimulusSpec {
   /// The mesh file resolved to an absolute path ("" for built-in objects).
   /// Not part of the hash.
   std::string object_file;
-  /// 2½D magnitude in [0, 1]; 0 unless mode == kTwoHalfD.
+  /// 2½D magnitude in [0, 1]; 0 unless mode == k25D.
   double s = 0;
   /// Light angle from the view axis, degrees, [0, 90].
   double theta_deg = 0;
@@ -79,9 +56,10 @@ struct StimulusSpec {
   /// Texture-scale factor (> 0): texels per object unit relative to the
   /// renderer's default mapping.
   double texture_scale = 1;
-  /// 2½D fiducial and profile (used by kTwoHalfD only).
-  Fiducial fiducial;
-  Profile profile = Profile::kPaper;
+  /// 2½D fiducial and profile (used by k25D only). A protocol file's
+  /// fiducial value is in (0, 1]; one from renderer flags in [0, 1].
+  stimuli::Fiducial fiducial;
+  stimuli::Profile profile = stimuli::Profile::kPaper;
   /// Blackshot roughness α (SPEC §1, > 0; used by kBlackshot only).
   double roughness = 0.3;
   /// Gray level in [0, 1] of pixels outside the object.

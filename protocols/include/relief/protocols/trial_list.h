@@ -30,8 +30,8 @@ struct Condition {
   double theta_deg = 0;
   double phi_deg = 0;
   std::optional<double> s;  // nullopt: staircase-controlled or no 2.5d
-  Mode test_mode = Mode::kTwoHalfD;
-  Mode reference_mode = Mode::kDiffuse;
+  stimuli::Mode test_mode = stimuli::Mode::k25D;
+  stimuli::Mode reference_mode = stimuli::Mode::kDiffuse;
 };
 
 /// All conditions of a valid protocol.

@@ -11,6 +11,7 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/scene.h"
 
 namespace relief::stimuli {
@@ -51,12 +52,15 @@ inline constexpr size_t kMaxNonConvexFaceVertices = 4096;
 /// empty file, a FIFO or device, a number that is not finite (nan, inf) or
 /// not a number, an index out of range, a non-convex face over
 /// kMaxNonConvexFaceVertices, or more than `max_triangles` triangles.
-/// Cached per path (and the file's size, time and inode, so that an edited
-/// file is read again) unless `use_cache` is false.
+/// Kept in `cache` (nullptr: Caches::Default().meshes(),
+/// relief/stimuli/caches.h) per path, the file's size, time and inode (so
+/// that an edited file is read again) and `max_triangles`, unless
+/// `use_cache` is false.
 std::shared_ptr<const Mesh> LoadObjMesh(const std::string& path,
                                         std::string* error,
                                         size_t max_triangles = kMaxObjTriangles,
-                                        bool use_cache = true);
+                                        bool use_cache = true,
+                                        MeshCache* cache = nullptr);
 
 /// A tessellation of an analytic object (plane, cylinder, sphere, torus)
 /// with parametric UVs, `segments` subdivisions around its main direction

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/scene.h"
 #include "relief/stimuli/shading.h"
 #include "relief/stimuli/statistics.h"
@@ -79,7 +80,11 @@ ImageStatistics GrayStatistics(const RenderResult& result,
 /// the same object.
 class Renderer {
  public:
+  /// Meshes and shading tables come from Caches::Default().
   Renderer();
+  /// Meshes and shading tables come from `caches` (not owned; must outlive
+  /// the renderer; nullptr: Caches::Default()).
+  explicit Renderer(Caches* caches);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

@@ -16,12 +16,35 @@ namespace relief::stimuli {
 
 class Texture;
 
-/// warp: t; diffuse: t max(cos theta, 0); blackshot: diffuse but 0 where
-/// t < Q(f(theta)); 2.5d: clamp(t cos(theta - Delta(t)), 0, 1).
-enum class Mode { kWarp, kDiffuse, kBlackshot, k25D };
+/// How a stimulus image is made: the four shading models applied to a
+/// texture, or the physical reference.
+///   warp: t; diffuse: t max(cos theta, 0); blackshot: diffuse but 0 where
+///   t < Q(f(theta)); 2.5d: clamp(t cos(theta - Delta(t)), 0, 1);
+///   physical: no texture model but the rough-surface reference
+///   (relief/stimuli/reference.h) rendered at theta. The shading functions
+///   and the texture renderers take only the four shading models
+///   (IsShadingModel); ShadingParams::IsValid refuses kPhysical.
+/// This is the one vocabulary of modes: protocols, the viewer and every
+/// command use it.
+enum class Mode { kWarp, kDiffuse, kBlackshot, k25D, kPhysical };
 
-/// "warp", "diffuse", "blackshot", "2.5d".
+/// Every mode, in the order above.
+inline constexpr Mode kAllModes[] = {
+    Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D, Mode::kPhysical};
+/// The four texture shading models, in the order above (the viewer's and
+/// the render commands' choices).
+inline constexpr Mode kShadingModes[] = {Mode::kWarp, Mode::kDiffuse,
+                                         Mode::kBlackshot, Mode::k25D};
+
+/// True for the four texture shading models, false for kPhysical.
+constexpr bool IsShadingModel(Mode mode) { return mode != Mode::kPhysical; }
+
+/// "warp", "diffuse", "blackshot", "2.5d", "physical" ("unknown" for a
+/// value outside the enum).
 std::string_view ModeName(Mode mode);
+/// Parses a mode name exactly as written above (all five); nullopt if
+/// unknown. Callers that render through a texture also check
+/// IsShadingModel.
 std::optional<Mode> ParseMode(std::string_view name);
 
 /// The shape of Delta(t): the paper's equation (default) or the continuous
@@ -37,14 +60,18 @@ std::string_view ProfileName(Profile profile);
 std::optional<Profile> ParseProfile(std::string_view name);
 
 /// The fiducial gray value m: the texture's median (default), its mean, or
-/// a given value in [0, 1].
+/// a given value in [0, 1] (protocol files accept (0, 1], see
+/// protocols/README.md).
 struct Fiducial {
   enum class Kind { kMedian, kMean, kValue };
   Kind kind = Kind::kMedian;
   double value = 0;  // used when kind == kValue
+  bool operator==(const Fiducial&) const = default;
 };
 /// Parses "median", "mean" or a number in [0, 1]; nullopt and `why` else.
 std::optional<Fiducial> ParseFiducial(std::string_view text, std::string* why);
+/// "median", "mean" or the value's shortest round-trip decimal text
+/// (relief::FormatNumber, the form of data files and stimulus hashes).
 std::string FiducialName(const Fiducial& fiducial);
 
 /// m <= kMinFiducial has no usable fiducial: Delta = 0 (2.5d degrades to
@@ -63,9 +90,9 @@ struct ShadingParams {
   /// Blackshot: Beckmann roughness alpha = RMS |grad h|, in (0, 10].
   double roughness = kDefaultRoughness;
 
-  /// False, with a one-line reason naming the value, for s outside [0, 1],
-  /// a non-finite or out-of-range roughness, or a fiducial value outside
-  /// [0, 1].
+  /// False, with a one-line reason naming the value, for the mode
+  /// `physical` (not a shading model), s outside [0, 1], a non-finite or
+  /// out-of-range roughness, or a fiducial value outside [0, 1].
   bool IsValid(std::string* why) const;
 };
 
@@ -101,6 +128,7 @@ double Shade25D(double t, double theta, double m, double s, Profile profile);
 
 /// Mode `params.mode` applied to texel value t of `texture` at local angle
 /// theta (fiducial and quantiles from the texture's cached statistics).
+/// `params.mode` must be a shading model (a programmer error aborts).
 double ShadeDirect(const Texture& texture, const ShadingParams& params,
                    double t, double theta);
 

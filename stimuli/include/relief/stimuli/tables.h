@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/shading.h"
 #include "relief/stimuli/texture.h"
 
@@ -53,10 +54,13 @@ struct ShadingTables {
   std::vector<std::string> warnings;
 };
 
-/// The tables of `texture` for `params` (which must be valid), from the
-/// process-wide cache or built now. Thread-safe.
+/// The tables of `texture` for `params` (which must be valid), from `cache`
+/// (nullptr: Caches::Default().tables(), relief/stimuli/caches.h) or built
+/// now and kept there. Concurrent callers with the same key build once.
+/// Thread-safe.
 std::shared_ptr<const ShadingTables> GetShadingTables(
-    const TexturePtr& texture, const ShadingParams& params);
+    const TexturePtr& texture, const ShadingParams& params,
+    TableCache* cache = nullptr);
 
 /// Builds the tables without the cache (for tests and benchmarks).
 std::shared_ptr<const ShadingTables> BuildShadingTables(

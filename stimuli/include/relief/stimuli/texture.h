@@ -18,6 +18,8 @@
 
 namespace relief::stimuli {
 
+class Caches;
+
 /// How a texture's samples were stored; outputs keep it where the file
 /// format allows (SPEC §2).
 enum class SampleFormat { kUInt8, kUInt16, kFloat };
@@ -39,6 +41,8 @@ struct TextureLoadOptions {
   /// Keep the texture for later loads of the same source (and take it
   /// from there). False loads anew and keeps nothing (fuzzing, tests).
   bool use_cache = true;
+  /// The caches to use (not owned); nullptr: Caches::Default().
+  Caches* caches = nullptr;
 };
 
 class Texture {
@@ -124,9 +128,12 @@ using TexturePtr = std::shared_ptr<const Texture>;
 /// `error` naming the file and what is wrong for missing, unreadable,
 /// truncated, zero-size, oversized or non-finite/negative/above-1 inputs;
 /// for a file that does not exist the error also lists the built-in
-/// textures (BuiltinTextureList()), which need no file. Results are cached per
-/// (source, decode_srgb) for the life of the process unless options.use_cache
-/// is false.
+/// textures (BuiltinTextureList()), which need no file. Results are kept in
+/// options.caches' texture cache (relief/stimuli/caches.h) per (source,
+/// decode_srgb) and, for files, the file's size, modification time and
+/// inode, so that a file rewritten under the same path is read again; not
+/// when options.use_cache is false. Built-in textures are generated once,
+/// in Caches::Default(), and shared with the caller's caches.
 TexturePtr LoadTexture(const std::string& source,
                        const TextureLoadOptions& options, std::string* error);
 
