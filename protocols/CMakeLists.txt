@@ -6,7 +6,13 @@ relief_add_library(relief_protocols relief::protocols
   SOURCES
     data_log.cc
     dataset.cc
+    internal/schema_display.cc
+    internal/schema_factors.cc
+    internal/schema_intervals.cc
+    internal/schema_parser.cc
     internal/schema_reader.cc
+    internal/schema_session.cc
+    internal/schema_staircase.cc
     internal/sha256.cc
     frame_record.cc
     observers.cc
