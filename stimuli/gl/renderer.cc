@@ -307,6 +307,7 @@ struct Region {
 }  // namespace
 
 struct GlRenderer::Impl {
+  Caches* caches = nullptr;  // shading tables and meshes; nullptr: Default()
   GlVertexArray empty_vao;
   std::map<ProgramKey, ProgramEntry> programs;
   std::map<uint64_t, TextureEntry> textures;
@@ -318,6 +319,8 @@ struct GlRenderer::Impl {
   GLint max_texture_size = 0;
   float max_anisotropy = 1.0f;  // 1: the GL has no anisotropic filtering
   uint64_t clock = 0;
+
+  TableCache& table_cache() { return Caches::Or(caches).tables(); }
 
   bool GetProgram(const ProgramKey& key, const ProgramEntry** out,
                   std::string* error) {
@@ -401,7 +404,7 @@ struct GlRenderer::Impl {
     diffuse.mode = Mode::kDiffuse;
     std::shared_ptr<const ShadingTables> base;
     auto base_tables = [&] {
-      if (!base) base = GetShadingTables(texture, diffuse);
+      if (!base) base = GetShadingTables(texture, diffuse, &table_cache());
       return base;
     };
     const bool want_t_mips = mipmap && (shading.mode == Mode::kWarp ||
@@ -449,7 +452,9 @@ struct GlRenderer::Impl {
                             : 0.0};
         const bool fresh = !e.ab || !(e.ab_key == key);
         if (fresh || (mipmap && !e.ab_mipmapped)) {
-          if (fresh) e.ab_tables = GetShadingTables(texture, shading);
+          if (fresh) {
+            e.ab_tables = GetShadingTables(texture, shading, &table_cache());
+          }
           if (!e.ab) e.ab = internal::MakeTexture();
           const std::vector<float> ab = e.ab_tables->AbFloat();
           UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h, ab.data(),
@@ -481,7 +486,7 @@ struct GlRenderer::Impl {
       }
       case Mode::kBlackshot:
         if (!e.black || e.black_roughness != shading.roughness) {
-          e.black_tables = GetShadingTables(texture, shading);
+          e.black_tables = GetShadingTables(texture, shading, &table_cache());
           if (!e.black) e.black = internal::MakeTexture();
           UploadFloatTexture(e.black.get(), GL_R32F, GL_RED, 1, w, h,
                              e.black_tables->black_cos.data(), false);
@@ -510,7 +515,8 @@ struct GlRenderer::Impl {
     if (scene.object == ObjectKind::kMesh) {
       mesh = gl.mesh;
       if (!mesh) {
-        mesh = LoadObjMesh(scene.mesh_path, error);
+        mesh = LoadObjMesh(scene.mesh_path, error, kMaxObjTriangles, true,
+                           &Caches::Or(caches).meshes());
         if (!mesh) return false;
       }
     } else {
@@ -772,12 +778,14 @@ struct GlRenderer::Impl {
 GlRenderer::GlRenderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 GlRenderer::~GlRenderer() = default;
 
-std::unique_ptr<GlRenderer> GlRenderer::Create(std::string* error) {
+std::unique_ptr<GlRenderer> GlRenderer::Create(std::string* error,
+                                               Caches* caches) {
   if (!epoxy_is_desktop_gl() || epoxy_gl_version() < 33) {
     *error = "the current context is not OpenGL 3.3 or later";
     return nullptr;
   }
   auto impl = std::make_unique<Impl>();
+  impl->caches = caches;
   impl->empty_vao = internal::MakeVertexArray();
   glGetIntegerv(GL_MAX_TEXTURE_SIZE, &impl->max_texture_size);
   if (epoxy_has_gl_extension("GL_EXT_texture_filter_anisotropic") ||

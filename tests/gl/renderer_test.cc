@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "relief/stimuli/builtin_meshes.h"
+#include "relief/stimuli/caches.h"
 #include "relief/stimuli/mesh.h"
 #include "relief/stimuli/shading.h"
 #include "relief/stimuli/tables.h"
@@ -489,6 +490,25 @@ TEST(MipmapTest, UnminifiedPixelsAreExactlyNearest) {
     EXPECT_GT(sum, 0.0) << ModeName(mode);
     EXPECT_LT(sum / filtered.pixels.size(), 0.1) << ModeName(mode);
   }
+}
+
+TEST(CacheTest, ARendererKeepsItsTablesInTheCallersCaches) {
+  ASSERT_NE(Gl(), nullptr);  // the shared context, current
+  Caches caches;
+  std::string error;
+  std::unique_ptr<GlRenderer> gl = GlRenderer::Create(&error, &caches);
+  ASSERT_TRUE(gl) << error;
+  RenderOptions o;
+  o.scene.object = ObjectKind::kSphere;
+  o.scene.width = 16;
+  o.scene.height = 16;
+  o.shading.mode = Mode::k25D;
+  RenderResult r;
+  ASSERT_TRUE(gl->Render(Noise(16, 16, 5), o, {}, &r, &error)) << error;
+  // The texture's base (t) tables and its 2.5d tables.
+  EXPECT_EQ(caches.tables().size(), 2u);
+  caches.Clear();
+  EXPECT_EQ(caches.tables().size(), 0u);
 }
 
 TEST(CacheTest, TexturesUploadedOnceTablesOnlyWhenTheirParametersChange) {

@@ -131,7 +131,10 @@ class GlRenderer {
  public:
   /// Checks that an OpenGL 3.3 core context is current and makes the
   /// renderer's fixed objects. Returns nullptr and `error` otherwise.
-  static std::unique_ptr<GlRenderer> Create(std::string* error);
+  /// Shading tables and meshes come from `caches` (not owned; must outlive
+  /// the renderer; nullptr: Caches::Default(), relief/stimuli/caches.h).
+  static std::unique_ptr<GlRenderer> Create(std::string* error,
+                                            Caches* caches = nullptr);
   ~GlRenderer();
   GlRenderer(const GlRenderer&) = delete;
   GlRenderer& operator=(const GlRenderer&) = delete;
