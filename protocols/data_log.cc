@@ -270,13 +270,15 @@ std::string SidecarJson(const Protocol& p) {
     } else if (name == "texture") {
       for (const std::string& t : p.factors.texture) levels[t] = "texture " + t;
     } else if (name == "test_mode" || name == "reference_mode") {
-      const char* descriptions[][2] = {
-          {"warp", "texture only"},
-          {"diffuse", "conventional 2D texture mapping (Lambertian)"},
-          {"blackshot", "diffuse with blackshot clipping"},
-          {"2.5d", "2.5D texture mapping (Pont, Sen & Hanrahan 2007)"},
-          {"physical", "the SPEC §3 physically rendered rough surface"}};
-      for (const auto& d : descriptions) levels[d[0]] = d[1];
+      const std::pair<Mode, const char*> descriptions[] = {
+          {Mode::kWarp, "texture only"},
+          {Mode::kDiffuse, "conventional 2D texture mapping (Lambertian)"},
+          {Mode::kBlackshot, "diffuse with blackshot clipping"},
+          {Mode::k25D, "2.5D texture mapping (Pont, Sen & Hanrahan 2007)"},
+          {Mode::kPhysical, "the SPEC §3 physically rendered rough surface"}};
+      for (const auto& [mode, text] : descriptions) {
+        levels[std::string(ModeName(mode))] = text;
+      }
     } else if (name == "test_side") {
       if (p.layout == Layout::kSequential) {
         levels["first"] = "test in the first interval";
