@@ -449,6 +449,7 @@ void Generation::RecordError(const std::string& error, bool input) {
 void Generation::RenderAll() {
   StimulusRendererOptions renderer_options;
   renderer_options.backend = options_.backend;
+  renderer_options.caches = options_.caches;
   renderer_options.threads_per_render = 0;  // within the arena below
   StimulusRenderer renderer(renderer_options);
   const int jobs = options_.jobs > 0

@@ -54,6 +54,7 @@ ImageStatistics GrayStatistics(const RenderResult& result,
 }
 
 struct Renderer::Impl {
+  Caches* caches = nullptr;  // nullptr: Caches::Default()
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;
   std::vector<float> grid;  // supersampled shading buffer, reused
@@ -101,7 +102,7 @@ void ParallelRanges(int threads, size_t count, size_t grain, const Body& body) {
 bool CachedGeometry(const SceneOptions& scene, int width, int height,
                     const Texture& texture, std::string* cached_key,
                     std::shared_ptr<const internal::GBuffer>* cached,
-                    std::shared_ptr<const internal::GBuffer>* g,
+                    std::shared_ptr<const internal::GBuffer>* g, Caches* caches,
                     std::string* error) {
   const std::string key = internal::GeometryKey(
       scene, width, height, texture.width(), texture.height());
@@ -111,7 +112,8 @@ bool CachedGeometry(const SceneOptions& scene, int width, int height,
   }
   std::shared_ptr<const Mesh> mesh;
   if (scene.object == ObjectKind::kMesh) {
-    mesh = LoadObjMesh(scene.mesh_path, error);
+    mesh = LoadObjMesh(scene.mesh_path, error, kMaxObjTriangles, true,
+                       &Caches::Or(caches).meshes());
     if (!mesh) return false;
   }
   ::relief::ScopedStage stage("geometry");
@@ -208,6 +210,9 @@ void BoxFilter(const float* grid, const internal::GBuffer& g, int width,
 }  // namespace
 
 Renderer::Renderer() : impl_(std::make_unique<Impl>()) {}
+Renderer::Renderer(Caches* caches) : impl_(std::make_unique<Impl>()) {
+  impl_->caches = caches;
+}
 Renderer::~Renderer() = default;
 
 void Renderer::ResolveSize(const SceneOptions& scene, const Texture& texture,
@@ -240,14 +245,15 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
 
   std::shared_ptr<const internal::GBuffer> g;
   if (!CachedGeometry(scene, width, height, *texture, &impl_->geometry_key,
-                      &impl_->gbuffer, &g, error)) {
+                      &impl_->gbuffer, &g, impl_->caches, error)) {
     return false;
   }
 
   std::shared_ptr<const ShadingTables> tables;
   {
     ::relief::ScopedStage stage("tables");
-    tables = GetShadingTables(texture, options.shading);
+    tables = GetShadingTables(texture, options.shading,
+                              &Caches::Or(impl_->caches).tables());
   }
   internal::KernelTables kt;
   kt.t = tables->t.data();
