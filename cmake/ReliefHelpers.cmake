@@ -8,6 +8,13 @@ function(relief_set_warnings target)
   if(RELIEF_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  # GCC's flow analysis gives false -Wmaybe-uninitialized inside libstdc++
+  # (std::regex's std::function states, -O1) once the sanitizers instrument
+  # the code; GCC's manual warns of such false positives. The release tree
+  # keeps the warning.
+  if(RELIEF_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
 endfunction()
 
 if(RELIEF_SANITIZE)
