@@ -72,8 +72,14 @@ for t in "${targets[@]}"; do
   mkdir -p "$work"
   # OpenImageIO keeps a per-thread error string that LSan reports as a
   # leak; only full malloc stacks reach the frames tests/lsan.supp names.
+  # LeakSanitizer's own check at exit crashes in its tracer (signal 11) in
+  # this target after the whole seed corpus (no single seed does it; the
+  # image libraries' threads are the likely cause), so the image fuzzer
+  # skips that one check; libFuzzer still looks for a leak after every input.
   asan=$ASAN_OPTIONS
-  if [ "$t" = image_fuzzer ]; then asan=$asan:fast_unwind_on_malloc=0; fi
+  if [ "$t" = image_fuzzer ]; then
+    asan=$asan:fast_unwind_on_malloc=0:leak_check_at_exit=0
+  fi
   common=(-rss_limit_mb=2048 -timeout=20 -max_len=65536
           -artifact_prefix="build/fuzz/artifacts/$t-" -print_final_stats=1)
   # CI: a fixed seed, so that a run is the same sequence of inputs each time.
