@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "app/render_flags.h"
+
 namespace relief::python {
 
 namespace py = pybind11;
@@ -37,6 +39,12 @@ class InternalError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+/// Sets the field of `f` that the renderer's flag `key` (spelled with
+/// underscores: texture_scale for --texture-scale) names, from `value`;
+/// false when `key` names none. Callers refuse the keys they do not take.
+bool SetRenderFlag(const std::string& key, const py::handle& value,
+                   app::RenderFlags* f);
 
 /// Raises the Python exception `type` for `error`, with its diagnostics.
 void RaiseProtocolError(PyObject* type, const ProtocolError& error);

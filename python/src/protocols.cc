@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -333,39 +334,20 @@ py::list Simulate(const pr::Protocol& protocol, const std::string& model_spec,
 // The spec of one stimulus given as keyword values (the keys of `relief
 // stimuli --grid`), checked as `relief stimuli` checks a grid cell.
 pr::StimulusSpec SpecOf(const py::dict& values) {
+  // The renderer's flags a stimulus takes (offset_x and offset_y aside).
+  static const std::set<std::string> kSpecKeys = {
+      "mode",    "s",         "theta",         "phi",
+      "texture", "object",    "size",          "fiducial",
+      "profile", "roughness", "texture_scale", "background"};
   app::RenderFlags f;
   double offset_x = 0, offset_y = 0;
   for (const auto& [key_handle, value] : values) {
     const std::string key = py::str(key_handle);
-    if (key == "mode") {
-      f.mode = value.cast<std::string>();
-    } else if (key == "s") {
-      f.s = value.cast<double>();
-    } else if (key == "theta") {
-      f.theta = value.cast<double>();
-    } else if (key == "phi") {
-      f.phi = value.cast<double>();
-    } else if (key == "texture") {
-      f.texture = value.cast<std::string>();
-    } else if (key == "object") {
-      f.object = value.cast<std::string>();
-    } else if (key == "size") {
-      f.size = value.cast<std::string>();
-    } else if (key == "fiducial") {
-      f.fiducial = value.cast<std::string>();
-    } else if (key == "profile") {
-      f.profile = value.cast<std::string>();
-    } else if (key == "roughness") {
-      f.roughness = value.cast<double>();
-    } else if (key == "texture_scale") {
-      f.texture_scale = value.cast<double>();
-    } else if (key == "offset_x") {
+    if (key == "offset_x") {
       offset_x = value.cast<double>();
     } else if (key == "offset_y") {
       offset_y = value.cast<double>();
-    } else if (key == "background") {
-      f.background = value.cast<double>();
-    } else {
+    } else if (!kSpecKeys.count(key) || !SetRenderFlag(key, value, &f)) {
       throw InputError(
           "unknown stimulus key '" + key +
           "' (keys: mode, s, theta, phi, texture, object, size, fiducial, "

@@ -27,6 +27,54 @@
 
 namespace relief::python {
 
+bool SetRenderFlag(const std::string& key, const py::handle& value,
+                   app::RenderFlags* f) {
+  if (key == "object") {
+    f->object = value.cast<std::string>();
+  } else if (key == "mode") {
+    f->mode = value.cast<std::string>();
+  } else if (key == "s") {
+    f->s = value.cast<double>();
+  } else if (key == "theta") {
+    f->theta = value.cast<double>();
+  } else if (key == "phi") {
+    f->phi = value.cast<double>();
+  } else if (key == "size") {
+    f->size = value.cast<std::string>();
+  } else if (key == "fiducial") {
+    f->fiducial = value.cast<std::string>();
+  } else if (key == "profile") {
+    f->profile = value.cast<std::string>();
+  } else if (key == "roughness") {
+    f->roughness = value.cast<double>();
+  } else if (key == "camera") {
+    f->camera = value.cast<std::string>();
+  } else if (key == "fov") {
+    f->fov = value.cast<double>();
+  } else if (key == "mapping") {
+    f->mapping = value.cast<std::string>();
+  } else if (key == "texture_scale") {
+    f->texture_scale = value.cast<double>();
+  } else if (key == "offset") {
+    f->offset = value.cast<std::string>();
+  } else if (key == "rotate") {
+    f->rotate = value.cast<std::string>();
+  } else if (key == "background") {
+    f->background = value.cast<double>();
+  } else if (key == "supersample") {
+    f->supersample = value.cast<int>();
+  } else if (key == "threads") {
+    f->threads = value.cast<int>();
+  } else if (key == "linear") {
+    f->linear = value.cast<bool>();
+  } else if (key == "texture") {
+    f->texture = value.cast<std::string>();
+  } else {
+    return false;
+  }
+  return true;
+}
+
 namespace {
 
 using stimuli::SampleFormat;
@@ -245,45 +293,8 @@ app::RenderFlags FlagsFromDict(const py::dict& options) {
   app::RenderFlags f;
   for (const auto& [key_handle, value] : options) {
     const std::string key = py::str(key_handle);
-    if (key == "object") {
-      f.object = value.cast<std::string>();
-    } else if (key == "mode") {
-      f.mode = value.cast<std::string>();
-    } else if (key == "s") {
-      f.s = value.cast<double>();
-    } else if (key == "theta") {
-      f.theta = value.cast<double>();
-    } else if (key == "phi") {
-      f.phi = value.cast<double>();
-    } else if (key == "size") {
-      f.size = value.cast<std::string>();
-    } else if (key == "fiducial") {
-      f.fiducial = value.cast<std::string>();
-    } else if (key == "profile") {
-      f.profile = value.cast<std::string>();
-    } else if (key == "roughness") {
-      f.roughness = value.cast<double>();
-    } else if (key == "camera") {
-      f.camera = value.cast<std::string>();
-    } else if (key == "fov") {
-      f.fov = value.cast<double>();
-    } else if (key == "mapping") {
-      f.mapping = value.cast<std::string>();
-    } else if (key == "texture_scale") {
-      f.texture_scale = value.cast<double>();
-    } else if (key == "offset") {
-      f.offset = value.cast<std::string>();
-    } else if (key == "rotate") {
-      f.rotate = value.cast<std::string>();
-    } else if (key == "background") {
-      f.background = value.cast<double>();
-    } else if (key == "supersample") {
-      f.supersample = value.cast<int>();
-    } else if (key == "threads") {
-      f.threads = value.cast<int>();
-    } else if (key == "linear") {
-      f.linear = value.cast<bool>();
-    } else {
+    // The texture is render()'s first argument, not an option.
+    if (key == "texture" || !SetRenderFlag(key, value, &f)) {
       throw InputError("unknown render option '" + key + "'");
     }
   }
