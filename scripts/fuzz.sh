@@ -17,8 +17,9 @@
 # Every run of a target is recorded as one row of build/fuzz/runs.tsv: when
 # (UTC), the commit (with "+" when the tree had changes), the target, the
 # mode (seeds or fuzz), the seconds asked for and taken, the inputs
-# executed, the peak memory, the corpus size and the result (ok or
-# failed) - what docs/PERFORMANCE.md reports for a long run.
+# executed, the fuzzer's CPU seconds (user + system, from /usr/bin/time), the
+# peak memory, the corpus size and the result (ok or failed) - what
+# docs/PERFORMANCE.md reports for a long run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -50,19 +51,26 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 mkdir -p build/fuzz/artifacts
 record=build/fuzz/runs.tsv
 if [ ! -s "$record" ]; then
-  printf 'utc\tcommit\ttarget\tmode\tseconds_asked\tseconds\texecuted\tpeak_rss_mb\tcorpus_files\tresult\n' >"$record"
+  printf 'utc\tcommit\ttarget\tmode\tseconds_asked\tseconds\tcpu_seconds\texecuted\tpeak_rss_mb\tcorpus_files\tresult\n' >"$record"
 fi
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 if [ -n "$(git status --porcelain 2>/dev/null)" ]; then commit="$commit+"; fi
+cpu=build/fuzz/cpu.txt
+# run COMMAND...: runs the fuzzer, its CPU seconds (user + system) to $cpu
+# (n/a in the record where /usr/bin/time is not installed).
+run() {
+  if [ -x /usr/bin/time ]; then /usr/bin/time -f '%U %S' -o "$cpu" "$@"; else "$@"; fi
+}
 # record TARGET MODE SECONDS_ASKED SECONDS LOG CORPUS RESULT
 record() {
-  local executed rss files
+  local executed rss files cpus
+  cpus=$(awk 'NF == 2 && $1 ~ /^[0-9.]+$/ {printf "%.0f", $1 + $2}' "$cpu" 2>/dev/null)
   executed=$(sed -n 's/^stat::number_of_executed_units: *//p' "$5" | tail -1)
   rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$5" | tail -1)
   files=$(ls "$6" 2>/dev/null | wc -l)
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' \
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' \
     "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$commit" "$1" "$2" "$3" "$4" \
-    "${executed:-n/a}" "${rss:-n/a}" "$files" "$7" >>"$record"
+    "${cpus:-n/a}" "${executed:-n/a}" "${rss:-n/a}" "$files" "$7" >>"$record"
 }
 status=0
 for t in "${targets[@]}"; do
@@ -86,7 +94,8 @@ for t in "${targets[@]}"; do
   if [ "$ci" = 1 ]; then common+=(-seed=1); fi
   echo "== $t: replaying $(ls "$seeds" | wc -l) seeds"
   start=$SECONDS
-  if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -runs=0 "$seeds" 2>"build/fuzz/$t.replay.log"; then
+  rm -f "$cpu"
+  if ! ASAN_OPTIONS=$asan run "$bin" "${common[@]}" -runs=0 "$seeds" 2>"build/fuzz/$t.replay.log"; then
     echo "fuzz.sh: $t failed on its seed corpus (build/fuzz/$t.replay.log)" >&2
     tail -30 "build/fuzz/$t.replay.log" >&2
     record "$t" seeds 0 $((SECONDS - start)) "build/fuzz/$t.replay.log" "$seeds" failed
@@ -96,7 +105,8 @@ for t in "${targets[@]}"; do
   record "$t" seeds 0 $((SECONDS - start)) "build/fuzz/$t.replay.log" "$seeds" ok
   echo "== $t: fuzzing for ${seconds} s"
   start=$SECONDS
-  if ! ASAN_OPTIONS=$asan "$bin" "${common[@]}" -max_total_time="$seconds" \
+  rm -f "$cpu"
+  if ! ASAN_OPTIONS=$asan run "$bin" "${common[@]}" -max_total_time="$seconds" \
       "$work" "$seeds" \
       2>"build/fuzz/$t.log"; then
     echo "fuzz.sh: $t found a crash (build/fuzz/$t.log, build/fuzz/artifacts/)" >&2
