@@ -55,15 +55,15 @@ if [ ! -s "$record" ]; then
 fi
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 if [ -n "$(git status --porcelain 2>/dev/null)" ]; then commit="$commit+"; fi
-cpu=build/fuzz/cpu.txt
 # run COMMAND...: runs the fuzzer, its CPU seconds (user + system) to $cpu
+# (one file a target, so that two fuzz.sh can run side by side)
 # (n/a in the record where /usr/bin/time is not installed).
 run() {
   if [ -x /usr/bin/time ]; then /usr/bin/time -f '%U %S' -o "$cpu" "$@"; else "$@"; fi
 }
 # record TARGET MODE SECONDS_ASKED SECONDS LOG CORPUS RESULT
 record() {
-  local executed rss files cpus
+  local executed rss files cpus cpu=build/fuzz/$1.cpu
   cpus=$(awk 'NF == 2 && $1 ~ /^[0-9.]+$/ {printf "%.0f", $1 + $2}' "$cpu" 2>/dev/null)
   executed=$(sed -n 's/^stat::number_of_executed_units: *//p' "$5" | tail -1)
   rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$5" | tail -1)
@@ -78,6 +78,7 @@ for t in "${targets[@]}"; do
   seeds=tests/fuzz/corpus/$t
   work=build/fuzz/corpus/$t
   mkdir -p "$work"
+  cpu=build/fuzz/$t.cpu
   # OpenImageIO keeps a per-thread error string that LSan reports as a
   # leak; only full malloc stacks reach the frames tests/lsan.supp names.
   # LeakSanitizer's own check at exit crashes in its tracer (signal 11) in
