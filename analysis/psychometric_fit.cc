@@ -1092,6 +1092,9 @@ ModelFit BuildModelFit(
   if (!fit.converged && std::find(fit.flags.begin(), fit.flags.end(),
                                   "not_converged") == fit.flags.end()) {
     fit.flags.push_back("not_converged");
+    // Said of the model too (the curves' rows say which part).
+    fit.warnings.push_back(
+        "the fit did not converge: its estimates may not be the maximum");
   }
   fit.deviance = std::max(0.0, 2.0 * (sat - fit.loglik));
   fit.ml_loglik = fit.loglik;

@@ -5,6 +5,11 @@
 // by how much at worst. docs/ANALYSIS.md "Reaching the maximum".
 //
 //   relief_fit_maxima [SETS] [THREADS]     (defaults 200 and 2)
+//
+// FIT_MAXIMA_DESIGN=protocol-normal keeps one design, FIT_MAXIMA_MODEL=
+// tanpower (or independent) one model, FIT_MAXIMA_INDEX=N one data set of
+// each design; FIT_MAXIMA_VERBOSE=1 prints every
+// short fit with its data.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -35,7 +40,19 @@ struct Tally {
 int main(int argc, char** argv) {
   const int sets = argc > 1 ? std::atoi(argv[1]) : 200;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
-  const std::vector<ref::CorpusCase> corpus = ref::MakeCorpus(sets, 20240611);
+  std::vector<ref::CorpusCase> corpus = ref::MakeCorpus(sets, 20240611);
+  if (const char* d = std::getenv("FIT_MAXIMA_DESIGN")) {
+    std::erase_if(corpus,
+                  [d](const ref::CorpusCase& c) { return c.design != d; });
+  }
+  if (const char* n = std::getenv("FIT_MAXIMA_INDEX")) {
+    std::erase_if(corpus, [n](const ref::CorpusCase& c) {
+      return c.index != std::atoi(n);
+    });
+  }
+  const char* only = std::getenv("FIT_MAXIMA_MODEL");
+  const bool want_ind = !only || std::string(only) == "independent";
+  const bool want_tan = !only || std::string(only) == "tanpower";
   std::map<std::string, Tally> tallies;
   std::mutex mu;
   std::atomic<size_t> next{0};
@@ -58,7 +75,7 @@ int main(int argc, char** argv) {
       const PsychometricSummary s = FitPsychometric(o, c.curves);
       const ref::FitBox box = ref::MakeFitBox(o.family, c.curves);
       const ModelFit* ind = s.Find(ThetaModel::kIndependent);
-      for (size_t k = 0; ind && k < ind->curves.size(); ++k) {
+      for (size_t k = 0; want_ind && ind && k < ind->curves.size(); ++k) {
         std::vector<double> at;
         const double best = ref::CurveMaximum(o, c.curves[k], box, {}, &at);
         record(c.design + " independent", ind->curves[k].loglik, best);
@@ -82,9 +99,30 @@ int main(int argc, char** argv) {
         }
       }
       const ModelFit* tan = s.Find(ThetaModel::kTanPower);
-      if (tan && tan->fitted) {
-        record(c.design + " tanpower", tan->loglik,
-               ref::TanPowerMaximum(o, c.curves, box));
+      if (want_tan && tan && tan->fitted) {
+        std::vector<double> at;
+        const double best = ref::TanPowerMaximum(o, c.curves, box, {}, &at);
+        record(c.design + " tanpower", tan->loglik, best);
+        if (std::getenv("FIT_MAXIMA_VERBOSE") && best - tan->loglik > 1e-6) {
+          std::lock_guard<std::mutex> lock(mu);
+          std::printf("%s #%d tanpower: fit %.9g (kappa %.6g k %.6g; %s",
+                      c.design.c_str(), c.index, tan->loglik,
+                      tan->kappa.value.value_or(-1), tan->k.value.value_or(-1),
+                      tan->converged ? "converged" : "not converged");
+          for (const std::string& w : tan->warnings) {
+            std::printf("; %s", w.c_str());
+          }
+          std::printf(") reference %.9g at", best);
+          for (double v : at) std::printf(" %.6g", v);
+          std::printf("\n   data:");
+          for (const CurveData& cd : c.curves) {
+            std::printf(" [%g]", cd.theta_deg.value_or(0));
+            for (const BinomialPoint& p : cd.points) {
+              std::printf(" %g:%d/%d", p.x, p.k, p.n);
+            }
+          }
+          std::printf("\n");
+        }
       }
     }
   };

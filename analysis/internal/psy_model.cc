@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
@@ -607,6 +608,84 @@ std::vector<std::vector<double>> GridStarts(const PsychometricFitOptions& o,
   return GridPeaks(pr, base, index, axes, count);
 }
 
+namespace {
+
+// Near a step (a steep spread) the tan-power likelihood has needles where a
+// coarse grid cannot see them: a threshold that falls exactly on a level
+// gives that level a success rate between the guess and 1 - lapse, and two
+// angles' thresholds on levels fix (log kappa, k). Every such vertex (two
+// observations at positive levels on different angles) is tried at steep
+// spreads and the grid's rates; the best two become starts
+// (docs/ANALYSIS.md "Reaching the maximum").
+std::vector<std::vector<double>> StepVertexStarts(
+    const PsychometricFitOptions& o, const Part& part,
+    const std::vector<double>& base) {
+  const PsyModel& m = *part.model;
+  const MleProblem& pr = part.problem;
+  struct Level {
+    double log_x, log_tan;
+    int curve;
+  };
+  std::vector<Level> levels;
+  std::set<std::pair<int, double>> seen;
+  for (size_t i = 0; i < pr.n.size(); ++i) {
+    const int ii = static_cast<int>(i);
+    if (pr.n[i] == 0 || !(m.x_of(ii) > 0)) continue;
+    if (!seen.insert({m.curve_of(ii), m.x_of(ii)}).second) continue;
+    levels.push_back(
+        {std::log(m.x_of(ii)), m.log_tan(m.curve_of(ii)), m.curve_of(ii)});
+  }
+  const double lo = pr.lower[m.spread()], hi = pr.upper[m.spread()];
+  const std::vector<double> steep =
+      o.family == Family::kWeibull
+          ? std::vector<double>{hi - 0.2 * (hi - lo), hi - 0.35 * (hi - lo)}
+          : std::vector<double>{lo + 0.3 * (hi - lo), lo + 0.45 * (hi - lo)};
+  const std::vector<double> lapses = o.lapse.free
+                                         ? RateAxis(o.lapse, 2)
+                                         : std::vector<double>{base[m.lapse()]};
+  std::vector<std::pair<double, std::vector<double>>> tried;
+  std::vector<double> p = base;
+  for (size_t u = 0; u < levels.size(); ++u) {
+    for (size_t w = u + 1; w < levels.size(); ++w) {
+      const Level& a = levels[u];
+      const Level& b = levels[w];
+      if (a.curve == b.curve || a.log_tan == b.log_tan) continue;
+      // log x = log kappa - k log tan(theta) at both.
+      const double k = (a.log_x - b.log_x) / (b.log_tan - a.log_tan);
+      const double logk = a.log_x + k * a.log_tan;
+      if (k < pr.lower[1] || k > pr.upper[1] || logk < pr.lower[0] ||
+          logk > pr.upper[0]) {
+        continue;
+      }
+      p[0] = logk;
+      p[1] = k;
+      for (double sp : steep) {
+        p[m.spread()] = sp;
+        for (double l : lapses) {
+          p[m.lapse()] =
+              std::clamp(l, pr.lower[m.lapse()], pr.upper[m.lapse()]);
+          const double v = Objective(pr, p);
+          if (std::isfinite(v)) tried.push_back({v, p});
+        }
+      }
+    }
+  }
+  std::sort(tried.begin(), tried.end(),
+            [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::vector<std::vector<double>> starts;
+  for (const auto& [v, q] : tried) {
+    if (starts.size() == 2) break;
+    // A second vertex, not the first at another spread or rate.
+    if (!starts.empty() && starts[0][0] == q[0] && starts[0][1] == q[1]) {
+      continue;
+    }
+    starts.push_back(q);
+  }
+  return starts;
+}
+
+}  // namespace
+
 std::vector<std::vector<double>> TanPowerGridStarts(
     const PsychometricFitOptions& o, const Part& part, int count) {
   const PsyModel& m = *part.model;
@@ -636,7 +715,12 @@ std::vector<std::vector<double>> TanPowerGridStarts(
     axes.push_back(RateAxis(o.lapse, 1));
     index.push_back(m.lapse());
   }
-  return GridPeaks(pr, base, index, axes, count);
+  std::vector<std::vector<double>> starts =
+      GridPeaks(pr, base, index, axes, count);
+  for (auto& s : StepVertexStarts(o, part, base)) {
+    starts.push_back(std::move(s));
+  }
+  return starts;
 }
 
 void ComputeCovariance(Part* part) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "relief/analysis/psychometric_fit.h"
@@ -43,6 +44,33 @@ TEST(FitMaxima, SmallCorpusReachesTheGridMaximum) {
     }
   }
   EXPECT_GE(fits, 20);
+}
+
+// The tan-power fits that once ended on a lower plateau: the normal family
+// fitted to Weibull data on the protocol's levels, where the best fit is
+// nearly a step. The maxima are bench/fit_maxima's dense grid refined by
+// Nelder-Mead (FIT_MAXIMA_DESIGN=protocol-normal FIT_MAXIMA_INDEX=N
+// FIT_MAXIMA_VERBOSE=1 relief_fit_maxima 200 1): needles where two angles'
+// thresholds sit exactly on levels. The fits ended 0.031, 0.39 and 0.82
+// below them before TanPowerGridStarts tried those vertices.
+TEST(FitMaxima, TanPowerFindsTheNeedlesOfAStep) {
+  const std::vector<ref::CorpusCase> corpus = ref::MakeCorpus(153, 20240611);
+  const std::map<int, double> maxima = {
+      {65, -28.7467683}, {97, -33.3276675}, {152, -31.5695258}};
+  int checked = 0;
+  for (const ref::CorpusCase& c : corpus) {
+    if (c.design != "protocol-normal" || !maxima.count(c.index)) continue;
+    SCOPED_TRACE("protocol-normal #" + std::to_string(c.index));
+    PsychometricFitOptions o = c.options;
+    o.profile = false;  // no profile to find a better optimum on its way
+    const ModelFit* tan =
+        FitPsychometric(o, c.curves).Find(ThetaModel::kTanPower);
+    ASSERT_TRUE(tan && tan->fitted);
+    // The maxima are printed to 9 significant digits.
+    EXPECT_GE(tan->loglik, maxima.at(c.index) - 1e-6);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3);
 }
 
 // A free rate's fit is never below the same model with the rate fixed
@@ -133,6 +161,12 @@ TEST(FitMaxima, NotConvergedIsReported) {
     warned = warned || w.find("did not converge") != std::string::npos;
   }
   EXPECT_TRUE(warned);
+  bool model_warned = false;
+  for (const std::string& w : m.warnings) {
+    model_warned =
+        model_warned || w.find("did not converge") != std::string::npos;
+  }
+  EXPECT_TRUE(model_warned);
   o.max_iterations = 200;
   EXPECT_TRUE(FitPsychometric(o, curves).models[0].converged);
 }

@@ -392,7 +392,8 @@ inline double CurveMaximum(const PsychometricFitOptions& o,
 /// widened by a factor e^2, Nelder-Mead the whole box.
 inline double TanPowerMaximum(const PsychometricFitOptions& o,
                               const std::vector<CurveData>& curves,
-                              const FitBox& b, const GridSize& g = {}) {
+                              const FitBox& b, const GridSize& g = {},
+                              std::vector<double>* argmax = nullptr) {
   std::vector<double> log_tan;
   double pmin = 1e300, pmax = -1e300;
   for (const CurveData& c : curves) {
@@ -429,7 +430,7 @@ inline double TanPowerMaximum(const PsychometricFitOptions& o,
     box.lo.push_back(r->lower);
     box.hi.push_back(r->upper);
   }
-  return GridMaximum(f, axes, box);
+  return GridMaximum(f, axes, box, 6, argmax);
 }
 
 }  // namespace relief::analysis::reference
