@@ -478,14 +478,19 @@ std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
 
   // Normals: the file's, made unit, or area-weighted smooth normals over
   // vertices that share a position.
+  // Lengths in double: a float's square underflows into the denormals (and
+  // loses its precision) below about 1e-19, and the result would not be
+  // unit length (found by tests/fuzz/obj_fuzzer).
+  auto unit = [](const glm::vec3& v, glm::vec3* out) {
+    const glm::dvec3 d(v);
+    const double len = glm::length(d);
+    if (!(len > 1e-35) || !std::isfinite(len)) return false;
+    *out = glm::vec3(d / len);
+    return true;
+  };
   bool need_normals = !have_normals;
   for (glm::vec3& n : mesh->normals) {
-    const float len = glm::length(n);
-    if (len > 1e-20f && std::isfinite(len)) {
-      n /= len;
-    } else {
-      need_normals = true;
-    }
+    if (!unit(n, &n)) need_normals = true;
   }
   if (need_normals) {
     std::map<std::tuple<float, float, float>, glm::vec3> accum;
@@ -502,11 +507,9 @@ std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
     }
     for (size_t i = 0; i < mesh->positions.size(); ++i) {
       glm::vec3& n = mesh->normals[i];
-      if (glm::length(n) > 1e-20f && have_normals) continue;
+      if (have_normals && unit(n, &n)) continue;
       const glm::vec3& p = mesh->positions[i];
-      glm::vec3 s = accum[{p.x, p.y, p.z}];
-      const float len = glm::length(s);
-      n = len > 1e-30f ? s / len : glm::vec3(0, 0, 1);
+      if (!unit(accum[{p.x, p.y, p.z}], &n)) n = glm::vec3(0, 0, 1);
     }
   }
   if (!have_uvs) {

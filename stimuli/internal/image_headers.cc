@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <string>
 #include <vector>
 
 namespace relief::stimuli::internal {
@@ -364,6 +365,93 @@ bool PrecheckExr(int fd, int64_t file_size, DeclaredSize* d) {
   return true;
 }
 
+// The IPTC block of a JPEG's Photoshop APP13 segment (`p`, its payload
+// after the length): every Photoshop resource, and every IPTC record of the
+// IPTC resource, must lie inside the segment. The image library's IPTC
+// reader trusts these lengths and reads past the segment when they lie
+// (found by tests/fuzz/image_fuzzer); it also reads the first resource at
+// fixed offsets, which agree with the format only when its name is empty.
+bool CheckPhotoshopSegment(const std::vector<unsigned char>& p,
+                           std::string* why) {
+  static constexpr char kTag[] = "Photoshop 3.0";  // and a NUL
+  if (p.size() < sizeof(kTag) ||
+      std::memcmp(p.data(), kTag, sizeof(kTag)) != 0) {
+    return true;  // not Photoshop metadata: the library does not read it
+  }
+  auto be16 = [&](size_t at) { return size_t(p[at]) << 8 | p[at + 1]; };
+  size_t at = sizeof(kTag);
+  bool first = true;
+  while (at + 4 <= p.size() && std::memcmp(&p[at], "8BIM", 4) == 0) {
+    if (at + 7 > p.size()) break;
+    const size_t id = be16(at + 4);
+    const size_t name = 1 + p[at + 6] + ((1 + p[at + 6]) % 2);  // even
+    if (at + 6 + name + 4 > p.size()) {
+      *why = "its Photoshop metadata runs past its segment";
+      return false;
+    }
+    if (first && id == 0x0404 && name != 2) {
+      *why = "its IPTC metadata has a resource name the reader misreads";
+      return false;
+    }
+    const size_t size_at = at + 6 + name;
+    const uint64_t size = uint64_t(be16(size_at)) << 16 | be16(size_at + 2);
+    const size_t data = size_at + 4;
+    if (size > p.size() - data) {
+      *why = "its Photoshop metadata runs past its segment";
+      return false;
+    }
+    if (id == 0x0404) {
+      // IPTC records: 0x1C, record, dataset, a 16-bit length (the high bit
+      // marks an extended length, which a 64 KiB segment never needs).
+      size_t r = data;
+      const size_t end = data + size;
+      while (r < end && p[r] == 0x1c) {
+        if (end - r < 5) {
+          *why = "its IPTC metadata ends inside a record";
+          return false;
+        }
+        const size_t len = be16(r + 3);
+        if ((len & 0x8000) != 0 || len > end - r - 5) {
+          *why = "an IPTC record of its metadata runs past its block";
+          return false;
+        }
+        r += 5 + len;
+      }
+    }
+    at = data + size + size % 2;
+    first = false;
+  }
+  return true;
+}
+
+// JPEG: every APP13 segment the decoder may keep. The decoder skips bytes
+// it does not expect until the next marker and, for a progressive file,
+// reads markers between the scans as well, so every FF ED in the file is
+// taken as one (inside compressed data an FF is always followed by 00 or
+// a restart marker; inside another segment the check is merely strict).
+bool CheckJpegMetadata(int fd, int64_t file_size, std::string* why) {
+  constexpr int64_t kChunk = 1 << 20;
+  std::vector<unsigned char> chunk;
+  for (int64_t base = 0; base + 1 < file_size; base += kChunk) {
+    // One byte more than the chunk, so that a marker across two is seen.
+    chunk.resize(size_t(std::min<int64_t>(kChunk + 1, file_size - base)));
+    if (!ReadAt(fd, base, chunk.data(), chunk.size())) return true;
+    for (size_t k = 0; k + 1 < chunk.size(); ++k) {
+      if (chunk[k] != 0xff || chunk[k + 1] != 0xed) continue;
+      const int64_t at = base + int64_t(k);
+      unsigned char h[2];
+      if (at + 4 > file_size || !ReadAt(fd, at + 2, h, 2)) continue;
+      const int64_t len = int64_t(h[0]) << 8 | h[1];
+      if (len < 2) continue;
+      std::vector<unsigned char> payload(
+          size_t(std::min<int64_t>(len - 2, file_size - at - 4)));
+      if (!ReadAt(fd, at + 4, payload.data(), payload.size())) continue;
+      if (!CheckPhotoshopSegment(payload, why)) return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
@@ -448,6 +536,14 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
       declared->height = int(std::min<uint32_t>(be32(at + 4), INT32_MAX));
       declared->width = int(std::min<uint32_t>(be32(at + 8), INT32_MAX));
       declared->channels = be16(at + 12);
+    }
+    return true;
+  }
+  if (magic.size() >= 3 && u[0] == 0xff && u[1] == 0xd8 && u[2] == 0xff) {
+    std::string why;
+    if (!CheckJpegMetadata(fd, file_size, &why)) {
+      declared->error = "JPEG file: " + why;
+      return false;
     }
     return true;
   }

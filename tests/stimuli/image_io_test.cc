@@ -393,6 +393,49 @@ TEST(ImageReadTest, ExrChunkPastTheEndIsRefused) {
   EXPECT_TRUE(ReadImageFile(path, {}, &image).ok());  // the original reads
 }
 
+// A JPEG's Photoshop APP13 segment: IPTC records whose lengths run past
+// their block (or a block past its segment) are refused before the image
+// library reads them (its IPTC reader trusts them); well-formed ones read.
+TEST(ImageReadTest, JpegIptcPastItsSegmentIsRefused) {
+  TempDir dir;
+  const std::string path = dir.File("d.jpg");
+  testing::WriteTestImage(path, 3, 2, 1, {0.0, 0.25, 0.5, 1.0, 0.125, 0.75},
+                          "uint8");
+  const std::string jpeg = ReadBytes(path);
+  ASSERT_EQ(jpeg.substr(0, 2), "\xff\xd8");
+  // An APP13 segment after the start of image: one IPTC record of `text`
+  // claiming `claimed` bytes, in a resource of `resource` bytes.
+  auto with_iptc = [&](size_t claimed, size_t resource) {
+    const std::string text = "caption";
+    std::string rec = "\x1c\x02\x78";
+    rec += char(claimed >> 8);
+    rec += char(claimed & 0xff);
+    rec += text;
+    std::string p = std::string("Photoshop 3.0") + '\0' + "8BIM\x04\x04";
+    p += std::string(2, '\0');  // empty name
+    for (int b = 3; b >= 0; --b) p += char((resource >> (8 * b)) & 0xff);
+    p += rec;
+    if (rec.size() % 2) p += '\0';
+    const size_t len = p.size() + 2;
+    std::string seg = "\xff\xed";
+    seg += char(len >> 8);
+    seg += char(len & 0xff);
+    return jpeg.substr(0, 2) + seg + p + jpeg.substr(2);
+  };
+  Image image;
+  WriteBytes(dir.File("ok.jpg"), with_iptc(7, 12));
+  EXPECT_TRUE(ReadImageFile(dir.File("ok.jpg"), {}, &image).ok());
+  WriteBytes(dir.File("record.jpg"), with_iptc(3000, 12));
+  Status s = ReadImageFile(dir.File("record.jpg"), {}, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("IPTC record"), std::string::npos) << s.message();
+  WriteBytes(dir.File("block.jpg"), with_iptc(7, 4000));
+  s = ReadImageFile(dir.File("block.jpg"), {}, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("runs past its segment"), std::string::npos)
+      << s.message();
+}
+
 // ---------------------------------------------------------------------------
 // Writing.
 

@@ -202,6 +202,27 @@ TEST_F(ObjTest, HugeConvexFacesAreFannedInLinearTime) {
   EXPECT_EQ(quad->indices.size(), 6u);
 }
 
+// A sliver (at the centre of the bounding box, so that centring keeps its
+// 3e-21) whose cross product is about 1e-21: its square falls among a
+// float's denormals, and a float length once gave normals that were not
+// unit length.
+TEST_F(ObjTest, NormalsOfSliversAreUnitLength) {
+  std::string error;
+  const auto mesh =
+      LoadObjMesh(Write("sliver.obj",
+                        "v -1 0 0\nv 1 0 0\nv 0 3e-21 0\nv -1 -1 1\nv 1 -1 1\n"
+                        "v 0 1 -1\nf 1 2 3\nf 4 5 6\n"),
+                  &error);
+  ASSERT_NE(mesh, nullptr) << error;
+  ASSERT_EQ(mesh->normals.size(), 6u);
+  for (const glm::vec3& n : mesh->normals) {
+    EXPECT_NEAR(
+        std::sqrt(double(n.x) * n.x + double(n.y) * n.y + double(n.z) * n.z),
+        1.0, 1e-5)
+        << n.x << " " << n.y << " " << n.z;
+  }
+}
+
 TEST_F(ObjTest, NonConvexFacesAreEarClippedUpToTheirLimit) {
   std::string error;
   // An L-shaped hexagon whose fan from vertex 0 would leave the polygon.
