@@ -1092,6 +1092,12 @@ ModelFit BuildModelFit(
   if (!fit.converged && std::find(fit.flags.begin(), fit.flags.end(),
                                   "not_converged") == fit.flags.end()) {
     fit.flags.push_back("not_converged");
+  }
+  if (!fit.converged && std::none_of(fit.warnings.begin(), fit.warnings.end(),
+                                     [](const std::string& w) {
+                                       return w.find("did not converge") !=
+                                              std::string::npos;
+                                     })) {
     // Said of the model too (the curves' rows say which part).
     fit.warnings.push_back(
         "the fit did not converge: its estimates may not be the maximum");
