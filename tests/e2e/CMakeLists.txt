@@ -15,6 +15,7 @@ relief_set_warnings(relief_e2e_test_util)
 # its start-up makes the ~130 runs slow.
 relief_add_test(hostile_inputs_test
   SOURCES hostile_inputs_test.cc
+  LIBS relief_test_util
   LABELS e2e no-sanitizer
   TIMEOUT 300
 )

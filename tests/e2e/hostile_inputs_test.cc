@@ -10,7 +10,6 @@
 // RELIEF_HOSTILE_BINARY=PATH runs another build of relief against the same
 // cases (to compare releases); the table of every case's exit status, peak
 // memory and time is printed either way.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -29,6 +28,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "tests/stimuli/process.h"
 
 namespace relief {
 namespace {
@@ -142,26 +143,13 @@ class Runner {
         a.replace(at, 5, folder.string());
       }
     }
-    const pid_t pid = fork();
-    if (pid == 0) {
-      if (chdir(folder.c_str()) != 0) _exit(126);
-      const int in = open("/dev/null", O_RDONLY);
-      const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(in, 0);
-      dup2(o, 1);
-      dup2(e, 2);
-      // No window may open: `relief run` and `view` must fail on their own.
-      unsetenv("DISPLAY");
-      unsetenv("WAYLAND_DISPLAY");
-      std::vector<char*> argv;
-      argv.push_back(const_cast<char*>(binary.c_str()));
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(binary.c_str(), argv.data());
-      _exit(127);
-    }
-    return pid;
+    // No window may open: `relief run` and `view` must fail on their own.
+    testing::ProcessOptions options;
+    options.cwd = folder.string();
+    options.null_stdin = true;
+    options.unset_env = {"DISPLAY", "WAYLAND_DISPLAY"};
+    args.insert(args.begin(), binary);
+    return testing::StartProcess(args, out, err, options);
   }
 
   fs::path dir_;

@@ -25,7 +25,7 @@ relief_add_test(protocols_test
 # ~250 runs pays the executable's start-up).
 relief_add_test(protocols_cli_test
   SOURCES cli_test.cc
-  LIBS relief::protocols nlohmann_json::nlohmann_json
+  LIBS relief::protocols nlohmann_json::nlohmann_json relief_test_util
   LABELS protocols
   TIMEOUT 900
 )
@@ -37,7 +37,7 @@ add_dependencies(protocols_cli_test relief)
 # release tree: the dataset code runs under the sanitizers in protocols_test.
 relief_add_test(protocols_bids_validator_test
   SOURCES bids_validator_test.cc
-  LIBS relief::protocols nlohmann_json::nlohmann_json
+  LIBS relief::protocols nlohmann_json::nlohmann_json relief_test_util
   LABELS protocols bids no-sanitizer
   TIMEOUT 300
 )

@@ -7,10 +7,7 @@
 // Without the validator the tests fail (run scripts/setup.sh), unless
 // RELIEF_SKIP_BIDS_VALIDATOR=1 (local development) makes them skip.
 // RELIEF_BIDS_VALIDATOR may name another validator script.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -21,49 +18,22 @@
 
 #include "relief/protocols/simulate.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 namespace relief::protocols {
 namespace {
 
 namespace fs = std::filesystem;
+using ::relief::testing::ProcessResult;
+using ::relief::testing::ReliefBinary;
+using ::relief::testing::RunProcess;
 using testing::ExamplesDir;
 using testing::ReadFile;
 using testing::TempDir;
 
-const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const std::string kRelief = ReliefBinary();
 const char* const kModel =
     "psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7";
-
-struct Exit {
-  int status = -1;
-  std::string out, err;
-};
-
-// Runs `argv` (argv[0] looked up in PATH), stdout and stderr to files.
-Exit Execute(const std::vector<std::string>& argv, const TempDir& dir) {
-  const std::string out_path = dir / "stdout.txt";
-  const std::string err_path = dir / "stderr.txt";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> args;
-    for (const std::string& a : argv)
-      args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    execvp(args[0], args.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  Exit e;
-  e.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  e.out = ReadFile(out_path);
-  e.err = ReadFile(err_path);
-  return e;
-}
 
 std::string ValidatorPath() {
   if (const char* env = std::getenv("RELIEF_BIDS_VALIDATOR")) return env;
@@ -82,7 +52,8 @@ class BidsValidatorTest : public ::testing::Test {
         return "the BIDS validator is not installed at " + ValidatorPath() +
                " (scripts/setup.sh installs it)";
       }
-      const Exit v = Execute({"node", ValidatorPath(), "--version"}, scratch_);
+      const ProcessResult v =
+          RunProcess({"node", ValidatorPath(), "--version"}, scratch_.path());
       if (v.status != 0) {
         return "node " + ValidatorPath() + " --version failed (status " +
                std::to_string(v.status) + "): " + v.err;
@@ -114,13 +85,14 @@ class BidsValidatorTest : public ::testing::Test {
     std::vector<std::string> argv = {kRelief, "simulate", protocol, "--model",
                                      kModel,  "--data",   data,     "--quiet"};
     argv.insert(argv.end(), args.begin(), args.end());
-    const Exit e = Execute(argv, scratch_);
+    const ProcessResult e = RunProcess(argv, scratch_.path());
     ASSERT_EQ(e.status, 0) << e.err;
   }
 
   // Runs the validator on `data`; expects 0 errors and prints the summary.
   void ExpectValid(const std::string& name, const std::string& data) {
-    const Exit e = Execute({"node", ValidatorPath(), data, "--json"}, scratch_);
+    const ProcessResult e =
+        RunProcess({"node", ValidatorPath(), data, "--json"}, scratch_.path());
     nlohmann::json j = nlohmann::json::parse(e.out, nullptr, false);
     ASSERT_TRUE(j.is_object() && j.contains("issues"))
         << "bids-validator output is not its JSON report (status " << e.status
@@ -270,8 +242,8 @@ TEST_F(BidsValidatorTest, TheValidatorSeesWhatTheIgnoreFileHides) {
   Simulate(WriteProtocol("small.toml", testing::SmallConstantProtocol()),
            data_.path());
   fs::remove(data_ / ".bidsignore");
-  const Exit e =
-      Execute({"node", ValidatorPath(), data_.path(), "--json"}, scratch_);
+  const ProcessResult e = RunProcess(
+      {"node", ValidatorPath(), data_.path(), "--json"}, scratch_.path());
   const nlohmann::json j = nlohmann::json::parse(e.out, nullptr, false);
   ASSERT_TRUE(j.is_object() && j.contains("issues")) << e.out.substr(0, 2000);
   EXPECT_NE(e.status, 0);

@@ -1,18 +1,14 @@
 // End-to-end tests of `relief protocol check` and `relief simulate` through
 // the executable, including sessions killed with SIGKILL at many moments.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-#include <map>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -20,6 +16,7 @@
 #include "relief/protocols/data_log.h"
 #include "relief/protocols/session.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 namespace relief::protocols {
 namespace {
@@ -38,43 +35,17 @@ const std::string kRelief = std::getenv("RELIEF_CLI_TEST_BINARY")
 const char* const kModel =
     "psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7";
 
-struct RunResult {
-  int status = -1;  // exit status; -SIGNAL when killed
-  std::string out;
-  std::string err;
-};
+using RunResult = ::relief::testing::ProcessResult;
 
 // Runs relief with `args`; with kill_after_us >= 0, sends SIGKILL after that
 // many microseconds (if it is still running).
 RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
                  long kill_after_us = -1) {
-  const std::string out_path = dir / "stdout.txt";
-  const std::string err_path = dir / "stderr.txt";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kRelief.c_str()));
-    for (const std::string& a : args)
-      argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kRelief.c_str(), argv.data());
-    _exit(127);
-  }
-  RunResult result;
-  if (kill_after_us >= 0) {
-    std::this_thread::sleep_for(std::chrono::microseconds(kill_after_us));
-    kill(pid, SIGKILL);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  result.out = ReadFile(out_path);
-  result.err = ReadFile(err_path);
-  return result;
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ::relief::testing::ProcessOptions options;
+  options.kill_after = std::chrono::microseconds(kill_after_us);
+  return ::relief::testing::RunProcess(argv, dir.path(), options);
 }
 
 LogTable ReadLog(const std::string& path) {
@@ -462,30 +433,10 @@ TEST(SimulateCliTest, ResumeRegeneratesRowsACrashLost) {
 // after `tag`.
 pid_t Spawn(const std::vector<std::string>& args, const TempDir& dir,
             const std::string& tag) {
-  const std::string out_path = dir / (tag + ".out");
-  const std::string err_path = dir / (tag + ".err");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kRelief.c_str()));
-    for (const std::string& a : args) {
-      argv.push_back(const_cast<char*>(a.c_str()));
-    }
-    argv.push_back(nullptr);
-    execv(kRelief.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int ExitStatus(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return ::relief::testing::StartProcess(argv, dir / (tag + ".out"),
+                                         dir / (tag + ".err"));
 }
 
 // Two `relief simulate --resume` of one batch started at random moments
@@ -529,9 +480,9 @@ TEST(SimulateCliTest, TwoProcessesOnOneSessionNeverBothRunIt) {
     const pid_t a = Spawn(args, dir, "a");
     std::this_thread::sleep_for(std::chrono::microseconds(delay));
     const pid_t b = Spawn(args, dir, "b");
-    const int status_a = ExitStatus(a);
+    const int status_a = ::relief::testing::WaitForExit(a);
     const auto end_a = std::chrono::steady_clock::now();
-    const int status_b = ExitStatus(b);
+    const int status_b = ::relief::testing::WaitForExit(b);
     if (end_a > start_a + std::chrono::microseconds(delay)) ++overlapped;
     for (const auto& [status, tag] :
          {std::pair{status_a, "a"}, std::pair{status_b, "b"}}) {

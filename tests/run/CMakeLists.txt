@@ -28,7 +28,7 @@ relief_add_test(run_display_transfer_gl_test
 relief_add_test(run_e2e_test
   SOURCES run_e2e_test.cc
   LIBS relief::protocols relief_presentation nlohmann_json::nlohmann_json
-       relief_e2e_test_util
+       relief_e2e_test_util relief_test_util
   XVFB
   LABELS run gl
   TIMEOUT 300

@@ -6,7 +6,6 @@
 // every swap against the frame record and the log, relief display-test,
 // and bad input refused with one line and exit status 2.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +26,7 @@
 #include "relief/protocols/frame_record.h"
 #include "tests/e2e/x11_process.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 // Last: Xlib defines macros (None, Bool, Status) that clash with gtest.
 #include <X11/Xlib.h>
@@ -40,7 +40,7 @@ using protocols::testing::ReadFile;
 using protocols::testing::TempDir;
 using protocols::testing::WriteFile;
 
-const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const std::string kRelief = testing::ReliefBinary();
 const char* const kModel =
     "psychometric:alpha=0.05,beta=2,lapse=0.02,seed=3,realtime=false";
 
@@ -104,23 +104,17 @@ screen_height_px = 360
 )";
 }
 
-struct RunResult {
-  int status = -1;
-  std::string out, err;
-};
+using RunResult = testing::ProcessResult;
 
-// Runs relief to the end (no window interaction).
+// Runs relief to the end (no window interaction), `unset_env` removed from
+// its environment.
 RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
-                 const std::string& env_prefix = "") {
-  std::string cmd = env_prefix + kRelief;
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  cmd += " >" + dir / "out.txt" + " 2>" + dir / "err.txt";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = ReadFile(dir / "out.txt");
-  r.err = ReadFile(dir / "err.txt");
-  return r;
+                 const std::vector<std::string>& unset_env = {}) {
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  testing::ProcessOptions options;
+  options.unset_env = unset_env;
+  return testing::RunProcess(argv, dir.path(), options);
 }
 
 // `key` as the protocol names it ("left") or as X does ("Escape").
@@ -733,7 +727,7 @@ TEST_F(RunTest, BadInputIsOneLineAndStatusTwo) {
       "none.toml");
   // No display: say what to do instead.
   ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data},
-                          dir, "env -u DISPLAY -u WAYLAND_DISPLAY "),
+                          dir, {"DISPLAY", "WAYLAND_DISPLAY"}),
                    "xvfb-run");
   // Nothing was written by any of them.
   EXPECT_FALSE(std::filesystem::exists(data + "/sub-p1/ses-1"));

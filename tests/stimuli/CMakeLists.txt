@@ -1,4 +1,4 @@
-add_library(relief_test_util STATIC test_util.cc)
+add_library(relief_test_util STATIC test_util.cc process.cc)
 target_link_libraries(relief_test_util PUBLIC PkgConfig::OIIO)
 target_include_directories(relief_test_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(relief_test_util PUBLIC

@@ -1,7 +1,6 @@
 #include "tests/stimuli/test_util.h"
 
 #include <OpenImageIO/imageio.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -83,42 +82,6 @@ std::string PngHeader(uint32_t width, uint32_t height) {
   png += idat;
   Put32(&png, Crc32(idat));
   return png;
-}
-
-std::string FileSizeLimit(int64_t bytes) {
-  // POSIX sh counts ulimit -f in 512-byte blocks.
-  return "trap '' XFSZ; ulimit -f " + std::to_string(bytes / 512) + "; ";
-}
-
-CommandResult RunRelief(const std::string& args,
-                        const std::string& asan_options,
-                        const std::string& shell_prefix) {
-  static int counter = 0;
-  const std::string base = std::filesystem::temp_directory_path() /
-                           ("relief-cmd-" + std::to_string(::getpid()) + "-" +
-                            std::to_string(counter++));
-  std::string env;
-  if (!asan_options.empty()) {
-    const char* current = std::getenv("ASAN_OPTIONS");
-    env = "ASAN_OPTIONS='" + std::string(current ? current : "") + ":" +
-          asan_options + "' ";
-  }
-  // The output files are opened before the limit applies.
-  const std::string cmd = "{ " + shell_prefix + env +
-                          std::string(RELIEF_BINARY_DIR) + "/relief " + args +
-                          "; } >" + base + ".out 2>" + base + ".err";
-  const int raw = std::system(cmd.c_str());
-  CommandResult r;
-  if (WIFEXITED(raw)) {
-    r.status = WEXITSTATUS(raw);
-  } else if (WIFSIGNALED(raw)) {
-    r.status = 128 + WTERMSIG(raw);
-  }
-  r.out = ReadBytes(base + ".out");
-  r.err = ReadBytes(base + ".err");
-  std::filesystem::remove(base + ".out");
-  std::filesystem::remove(base + ".err");
-  return r;
 }
 
 }  // namespace relief::testing

@@ -3,7 +3,7 @@
 # the progress bar, and the contrast observer of `relief simulate`.
 relief_add_test(stimuli_cmd_cli_test
   SOURCES cli_test.cc ${PROJECT_SOURCE_DIR}/app/progress.cc
-  LIBS relief::protocols relief::stimuli
+  LIBS relief::protocols relief::stimuli relief_test_util
   LABELS stimuli_cmd
   TIMEOUT 600
 )
@@ -14,6 +14,7 @@ add_dependencies(stimuli_cmd_cli_test relief)
 relief_add_test(stimuli_cmd_export_test
   SOURCES export_test.cc
   LIBS relief::protocols nlohmann_json::nlohmann_json PkgConfig::DEFLATE
+       relief_test_util
   LABELS stimuli_cmd
   TIMEOUT 300
 )
@@ -23,7 +24,7 @@ add_dependencies(stimuli_cmd_export_test relief)
 # named by every texture flag's help and error.
 relief_add_test(stimuli_cmd_readme_test
   SOURCES readme_test.cc
-  LIBS relief::stimuli relief::base
+  LIBS relief::stimuli relief::base relief_test_util
   LABELS stimuli_cmd
   TIMEOUT 300
 )

@@ -1,11 +1,9 @@
 // End-to-end tests of `relief stimuli` (and of the contrast observer of
 // `relief simulate`) through the executable: skip what is done, shards and
 // merge, equality with `relief render`, interruptions, bad input.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -19,6 +17,7 @@
 #include "relief/protocols/stimulus_manifest.h"
 #include "relief/stimuli/image_io.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 namespace relief::protocols {
 namespace {
@@ -29,46 +28,20 @@ using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
 
-const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const std::string kRelief = ::relief::testing::ReliefBinary();
 
-struct RunResult {
-  int status = -1;  // exit status; -SIGNAL when killed
-  std::string out;
-  std::string err;
-};
+using RunResult = ::relief::testing::ProcessResult;
 
 // Runs relief with `args`; with kill_after_ms >= 0, sends `signal` after
 // that many milliseconds (if it is still running).
 RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
                  long kill_after_ms = -1, int signal = SIGKILL) {
-  const std::string out_path = dir / "stdout.txt";
-  const std::string err_path = dir / "stderr.txt";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kRelief.c_str()));
-    for (const std::string& a : args) {
-      argv.push_back(const_cast<char*>(a.c_str()));
-    }
-    argv.push_back(nullptr);
-    execv(kRelief.c_str(), argv.data());
-    _exit(127);
-  }
-  if (kill_after_ms >= 0) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(kill_after_ms));
-    kill(pid, signal);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  RunResult result;
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  result.out = ReadFile(out_path);
-  result.err = ReadFile(err_path);
-  return result;
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ::relief::testing::ProcessOptions options;
+  options.kill_after = std::chrono::milliseconds(kill_after_ms);
+  options.kill_signal = signal;
+  return ::relief::testing::RunProcess(argv, dir.path(), options);
 }
 
 // "... N rendered, M up to date ..." of the summary line.

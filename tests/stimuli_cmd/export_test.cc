@@ -2,10 +2,7 @@
 // beside the images, read back as PsychoPy's loop reads a conditions file
 // (tests/stimuli_cmd/psychopy_conditions.py, pandas) and as JSON, per
 // condition and per trial, and the flag errors.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -13,53 +10,26 @@
 
 #include "tests/protocols/test_util.h"
 #include "tests/stimuli/png_tags.h"
+#include "tests/stimuli/process.h"
 
 namespace relief::protocols {
 namespace {
 
 namespace fs = std::filesystem;
+using ::relief::testing::ProcessResult;
+using ::relief::testing::ReliefBinary;
+using ::relief::testing::RunProcess;
 using testing::ReadFile;
 using testing::TempDir;
 using testing::WriteFile;
 
-const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const std::string kRelief = ReliefBinary();
 // Debian's Python, which has pandas (scripts/setup.sh).
 const std::string kPython = "/usr/bin/python3";
 
-struct Exit {
-  int status = -1;
-  std::string out, err;
-};
-
-Exit Execute(const std::vector<std::string>& argv, const TempDir& dir) {
-  const std::string out_path = dir / "stdout.txt";
-  const std::string err_path = dir / "stderr.txt";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> args;
-    for (const std::string& a : argv) {
-      args.push_back(const_cast<char*>(a.c_str()));
-    }
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  Exit e;
-  e.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  e.out = ReadFile(out_path);
-  e.err = ReadFile(err_path);
-  return e;
-}
-
-Exit Relief(std::vector<std::string> args, const TempDir& dir) {
+ProcessResult Relief(std::vector<std::string> args, const TempDir& dir) {
   args.insert(args.begin(), kRelief);
-  return Execute(args, dir);
+  return RunProcess(args, dir.path());
 }
 
 // The rows PsychoPy's loop would get from each conditions file.
@@ -69,7 +39,7 @@ nlohmann::json PsychoPyRows(const std::vector<std::string>& files,
       kPython, std::string(RELIEF_SOURCE_DIR) +
                    "/tests/stimuli_cmd/psychopy_conditions.py"};
   argv.insert(argv.end(), files.begin(), files.end());
-  const Exit e = Execute(argv, dir);
+  const ProcessResult e = RunProcess(argv, dir.path());
   EXPECT_EQ(e.status, 0) << e.err
                          << " (needs Debian's python3-pandas: "
                             "scripts/setup.sh installs it)";
@@ -86,7 +56,7 @@ std::string SmallProtocol(const TempDir& dir) {
 TEST(StimuliExportCliTest, PsychoPyAndJsPsychFilesBesideTheImages) {
   TempDir dir;
   const std::string out = dir / "stimuli";
-  const Exit first =
+  const ProcessResult first =
       Relief({"stimuli", SmallProtocol(dir), "--out", out, "--export",
               "psychopy,jspsych", "--export-prefix", "stimuli/"},
              dir);
@@ -131,7 +101,7 @@ TEST(StimuliExportCliTest, PsychoPyAndJsPsychFilesBesideTheImages) {
 
   // A second run renders nothing and writes the same files.
   const std::string before = ReadFile(conditions);
-  const Exit second = Relief(
+  const ProcessResult second = Relief(
       {"stimuli", SmallProtocol(dir), "--out", out, "--export", "psychopy",
        "--export", "psychopy", "--export-prefix", "stimuli/"},
       dir);
@@ -143,7 +113,7 @@ TEST(StimuliExportCliTest, PsychoPyAndJsPsychFilesBesideTheImages) {
 TEST(StimuliExportCliTest, OneRowPerTrialOfAnObserversSession) {
   TempDir dir;
   const std::string out = dir / "stimuli";
-  const Exit e =
+  const ProcessResult e =
       Relief({"stimuli", SmallProtocol(dir), "--out", out, "--observer", "p02",
               "--session", "3", "--export", "psychopy,jspsych", "--quiet"},
              dir);
@@ -194,7 +164,7 @@ TEST(StimuliExportCliTest, FlagErrorsAreOneLineAndStatus2) {
        "is a staircase design, whose levels are decided at run time"},
   };
   for (const Case& c : cases) {
-    const Exit e = Relief(c.args, dir);
+    const ProcessResult e = Relief(c.args, dir);
     EXPECT_EQ(e.status, 2) << c.message << ": " << e.err;
     EXPECT_NE(e.err.find(c.message), std::string::npos) << e.err;
     EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 1) << e.err;
@@ -206,7 +176,7 @@ TEST(StimuliExportCliTest, FlagErrorsAreOneLineAndStatus2) {
 TEST(StimuliExportCliTest, TheTimelineSaysHowTheImagesAreEncoded) {
   TempDir dir;
   const std::string out = dir / "stimuli";
-  Exit e = Relief(
+  ProcessResult e = Relief(
       {"stimuli", SmallProtocol(dir), "--out", out, "--export", "jspsych"},
       dir);
   ASSERT_EQ(e.status, 0) << e.err;
@@ -234,9 +204,10 @@ TEST(StimuliExportCliTest, EncodeDisplayUsesTheProtocolsTransfer) {
                        "[stimulus]\nsize_px = 24\n[display]\ncalibration = "
                        "[[0, 0.5], [128, 20], [255, 120]]\n");
   const std::string out = dir / "stimuli";
-  Exit e = Relief({"stimuli", table, "--out", out, "--export", "jspsych",
-                   "--encode", "display", "--bit-depth", "16"},
-                  dir);
+  ProcessResult e =
+      Relief({"stimuli", table, "--out", out, "--export", "jspsych", "--encode",
+              "display", "--bit-depth", "16"},
+             dir);
   ASSERT_EQ(e.status, 0) << e.err;
   nlohmann::json j =
       nlohmann::json::parse(ReadFile(out + "/jspsych-timeline.json"));

@@ -1,10 +1,7 @@
 // The README's rendering examples run as written (with the built `relief`
 // on the path, in an empty folder), and the texture flags name every
 // built-in texture that exists.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +9,7 @@
 #include "relief/base/text.h"
 #include "relief/stimuli/texture.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 namespace relief::protocols {
 namespace {
@@ -20,38 +18,18 @@ namespace fs = std::filesystem;
 using testing::ReadFile;
 using testing::TempDir;
 
-struct Exit {
-  int status = -1;
-  std::string out, err;
-};
+using ::relief::testing::ProcessResult;
 
 // Runs `script` with bash -e in `dir`, with the build's relief first on
 // the path.
-Exit Bash(const std::string& script, const TempDir& dir) {
-  const std::string out_path = dir / "stdout.txt";
-  const std::string err_path = dir / "stderr.txt";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    if (chdir(dir.path().c_str()) != 0) _exit(126);
-    const char* path = std::getenv("PATH");
-    const std::string new_path =
-        std::string(RELIEF_BINARY_DIR) + ":" + (path ? path : "/usr/bin:/bin");
-    setenv("PATH", new_path.c_str(), 1);
-    execl("/bin/bash", "bash", "-e", "-o", "pipefail", "-c", script.c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  Exit e;
-  e.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  e.out = ReadFile(out_path);
-  e.err = ReadFile(err_path);
-  return e;
+ProcessResult Bash(const std::string& script, const TempDir& dir) {
+  const char* path = std::getenv("PATH");
+  ::relief::testing::ProcessOptions options;
+  options.cwd = dir.path();
+  options.set_env = {{"PATH", std::string(RELIEF_BINARY_DIR) + ":" +
+                                  (path ? path : "/usr/bin:/bin")}};
+  return ::relief::testing::RunProcess(
+      {"/bin/bash", "-e", "-o", "pipefail", "-c", script}, dir.path(), options);
 }
 
 // The README's ```sh block that begins with `first_line`.
@@ -70,7 +48,7 @@ TEST(ReadmeTest, TheRenderingExamplesRunOnAFreshMachine) {
   const std::string block = ReadmeBlock("# The plane contract");
   ASSERT_NE(block.find("relief render"), std::string::npos) << block;
   TempDir dir;
-  const Exit e = Bash(block, dir);
+  const ProcessResult e = Bash(block, dir);
   ASSERT_EQ(e.status, 0) << block << "\n" << e.err;
   for (const char* file : {"plaster-70.png", "cyl-warp.png", "cyl-diffuse.png",
                            "cyl-blackshot.png", "cyl-2.5d.png"}) {
@@ -87,7 +65,8 @@ TEST(ReadmeTest, TextureFlagsNameEveryBuiltInTexture) {
   const std::vector<std::string> names = stimuli::BuiltinTextureNames();
   ASSERT_GE(names.size(), 4u);
   for (const char* command : {"view", "render", "stimuli"}) {
-    const Exit help = Bash(std::string("relief ") + command + " --help", dir);
+    const ProcessResult help =
+        Bash(std::string("relief ") + command + " --help", dir);
     ASSERT_EQ(help.status, 0) << command << ": " << help.err;
     for (const std::string& name : names) {
       EXPECT_NE(help.out.find("builtin:" + name), std::string::npos)
@@ -98,7 +77,7 @@ TEST(ReadmeTest, TextureFlagsNameEveryBuiltInTexture) {
   for (const char* command :
        {"relief render --texture photo.png --out o.png",
         "relief stimuli --grid s=0 --texture photo.png --out o"}) {
-    const Exit e = Bash(command, dir);
+    const ProcessResult e = Bash(command, dir);
     EXPECT_EQ(e.status, 2) << command;
     EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 1) << e.err;
     EXPECT_NE(e.err.find("photo.png: no such file"), std::string::npos)
