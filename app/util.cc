@@ -9,11 +9,13 @@
 #include <mutex>
 #include <set>
 #include <string_view>
+#include <type_traits>
 
 #include "command.h"
 #include "relief/base/file.h"
 #include "relief/protocols/stimulus_render.h"
 #include "relief/protocols/stimulus_set.h"
+#include "relief/stimuli/statistics_fields.h"
 #include "relief/stimuli/texture.h"
 
 namespace relief::app {
@@ -105,28 +107,21 @@ void WriteFileAtomic(const std::string& path, const std::string& content) {
 }
 
 nlohmann::json StatisticsJson(const stimuli::ImageStatistics& stats) {
-  auto number = [](const std::optional<double>& v) -> nlohmann::json {
-    if (!v || !std::isfinite(*v)) return nullptr;
-    return *v;
-  };
   nlohmann::json j;
-  j["pixels"] = stats.pixels;
-  j["mean"] = number(stats.mean);
-  j["sd"] = number(stats.sd);
-  j["p5"] = number(stats.p5);
-  j["p50"] = number(stats.p50);
-  j["p95"] = number(stats.p95);
-  j["contrast"] = number(stats.contrast);
-  j["blackshot"] = number(stats.blackshot);
-  j["black_level"] = stats.black_level;
-  j["skewness"] = number(stats.skewness);
-  j["kurtosis"] = number(stats.kurtosis);
-  j["bimodality"] = number(stats.bimodality);
-  j["histogram"] = {
-      {"bins", 256},
-      {"definition", "bin k counts values v with round(255 v) = k"},
-      {"counts", stats.histogram}};
-  j["notes"] = stats.notes;
+  stimuli::VisitStatisticsFields(stats, [&j](const char* name,
+                                             const auto& value) {
+    using T = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<T, std::optional<double>>) {
+      j[name] = value && std::isfinite(*value) ? nlohmann::json(*value)
+                                               : nlohmann::json(nullptr);
+    } else if constexpr (std::is_same_v<T, decltype(stats.histogram)>) {
+      j[name] = {{"bins", 256},
+                 {"definition", "bin k counts values v with round(255 v) = k"},
+                 {"counts", value}};
+    } else {
+      j[name] = value;
+    }
+  });
   return j;
 }
 

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include "relief/stimuli/image_io.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/statistics.h"
+#include "relief/stimuli/statistics_fields.h"
 #include "relief/stimuli/texture.h"
 
 namespace relief::python {
@@ -351,22 +353,20 @@ py::tuple Render(const stimuli::TexturePtr& texture, const py::dict& options) {
 
 py::dict StatisticsDict(const stimuli::ImageStatistics& st) {
   py::dict d;
-  d["pixels"] = st.pixels;
-  d["mean"] = OptionalNumber(st.mean);
-  d["sd"] = OptionalNumber(st.sd);
-  d["p5"] = OptionalNumber(st.p5);
-  d["p50"] = OptionalNumber(st.p50);
-  d["p95"] = OptionalNumber(st.p95);
-  d["contrast"] = OptionalNumber(st.contrast);
-  d["blackshot"] = OptionalNumber(st.blackshot);
-  d["black_level"] = st.black_level;
-  d["skewness"] = OptionalNumber(st.skewness);
-  d["kurtosis"] = OptionalNumber(st.kurtosis);
-  d["bimodality"] = OptionalNumber(st.bimodality);
-  py::array_t<int64_t> histogram(256);
-  std::copy(st.histogram.begin(), st.histogram.end(), histogram.mutable_data());
-  d["histogram"] = histogram;
-  d["notes"] = StringList(st.notes);
+  stimuli::VisitStatisticsFields(st, [&d](const char* name, const auto& value) {
+    using T = std::decay_t<decltype(value)>;
+    if constexpr (std::is_same_v<T, std::optional<double>>) {
+      d[name] = OptionalNumber(value);
+    } else if constexpr (std::is_same_v<T, decltype(st.histogram)>) {
+      py::array_t<int64_t> histogram(256);
+      std::copy(value.begin(), value.end(), histogram.mutable_data());
+      d[name] = histogram;
+    } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+      d[name] = StringList(value);
+    } else {
+      d[name] = value;
+    }
+  });
   return d;
 }
 
