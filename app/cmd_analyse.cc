@@ -133,18 +133,11 @@ int Run(an::AnalyseArguments f, const CLI::App& app) {
   return 0;
 }
 
-}  // namespace
+// The flags of `relief analyse` by what they set, in the order --help
+// lists them.
 
-Command AddAnalyseCommand(CLI::App& parent) {
-  auto flags = std::make_shared<an::AnalyseArguments>();
-  Command command;
-  CLI::App* app = parent.add_subcommand(
-      "analyse",
-      "Psychometric fits across s and illumination angle (maximum likelihood "
-      "or, with --prior, maximum a posteriori), profile-likelihood and "
-      "bootstrap intervals, paired-comparison scaling, plots and a "
-      "self-contained report (docs/ANALYSIS.md). Ctrl-C stops a long run and "
-      "writes the estimates computed so far (exit 130).");
+// What is read: the inputs, their columns and limits.
+void AddDataOptions(CLI::App* app, an::AnalyseArguments* flags) {
   app->add_option("inputs", flags->inputs,
                   "trial logs (files or folders of *_beh.tsv; PsychoPy or "
                   "jsPsych CSV/JSON with --correct or --response), aggregated "
@@ -179,6 +172,11 @@ Command AddAnalyseCommand(CLI::App& parent) {
                   "the largest input file read, MiB")
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
+}
+
+// The psychometric model: family, guess and lapse rates, models across
+// angle, overdispersion, prior.
+void AddModelOptions(CLI::App* app, an::AnalyseArguments* flags) {
   app->add_option("--family", flags->family,
                   "normal, logistic, weibull or gumbel (default: weibull for "
                   "trial logs, normal for tables)");
@@ -213,6 +211,10 @@ Command AddAnalyseCommand(CLI::App& parent) {
                   "from the tested levels: maximum a posteriori and posterior "
                   "intervals) or a prior file FILE.toml")
       ->capture_default_str();
+}
+
+// Intervals and the bootstrap.
+void AddIntervalOptions(CLI::App* app, an::AnalyseArguments* flags) {
   app->add_option("--intervals", flags->intervals,
                   "profile (profile-likelihood, or posterior with a prior, "
                   "for threshold, slope, kappa, k) or wald only")
@@ -238,13 +240,10 @@ Command AddAnalyseCommand(CLI::App& parent) {
          "--criterion", flags->criteria,
          "extra thresholds: x where F = C, comma-separated C in (0, 1)")
       ->delimiter(',');
-  app->add_option("--scaling", flags->scaling,
-                  "paired comparisons: thurstone, bradley-terry "
-                  "(comma-separated)")
-      ->delimiter(',')
-      ->capture_default_str();
-  app->add_flag_callback(
-      "--no-plots", [flags] { flags->plots = false; }, "write no plots");
+}
+
+// The population (hierarchical) model.
+void AddPopulationOptions(CLI::App* app, an::AnalyseArguments* flags) {
   app->add_option("--random-effects", flags->random_effects,
                   "population model: correlated (bivariate normal log kappa "
                   "and k, the default) or independent");
@@ -254,6 +253,31 @@ Command AddAnalyseCommand(CLI::App& parent) {
   app->add_option("--quadrature-points", flags->quadrature_points,
                   "population model: Gauss-Hermite nodes per random effect, "
                   "3 to 25 (default 7)");
+}
+
+}  // namespace
+
+Command AddAnalyseCommand(CLI::App& parent) {
+  auto flags = std::make_shared<an::AnalyseArguments>();
+  Command command;
+  CLI::App* app = parent.add_subcommand(
+      "analyse",
+      "Psychometric fits across s and illumination angle (maximum likelihood "
+      "or, with --prior, maximum a posteriori), profile-likelihood and "
+      "bootstrap intervals, paired-comparison scaling, plots and a "
+      "self-contained report (docs/ANALYSIS.md). Ctrl-C stops a long run and "
+      "writes the estimates computed so far (exit 130).");
+  AddDataOptions(app, flags.get());
+  AddModelOptions(app, flags.get());
+  AddIntervalOptions(app, flags.get());
+  app->add_option("--scaling", flags->scaling,
+                  "paired comparisons: thurstone, bradley-terry "
+                  "(comma-separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  app->add_flag_callback(
+      "--no-plots", [flags] { flags->plots = false; }, "write no plots");
+  AddPopulationOptions(app, flags.get());
   command.app = app;
   command.run = [flags, app]() { return Run(*flags, *app); };
   return command;
