@@ -123,24 +123,102 @@ std::vector<double> Values(const std::vector<stimuli::ImageStatistics>& st,
   return y;
 }
 
+// Where DrawFigure3 puts things, in pixels.
+struct Figure3Layout {
+  explicit Figure3Layout(int angles) : plot_x(left + angles * col + 70) {}
+  double left = 190, thumb = 150, col = 160, hist_h = 58;
+  double top = 96, row_h = 252;
+  double plot_x, plot_w = 300, plot_gap = 90;
+};
+
+// The two plots of a row of figure 3 at height `y`: the percentiles of
+// method `m` against the angle (gray values up to `gmax`), and its contrast
+// with the reference's (`ref`) for comparison (`show_ref`).
+void DrawFigure3Plots(FigureCanvas& c, const Figure3Layout& l,
+                      const MethodSet& m, const MethodSet& ref, bool show_ref,
+                      const std::vector<double>& thetas, double gmax,
+                      double y) {
+  // Percentiles.
+  std::vector<double> x5, x50, x95;
+  const auto p5 = Values(m.stats, &stimuli::ImageStatistics::p5, thetas, &x5);
+  const auto p50 =
+      Values(m.stats, &stimuli::ImageStatistics::p50, thetas, &x50);
+  const auto p95 =
+      Values(m.stats, &stimuli::ImageStatistics::p95, thetas, &x95);
+  PlotAxes pa;
+  pa.xmin = 0, pa.xmax = 90, pa.ymin = 0, pa.ymax = gmax;
+  pa.xtick = 20, pa.ytick = gmax > 0.6 ? 0.2 : 0.1;
+  pa.xlabel = "\u03b8 (deg)";
+  pa.ylabel = "gray value";
+  pa.legend = 3;
+  pa.text_scale = 0.85;
+  c.LinePlot(l.plot_x, y + 4, l.plot_w, 170, pa,
+             {{x50, p50, kBlack, 1, 2.0, 17, "p50 (median)"},
+              {x5, p5, kGray, 1, 1.5, -1, "p5, p95"},
+              {x95, p95, kGray, 1, 1.5, -1, ""}});
+  // Contrast, with the reference's for comparison.
+  std::vector<double> xc, xr;
+  const auto con =
+      Values(m.stats, &stimuli::ImageStatistics::contrast, thetas, &xc);
+  const auto rcon =
+      Values(ref.stats, &stimuli::ImageStatistics::contrast, thetas, &xr);
+  double cmax = 0;
+  for (double v : con) cmax = std::max(cmax, v);
+  for (double v : rcon) cmax = std::max(cmax, v);
+  PlotAxes ca;
+  ca.xmin = 0, ca.xmax = 90, ca.ymin = 0, ca.ymax = 1.1 * cmax;
+  ca.xtick = 20;
+  ca.xlabel = "\u03b8 (deg)";
+  ca.ylabel = "contrast (p95\u2212p5)/(2 p50)";
+  ca.legend = 1;
+  ca.text_scale = 0.85;
+  std::vector<PlotSeries> series;
+  if (show_ref) {
+    series.push_back({xr, rcon, kBlue, 2, 1.5, -1, "reference"});
+  }
+  series.push_back({xc, con, kBlack, 1, 2.0, 17, m.title});
+  c.LinePlot(l.plot_x + l.plot_w + l.plot_gap, y + 4, l.plot_w, 170, ca,
+             series);
+}
+
+// A row of figure 3 at height `y`: method `k` (0: the reference) of `set`,
+// its title, a thumbnail and histogram per angle, and its plots.
+void DrawFigure3Row(FigureCanvas& c, const Figure3Layout& l,
+                    const SurfaceSet& set, int k,
+                    const std::vector<double>& thetas, double gmax, double y) {
+  const MethodSet& m = set.methods[k];
+  c.Text(16, y + 62, m.title, 19, 0, true);
+  c.Text(16, y + 88, set.surface + " relief", 17);
+  if (k > 0) {
+    c.Text(16, y + 112, "input: the " + set.surface + " 40\u00b0", 14);
+    c.Text(16, y + 130, "reference image", 14);
+  }
+  for (size_t i = 0; i < thetas.size(); ++i) {
+    const double x = l.left + double(i) * l.col;
+    c.GrayImage(x, y, l.thumb, l.thumb, m.thumbs[i], m.thumb_size,
+                m.thumb_size);
+    c.Histogram(x, y + l.thumb + 6, l.thumb, l.hist_h, m.stats[i].histogram,
+                true, 0.8);
+  }
+  DrawFigure3Plots(c, l, m, set.methods[0], k > 0, thetas, gmax, y);
+}
+
 void DrawFigure3(FigureCanvas& c, const std::vector<SurfaceSet>& sets,
                  const std::vector<double>& thetas, double s) {
   const int n = int(thetas.size());
-  const double left = 190, thumb = 150, col = 160, hist_h = 58;
-  const double top = 96, row_h = 252;
-  const double plot_x = left + n * col + 70, plot_w = 300, plot_gap = 90;
+  const Figure3Layout l(n);
   c.Text(24, 36,
          "Figure 3, regenerated: Gaussian random surfaces lit from 10\u00b0 "
          "to 80\u00b0 \u2014 physical reference, 2D and 2\u00bdD texture "
          "mapping (both fed with the 40\u00b0 reference image)",
          22, 0, true);
   for (int i = 0; i < n; ++i) {
-    c.Text(left + i * col + thumb / 2, top - 14,
+    c.Text(l.left + i * l.col + l.thumb / 2, l.top - 14,
            "\u03b8 = " + Num(thetas[i]) + "\u00b0", 17, 0.5, true);
   }
-  c.Text(plot_x + plot_w / 2, top - 14, "median, p5, p95 against \u03b8", 17,
-         0.5, true);
-  c.Text(plot_x + plot_w + plot_gap + plot_w / 2, top - 14,
+  c.Text(l.plot_x + l.plot_w / 2, l.top - 14, "median, p5, p95 against \u03b8",
+         17, 0.5, true);
+  c.Text(l.plot_x + l.plot_w + l.plot_gap + l.plot_w / 2, l.top - 14,
          "contrast against \u03b8", 17, 0.5, true);
   // Common y ranges: gray values for all, contrast per surface.
   double gmax = 0;
@@ -153,67 +231,11 @@ void DrawFigure3(FigureCanvas& c, const std::vector<SurfaceSet>& sets,
   int row = 0;
   for (int k = 0; k < 3; ++k) {
     for (const SurfaceSet& set : sets) {
-      const MethodSet& m = set.methods[k];
-      const MethodSet& ref = set.methods[0];
-      const double y = top + row * row_h;
-      c.Text(16, y + 62, m.title, 19, 0, true);
-      c.Text(16, y + 88, set.surface + " relief", 17);
-      if (k > 0) {
-        c.Text(16, y + 112, "input: the " + set.surface + " 40\u00b0", 14);
-        c.Text(16, y + 130, "reference image", 14);
-      }
-      for (int i = 0; i < n; ++i) {
-        const double x = left + i * col;
-        c.GrayImage(x, y, thumb, thumb, m.thumbs[i], m.thumb_size,
-                    m.thumb_size);
-        c.Histogram(x, y + thumb + 6, thumb, hist_h, m.stats[i].histogram, true,
-                    0.8);
-      }
-      // Percentiles.
-      std::vector<double> x5, x50, x95;
-      const auto p5 =
-          Values(m.stats, &stimuli::ImageStatistics::p5, thetas, &x5);
-      const auto p50 =
-          Values(m.stats, &stimuli::ImageStatistics::p50, thetas, &x50);
-      const auto p95 =
-          Values(m.stats, &stimuli::ImageStatistics::p95, thetas, &x95);
-      PlotAxes pa;
-      pa.xmin = 0, pa.xmax = 90, pa.ymin = 0, pa.ymax = gmax;
-      pa.xtick = 20, pa.ytick = gmax > 0.6 ? 0.2 : 0.1;
-      pa.xlabel = "\u03b8 (deg)";
-      pa.ylabel = "gray value";
-      pa.legend = 3;
-      pa.text_scale = 0.85;
-      c.LinePlot(plot_x, y + 4, plot_w, 170, pa,
-                 {{x50, p50, kBlack, 1, 2.0, 17, "p50 (median)"},
-                  {x5, p5, kGray, 1, 1.5, -1, "p5, p95"},
-                  {x95, p95, kGray, 1, 1.5, -1, ""}});
-      // Contrast, with the reference's for comparison.
-      std::vector<double> xc, xr;
-      const auto con =
-          Values(m.stats, &stimuli::ImageStatistics::contrast, thetas, &xc);
-      const auto rcon =
-          Values(ref.stats, &stimuli::ImageStatistics::contrast, thetas, &xr);
-      double cmax = 0;
-      for (double v : con) cmax = std::max(cmax, v);
-      for (double v : rcon) cmax = std::max(cmax, v);
-      PlotAxes ca;
-      ca.xmin = 0, ca.xmax = 90, ca.ymin = 0, ca.ymax = 1.1 * cmax;
-      ca.xtick = 20;
-      ca.xlabel = "\u03b8 (deg)";
-      ca.ylabel = "contrast (p95\u2212p5)/(2 p50)";
-      ca.legend = 1;
-      ca.text_scale = 0.85;
-      std::vector<PlotSeries> series;
-      if (k > 0) {
-        series.push_back({xr, rcon, kBlue, 2, 1.5, -1, "reference"});
-      }
-      series.push_back({xc, con, kBlack, 1, 2.0, 17, m.title});
-      c.LinePlot(plot_x + plot_w + plot_gap, y + 4, plot_w, 170, ca, series);
+      DrawFigure3Row(c, l, set, k, thetas, gmax, l.top + row * l.row_h);
       ++row;
     }
   }
-  const double cy = top + 6 * row_h + 14;
+  const double cy = l.top + 6 * l.row_h + 14;
   c.Text(24, cy,
          "Images: the physical reference of each surface (docs/REFERENCE.md: "
          "alpha 0.15 and 0.40, l = 12 texels, albedo 0.8, fixed exposure) at "
