@@ -218,6 +218,108 @@ std::string FormatLogRow(const Trial& t, const TrialOutcome& o) {
   return out;
 }
 
+namespace {
+
+// The "Levels" of the sidecar's column `name` that describe the design:
+// blocks, practice, the design, conditions, staircases, objects and
+// textures (empty for the other columns).
+nlohmann::ordered_json DesignLevels(const Protocol& p,
+                                    const std::string& name) {
+  nlohmann::ordered_json levels = nlohmann::ordered_json::object();
+  if (name == "block") {
+    levels["0"] = "practice";
+    for (int b = 1; b <= p.blocks; ++b) {
+      levels[std::to_string(b)] = "block " + std::to_string(b);
+    }
+  } else if (name == "practice") {
+    levels["1"] = "practice trial";
+    levels["0"] = "experimental trial";
+  } else if (name == "design") {
+    levels["constant"] = "method of constant stimuli, test against reference";
+    levels["paired"] = "paired comparisons among shading modes";
+    levels["staircase"] = std::string("adaptive staircases on s (") +
+                          std::string(StaircaseMethodName(p.staircase.method)) +
+                          ")";
+  } else if (name == "condition") {
+    for (const Condition& cond : Conditions(p)) {
+      std::string text = std::string(ModeName(cond.test_mode)) + " vs " +
+                         std::string(ModeName(cond.reference_mode)) +
+                         ", object " + cond.object + ", texture " +
+                         cond.texture + ", theta_deg " +
+                         FormatNumber(cond.theta_deg) + ", phi_deg " +
+                         FormatNumber(cond.phi_deg);
+      if (cond.s) text += ", s " + FormatNumber(*cond.s);
+      levels[std::to_string(cond.index)] = text;
+    }
+  } else if (name == "staircase") {
+    for (const Track& track : Tracks(p)) {
+      levels[track.id] = "condition " + std::to_string(track.condition) +
+                         ", start s " + FormatNumber(track.start);
+    }
+  } else if (name == "object") {
+    for (const std::string& o : p.factors.object) levels[o] = "object " + o;
+  } else if (name == "texture") {
+    for (const std::string& t : p.factors.texture) levels[t] = "texture " + t;
+  }
+  return levels;
+}
+
+// The "Levels" of the sidecar's column `name` that describe what was shown
+// and answered: the shading modes, the test's side, the response keys, the
+// timing and the choice (empty for the other columns).
+nlohmann::ordered_json TrialLevels(const Protocol& p, const std::string& name) {
+  nlohmann::ordered_json levels = nlohmann::ordered_json::object();
+  if (name == "test_mode" || name == "reference_mode") {
+    const std::pair<Mode, const char*> descriptions[] = {
+        {Mode::kWarp, "texture only"},
+        {Mode::kDiffuse, "conventional 2D texture mapping (Lambertian)"},
+        {Mode::kBlackshot, "diffuse with blackshot clipping"},
+        {Mode::k25D, "2.5D texture mapping (Pont, Sen & Hanrahan 2007)"},
+        {Mode::kPhysical, "the physically rendered rough surface"}};
+    for (const auto& [mode, text] : descriptions) {
+      levels[std::string(ModeName(mode))] = text;
+    }
+  } else if (name == "test_side") {
+    if (p.layout == Layout::kSequential) {
+      levels["first"] = "test in the first interval";
+      levels["second"] = "test in the second interval";
+    } else {
+      levels["left"] = "test on the left";
+      levels["right"] = "test on the right";
+    }
+  } else if (name == "response") {
+    const char* places[2] = {"left", "right"};
+    if (p.layout == Layout::kSequential) {
+      places[0] = "first";
+      places[1] = "second";
+    }
+    for (int i = 0; i < 2; ++i) {
+      levels[p.response.keys[static_cast<size_t>(i)]] =
+          std::string("chooses the ") + places[i] + " stimulus";
+    }
+  } else if (name == "timing") {
+    levels["synchronized"] =
+        "shown on a display that passed the sync test: durations in "
+        "frames, onsets timed after the buffer swap";
+    levels["approximate"] =
+        "the display failed the sync test and the run went on (relief run "
+        "--allow-unsynced, or a simulated observer): durations and onsets "
+        "are approximate";
+    levels["unchecked"] =
+        "relief run --assume-refresh: the protocol's refresh rate was "
+        "trusted and no sync test ran";
+    levels["nominal"] =
+        "relief simulate: computed from the protocol's nominal timing, "
+        "nothing shown";
+  } else if (name == "chose_test") {
+    levels["1"] = "chose the test";
+    levels["0"] = "chose the reference";
+  }
+  return levels;
+}
+
+}  // namespace
+
 std::string SidecarJson(const Protocol& p) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   // BIDS task metadata, then the column dictionary.
@@ -226,97 +328,13 @@ std::string SidecarJson(const Protocol& p) {
       ::relief::CollapseWhitespace(p.experiment.description);
   if (!description.empty()) j["TaskDescription"] = description;
   j["Instructions"] = p.instructions.text;
-  const std::vector<Condition> conditions = Conditions(p);
-  std::vector<std::string> modes;
-  if (p.design == DesignType::kPaired) {
-    for (Mode m : p.paired_modes) modes.emplace_back(ModeName(m));
-  }
   for (const ColumnInfo& c : kColumns) {
     nlohmann::ordered_json col;
     col["LongName"] = c.long_name;
     col["Description"] = c.description;
     const std::string name = c.name;
-    nlohmann::ordered_json levels = nlohmann::ordered_json::object();
-    if (name == "block") {
-      levels["0"] = "practice";
-      for (int b = 1; b <= p.blocks; ++b) {
-        levels[std::to_string(b)] = "block " + std::to_string(b);
-      }
-    } else if (name == "practice") {
-      levels["1"] = "practice trial";
-      levels["0"] = "experimental trial";
-    } else if (name == "design") {
-      levels["constant"] = "method of constant stimuli, test against reference";
-      levels["paired"] = "paired comparisons among shading modes";
-      levels["staircase"] =
-          std::string("adaptive staircases on s (") +
-          std::string(StaircaseMethodName(p.staircase.method)) + ")";
-    } else if (name == "condition") {
-      for (const Condition& cond : conditions) {
-        std::string text = std::string(ModeName(cond.test_mode)) + " vs " +
-                           std::string(ModeName(cond.reference_mode)) +
-                           ", object " + cond.object + ", texture " +
-                           cond.texture + ", theta_deg " +
-                           FormatNumber(cond.theta_deg) + ", phi_deg " +
-                           FormatNumber(cond.phi_deg);
-        if (cond.s) text += ", s " + FormatNumber(*cond.s);
-        levels[std::to_string(cond.index)] = text;
-      }
-    } else if (name == "staircase") {
-      for (const Track& track : Tracks(p)) {
-        levels[track.id] = "condition " + std::to_string(track.condition) +
-                           ", start s " + FormatNumber(track.start);
-      }
-    } else if (name == "object") {
-      for (const std::string& o : p.factors.object) levels[o] = "object " + o;
-    } else if (name == "texture") {
-      for (const std::string& t : p.factors.texture) levels[t] = "texture " + t;
-    } else if (name == "test_mode" || name == "reference_mode") {
-      const std::pair<Mode, const char*> descriptions[] = {
-          {Mode::kWarp, "texture only"},
-          {Mode::kDiffuse, "conventional 2D texture mapping (Lambertian)"},
-          {Mode::kBlackshot, "diffuse with blackshot clipping"},
-          {Mode::k25D, "2.5D texture mapping (Pont, Sen & Hanrahan 2007)"},
-          {Mode::kPhysical, "the physically rendered rough surface"}};
-      for (const auto& [mode, text] : descriptions) {
-        levels[std::string(ModeName(mode))] = text;
-      }
-    } else if (name == "test_side") {
-      if (p.layout == Layout::kSequential) {
-        levels["first"] = "test in the first interval";
-        levels["second"] = "test in the second interval";
-      } else {
-        levels["left"] = "test on the left";
-        levels["right"] = "test on the right";
-      }
-    } else if (name == "response") {
-      const char* places[2] = {"left", "right"};
-      if (p.layout == Layout::kSequential) {
-        places[0] = "first";
-        places[1] = "second";
-      }
-      for (int i = 0; i < 2; ++i) {
-        levels[p.response.keys[static_cast<size_t>(i)]] =
-            std::string("chooses the ") + places[i] + " stimulus";
-      }
-    } else if (name == "timing") {
-      levels["synchronized"] =
-          "shown on a display that passed the sync test: durations in "
-          "frames, onsets timed after the buffer swap";
-      levels["approximate"] =
-          "the display failed the sync test and the run went on (relief run "
-          "--allow-unsynced, or a simulated observer): durations and onsets "
-          "are approximate";
-      levels["unchecked"] =
-          "relief run --assume-refresh: the protocol's refresh rate was "
-          "trusted and no sync test ran";
-      levels["nominal"] =
-          "relief simulate: computed from the protocol's nominal timing, "
-          "nothing shown";
-    } else if (name == "chose_test") {
-      levels["1"] = "chose the test";
-      levels["0"] = "chose the reference";
-    }
+    nlohmann::ordered_json levels = DesignLevels(p, name);
+    if (levels.empty()) levels = TrialLevels(p, name);
     if (!levels.empty()) col["Levels"] = levels;
     if (c.units[0] != '\0') col["Units"] = c.units;
     j[name] = col;
