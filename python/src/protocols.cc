@@ -331,22 +331,22 @@ py::list Simulate(const pr::Protocol& protocol, const std::string& model_spec,
 
 // --- relief stimuli
 
-// The spec of one stimulus given as keyword values (the keys of `relief
-// stimuli --grid`), checked as `relief stimuli` checks a grid cell.
-pr::StimulusSpec SpecOf(const py::dict& values) {
+// The renderer's flags of a stimulus given as keyword values (the keys of
+// `relief stimuli --grid`), and its offsets.
+app::RenderFlags StimulusFlags(const py::dict& values, double* offset_x,
+                               double* offset_y) {
   // The renderer's flags a stimulus takes (offset_x and offset_y aside).
   static const std::set<std::string> kSpecKeys = {
       "mode",    "s",         "theta",         "phi",
       "texture", "object",    "size",          "fiducial",
       "profile", "roughness", "texture_scale", "background"};
   app::RenderFlags f;
-  double offset_x = 0, offset_y = 0;
   for (const auto& [key_handle, value] : values) {
     const std::string key = py::str(key_handle);
     if (key == "offset_x") {
-      offset_x = value.cast<double>();
+      *offset_x = value.cast<double>();
     } else if (key == "offset_y") {
-      offset_y = value.cast<double>();
+      *offset_y = value.cast<double>();
     } else if (!kSpecKeys.count(key) || !SetRenderFlag(key, value, &f)) {
       throw InputError(
           "unknown stimulus key '" + key +
@@ -355,15 +355,13 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
           "background)");
     }
   }
-  pr::StimulusSpec spec;
-  const std::optional<stimuli::Mode> mode = stimuli::ParseMode(f.mode);
-  if (!mode || !stimuli::IsShadingModel(*mode)) {
-    throw InputError("mode '" + f.mode +
-                     "' is not warp, diffuse, blackshot or 2.5d");
-  }
-  spec.mode = *mode;
+  return f;
+}
+
+// The texture and the object of `f` into `spec`, checked.
+void SetTextureAndObject(const app::RenderFlags& f, pr::StimulusSpec* spec) {
   if (f.texture.empty()) throw InputError("texture is empty");
-  spec.texture = f.texture;
+  spec->texture = f.texture;
   if (f.texture.rfind("builtin:", 0) == 0) {
     const std::vector<std::string> names = stimuli::BuiltinTextureNames();
     if (std::find(names.begin(), names.end(), f.texture.substr(8)) ==
@@ -373,7 +371,7 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
                        stimuli::BuiltinTextureList() + ")");
     }
   } else {
-    spec.texture_file = fs::absolute(f.texture).lexically_normal().string();
+    spec->texture_file = fs::absolute(f.texture).lexically_normal().string();
   }
   const std::optional<stimuli::ObjectKind> object =
       stimuli::ParseObject(f.object);
@@ -381,10 +379,47 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
     throw InputError("object '" + f.object +
                      "' is not plane, cylinder, sphere, torus or an .obj file");
   }
-  spec.object = f.object;
+  spec->object = f.object;
   if (*object == stimuli::ObjectKind::kMesh) {
-    spec.object_file = fs::absolute(f.object).lexically_normal().string();
+    spec->object_file = fs::absolute(f.object).lexically_normal().string();
   }
+}
+
+// Checks `spec` as the renderer maps it and gives it its size when it has
+// none: the texture's for the plane (the plane contract), else 512².
+void MapAndSize(pr::StimulusSpec* spec) {
+  std::string why;
+  pr::StimulusSpec sized = *spec;
+  if (sized.width_px == 0) sized.width_px = sized.height_px = 1;
+  pr::MappedStimulus mapped;
+  if (!pr::MapStimulus(sized, &mapped, &why)) throw InputError(why);
+  if (spec->width_px == 0) {
+    if (mapped.options.scene.object == stimuli::ObjectKind::kPlane) {
+      const stimuli::TexturePtr texture =
+          stimuli::LoadTexture(mapped.texture_source, {}, &why);
+      if (!texture) throw InputError(why);
+      mapped.options.scene.width = mapped.options.scene.height = 0;
+      stimuli::Renderer::ResolveSize(mapped.options.scene, *texture,
+                                     &spec->width_px, &spec->height_px);
+    } else {
+      spec->width_px = spec->height_px = 512;
+    }
+  }
+}
+
+// The spec of one stimulus given as keyword values (the keys of `relief
+// stimuli --grid`), checked as `relief stimuli` checks a grid cell.
+pr::StimulusSpec SpecOf(const py::dict& values) {
+  double offset_x = 0, offset_y = 0;
+  const app::RenderFlags f = StimulusFlags(values, &offset_x, &offset_y);
+  pr::StimulusSpec spec;
+  const std::optional<stimuli::Mode> mode = stimuli::ParseMode(f.mode);
+  if (!mode || !stimuli::IsShadingModel(*mode)) {
+    throw InputError("mode '" + f.mode +
+                     "' is not warp, diffuse, blackshot or 2.5d");
+  }
+  spec.mode = *mode;
+  SetTextureAndObject(f, &spec);
   if (!(f.s >= 0 && f.s <= 1)) {
     throw InputError("s = " + Shortest(f.s) + " is outside [0, 1]");
   }
@@ -417,23 +452,7 @@ pr::StimulusSpec SpecOf(const py::dict& values) {
   spec.profile = *profile;
   spec.roughness = f.roughness;
   spec.background = f.background;
-  pr::StimulusSpec sized = spec;
-  if (sized.width_px == 0) sized.width_px = sized.height_px = 1;
-  pr::MappedStimulus mapped;
-  if (!pr::MapStimulus(sized, &mapped, &why)) throw InputError(why);
-  // No size: the texture's for the plane (the plane contract), else 512².
-  if (spec.width_px == 0) {
-    if (mapped.options.scene.object == stimuli::ObjectKind::kPlane) {
-      const stimuli::TexturePtr texture =
-          stimuli::LoadTexture(mapped.texture_source, {}, &why);
-      if (!texture) throw InputError(why);
-      mapped.options.scene.width = mapped.options.scene.height = 0;
-      stimuli::Renderer::ResolveSize(mapped.options.scene, *texture,
-                                     &spec.width_px, &spec.height_px);
-    } else {
-      spec.width_px = spec.height_px = 512;
-    }
-  }
+  MapAndSize(&spec);
   return spec;
 }
 
