@@ -726,6 +726,88 @@ int Run(CLI::App* app, const StimuliFlags& flags) {
   return 0;
 }
 
+// How the images are written and rendered: format, PNG level, encoding,
+// memory, --force, jobs and backend.
+void AddRenderingOptions(CLI::App* app, StimuliFlags* flags) {
+  app->add_option("--format", flags->format,
+                  "image file extension: png, tif, exr, ... (the texture's "
+                  "bit depth is kept where the format allows)")
+      ->capture_default_str();
+  AddPngLevelFlag(app, &flags->image);
+  AddEncodeFlags(app, &flags->encode);
+  AddMemoryFlag(app, &flags->image);
+  app->add_flag("--force", flags->force,
+                "render every stimulus, also those that are up to date");
+  app->add_option("--jobs", flags->jobs,
+                  "concurrent renders, and the most threads they use (0 = "
+                  "all cores)")
+      ->capture_default_str();
+  app->add_option("--backend", flags->backend,
+                  "cpu or gl (offscreen OpenGL 3.3; renders with one job)")
+      ->capture_default_str();
+}
+
+// Shards, their merge, and the files for other presenters.
+void AddShardAndExportOptions(CLI::App* app, StimuliFlags* flags) {
+  app->add_option("--shard", flags->shard,
+                  "render only shard I of N of the set (I/N, e.g. 2/3: the "
+                  "stimuli whose content hash is I-1 modulo N); it writes "
+                  "manifest-shard-I-of-N.tsv; merge the shards with --merge")
+      ->capture_default_str();
+  app->add_option("--merge", flags->merge,
+                  "merge the shard manifests in these folders into one "
+                  "manifest.tsv (refused unless they are all the shards of one "
+                  "set)")
+      ->expected(1, -1);
+  app->add_option(
+         "--export", flags->exports,
+         "also write files for another presenter (PROTOCOL only, "
+         "the whole set): psychopy (a Builder conditions file, "
+         "psychopy-conditions.csv, and psychopy-practice.csv), "
+         "jspsych (a jsPsych 7 timeline with its preload list, "
+         "jspsych-timeline.json and .js); one row per condition and "
+         "test placement (staircases: per level too), or with "
+         "--observer per trial of that session (psychopy-sub-ID_ses-"
+         "N.csv, jspsych-sub-ID_ses-N.json). The images are as --encode "
+         "writes them; the jsPsych file says how in image_encoding "
+         "(docs/INTEROP.md)")
+      ->delimiter(',');
+  app->add_option("--export-prefix", flags->export_prefix,
+                  "put this in front of every image path of --export (e.g. "
+                  "stimuli/ when the experiment file is in the folder above "
+                  "DIR); default: the file names, relative to DIR");
+}
+
+// The end of `relief stimuli --help`.
+constexpr char kStimuliFooter[] =
+    "What a protocol generates. Without --observer: every condition's test "
+    "and reference at texture offset 0,0, then the practice trials' tests "
+    "and references at the practice levels. With --observer ID [--session "
+    "N]: every interval of that session's trial list, with its offsets "
+    "(generated from the protocol's seed, the observer and the session, as "
+    "relief run and relief simulate do); the stimulus hashes then equal the "
+    "test_hash and reference_hash of that session's log. Staircases choose "
+    "s at run time: their tests are generated at the levels known before "
+    "any response (each staircase's first level and, for QUEST placed at "
+    "the mode, every grid point), plus --levels. Stimuli that draw the same "
+    "image (the same content hash) are rendered once.\n"
+    "Skip what is done: a stimulus whose file exists with the same input "
+    "hash (spec, texture and mesh file bytes, renderer version, backend, "
+    "format, --encode, --bit-depth) in a manifest in DIR is not rendered "
+    "again. An image under its "
+    "final name is always whole; after an interruption (Ctrl-C: clean "
+    "stop; kill) run again to complete the set.\n"
+    "The images' values: by default the renderer's linear values "
+    "(proportional to the intended luminance, 0 and 1 the display's lowest "
+    "and highest), untagged, which relief run shows through the protocol's "
+    "gamma or calibration table. For a presenter that sends values to the "
+    "screen unchanged (a browser, PsychoPy without a calibrated monitor), "
+    "--encode writes what the display must be sent instead, and tags it "
+    "(gAMA, sRGB, iCCP). The manifest's statistics are those of the "
+    "linear values either way.\n"
+    "Exit status: 0 success, 2 bad input, 1 internal error, 130 "
+    "interrupted. See protocols/README.md, \"Generating stimuli\".";
+
 }  // namespace
 
 Command AddStimuliCommand(CLI::App& parent) {
@@ -756,78 +838,10 @@ Command AddStimuliCommand(CLI::App& parent) {
   app->add_option("--levels", flags->levels,
                   "staircase designs: more s levels of the test, e.g. "
                   "0:0.3:0.01 (besides the levels known before any response)");
-  app->add_option("--format", flags->format,
-                  "image file extension: png, tif, exr, ... (the texture's "
-                  "bit depth is kept where the format allows)")
-      ->capture_default_str();
-  AddPngLevelFlag(app, &flags->image);
-  AddEncodeFlags(app, &flags->encode);
-  AddMemoryFlag(app, &flags->image);
-  app->add_flag("--force", flags->force,
-                "render every stimulus, also those that are up to date");
-  app->add_option("--jobs", flags->jobs,
-                  "concurrent renders, and the most threads they use (0 = "
-                  "all cores)")
-      ->capture_default_str();
-  app->add_option("--backend", flags->backend,
-                  "cpu or gl (offscreen OpenGL 3.3; renders with one job)")
-      ->capture_default_str();
-  app->add_option("--shard", flags->shard,
-                  "render only shard I of N of the set (I/N, e.g. 2/3: the "
-                  "stimuli whose content hash is I-1 modulo N); it writes "
-                  "manifest-shard-I-of-N.tsv; merge the shards with --merge")
-      ->capture_default_str();
-  app->add_option("--merge", flags->merge,
-                  "merge the shard manifests in these folders into one "
-                  "manifest.tsv (refused unless they are all the shards of one "
-                  "set)")
-      ->expected(1, -1);
-  app->add_option(
-         "--export", flags->exports,
-         "also write files for another presenter (PROTOCOL only, "
-         "the whole set): psychopy (a Builder conditions file, "
-         "psychopy-conditions.csv, and psychopy-practice.csv), "
-         "jspsych (a jsPsych 7 timeline with its preload list, "
-         "jspsych-timeline.json and .js); one row per condition and "
-         "test placement (staircases: per level too), or with "
-         "--observer per trial of that session (psychopy-sub-ID_ses-"
-         "N.csv, jspsych-sub-ID_ses-N.json). The images are as --encode "
-         "writes them; the jsPsych file says how in image_encoding "
-         "(docs/INTEROP.md)")
-      ->delimiter(',');
-  app->add_option("--export-prefix", flags->export_prefix,
-                  "put this in front of every image path of --export (e.g. "
-                  "stimuli/ when the experiment file is in the folder above "
-                  "DIR); default: the file names, relative to DIR");
+  AddRenderingOptions(app, flags.get());
+  AddShardAndExportOptions(app, flags.get());
   app->add_flag("--quiet", flags->quiet, "print nothing on success");
-  app->footer(
-      "What a protocol generates. Without --observer: every condition's test "
-      "and reference at texture offset 0,0, then the practice trials' tests "
-      "and references at the practice levels. With --observer ID [--session "
-      "N]: every interval of that session's trial list, with its offsets "
-      "(generated from the protocol's seed, the observer and the session, as "
-      "relief run and relief simulate do); the stimulus hashes then equal the "
-      "test_hash and reference_hash of that session's log. Staircases choose "
-      "s at run time: their tests are generated at the levels known before "
-      "any response (each staircase's first level and, for QUEST placed at "
-      "the mode, every grid point), plus --levels. Stimuli that draw the same "
-      "image (the same content hash) are rendered once.\n"
-      "Skip what is done: a stimulus whose file exists with the same input "
-      "hash (spec, texture and mesh file bytes, renderer version, backend, "
-      "format, --encode, --bit-depth) in a manifest in DIR is not rendered "
-      "again. An image under its "
-      "final name is always whole; after an interruption (Ctrl-C: clean "
-      "stop; kill) run again to complete the set.\n"
-      "The images' values: by default the renderer's linear values "
-      "(proportional to the intended luminance, 0 and 1 the display's lowest "
-      "and highest), untagged, which relief run shows through the protocol's "
-      "gamma or calibration table. For a presenter that sends values to the "
-      "screen unchanged (a browser, PsychoPy without a calibrated monitor), "
-      "--encode writes what the display must be sent instead, and tags it "
-      "(gAMA, sRGB, iCCP). The manifest's statistics are those of the "
-      "linear values either way.\n"
-      "Exit status: 0 success, 2 bad input, 1 internal error, 130 "
-      "interrupted. See protocols/README.md, \"Generating stimuli\".");
+  app->footer(kStimuliFooter);
   return {app, [app, flags] { return Run(app, *flags); }};
 }
 
