@@ -391,8 +391,8 @@ std::vector<protocols::StimulusItem> ProtocolItems(
     throw UsageError(why);
   }
   for (const protocols::StimulusItem& item : items) {
-    if (!protocols::CheckRenderable(item.spec, &why)) {
-      throw UsageError(flags.protocol + ": " + why);
+    if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
+      throw UsageError(flags.protocol + ": " + s.message());
     }
   }
   return items;
@@ -542,10 +542,8 @@ protocols::GenerateOptions GenerateOptionsOf(const StimuliFlags& flags) {
   ApplyImageFlags(flags.image);
   protocols::GenerateOptions options;
   options.png_level = flags.image.png_level;
-  std::string why;
-  const std::optional<protocols::Shard> shard =
-      protocols::ParseShard(flags.shard, &why);
-  if (!shard) throw UsageError(why);
+  const Result<protocols::Shard> shard = protocols::ParseShard(flags.shard);
+  if (!shard.ok()) throw UsageError(shard.status().message());
   options.shard = *shard;
   options.backend = BackendFor(flags.backend);
   options.backend_name = flags.backend;
@@ -566,6 +564,7 @@ protocols::GenerateOptions GenerateOptionsOf(const StimuliFlags& flags) {
   if (display_encoding) encode.encode.clear();
   options.encoding = ParseEncodeFlags(encode, flags.format);
   options.bit_depth = flags.encode.bit_depth;
+  std::string why;
   if (!options.IsValid(&why)) throw UsageError(why);
   return options;
 }

@@ -143,8 +143,8 @@ void RequireRenderable(const protocols::Protocol& protocol,
   }
   std::vector<std::string> textures;
   for (const protocols::StimulusItem& item : items) {
-    if (!protocols::CheckRenderable(item.spec, &why)) {
-      throw UsageError(context + why);
+    if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
+      throw UsageError(context + s.message());
     }
     protocols::MappedStimulus mapped;
     if (protocols::MapStimulus(item.spec, &mapped, &why) &&

@@ -266,7 +266,9 @@ bool Generation::CheckInputs() {
   std::string why;
   if (!options_.IsValid(&why)) return Fail(why, true);
   for (const StimulusItem& item : items_) {
-    if (!CheckRenderable(item.spec, &why)) return Fail(why, true);
+    if (const Status s = CheckRenderable(item.spec); !s.ok()) {
+      return Fail(s.message(), true);
+    }
   }
   return true;
 }
@@ -334,13 +336,13 @@ Generation::PreviousRows Generation::ReadPreviousRows() const {
     if (name.rfind("manifest", 0) != 0 || e.path().extension() != ".tsv") {
       continue;
     }
-    std::string error;
-    std::vector<ManifestRow> rows;
     const Result<std::string> text = ReadFile(e.path().string());
-    if (!text.ok() || !ParseManifest(*text, &rows, &error)) {
+    if (!text.ok()) continue;
+    Result<std::vector<ManifestRow>> rows = ParseManifest(*text);
+    if (!rows.ok()) {
       continue;  // another version's table: its stimuli are rendered again
     }
-    for (ManifestRow& row : rows) {
+    for (ManifestRow& row : *rows) {
       std::pair<std::string, std::string> key(ManifestValue(row, "input_hash"),
                                               ManifestValue(row, "file"));
       previous.emplace(std::move(key), std::move(row));

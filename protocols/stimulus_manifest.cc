@@ -113,11 +113,10 @@ std::optional<Shard> ShardOfFileName(const std::string& name) {
       name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
   const size_t of = middle.find("-of-");
   if (of == std::string::npos) return std::nullopt;
-  std::string why;
-  const std::optional<Shard> shard =
-      ParseShard(middle.substr(0, of) + "/" + middle.substr(of + 4), &why);
-  if (!shard || ManifestFileName(*shard) != name) return std::nullopt;
-  return shard;
+  const Result<Shard> shard =
+      ParseShard(middle.substr(0, of) + "/" + middle.substr(of + 4));
+  if (!shard.ok() || ManifestFileName(*shard) != name) return std::nullopt;
+  return *shard;
 }
 
 }  // namespace
@@ -243,26 +242,25 @@ std::string FormatManifest(const std::vector<ManifestRow>& rows) {
   return out;
 }
 
-bool ParseManifest(std::string_view text, std::vector<ManifestRow>* rows,
-                   std::string* error) {
-  rows->clear();
+Result<std::vector<ManifestRow>> ParseManifest(std::string_view text) {
+  std::vector<ManifestRow> rows;
   std::vector<std::string> lines = ::relief::Split(text, '\n');
   if (!lines.empty() && lines.back().empty()) lines.pop_back();
   if (lines.empty() || ::relief::Split(lines[0], '\t') != ManifestColumns()) {
-    *error = "line 1: not the header of this version's manifest";
-    return false;
+    return Status::InvalidInput(
+        "line 1: not the header of this version's manifest");
   }
   for (size_t i = 1; i < lines.size(); ++i) {
     ManifestRow row = ::relief::Split(lines[i], '\t');
     if (row.size() != ManifestColumns().size()) {
-      *error = "line " + std::to_string(i + 1) + ": expected " +
-               std::to_string(ManifestColumns().size()) + " fields, got " +
-               std::to_string(row.size());
-      return false;
+      return Status::InvalidInput("line " + std::to_string(i + 1) +
+                                  ": expected " +
+                                  std::to_string(ManifestColumns().size()) +
+                                  " fields, got " + std::to_string(row.size()));
     }
-    rows->push_back(std::move(row));
+    rows.push_back(std::move(row));
   }
-  return true;
+  return rows;
 }
 
 const std::string& ManifestValue(const ManifestRow& row,
@@ -291,34 +289,30 @@ std::string FormatManifestInfo(const ManifestInfo& info) {
   return j.dump(2) + "\n";
 }
 
-bool ParseManifestInfo(std::string_view text, ManifestInfo* info,
-                       std::string* error) {
+Result<ManifestInfo> ParseManifestInfo(std::string_view text) {
   const Json j = Json::parse(text, nullptr, false);
-  auto fail = [error](const std::string& what) {
-    *error = what;
-    return false;
-  };
-  if (!j.is_object()) return fail("not a JSON object");
+  if (!j.is_object()) return Status::InvalidInput("not a JSON object");
+  ManifestInfo out;
   try {
-    ManifestInfo out;
     for (const auto& [key, value] : j.at("generator").items()) {
       out.generator.emplace_back(key, value.get<std::string>());
     }
     out.fingerprint = j.at("fingerprint").get<std::string>();
     out.shard.index = j.at("shard").at("index").get<int>();
     out.shard.count = j.at("shard").at("count").get<int>();
-    if (!out.shard.IsValid(error)) return false;
+    std::string why;
+    if (!out.shard.IsValid(&why)) return Status::InvalidInput(why);
     out.stimuli_total = j.at("stimuli_total").get<int>();
     out.stimuli_in_shard = j.at("stimuli_in_shard").get<int>();
     out.rows = j.at("rows").get<int>();
     out.complete = j.at("complete").get<bool>();
     out.manifest_sha256 = j.at("manifest_sha256").get<std::string>();
     out.software_version = j.at("software_version").get<std::string>();
-    *info = std::move(out);
   } catch (const Json::exception& e) {
-    return fail(std::string("missing or wrong key: ") + e.what());
+    return Status::InvalidInput(std::string("missing or wrong key: ") +
+                                e.what());
   }
-  return true;
+  return out;
 }
 
 std::string ManifestFileName(const Shard& shard) {
@@ -359,7 +353,6 @@ Status ReadShardTable(const std::string& dir, const fs::path& tsv,
   const fs::path json = tsv.parent_path() / ManifestInfoFileName(shard);
   t->dir = dir;
   t->tsv = tsv;
-  std::string error;
   if (Result<std::string> r = ReadFile(name); r.ok()) {
     t->text = std::move(*r);
   } else {
@@ -370,8 +363,10 @@ Status ReadShardTable(const std::string& dir, const fs::path& tsv,
     return Status::InvalidInput(json.string() +
                                 ": missing sidecar (rerun that shard)");
   }
-  if (!ParseManifestInfo(*json_text, &t->info, &error)) {
-    return Status::InvalidInput(json.string() + ": " + error);
+  if (Result<ManifestInfo> info = ParseManifestInfo(*json_text); info.ok()) {
+    t->info = std::move(*info);
+  } else {
+    return info.status().WithContext(json.string());
   }
   if (t->info.shard.index != shard.index ||
       t->info.shard.count != shard.count) {
@@ -384,8 +379,11 @@ Status ReadShardTable(const std::string& dir, const fs::path& tsv,
         name +
         ": does not match its sidecar (an interrupted run? rerun that shard)");
   }
-  if (!ParseManifest(t->text, &t->rows, &error)) {
-    return Status::InvalidInput(name + ": " + error);
+  if (Result<std::vector<ManifestRow>> rows = ParseManifest(t->text);
+      rows.ok()) {
+    t->rows = std::move(*rows);
+  } else {
+    return rows.status().WithContext(name);
   }
   if (!t->info.complete ||
       static_cast<int>(t->rows.size()) != t->info.stimuli_in_shard) {

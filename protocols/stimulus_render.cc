@@ -179,10 +179,13 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   return true;
 }
 
-bool CheckRenderable(const StimulusSpec& spec, std::string* error) {
-  if (spec.mode == Mode::kPhysical) return CheckPhysical(spec, error);
+Status CheckRenderable(const StimulusSpec& spec) {
+  std::string why;
   MappedStimulus mapped;
-  return MapStimulus(spec, &mapped, error);
+  const bool ok = spec.mode == Mode::kPhysical
+                      ? CheckPhysical(spec, &why)
+                      : MapStimulus(spec, &mapped, &why);
+  return ok ? Status::Ok() : Status::InvalidInput(why);
 }
 
 std::unique_ptr<ImageBackend> MakeCpuBackend() {

@@ -274,7 +274,7 @@ bool Shard::Contains(const std::string& hash) const {
          static_cast<uint64_t>(index - 1);
 }
 
-std::optional<Shard> ParseShard(const std::string& text, std::string* why) {
+Result<Shard> ParseShard(const std::string& text) {
   const size_t slash = text.find('/');
   Shard shard;
   bool ok = slash != std::string::npos;
@@ -287,10 +287,8 @@ std::optional<Shard> ParseShard(const std::string& text, std::string* why) {
          r2.ec == std::errc() && r2.ptr == b + text.size();
   }
   if (!ok || !shard.IsValid(nullptr)) {
-    if (why) {
-      *why = "--shard '" + text + "' is not I/N with 1 <= I <= N <= 100000";
-    }
-    return std::nullopt;
+    return Status::InvalidInput("--shard '" + text +
+                                "' is not I/N with 1 <= I <= N <= 100000");
   }
   return shard;
 }

@@ -485,8 +485,8 @@ py::dict Generate(const py::object& specs, const ProtocolPtr& protocol,
       throw InputError(why);
     }
     for (const pr::StimulusItem& item : items) {
-      if (!pr::CheckRenderable(item.spec, &why)) {
-        throw InputError(protocol->file + ": " + why);
+      if (const Status s = pr::CheckRenderable(item.spec); !s.ok()) {
+        throw InputError(protocol->file + ": " + s.message());
       }
     }
     std::string level_text;

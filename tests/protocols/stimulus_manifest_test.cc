@@ -88,10 +88,9 @@ TEST(StimulusManifestTest, RowsRoundTripWithNaForWhatAModeIgnores) {
     EXPECT_EQ(rows.back().size(), ManifestColumns().size());
   }
   const std::string text = FormatManifest(rows);
-  std::vector<ManifestRow> back;
-  std::string error;
-  ASSERT_TRUE(ParseManifest(text, &back, &error)) << error;
-  EXPECT_EQ(back, rows);
+  const Result<std::vector<ManifestRow>> back = ParseManifest(text);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(*back, rows);
   EXPECT_EQ(ManifestColumns()[FirstStatisticsColumn()], "pixels");
   const ManifestRow& test = rows[0];  // 2.5d, s 0
   EXPECT_EQ(ManifestValue(test, "mode"), "2.5d");
@@ -118,10 +117,13 @@ TEST(StimulusManifestTest, RowsRoundTripWithNaForWhatAModeIgnores) {
   EXPECT_EQ(ManifestValue(moved, "mean"), ManifestValue(test, "mean"));
   EXPECT_EQ(ManifestValue(moved, "file_sha256"), std::string(64, 'a'));
   // Other headers and widths are refused.
-  EXPECT_FALSE(ParseManifest("file\tmode\n", &back, &error));
-  EXPECT_FALSE(ParseManifest(text + "1\t2\n", &back, &error));
-  EXPECT_NE(error.find("line " + std::to_string(rows.size() + 2)),
-            std::string::npos);
+  EXPECT_FALSE(ParseManifest("file\tmode\n").ok());
+  const Result<std::vector<ManifestRow>> narrow =
+      ParseManifest(text + "1\t2\n");
+  EXPECT_FALSE(narrow.ok());
+  EXPECT_NE(
+      narrow.status().message().find("line " + std::to_string(rows.size() + 2)),
+      std::string::npos);
 }
 
 TEST(StimulusManifestTest, SidecarRoundTrips) {
@@ -135,14 +137,12 @@ TEST(StimulusManifestTest, SidecarRoundTrips) {
   info.complete = false;
   info.manifest_sha256 = "def";
   info.software_version = "1.2";
-  ManifestInfo back;
-  std::string error;
-  ASSERT_TRUE(ParseManifestInfo(FormatManifestInfo(info), &back, &error))
-      << error;
-  EXPECT_EQ(FormatManifestInfo(back), FormatManifestInfo(info));
-  EXPECT_EQ(back.generator, info.generator);
-  EXPECT_FALSE(ParseManifestInfo("{}", &back, &error));
-  EXPECT_FALSE(ParseManifestInfo("not json", &back, &error));
+  const Result<ManifestInfo> back = ParseManifestInfo(FormatManifestInfo(info));
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(FormatManifestInfo(*back), FormatManifestInfo(info));
+  EXPECT_EQ(back->generator, info.generator);
+  EXPECT_FALSE(ParseManifestInfo("{}").ok());
+  EXPECT_FALSE(ParseManifestInfo("not json").ok());
   EXPECT_EQ(ManifestFileName({2, 5}), "manifest-shard-2-of-5.tsv");
   EXPECT_EQ(ManifestInfoFileName({2, 5}), "manifest-shard-2-of-5.json");
   EXPECT_EQ(ManifestFileName({}), "manifest.tsv");

@@ -118,7 +118,8 @@ TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
   p.offset_x = 500;  // wraps around the 512-texel field
   p.offset_y = 7;
   std::string error;
-  ASSERT_TRUE(CheckRenderable(p, &error)) << error;
+  const Status renderable = CheckRenderable(p);
+  ASSERT_TRUE(renderable.ok()) << renderable.message();
   MappedStimulus m;
   EXPECT_FALSE(MapStimulus(p, &m, &error));  // not a texture mapping
   EXPECT_EQ(error, kPhysicalNotTextured);
@@ -158,27 +159,32 @@ TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
   StimulusSpec p = Spec(Mode::kPhysical);
   p.surface_preset = "high";
   p.object = "cylinder";
-  EXPECT_FALSE(CheckRenderable(p, &error));
-  EXPECT_NE(error.find("planes only"), std::string::npos) << error;
+  Status check = CheckRenderable(p);
+  EXPECT_FALSE(check.ok());
+  EXPECT_NE(check.message().find("planes only"), std::string::npos)
+      << check.message();
   p.object = "plane";
   p.surface_preset = "medium";
-  EXPECT_FALSE(CheckRenderable(p, &error));
-  EXPECT_NE(error.find("'medium'"), std::string::npos) << error;
+  check = CheckRenderable(p);
+  EXPECT_FALSE(check.ok());
+  EXPECT_NE(check.message().find("'medium'"), std::string::npos)
+      << check.message();
   p.surface_preset = "high";
   p.theta_deg = 89.9;
-  EXPECT_FALSE(CheckRenderable(p, &error));
-  EXPECT_NE(error.find("89.9"), std::string::npos) << error;
+  check = CheckRenderable(p);
+  EXPECT_FALSE(check.ok());
+  EXPECT_NE(check.message().find("89.9"), std::string::npos) << check.message();
   StimulusRenderer renderer;
   RenderedStimulus out;
   EXPECT_FALSE(renderer.Render(p, &out, &error));
   EXPECT_TRUE(out.image.pixels.empty());
-  EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp), &error));
+  EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp)).ok());
 
   StimulusSpec bad = Spec(Mode::k25D);
   bad.s = 1.5;
   EXPECT_FALSE(MapStimulus(bad, &m, &error));
   EXPECT_NE(error.find("s = 1.5"), std::string::npos) << error;
-  EXPECT_FALSE(CheckRenderable(bad, &error));
+  EXPECT_FALSE(CheckRenderable(bad).ok());
   bad = Spec(Mode::kDiffuse);
   bad.object = "cube";
   EXPECT_FALSE(MapStimulus(bad, &m, &error));

@@ -196,15 +196,16 @@ TEST(StimulusSetTest, ShardsPartitionTheSet) {
 }
 
 TEST(StimulusSetTest, ParsesShardsAndRejectsTheRest) {
-  std::string why;
-  const std::optional<Shard> s = ParseShard("2/3", &why);
-  ASSERT_TRUE(s.has_value());
+  const Result<Shard> s = ParseShard("2/3");
+  ASSERT_TRUE(s.ok());
   EXPECT_EQ(s->index, 2);
   EXPECT_EQ(s->count, 3);
-  EXPECT_TRUE(ParseShard("1/1", &why)->whole());
+  EXPECT_TRUE(ParseShard("1/1")->whole());
   for (const char* bad : {"0/3", "4/3", "1/0", "-1/3", "a/b", "1/", "/3", "3",
                           "1/3/4", " 1/3", "1/100001"}) {
-    EXPECT_FALSE(ParseShard(bad, &why).has_value()) << bad;
+    const Result<Shard> r = ParseShard(bad);
+    EXPECT_FALSE(r.ok()) << bad;
+    const std::string why = r.status().message();
     EXPECT_NE(why.find(std::string("'") + bad + "'"), std::string::npos) << why;
   }
 }

@@ -58,11 +58,9 @@ std::pair<int, int> Counts(const RunResult& r) {
 }
 
 std::vector<ManifestRow> Manifest(const std::string& path) {
-  std::vector<ManifestRow> rows;
-  std::string error;
-  EXPECT_TRUE(ParseManifest(ReadFile(path), &rows, &error))
-      << path << ": " << error;
-  return rows;
+  Result<std::vector<ManifestRow>> rows = ParseManifest(ReadFile(path));
+  EXPECT_TRUE(rows.ok()) << path << ": " << rows.status().message();
+  return rows.ok() ? std::move(*rows) : std::vector<ManifestRow>{};
 }
 
 // Every file under `dir` (names relative to it) and its bytes.

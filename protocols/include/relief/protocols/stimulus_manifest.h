@@ -79,10 +79,9 @@ ManifestRow RedescribeRow(const ManifestRow& row, int index,
 /// Header + rows, tab-separated, '\n' line ends.
 std::string FormatManifest(const std::vector<ManifestRow>& rows);
 
-/// Reads FormatManifest's text. False and a one-line `error` ("line N:
-/// what") for another header or a row of the wrong width.
-bool ParseManifest(std::string_view text, std::vector<ManifestRow>* rows,
-                   std::string* error);
+/// Reads FormatManifest's text: its rows. kInvalidInput with a one-line
+/// message ("line N: what") for another header or a row of the wrong width.
+Result<std::vector<ManifestRow>> ParseManifest(std::string_view text);
 
 /// The value of `column` in `row` ("" if there is no such column).
 const std::string& ManifestValue(const ManifestRow& row,
@@ -107,9 +106,8 @@ struct ManifestInfo {
 
 /// The sidecar as JSON text (2-space indent, trailing newline).
 std::string FormatManifestInfo(const ManifestInfo& info);
-/// Reads it back; false and a one-line `error`.
-bool ParseManifestInfo(std::string_view text, ManifestInfo* info,
-                       std::string* error);
+/// Reads it back; kInvalidInput with a one-line message.
+Result<ManifestInfo> ParseManifestInfo(std::string_view text);
 
 /// "manifest.tsv" for the whole set, "manifest-shard-I-of-N.tsv" for a shard.
 std::string ManifestFileName(const Shard& shard);

@@ -33,6 +33,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "relief/base/status.h"
 #include "relief/protocols/observers.h"
 #include "relief/protocols/stimulus_spec.h"
 #include "relief/stimuli/caches.h"
@@ -69,7 +70,8 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
 /// for texture-mapped modes; for `physical`, a plane, a known surface preset
 /// (low or high), theta in [0, 89.5] degrees and a valid size. Commands
 /// check a whole set with it before they render or write anything.
-bool CheckRenderable(const StimulusSpec& spec, std::string* error);
+/// kInvalidInput with a one-line message (as MapStimulus's) when it cannot.
+Status CheckRenderable(const StimulusSpec& spec);
 
 /// A renderer backend: draws a texture under RenderOptions. One instance is
 /// used by one thread at a time.

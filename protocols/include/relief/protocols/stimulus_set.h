@@ -23,6 +23,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "relief/base/status.h"
 #include "relief/protocols/protocol.h"
 #include "relief/protocols/stimulus_spec.h"
 #include "relief/protocols/trial_list.h"
@@ -125,8 +126,9 @@ struct Shard {
   bool Contains(const std::string& hash) const;
 };
 
-/// Parses "I/N" (1 <= I <= N <= 100000); nullopt and a reason otherwise.
-std::optional<Shard> ParseShard(const std::string& text, std::string* why);
+/// Parses "I/N" (1 <= I <= N <= 100000); kInvalidInput naming `text`
+/// otherwise.
+Result<Shard> ParseShard(const std::string& text);
 
 }  // namespace relief::protocols
 
