@@ -515,15 +515,22 @@ void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
     if (!ok) {
       error = status.message();
       input = status.code() == StatusCode::kInvalidInput;
-    } else if (!DescribeWrittenFile(target, &written, &error) ||
-               written.bytes != result.bytes) {
+    } else if (Result<WrittenFile> described = DescribeWrittenFile(target);
+               !described.ok() || described->bytes != result.bytes) {
       ok = false;
       input = false;
+      if (described.ok()) {
+        written = *described;
+      } else {
+        error = described.status().message();
+      }
       if (error.empty()) {
         error = target + ": cannot write: the file on disk has " +
                 std::to_string(written.bytes) + " bytes, not " +
                 std::to_string(result.bytes);
       }
+    } else {
+      written = *described;
     }
   }
   std::lock_guard<std::mutex> lock(mutex_);

@@ -179,16 +179,13 @@ std::string StimulusFileName(const StimulusItem& item,
   return name;
 }
 
-bool DescribeWrittenFile(const std::string& path, WrittenFile* file,
-                         std::string* error) {
+Result<WrittenFile> DescribeWrittenFile(const std::string& path) {
   const Result<std::string> bytes = ReadFile(path, int64_t{1} << 40);
-  if (!bytes.ok()) {
-    *error = bytes.status().message();
-    return false;
-  }
-  file->bytes = static_cast<int64_t>(bytes->size());
-  file->sha256 = internal::Sha256Hex(*bytes);
-  return true;
+  if (!bytes.ok()) return bytes.status();
+  WrittenFile file;
+  file.bytes = static_cast<int64_t>(bytes->size());
+  file.sha256 = internal::Sha256Hex(*bytes);
+  return file;
 }
 
 bool FileMatchesRow(const std::string& path, const ManifestRow& row) {
@@ -197,11 +194,9 @@ bool FileMatchesRow(const std::string& path, const ManifestRow& row) {
   if (!size.ok() || bytes.empty() || std::to_string(*size) != bytes) {
     return false;
   }
-  WrittenFile file;
-  std::string error;
-  return DescribeWrittenFile(path, &file, &error) &&
-         std::to_string(file.bytes) == bytes &&
-         file.sha256 == ManifestValue(row, "file_sha256");
+  const Result<WrittenFile> file = DescribeWrittenFile(path);
+  return file.ok() && std::to_string(file->bytes) == bytes &&
+         file->sha256 == ManifestValue(row, "file_sha256");
 }
 
 ManifestRow MakeManifestRow(int index, const std::string& file,

@@ -53,9 +53,9 @@ struct WrittenFile {
 };
 
 /// Reads `path` back and describes it (a regular file only; any size).
-/// False and a one-line `error` naming the file when it cannot be read.
-bool DescribeWrittenFile(const std::string& path, WrittenFile* file,
-                         std::string* error);
+/// The reading error, a one-line message naming the file, when it cannot be
+/// read.
+Result<WrittenFile> DescribeWrittenFile(const std::string& path);
 
 /// True when `path` is a regular file of the row's file_bytes whose bytes
 /// hash to its file_sha256: the image the row describes, whole.
