@@ -13,6 +13,7 @@
 namespace relief {
 namespace {
 
+using testing::CountLines;
 using testing::RunRelief;
 using testing::TempDir;
 
@@ -34,12 +35,6 @@ double MaxDiff255(const stimuli::ImageData& a, const stimuli::ImageData& b) {
     worst = std::max(worst, std::abs(a.values[i] - b.values[i]) * 255.0);
   }
   return worst;
-}
-
-int CountLines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
 }
 
 TEST(GlRenderCliTest, PlaneContractMatchesTheCpuInEveryFormat) {

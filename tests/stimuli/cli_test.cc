@@ -17,14 +17,9 @@
 namespace relief {
 namespace {
 
+using testing::CountLines;
 using testing::RunRelief;
 using testing::TempDir;
-
-int CountLines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
 
 // Files in `dir` (to prove that nothing partial was left behind).
 std::vector<std::string> Listing(const TempDir& dir) {
@@ -153,19 +148,6 @@ TEST(StatsCliTest, AgreesWithRenderStats) {
             0);
   std::ifstream in(dir.File("c.json"));
   const nlohmann::json render = nlohmann::json::parse(in);
-  auto row = [](const std::string& out) {
-    std::istringstream lines(out);
-    std::string line;
-    std::vector<std::vector<std::string>> rows;
-    while (std::getline(lines, line)) {
-      std::vector<std::string> cells;
-      std::stringstream ss(line);
-      std::string cell;
-      while (std::getline(ss, cell, '\t')) cells.push_back(cell);
-      rows.push_back(cells);
-    }
-    return rows;
-  };
   // The PNG carries its mask; the TIFF needs --mask.
   const auto png = RunRelief("stats " + dir.File("c.png"));
   const auto tif =
@@ -173,13 +155,13 @@ TEST(StatsCliTest, AgreesWithRenderStats) {
   const auto whole = RunRelief("stats " + dir.File("c.tif"));
   for (const auto* r : {&png, &tif, &whole}) ASSERT_EQ(r->status, 0) << r->err;
   for (const auto* r : {&png, &tif}) {
-    const auto rows = row(r->out);
+    const auto rows = testing::TsvRows(r->out);
     ASSERT_EQ(rows.size(), 2u);
     EXPECT_EQ(rows[1][1], std::to_string(render["pixels"].get<int>()));
     EXPECT_NEAR(std::stod(rows[1][2]), render["mean"].get<double>(), 0.5 / 255);
     EXPECT_NEAR(std::stod(rows[1][5]), render["p50"].get<double>(), 0.5 / 255);
   }
-  EXPECT_EQ(row(whole.out)[1][1], std::to_string(96 * 64));
+  EXPECT_EQ(testing::TsvRows(whole.out)[1][1], std::to_string(96 * 64));
   // A mask of another size is refused, naming both.
   const auto other =
       RunRelief("stats " + dir.File("c.tif") + " --mask " + dir.File("c.png"));

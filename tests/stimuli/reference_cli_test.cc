@@ -17,29 +17,11 @@
 namespace relief {
 namespace {
 
+using testing::CountLines;
 using testing::ReadBytes;
+using testing::ReadTsv;
 using testing::RunRelief;
 using testing::TempDir;
-
-std::vector<std::vector<std::string>> ReadTsv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, '\t')) cells.push_back(cell);
-    rows.push_back(cells);
-  }
-  return rows;
-}
-
-int CountLines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
 
 TEST(ReferenceCliTest, ImagesStatsAndSurface) {
   TempDir dir;

@@ -52,6 +52,30 @@ std::string ReadBytes(const std::string& path) {
   return ss.str();
 }
 
+std::vector<std::vector<std::string>> TsvRows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, '\t')) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+std::vector<std::vector<std::string>> ReadTsv(const std::string& path) {
+  return TsvRows(ReadBytes(path));
+}
+
+int CountLines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
 namespace {
 uint32_t Crc32(const std::string& data) {
   uint32_t crc = 0xffffffffu;

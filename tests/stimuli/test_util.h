@@ -39,6 +39,15 @@ void WriteTestImage(const std::string& path, int width, int height,
 void WriteBytes(const std::string& path, const std::string& bytes);
 std::string ReadBytes(const std::string& path);
 
+/// The lines of `text`, each split at tabs as std::getline splits them (a
+/// final tab adds no empty field; an empty line is an empty row).
+std::vector<std::vector<std::string>> TsvRows(const std::string& text);
+/// TsvRows of the file at `path`.
+std::vector<std::vector<std::string>> ReadTsv(const std::string& path);
+
+/// How many '\n' `s` holds (a one-line message has 1).
+int CountLines(const std::string& s);
+
 /// The start of a PNG file (signature, an IHDR chunk declaring the given
 /// size, a short IDAT chunk of zeros, all with valid CRCs) and no more.
 std::string PngHeader(uint32_t width, uint32_t height);

@@ -33,7 +33,7 @@ endif()  # RELIEF_WITH_GL
 if(RELIEF_BUILD_BENCH)
   relief_add_test(tradeoff_smoke_test
     SOURCES tradeoff_smoke_test.cc
-    LIBS relief::stimuli
+    LIBS relief::stimuli relief_test_util
   )
   target_compile_definitions(tradeoff_smoke_test PRIVATE
     RELIEF_TRADEOFF="$<TARGET_FILE:relief_tradeoff>")

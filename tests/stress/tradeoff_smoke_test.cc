@@ -14,23 +14,13 @@
 
 #include <unistd.h>
 
+#include "tests/stimuli/test_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::vector<std::string>> ReadTsv(const fs::path& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string item;
-    while (std::getline(ss, item, '\t')) f.push_back(item);
-    rows.push_back(f);
-  }
-  return rows;
-}
+using relief::testing::ReadTsv;
 
 TEST(TradeoffSmokeTest, TableAndPlotAreComplete) {
   const fs::path dir = fs::temp_directory_path() /
