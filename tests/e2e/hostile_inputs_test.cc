@@ -184,6 +184,8 @@ std::string SmallProtocol(const std::string& object = "plane",
 
 const char kTriangle[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
 
+// Long by design: a flat list of the hostile files and the cases that use
+// them, one short entry each, read top to bottom.
 std::vector<Case> MakeCases(const fs::path& dir,
                             std::vector<Case>* images_and_tables) {
   const Inputs in(dir);

@@ -261,6 +261,91 @@ TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
   EXPECT_EQ(changed.err.find('\n'), changed.err.size() - 1) << changed.err;
 }
 
+// Whether row `ra` of `a` equals row `rb` of `b` in every column but the
+// timing ones (onset, run).
+bool SameRow(const LogTable& a, size_t ra, const LogTable& b, size_t rb) {
+  for (size_t c = 0; c < a.header.size(); ++c) {
+    if (a.header[c] == "onset" || a.header[c] == "run") continue;
+    if (a.rows[ra][c] != b.rows[rb][c]) return false;
+  }
+  return true;
+}
+
+// As if the machine had crashed after a kill: relief simulate syncs its log
+// per block, so the rows after the last sync may be gone (cut at any byte).
+// Rows synced before the session file said "completed" are never lost, so
+// only unfinished sessions lose any. Returns how many logs were cut back.
+int LoseUnsyncedRows(const std::string& data,
+                     const std::vector<std::string>& observers,
+                     const std::string& task, internal::Rng& rng) {
+  int cut = 0;
+  for (const std::string& o : observers) {
+    const SessionPaths p = MakeSessionPaths(data, o, 1, task);
+    if (!fs::exists(p.log_tsv) || !fs::exists(p.session_json)) continue;
+    const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
+    if (j["status"] == "completed") continue;
+    const std::string text = ReadFile(p.log_tsv);
+    const size_t header = text.find('\n') + 1;
+    if (text.size() <= header) continue;
+    const size_t keep =
+        header + static_cast<size_t>(rng.Below(text.size() - header));
+    fs::resize_file(p.log_tsv, keep);
+    ++cut;
+  }
+  return cut;
+}
+
+// After a run of `data` (killed: `killed`) what each observer logged is a
+// prefix of the reference `want` (a torn last line aside); counts in
+// `mid_session` the logs a kill left with some but not all trials.
+void ExpectPrefixesOfReference(const std::string& data,
+                               const std::vector<std::string>& observers,
+                               const std::string& task,
+                               const std::vector<LogTable>& want, bool killed,
+                               int* mid_session) {
+  for (size_t i = 0; i < observers.size(); ++i) {
+    const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
+    if (!fs::exists(p.log_tsv)) continue;
+    std::string text = ReadFile(p.log_tsv);
+    text.resize(text.rfind('\n') + 1);
+    const LogTable got = ParseLog(text).table.value_or(LogTable{});
+    ASSERT_LE(got.rows.size(), want[i].rows.size());
+    if (killed && !got.rows.empty() && got.rows.size() < want[i].rows.size()) {
+      ++*mid_session;
+    }
+    for (size_t row = 0; row < got.rows.size(); ++row) {
+      ASSERT_TRUE(SameRow(want[i], row, got, row))
+          << observers[i] << " row " << row + 1;
+    }
+  }
+}
+
+// The sessions of `data`, resumed to their end, are those of the reference
+// `want`: every row, completed, one session, nothing staged left behind.
+void ExpectCompleteAsReference(const std::string& data,
+                               const std::vector<std::string>& observers,
+                               const std::string& task,
+                               const std::vector<LogTable>& want) {
+  for (size_t i = 0; i < observers.size(); ++i) {
+    const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
+    const LogTable got = ReadLog(p.log_tsv);
+    ASSERT_EQ(got.rows.size(), want[i].rows.size()) << observers[i];
+    for (size_t row = 0; row < got.rows.size(); ++row) {
+      ASSERT_TRUE(SameRow(want[i], row, got, row))
+          << observers[i] << " row " << row + 1;
+    }
+    const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
+    EXPECT_EQ(j["status"], "completed");
+    EXPECT_EQ(ExistingSessions(data, observers[i]), std::vector<int>{1});
+    // No staged folders or temporary files left behind.
+    for (const auto& entry : fs::recursive_directory_iterator(data)) {
+      const std::string name = entry.path().filename().string();
+      EXPECT_EQ(name.find(".partial"), std::string::npos) << entry.path();
+      EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
+    }
+  }
+}
+
 // Kills `relief simulate` with SIGKILL at many moments (several times per
 // session), resumes, and compares the completed logs with an uninterrupted
 // run: no finished trial lost or duplicated, every column equal but the
@@ -294,15 +379,6 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   for (const std::string& o : observers) {
     want.push_back(ReadLog(MakeSessionPaths(reference, o, 1, task).log_tsv));
   }
-  const std::vector<std::string> timing = TimingColumns();
-  auto same_row = [&](const LogTable& a, size_t ra, const LogTable& b,
-                      size_t rb) {
-    for (size_t c = 0; c < a.header.size(); ++c) {
-      if (a.header[c] == "onset" || a.header[c] == "run") continue;
-      if (a.rows[ra][c] != b.rows[rb][c]) return false;
-    }
-    return true;
-  };
   internal::Rng rng(seed);
   int kills_that_landed = 0;
   int kills_mid_session = 0;  // left a log with some but not all trials
@@ -329,67 +405,19 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
       if (r.status == -SIGKILL) ++kills_that_landed;
       ASSERT_TRUE(r.status == 0 || r.status == -SIGKILL) << r.err;
       if (lose_unsynced_rows && r.status == -SIGKILL) {
-        // As if the machine had crashed: relief simulate syncs its log per
-        // block, so the rows after the last sync may be gone (cut at any
-        // byte). Rows synced before the session file said "completed" are
-        // never lost, so only unfinished sessions lose any.
-        for (const std::string& o : observers) {
-          const SessionPaths p = MakeSessionPaths(data, o, 1, task);
-          if (!fs::exists(p.log_tsv) || !fs::exists(p.session_json)) continue;
-          const nlohmann::json j =
-              nlohmann::json::parse(ReadFile(p.session_json));
-          if (j["status"] == "completed") continue;
-          const std::string text = ReadFile(p.log_tsv);
-          const size_t header = text.find('\n') + 1;
-          if (text.size() <= header) continue;
-          const size_t keep =
-              header + static_cast<size_t>(rng.Below(text.size() - header));
-          fs::resize_file(p.log_tsv, keep);
-          ++rows_lost;
-        }
+        rows_lost += LoseUnsyncedRows(data, observers, task, rng);
       }
-      // After every kill what is logged is a prefix of the reference (a torn
-      // last line aside).
-      for (size_t i = 0; i < observers.size(); ++i) {
-        const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
-        if (!fs::exists(p.log_tsv)) continue;
-        std::string text = ReadFile(p.log_tsv);
-        text.resize(text.rfind('\n') + 1);
-        const LogTable got = ParseLog(text).table.value_or(LogTable{});
-        ASSERT_LE(got.rows.size(), want[i].rows.size());
-        if (r.status == -SIGKILL && !got.rows.empty() &&
-            got.rows.size() < want[i].rows.size()) {
-          ++kills_mid_session;
-        }
-        for (size_t row = 0; row < got.rows.size(); ++row) {
-          ASSERT_TRUE(same_row(want[i], row, got, row))
-              << observers[i] << " row " << row + 1;
-        }
-      }
+      ASSERT_NO_FATAL_FAILURE(
+          ExpectPrefixesOfReference(data, observers, task, want,
+                                    r.status == -SIGKILL, &kills_mid_session));
     }
     const RunResult finish =
         Relief({"simulate", protocol, "--model", kModel, "--observers", "2",
                 "--data", data, "--resume"},
                dir);
     ASSERT_EQ(finish.status, 0) << finish.err;
-    for (size_t i = 0; i < observers.size(); ++i) {
-      const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
-      const LogTable got = ReadLog(p.log_tsv);
-      ASSERT_EQ(got.rows.size(), want[i].rows.size()) << observers[i];
-      for (size_t row = 0; row < got.rows.size(); ++row) {
-        ASSERT_TRUE(same_row(want[i], row, got, row))
-            << observers[i] << " row " << row + 1;
-      }
-      const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
-      EXPECT_EQ(j["status"], "completed");
-      EXPECT_EQ(ExistingSessions(data, observers[i]), std::vector<int>{1});
-      // No staged folders or temporary files left behind.
-      for (const auto& entry : fs::recursive_directory_iterator(data)) {
-        const std::string name = entry.path().filename().string();
-        EXPECT_EQ(name.find(".partial"), std::string::npos) << entry.path();
-        EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
-      }
-    }
+    ASSERT_NO_FATAL_FAILURE(
+        ExpectCompleteAsReference(data, observers, task, want));
     fs::remove_all(data);
   }
   // The delays span an uninterrupted run, so many kills land while one runs

@@ -95,6 +95,7 @@ TEST(ProtocolTest, BaseIsValid) {
   EXPECT_EQ(p.sha256.size(), 64u);
 }
 
+// Long by design: a flat table of bad protocols, one entry per error.
 TEST(ProtocolTest, EveryErrorNamesItsLineAndKey) {
   const std::vector<Case> cases = {
       {"float for integer", Base(7, "repetitions = 2.5"), 7,

@@ -490,54 +490,37 @@ TEST_F(RunTest, PauseQuitAndResumeLoseNothing) {
   EXPECT_NE(check.out.find("in 2 runs"), std::string::npos) << check.out;
 }
 
-// A photodiode in the suite: the runner draws a marker whose gray level
-// encodes each frame's content and trial, reads the front buffer back
-// after every swap, and the readings must agree frame for frame with the
-// frame record, which must agree with the log; the picture itself must
-// change exactly where the record says (the background alone on blank
-// frames, one image per stimulus presentation). Side by side and
-// sequential, each with breaks, and a pause in the middle.
-void PhotodiodeSession(Display* display, const std::string& protocol_text,
-                       const std::string& task) {
-  TempDir dir;
-  const std::string protocol = dir / "p.toml";
-  WriteFile(protocol, protocol_text);
-  const std::string data = dir / "data";
-  const std::string diode = dir / "photodiode.tsv";
+// Runs `protocol` in a window with a simulated observer (sim03), the
+// photodiode readings written to `diode`; paused with Esc after the break,
+// then resumed.
+void RunWithPhotodiode(Display* display, const std::string& protocol,
+                       const std::string& data, const std::string& diode,
+                       const TempDir& dir) {
   const std::string model = "psychometric:alpha=0.05,beta=2,seed=9,rt=0.05";
-  {
-    e2e::ReliefProcess run(
-        {"run", protocol, "--observer", "sim03", "--data", data, "--windowed",
-         "--simulate", model, "--photodiode", diode},
-        dir / "log.txt");
-    const Window w = e2e::FindWindow(display, "relief run", 90s);
-    ASSERT_NE(w, 0u) << run.Log();
-    Focus(w);
-    ASSERT_TRUE(run.WaitFor("relief run: break after")) << run.Log();
-    // Into the trials after the break (the observer reads it for 1 s).
-    std::this_thread::sleep_for(1100ms);
-    Key("Escape");
-    ASSERT_TRUE(run.WaitFor("relief run: paused")) << run.Log();
-    std::this_thread::sleep_for(200ms);
-    Key("r");
-    ASSERT_TRUE(run.WaitFor("relief run: resumed")) << run.Log();
-    ASSERT_EQ(run.Wait(120s), 0) << run.Log();
-  }
-  const std::string beh = BehDir(data, "sim03", 1) + task;
-  const std::vector<protocols::Frame> frames = ReadFrames(beh + "_frames.tsv");
-  const protocols::LogTable log = ReadLog(beh + "_beh.tsv");
-  ASSERT_FALSE(frames.empty());
-  // The readings, one per frame.
-  const std::vector<std::string> lines = [&] {
-    std::vector<std::string> out;
-    std::string text = ReadFile(diode);
-    size_t start = 0;
-    for (size_t end; (end = text.find('\n', start)) != std::string::npos;
-         start = end + 1) {
-      out.push_back(text.substr(start, end - start));
-    }
-    return out;
-  }();
+  e2e::ReliefProcess run(
+      {"run", protocol, "--observer", "sim03", "--data", data, "--windowed",
+       "--simulate", model, "--photodiode", diode},
+      dir / "log.txt");
+  const Window w = e2e::FindWindow(display, "relief run", 90s);
+  ASSERT_NE(w, 0u) << run.Log();
+  Focus(w);
+  ASSERT_TRUE(run.WaitFor("relief run: break after")) << run.Log();
+  // Into the trials after the break (the observer reads it for 1 s).
+  std::this_thread::sleep_for(1100ms);
+  Key("Escape");
+  ASSERT_TRUE(run.WaitFor("relief run: paused")) << run.Log();
+  std::this_thread::sleep_for(200ms);
+  Key("r");
+  ASSERT_TRUE(run.WaitFor("relief run: resumed")) << run.Log();
+  ASSERT_EQ(run.Wait(120s), 0) << run.Log();
+}
+
+// The photodiode's readings (`lines`, header first) against the frame
+// record, frame for frame, and the pictures: the background alone on blank
+// frames, the cross on fixation frames, one picture per trial's stimulus.
+void ExpectReadingsMatchRecord(const std::vector<std::string>& lines,
+                               const std::vector<protocols::Frame>& frames,
+                               const protocols::LogTable& log) {
   ASSERT_EQ(lines.size(), frames.size() + 1);
   ASSERT_EQ(lines[0], "frame\tlevel\timage");
   using protocols::FrameContent;
@@ -588,8 +571,12 @@ void PhotodiodeSession(Display* display, const std::string& protocol_text,
         FrameContent::kFixation, FrameContent::kIti}) {
     EXPECT_GT(seen[c], 0) << protocols::FrameContentName(c);
   }
-  // Each logged trial's first stimulus frame, as the photodiode saw it, is
-  // at the logged onset.
+}
+
+// Each logged trial's first stimulus frame, as the photodiode saw it, is at
+// the logged onset.
+void ExpectOnsetsMatchLog(const std::vector<protocols::Frame>& frames,
+                          const protocols::LogTable& log) {
   ASSERT_FALSE(log.rows.empty());
   for (size_t row = 0; row < log.rows.size(); ++row) {
     const int trial = std::stoi(log.Get(row, "trial"));
@@ -604,6 +591,41 @@ void PhotodiodeSession(Display* display, const std::string& protocol_text,
     EXPECT_EQ(FormatNumber(frames[first].time_s), log.Get(row, "onset"))
         << "trial " << trial;
   }
+}
+
+// A photodiode in the suite: the runner draws a marker whose gray level
+// encodes each frame's content and trial, reads the front buffer back
+// after every swap, and the readings must agree frame for frame with the
+// frame record, which must agree with the log; the picture itself must
+// change exactly where the record says (the background alone on blank
+// frames, one image per stimulus presentation). Side by side and
+// sequential, each with breaks, and a pause in the middle.
+void PhotodiodeSession(Display* display, const std::string& protocol_text,
+                       const std::string& task) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, protocol_text);
+  const std::string data = dir / "data";
+  const std::string diode = dir / "photodiode.tsv";
+  ASSERT_NO_FATAL_FAILURE(
+      RunWithPhotodiode(display, protocol, data, diode, dir));
+  const std::string beh = BehDir(data, "sim03", 1) + task;
+  const std::vector<protocols::Frame> frames = ReadFrames(beh + "_frames.tsv");
+  const protocols::LogTable log = ReadLog(beh + "_beh.tsv");
+  ASSERT_FALSE(frames.empty());
+  // The readings, one per frame.
+  const std::vector<std::string> lines = [&] {
+    std::vector<std::string> out;
+    std::string text = ReadFile(diode);
+    size_t start = 0;
+    for (size_t end; (end = text.find('\n', start)) != std::string::npos;
+         start = end + 1) {
+      out.push_back(text.substr(start, end - start));
+    }
+    return out;
+  }();
+  ASSERT_NO_FATAL_FAILURE(ExpectReadingsMatchRecord(lines, frames, log));
+  ASSERT_NO_FATAL_FAILURE(ExpectOnsetsMatchLog(frames, log));
   // And the record supports the log: durations as the protocol asks.
   TempDir out;
   const RunResult check = CheckTiming(beh + "_beh.tsv", out);
