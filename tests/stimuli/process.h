@@ -35,11 +35,12 @@ struct ProcessOptions {
   int kill_signal = SIGKILL;
 };
 
-/// Starts `argv` (argv[0] a path, or a name looked up in PATH) with its
-/// stdout and stderr written to the files `out_path` and `err_path`
-/// (created or truncated). Returns the child's pid, to be waited for with
-/// WaitForExit; a child that cannot execute argv[0] exits with 127 (126
-/// when it cannot enter `options.cwd`).
+/// Starts `argv` (argv[0] a path, or a name looked up in the test's PATH,
+/// not in a PATH of `options.set_env`) with its stdout and stderr written
+/// to the files `out_path` and `err_path` (created or truncated). Returns
+/// the child's pid, to be waited for with WaitForExit (-1 when fork
+/// fails); a child that cannot execute argv[0] exits with 127 (126 when it
+/// cannot enter `options.cwd`).
 pid_t StartProcess(const std::vector<std::string>& argv,
                    const std::string& out_path, const std::string& err_path,
                    const ProcessOptions& options = {});
