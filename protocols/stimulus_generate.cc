@@ -313,13 +313,14 @@ bool Generation::HashInputs() {
       "\nmapping_version=" + std::to_string(kStimulusMappingVersion) +
       "\nmanifest_version=" + std::to_string(kManifestVersion) + "\n";
   for (size_t i = 0; i < items_.size(); ++i) {
-    std::string why;
-    if (!hasher.Hash(items_[i].spec, &input_hashes_[i], &why)) {
+    Result<std::string> hash = hasher.Hash(items_[i].spec);
+    if (!hash.ok()) {
       staging_.Remove();
       std::error_code ec;
       if (created_) fs::remove(out_, ec);
-      return Fail(why, true);
+      return Fail(hash.status().message(), true);
     }
+    input_hashes_[i] = std::move(*hash);
     fingerprint_text += items_[i].hash + " " + input_hashes_[i] + "\n";
   }
   summary_.fingerprint = internal::Sha256Hex(fingerprint_text);

@@ -284,50 +284,39 @@ std::string RenderedContrast::first_error() const {
   return first_error_;
 }
 
-bool FileFingerprint(const std::string& path, std::string* fingerprint,
-                     std::string* error) {
+Result<std::string> FileFingerprint(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
-    *error = path + ": cannot read: not a file";
-    return false;
+    return Status::InvalidInput(path + ": cannot read: not a file");
   }
   std::ifstream in(path, std::ios::binary);
   std::ostringstream bytes;
   if (in) bytes << in.rdbuf();
-  if (!in || in.bad()) {
-    *error = path + ": cannot read";
-    return false;
-  }
+  if (!in || in.bad()) return Status::InvalidInput(path + ": cannot read");
   const std::string content = bytes.str();
-  *fingerprint = "bytes=" + std::to_string(content.size()) +
-                 " sha256=" + internal::Sha256Hex(content);
-  return true;
+  return "bytes=" + std::to_string(content.size()) +
+         " sha256=" + internal::Sha256Hex(content);
 }
 
 StimulusInputHasher::StimulusInputHasher(std::string context)
     : context_(std::move(context)) {}
 
-bool StimulusInputHasher::Fingerprint(const std::string& path, std::string* out,
-                                      std::string* error) {
+Result<std::string> StimulusInputHasher::Fingerprint(const std::string& path) {
   const auto it = fingerprints_.find(path);
-  if (it != fingerprints_.end()) {
-    *out = it->second;
-    return true;
-  }
-  if (!FileFingerprint(path, out, error)) return false;
-  fingerprints_.emplace(path, *out);
-  return true;
+  if (it != fingerprints_.end()) return it->second;
+  Result<std::string> fingerprint = FileFingerprint(path);
+  if (fingerprint.ok()) fingerprints_.emplace(path, *fingerprint);
+  return fingerprint;
 }
 
-bool StimulusInputHasher::Hash(const StimulusSpec& spec, std::string* hash,
-                               std::string* error) {
+Result<std::string> StimulusInputHasher::Hash(const StimulusSpec& spec) {
   std::string text = spec.CanonicalText();
   text += "renderer_version=" + std::to_string(stimuli::kRendererVersion) +
           "\nmapping_version=" + std::to_string(kStimulusMappingVersion) +
           "\n" + context_ + "\n";
-  std::string fingerprint;
   if (spec.mode != Mode::kPhysical && !spec.texture_file.empty()) {
-    if (!Fingerprint(spec.texture_file, &fingerprint, error)) return false;
+    RELIEF_ASSIGN_OR_RETURN(const std::string fingerprint,
+                            Fingerprint(spec.texture_file));
     text += "texture_file=" + fingerprint + "\n";
   }
   const std::string mesh =
@@ -337,11 +326,10 @@ bool StimulusInputHasher::Hash(const StimulusSpec& spec, std::string* hash,
                  : std::string())
           : spec.object_file;
   if (!mesh.empty()) {
-    if (!Fingerprint(mesh, &fingerprint, error)) return false;
+    RELIEF_ASSIGN_OR_RETURN(const std::string fingerprint, Fingerprint(mesh));
     text += "object_file=" + fingerprint + "\n";
   }
-  *hash = internal::Sha256Hex(text).substr(0, 16);
-  return true;
+  return internal::Sha256Hex(text).substr(0, 16);
 }
 
 }  // namespace relief::protocols

@@ -298,38 +298,44 @@ TEST(StimulusRenderTest, InputHashCoversFileBytesVersionsAndContext) {
   StimulusSpec s = Spec(Mode::kDiffuse);
   s.texture = "t.png";
   s.texture_file = texture;
-  std::string h1, h2, h3, h4;
+  Result<std::string> h1 = Status::Internal("unset"), h2 = h1, h3 = h1, h4 = h1;
   {
     StimulusInputHasher hasher("backend=cpu");
-    ASSERT_TRUE(hasher.Hash(s, &h1, &error)) << error;
-    EXPECT_EQ(h1.size(), 16u);
+    h1 = hasher.Hash(s);
+    ASSERT_TRUE(h1.ok()) << h1.status().message();
+    EXPECT_EQ(h1->size(), 16u);
     // Computed once per file: a change is seen by a new hasher only.
     pixels[3] = 0.5f;
     ASSERT_TRUE(stimuli::WriteImage(texture, 16, 16, 1, pixels.data(),
                                     stimuli::SampleFormat::kUInt8, &error));
-    ASSERT_TRUE(hasher.Hash(s, &h2, &error));
-    EXPECT_EQ(h1, h2);
+    h2 = hasher.Hash(s);
+    ASSERT_TRUE(h2.ok());
+    EXPECT_EQ(*h1, *h2);
   }
   StimulusInputHasher hasher("backend=cpu");
-  ASSERT_TRUE(hasher.Hash(s, &h3, &error));
-  EXPECT_NE(h1, h3);
+  h3 = hasher.Hash(s);
+  ASSERT_TRUE(h3.ok());
+  EXPECT_NE(*h1, *h3);
   StimulusInputHasher gl("backend=gl");
-  ASSERT_TRUE(gl.Hash(s, &h4, &error));
-  EXPECT_NE(h3, h4);
+  h4 = gl.Hash(s);
+  ASSERT_TRUE(h4.ok());
+  EXPECT_NE(*h3, *h4);
   // The spec's own fields count; the resolved path does not.
   StimulusSpec other = s;
   other.theta_deg = 41;
-  ASSERT_TRUE(hasher.Hash(other, &h4, &error));
-  EXPECT_NE(h3, h4);
-  std::string fingerprint;
-  ASSERT_TRUE(FileFingerprint(texture, &fingerprint, &error));
-  EXPECT_EQ(fingerprint.rfind("bytes=", 0), 0u);
-  EXPECT_NE(fingerprint.find(" sha256="), std::string::npos);
+  h4 = hasher.Hash(other);
+  ASSERT_TRUE(h4.ok());
+  EXPECT_NE(*h3, *h4);
+  const Result<std::string> fingerprint = FileFingerprint(texture);
+  ASSERT_TRUE(fingerprint.ok());
+  EXPECT_EQ(fingerprint->rfind("bytes=", 0), 0u);
+  EXPECT_NE(fingerprint->find(" sha256="), std::string::npos);
   // A missing file is an error naming it.
   s.texture_file = dir / "none.png";
-  EXPECT_FALSE(hasher.Hash(s, &h4, &error));
-  EXPECT_NE(error.find("none.png"), std::string::npos);
-  EXPECT_FALSE(FileFingerprint(dir.path(), &fingerprint, &error));
+  h4 = hasher.Hash(s);
+  EXPECT_FALSE(h4.ok());
+  EXPECT_NE(h4.status().message().find("none.png"), std::string::npos);
+  EXPECT_FALSE(FileFingerprint(dir.path()).ok());
 }
 
 }  // namespace

@@ -166,10 +166,9 @@ class RenderedContrast : public StimulusMeasure {
   std::string first_error_;
 };
 
-/// Identifies a file's bytes: "bytes=SIZE sha256=HEX". False and a one-line
-/// `error` naming the file when it cannot be read.
-bool FileFingerprint(const std::string& path, std::string* fingerprint,
-                     std::string* error);
+/// Identifies a file's bytes: "bytes=SIZE sha256=HEX". kInvalidInput with
+/// a one-line message naming the file when it cannot be read.
+Result<std::string> FileFingerprint(const std::string& path);
 
 /// The hash of everything that changes a stimulus file: the spec's
 /// canonical text, the bytes of its texture and mesh files (a fingerprint
@@ -179,13 +178,12 @@ bool FileFingerprint(const std::string& path, std::string* fingerprint,
 class StimulusInputHasher {
  public:
   explicit StimulusInputHasher(std::string context);
-  /// 16 hex digits of a SHA-256. False and a one-line `error` when an asset
-  /// file cannot be read.
-  bool Hash(const StimulusSpec& spec, std::string* hash, std::string* error);
+  /// 16 hex digits of a SHA-256. kInvalidInput with a one-line message
+  /// naming the file when an asset file cannot be read.
+  Result<std::string> Hash(const StimulusSpec& spec);
 
  private:
-  bool Fingerprint(const std::string& path, std::string* out,
-                   std::string* error);
+  Result<std::string> Fingerprint(const std::string& path);
   std::string context_;
   std::unordered_map<std::string, std::string> fingerprints_;
 };
