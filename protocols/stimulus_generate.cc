@@ -266,7 +266,9 @@ bool Generation::CheckInputs() {
   std::string why;
   if (!options_.IsValid(&why)) return Fail(why, true);
   for (const StimulusItem& item : items_) {
-    if (!CheckRenderable(item.spec, &why)) return Fail(why, true);
+    if (const Status s = CheckRenderable(item.spec); !s.ok()) {
+      return Fail(s.message(), true);
+    }
   }
   return true;
 }
@@ -311,13 +313,14 @@ bool Generation::HashInputs() {
       "\nmapping_version=" + std::to_string(kStimulusMappingVersion) +
       "\nmanifest_version=" + std::to_string(kManifestVersion) + "\n";
   for (size_t i = 0; i < items_.size(); ++i) {
-    std::string why;
-    if (!hasher.Hash(items_[i].spec, &input_hashes_[i], &why)) {
+    Result<std::string> hash = hasher.Hash(items_[i].spec);
+    if (!hash.ok()) {
       staging_.Remove();
       std::error_code ec;
       if (created_) fs::remove(out_, ec);
-      return Fail(why, true);
+      return Fail(hash.status().message(), true);
     }
+    input_hashes_[i] = std::move(*hash);
     fingerprint_text += items_[i].hash + " " + input_hashes_[i] + "\n";
   }
   summary_.fingerprint = internal::Sha256Hex(fingerprint_text);
@@ -334,13 +337,13 @@ Generation::PreviousRows Generation::ReadPreviousRows() const {
     if (name.rfind("manifest", 0) != 0 || e.path().extension() != ".tsv") {
       continue;
     }
-    std::string error;
-    std::vector<ManifestRow> rows;
     const Result<std::string> text = ReadFile(e.path().string());
-    if (!text.ok() || !ParseManifest(*text, &rows, &error)) {
+    if (!text.ok()) continue;
+    Result<std::vector<ManifestRow>> rows = ParseManifest(*text);
+    if (!rows.ok()) {
       continue;  // another version's table: its stimuli are rendered again
     }
-    for (ManifestRow& row : rows) {
+    for (ManifestRow& row : *rows) {
       std::pair<std::string, std::string> key(ManifestValue(row, "input_hash"),
                                               ManifestValue(row, "file"));
       previous.emplace(std::move(key), std::move(row));
@@ -513,15 +516,22 @@ void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
     if (!ok) {
       error = status.message();
       input = status.code() == StatusCode::kInvalidInput;
-    } else if (!DescribeWrittenFile(target, &written, &error) ||
-               written.bytes != result.bytes) {
+    } else if (Result<WrittenFile> described = DescribeWrittenFile(target);
+               !described.ok() || described->bytes != result.bytes) {
       ok = false;
       input = false;
+      if (described.ok()) {
+        written = *described;
+      } else {
+        error = described.status().message();
+      }
       if (error.empty()) {
         error = target + ": cannot write: the file on disk has " +
                 std::to_string(written.bytes) + " bytes, not " +
                 std::to_string(result.bytes);
       }
+    } else {
+      written = *described;
     }
   }
   std::lock_guard<std::mutex> lock(mutex_);

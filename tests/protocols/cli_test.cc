@@ -1,18 +1,14 @@
 // End-to-end tests of `relief protocol check` and `relief simulate` through
 // the executable, including sessions killed with SIGKILL at many moments.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-#include <map>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -20,6 +16,7 @@
 #include "relief/protocols/data_log.h"
 #include "relief/protocols/session.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 namespace relief::protocols {
 namespace {
@@ -38,43 +35,17 @@ const std::string kRelief = std::getenv("RELIEF_CLI_TEST_BINARY")
 const char* const kModel =
     "psychometric:family=weibull,kappa=0.05,k=1,beta=3,lapse=0.02,seed=7";
 
-struct RunResult {
-  int status = -1;  // exit status; -SIGNAL when killed
-  std::string out;
-  std::string err;
-};
+using RunResult = ::relief::testing::ProcessResult;
 
 // Runs relief with `args`; with kill_after_us >= 0, sends SIGKILL after that
 // many microseconds (if it is still running).
 RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
                  long kill_after_us = -1) {
-  const std::string out_path = dir / "stdout.txt";
-  const std::string err_path = dir / "stderr.txt";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kRelief.c_str()));
-    for (const std::string& a : args)
-      argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(kRelief.c_str(), argv.data());
-    _exit(127);
-  }
-  RunResult result;
-  if (kill_after_us >= 0) {
-    std::this_thread::sleep_for(std::chrono::microseconds(kill_after_us));
-    kill(pid, SIGKILL);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  result.out = ReadFile(out_path);
-  result.err = ReadFile(err_path);
-  return result;
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  ::relief::testing::ProcessOptions options;
+  options.kill_after = std::chrono::microseconds(kill_after_us);
+  return ::relief::testing::RunProcess(argv, dir.path(), options);
 }
 
 LogTable ReadLog(const std::string& path) {
@@ -290,6 +261,91 @@ TEST(SimulateCliTest, BadInputIsOneLineAndStatus2) {
   EXPECT_EQ(changed.err.find('\n'), changed.err.size() - 1) << changed.err;
 }
 
+// Whether row `ra` of `a` equals row `rb` of `b` in every column but the
+// timing ones (onset, run).
+bool SameRow(const LogTable& a, size_t ra, const LogTable& b, size_t rb) {
+  for (size_t c = 0; c < a.header.size(); ++c) {
+    if (a.header[c] == "onset" || a.header[c] == "run") continue;
+    if (a.rows[ra][c] != b.rows[rb][c]) return false;
+  }
+  return true;
+}
+
+// As if the machine had crashed after a kill: relief simulate syncs its log
+// per block, so the rows after the last sync may be gone (cut at any byte).
+// Rows synced before the session file said "completed" are never lost, so
+// only unfinished sessions lose any. Returns how many logs were cut back.
+int LoseUnsyncedRows(const std::string& data,
+                     const std::vector<std::string>& observers,
+                     const std::string& task, internal::Rng& rng) {
+  int cut = 0;
+  for (const std::string& o : observers) {
+    const SessionPaths p = MakeSessionPaths(data, o, 1, task);
+    if (!fs::exists(p.log_tsv) || !fs::exists(p.session_json)) continue;
+    const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
+    if (j["status"] == "completed") continue;
+    const std::string text = ReadFile(p.log_tsv);
+    const size_t header = text.find('\n') + 1;
+    if (text.size() <= header) continue;
+    const size_t keep =
+        header + static_cast<size_t>(rng.Below(text.size() - header));
+    fs::resize_file(p.log_tsv, keep);
+    ++cut;
+  }
+  return cut;
+}
+
+// After a run of `data` (killed: `killed`) what each observer logged is a
+// prefix of the reference `want` (a torn last line aside); counts in
+// `mid_session` the logs a kill left with some but not all trials.
+void ExpectPrefixesOfReference(const std::string& data,
+                               const std::vector<std::string>& observers,
+                               const std::string& task,
+                               const std::vector<LogTable>& want, bool killed,
+                               int* mid_session) {
+  for (size_t i = 0; i < observers.size(); ++i) {
+    const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
+    if (!fs::exists(p.log_tsv)) continue;
+    std::string text = ReadFile(p.log_tsv);
+    text.resize(text.rfind('\n') + 1);
+    const LogTable got = ParseLog(text).table.value_or(LogTable{});
+    ASSERT_LE(got.rows.size(), want[i].rows.size());
+    if (killed && !got.rows.empty() && got.rows.size() < want[i].rows.size()) {
+      ++*mid_session;
+    }
+    for (size_t row = 0; row < got.rows.size(); ++row) {
+      ASSERT_TRUE(SameRow(want[i], row, got, row))
+          << observers[i] << " row " << row + 1;
+    }
+  }
+}
+
+// The sessions of `data`, resumed to their end, are those of the reference
+// `want`: every row, completed, one session, nothing staged left behind.
+void ExpectCompleteAsReference(const std::string& data,
+                               const std::vector<std::string>& observers,
+                               const std::string& task,
+                               const std::vector<LogTable>& want) {
+  for (size_t i = 0; i < observers.size(); ++i) {
+    const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
+    const LogTable got = ReadLog(p.log_tsv);
+    ASSERT_EQ(got.rows.size(), want[i].rows.size()) << observers[i];
+    for (size_t row = 0; row < got.rows.size(); ++row) {
+      ASSERT_TRUE(SameRow(want[i], row, got, row))
+          << observers[i] << " row " << row + 1;
+    }
+    const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
+    EXPECT_EQ(j["status"], "completed");
+    EXPECT_EQ(ExistingSessions(data, observers[i]), std::vector<int>{1});
+    // No staged folders or temporary files left behind.
+    for (const auto& entry : fs::recursive_directory_iterator(data)) {
+      const std::string name = entry.path().filename().string();
+      EXPECT_EQ(name.find(".partial"), std::string::npos) << entry.path();
+      EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
+    }
+  }
+}
+
 // Kills `relief simulate` with SIGKILL at many moments (several times per
 // session), resumes, and compares the completed logs with an uninterrupted
 // run: no finished trial lost or duplicated, every column equal but the
@@ -323,15 +379,6 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   for (const std::string& o : observers) {
     want.push_back(ReadLog(MakeSessionPaths(reference, o, 1, task).log_tsv));
   }
-  const std::vector<std::string> timing = TimingColumns();
-  auto same_row = [&](const LogTable& a, size_t ra, const LogTable& b,
-                      size_t rb) {
-    for (size_t c = 0; c < a.header.size(); ++c) {
-      if (a.header[c] == "onset" || a.header[c] == "run") continue;
-      if (a.rows[ra][c] != b.rows[rb][c]) return false;
-    }
-    return true;
-  };
   internal::Rng rng(seed);
   int kills_that_landed = 0;
   int kills_mid_session = 0;  // left a log with some but not all trials
@@ -358,67 +405,19 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
       if (r.status == -SIGKILL) ++kills_that_landed;
       ASSERT_TRUE(r.status == 0 || r.status == -SIGKILL) << r.err;
       if (lose_unsynced_rows && r.status == -SIGKILL) {
-        // As if the machine had crashed: relief simulate syncs its log per
-        // block, so the rows after the last sync may be gone (cut at any
-        // byte). Rows synced before the session file said "completed" are
-        // never lost, so only unfinished sessions lose any.
-        for (const std::string& o : observers) {
-          const SessionPaths p = MakeSessionPaths(data, o, 1, task);
-          if (!fs::exists(p.log_tsv) || !fs::exists(p.session_json)) continue;
-          const nlohmann::json j =
-              nlohmann::json::parse(ReadFile(p.session_json));
-          if (j["status"] == "completed") continue;
-          const std::string text = ReadFile(p.log_tsv);
-          const size_t header = text.find('\n') + 1;
-          if (text.size() <= header) continue;
-          const size_t keep =
-              header + static_cast<size_t>(rng.Below(text.size() - header));
-          fs::resize_file(p.log_tsv, keep);
-          ++rows_lost;
-        }
+        rows_lost += LoseUnsyncedRows(data, observers, task, rng);
       }
-      // After every kill what is logged is a prefix of the reference (a torn
-      // last line aside).
-      for (size_t i = 0; i < observers.size(); ++i) {
-        const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
-        if (!fs::exists(p.log_tsv)) continue;
-        std::string text = ReadFile(p.log_tsv);
-        text.resize(text.rfind('\n') + 1);
-        const LogTable got = ParseLog(text).table.value_or(LogTable{});
-        ASSERT_LE(got.rows.size(), want[i].rows.size());
-        if (r.status == -SIGKILL && !got.rows.empty() &&
-            got.rows.size() < want[i].rows.size()) {
-          ++kills_mid_session;
-        }
-        for (size_t row = 0; row < got.rows.size(); ++row) {
-          ASSERT_TRUE(same_row(want[i], row, got, row))
-              << observers[i] << " row " << row + 1;
-        }
-      }
+      ASSERT_NO_FATAL_FAILURE(
+          ExpectPrefixesOfReference(data, observers, task, want,
+                                    r.status == -SIGKILL, &kills_mid_session));
     }
     const RunResult finish =
         Relief({"simulate", protocol, "--model", kModel, "--observers", "2",
                 "--data", data, "--resume"},
                dir);
     ASSERT_EQ(finish.status, 0) << finish.err;
-    for (size_t i = 0; i < observers.size(); ++i) {
-      const SessionPaths p = MakeSessionPaths(data, observers[i], 1, task);
-      const LogTable got = ReadLog(p.log_tsv);
-      ASSERT_EQ(got.rows.size(), want[i].rows.size()) << observers[i];
-      for (size_t row = 0; row < got.rows.size(); ++row) {
-        ASSERT_TRUE(same_row(want[i], row, got, row))
-            << observers[i] << " row " << row + 1;
-      }
-      const nlohmann::json j = nlohmann::json::parse(ReadFile(p.session_json));
-      EXPECT_EQ(j["status"], "completed");
-      EXPECT_EQ(ExistingSessions(data, observers[i]), std::vector<int>{1});
-      // No staged folders or temporary files left behind.
-      for (const auto& entry : fs::recursive_directory_iterator(data)) {
-        const std::string name = entry.path().filename().string();
-        EXPECT_EQ(name.find(".partial"), std::string::npos) << entry.path();
-        EXPECT_EQ(name.find(".tmp"), std::string::npos) << entry.path();
-      }
-    }
+    ASSERT_NO_FATAL_FAILURE(
+        ExpectCompleteAsReference(data, observers, task, want));
     fs::remove_all(data);
   }
   // The delays span an uninterrupted run, so many kills land while one runs
@@ -462,30 +461,10 @@ TEST(SimulateCliTest, ResumeRegeneratesRowsACrashLost) {
 // after `tag`.
 pid_t Spawn(const std::vector<std::string>& args, const TempDir& dir,
             const std::string& tag) {
-  const std::string out_path = dir / (tag + ".out");
-  const std::string err_path = dir / (tag + ".err");
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kRelief.c_str()));
-    for (const std::string& a : args) {
-      argv.push_back(const_cast<char*>(a.c_str()));
-    }
-    argv.push_back(nullptr);
-    execv(kRelief.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int ExitStatus(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return ::relief::testing::StartProcess(argv, dir / (tag + ".out"),
+                                         dir / (tag + ".err"));
 }
 
 // Two `relief simulate --resume` of one batch started at random moments
@@ -529,9 +508,9 @@ TEST(SimulateCliTest, TwoProcessesOnOneSessionNeverBothRunIt) {
     const pid_t a = Spawn(args, dir, "a");
     std::this_thread::sleep_for(std::chrono::microseconds(delay));
     const pid_t b = Spawn(args, dir, "b");
-    const int status_a = ExitStatus(a);
+    const int status_a = ::relief::testing::WaitForExit(a);
     const auto end_a = std::chrono::steady_clock::now();
-    const int status_b = ExitStatus(b);
+    const int status_b = ::relief::testing::WaitForExit(b);
     if (end_a > start_a + std::chrono::microseconds(delay)) ++overlapped;
     for (const auto& [status, tag] :
          {std::pair{status_a, "a"}, std::pair{status_b, "b"}}) {

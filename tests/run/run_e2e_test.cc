@@ -6,7 +6,6 @@
 // every swap against the frame record and the log, relief display-test,
 // and bad input refused with one line and exit status 2.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,6 +26,7 @@
 #include "relief/protocols/frame_record.h"
 #include "tests/e2e/x11_process.h"
 #include "tests/protocols/test_util.h"
+#include "tests/stimuli/process.h"
 
 // Last: Xlib defines macros (None, Bool, Status) that clash with gtest.
 #include <X11/Xlib.h>
@@ -40,7 +40,7 @@ using protocols::testing::ReadFile;
 using protocols::testing::TempDir;
 using protocols::testing::WriteFile;
 
-const std::string kRelief = std::string(RELIEF_BINARY_DIR) + "/relief";
+const std::string kRelief = testing::ReliefBinary();
 const char* const kModel =
     "psychometric:alpha=0.05,beta=2,lapse=0.02,seed=3,realtime=false";
 
@@ -104,23 +104,17 @@ screen_height_px = 360
 )";
 }
 
-struct RunResult {
-  int status = -1;
-  std::string out, err;
-};
+using RunResult = testing::ProcessResult;
 
-// Runs relief to the end (no window interaction).
+// Runs relief to the end (no window interaction), `unset_env` removed from
+// its environment.
 RunResult Relief(const std::vector<std::string>& args, const TempDir& dir,
-                 const std::string& env_prefix = "") {
-  std::string cmd = env_prefix + kRelief;
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  cmd += " >" + dir / "out.txt" + " 2>" + dir / "err.txt";
-  const int status = std::system(cmd.c_str());
-  RunResult r;
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = ReadFile(dir / "out.txt");
-  r.err = ReadFile(dir / "err.txt");
-  return r;
+                 const std::vector<std::string>& unset_env = {}) {
+  std::vector<std::string> argv = {kRelief};
+  argv.insert(argv.end(), args.begin(), args.end());
+  testing::ProcessOptions options;
+  options.unset_env = unset_env;
+  return testing::RunProcess(argv, dir.path(), options);
 }
 
 // `key` as the protocol names it ("left") or as X does ("Escape").
@@ -496,54 +490,37 @@ TEST_F(RunTest, PauseQuitAndResumeLoseNothing) {
   EXPECT_NE(check.out.find("in 2 runs"), std::string::npos) << check.out;
 }
 
-// A photodiode in the suite: the runner draws a marker whose gray level
-// encodes each frame's content and trial, reads the front buffer back
-// after every swap, and the readings must agree frame for frame with the
-// frame record, which must agree with the log; the picture itself must
-// change exactly where the record says (the background alone on blank
-// frames, one image per stimulus presentation). Side by side and
-// sequential, each with breaks, and a pause in the middle.
-void PhotodiodeSession(Display* display, const std::string& protocol_text,
-                       const std::string& task) {
-  TempDir dir;
-  const std::string protocol = dir / "p.toml";
-  WriteFile(protocol, protocol_text);
-  const std::string data = dir / "data";
-  const std::string diode = dir / "photodiode.tsv";
+// Runs `protocol` in a window with a simulated observer (sim03), the
+// photodiode readings written to `diode`; paused with Esc after the break,
+// then resumed.
+void RunWithPhotodiode(Display* display, const std::string& protocol,
+                       const std::string& data, const std::string& diode,
+                       const TempDir& dir) {
   const std::string model = "psychometric:alpha=0.05,beta=2,seed=9,rt=0.05";
-  {
-    e2e::ReliefProcess run(
-        {"run", protocol, "--observer", "sim03", "--data", data, "--windowed",
-         "--simulate", model, "--photodiode", diode},
-        dir / "log.txt");
-    const Window w = e2e::FindWindow(display, "relief run", 90s);
-    ASSERT_NE(w, 0u) << run.Log();
-    Focus(w);
-    ASSERT_TRUE(run.WaitFor("relief run: break after")) << run.Log();
-    // Into the trials after the break (the observer reads it for 1 s).
-    std::this_thread::sleep_for(1100ms);
-    Key("Escape");
-    ASSERT_TRUE(run.WaitFor("relief run: paused")) << run.Log();
-    std::this_thread::sleep_for(200ms);
-    Key("r");
-    ASSERT_TRUE(run.WaitFor("relief run: resumed")) << run.Log();
-    ASSERT_EQ(run.Wait(120s), 0) << run.Log();
-  }
-  const std::string beh = BehDir(data, "sim03", 1) + task;
-  const std::vector<protocols::Frame> frames = ReadFrames(beh + "_frames.tsv");
-  const protocols::LogTable log = ReadLog(beh + "_beh.tsv");
-  ASSERT_FALSE(frames.empty());
-  // The readings, one per frame.
-  const std::vector<std::string> lines = [&] {
-    std::vector<std::string> out;
-    std::string text = ReadFile(diode);
-    size_t start = 0;
-    for (size_t end; (end = text.find('\n', start)) != std::string::npos;
-         start = end + 1) {
-      out.push_back(text.substr(start, end - start));
-    }
-    return out;
-  }();
+  e2e::ReliefProcess run(
+      {"run", protocol, "--observer", "sim03", "--data", data, "--windowed",
+       "--simulate", model, "--photodiode", diode},
+      dir / "log.txt");
+  const Window w = e2e::FindWindow(display, "relief run", 90s);
+  ASSERT_NE(w, 0u) << run.Log();
+  Focus(w);
+  ASSERT_TRUE(run.WaitFor("relief run: break after")) << run.Log();
+  // Into the trials after the break (the observer reads it for 1 s).
+  std::this_thread::sleep_for(1100ms);
+  Key("Escape");
+  ASSERT_TRUE(run.WaitFor("relief run: paused")) << run.Log();
+  std::this_thread::sleep_for(200ms);
+  Key("r");
+  ASSERT_TRUE(run.WaitFor("relief run: resumed")) << run.Log();
+  ASSERT_EQ(run.Wait(120s), 0) << run.Log();
+}
+
+// The photodiode's readings (`lines`, header first) against the frame
+// record, frame for frame, and the pictures: the background alone on blank
+// frames, the cross on fixation frames, one picture per trial's stimulus.
+void ExpectReadingsMatchRecord(const std::vector<std::string>& lines,
+                               const std::vector<protocols::Frame>& frames,
+                               const protocols::LogTable& log) {
   ASSERT_EQ(lines.size(), frames.size() + 1);
   ASSERT_EQ(lines[0], "frame\tlevel\timage");
   using protocols::FrameContent;
@@ -594,8 +571,12 @@ void PhotodiodeSession(Display* display, const std::string& protocol_text,
         FrameContent::kFixation, FrameContent::kIti}) {
     EXPECT_GT(seen[c], 0) << protocols::FrameContentName(c);
   }
-  // Each logged trial's first stimulus frame, as the photodiode saw it, is
-  // at the logged onset.
+}
+
+// Each logged trial's first stimulus frame, as the photodiode saw it, is at
+// the logged onset.
+void ExpectOnsetsMatchLog(const std::vector<protocols::Frame>& frames,
+                          const protocols::LogTable& log) {
   ASSERT_FALSE(log.rows.empty());
   for (size_t row = 0; row < log.rows.size(); ++row) {
     const int trial = std::stoi(log.Get(row, "trial"));
@@ -610,6 +591,41 @@ void PhotodiodeSession(Display* display, const std::string& protocol_text,
     EXPECT_EQ(FormatNumber(frames[first].time_s), log.Get(row, "onset"))
         << "trial " << trial;
   }
+}
+
+// A photodiode in the suite: the runner draws a marker whose gray level
+// encodes each frame's content and trial, reads the front buffer back
+// after every swap, and the readings must agree frame for frame with the
+// frame record, which must agree with the log; the picture itself must
+// change exactly where the record says (the background alone on blank
+// frames, one image per stimulus presentation). Side by side and
+// sequential, each with breaks, and a pause in the middle.
+void PhotodiodeSession(Display* display, const std::string& protocol_text,
+                       const std::string& task) {
+  TempDir dir;
+  const std::string protocol = dir / "p.toml";
+  WriteFile(protocol, protocol_text);
+  const std::string data = dir / "data";
+  const std::string diode = dir / "photodiode.tsv";
+  ASSERT_NO_FATAL_FAILURE(
+      RunWithPhotodiode(display, protocol, data, diode, dir));
+  const std::string beh = BehDir(data, "sim03", 1) + task;
+  const std::vector<protocols::Frame> frames = ReadFrames(beh + "_frames.tsv");
+  const protocols::LogTable log = ReadLog(beh + "_beh.tsv");
+  ASSERT_FALSE(frames.empty());
+  // The readings, one per frame.
+  const std::vector<std::string> lines = [&] {
+    std::vector<std::string> out;
+    std::string text = ReadFile(diode);
+    size_t start = 0;
+    for (size_t end; (end = text.find('\n', start)) != std::string::npos;
+         start = end + 1) {
+      out.push_back(text.substr(start, end - start));
+    }
+    return out;
+  }();
+  ASSERT_NO_FATAL_FAILURE(ExpectReadingsMatchRecord(lines, frames, log));
+  ASSERT_NO_FATAL_FAILURE(ExpectOnsetsMatchLog(frames, log));
   // And the record supports the log: durations as the protocol asks.
   TempDir out;
   const RunResult check = CheckTiming(beh + "_beh.tsv", out);
@@ -733,7 +749,7 @@ TEST_F(RunTest, BadInputIsOneLineAndStatusTwo) {
       "none.toml");
   // No display: say what to do instead.
   ExpectUsageError(Relief({"run", protocol, "--observer", "p1", "--data", data},
-                          dir, "env -u DISPLAY -u WAYLAND_DISPLAY "),
+                          dir, {"DISPLAY", "WAYLAND_DISPLAY"}),
                    "xvfb-run");
   // Nothing was written by any of them.
   EXPECT_FALSE(std::filesystem::exists(data + "/sub-p1/ses-1"));

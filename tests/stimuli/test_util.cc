@@ -1,7 +1,6 @@
 #include "tests/stimuli/test_util.h"
 
 #include <OpenImageIO/imageio.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -53,6 +52,30 @@ std::string ReadBytes(const std::string& path) {
   return ss.str();
 }
 
+std::vector<std::vector<std::string>> TsvRows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, '\t')) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+std::vector<std::vector<std::string>> ReadTsv(const std::string& path) {
+  return TsvRows(ReadBytes(path));
+}
+
+int CountLines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
 namespace {
 uint32_t Crc32(const std::string& data) {
   uint32_t crc = 0xffffffffu;
@@ -83,42 +106,6 @@ std::string PngHeader(uint32_t width, uint32_t height) {
   png += idat;
   Put32(&png, Crc32(idat));
   return png;
-}
-
-std::string FileSizeLimit(int64_t bytes) {
-  // POSIX sh counts ulimit -f in 512-byte blocks.
-  return "trap '' XFSZ; ulimit -f " + std::to_string(bytes / 512) + "; ";
-}
-
-CommandResult RunRelief(const std::string& args,
-                        const std::string& asan_options,
-                        const std::string& shell_prefix) {
-  static int counter = 0;
-  const std::string base = std::filesystem::temp_directory_path() /
-                           ("relief-cmd-" + std::to_string(::getpid()) + "-" +
-                            std::to_string(counter++));
-  std::string env;
-  if (!asan_options.empty()) {
-    const char* current = std::getenv("ASAN_OPTIONS");
-    env = "ASAN_OPTIONS='" + std::string(current ? current : "") + ":" +
-          asan_options + "' ";
-  }
-  // The output files are opened before the limit applies.
-  const std::string cmd = "{ " + shell_prefix + env +
-                          std::string(RELIEF_BINARY_DIR) + "/relief " + args +
-                          "; } >" + base + ".out 2>" + base + ".err";
-  const int raw = std::system(cmd.c_str());
-  CommandResult r;
-  if (WIFEXITED(raw)) {
-    r.status = WEXITSTATUS(raw);
-  } else if (WIFSIGNALED(raw)) {
-    r.status = 128 + WTERMSIG(raw);
-  }
-  r.out = ReadBytes(base + ".out");
-  r.err = ReadBytes(base + ".err");
-  std::filesystem::remove(base + ".out");
-  std::filesystem::remove(base + ".err");
-  return r;
 }
 
 }  // namespace relief::testing
