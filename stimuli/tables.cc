@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "internal/half.h"
+#include "internal/huge_pages.h"
 #include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/base/text.h"
@@ -20,9 +21,55 @@ namespace {
 
 // Evaluates `per_value` once per distinct stored level of an integer gray
 // texture (a lookup table over t), or once per texel otherwise.
+// out[i] = table[levels[i]] for a texture built from levels.
+template <typename T, typename Level>
+void LookUpLevels(const std::vector<Level>& levels, const std::vector<T>& table,
+                  std::vector<T>* out) {
+  const size_t n = levels.size();
+  internal::ReserveHuge(out, n);
+  out->resize(n);
+  const Level* __restrict in = levels.data();
+  const T* __restrict lut = table.data();
+  T* __restrict dst = out->data();
+  for (size_t i = 0; i < n; ++i) dst[i] = lut[in[i]];
+}
+
+// The levels a texture built from levels uses (all 256 of 8 bits; those
+// that occur of 16).
+std::vector<char> UsedLevels(const Texture& texture) {
+  if (!texture.levels8().empty()) return std::vector<char>(256, 1);
+  std::vector<char> used(65536, 0);
+  for (uint16_t k : texture.levels16()) used[k] = 1;
+  return used;
+}
+
+// Evaluates `per_value` once per level of a texture built from levels and
+// looks the results up per texel (stride 1).
+template <typename T, typename Fn>
+void ForEachLevel(const Texture& texture, Fn&& per_value, std::vector<T>* out) {
+  const bool eight = !texture.levels8().empty();
+  const int levels = eight ? 256 : 65536;
+  const double scale = levels - 1;
+  const std::vector<char> used = UsedLevels(texture);
+  std::vector<T> table(levels, T{});
+  for (int k = 0; k < levels; ++k) {
+    // k / scale: the texel's t, as gray() has it.
+    if (used[k]) per_value(k / scale, &table[k]);
+  }
+  if (eight) {
+    LookUpLevels(texture.levels8(), table, out);
+  } else {
+    LookUpLevels(texture.levels16(), table, out);
+  }
+}
+
 template <typename T, typename Fn>
 void ForEachTexelValue(const Texture& texture, Fn&& per_value,
                        std::vector<T>* out, int stride) {
+  if (texture.has_levels() && stride == 1) {
+    ForEachLevel(texture, per_value, out);
+    return;
+  }
   const std::vector<double>& gray = texture.gray();
   const size_t n = gray.size();
   out->resize(n * stride);
@@ -73,17 +120,26 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
   tables->mode = params.mode;
   tables->width = texture.width();
   tables->height = texture.height();
-  const std::vector<double>& gray = texture.gray();
+  // t of every texel as float (warp, diffuse, blackshot).
+  auto assign_t = [&] {
+    if (texture.has_levels()) {
+      ForEachLevel(
+          texture, [](double t, float* out) { *out = static_cast<float>(t); },
+          &tables->t);
+    } else {
+      tables->t.assign(texture.gray().begin(), texture.gray().end());
+    }
+  };
 
   switch (params.mode) {
     case Mode::kWarp:
     case Mode::kDiffuse:
       tables->skip_cos = params.mode == Mode::kWarp ? -2.0f : 0.0f;
-      tables->t.assign(gray.begin(), gray.end());
+      assign_t();
       break;
     case Mode::kBlackshot: {
       tables->skip_cos = 0.0f;
-      tables->t.assign(gray.begin(), gray.end());
+      assign_t();
       const double alpha = params.roughness;
       ForEachTexelValue(
           texture,
@@ -131,6 +187,7 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       break;
   }
   if (texture.is_color()) {
+    const std::vector<double>& gray = texture.gray();
     const std::vector<float>& rgb = texture.rgb();
     tables->color_gain.resize(rgb.size());
     for (size_t i = 0; i < gray.size(); ++i) {

@@ -22,7 +22,9 @@ namespace relief::stimuli {
 // (a sorted array in a few kilobytes instead of 8 bytes per texel);
 // otherwise the sorted values.
 struct Texture::Cache {
-  std::once_flag once;
+  std::once_flag once;              // cumulative / sorted
+  std::once_flag mean_once;         // mean
+  std::once_flag gray_once;         // gray_ from the levels
   std::vector<int64_t> cumulative;  // empty unless levels
   double scale = 0;                 // levels - 1
   std::vector<double> sorted;
@@ -120,6 +122,69 @@ std::shared_ptr<Texture> Texture::Make(std::string name, int width, int height,
   return texture;
 }
 
+template <typename Level>
+std::shared_ptr<const Texture> Texture::MakeFromLevels(
+    std::string name, int width, int height, std::vector<Level> levels,
+    std::string* error) {
+  if (!ValidSize(width, height, error)) return nullptr;
+  if (levels.size() != size_t(width) * size_t(height)) {
+    *error = name + ": expected " + std::to_string(size_t(width) * height) +
+             " levels, got " + std::to_string(levels.size());
+    return nullptr;
+  }
+  std::shared_ptr<Texture> texture(new Texture());
+  texture->name_ = std::move(name);
+  texture->width_ = width;
+  texture->height_ = height;
+  texture->id_ = next_texture_id++;
+  if constexpr (sizeof(Level) == 1) {
+    texture->format_ = SampleFormat::kUInt8;
+    texture->levels8_ = std::move(levels);
+  } else {
+    texture->format_ = SampleFormat::kUInt16;
+    texture->levels16_ = std::move(levels);
+  }
+  texture->cache_ = std::make_unique<Cache>();
+  return texture;
+}
+
+std::shared_ptr<const Texture> Texture::FromLevels(std::string name, int width,
+                                                   int height,
+                                                   std::vector<uint8_t> levels,
+                                                   std::string* error) {
+  return MakeFromLevels(std::move(name), width, height, std::move(levels),
+                        error);
+}
+
+std::shared_ptr<const Texture> Texture::FromLevels(std::string name, int width,
+                                                   int height,
+                                                   std::vector<uint16_t> levels,
+                                                   std::string* error) {
+  return MakeFromLevels(std::move(name), width, height, std::move(levels),
+                        error);
+}
+
+const std::vector<double>& Texture::gray() const {
+  if (!has_levels()) return gray_;
+  std::call_once(cache_->gray_once, [this] {
+    // k / 255.0 (k / 65535.0), as Image::Value computes it.
+    if (!levels8_.empty()) {
+      double value[256];
+      for (int k = 0; k < 256; ++k) value[k] = k / 255.0;
+      gray_.resize(levels8_.size());
+      for (size_t i = 0; i < levels8_.size(); ++i) {
+        gray_[i] = value[levels8_[i]];
+      }
+    } else {
+      gray_.resize(levels16_.size());
+      for (size_t i = 0; i < levels16_.size(); ++i) {
+        gray_[i] = levels16_[i] / 65535.0;
+      }
+    }
+  });
+  return gray_;
+}
+
 std::shared_ptr<const Texture> Texture::FromRgb(std::string name, int width,
                                                 int height,
                                                 const std::vector<double>& rgb,
@@ -160,11 +225,58 @@ std::shared_ptr<const Texture> Texture::FromLumaAndRgb(
               format, error);
 }
 
+namespace {
+
+// The count of texels at or below each level.
+template <typename Level>
+std::vector<int64_t> CumulativeCounts(const std::vector<Level>& levels,
+                                      int count) {
+  std::vector<int64_t> cumulative(count, 0);
+  if constexpr (sizeof(Level) == 1) {
+    // Four histograms, so that runs of one level do not serialise on one
+    // counter.
+    std::vector<uint32_t> part(4 * 256, 0);
+    const size_t n = levels.size();
+    size_t i = 0;
+    for (size_t end = 0; i < n; i = end) {
+      // 32-bit counters: at most 2^30 texels between flushes.
+      end = std::min(n, i + (size_t{1} << 30));
+      size_t j = i;
+      for (; j + 4 <= end; j += 4) {
+        ++part[levels[j]];
+        ++part[256 + levels[j + 1]];
+        ++part[512 + levels[j + 2]];
+        ++part[768 + levels[j + 3]];
+      }
+      for (; j < end; ++j) ++part[levels[j]];
+      for (int k = 0; k < 256; ++k) {
+        cumulative[k] +=
+            int64_t{part[k]} + part[256 + k] + part[512 + k] + part[768 + k];
+        part[k] = part[256 + k] = part[512 + k] = part[768 + k] = 0;
+      }
+    }
+  } else {
+    for (Level k : levels) ++cumulative[k];
+  }
+  for (int k = 1; k < count; ++k) cumulative[k] += cumulative[k - 1];
+  return cumulative;
+}
+
+}  // namespace
+
 const Texture::Cache& Texture::cache() const {
   std::call_once(cache_->once, [this] {
     Cache& c = *cache_;
     bool counted = false;
-    if (format_ != SampleFormat::kFloat && !is_color()) {
+    if (!levels8_.empty()) {
+      c.cumulative = CumulativeCounts(levels8_, 256);
+      c.scale = 255;
+      counted = true;
+    } else if (!levels16_.empty()) {
+      c.cumulative = CumulativeCounts(levels16_, 65536);
+      c.scale = 65535;
+      counted = true;
+    } else if (format_ != SampleFormat::kFloat && !is_color()) {
       // Integer gray samples: counts per level are exact and linear.
       const int levels = format_ == SampleFormat::kUInt8 ? 256 : 65536;
       const double scale = levels - 1;
@@ -192,17 +304,30 @@ const Texture::Cache& Texture::cache() const {
       c.sorted = gray_;
       std::sort(c.sorted.begin(), c.sorted.end());
     }
-    // Pairwise-free but compensated summation keeps the mean exact enough.
-    long double sum = 0;
-    for (double v : gray_) sum += v;
-    c.mean = double(sum / gray_.size());
   });
   return *cache_;
 }
 
 double Texture::Median() const { return Quantile(0.5); }
 
-double Texture::Mean() const { return cache().mean; }
+double Texture::Mean() const {
+  std::call_once(cache_->mean_once, [this] {
+    // Summed in file order in long double (a texture built from levels
+    // sums the same doubles in the same order).
+    long double sum = 0;
+    if (!levels8_.empty()) {
+      double value[256];
+      for (int k = 0; k < 256; ++k) value[k] = k / 255.0;
+      for (uint8_t k : levels8_) sum += value[k];
+    } else if (!levels16_.empty()) {
+      for (uint16_t k : levels16_) sum += k / 65535.0;
+    } else {
+      for (double v : gray_) sum += v;
+    }
+    cache_->mean = double(sum / texel_count());
+  });
+  return cache_->mean;
+}
 
 double Texture::Quantile(double p) const {
   const Cache& c = cache();
@@ -264,9 +389,32 @@ TexturePtr LoadImageFile(const std::string& path,
   }
   const int nch = image.channels;
   const size_t n = image.pixel_count();
-  // Gray, gray+alpha, RGB, RGBA: the colour channels come first. Values
-  // are converted in double precision straight from the stored samples.
   const bool srgb = options.decode_srgb && image.format != SampleFormat::kFloat;
+  // Integer gray (alpha ignored) as stored: the texture keeps the levels.
+  if (nch <= 2 && !srgb && image.format != SampleFormat::kFloat) {
+    const int width = image.width, height = image.height;
+    if (image.format == SampleFormat::kUInt8) {
+      std::vector<uint8_t> levels = std::move(image.u8);
+      if (nch == 2) {
+        for (size_t i = 0; i < n; ++i) levels[i] = levels[2 * i];
+        levels.resize(n);
+        levels.shrink_to_fit();
+      }
+      image = Image{};
+      return Texture::FromLevels(path, width, height, std::move(levels), error);
+    }
+    std::vector<uint16_t> levels = std::move(image.u16);
+    if (nch == 2) {
+      for (size_t i = 0; i < n; ++i) levels[i] = levels[2 * i];
+      levels.resize(n);
+      levels.shrink_to_fit();
+    }
+    image = Image{};
+    return Texture::FromLevels(path, width, height, std::move(levels), error);
+  }
+  // RGB, RGBA (the colour channels come first), float and sRGB-decoded
+  // gray: values converted in double precision straight from the stored
+  // samples.
   auto value = [&](size_t i) {
     const double x = image.Value(i);
     return srgb ? SrgbToLinear(x) : x;

@@ -74,6 +74,19 @@ class Texture {
       std::string name, int width, int height, std::vector<double> luma,
       std::vector<float> rgb, SampleFormat format, std::string* error);
 
+  /// Builds a gray texture from its stored integer levels (width*height,
+  /// file order): t = k / 255 for 8-bit levels, k / 65535 for 16-bit ones,
+  /// the values FromGray would be given. The levels are kept as they are
+  /// (1 or 2 bytes a texel); gray() is computed from them on first use.
+  static std::shared_ptr<const Texture> FromLevels(std::string name, int width,
+                                                   int height,
+                                                   std::vector<uint8_t> levels,
+                                                   std::string* error);
+  static std::shared_ptr<const Texture> FromLevels(std::string name, int width,
+                                                   int height,
+                                                   std::vector<uint16_t> levels,
+                                                   std::string* error);
+
   ~Texture();
   Texture(const Texture&) = delete;
   Texture& operator=(const Texture&) = delete;
@@ -87,8 +100,16 @@ class Texture {
   /// A process-unique id, for caches keyed on the texture.
   uint64_t id() const { return id_; }
 
-  /// t of every texel, file order.
-  const std::vector<double>& gray() const { return gray_; }
+  /// t of every texel, file order (for a texture built from levels,
+  /// computed on the first call; thread-safe).
+  const std::vector<double>& gray() const;
+  /// The stored levels of a texture built by FromLevels (8 or 16 bits;
+  /// empty otherwise): t of texel i is levels8()[i] / 255.0 or
+  /// levels16()[i] / 65535.0. What per-texel work can read instead of
+  /// gray() (a lookup table over the levels).
+  const std::vector<uint8_t>& levels8() const { return levels8_; }
+  const std::vector<uint16_t>& levels16() const { return levels16_; }
+  bool has_levels() const { return !levels8_.empty() || !levels16_.empty(); }
   /// Interleaved RGB as float (empty for gray textures).
   const std::vector<float>& rgb() const { return rgb_; }
 
@@ -111,6 +132,10 @@ class Texture {
                                        std::vector<double> gray,
                                        std::vector<float> rgb,
                                        SampleFormat format, std::string* error);
+  template <typename Level>
+  static std::shared_ptr<const Texture> MakeFromLevels(
+      std::string name, int width, int height, std::vector<Level> levels,
+      std::string* error);
   const Cache& cache() const;
 
   std::string name_;
@@ -118,7 +143,9 @@ class Texture {
   int height_ = 0;
   SampleFormat format_ = SampleFormat::kUInt8;
   uint64_t id_ = 0;
-  std::vector<double> gray_;
+  mutable std::vector<double> gray_;  // lazily from the levels, if any
+  std::vector<uint8_t> levels8_;
+  std::vector<uint16_t> levels16_;
   std::vector<float> rgb_;
   std::unique_ptr<Cache> cache_;
 };
