@@ -29,6 +29,7 @@ relief_add_library(relief_stimuli relief::stimuli
     internal/kernels_avx2.cc
     internal/kernels_avx512.cc
     internal/png_codec.cc
+    internal/png_fast_decode.cc
     internal/shadow.cc
     internal/statistics_avx512.cc
   DEPS

@@ -246,8 +246,50 @@ Status CannotRead(const std::string& path, const std::string& why) {
   return Status::InvalidInput(path + ": cannot read image: " + why);
 }
 
+// The PNG files DecodeSimplePng handles, decoded by it; false (nothing
+// decoded) for every other file.
+bool ReadSimplePng(const std::string& path, const File& file,
+                   const ImageReadLimits& limits, Image* image) {
+  const std::string head = file.Read(0, in::kSimplePngHeaderBytes);
+  in::PngInfo png;
+  if (!in::ParseSimplePngHeader(
+          reinterpret_cast<const unsigned char*>(head.data()), head.size(),
+          &png)) {
+    return false;
+  }
+  ImageInfo info;
+  info.width = static_cast<int>(png.width);
+  info.height = static_cast<int>(png.height);
+  info.channels = png.channels;
+  info.format =
+      png.bytes_per_sample == 2 ? SampleFormat::kUInt16 : SampleFormat::kUInt8;
+  info.file_bytes = file.size();
+  info.codec = "png";
+  // Refusals, and files much larger than their pixels, take the general
+  // path (which reads chunk by chunk and says what is wrong).
+  if (!CheckDeclared(path, info, limits).ok() ||
+      file.size() > 2 * info.DecodedBytes() + (int64_t{1} << 20)) {
+    return false;
+  }
+  std::vector<uint8_t> bytes(static_cast<size_t>(file.size()));
+  if (!file.ReadExactly(0, bytes.data(), bytes.size())) return false;
+  if (!in::DecodeSimplePng(&bytes, png, &image->u8, &image->u16,
+                           &image->object_mask)) {
+    return false;
+  }
+  image->width = info.width;
+  image->height = info.height;
+  image->channels = info.channels;
+  image->format = info.format;
+  image->alpha_channel =
+      (info.channels == 2 || info.channels == 4) ? info.channels - 1 : -1;
+  return true;
+}
+
 Status ReadPng(const std::string& path, const File& file,
                const ImageReadLimits& limits, Image* image) {
+  if (ReadSimplePng(path, file, limits, image)) return Status::Ok();
+  *image = Image{};
   const int fd = ::dup(file.fd());
   std::FILE* stream = fd >= 0 ? ::fdopen(fd, "rb") : nullptr;
   if (stream == nullptr) {

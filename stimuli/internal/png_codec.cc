@@ -21,10 +21,7 @@ namespace {
 constexpr unsigned char kSignature[8] = {0x89, 'P',  'N',  'G',
                                          '\r', '\n', 0x1a, '\n'};
 
-// The private ancillary chunk that carries a render's object mask: "rl" =
-// ancillary, private; "M" = reserved bit clear; "K" = unsafe to copy (an
-// editor that changes the pixels drops it).
-constexpr char kMaskChunk[4] = {'r', 'l', 'M', 'K'};
+constexpr const char* kMaskChunk = kPngMaskChunk;
 constexpr uint8_t kMaskVersion = 1;
 
 // Ancillary chunks (text, ICC profiles, the mask) are kept in memory by
@@ -222,27 +219,8 @@ Status ReadObjectMask(spng_ctx* ctx, size_t w, size_t h,
     if (spng_get_unknown_chunks(ctx, chunks.data(), &count) == 0) {
       for (const spng_unknown_chunk& c : chunks) {
         if (std::memcmp(c.type, kMaskChunk, 4) != 0) continue;
-        const auto* data = static_cast<const uint8_t*>(c.data);
-        const size_t row = (w + 7) / 8;
-        std::vector<uint8_t> bits_in(row * h);
-        libdeflate_decompressor* d = libdeflate_alloc_decompressor();
-        const bool ok =
-            d != nullptr && c.length >= 1 && data[0] == kMaskVersion &&
-            libdeflate_zlib_decompress(d, data + 1, c.length - 1,
-                                       bits_in.data(), bits_in.size(),
-                                       nullptr) == LIBDEFLATE_SUCCESS;
-        if (d) libdeflate_free_decompressor(d);
-        if (!ok) {
-          return Status::InvalidInput(
-              "its object mask (rlMK chunk) is corrupt");
-        }
-        mask->resize(w * h);
-        for (size_t y = 0; y < h; ++y) {
-          for (size_t x = 0; x < w; ++x) {
-            (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
-          }
-        }
-        break;
+        return DecodeMaskChunk(static_cast<const uint8_t*>(c.data), c.length, w,
+                               h, mask);
       }
     }
   }
@@ -250,6 +228,28 @@ Status ReadObjectMask(spng_ctx* ctx, size_t w, size_t h,
 }
 
 }  // namespace
+
+Status DecodeMaskChunk(const uint8_t* data, size_t length, size_t w, size_t h,
+                       std::vector<uint8_t>* mask) {
+  mask->clear();
+  const size_t row = (w + 7) / 8;
+  std::vector<uint8_t> bits_in(row * h);
+  libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+  const bool ok =
+      d != nullptr && length >= 1 && data[0] == kMaskVersion &&
+      libdeflate_zlib_decompress(d, data + 1, length - 1, bits_in.data(),
+                                 bits_in.size(), nullptr) == LIBDEFLATE_SUCCESS;
+  if (d) libdeflate_free_decompressor(d);
+  if (!ok)
+    return Status::InvalidInput("its object mask (rlMK chunk) is corrupt");
+  mask->resize(w * h);
+  for (size_t y = 0; y < h; ++y) {
+    for (size_t x = 0; x < w; ++x) {
+      (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
+    }
+  }
+  return Status::Ok();
+}
 
 Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
                          std::vector<uint8_t>* mask) {

@@ -50,6 +50,37 @@ class PngReader {
   Impl* impl_;
 };
 
+/// The fast path for the PNG files most encoders write (Relief's own,
+/// Pillow's, libpng's defaults): IHDR, IDAT and IEND chunks only, besides
+/// Relief's object mask (rlMK, before the image data), every CRC right,
+/// IEND the end of the file, non-interlaced 8- or 16-bit gray, gray+alpha,
+/// RGB or RGBA. The image data is inflated in one call (libdeflate, the
+/// exact size known from the header) and unfiltered in place.
+///
+/// ParseSimplePngHeader reads what such a file declares from its first
+/// kSimplePngHeaderBytes bytes (false where the signature or IHDR is not
+/// of that kind). DecodeSimplePng decodes the whole file `file` (whose
+/// bytes it overwrites) as PngReader::Decode does; it returns false, with
+/// nothing decoded, for every file it does not handle exactly, which the
+/// caller then gives to PngReader: for every file it decodes, PngReader
+/// gives the same samples and mask.
+inline constexpr size_t kSimplePngHeaderBytes = 33;
+bool ParseSimplePngHeader(const unsigned char* bytes, size_t size,
+                          PngInfo* info);
+bool DecodeSimplePng(std::vector<uint8_t>* file, const PngInfo& info,
+                     std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
+                     std::vector<uint8_t>* mask);
+
+/// The object mask stored in an rlMK chunk's `data` (`length` bytes) for a
+/// w x h image (1 object, 0 background).
+Status DecodeMaskChunk(const uint8_t* data, size_t length, size_t w, size_t h,
+                       std::vector<uint8_t>* mask);
+
+/// The private ancillary chunk that carries a render's object mask: "rl" =
+/// ancillary, private; "M" = reserved bit clear; "K" = unsafe to copy (an
+/// editor that changes the pixels drops it).
+inline constexpr char kPngMaskChunk[4] = {'r', 'l', 'M', 'K'};
+
 /// Encodes `pixels` (width x height x channels floats, interleaved, rows
 /// top to bottom; clamped to [0, 1], NaN as 0) as a PNG of `bit_depth` 8
 /// (round(255 v)) or 16 (round(65535 v)) into `out`. With `mask` (width x
