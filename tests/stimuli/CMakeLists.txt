@@ -48,7 +48,7 @@ add_dependencies(reference_cli_test relief)
 # encoder, the memory budget and hostile headers.
 relief_add_test(image_io_test
   SOURCES image_io_test.cc
-  LIBS relief::stimuli relief_test_util PkgConfig::SPNG
+  LIBS relief::stimuli relief_test_util PkgConfig::SPNG PkgConfig::DEFLATE
   FULL_LEAK_STACKS
 )
 

@@ -3,11 +3,12 @@
 // colour type, bit depth, palette, tRNS and interlacing; the encoder's
 // rounding, levels and stored mask; the memory budget and the file-size
 // checks before decoding; hostile GIF and OpenEXR headers; the module's
-// search order.
+// search order; the fast path of simple PNG files against libspng.
 #include "relief/stimuli/image_io.h"
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <libdeflate.h>
 #include <spng.h>
 #include <sys/stat.h>
 
@@ -194,6 +195,255 @@ TEST(ImageReadTest, PngVariantsDecodeAsOpenImageIODoes) {
     }
   }
   EXPECT_EQ(count, 52);
+}
+
+// PNG files built by hand for the fast path (internal::DecodeSimplePng):
+// `filters` cycled over the rows, the image data split into IDAT chunks of
+// `idat_piece` bytes, an optional rlMK chunk and extra chunks before IDAT.
+struct HandPng {
+  int width = 0, height = 0, channels = 1, bits = 8;
+  std::vector<uint8_t> rows;  // big-endian samples, no filter bytes
+  std::vector<int> filters = {0, 1, 2, 3, 4};
+  size_t idat_piece = 1 << 20;
+  std::string before_idat;  // whole chunks
+  std::string after_iend;
+  bool mask = false;
+};
+
+uint8_t Paeth(int a, int b, int c) {
+  const int pa = std::abs(b - c), pb = std::abs(a - c),
+            pc = std::abs(a + b - 2 * c);
+  return uint8_t((pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c));
+}
+
+std::string Chunk(const char* type, const std::string& data) {
+  std::string out;
+  internal::AppendPngChunk(&out, type, data.data(), data.size());
+  return out;
+}
+
+std::string Zlib(const std::vector<uint8_t>& data) {
+  libdeflate_compressor* c = libdeflate_alloc_compressor(6);
+  std::string out(libdeflate_zlib_compress_bound(c, data.size()), '\0');
+  out.resize(libdeflate_zlib_compress(c, data.data(), data.size(), out.data(),
+                                      out.size()));
+  libdeflate_free_compressor(c);
+  return out;
+}
+
+std::string Build(const HandPng& p, std::string* stream_out = nullptr) {
+  const size_t bpp = size_t(p.channels) * (p.bits / 8);
+  const size_t row = size_t(p.width) * bpp;
+  std::vector<uint8_t> filtered;
+  for (int y = 0; y < p.height; ++y) {
+    const uint8_t* cur = p.rows.data() + y * row;
+    const uint8_t* prev = y > 0 ? cur - row : nullptr;
+    const int f = p.filters[size_t(y) % p.filters.size()];
+    filtered.push_back(uint8_t(f));
+    for (size_t i = 0; i < row; ++i) {
+      const int a = i >= bpp ? cur[i - bpp] : 0, b = prev ? prev[i] : 0,
+                c = prev && i >= bpp ? prev[i - bpp] : 0;
+      const int pred = f == 0   ? 0
+                       : f == 1 ? a
+                       : f == 2 ? b
+                       : f == 3 ? (a + b) / 2
+                                : Paeth(a, b, c);
+      filtered.push_back(uint8_t(cur[i] - pred));
+    }
+  }
+  const std::string stream =
+      stream_out && !stream_out->empty() ? *stream_out : Zlib(filtered);
+  if (stream_out) *stream_out = stream;
+  std::string out("\x89PNG\r\n\x1a\n", 8);
+  std::string ihdr(13, '\0');
+  const uint32_t wh[2] = {uint32_t(p.width), uint32_t(p.height)};
+  for (int k = 0; k < 8; ++k) ihdr[k] = char(wh[k / 4] >> (24 - 8 * (k % 4)));
+  static constexpr int kColorType[5] = {0, 0, 4, 2, 6};
+  ihdr[8] = char(p.bits);
+  ihdr[9] = char(kColorType[p.channels]);
+  out += Chunk("IHDR", ihdr);
+  out += p.before_idat;
+  if (p.mask) {
+    // Every third pixel background, as EncodePng stores it.
+    std::vector<float> px(size_t(p.width) * p.height, 0.5f);
+    std::vector<uint8_t> m(px.size(), 1);
+    for (size_t i = 0; i < m.size(); i += 3) m[i] = 0;
+    std::string png;
+    EXPECT_TRUE(
+        internal::EncodePng(p.width, p.height, 1, 8, px.data(), 6, &m, &png)
+            .ok());
+    const size_t at = png.find("rlMK") - 4;
+    const uint32_t len = uint32_t(uint8_t(png[at])) << 24 |
+                         uint32_t(uint8_t(png[at + 1])) << 16 |
+                         uint32_t(uint8_t(png[at + 2])) << 8 |
+                         uint32_t(uint8_t(png[at + 3]));
+    out += png.substr(at, 12 + len);
+  }
+  for (size_t at = 0; at < stream.size(); at += p.idat_piece) {
+    out += Chunk("IDAT", stream.substr(at, p.idat_piece));
+  }
+  out += Chunk("IEND", "");
+  return out + p.after_iend;
+}
+
+struct Decoded {
+  bool ok = false;
+  std::vector<uint8_t> u8, mask;
+  std::vector<uint16_t> u16;
+};
+
+// The fast path, on the bytes of a file.
+Decoded Fast(const std::string& png) {
+  Decoded d;
+  internal::PngInfo info;
+  const auto* bytes = reinterpret_cast<const unsigned char*>(png.data());
+  if (!internal::ParseSimplePngHeader(bytes, png.size(), &info)) return d;
+  std::vector<uint8_t> file(png.begin(), png.end());
+  d.ok = internal::DecodeSimplePng(&file, info, &d.u8, &d.u16, &d.mask);
+  return d;
+}
+
+// libspng, through PngReader.
+Decoded Spng(const std::string& png) {
+  Decoded d;
+  std::FILE* f = fmemopen(const_cast<char*>(png.data()), png.size(), "rb");
+  if (f == nullptr) return d;
+  internal::PngReader reader;
+  internal::PngInfo info;
+  d.ok =
+      reader.Open(f, &info).ok() && reader.Decode(&d.u8, &d.u16, &d.mask).ok();
+  std::fclose(f);
+  return d;
+}
+
+HandPng Random(int width, int height, int channels, int bits,
+               std::mt19937& rng) {
+  HandPng p;
+  p.width = width;
+  p.height = height;
+  p.channels = channels;
+  p.bits = bits;
+  p.rows.resize(size_t(width) * height * channels * (bits / 8));
+  // Smooth and noisy stretches, so that every filter meets both.
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (size_t i = 0; i < p.rows.size(); ++i) {
+    p.rows[i] = (i / 7) % 3 == 0 ? uint8_t(i / 5) : uint8_t(byte(rng));
+  }
+  return p;
+}
+
+TEST(ImageReadTest, SimplePngFastPathDecodesAsLibspng) {
+  std::mt19937 rng(11);
+  int decoded = 0;
+  for (int bits : {8, 16}) {
+    for (int channels = 1; channels <= 4; ++channels) {
+      for (int width : {1, 2, 5, 33}) {
+        for (bool mask : {false, true}) {
+          HandPng p = Random(width, 23, channels, bits, rng);
+          p.mask = mask;
+          p.idat_piece = mask ? 7 : 1 << 20;  // many IDAT chunks, or one
+          const std::string png = Build(p);
+          const Decoded fast = Fast(png), spng = Spng(png);
+          const std::string what = std::to_string(bits) + " bits, " +
+                                   std::to_string(channels) + " channels, " +
+                                   std::to_string(width) + " wide";
+          ASSERT_TRUE(fast.ok) << what;
+          ASSERT_TRUE(spng.ok) << what;
+          EXPECT_EQ(fast.u8, spng.u8) << what;
+          EXPECT_EQ(fast.u16, spng.u16) << what;
+          EXPECT_EQ(fast.mask, spng.mask) << what;
+          EXPECT_EQ(fast.mask.empty(), !mask) << what;
+          if (bits == 8) {
+            EXPECT_EQ(fast.u8, p.rows) << what;
+          } else {
+            ASSERT_EQ(fast.u16.size() * 2, p.rows.size()) << what;
+            for (size_t i = 0; i < fast.u16.size(); ++i) {
+              ASSERT_EQ(fast.u16[i], p.rows[2 * i] << 8 | p.rows[2 * i + 1])
+                  << what;
+            }
+          }
+          ++decoded;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(decoded, 64);
+}
+
+TEST(ImageReadTest, SimplePngFastPathLeavesEveryOtherFileToLibspng) {
+  std::mt19937 rng(12);
+  const HandPng base = Random(9, 6, 1, 8, rng);
+  std::string stream;
+  const std::string good = Build(base, &stream);
+  ASSERT_TRUE(Fast(good).ok);
+  struct Case {
+    std::string what, png;
+  };
+  std::vector<Case> cases;
+  {
+    std::string png = good;
+    png[png.find("IDAT") + 6] ^= 1;  // a data byte: the CRC no longer fits
+    cases.push_back({"bad CRC", png});
+  }
+  {
+    HandPng p = base;
+    p.after_iend = "x";
+    cases.push_back({"data after IEND", Build(p)});
+  }
+  {
+    HandPng p = base;
+    p.before_idat = Chunk("tEXt", std::string("Comment\0hi", 10));
+    cases.push_back({"a tEXt chunk", Build(p)});
+  }
+  {
+    HandPng p = base;
+    p.before_idat = Chunk("tRNS", std::string("\0\1", 2));
+    cases.push_back({"tRNS", Build(p)});
+  }
+  {
+    HandPng p = base;
+    p.filters = {0, 5};
+    std::string s;
+    cases.push_back({"filter 5", Build(p, &s)});
+  }
+  {
+    // A 4 KiB window declared (CMF 0x48, FLG 0x0d): zlib's to judge.
+    std::string s = stream;
+    s[0] = char(0x48);
+    s[1] = char(0x0d);
+    cases.push_back({"small window", Build(base, &s)});
+  }
+  {
+    std::string s = stream + "zz";
+    cases.push_back({"bytes after the zlib stream", Build(base, &s)});
+  }
+  {
+    std::string s = stream.substr(0, stream.size() - 5);
+    cases.push_back({"truncated stream", Build(base, &s)});
+  }
+  {
+    std::string png = good;
+    png.erase(png.size() - 12);
+    cases.push_back({"no IEND", png});
+  }
+  {
+    std::string png = good;
+    png[8 + 8 + 12] = 1;  // interlaced (IHDR's CRC now wrong too)
+    cases.push_back({"interlaced", png});
+  }
+  for (const Case& c : cases) {
+    EXPECT_FALSE(Fast(c.png).ok) << c.what;
+    // ReadImageFile then answers as libspng does.
+    TempDir dir;
+    WriteBytes(dir.File("c.png"), c.png);
+    Image image;
+    const Decoded spng = Spng(c.png);
+    const Status s = ReadImageFile(dir.File("c.png"), {}, &image);
+    EXPECT_EQ(s.ok(), spng.ok) << c.what << ": " << s.message();
+    if (s.ok() && spng.ok) {
+      EXPECT_EQ(image.u8, spng.u8) << c.what;
+    }
+  }
 }
 
 TEST(ImageReadTest, BinaryPgmPpmDecodeAsOpenImageIODoes) {
