@@ -9,7 +9,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   clang libclang-rt-14-dev clang-format
   libglfw3-dev libglm-dev libepoxy-dev libgl1-mesa-dri libegl1 mesa-utils
-  libopenimageio-dev openimageio-tools libspng-dev libdeflate-dev
+  libopenimageio-dev openimageio-tools libspng-dev libdeflate-dev libisal-dev
   libceres-dev libboost-math-dev libtbb-dev
   libtomlplusplus-dev nlohmann-json3-dev libcli11-dev libssl-dev
   libimgui-dev libtinyobjloader-dev

@@ -1,6 +1,8 @@
 # PNG files without OpenImageIO (docs/STIMULI.md, "Image files").
 pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
+# ISA-L's igzip: the default PNG level's compressor.
+pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET GLOBAL libisal)
 
 relief_add_library(relief_stimuli relief::stimuli
   SOURCES
@@ -38,6 +40,7 @@ relief_add_library(relief_stimuli relief::stimuli
   PRIVATE_DEPS
     PkgConfig::SPNG
     PkgConfig::DEFLATE
+    PkgConfig::ISAL
     ${CMAKE_DL_LIBS}
     TBB::tbb
     tinyobjloader::tinyobjloader

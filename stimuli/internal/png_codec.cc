@@ -1,5 +1,6 @@
 #include "png_codec.h"
 
+#include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
 #include <spng.h>
 
@@ -488,6 +489,41 @@ uint64_t Cost(const uint8_t* row, size_t len) {
   return sum;
 }
 
+// Level 1 (the default) compresses with ISA-L's igzip level 1: on rendered
+// photographs about six times as fast as libdeflate's level 1 at the same
+// size (docs/PERFORMANCE.md "Whole jobs"). Other levels use libdeflate.
+bool UseIsal(int level, size_t size) {
+  return level == 1 && size <= (size_t{1} << 31);
+}
+
+// Appends the zlib stream of `data` to `out`; its size, or 0 where ISA-L
+// failed (out restored).
+size_t IsalCompress(const uint8_t* data, size_t size, std::string* out) {
+  const size_t at = out->size();
+  // Room for stored blocks should the data not compress.
+  const size_t room = size + size / 16 + 4096;
+  out->resize(at + room);
+  std::unique_ptr<uint8_t[]> level_buf(new uint8_t[ISAL_DEF_LVL1_DEFAULT]);
+  isal_zstream z;
+  isal_deflate_stateless_init(&z);
+  z.level = 1;
+  z.level_buf = level_buf.get();
+  z.level_buf_size = ISAL_DEF_LVL1_DEFAULT;
+  z.gzip_flag = IGZIP_ZLIB;
+  z.end_of_stream = 1;
+  z.flush = NO_FLUSH;
+  z.next_in = const_cast<uint8_t*>(data);
+  z.avail_in = static_cast<uint32_t>(size);
+  z.next_out = reinterpret_cast<uint8_t*>(out->data() + at);
+  z.avail_out = static_cast<uint32_t>(std::min<size_t>(room, UINT32_MAX));
+  const int rc = isal_deflate_stateless(&z);
+  if (rc != COMP_OK || z.avail_in != 0) {
+    out->resize(at);
+    return 0;
+  }
+  return z.total_out;
+}
+
 // The filter of each level: none where nothing is compressed (level 0),
 // Paeth (the best single filter on rendered textures, measured in
 // docs/PERFORMANCE.md) for levels 1 to 9, and libpng's per-row choice for
@@ -556,13 +592,6 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
       compressor(libdeflate_alloc_compressor(level),
                  libdeflate_free_compressor);
   if (!compressor) return Status::Internal("out of memory (PNG encoder)");
-  std::string idat(
-      libdeflate_zlib_compress_bound(compressor.get(), filtered_size), '\0');
-  const size_t idat_size =
-      libdeflate_zlib_compress(compressor.get(), filtered.data(), filtered_size,
-                               idat.data(), idat.size());
-  if (idat_size == 0) return Status::Internal("PNG compression failed");
-  filtered = {};
 
   std::string mask_chunk;
   if (mask != nullptr && mask->size() == w * h &&
@@ -585,7 +614,6 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   }
 
   out->clear();
-  out->reserve(idat_size + mask_chunk.size() + color_chunks.size() + 128);
   out->append(reinterpret_cast<const char*>(kSignature), 8);
   uint8_t ihdr[13];
   const uint32_t wh[2] = {uint32_t(width), uint32_t(height)};
@@ -603,10 +631,40 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   if (!mask_chunk.empty()) {
     AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
   }
+
+  // The image data compressed straight into its IDAT chunk (length and CRC
+  // filled in after).
+  const size_t idat_at = out->size();
+  Put32(out, 0);
+  out->append("IDAT", 4);
+  const size_t data_at = out->size();
+  size_t idat_size = 0;
+  if (UseIsal(level, filtered_size)) {
+    idat_size = IsalCompress(filtered.data(), filtered_size, out);
+  }
+  if (idat_size == 0) {  // other levels, or ISA-L could not
+    out->resize(data_at + libdeflate_zlib_compress_bound(compressor.get(),
+                                                         filtered_size));
+    idat_size = libdeflate_zlib_compress(compressor.get(), filtered.data(),
+                                         filtered_size, out->data() + data_at,
+                                         out->size() - data_at);
+  }
+  if (idat_size == 0) return Status::Internal("PNG compression failed");
+  filtered = {};
+  out->resize(data_at + idat_size);
   constexpr size_t kMaxChunk = size_t{1} << 30;
-  for (size_t at = 0; at < idat_size; at += kMaxChunk) {
-    AppendChunk(out, "IDAT", idat.data() + at,
-                std::min(kMaxChunk, idat_size - at));
+  if (idat_size <= kMaxChunk) {
+    for (int b = 0; b < 4; ++b) {
+      (*out)[idat_at + b] = char(uint32_t(idat_size) >> (24 - 8 * b));
+    }
+    Put32(out, libdeflate_crc32(0, out->data() + idat_at + 4, idat_size + 4));
+  } else {  // split into chunks PNG's 2^31 - 1 bytes allow
+    const std::string idat = out->substr(data_at);
+    out->resize(idat_at);
+    for (size_t at = 0; at < idat_size; at += kMaxChunk) {
+      AppendChunk(out, "IDAT", idat.data() + at,
+                  std::min(kMaxChunk, idat_size - at));
+    }
   }
   AppendChunk(out, "IEND", nullptr, 0);
   return Status::Ok();
