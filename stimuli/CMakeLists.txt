@@ -32,6 +32,7 @@ relief_add_library(relief_stimuli relief::stimuli
     internal/kernels_avx512.cc
     internal/png_codec.cc
     internal/png_fast_decode.cc
+    internal/quantize_avx512.cc
     internal/shadow.cc
     internal/statistics_avx512.cc
   DEPS
@@ -55,6 +56,8 @@ set_source_files_properties(internal/kernels_avx2.cc PROPERTIES
 set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
   COMPILE_OPTIONS
   "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;-Wno-maybe-uninitialized")
+set_source_files_properties(internal/quantize_avx512.cc PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-Wno-maybe-uninitialized")
 # The statistics passes: the same bits as the scalar ones, so no fused
 # multiply-add (AVX-512F has it; -ffp-contract=off keeps a * b + c two
 # roundings).

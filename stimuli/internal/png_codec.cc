@@ -13,6 +13,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "kernels.h"
 #include "relief/stimuli/image_io.h"
 
 namespace relief::stimuli::internal {
@@ -310,8 +311,12 @@ Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
 // SSE2 (every x86-64 processor) where available: the clamp is maxps/minps,
 // which return the second operand for NaN (so NaN becomes 0), and the
 // product is formed in double, where it is exact.
+size_t QuantizeTo8Avx512(const float* in, size_t n, uint8_t* out);
+size_t QuantizeTo16Avx512(const float* in, size_t n, uint16_t* out);
+
 void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
   size_t i = 0;
+  if (ActiveIsa() == Isa::kAvx512) i = QuantizeTo8Avx512(in, n, out);
 #if defined(__SSE2__)
   const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
   const __m128d scale = _mm_set1_pd(255.0), half = _mm_set1_pd(0.5);
@@ -340,6 +345,7 @@ void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
 
 void QuantizeTo16(const float* in, size_t n, uint16_t* out) {
   size_t i = 0;
+  if (ActiveIsa() == Isa::kAvx512) i = QuantizeTo16Avx512(in, n, out);
 #if defined(__SSE2__)
   const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
   const __m128d scale = _mm_set1_pd(65535.0), half = _mm_set1_pd(0.5);
