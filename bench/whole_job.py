@@ -5,6 +5,7 @@ Markdown table of medians with each side's per-stage breakdown.
 
     bench/whole_job.py [--relief build/release/relief] [--sizes 1024,4096]
                        [--repetitions 5] [--work DIR] [--json OUT.json]
+                       [--before OLD_RELIEF]
 
 Needs Debian's python3-numpy and python3-pil (run it with the python3 that
 has them). The jobs, on an 8-bit gray photograph-like texture of each size
@@ -27,6 +28,10 @@ system, from os.wait4) and peak RSS. Every image relief wrote is compared with
 the peer's, gray level by gray level (the peer computes in double precision
 from the equation; relief through binary16 tables, within 0.09/255, so a
 pixel may differ by one level where the exact value is near a half-level).
+
+--before OLD_RELIEF adds a third side, another relief executable (e.g. a
+copy of an earlier build) run on the same jobs, interleaved with the other
+two, and checks that its images equal relief's pixel for pixel.
 """
 import argparse
 import json
@@ -138,29 +143,52 @@ def relief_stimuli_files(out):
     return {float(r[ti]): os.path.join(out, r[fi]) for r in rows[1:]}
 
 
+def relief_commands(relief, work, sizes, tag):
+    """(job, n) -> (command, output) of one relief executable."""
+    out = {("startup", 0): ([relief, "--help"], None)}
+    for n in sizes:
+        tex = texture(work, n)
+        r_out = os.path.join(work, "%s-%d.png" % (tag, n))
+        out[("render", n)] = (
+            [relief, "render", "--texture", tex, "--mode", "2.5d", "--s", S,
+             "--theta", "40", "--out", r_out], r_out)
+        r_dir = os.path.join(work, "%s-stimuli-%d" % (tag, n))
+        out[("stimuli", n)] = (
+            [relief, "stimuli", "--grid",
+             "mode=2.5d;s=%s;theta=%s" % (S, THETAS), "--texture", tex,
+             "--out", r_dir, "--force", "--quiet"], r_dir)
+    return out
+
+
 def jobs(relief, work, sizes):
     out = []
     py = sys.executable
-    out.append(("startup", 0, [relief, "--help"],
+    mine = relief_commands(relief, work, sizes, "relief")
+    out.append(("startup", 0, mine[("startup", 0)][0],
                 [py, "-c", "import numpy, PIL.Image"], None))
     for n in sizes:
         tex = texture(work, n)
-        r_out = os.path.join(work, "relief-%d.png" % n)
+        r_cmd, r_out = mine[("render", n)]
         p_out = os.path.join(work, "peer-%d.png" % n)
-        out.append(("render", n,
-                    [relief, "render", "--texture", tex, "--mode", "2.5d",
-                     "--s", S, "--theta", "40", "--out", r_out],
+        out.append(("render", n, r_cmd,
                     [py, PEER, "render", tex, p_out, "--s", S, "--theta",
                      "40"], ("render", r_out, p_out)))
-        r_dir = os.path.join(work, "relief-stimuli-%d" % n)
+        r_cmd, r_dir = mine[("stimuli", n)]
         p_dir = os.path.join(work, "peer-stimuli-%d" % n)
-        out.append(("stimuli", n,
-                    [relief, "stimuli", "--grid",
-                     "mode=2.5d;s=%s;theta=%s" % (S, THETAS), "--texture",
-                     tex, "--out", r_dir, "--force", "--quiet"],
+        out.append(("stimuli", n, r_cmd,
                     [py, PEER, "stimuli", tex, p_dir, "--s", S, "--theta",
                      THETAS], ("stimuli", r_dir, p_dir)))
     return out
+
+
+def same_images(kind, a, b):
+    """Whether relief's images at a equal those at b, pixel for pixel."""
+    if kind == "render":
+        pairs = [(a, b)]
+    else:
+        fa, fb = relief_stimuli_files(a), relief_stimuli_files(b)
+        pairs = [(fa[t], fb[t]) for t in fa]
+    return all(compare(x, y)[1] == 0 for x, y in pairs)
 
 
 def check(kind, a, b):
@@ -183,6 +211,8 @@ def main():
     ap.add_argument("--work", help="folder for textures and outputs "
                     "(default: a temporary one, removed at the end)")
     ap.add_argument("--json", help="also write every measurement here")
+    ap.add_argument("--before", help="another relief executable, run as a "
+                    "third side ('before')")
     a = ap.parse_args()
     sizes = [int(x) for x in a.sizes.split(",")]
     work = a.work or tempfile.mkdtemp(prefix="whole-job-")
@@ -190,22 +220,31 @@ def main():
     relief = os.path.abspath(a.relief)
     env = dict(os.environ, RELIEF_TIMING="1")
     todo = jobs(relief, work, sizes)
+    before = (relief_commands(os.path.abspath(a.before), work, sizes,
+                              "before") if a.before else {})
+    all_sides = ["relief", "peer"] + (["before"] if before else [])
     load0 = os.getloadavg()[0]
     runs = {}  # (job, n, side) -> list of (wall, cpu, rss, stages)
     diffs = {}
+    same = {}  # (job, n) -> relief's images equal before's
     for rep in range(a.repetitions):
         for job, n, r_cmd, p_cmd, chk in todo:
             sides = [("relief", r_cmd), ("peer", p_cmd)]
+            if before:
+                sides.append(("before", before[(job, n)][0]))
             if rep % 2:
                 sides.reverse()  # alternate who goes first
             for side, cmd in sides:
                 runs.setdefault((job, n, side), []).append(run(cmd, env))
             if chk and rep == 0:
                 diffs[(job, n)] = check(*chk)
+                if before:
+                    same[(job, n)] = same_images(chk[0], chk[1],
+                                                 before[(job, n)][1])
     load1 = os.getloadavg()[0]
 
     foot = {s: med([r[2] for r in runs[("startup", 0, s)]])
-            for s in ("relief", "peer")}
+            for s in all_sides}
     print("load average %.1f at the start, %.1f at the end; %d repetitions, "
           "medians; relief = %s" % (load0, load1, a.repetitions, relief))
     print()
@@ -213,11 +252,18 @@ def main():
           "start-up | peer/relief CPU | peer/relief wall | images |")
     print("|---|---|---|---|---|---|---|---|---|")
     for job, n, _, _, chk in todo:
-        for side in ("relief", "peer"):
+        for side in all_sides:
             rs = runs[(job, n, side)]
             wall, cpu, rss = (med([r[i] for r in rs]) for i in range(3))
             per = "%.1f" % ((rss - foot[side]) / (n * n)) if n else "-"
             ratio_c = ratio_w = img = ""
+            if side == "before":
+                pc = med([r[1] for r in runs[(job, n, "peer")]])
+                pw = med([r[0] for r in runs[(job, n, "peer")]])
+                ratio_c, ratio_w = "%.2f" % (pc / cpu), "%.2f" % (pw / wall)
+                if chk:
+                    img = ("relief's images identical" if same[(job, n)]
+                           else "**relief's images differ**")
             if side == "relief":
                 pc = med([r[1] for r in runs[(job, n, "peer")]])
                 pw = med([r[0] for r in runs[(job, n, "peer")]])
@@ -244,7 +290,7 @@ def main():
     print("| job | side | " + " | ".join(names) + " |")
     print("|---|---|" + "---|" * len(names))
     for job, n, _, _, _ in todo:
-        for side in ("relief", "peer"):
+        for side in all_sides:
             rs = runs[(job, n, side)]
             cells = []
             for name in names:
@@ -257,7 +303,9 @@ def main():
         with open(a.json, "w") as f:
             json.dump({"load": [load0, load1],
                        "runs": {"%s/%d/%s" % k: v for k, v in runs.items()},
-                       "diffs": {"%s/%d" % k: v for k, v in diffs.items()}},
+                       "diffs": {"%s/%d" % k: v for k, v in diffs.items()},
+                       "same_as_before": {"%s/%d" % k: v
+                                          for k, v in same.items()}},
                       f, indent=1)
     if not a.work:
         shutil.rmtree(work)
