@@ -1,6 +1,8 @@
 # PNG files without OpenImageIO (docs/STIMULI.md, "Image files").
 pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET GLOBAL spng)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
+# ISA-L's igzip: the default PNG level's compressor.
+pkg_check_modules(ISAL REQUIRED IMPORTED_TARGET GLOBAL libisal)
 
 relief_add_library(relief_stimuli relief::stimuli
   SOURCES
@@ -29,6 +31,8 @@ relief_add_library(relief_stimuli relief::stimuli
     internal/kernels_avx2.cc
     internal/kernels_avx512.cc
     internal/png_codec.cc
+    internal/png_fast_decode.cc
+    internal/quantize_avx512.cc
     internal/shadow.cc
     internal/statistics_avx512.cc
   DEPS
@@ -37,6 +41,7 @@ relief_add_library(relief_stimuli relief::stimuli
   PRIVATE_DEPS
     PkgConfig::SPNG
     PkgConfig::DEFLATE
+    PkgConfig::ISAL
     ${CMAKE_DL_LIBS}
     TBB::tbb
     tinyobjloader::tinyobjloader
@@ -51,6 +56,8 @@ set_source_files_properties(internal/kernels_avx2.cc PROPERTIES
 set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
   COMPILE_OPTIONS
   "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;-Wno-maybe-uninitialized")
+set_source_files_properties(internal/quantize_avx512.cc PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-Wno-maybe-uninitialized")
 # The statistics passes: the same bits as the scalar ones, so no fused
 # multiply-add (AVX-512F has it; -ffp-contract=off keeps a * b + c two
 # roundings).

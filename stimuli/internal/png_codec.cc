@@ -1,5 +1,6 @@
 #include "png_codec.h"
 
+#include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
 #include <spng.h>
 
@@ -12,6 +13,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "kernels.h"
 #include "relief/stimuli/image_io.h"
 
 namespace relief::stimuli::internal {
@@ -21,10 +23,7 @@ namespace {
 constexpr unsigned char kSignature[8] = {0x89, 'P',  'N',  'G',
                                          '\r', '\n', 0x1a, '\n'};
 
-// The private ancillary chunk that carries a render's object mask: "rl" =
-// ancillary, private; "M" = reserved bit clear; "K" = unsafe to copy (an
-// editor that changes the pixels drops it).
-constexpr char kMaskChunk[4] = {'r', 'l', 'M', 'K'};
+constexpr const char* kMaskChunk = kPngMaskChunk;
 constexpr uint8_t kMaskVersion = 1;
 
 // Ancillary chunks (text, ICC profiles, the mask) are kept in memory by
@@ -222,27 +221,8 @@ Status ReadObjectMask(spng_ctx* ctx, size_t w, size_t h,
     if (spng_get_unknown_chunks(ctx, chunks.data(), &count) == 0) {
       for (const spng_unknown_chunk& c : chunks) {
         if (std::memcmp(c.type, kMaskChunk, 4) != 0) continue;
-        const auto* data = static_cast<const uint8_t*>(c.data);
-        const size_t row = (w + 7) / 8;
-        std::vector<uint8_t> bits_in(row * h);
-        libdeflate_decompressor* d = libdeflate_alloc_decompressor();
-        const bool ok =
-            d != nullptr && c.length >= 1 && data[0] == kMaskVersion &&
-            libdeflate_zlib_decompress(d, data + 1, c.length - 1,
-                                       bits_in.data(), bits_in.size(),
-                                       nullptr) == LIBDEFLATE_SUCCESS;
-        if (d) libdeflate_free_decompressor(d);
-        if (!ok) {
-          return Status::InvalidInput(
-              "its object mask (rlMK chunk) is corrupt");
-        }
-        mask->resize(w * h);
-        for (size_t y = 0; y < h; ++y) {
-          for (size_t x = 0; x < w; ++x) {
-            (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
-          }
-        }
-        break;
+        return DecodeMaskChunk(static_cast<const uint8_t*>(c.data), c.length, w,
+                               h, mask);
       }
     }
   }
@@ -250,6 +230,28 @@ Status ReadObjectMask(spng_ctx* ctx, size_t w, size_t h,
 }
 
 }  // namespace
+
+Status DecodeMaskChunk(const uint8_t* data, size_t length, size_t w, size_t h,
+                       std::vector<uint8_t>* mask) {
+  mask->clear();
+  const size_t row = (w + 7) / 8;
+  std::vector<uint8_t> bits_in(row * h);
+  libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+  const bool ok =
+      d != nullptr && length >= 1 && data[0] == kMaskVersion &&
+      libdeflate_zlib_decompress(d, data + 1, length - 1, bits_in.data(),
+                                 bits_in.size(), nullptr) == LIBDEFLATE_SUCCESS;
+  if (d) libdeflate_free_decompressor(d);
+  if (!ok)
+    return Status::InvalidInput("its object mask (rlMK chunk) is corrupt");
+  mask->resize(w * h);
+  for (size_t y = 0; y < h; ++y) {
+    for (size_t x = 0; x < w; ++x) {
+      (*mask)[y * w + x] = (bits_in[y * row + x / 8] >> (7 - x % 8)) & 1;
+    }
+  }
+  return Status::Ok();
+}
 
 Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
                          std::vector<uint8_t>* mask) {
@@ -309,8 +311,12 @@ Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
 // SSE2 (every x86-64 processor) where available: the clamp is maxps/minps,
 // which return the second operand for NaN (so NaN becomes 0), and the
 // product is formed in double, where it is exact.
+size_t QuantizeTo8Avx512(const float* in, size_t n, uint8_t* out);
+size_t QuantizeTo16Avx512(const float* in, size_t n, uint16_t* out);
+
 void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
   size_t i = 0;
+  if (ActiveIsa() == Isa::kAvx512) i = QuantizeTo8Avx512(in, n, out);
 #if defined(__SSE2__)
   const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
   const __m128d scale = _mm_set1_pd(255.0), half = _mm_set1_pd(0.5);
@@ -339,6 +345,7 @@ void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
 
 void QuantizeTo16(const float* in, size_t n, uint16_t* out) {
   size_t i = 0;
+  if (ActiveIsa() == Isa::kAvx512) i = QuantizeTo16Avx512(in, n, out);
 #if defined(__SSE2__)
   const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
   const __m128d scale = _mm_set1_pd(65535.0), half = _mm_set1_pd(0.5);
@@ -488,6 +495,41 @@ uint64_t Cost(const uint8_t* row, size_t len) {
   return sum;
 }
 
+// Level 1 (the default) compresses with ISA-L's igzip level 1: on rendered
+// photographs about six times as fast as libdeflate's level 1 at the same
+// size (docs/PERFORMANCE.md "Whole jobs"). Other levels use libdeflate.
+bool UseIsal(int level, size_t size) {
+  return level == 1 && size <= (size_t{1} << 31);
+}
+
+// Appends the zlib stream of `data` to `out`; its size, or 0 where ISA-L
+// failed (out restored).
+size_t IsalCompress(const uint8_t* data, size_t size, std::string* out) {
+  const size_t at = out->size();
+  // Room for stored blocks should the data not compress.
+  const size_t room = size + size / 16 + 4096;
+  out->resize(at + room);
+  std::unique_ptr<uint8_t[]> level_buf(new uint8_t[ISAL_DEF_LVL1_DEFAULT]);
+  isal_zstream z;
+  isal_deflate_stateless_init(&z);
+  z.level = 1;
+  z.level_buf = level_buf.get();
+  z.level_buf_size = ISAL_DEF_LVL1_DEFAULT;
+  z.gzip_flag = IGZIP_ZLIB;
+  z.end_of_stream = 1;
+  z.flush = NO_FLUSH;
+  z.next_in = const_cast<uint8_t*>(data);
+  z.avail_in = static_cast<uint32_t>(size);
+  z.next_out = reinterpret_cast<uint8_t*>(out->data() + at);
+  z.avail_out = static_cast<uint32_t>(std::min<size_t>(room, UINT32_MAX));
+  const int rc = isal_deflate_stateless(&z);
+  if (rc != COMP_OK || z.avail_in != 0) {
+    out->resize(at);
+    return 0;
+  }
+  return z.total_out;
+}
+
 // The filter of each level: none where nothing is compressed (level 0),
 // Paeth (the best single filter on rendered textures, measured in
 // docs/PERFORMANCE.md) for levels 1 to 9, and libpng's per-row choice for
@@ -556,13 +598,6 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
       compressor(libdeflate_alloc_compressor(level),
                  libdeflate_free_compressor);
   if (!compressor) return Status::Internal("out of memory (PNG encoder)");
-  std::string idat(
-      libdeflate_zlib_compress_bound(compressor.get(), filtered_size), '\0');
-  const size_t idat_size =
-      libdeflate_zlib_compress(compressor.get(), filtered.data(), filtered_size,
-                               idat.data(), idat.size());
-  if (idat_size == 0) return Status::Internal("PNG compression failed");
-  filtered = {};
 
   std::string mask_chunk;
   if (mask != nullptr && mask->size() == w * h &&
@@ -585,7 +620,6 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   }
 
   out->clear();
-  out->reserve(idat_size + mask_chunk.size() + color_chunks.size() + 128);
   out->append(reinterpret_cast<const char*>(kSignature), 8);
   uint8_t ihdr[13];
   const uint32_t wh[2] = {uint32_t(width), uint32_t(height)};
@@ -603,10 +637,40 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   if (!mask_chunk.empty()) {
     AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
   }
+
+  // The image data compressed straight into its IDAT chunk (length and CRC
+  // filled in after).
+  const size_t idat_at = out->size();
+  Put32(out, 0);
+  out->append("IDAT", 4);
+  const size_t data_at = out->size();
+  size_t idat_size = 0;
+  if (UseIsal(level, filtered_size)) {
+    idat_size = IsalCompress(filtered.data(), filtered_size, out);
+  }
+  if (idat_size == 0) {  // other levels, or ISA-L could not
+    out->resize(data_at + libdeflate_zlib_compress_bound(compressor.get(),
+                                                         filtered_size));
+    idat_size = libdeflate_zlib_compress(compressor.get(), filtered.data(),
+                                         filtered_size, out->data() + data_at,
+                                         out->size() - data_at);
+  }
+  if (idat_size == 0) return Status::Internal("PNG compression failed");
+  filtered = {};
+  out->resize(data_at + idat_size);
   constexpr size_t kMaxChunk = size_t{1} << 30;
-  for (size_t at = 0; at < idat_size; at += kMaxChunk) {
-    AppendChunk(out, "IDAT", idat.data() + at,
-                std::min(kMaxChunk, idat_size - at));
+  if (idat_size <= kMaxChunk) {
+    for (int b = 0; b < 4; ++b) {
+      (*out)[idat_at + b] = char(uint32_t(idat_size) >> (24 - 8 * b));
+    }
+    Put32(out, libdeflate_crc32(0, out->data() + idat_at + 4, idat_size + 4));
+  } else {  // split into chunks PNG's 2^31 - 1 bytes allow
+    const std::string idat = out->substr(data_at);
+    out->resize(idat_at);
+    for (size_t at = 0; at < idat_size; at += kMaxChunk) {
+      AppendChunk(out, "IDAT", idat.data() + at,
+                  std::min(kMaxChunk, idat_size - at));
+    }
   }
   AppendChunk(out, "IEND", nullptr, 0);
   return Status::Ok();
