@@ -48,7 +48,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(tomlplusplus CONFIG REQUIRED)
 find_package(Ceres 2.1 CONFIG REQUIRED)
 find_package(Boost 1.74 REQUIRED)
-find_package(OpenSSL REQUIRED)  # SHA-256 of the analysis inputs
+find_package(OpenSSL REQUIRED)  # SHA-256 (analysis inputs, protocols, stimuli)
 if(RELIEF_WITH_GL)
   find_package(glfw3 3.3 CONFIG REQUIRED)
   find_package(OpenGL REQUIRED)

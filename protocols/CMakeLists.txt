@@ -31,6 +31,7 @@ relief_add_library(relief_protocols relief::protocols
     relief::analysis
     relief::stimuli
   PRIVATE_DEPS
+    OpenSSL::Crypto
     TBB::tbb
     tomlplusplus::tomlplusplus
     nlohmann_json::nlohmann_json

@@ -479,8 +479,9 @@ Status ReadImageFileAs(const std::string& path, const ImageReadLimits& limits,
   }
   if (in::IsBinaryPnm(magic)) return ReadPnm(path, file, limits, image);
   // Formats whose reader allocates from the header before it can be asked
-  // for the size (GIF's canvas, OpenEXR's chunk buffers), or trusts lengths
-  // in it (JPEG's IPTC metadata): their headers are checked here first.
+  // for the size (GIF's canvas, OpenEXR's chunk buffers, a TIFF strip of
+  // RowsPerStrip rows), or trusts lengths in it (JPEG's IPTC metadata):
+  // their headers are checked here first.
   in::DeclaredSize declared;
   if (!in::PrecheckHeader(file.fd(), file.size(), magic, &declared)) {
     return CannotRead(path, declared.error);

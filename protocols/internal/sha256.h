@@ -1,4 +1,5 @@
-// SHA-256 (FIPS 180-4) of a byte string, for protocol and stimulus hashes.
+// SHA-256 (FIPS 180-4, by OpenSSL) of a byte string, for protocol and
+// stimulus hashes.
 #ifndef RELIEF_PROTOCOLS_INTERNAL_SHA256_H_
 #define RELIEF_PROTOCOLS_INTERNAL_SHA256_H_
 

@@ -452,6 +452,66 @@ bool CheckJpegMetadata(int fd, int64_t file_size, std::string* why) {
   return true;
 }
 
+// TIFF (classic, either byte order): a RowsPerStrip far beyond the image's
+// rows makes the image library allocate a strip buffer of that many rows
+// before it reads anything (2.7 GB for a 5 x 3 image; found by
+// tests/fuzz/image_fuzzer). The format's default, 2^32 - 1 ("one strip"),
+// is clamped by the library and passes.
+bool CheckTiffStrips(int fd, int64_t file_size, std::string* why) {
+  unsigned char h[8];
+  if (file_size < 8 || !ReadAt(fd, 0, h, 8)) return true;
+  const bool le = h[0] == 'I';
+  auto u16 = [le](const unsigned char* b) {
+    return le ? uint32_t(b[0]) | uint32_t(b[1]) << 8
+              : uint32_t(b[0]) << 8 | uint32_t(b[1]);
+  };
+  auto u32 = [le](const unsigned char* b) {
+    return le ? uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 |
+                    uint32_t(b[3]) << 24
+              : uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 |
+                    uint32_t(b[2]) << 8 | uint32_t(b[3]);
+  };
+  if (u16(h + 2) != 42) return true;  // BigTIFF or not TIFF: not checked
+  const int64_t ifd = u32(h + 4);
+  unsigned char c[2];
+  if (ifd + 2 > file_size || !ReadAt(fd, ifd, c, 2)) return true;
+  const int64_t count = std::min<int64_t>(u16(c), (file_size - ifd - 2) / 12);
+  std::vector<unsigned char> e(size_t(count) * 12);
+  if (!ReadAt(fd, ifd + 2, e.data(), e.size())) return true;
+  uint64_t width = 0, height = 0, spp = 1, bps = 1, rps = 0xffffffffu;
+  for (int64_t i = 0; i < count; ++i) {
+    const unsigned char* x = &e[size_t(i) * 12];
+    const uint32_t tag = u16(x), type = u16(x + 2), n = u32(x + 4);
+    // One SHORT or LONG (SLONG too) stored in the entry itself; for the
+    // bits per sample of several channels, the first of the array.
+    uint64_t v = 0;
+    if (type == 3 && n <= 2) {
+      v = u16(x + 8);
+    } else if ((type == 4 || type == 9) && n == 1) {
+      v = u32(x + 8);
+    } else if (type == 3 && tag == 258) {
+      unsigned char b[2];
+      if (!ReadAt(fd, u32(x + 8), b, 2)) continue;
+      v = u16(b);
+    } else {
+      continue;
+    }
+    if (tag == 256) width = v;
+    if (tag == 257) height = v;
+    if (tag == 258) bps = v;
+    if (tag == 277) spp = v;
+    if (tag == 278) rps = v;
+  }
+  if (rps == 0xffffffffu || rps <= height) return true;
+  const uint64_t strip = rps * width * spp * ((bps + 7) / 8);
+  if (strip <= (uint64_t{64} << 20)) return true;
+  *why = "TIFF file: RowsPerStrip " + std::to_string(rps) +
+         " for an image of " + std::to_string(height) +
+         " rows (a strip buffer of " + std::to_string(strip >> 20) +
+         " MB before any pixel is read)";
+  return false;
+}
+
 }  // namespace
 
 bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
@@ -536,6 +596,16 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
       declared->height = int(std::min<uint32_t>(be32(at + 4), INT32_MAX));
       declared->width = int(std::min<uint32_t>(be32(at + 8), INT32_MAX));
       declared->channels = be16(at + 12);
+    }
+    return true;
+  }
+  if (magic.size() >= 4 &&
+      ((u[0] == 'I' && u[1] == 'I' && u[2] == 42 && u[3] == 0) ||
+       (u[0] == 'M' && u[1] == 'M' && u[2] == 0 && u[3] == 42))) {
+    std::string why;
+    if (!CheckTiffStrips(fd, file_size, &why)) {
+      declared->error = why;
+      return false;
     }
     return true;
   }

@@ -47,7 +47,8 @@ struct DeclaredSize {
 /// OpenEXR also checks that every chunk the offset table names lies inside
 /// the file with its declared data size; for JPEG (declared->known stays
 /// false) that the Photoshop/IPTC metadata of its APP13 segments lies
-/// inside them. Returns false (and the reason in
+/// inside them; for TIFF that RowsPerStrip does not ask for a strip far
+/// beyond the image. Returns false (and the reason in
 /// declared->error) for a header that cannot be right; true otherwise
 /// (declared->known false for other formats).
 bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,

@@ -686,6 +686,62 @@ TEST(ImageReadTest, JpegIptcPastItsSegmentIsRefused) {
       << s.message();
 }
 
+// A TIFF whose RowsPerStrip is far beyond its rows is refused before the
+// image library allocates a strip of that many rows; the same file with
+// RowsPerStrip = its rows, or the format's "one strip" default, reads.
+TEST(ImageReadTest, TiffStripFarBeyondTheImageIsRefused) {
+  TempDir dir;
+  // A 5 x 3 float gray TIFF, uncompressed, one strip of 60 bytes of 0.5.
+  auto tiff = [](uint32_t rps) {
+    std::string b = "II*";
+    b += '\0';
+    auto u16 = [&b](uint32_t v) {
+      b += char(v & 0xff);
+      b += char(v >> 8);
+    };
+    auto u32 = [&](uint32_t v) {
+      u16(v & 0xffff);
+      u16(v >> 16);
+    };
+    u32(8);
+    const uint32_t tags[][3] = {
+        {256, 3, 5}, {257, 3, 3}, {258, 3, 32},  {259, 3, 1},  {262, 3, 1},
+        {273, 4, 0}, {277, 3, 1}, {278, 4, rps}, {279, 4, 60}, {339, 3, 3}};
+    const uint32_t n = sizeof(tags) / sizeof(tags[0]);
+    const uint32_t data = 8 + 2 + 12 * n + 4;
+    u16(n);
+    for (const auto& t : tags) {
+      u16(t[0]);
+      u16(t[1]);
+      u32(1);
+      const uint32_t v = t[0] == 273 ? data : t[2];
+      if (t[1] == 3) {
+        u16(v);
+        u16(0);
+      } else {
+        u32(v);
+      }
+    }
+    u32(0);  // no next IFD
+    const float half = 0.5f;
+    for (int i = 0; i < 15; ++i) {
+      b.append(reinterpret_cast<const char*>(&half), 4);
+    }
+    return b;
+  };
+  Image image;
+  WriteBytes(dir.File("big.tif"), tiff(134217760));
+  const Status s = ReadImageFile(dir.File("big.tif"), {}, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("RowsPerStrip 134217760"), std::string::npos)
+      << s.message();
+  for (uint32_t rps : {3u, 0xffffffffu}) {
+    WriteBytes(dir.File("ok.tif"), tiff(rps));
+    const Status ok = ReadImageFile(dir.File("ok.tif"), {}, &image);
+    EXPECT_TRUE(ok.ok()) << rps << ": " << ok.message();
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Writing.
 
