@@ -353,6 +353,12 @@ SessionOpen Session::State::LockFailure(const Status& status) const {
 
 SessionOpen Session::State::OpenToResume() {
   const std::string& task = protocol.experiment.task;
+  // Every session first, then this task's: a session appears whole (one
+  // rename), so one that another process begins between the two scans is
+  // in the second and resumed, never skipped for the number after it (the
+  // other order began a second session beside it).
+  const std::vector<int> all =
+      ExistingSessions(options.data_dir, options.observer);
   const std::vector<int> of_task =
       ExistingSessions(options.data_dir, options.observer, task);
   std::optional<int> number = options.session;
@@ -360,8 +366,6 @@ SessionOpen Session::State::OpenToResume() {
   if (!number && options.create_if_missing) {
     // Begin the next free one, waiting for its lock: a process that is
     // beginning that same session now is waited for, then resumed.
-    const std::vector<int> all =
-        ExistingSessions(options.data_dir, options.observer);
     number = all.empty() ? 1 : all.back() + 1;
   }
   if (!number) {
