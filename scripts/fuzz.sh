@@ -55,9 +55,9 @@ if [ ! -s "$record" ]; then
 fi
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 if [ -n "$(git status --porcelain 2>/dev/null)" ]; then commit="$commit+"; fi
-# run COMMAND...: runs the fuzzer, its CPU seconds (user + system) to $cpu
-# (one file a target, so that two fuzz.sh can run side by side)
-# (n/a in the record where /usr/bin/time is not installed).
+# run COMMAND...: runs the fuzzer, its CPU seconds (user + system) to $cpu,
+# one file a target so that two fuzz.sh can run side by side (n/a in the
+# record where /usr/bin/time is not installed).
 run() {
   if [ -x /usr/bin/time ]; then /usr/bin/time -f '%U %S' -o "$cpu" "$@"; else "$@"; fi
 }
