@@ -609,6 +609,33 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
     }
     return true;
   }
+  // DPX: OpenImageIO's reader allocates from the image information header
+  // on open (5.6 GB for a 2.8 KB file; found by tests/fuzz/image_fuzzer):
+  // the size it declares, with up to 4 channels of 16 bits, is checked
+  // first. Pixels per line at 772, lines per element at 776, in the file's
+  // byte order ("SDPX" big-endian, "XPDS" little-endian).
+  if (magic.size() >= 4 &&
+      (std::memcmp(u, "SDPX", 4) == 0 || std::memcmp(u, "XPDS", 4) == 0)) {
+    unsigned char h[8];
+    declared->known = true;
+    declared->codec = "dpx";
+    declared->channels = 4;
+    declared->bytes_per_sample = 2;
+    if (file_size < 780 || !ReadAt(fd, 772, h, 8)) {
+      declared->error = "DPX file is too short for its header";
+      return false;
+    }
+    const bool be = u[0] == 'S';
+    auto u32 = [be](const unsigned char* b) {
+      return be ? uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 |
+                      uint32_t(b[2]) << 8 | uint32_t(b[3])
+                : uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 |
+                      uint32_t(b[1]) << 8 | uint32_t(b[0]);
+    };
+    declared->width = int(std::min<uint32_t>(u32(h), INT32_MAX));
+    declared->height = int(std::min<uint32_t>(u32(h + 4), INT32_MAX));
+    return true;
+  }
   if (magic.size() >= 3 && u[0] == 0xff && u[1] == 0xd8 && u[2] == 0xff) {
     std::string why;
     if (!CheckJpegMetadata(fd, file_size, &why)) {

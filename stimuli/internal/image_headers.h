@@ -29,7 +29,7 @@ struct PnmHeader {
 /// comments, then one white-space byte.
 PnmHeader ParsePnmHeader(std::string_view head);
 
-/// What a GIF, WebP, JPEG 2000 or OpenEXR header declares.
+/// What a GIF, WebP, JPEG 2000, DPX or OpenEXR header declares.
 struct DeclaredSize {
   bool known = false;  // false: not a format checked here
   int width = 0;
@@ -37,11 +37,11 @@ struct DeclaredSize {
   int channels = 0;
   int bytes_per_sample = 1;  // as decoded: 1 (GIF, WebP), 2 (JPEG 2000
                              // up to 16 bits), 4 (EXR, as float)
-  std::string codec;         // "gif", "webp", "jpeg2000", "openexr"
+  std::string codec;         // "gif", "webp", "jpeg2000", "dpx", "openexr"
   std::string error;         // why the header is refused
 };
 
-/// Reads the header of a GIF, WebP, JPEG 2000 or OpenEXR file (`magic` =
+/// Reads the header of a GIF, WebP, JPEG 2000, DPX or OpenEXR file (`magic` =
 /// its first bytes,
 /// `fd` open for reading, `file_size` its size) into `declared`. For
 /// OpenEXR also checks that every chunk the offset table names lies inside

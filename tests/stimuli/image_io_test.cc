@@ -742,6 +742,35 @@ TEST(ImageReadTest, TiffStripFarBeyondTheImageIsRefused) {
   }
 }
 
+// A DPX header's size is checked before OpenImageIO opens the file (its
+// reader allocates from the header on open); a real DPX file reads.
+TEST(ImageReadTest, DpxSizeIsCheckedBeforeOpening) {
+  TempDir dir;
+  const std::string path = dir.File("a.dpx");
+  testing::WriteTestImage(path, 3, 2, 1, {0.0, 0.25, 0.5, 1.0, 0.125, 0.75},
+                          "uint16");
+  Image image;
+  const Status ok = ReadImageFile(path, {}, &image);
+  ASSERT_TRUE(ok.ok()) << ok.message();
+  EXPECT_EQ(image.width, 3);
+  std::string bytes = ReadBytes(path);
+  ASSERT_GE(bytes.size(), 780u);
+  const bool be = bytes.substr(0, 4) == "SDPX";
+  // 60,000 pixels per line and 60,000 lines, in a file of a few KB.
+  for (size_t at : {size_t{772}, size_t{776}}) {
+    const uint32_t v = 60000;
+    for (int i = 0; i < 4; ++i) {
+      bytes[at + i] =
+          char(be ? (v >> (24 - 8 * i)) & 0xff : (v >> (8 * i)) & 0xff);
+    }
+  }
+  WriteBytes(dir.File("wide.dpx"), bytes);
+  const Status s = ReadImageFile(dir.File("wide.dpx"), {}, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("declared size 60000x60000"), std::string::npos)
+      << s.message();
+}
+
 // ---------------------------------------------------------------------------
 // Writing.
 
