@@ -63,8 +63,8 @@ TEST(FitMaxima, TanPowerFindsTheNeedlesOfAStep) {
     SCOPED_TRACE("protocol-normal #" + std::to_string(c.index));
     PsychometricFitOptions o = c.options;
     o.profile = false;  // no profile to find a better optimum on its way
-    const ModelFit* tan =
-        FitPsychometric(o, c.curves).Find(ThetaModel::kTanPower);
+    const PsychometricSummary s = FitPsychometric(o, c.curves);
+    const ModelFit* tan = s.Find(ThetaModel::kTanPower);
     ASSERT_TRUE(tan && tan->fitted);
     // The maxima are printed to 9 significant digits.
     EXPECT_GE(tan->loglik, maxima.at(c.index) - 1e-6);
