@@ -192,6 +192,17 @@ const char* SampleName(SampleFormat f) {
                                       : "float";
 }
 
+// The layout of a decoded image as `info` declares it; the alpha channel
+// last for gray+alpha and RGBA.
+void SetLayout(const ImageInfo& info, Image* image) {
+  image->width = info.width;
+  image->height = info.height;
+  image->channels = info.channels;
+  image->format = info.format;
+  image->alpha_channel =
+      (info.channels == 2 || info.channels == 4) ? info.channels - 1 : -1;
+}
+
 // Every check on what a file declares, before pixel memory is allocated.
 Status CheckDeclared(const std::string& path, const ImageInfo& info,
                      const ImageReadLimits& limits) {
@@ -277,12 +288,7 @@ bool ReadSimplePng(const std::string& path, const File& file,
                            &image->object_mask)) {
     return false;
   }
-  image->width = info.width;
-  image->height = info.height;
-  image->channels = info.channels;
-  image->format = info.format;
-  image->alpha_channel =
-      (info.channels == 2 || info.channels == 4) ? info.channels - 1 : -1;
+  SetLayout(info, image);
   return true;
 }
 
@@ -311,12 +317,7 @@ Status ReadPng(const std::string& path, const File& file,
   info.file_bytes = file.size();
   info.codec = "png";
   RELIEF_RETURN_IF_ERROR(CheckDeclared(path, info, limits));
-  image->width = info.width;
-  image->height = info.height;
-  image->channels = info.channels;
-  image->format = info.format;
-  image->alpha_channel =
-      (info.channels == 2 || info.channels == 4) ? info.channels - 1 : -1;
+  SetLayout(info, image);
   if (Status s = reader.Decode(&image->u8, &image->u16, &image->object_mask);
       !s.ok()) {
     return Status::InvalidInput(path + ": cannot read pixels: " + s.message());

@@ -393,8 +393,8 @@ TexturePtr LoadImageFile(const std::string& path,
   // Integer gray (alpha ignored) as stored: the texture keeps the levels.
   if (nch <= 2 && !srgb && image.format != SampleFormat::kFloat) {
     const int width = image.width, height = image.height;
-    if (image.format == SampleFormat::kUInt8) {
-      std::vector<uint8_t> levels = std::move(image.u8);
+    // The stored samples, without the alpha of gray+alpha.
+    auto from_levels = [&](auto levels) {
       if (nch == 2) {
         for (size_t i = 0; i < n; ++i) levels[i] = levels[2 * i];
         levels.resize(n);
@@ -402,15 +402,11 @@ TexturePtr LoadImageFile(const std::string& path,
       }
       image = Image{};
       return Texture::FromLevels(path, width, height, std::move(levels), error);
+    };
+    if (image.format == SampleFormat::kUInt8) {
+      return from_levels(std::move(image.u8));
     }
-    std::vector<uint16_t> levels = std::move(image.u16);
-    if (nch == 2) {
-      for (size_t i = 0; i < n; ++i) levels[i] = levels[2 * i];
-      levels.resize(n);
-      levels.shrink_to_fit();
-    }
-    image = Image{};
-    return Texture::FromLevels(path, width, height, std::move(levels), error);
+    return from_levels(std::move(image.u16));
   }
   // RGB, RGBA (the colour channels come first), float and sRGB-decoded
   // gray: values converted in double precision straight from the stored
