@@ -72,6 +72,18 @@ record() {
     "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$commit" "$1" "$2" "$3" "$4" \
     "${cpus:-n/a}" "${executed:-n/a}" "${rss:-n/a}" "$files" "$7" >>"$record"
 }
+# show_artifacts TARGET: each input this run saved as a crash, as hex, so
+# that a log that is all there is (CI's) carries what reproduces it:
+# `xxd -r -p HEX > input` gives the file back.
+show_artifacts() {
+  local f
+  for f in build/fuzz/artifacts/"$1"-*; do
+    [ -f "$f" ] && [ "$f" -nt "build/fuzz/$1.start" ] || continue
+    echo "fuzz.sh: $f ($(wc -c <"$f") bytes), as hex:" >&2
+    head -c 65536 "$f" | od -An -v -tx1 | tr -d ' \n' | fold -w 120 >&2
+    echo >&2
+  done
+}
 status=0
 for t in "${targets[@]}"; do
   bin=build/fuzz/tests/fuzz/$t
@@ -107,11 +119,13 @@ for t in "${targets[@]}"; do
   echo "== $t: fuzzing for ${seconds} s"
   start=$SECONDS
   rm -f "$cpu"
+  touch "build/fuzz/$t.start"
   if ! ASAN_OPTIONS=$asan run "$bin" "${common[@]}" -max_total_time="$seconds" \
       "$work" "$seeds" \
       2>"build/fuzz/$t.log"; then
     echo "fuzz.sh: $t found a crash (build/fuzz/$t.log, build/fuzz/artifacts/)" >&2
     tail -40 "build/fuzz/$t.log" >&2
+    show_artifacts "$t"
     record "$t" fuzz "$seconds" $((SECONDS - start)) "build/fuzz/$t.log" "$work" failed
     status=1
     continue

@@ -55,15 +55,15 @@ set_source_files_properties(internal/kernels_avx2.cc PROPERTIES
   COMPILE_OPTIONS "-mavx2;-mfma;-mf16c;-fno-math-errno")
 set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
   COMPILE_OPTIONS
-  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;-Wno-maybe-uninitialized")
+  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 set_source_files_properties(internal/quantize_avx512.cc PROPERTIES
-  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-Wno-maybe-uninitialized")
+  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 # The statistics passes: the same bits as the scalar ones, so no fused
 # multiply-add (AVX-512F has it; -ffp-contract=off keeps a * b + c two
 # roundings).
 set_source_files_properties(internal/statistics_avx512.cc PROPERTIES
   COMPILE_OPTIONS
-  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-ffp-contract=off;-fno-math-errno;-Wno-maybe-uninitialized")
+  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-ffp-contract=off;-fno-math-errno;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 # (GCC 12's AVX-512 intrinsic headers start from _mm512_undefined_ps(), which
 # -Wmaybe-uninitialized flags falsely in every caller.)
 
@@ -79,6 +79,10 @@ set_target_properties(relief_image_oiio PROPERTIES PREFIX ""
 target_include_directories(relief_image_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(relief_image_oiio PRIVATE PkgConfig::OIIO)
 relief_set_warnings(relief_image_oiio)
+if(RELIEF_FUZZ)
+  # A crash inside the image library must reach the fuzzer's log.
+  target_compile_definitions(relief_image_oiio PRIVATE RELIEF_KEEP_STDERR)
+endif()
 add_dependencies(relief_stimuli relief_image_oiio)
 # Where internal/image_module.cc looks for it: this build tree's module
 # (used when the running binary lies in this tree), then the install

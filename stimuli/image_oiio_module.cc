@@ -100,9 +100,14 @@ class Reading {
 // that print their own diagnostics (libpng, libtiff do) leave the one-line
 // error to the caller. Process-wide, so it is held only around the calls
 // into the image library and serialized.
+//
+// The fuzzing build (RELIEF_KEEP_STDERR) leaves stderr alone: there a crash
+// or an allocation over the fuzzer's limit inside the image library is
+// reported on stderr while this would be held, and must be seen.
 class QuietStderr {
  public:
   QuietStderr() : lock_(Mutex()) {
+#if !defined(RELIEF_KEEP_STDERR)
     std::fflush(stderr);
     saved_ = ::dup(2);
     const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
@@ -111,6 +116,7 @@ class QuietStderr {
       ::dup2(null, 2);
     }
     if (null >= 0) ::close(null);
+#endif
   }
   ~QuietStderr() {
     std::fflush(stderr);

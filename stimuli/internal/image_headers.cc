@@ -609,19 +609,23 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
     }
     return true;
   }
-  // DPX: OpenImageIO's reader allocates from the image information header
-  // on open (5.6 GB for a 2.8 KB file; found by tests/fuzz/image_fuzzer):
-  // the size it declares, with up to 4 channels of 16 bits, is checked
-  // first. Pixels per line at 772, lines per element at 776, in the file's
-  // byte order ("SDPX" big-endian, "XPDS" little-endian).
+  // DPX: OpenImageIO's reader allocates from the headers on open (found by
+  // tests/fuzz/image_fuzzer): a line of the declared width (5.6 GB for a
+  // 2.8 KB file) and a buffer of the user data size the file header
+  // declares (2.2 GB for a 2.1 KB file). The size, with up to 4 channels of
+  // 16 bits, is checked against the budget first, and user data must fit in
+  // the file. User data size at 32, pixels per line at 772, lines per
+  // element at 776, in the file's byte order ("SDPX" big-endian, "XPDS"
+  // little-endian); 0 and 0xffffffff mean none.
   if (magic.size() >= 4 &&
       (std::memcmp(u, "SDPX", 4) == 0 || std::memcmp(u, "XPDS", 4) == 0)) {
+    unsigned char user[4];
     unsigned char h[8];
     declared->known = true;
     declared->codec = "dpx";
     declared->channels = 4;
     declared->bytes_per_sample = 2;
-    if (file_size < 780 || !ReadAt(fd, 772, h, 8)) {
+    if (file_size < 780 || !ReadAt(fd, 32, user, 4) || !ReadAt(fd, 772, h, 8)) {
       declared->error = "DPX file is too short for its header";
       return false;
     }
@@ -632,6 +636,13 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
                 : uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 |
                       uint32_t(b[1]) << 8 | uint32_t(b[0]);
     };
+    const uint32_t user_size = u32(user);
+    if (user_size != 0 && user_size != 0xffffffffu && user_size > file_size) {
+      declared->error = "DPX file declares " + std::to_string(user_size) +
+                        " bytes of user data in a file of " +
+                        std::to_string(file_size);
+      return false;
+    }
     declared->width = int(std::min<uint32_t>(u32(h), INT32_MAX));
     declared->height = int(std::min<uint32_t>(u32(h + 4), INT32_MAX));
     return true;

@@ -769,6 +769,16 @@ TEST(ImageReadTest, DpxSizeIsCheckedBeforeOpening) {
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("declared size 60000x60000"), std::string::npos)
       << s.message();
+
+  // 2.2 GB of user data declared by a file of a few KB.
+  bytes = ReadBytes(path);
+  for (int i = 0; i < 4; ++i) bytes[32 + i] = char(0x82);
+  WriteBytes(dir.File("user.dpx"), bytes);
+  const Status u = ReadImageFile(dir.File("user.dpx"), {}, &image);
+  ASSERT_FALSE(u.ok());
+  EXPECT_NE(u.message().find("2189591170 bytes of user data"),
+            std::string::npos)
+      << u.message();
 }
 
 // ---------------------------------------------------------------------------
