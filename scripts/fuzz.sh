@@ -8,7 +8,15 @@
 #   scripts/fuzz.sh TARGET...    only these targets
 #   FUZZ_SECONDS=1800 scripts/fuzz.sh protocol_fuzzer
 #                                one target for 30 minutes
+#   FUZZ_CPU_SECONDS=1800 scripts/fuzz.sh image_fuzzer
+#                                one target until it has used 30 CPU-minutes
+#                                (however loaded the machine; FUZZ_SECONDS,
+#                                ten times that by default, still bounds the
+#                                wall time)
 #
+# Several fuzz.sh may run side by side in one tree once it is built (each
+# target has its own files; runs.tsv is appended a row at a time), but not
+# while one of them is building.
 # New inputs that cover new code go to build/fuzz/corpus/<target> (kept
 # between runs, not committed); crashes to build/fuzz/artifacts/, and the
 # script exits non-zero. Turn a crash into a regression test next to the
@@ -23,7 +31,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-seconds=${FUZZ_SECONDS:-60}
+cpu_limit=${FUZZ_CPU_SECONDS:-}
+if [ -n "$cpu_limit" ]; then
+  seconds=${FUZZ_SECONDS:-$((10 * cpu_limit))}
+else
+  seconds=${FUZZ_SECONDS:-60}
+fi
 ci=0
 targets=()
 for arg in "$@"; do
@@ -60,6 +73,29 @@ if [ -n "$(git status --porcelain 2>/dev/null)" ]; then commit="$commit+"; fi
 # record where /usr/bin/time is not installed).
 run() {
   if [ -x /usr/bin/time ]; then /usr/bin/time -f '%U %S' -o "$cpu" "$@"; else "$@"; fi
+}
+# watch_cpu PID LIMIT MARK: interrupts the fuzzer (the last of PID's line of
+# descendants: PID runs /usr/bin/time, which runs the fuzzer) once it has
+# used LIMIT CPU seconds, after creating the file MARK; libFuzzer then prints
+# its final stats and exits with status 72, which only with MARK there
+# counts as a run that ended well.
+watch_cpu() {
+  local pid=$1 limit=$2 mark=$3 fuzzer child used ticks
+  ticks=$(getconf CLK_TCK)
+  while kill -0 "$pid" 2>/dev/null; do
+    sleep 2
+    fuzzer=$pid
+    while child=$(pgrep -P "$fuzzer" | head -1) && [ -n "$child" ]; do
+      fuzzer=$child
+    done
+    used=$(awk -v t="$ticks" '{print int(($14 + $15) / t)}' \
+      "/proc/$fuzzer/stat" 2>/dev/null || true)
+    if [ -n "$used" ] && [ "$used" -ge "$limit" ]; then
+      touch "$mark"
+      kill -INT "$fuzzer" 2>/dev/null || true
+      return 0
+    fi
+  done
 }
 # record TARGET MODE SECONDS_ASKED SECONDS LOG CORPUS RESULT
 record() {
@@ -116,21 +152,39 @@ for t in "${targets[@]}"; do
     continue
   fi
   record "$t" seeds 0 $((SECONDS - start)) "build/fuzz/$t.replay.log" "$seeds" ok
-  echo "== $t: fuzzing for ${seconds} s"
+  asked=$seconds
+  if [ -n "$cpu_limit" ]; then
+    asked="cpu:$cpu_limit"
+    echo "== $t: fuzzing for $cpu_limit CPU seconds (at most $seconds s)"
+  else
+    echo "== $t: fuzzing for ${seconds} s"
+  fi
   start=$SECONDS
   rm -f "$cpu"
   touch "build/fuzz/$t.start"
-  if ! ASAN_OPTIONS=$asan run "$bin" "${common[@]}" -max_total_time="$seconds" \
-      "$work" "$seeds" \
-      2>"build/fuzz/$t.log"; then
+  ASAN_OPTIONS=$asan run "$bin" "${common[@]}" -max_total_time="$seconds" \
+    "$work" "$seeds" 2>"build/fuzz/$t.log" &
+  pid=$!
+  watcher=
+  mark=build/fuzz/$t.cpu-limit
+  rm -f "$mark"
+  if [ -n "$cpu_limit" ]; then
+    watch_cpu "$pid" "$cpu_limit" "$mark" &
+    watcher=$!
+  fi
+  fuzzed=0
+  wait "$pid" || fuzzed=$?
+  if [ -n "$watcher" ]; then kill "$watcher" 2>/dev/null || true; fi
+  if [ "$fuzzed" = 72 ] && [ -f "$mark" ]; then fuzzed=0; fi
+  if [ "$fuzzed" != 0 ]; then
     echo "fuzz.sh: $t found a crash (build/fuzz/$t.log, build/fuzz/artifacts/)" >&2
     tail -40 "build/fuzz/$t.log" >&2
     show_artifacts "$t"
-    record "$t" fuzz "$seconds" $((SECONDS - start)) "build/fuzz/$t.log" "$work" failed
+    record "$t" fuzz "$asked" $((SECONDS - start)) "build/fuzz/$t.log" "$work" failed
     status=1
     continue
   fi
-  record "$t" fuzz "$seconds" $((SECONDS - start)) "build/fuzz/$t.log" "$work" ok
+  record "$t" fuzz "$asked" $((SECONDS - start)) "build/fuzz/$t.log" "$work" ok
   grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build/fuzz/$t.log" |
     tr '\n' ' '
   echo
