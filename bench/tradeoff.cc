@@ -136,165 +136,174 @@ struct SurfaceRun {
   std::string curves;  // curves.tsv lines
 };
 
-SurfaceRun RunSurface(const Options& opt, stimuli::SurfacePreset preset,
-                      const std::vector<double>& thetas) {
-  const std::string surface(stimuli::PresetName(preset));
+// What every method of one surface renders from: the height field and the
+// 40-degree reference image the texture methods are fed.
+struct Surface {
+  std::string name;
+  std::shared_ptr<const stimuli::HeightField> field;
+  stimuli::TexturePtr texture;
+  stimuli::ReferenceOptions ref_options;
+  double texture_theta = 0;
+};
+
+Surface MakeSurface(const Options& opt, stimuli::SurfacePreset preset) {
+  Surface sf;
+  sf.name = std::string(stimuli::PresetName(preset));
   std::string error;
   stimuli::SurfaceParams params = stimuli::PresetSurface(preset);
   if (opt.size > 0) params.size = opt.size;
-  const auto field = stimuli::HeightField::Generate(params, &error);
-  if (!field) Fail(error);
-  const int n = field->size();
-  const size_t pixels = size_t(n) * n;
-
-  // The 40-degree reference image the texture methods are fed.
-  stimuli::TexturePtr texture;
-  stimuli::ReferenceOptions ref_options = stimuli::BuiltinReferenceOptions();
-  ref_options.threads = 1;
+  sf.field = stimuli::HeightField::Generate(params, &error);
+  if (!sf.field) Fail(error);
+  sf.ref_options = stimuli::BuiltinReferenceOptions();
+  sf.ref_options.threads = 1;
   if (opt.size == 0) {
-    texture = stimuli::LoadTexture("builtin:gaussian-" + surface, {}, &error);
+    sf.texture =
+        stimuli::LoadTexture("builtin:gaussian-" + sf.name, {}, &error);
   } else {
-    stimuli::ReferenceRenderer r(field);
+    stimuli::ReferenceRenderer r(sf.field);
     stimuli::ReferenceResult rr;
-    if (!r.Render(ref_options, &rr, &error)) Fail(error);
-    texture = stimuli::ReferenceTexture(rr, surface + " at 40 deg", &error);
+    if (!r.Render(sf.ref_options, &rr, &error)) Fail(error);
+    sf.texture = stimuli::ReferenceTexture(rr, sf.name + " at 40 deg", &error);
   }
-  if (!texture) Fail(error);
-  const double texture_theta = ref_options.theta_deg;
+  if (!sf.texture) Fail(error);
+  sf.texture_theta = sf.ref_options.theta_deg;
+  return sf;
+}
 
-  std::vector<Method> methods;
-
-  // The CPU renderer's plane contract (pixel = texel, theta everywhere).
-  auto plane_method = [&](const std::string& name, stimuli::Mode mode) {
-    auto renderer = std::make_shared<stimuli::Renderer>();
-    auto result = std::make_shared<stimuli::RenderResult>();
-    stimuli::RenderOptions o;
-    o.shading.mode = mode;
-    o.shading.s = opt.s;
-    o.shading.roughness =
-        std::sqrt(2.0) * field->RmsSlopeAlong(ref_options.phi_deg);
-    o.threads = 1;
-    Method m;
-    m.name = name;
-    // Texture methods reproduce the texture at its own angle: warp is the
-    // texture, the shaded ones are scaled back by 1 / cos(40 deg).
-    m.gain = mode == stimuli::Mode::kWarp
-                 ? 1.0
-                 : 1.0 / std::cos(texture_theta * M_PI / 180.0);
-    m.setup_ms = 1e3 * BestOf(3, [&] {
-                   stimuli::BuildShadingTables(*texture, o.shading);
-                 });
-    m.render = [renderer, result, o, texture](double theta,
-                                              std::vector<float>* out) mutable {
-      o.scene.theta_deg = theta;
-      std::string err;
-      if (!renderer->Render(texture, o, result.get(), &err)) Fail(err);
-      out->swap(result->pixels);
-    };
-    methods.push_back(std::move(m));
-  };
-  plane_method("warp", stimuli::Mode::kWarp);
-  plane_method("diffuse", stimuli::Mode::kDiffuse);
-  plane_method("blackshot", stimuli::Mode::kBlackshot);
-  {
-    // The paper's equation per pixel, in double: a straightforward loop.
-    Method m;
-    m.name = "2.5d-direct";
-    m.gain = 1.0 / std::cos(texture_theta * M_PI / 180.0);
+// The CPU renderer's plane contract (pixel = texel, theta everywhere).
+Method PlaneMethod(const Options& opt, const Surface& sf,
+                   const std::string& name, stimuli::Mode mode) {
+  auto renderer = std::make_shared<stimuli::Renderer>();
+  auto result = std::make_shared<stimuli::RenderResult>();
+  stimuli::RenderOptions o;
+  o.shading.mode = mode;
+  o.shading.s = opt.s;
+  o.shading.roughness =
+      std::sqrt(2.0) * sf.field->RmsSlopeAlong(sf.ref_options.phi_deg);
+  o.threads = 1;
+  Method m;
+  m.name = name;
+  // Texture methods reproduce the texture at its own angle: warp is the
+  // texture, the shaded ones are scaled back by 1 / cos(40 deg).
+  m.gain = mode == stimuli::Mode::kWarp
+               ? 1.0
+               : 1.0 / std::cos(sf.texture_theta * M_PI / 180.0);
+  m.setup_ms = 1e3 * BestOf(3, [&] {
+                 stimuli::BuildShadingTables(*sf.texture, o.shading);
+               });
+  m.render = [renderer, result, o, texture = sf.texture](
+                 double theta, std::vector<float>* out) mutable {
+    o.scene.theta_deg = theta;
     std::string err;
-    m.setup_ms = 1e3 * BestOf(3, [&] {
-                   // The fiducial, which a fresh texture computes once.
-                   auto copy = stimuli::Texture::FromGray(
-                       "copy", texture->width(), texture->height(),
-                       texture->gray(), texture->format(), &err);
-                   volatile double median = copy->Median();
-                   (void)median;
-                 });
-    const double m_fid = texture->Median();
-    const double s = opt.s;
-    m.render = [texture, m_fid, s](double theta, std::vector<float>* out) {
-      const std::vector<double>& t = texture->gray();
-      out->resize(t.size());
-      const double th = theta * M_PI / 180.0;
-      for (size_t i = 0; i < t.size(); ++i) {
-        (*out)[i] = float(
-            stimuli::Shade25D(t[i], th, m_fid, s, stimuli::Profile::kPaper));
-      }
-    };
-    methods.push_back(std::move(m));
-  }
-  plane_method("2.5d-ab", stimuli::Mode::k25D);
+    if (!renderer->Render(texture, o, result.get(), &err)) Fail(err);
+    out->swap(result->pixels);
+  };
+  return m;
+}
 
-  // Normal mapping of the height field, without and with horizon shadows.
-  auto normal_method = [&](const std::string& name, bool horizon) {
-    std::shared_ptr<stimuli::NormalMapRenderer> r;
-    std::optional<stimuli::HorizonMapOptions> h;
-    if (horizon) {
-      h = stimuli::HorizonMapOptions{};
-      h->azimuths = opt.horizon_azimuths;
-      h->max_distance = opt.horizon_distance;
-      std::string why;
-      if (!h->IsValid(&why)) Fail(why);
+// The paper's equation per pixel, in double: a straightforward loop.
+Method DirectMethod(const Options& opt, const Surface& sf) {
+  const stimuli::TexturePtr texture = sf.texture;
+  Method m;
+  m.name = "2.5d-direct";
+  m.gain = 1.0 / std::cos(sf.texture_theta * M_PI / 180.0);
+  std::string err;
+  m.setup_ms = 1e3 * BestOf(3, [&] {
+                 // The fiducial, which a fresh texture computes once.
+                 auto copy = stimuli::Texture::FromGray(
+                     "copy", texture->width(), texture->height(),
+                     texture->gray(), texture->format(), &err);
+                 volatile double median = copy->Median();
+                 (void)median;
+               });
+  const double m_fid = texture->Median();
+  const double s = opt.s;
+  m.render = [texture, m_fid, s](double theta, std::vector<float>* out) {
+    const std::vector<double>& t = texture->gray();
+    out->resize(t.size());
+    const double th = theta * M_PI / 180.0;
+    for (size_t i = 0; i < t.size(); ++i) {
+      (*out)[i] = float(
+          stimuli::Shade25D(t[i], th, m_fid, s, stimuli::Profile::kPaper));
     }
-    Method m;
-    m.name = name;
-    m.setup_ms = 1e3 * BestOf(1, [&] {
-                   r = std::make_shared<stimuli::NormalMapRenderer>(field, h);
-                 });
-    auto result = std::make_shared<stimuli::NormalMapResult>();
-    stimuli::NormalMapOptions o;
-    o.albedo = ref_options.albedo;
-    o.exposure = ref_options.exposure;
-    o.phi_deg = ref_options.phi_deg;
-    o.horizon_shadows = horizon;
-    o.threads = 1;
-    m.render = [r, result, o](double theta, std::vector<float>* out) mutable {
-      o.theta_deg = theta;
-      std::string err;
-      if (!r->Render(o, result.get(), &err)) Fail(err);
-      out->swap(result->pixels);
-    };
-    methods.push_back(std::move(m));
   };
-  normal_method("normal-map", false);
-  normal_method("normal-map-horizon", true);
+  return m;
+}
 
-  // The physical reference.
-  auto reference_method = [&](const std::string& name,
-                              stimuli::ShadowMethod shadows) {
-    auto r = std::make_shared<stimuli::ReferenceRenderer>(field);
-    auto result = std::make_shared<stimuli::ReferenceResult>();
-    stimuli::ReferenceOptions o = ref_options;
-    o.shadows = shadows;
-    Method m;
-    m.name = name;
-    // Setup: sampling the field at the supersampling (the first render's
-    // extra time over a later one at the same angle).
+// Normal mapping of the height field, without and with horizon shadows.
+Method NormalMethod(const Options& opt, const Surface& sf,
+                    const std::string& name, bool horizon) {
+  std::shared_ptr<stimuli::NormalMapRenderer> r;
+  std::optional<stimuli::HorizonMapOptions> h;
+  if (horizon) {
+    h = stimuli::HorizonMapOptions{};
+    h->azimuths = opt.horizon_azimuths;
+    h->max_distance = opt.horizon_distance;
+    std::string why;
+    if (!h->IsValid(&why)) Fail(why);
+  }
+  Method m;
+  m.name = name;
+  m.setup_ms = 1e3 * BestOf(1, [&] {
+                 r = std::make_shared<stimuli::NormalMapRenderer>(sf.field, h);
+               });
+  auto result = std::make_shared<stimuli::NormalMapResult>();
+  stimuli::NormalMapOptions o;
+  o.albedo = sf.ref_options.albedo;
+  o.exposure = sf.ref_options.exposure;
+  o.phi_deg = sf.ref_options.phi_deg;
+  o.horizon_shadows = horizon;
+  o.threads = 1;
+  m.render = [r, result, o](double theta, std::vector<float>* out) mutable {
+    o.theta_deg = theta;
     std::string err;
-    const double first = BestOf(1, [&] {
-      if (!r->Render(o, result.get(), &err)) Fail(err);
-    });
-    const double later = BestOf(2, [&] { r->Render(o, result.get(), &err); });
-    m.setup_ms = 1e3 * std::max(0.0, first - later);
-    m.render = [r, result, o](double theta, std::vector<float>* out) mutable {
-      o.theta_deg = theta;
-      std::string err;
-      if (!r->Render(o, result.get(), &err)) Fail(err);
-      out->swap(result->pixels);
-    };
-    methods.push_back(std::move(m));
+    if (!r->Render(o, result.get(), &err)) Fail(err);
+    out->swap(result->pixels);
   };
-  reference_method("reference-fast", stimuli::ShadowMethod::kFast);
-  reference_method("reference-brute", stimuli::ShadowMethod::kBrute);
-  const size_t brute = methods.size() - 1;
+  return m;
+}
 
-  // Statistics of every method at every angle (from the first round), and
-  // the best time of each (method, angle) over the rounds; rounds visit the
-  // methods in turn so that a change of load hits them all alike.
+// The physical reference.
+Method ReferenceMethod(const Surface& sf, const std::string& name,
+                       stimuli::ShadowMethod shadows) {
+  auto r = std::make_shared<stimuli::ReferenceRenderer>(sf.field);
+  auto result = std::make_shared<stimuli::ReferenceResult>();
+  stimuli::ReferenceOptions o = sf.ref_options;
+  o.shadows = shadows;
+  Method m;
+  m.name = name;
+  // Setup: sampling the field at the supersampling (the first render's
+  // extra time over a later one at the same angle).
+  std::string err;
+  const double first = BestOf(1, [&] {
+    if (!r->Render(o, result.get(), &err)) Fail(err);
+  });
+  const double later = BestOf(2, [&] { r->Render(o, result.get(), &err); });
+  m.setup_ms = 1e3 * std::max(0.0, first - later);
+  m.render = [r, result, o](double theta, std::vector<float>* out) mutable {
+    o.theta_deg = theta;
+    std::string err;
+    if (!r->Render(o, result.get(), &err)) Fail(err);
+    out->swap(result->pixels);
+  };
+  return m;
+}
+
+// Statistics of every method at every angle (from the first round), and the
+// best time of each (method, angle) over the rounds.
+struct Timings {
+  std::vector<std::vector<stimuli::ImageStatistics>> stats;
+  std::vector<std::vector<double>> best;
+};
+
+// Rounds visit the methods in turn so that a change of load hits them all
+// alike.
+Timings TimeMethods(const Options& opt, const std::vector<Method>& methods,
+                    const std::vector<double>& thetas, size_t pixels) {
   const size_t nm = methods.size(), nt = thetas.size();
-  std::vector<std::vector<stimuli::ImageStatistics>> stats(
-      nm, std::vector<stimuli::ImageStatistics>(nt));
-  std::vector<std::vector<double>> best(
+  Timings tm;
+  tm.stats.assign(nm, std::vector<stimuli::ImageStatistics>(nt));
+  tm.best.assign(
       nm, std::vector<double>(nt, std::numeric_limits<double>::infinity()));
   std::vector<float> image;
   for (int rep = 0; rep < opt.repetitions; ++rep) {
@@ -302,42 +311,73 @@ SurfaceRun RunSurface(const Options& opt, stimuli::SurfacePreset preset,
       for (size_t t = 0; t < nt; ++t) {
         const auto t0 = Clock::now();
         methods[m].render(thetas[t], &image);
-        best[m][t] = std::min(best[m][t], Seconds(t0, Clock::now()));
+        tm.best[m][t] = std::min(tm.best[m][t], Seconds(t0, Clock::now()));
         if (rep > 0) continue;
         if (image.size() != pixels) Fail(methods[m].name + ": wrong size");
         std::vector<double> v(image.begin(), image.end());
         for (double& x : v) x *= methods[m].gain;
-        stats[m][t] = stimuli::ComputeStatistics(v, {}, {});
+        tm.stats[m][t] = stimuli::ComputeStatistics(v, {}, {});
       }
     }
   }
+  return tm;
+}
 
+// One row per method and its curves.tsv lines, each error against the
+// method at `brute`.
+SurfaceRun Summarize(const std::string& surface,
+                     const std::vector<Method>& methods, size_t brute,
+                     const Timings& tm, const std::vector<double>& thetas,
+                     size_t pixels) {
+  const size_t nt = thetas.size();
   SurfaceRun run;
-  for (size_t m = 0; m < nm; ++m) {
+  for (size_t m = 0; m < methods.size(); ++m) {
     TradeoffRow row;
     row.method = methods[m].name;
     row.surface = surface;
     double total = 0;
-    for (size_t t = 0; t < nt; ++t) total += best[m][t];
+    for (size_t t = 0; t < nt; ++t) total += tm.best[m][t];
     row.ns_per_pixel = 1e9 * total / double(nt * pixels);
-    row.contrast_error = ContrastError(stats[m], stats[brute]);
-    row.percentile_error = PercentileError(stats[m], stats[brute]);
+    row.contrast_error = ContrastError(tm.stats[m], tm.stats[brute]);
+    row.percentile_error = PercentileError(tm.stats[m], tm.stats[brute]);
     double hd = 0;
     for (size_t t = 0; t < nt; ++t) {
-      const double d =
-          HistogramDistance(stats[m][t].histogram, stats[brute][t].histogram);
+      const double d = HistogramDistance(tm.stats[m][t].histogram,
+                                         tm.stats[brute][t].histogram);
       hd += d;
-      const stimuli::ImageStatistics& st = stats[m][t];
+      const stimuli::ImageStatistics& st = tm.stats[m][t];
       run.curves += row.method + "\t" + surface + "\t" + Fmt(thetas[t]) + "\t" +
-                    Fmt(1e9 * best[m][t] / double(pixels)) + "\t" + Fmt(st.p5) +
-                    "\t" + Fmt(st.p50) + "\t" + Fmt(st.p95) + "\t" +
-                    Fmt(st.contrast) + "\t" + Fmt(d) + "\n";
+                    Fmt(1e9 * tm.best[m][t] / double(pixels)) + "\t" +
+                    Fmt(st.p5) + "\t" + Fmt(st.p50) + "\t" + Fmt(st.p95) +
+                    "\t" + Fmt(st.contrast) + "\t" + Fmt(d) + "\n";
     }
     row.histogram_distance = hd / double(nt);
     row.setup_ms = methods[m].setup_ms;
     run.rows.push_back(row);
   }
   return run;
+}
+
+SurfaceRun RunSurface(const Options& opt, stimuli::SurfacePreset preset,
+                      const std::vector<double>& thetas) {
+  const Surface sf = MakeSurface(opt, preset);
+  const size_t pixels = size_t(sf.field->size()) * sf.field->size();
+  std::vector<Method> methods;
+  methods.push_back(PlaneMethod(opt, sf, "warp", stimuli::Mode::kWarp));
+  methods.push_back(PlaneMethod(opt, sf, "diffuse", stimuli::Mode::kDiffuse));
+  methods.push_back(
+      PlaneMethod(opt, sf, "blackshot", stimuli::Mode::kBlackshot));
+  methods.push_back(DirectMethod(opt, sf));
+  methods.push_back(PlaneMethod(opt, sf, "2.5d-ab", stimuli::Mode::k25D));
+  methods.push_back(NormalMethod(opt, sf, "normal-map", false));
+  methods.push_back(NormalMethod(opt, sf, "normal-map-horizon", true));
+  methods.push_back(
+      ReferenceMethod(sf, "reference-fast", stimuli::ShadowMethod::kFast));
+  methods.push_back(
+      ReferenceMethod(sf, "reference-brute", stimuli::ShadowMethod::kBrute));
+  const size_t brute = methods.size() - 1;
+  const Timings tm = TimeMethods(opt, methods, thetas, pixels);
+  return Summarize(sf.name, methods, brute, tm, thetas, pixels);
 }
 
 std::vector<std::string> MethodOrder(const std::vector<TradeoffRow>& rows) {
