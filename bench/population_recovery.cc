@@ -124,48 +124,187 @@ void Add(Stat* s, const an::PopulationEstimate& e, double value) {
   }
 }
 
+void AddOptions(CLI::App* app, Config* c) {
+  app->add_option("--replicates", c->replicates, "simulated data sets")
+      ->capture_default_str();
+  app->add_option("--observers", c->observers, "observers per data set")
+      ->capture_default_str();
+  app->add_option("--trials", c->trials, "trials per level and angle")
+      ->capture_default_str();
+  app->add_option("--theta", c->theta, "angles (degrees), comma-separated")
+      ->delimiter(',');
+  app->add_option("--levels", c->levels, "stimulus levels, comma-separated")
+      ->delimiter(',');
+  app->add_option("--kappa", c->kappa, "population kappa")
+      ->capture_default_str();
+  app->add_option("--k", c->k, "population k")->capture_default_str();
+  app->add_option("--sd-log-kappa", c->sd_log_kappa, "SD of log kappa")
+      ->capture_default_str();
+  app->add_option("--sd-k", c->sd_k, "SD of k")->capture_default_str();
+  app->add_option("--correlation", c->correlation, "of log kappa and k")
+      ->capture_default_str();
+  app->add_option("--beta", c->beta, "Weibull beta")->capture_default_str();
+  app->add_option("--sd-log-beta", c->sd_log_beta,
+                  "between-observer SD of log beta")
+      ->capture_default_str();
+  app->add_option("--lapse", c->lapse, "lapse rate")->capture_default_str();
+  app->add_option("--quadrature-points", c->quadrature, "nodes per effect")
+      ->capture_default_str();
+  app->add_option("--random-effects", c->random_effects,
+                  "correlated or independent")
+      ->capture_default_str();
+  app->add_option("--population-spread", c->spread, "shared or observer")
+      ->capture_default_str();
+  app->add_flag("!--no-profile", c->profile, "skip the profile intervals");
+  app->add_flag("--verbose", c->verbose,
+                "one line per replicate (estimates, intervals, warnings) on "
+                "stderr");
+  app->add_option("--first", c->first,
+                  "index of the first replicate (to rerun one)")
+      ->capture_default_str();
+  app->add_option("--threads", c->threads, "replicates in parallel (0: all)")
+      ->capture_default_str();
+  app->add_option("--seed", c->seed, "seed")->capture_default_str();
+}
+
+// Fits every replicate, `threads` at a time; the wall time of all of them
+// to *wall.
+std::vector<Outcome> RunReplicates(const Config& c,
+                                   const an::PopulationOptions& o, int threads,
+                                   double* wall) {
+  std::vector<Outcome> out(c.replicates);
+  tbb::task_arena arena(threads);
+  const auto t0 = std::chrono::steady_clock::now();
+  arena.execute([&] {
+    tbb::parallel_for(0, c.replicates, [&](int r) {
+      std::seed_seq seq{static_cast<std::uint64_t>(c.seed),
+                        static_cast<std::uint64_t>(r + c.first)};
+      std::mt19937_64 rng(seq);
+      const auto data = Simulate(c, rng);
+      // CPU time of this thread: the fit runs on it alone (threads = 1),
+      // and the figure does not depend on what else the machine runs.
+      timespec a, b;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
+      auto fit = an::FitPopulation(o, data);
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
+      out[r].seconds = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec);
+      if (fit.ok()) {
+        out[r].ok = true;
+        out[r].fit = std::move(fit).value();
+      } else {
+        out[r].error = fit.status().message();
+      }
+    });
+  });
+  *wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+              .count();
+  return out;
+}
+
+// The --verbose line of one replicate, on stderr.
+void PrintReplicate(size_t index, const Outcome& r) {
+  const an::PopulationFit& f = r.fit;
+  auto e = [](const an::PopulationEstimate& x) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.4g [%.4g, %.4g]", x.value.value_or(NAN),
+                  x.lo.value_or(NAN), x.hi.value_or(NAN));
+    return std::string(buf);
+  };
+  std::string w;
+  for (const std::string& x : f.warnings) w += " | " + x;
+  std::fprintf(stderr,
+               "replicate %zu: converged %d kappa %s k %s sd1 %s sd2 %s "
+               "lrt %.3g cpu %.2fs%s\n",
+               index, f.converged ? 1 : 0, e(f.kappa).c_str(), e(f.k).c_str(),
+               e(f.sd_log_kappa).c_str(), e(f.sd_k).c_str(), f.k_test.statistic,
+               r.seconds, w.c_str());
+}
+
+// What the replicates add up to.
+struct Tally {
+  Stat kappa, log_kappa, k, sd1, sd2;
+  int ok = 0, converged = 0, rejected = 0, reliable = 0;
+  double seconds = 0.0;
+  std::vector<double> stats;  // the LRT statistics
+};
+
+Tally Count(const Config& c, const std::vector<Outcome>& out) {
+  Tally t{{"kappa", c.kappa},
+          {"log kappa", std::log(c.kappa)},
+          {"k", c.k},
+          {"SD log kappa", c.sd_log_kappa},
+          {"SD k", c.sd_k}};
+  for (size_t ri = 0; ri < out.size(); ++ri) {
+    const Outcome& r = out[ri];
+    if (c.verbose && r.ok) PrintReplicate(ri + c.first, r);
+    if (!r.ok) {
+      std::fprintf(stderr, "refused: %s\n", r.error.c_str());
+      continue;
+    }
+    ++t.ok;
+    const an::PopulationFit& f = r.fit;
+    t.converged += f.converged ? 1 : 0;
+    t.seconds += r.seconds;
+    Add(&t.kappa, f.kappa, *f.kappa.value);
+    an::PopulationEstimate lk = f.kappa;
+    if (lk.lo) lk.lo = std::log(*lk.lo);
+    if (lk.hi) lk.hi = std::log(*lk.hi);
+    Add(&t.log_kappa, lk, std::log(*f.kappa.value));
+    Add(&t.k, f.k, *f.k.value);
+    Add(&t.sd1, f.sd_log_kappa, *f.sd_log_kappa.value);
+    Add(&t.sd2, f.sd_k, *f.sd_k.value);
+    t.rejected += f.k_test.p_value && *f.k_test.p_value < 0.05 ? 1 : 0;
+    t.reliable += f.k_test.chi2_reliable ? 1 : 0;
+    t.stats.push_back(f.k_test.statistic);
+  }
+  return t;
+}
+
+void PrintSummary(const Config& c, Tally t, double wall, int threads) {
+  std::printf(
+      "# %d replicates x %d observers x %zu angles x %zu levels x %d "
+      "trials; kappa %g, k %g, SD log kappa %g, SD k %g, correlation %g, "
+      "beta %g (SD log beta %g), lapse %g; fit: %s, spread %s, %d nodes, "
+      "%s\n",
+      c.replicates, c.observers, c.theta.size(), c.levels.size(), c.trials,
+      c.kappa, c.k, c.sd_log_kappa, c.sd_k, c.correlation, c.beta,
+      c.sd_log_beta, c.lapse, c.random_effects.c_str(), c.spread.c_str(),
+      c.quadrature, c.profile ? "profile intervals" : "no intervals");
+  std::printf("fitted %d, converged %d\n", t.ok, t.converged);
+  std::printf(
+      "| quantity | truth | mean | bias | RMSE | 95%% coverage | open ends "
+      "|\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const Stat* s : {&t.kappa, &t.log_kappa, &t.k, &t.sd1, &t.sd2}) {
+    double mean = 0, ss = 0;
+    for (double v : s->values) mean += v;
+    mean /= std::max<size_t>(1, s->values.size());
+    for (double v : s->values) ss += (v - s->truth) * (v - s->truth);
+    const double rmse = std::sqrt(ss / std::max<size_t>(1, s->values.size()));
+    std::printf("| %s | %.4g | %.4g | %+.3g | %.3g | %.3f | %d |\n",
+                s->name.c_str(), s->truth, mean, mean - s->truth, rmse,
+                c.profile ? static_cast<double>(s->covered) /
+                                std::max<size_t>(1, s->values.size())
+                          : 0.0,
+                s->open);
+  }
+  std::sort(t.stats.begin(), t.stats.end());
+  const double median_stat =
+      t.stats.empty() ? 0.0 : t.stats[t.stats.size() / 2];
+  std::printf(
+      "LRT of k = 1: rejected at 5%% in %d of %d (%.3f); median statistic "
+      "%.3g; chi^2 reference flagged reliable in %d\n",
+      t.rejected, t.ok, static_cast<double>(t.rejected) / std::max(1, t.ok),
+      median_stat, t.reliable);
+  std::printf(
+      "time: %.3g s CPU per fit (one thread each), %.3g s wall on %d threads\n",
+      t.seconds / std::max(1, t.ok), wall, threads);
+}
+
 int Main(int argc, char** argv) {
   Config c;
   CLI::App app{"Recovery of known truth by the population tan-power model"};
-  app.add_option("--replicates", c.replicates, "simulated data sets")
-      ->capture_default_str();
-  app.add_option("--observers", c.observers, "observers per data set")
-      ->capture_default_str();
-  app.add_option("--trials", c.trials, "trials per level and angle")
-      ->capture_default_str();
-  app.add_option("--theta", c.theta, "angles (degrees), comma-separated")
-      ->delimiter(',');
-  app.add_option("--levels", c.levels, "stimulus levels, comma-separated")
-      ->delimiter(',');
-  app.add_option("--kappa", c.kappa, "population kappa")->capture_default_str();
-  app.add_option("--k", c.k, "population k")->capture_default_str();
-  app.add_option("--sd-log-kappa", c.sd_log_kappa, "SD of log kappa")
-      ->capture_default_str();
-  app.add_option("--sd-k", c.sd_k, "SD of k")->capture_default_str();
-  app.add_option("--correlation", c.correlation, "of log kappa and k")
-      ->capture_default_str();
-  app.add_option("--beta", c.beta, "Weibull beta")->capture_default_str();
-  app.add_option("--sd-log-beta", c.sd_log_beta,
-                 "between-observer SD of log beta")
-      ->capture_default_str();
-  app.add_option("--lapse", c.lapse, "lapse rate")->capture_default_str();
-  app.add_option("--quadrature-points", c.quadrature, "nodes per effect")
-      ->capture_default_str();
-  app.add_option("--random-effects", c.random_effects,
-                 "correlated or independent")
-      ->capture_default_str();
-  app.add_option("--population-spread", c.spread, "shared or observer")
-      ->capture_default_str();
-  app.add_flag("!--no-profile", c.profile, "skip the profile intervals");
-  app.add_flag("--verbose", c.verbose,
-               "one line per replicate (estimates, intervals, warnings) on "
-               "stderr");
-  app.add_option("--first", c.first,
-                 "index of the first replicate (to rerun one)")
-      ->capture_default_str();
-  app.add_option("--threads", c.threads, "replicates in parallel (0: all)")
-      ->capture_default_str();
-  app.add_option("--seed", c.seed, "seed")->capture_default_str();
+  AddOptions(&app, &c);
   CLI11_PARSE(app, argc, argv);
   const auto form = an::ParseRandomEffectsForm(c.random_effects);
   const auto spread = an::ParsePopulationSpread(c.spread);
@@ -190,118 +329,11 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", why.c_str());
     return 2;
   }
-  std::vector<Outcome> out(c.replicates);
   const int threads =
       c.threads > 0 ? c.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-  const auto t0 = std::chrono::steady_clock::now();
-  arena.execute([&] {
-    tbb::parallel_for(0, c.replicates, [&](int r) {
-      std::seed_seq seq{static_cast<std::uint64_t>(c.seed),
-                        static_cast<std::uint64_t>(r + c.first)};
-      std::mt19937_64 rng(seq);
-      const auto data = Simulate(c, rng);
-      // CPU time of this thread: the fit runs on it alone (threads = 1),
-      // and the figure does not depend on what else the machine runs.
-      timespec a, b;
-      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
-      auto fit = an::FitPopulation(o, data);
-      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
-      out[r].seconds = (b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec);
-      if (fit.ok()) {
-        out[r].ok = true;
-        out[r].fit = std::move(fit).value();
-      } else {
-        out[r].error = fit.status().message();
-      }
-    });
-  });
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-          .count();
-
-  Stat kappa{"kappa", c.kappa}, log_kappa{"log kappa", std::log(c.kappa)},
-      k{"k", c.k}, sd1{"SD log kappa", c.sd_log_kappa}, sd2{"SD k", c.sd_k};
-  int ok = 0, converged = 0, rejected = 0, reliable = 0;
-  double seconds = 0.0;
-  std::vector<double> stats;
-  for (size_t ri = 0; ri < out.size(); ++ri) {
-    const Outcome& r = out[ri];
-    if (c.verbose && r.ok) {
-      const an::PopulationFit& f = r.fit;
-      auto e = [](const an::PopulationEstimate& x) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "%.4g [%.4g, %.4g]",
-                      x.value.value_or(NAN), x.lo.value_or(NAN),
-                      x.hi.value_or(NAN));
-        return std::string(buf);
-      };
-      std::string w;
-      for (const std::string& x : f.warnings) w += " | " + x;
-      std::fprintf(stderr,
-                   "replicate %zu: converged %d kappa %s k %s sd1 %s sd2 %s "
-                   "lrt %.3g cpu %.2fs%s\n",
-                   ri + c.first, f.converged ? 1 : 0, e(f.kappa).c_str(),
-                   e(f.k).c_str(), e(f.sd_log_kappa).c_str(), e(f.sd_k).c_str(),
-                   f.k_test.statistic, r.seconds, w.c_str());
-    }
-    if (!r.ok) {
-      std::fprintf(stderr, "refused: %s\n", r.error.c_str());
-      continue;
-    }
-    ++ok;
-    const an::PopulationFit& f = r.fit;
-    converged += f.converged ? 1 : 0;
-    seconds += r.seconds;
-    Add(&kappa, f.kappa, *f.kappa.value);
-    an::PopulationEstimate lk = f.kappa;
-    if (lk.lo) lk.lo = std::log(*lk.lo);
-    if (lk.hi) lk.hi = std::log(*lk.hi);
-    Add(&log_kappa, lk, std::log(*f.kappa.value));
-    Add(&k, f.k, *f.k.value);
-    Add(&sd1, f.sd_log_kappa, *f.sd_log_kappa.value);
-    Add(&sd2, f.sd_k, *f.sd_k.value);
-    rejected += f.k_test.p_value && *f.k_test.p_value < 0.05 ? 1 : 0;
-    reliable += f.k_test.chi2_reliable ? 1 : 0;
-    stats.push_back(f.k_test.statistic);
-  }
-  std::printf(
-      "# %d replicates x %d observers x %zu angles x %zu levels x %d "
-      "trials; kappa %g, k %g, SD log kappa %g, SD k %g, correlation %g, "
-      "beta %g (SD log beta %g), lapse %g; fit: %s, spread %s, %d nodes, "
-      "%s\n",
-      c.replicates, c.observers, c.theta.size(), c.levels.size(), c.trials,
-      c.kappa, c.k, c.sd_log_kappa, c.sd_k, c.correlation, c.beta,
-      c.sd_log_beta, c.lapse, c.random_effects.c_str(), c.spread.c_str(),
-      c.quadrature, c.profile ? "profile intervals" : "no intervals");
-  std::printf("fitted %d, converged %d\n", ok, converged);
-  std::printf(
-      "| quantity | truth | mean | bias | RMSE | 95%% coverage | open ends "
-      "|\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
-  for (const Stat* s : {&kappa, &log_kappa, &k, &sd1, &sd2}) {
-    double mean = 0, ss = 0;
-    for (double v : s->values) mean += v;
-    mean /= std::max<size_t>(1, s->values.size());
-    for (double v : s->values) ss += (v - s->truth) * (v - s->truth);
-    const double rmse = std::sqrt(ss / std::max<size_t>(1, s->values.size()));
-    std::printf("| %s | %.4g | %.4g | %+.3g | %.3g | %.3f | %d |\n",
-                s->name.c_str(), s->truth, mean, mean - s->truth, rmse,
-                c.profile ? static_cast<double>(s->covered) /
-                                std::max<size_t>(1, s->values.size())
-                          : 0.0,
-                s->open);
-  }
-  std::sort(stats.begin(), stats.end());
-  const double median_stat = stats.empty() ? 0.0 : stats[stats.size() / 2];
-  std::printf(
-      "LRT of k = 1: rejected at 5%% in %d of %d (%.3f); median statistic "
-      "%.3g; chi^2 reference flagged reliable in %d\n",
-      rejected, ok, static_cast<double>(rejected) / std::max(1, ok),
-      median_stat, reliable);
-  std::printf(
-      "time: %.3g s CPU per fit (one thread each), %.3g s wall on %d threads\n",
-      seconds / std::max(1, ok), wall, threads);
+  double wall = 0.0;
+  const std::vector<Outcome> out = RunReplicates(c, o, threads, &wall);
+  PrintSummary(c, Count(c, out), wall, threads);
   return 0;
 }
 
