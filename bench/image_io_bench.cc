@@ -73,6 +73,186 @@ void Check(const std::string& path, const stimuli::RenderResult& r,
   }
 }
 
+using Module = stimuli::internal::ImageModule;
+
+struct Case {
+  std::string name, texture;
+  stimuli::SampleFormat format;
+};
+
+// Rounds as before (std::lround) into `bytes` (8-bit) or `words`.
+void RoundAsBefore(const stimuli::RenderResult& r, bool eight,
+                   std::vector<uint8_t>* bytes, std::vector<uint16_t>* words) {
+  const size_t n = r.pixels.size();
+  if (eight) {
+    for (size_t i = 0; i < n; ++i) {
+      (*bytes)[i] =
+          uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
+    }
+  } else {
+    for (size_t i = 0; i < n; ++i) {
+      (*words)[i] =
+          uint16_t(std::lround(65535.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
+    }
+  }
+}
+
+// Before: OpenImageIO's PNG writer (libpng, zlib at its default level), from
+// samples rounded with std::lround as before. Its best time, in seconds.
+double WriteWithOpenImageIo(const Module* module,
+                            const stimuli::RenderResult& r, bool eight,
+                            const std::string& path, int repeat) {
+  const size_t n = r.pixels.size();
+  std::vector<uint8_t> bytes(n);
+  std::vector<uint16_t> words(n);
+  char why[512] = "";
+  const double t = Fastest(repeat, [&] {
+    RoundAsBefore(r, eight, &bytes, &words);
+    const int sample = eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16;
+    if (!module->write(path.c_str(), "png", r.width, r.height, 1, sample,
+                       sample,
+                       eight ? static_cast<const void*>(bytes.data())
+                             : static_cast<const void*>(words.data()),
+                       why, sizeof(why))) {
+      Fail(why);
+    }
+  });
+  Check(path, r,
+        eight ? stimuli::SampleFormat::kUInt8 : stimuli::SampleFormat::kUInt16);
+  return t;
+}
+
+// Relief's writer at a choice of levels, against OpenImageIO's time and size.
+void WriteLevels(const Case& c, const stimuli::RenderResult& r,
+                 const std::string& path, int repeat, double oiio,
+                 int64_t oiio_bytes) {
+  for (int level = stimuli::kMinPngLevel; level <= stimuli::kMaxPngLevel;
+       ++level) {
+    if (level > 4 && level != 6 && level != 9 && level != 12) continue;
+    stimuli::ImageWriteOptions write;
+    write.png_level = level;
+    write.durability = Durability::kNoSync;
+    const double t = Fastest(repeat, [&] {
+      const Status s = stimuli::WriteImageFile(
+          path, r.width, r.height, 1, r.pixels.data(), c.format, write);
+      if (!s.ok()) Fail(s.message());
+    });
+    Check(path, r, c.format);
+    const int64_t b = FileSize(path);
+    std::printf(
+        "| %s | Relief | %d%s | %.1f | %lld | %.2fx time, %.3fx size |\n",
+        c.name.c_str(), level,
+        level == stimuli::kDefaultPngLevel ? " (default)" : "", 1e3 * t,
+        static_cast<long long>(b), t / oiio, double(b) / oiio_bytes);
+  }
+}
+
+// Reading the last file written back, by Relief and by OpenImageIO.
+void ReadBack(const Module* module, const Case& c, const std::string& path,
+              size_t n, bool eight, int repeat) {
+  char why[512] = "";
+  stimuli::Image back;
+  const double ours = Fastest(repeat, [&] {
+    if (!stimuli::ReadImageFile(path, {}, &back).ok()) Fail("read");
+  });
+  const double theirs = Fastest(repeat, [&] {
+    relief_image_header h{};
+    void* reader = module->open(path.c_str(), "", &h, why, sizeof(why));
+    if (!reader) Fail(why);
+    std::vector<uint8_t> buf(n * (eight ? 1 : 2));
+    if (!module->read(reader,
+                      eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16,
+                      buf.data(), buf.size(), why, sizeof(why))) {
+      Fail(why);
+    }
+    module->close(reader);
+  });
+  std::printf("| %s | read: Relief %.1f ms, OpenImageIO %.1f ms | | | | |\n",
+              c.name.c_str(), 1e3 * ours, 1e3 * theirs);
+}
+
+// Rounding alone, the loop of every write.
+void Rounding(const Case& c, const stimuli::RenderResult& r, int repeat) {
+  const size_t n = r.pixels.size();
+  std::vector<uint8_t> bytes(n);
+  std::vector<uint16_t> words;
+  const double q = Fastest(repeat, [&] {
+    stimuli::internal::QuantizeTo8(r.pixels.data(), n, bytes.data());
+  });
+  const double l =
+      Fastest(repeat, [&] { RoundAsBefore(r, true, &bytes, &words); });
+  std::printf(
+      "| %s | rounding to 8 bits: %.2f ms (std::lround loop %.2f ms) | | | | "
+      "|\n",
+      c.name.c_str(), 1e3 * q, 1e3 * l);
+}
+
+void RunCase(const Module* module, const Case& c, int size, int repeat,
+             const std::string& dir) {
+  std::string error;
+  const stimuli::TexturePtr texture =
+      stimuli::LoadTexture(c.texture, {}, &error);
+  if (!texture) Fail(error);
+  stimuli::RenderOptions options;
+  options.scene.width = options.scene.height = size;
+  stimuli::Renderer renderer;
+  stimuli::RenderResult r;
+  if (!renderer.Render(texture, options, &r, &error)) Fail(error);
+  r.format = c.format;
+  const bool eight = c.format == stimuli::SampleFormat::kUInt8;
+  const std::string oiio_path = dir + "/oiio.png";
+  const double oiio = WriteWithOpenImageIo(module, r, eight, oiio_path, repeat);
+  const int64_t oiio_bytes = FileSize(oiio_path);
+  std::printf(
+      "| %s | OpenImageIO (before) | zlib default | %.1f | %lld | 1.00x "
+      "time, 1.000x size |\n",
+      c.name.c_str(), 1e3 * oiio, static_cast<long long>(oiio_bytes));
+  const std::string path = dir + "/relief.png";
+  WriteLevels(c, r, path, repeat, oiio, oiio_bytes);
+  // The file read back is the last one written (the highest level).
+  ReadBack(module, c, path, r.pixels.size(), eight, repeat);
+  Rounding(c, r, repeat);
+}
+
+// One stimulus of `relief stimuli` at this size, stage by stage on one
+// thread: the render of a cached scene (what the ratio is taken against),
+// the statistics, and writing the PNG at the default level.
+void Stages(int size, int repeat, const std::string& dir) {
+  std::string error;
+  const stimuli::TexturePtr texture =
+      stimuli::LoadTexture("builtin:plaster", {}, &error);
+  stimuli::RenderOptions options;
+  options.scene.width = options.scene.height = size;
+  options.threads = 1;
+  stimuli::Renderer renderer;
+  stimuli::RenderResult r;
+  if (!renderer.Render(texture, options, &r, &error)) Fail(error);
+  const double render = Fastest(repeat, [&] {
+    if (!renderer.Render(texture, options, &r, &error)) Fail(error);
+  });
+  const double stats = Fastest(repeat, [&] {
+    (void)stimuli::ComputeStatistics(r.Gray(), r.mask(),
+                                     stimuli::StatisticsOptions{});
+  });
+  stimuli::ImageWriteOptions write;
+  write.durability = Durability::kNoSync;
+  const std::string path = dir + "/stage.png";
+  const double encode = Fastest(repeat, [&] {
+    if (!stimuli::WriteImageFile(path, r.width, r.height, 1, r.pixels.data(),
+                                 stimuli::SampleFormat::kUInt8, write)
+             .ok()) {
+      Fail("write");
+    }
+  });
+  std::printf(
+      "\n| stage (plaster 2.5d, %dx%d, one thread) | ms | x render |\n"
+      "|---|---|---|\n| render (cached scene) | %.2f | 1.00 |\n"
+      "| statistics | %.2f | %.2f |\n"
+      "| PNG write, level %d | %.2f | %.2f |\n",
+      size, size, 1e3 * render, 1e3 * stats, stats / render,
+      stimuli::kDefaultPngLevel, 1e3 * encode, encode / render);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -82,17 +262,11 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--size") == 0) size = std::atoi(argv[i + 1]);
   }
   std::string error;
-  const stimuli::internal::ImageModule* module =
-      stimuli::internal::LoadImageModule(&error);
+  const Module* module = stimuli::internal::LoadImageModule(&error);
   if (module == nullptr) Fail(error);
   const std::string dir = std::filesystem::temp_directory_path() /
                           ("relief-image-bench-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-
-  struct Case {
-    std::string name, texture;
-    stimuli::SampleFormat format;
-  };
   const std::vector<Case> cases = {
       {"plaster 2.5d, 8-bit", "builtin:plaster", stimuli::SampleFormat::kUInt8},
       {"gaussian-high 2.5d, 8-bit", "builtin:gaussian-high",
@@ -103,147 +277,8 @@ int main(int argc, char** argv) {
       "| image (%dx%d) | writer | level | ms | bytes | vs OpenImageIO |\n",
       size, size);
   std::printf("|---|---|---|---|---|---|\n");
-  for (const Case& c : cases) {
-    const stimuli::TexturePtr texture =
-        stimuli::LoadTexture(c.texture, {}, &error);
-    if (!texture) Fail(error);
-    stimuli::RenderOptions options;
-    options.scene.width = options.scene.height = size;
-    stimuli::Renderer renderer;
-    stimuli::RenderResult r;
-    if (!renderer.Render(texture, options, &r, &error)) Fail(error);
-    r.format = c.format;
-    const size_t n = r.pixels.size();
-    const bool eight = c.format == stimuli::SampleFormat::kUInt8;
-
-    // Before: OpenImageIO's PNG writer (libpng, zlib at its default level),
-    // from samples rounded with std::lround as before.
-    const std::string oiio_path = dir + "/oiio.png";
-    std::vector<uint8_t> bytes(n);
-    std::vector<uint16_t> words(n);
-    char why[512] = "";
-    const double oiio = Fastest(repeat, [&] {
-      if (eight) {
-        for (size_t i = 0; i < n; ++i) {
-          bytes[i] =
-              uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
-        }
-      } else {
-        for (size_t i = 0; i < n; ++i) {
-          words[i] = uint16_t(
-              std::lround(65535.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
-        }
-      }
-      const int sample =
-          eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16;
-      if (!module->write(oiio_path.c_str(), "png", r.width, r.height, 1, sample,
-                         sample,
-                         eight ? static_cast<const void*>(bytes.data())
-                               : static_cast<const void*>(words.data()),
-                         why, sizeof(why))) {
-        Fail(why);
-      }
-    });
-    Check(
-        oiio_path, r,
-        eight ? stimuli::SampleFormat::kUInt8 : stimuli::SampleFormat::kUInt16);
-    const int64_t oiio_bytes = FileSize(oiio_path);
-    std::printf(
-        "| %s | OpenImageIO (before) | zlib default | %.1f | %lld | 1.00x "
-        "time, 1.000x size |\n",
-        c.name.c_str(), 1e3 * oiio, static_cast<long long>(oiio_bytes));
-    for (int level = stimuli::kMinPngLevel; level <= stimuli::kMaxPngLevel;
-         ++level) {
-      if (level > 4 && level != 6 && level != 9 && level != 12) continue;
-      const std::string path = dir + "/relief.png";
-      stimuli::ImageWriteOptions write;
-      write.png_level = level;
-      write.durability = Durability::kNoSync;
-      const double t = Fastest(repeat, [&] {
-        const Status s = stimuli::WriteImageFile(
-            path, r.width, r.height, 1, r.pixels.data(), c.format, write);
-        if (!s.ok()) Fail(s.message());
-      });
-      Check(path, r, c.format);
-      const int64_t b = FileSize(path);
-      std::printf(
-          "| %s | Relief | %d%s | %.1f | %lld | %.2fx time, %.3fx size |\n",
-          c.name.c_str(), level,
-          level == stimuli::kDefaultPngLevel ? " (default)" : "", 1e3 * t,
-          static_cast<long long>(b), t / oiio, double(b) / oiio_bytes);
-    }
-    // Reading the default-level file back.
-    const std::string path = dir + "/relief.png";
-    stimuli::Image back;
-    const double ours = Fastest(repeat, [&] {
-      if (!stimuli::ReadImageFile(path, {}, &back).ok()) Fail("read");
-    });
-    const double theirs = Fastest(repeat, [&] {
-      relief_image_header h{};
-      void* reader = module->open(path.c_str(), "", &h, why, sizeof(why));
-      if (!reader) Fail(why);
-      std::vector<uint8_t> buf(n * (eight ? 1 : 2));
-      if (!module->read(
-              reader, eight ? RELIEF_IMAGE_SAMPLE_U8 : RELIEF_IMAGE_SAMPLE_U16,
-              buf.data(), buf.size(), why, sizeof(why))) {
-        Fail(why);
-      }
-      module->close(reader);
-    });
-    std::printf("| %s | read: Relief %.1f ms, OpenImageIO %.1f ms | | | | |\n",
-                c.name.c_str(), 1e3 * ours, 1e3 * theirs);
-    // Rounding alone, the loop of every write.
-    const double q = Fastest(repeat, [&] {
-      stimuli::internal::QuantizeTo8(r.pixels.data(), n, bytes.data());
-    });
-    const double l = Fastest(repeat, [&] {
-      for (size_t i = 0; i < n; ++i) {
-        bytes[i] =
-            uint8_t(std::lround(255.0 * std::clamp(r.pixels[i], 0.0f, 1.0f)));
-      }
-    });
-    std::printf(
-        "| %s | rounding to 8 bits: %.2f ms (std::lround loop %.2f ms) | | | | "
-        "|\n",
-        c.name.c_str(), 1e3 * q, 1e3 * l);
-  }
-  // One stimulus of `relief stimuli` at this size, stage by stage on one
-  // thread: the render of a cached scene (what the ratio is taken against),
-  // the statistics, and writing the PNG at the default level.
-  {
-    const stimuli::TexturePtr texture =
-        stimuli::LoadTexture("builtin:plaster", {}, &error);
-    stimuli::RenderOptions options;
-    options.scene.width = options.scene.height = size;
-    options.threads = 1;
-    stimuli::Renderer renderer;
-    stimuli::RenderResult r;
-    if (!renderer.Render(texture, options, &r, &error)) Fail(error);
-    const double render = Fastest(repeat, [&] {
-      if (!renderer.Render(texture, options, &r, &error)) Fail(error);
-    });
-    const double stats = Fastest(repeat, [&] {
-      (void)stimuli::ComputeStatistics(r.Gray(), r.mask(),
-                                       stimuli::StatisticsOptions{});
-    });
-    stimuli::ImageWriteOptions write;
-    write.durability = Durability::kNoSync;
-    const std::string path = dir + "/stage.png";
-    const double encode = Fastest(repeat, [&] {
-      if (!stimuli::WriteImageFile(path, r.width, r.height, 1, r.pixels.data(),
-                                   stimuli::SampleFormat::kUInt8, write)
-               .ok()) {
-        Fail("write");
-      }
-    });
-    std::printf(
-        "\n| stage (plaster 2.5d, %dx%d, one thread) | ms | x render |\n"
-        "|---|---|---|\n| render (cached scene) | %.2f | 1.00 |\n"
-        "| statistics | %.2f | %.2f |\n"
-        "| PNG write, level %d | %.2f | %.2f |\n",
-        size, size, 1e3 * render, 1e3 * stats, stats / render,
-        stimuli::kDefaultPngLevel, 1e3 * encode, encode / render);
-  }
+  for (const Case& c : cases) RunCase(module, c, size, repeat, dir);
+  Stages(size, repeat, dir);
   std::filesystem::remove_all(dir);
   return 0;
 }
