@@ -132,6 +132,87 @@ void Record(Results* r, const PsychometricSummary& s, const char* est,
   }
 }
 
+// The fits of data set `i` of design `di`: parametric bootstrap with ML,
+// nonparametric bootstrap, and MAP with posterior intervals.
+Results FitSet(const Design& d, size_t di, int i, int boot) {
+  std::mt19937_64 rng(1000003ULL * (di + 1) + i);
+  const std::vector<CurveData> curves = Simulate(d, rng);
+  PsychometricFitOptions o;
+  o.family = Family::kWeibull;
+  o.guess = {false, 0.5, 0.0, 0.5};
+  o.lapse = {true, 0.0, 0.0, 0.06};
+  o.models = {ThetaModel::kIndependent, ThetaModel::kTanPower};
+  o.threads = 1;
+  o.band_points = 2;
+  o.seed = 7 + i;
+  Results r;
+  o.bootstrap = boot;
+  const PsychometricSummary par = FitPsychometric(o, curves);
+  Record(&r, par, "ml",
+         {IntervalKind::kWald, IntervalKind::kProfile,
+          IntervalKind::kPercentile, IntervalKind::kBca},
+         "");
+  o.bootstrap_kind = BootstrapKind::kNonparametric;
+  o.profile = false;
+  const PsychometricSummary np = FitPsychometric(o, curves);
+  Record(&r, np, nullptr, {IntervalKind::kPercentile, IntervalKind::kBca},
+         " (nonparametric)");
+  o.bootstrap = 0;
+  o.profile = true;
+  o.prior = DefaultPrior();
+  const PsychometricSummary map = FitPsychometric(o, curves);
+  Record(&r, map, "map", {IntervalKind::kPosterior}, "");
+  return r;
+}
+
+void Merge(const Results& r, Results* total) {
+  for (const auto& [k, t] : r.intervals) {
+    Tally& a = total->intervals[k];
+    a.n += t.n;
+    a.covered += t.covered;
+    a.unbounded += t.unbounded;
+    a.missing += t.missing;
+    a.log_width += t.log_width;
+    a.bounded += t.bounded;
+  }
+  for (const auto& [k, p] : r.points) {
+    Point& a = total->points[k];
+    a.n += p.n;
+    a.sum += p.sum;
+    a.sum2 += p.sum2;
+  }
+}
+
+void PrintDesign(const Design& d, const Results& total) {
+  std::printf("### %s\n\n", d.name.c_str());
+  std::printf(
+      "| quantity | estimator | n | bias | RMSE |\n|---|---|---|---|---|\n");
+  for (const auto& [k, p] : total.points) {
+    const std::string q = k.substr(0, k.find('|'));
+    const std::string e = k.substr(k.find('|') + 1);
+    const double bias = p.sum / p.n;
+    std::printf("| %s | %s | %d | %+.1f %% | %.1f %% |\n", q.c_str(), e.c_str(),
+                p.n, 100 * bias, 100 * std::sqrt(p.sum2 / p.n));
+  }
+  std::printf(
+      "\n| quantity | interval | coverage | n | unbounded | not computed | "
+      "geometric mean hi/lo |\n|---|---|---|---|---|---|---|\n");
+  for (const auto& [k, t] : total.intervals) {
+    const std::string q = k.substr(0, k.find('|'));
+    const std::string kind = k.substr(k.find('|') + 1);
+    std::printf("| %s | %s | %.3f | %d | %d | %d | %s |\n", q.c_str(),
+                kind.c_str(), t.n ? static_cast<double>(t.covered) / t.n : 0.0,
+                t.n, t.unbounded, t.missing,
+                t.bounded && q != "k"
+                    ? std::to_string(std::exp(t.log_width / t.bounded))
+                          .substr(0, 5)
+                          .c_str()
+                    : "n/a");
+  }
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -165,82 +246,15 @@ int main(int argc, char** argv) {
     std::atomic<int> next{0};
     auto work = [&] {
       for (int i = next++; i < sets; i = next++) {
-        std::mt19937_64 rng(1000003ULL * (di + 1) + i);
-        const std::vector<CurveData> curves = Simulate(d, rng);
-        PsychometricFitOptions o;
-        o.family = Family::kWeibull;
-        o.guess = {false, 0.5, 0.0, 0.5};
-        o.lapse = {true, 0.0, 0.0, 0.06};
-        o.models = {ThetaModel::kIndependent, ThetaModel::kTanPower};
-        o.threads = 1;
-        o.band_points = 2;
-        o.seed = 7 + i;
-        Results r;
-        o.bootstrap = boot;
-        const PsychometricSummary par = FitPsychometric(o, curves);
-        Record(&r, par, "ml",
-               {IntervalKind::kWald, IntervalKind::kProfile,
-                IntervalKind::kPercentile, IntervalKind::kBca},
-               "");
-        o.bootstrap_kind = BootstrapKind::kNonparametric;
-        o.profile = false;
-        const PsychometricSummary np = FitPsychometric(o, curves);
-        Record(&r, np, nullptr, {IntervalKind::kPercentile, IntervalKind::kBca},
-               " (nonparametric)");
-        o.bootstrap = 0;
-        o.profile = true;
-        o.prior = DefaultPrior();
-        const PsychometricSummary map = FitPsychometric(o, curves);
-        Record(&r, map, "map", {IntervalKind::kPosterior}, "");
+        const Results r = FitSet(d, di, i, boot);
         std::lock_guard<std::mutex> lock(mu);
-        for (const auto& [k, t] : r.intervals) {
-          Tally& a = total.intervals[k];
-          a.n += t.n;
-          a.covered += t.covered;
-          a.unbounded += t.unbounded;
-          a.missing += t.missing;
-          a.log_width += t.log_width;
-          a.bounded += t.bounded;
-        }
-        for (const auto& [k, p] : r.points) {
-          Point& a = total.points[k];
-          a.n += p.n;
-          a.sum += p.sum;
-          a.sum2 += p.sum2;
-        }
+        Merge(r, &total);
       }
     };
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t) pool.emplace_back(work);
     for (std::thread& t : pool) t.join();
-    std::printf("### %s\n\n", d.name.c_str());
-    std::printf(
-        "| quantity | estimator | n | bias | RMSE |\n|---|---|---|---|---|\n");
-    for (const auto& [k, p] : total.points) {
-      const std::string q = k.substr(0, k.find('|'));
-      const std::string e = k.substr(k.find('|') + 1);
-      const double bias = p.sum / p.n;
-      std::printf("| %s | %s | %d | %+.1f %% | %.1f %% |\n", q.c_str(),
-                  e.c_str(), p.n, 100 * bias, 100 * std::sqrt(p.sum2 / p.n));
-    }
-    std::printf(
-        "\n| quantity | interval | coverage | n | unbounded | not computed | "
-        "geometric mean hi/lo |\n|---|---|---|---|---|---|---|\n");
-    for (const auto& [k, t] : total.intervals) {
-      const std::string q = k.substr(0, k.find('|'));
-      const std::string kind = k.substr(k.find('|') + 1);
-      std::printf("| %s | %s | %.3f | %d | %d | %d | %s |\n", q.c_str(),
-                  kind.c_str(),
-                  t.n ? static_cast<double>(t.covered) / t.n : 0.0, t.n,
-                  t.unbounded, t.missing,
-                  t.bounded && q != "k"
-                      ? std::to_string(std::exp(t.log_width / t.bounded))
-                            .substr(0, 5)
-                            .c_str()
-                      : "n/a");
-    }
-    std::printf("\n");
-    std::fflush(stdout);
+    PrintDesign(d, total);
   }
   std::printf("(%.0f s)\n", std::chrono::duration<double>(
                                 std::chrono::steady_clock::now() - start)
