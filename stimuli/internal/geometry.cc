@@ -430,6 +430,156 @@ void ForRows(int rows, const Body& body) {
                     });
 }
 
+// The per-sample arrays of `g` (n samples), allocated once and first
+// touched by the rows' own tasks.
+void AllocateSamples(size_t n, GBuffer* g) {
+  // Huge pages from 4 MiB on (below, the rounding would cost more than the
+  // faults).
+  constexpr size_t kHuge = size_t{2} << 20;
+  const bool huge = 16 * n >= 2 * kHuge;
+  const size_t align = huge ? kHuge : 64;
+  const size_t bytes = (16 * n + align - 1) / align * align;
+  void* p = std::aligned_alloc(align, bytes);
+  if (!p) throw std::bad_alloc();
+  // Advice only: an error changes nothing but the speed.
+  if (huge) ::madvise(p, bytes, MADV_HUGEPAGE);
+  g->storage = std::unique_ptr<void, void (*)(void*)>(p, std::free);
+  g->nx = static_cast<float*>(p);
+  g->ny = g->nx + n;
+  g->nz = g->ny + n;
+  g->texel = reinterpret_cast<uint32_t*>(g->nz + n);
+}
+
+// Ray-traces an analytic object (plane, sphere, cylinder) into `frame`.
+void TraceAnalytic(const SceneOptions& scene, const Camera& cam,
+                   const TexelMapper& mapper, const glm::dmat3& rot,
+                   const glm::dmat3& inv, Frame* frame_out) {
+  Frame& frame = *frame_out;
+  const bool uv = scene.mapping == Mapping::kUv;
+  // The plane point of each column and row (Camera::PlanePoint, the same
+  // arithmetic), and what does not change from sample to sample of an
+  // orthographic camera: the ray direction and, for the plane, the normal.
+  std::vector<double> qx(frame.w), qy(frame.h);
+  for (int px = 0; px < frame.w; ++px) {
+    qx[px] = cam.PlanePoint(px + 0.5, 0.5).x;
+  }
+  for (int py = 0; py < frame.h; ++py) {
+    qy[py] = cam.PlanePoint(0.5, py + 0.5).y;
+  }
+  const bool ortho = scene.camera == CameraKind::kOrthographic;
+  const dvec3 d_ortho(0, 0, -1);
+  const dvec3 d_ortho_object = inv * d_ortho;
+  const bool plane = scene.object == ObjectKind::kPlane;
+  bool plane_normal_known = false;
+  dvec3 plane_normal{0.0};
+  if (plane && ortho) {
+    Surface s;
+    const dvec3 o = inv * dvec3(qx[0], qy[0], 10.0);
+    if (IntersectPlane(o, d_ortho_object, &s, false)) {
+      plane_normal = FacingNormal(rot * s.n, d_ortho);
+      plane_normal_known = true;
+    }
+  }
+  ForRows(frame.h, [&](int py) {
+    const size_t row = size_t(py) * frame.w;
+    for (int px = 0; px < frame.w; ++px) {
+      dvec3 o{0.0}, d{0.0};
+      if (ortho) {
+        o = dvec3(qx[px], qy[py], 10.0);
+        d = d_ortho;
+      } else {
+        o = dvec3(0, 0, cam.distance);
+        d = glm::normalize(dvec3(qx[px], qy[py], -cam.distance));
+      }
+      Surface s;
+      if (!IntersectAnalytic(scene.object, inv * o,
+                             ortho ? d_ortho_object : inv * d, &s, uv)) {
+        frame.texel[row + px] = kNoHit;
+        continue;
+      }
+      frame.Set(row + px,
+                plane_normal_known ? plane_normal : FacingNormal(rot * s.n, d),
+                mapper(s));
+    }
+  });
+}
+
+// The runs of hit samples of each row: counted per row, placed by a prefix
+// sum, written in parallel.
+void BuildSpans(const Frame& frame, GBuffer* g) {
+  std::vector<size_t> first_span(size_t(frame.h) + 1, 0);
+  ForRows(frame.h, [&](int py) {
+    const uint32_t* t = frame.texel + size_t(py) * frame.w;
+    size_t count = 0;
+    for (int px = 0; px < frame.w; ++px) {
+      count += t[px] != kNoHit && (px == 0 || t[px - 1] == kNoHit);
+    }
+    first_span[size_t(py) + 1] = count;
+  });
+  for (int py = 0; py < frame.h; ++py) first_span[py + 1] += first_span[py];
+  g->spans.resize(first_span[frame.h]);
+  ForRows(frame.h, [&](int py) {
+    const size_t row = size_t(py) * frame.w;
+    const uint32_t* t = frame.texel + row;
+    Span* out = g->spans.data() + first_span[py];
+    int px = 0;
+    while (px < frame.w) {
+      if (t[px] == kNoHit) {
+        ++px;
+        continue;
+      }
+      Span span{py, px, 0, row + px};
+      while (px < frame.w && t[px] != kNoHit) {
+        ++span.count;
+        ++px;
+      }
+      *out++ = span;
+    }
+  });
+}
+
+// Coverage of the width x height output pixels, `ss` x `ss` samples each.
+void ComputeCoverage(const Frame& frame, int width, int height, int ss,
+                     PixelCoverage* cov) {
+  const size_t npix = size_t(width) * height;
+  ReserveHuge(&cov->fraction, npix);
+  ReserveHuge(&cov->mask, npix);
+  cov->fraction.resize(npix);
+  cov->mask.resize(npix);
+  std::vector<int64_t> row_pixels(height, 0);
+  const int per_pixel = ss * ss;
+  ForRows(height, [&](int y) {
+    int64_t full = 0;
+    if (ss == 1) {  // one sample per pixel: coverage 0 or 1
+      const uint32_t* t = frame.texel + size_t(y) * width;
+      float* fraction = cov->fraction.data() + size_t(y) * width;
+      uint8_t* mask = cov->mask.data() + size_t(y) * width;
+      for (int x = 0; x < width; ++x) {
+        const bool hit = t[x] != kNoHit;
+        fraction[x] = hit ? 1.0f : 0.0f;
+        mask[x] = hit;
+        full += hit;
+      }
+      row_pixels[y] = full;
+      return;
+    }
+    for (int x = 0; x < width; ++x) {
+      int hits = 0;
+      for (int sy = 0; sy < ss; ++sy) {
+        const uint32_t* t =
+            frame.texel + (size_t(y) * ss + sy) * frame.w + size_t(x) * ss;
+        for (int sx = 0; sx < ss; ++sx) hits += t[sx] != kNoHit;
+      }
+      const size_t i = size_t(y) * width + x;
+      cov->fraction[i] = float(hits) / per_pixel;
+      cov->mask[i] = hits == per_pixel;
+      full += hits == per_pixel;
+    }
+    row_pixels[y] = full;
+  });
+  for (int64_t c : row_pixels) cov->object_pixels += c;
+}
+
 }  // namespace
 
 std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
@@ -467,29 +617,9 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
     return g;
   }
 
-  // The per-sample arrays, allocated once and first touched by the rows'
-  // own tasks.
   const size_t n = size_t(g->width) * g->height;
-  {
-    // Huge pages from 4 MiB on (below, the rounding would cost more than
-    // the faults).
-    constexpr size_t kHuge = size_t{2} << 20;
-    const bool huge = 16 * n >= 2 * kHuge;
-    const size_t align = huge ? kHuge : 64;
-    const size_t bytes = (16 * n + align - 1) / align * align;
-    void* p = std::aligned_alloc(align, bytes);
-    if (!p) throw std::bad_alloc();
-    // Advice only: an error changes nothing but the speed.
-    if (huge) ::madvise(p, bytes, MADV_HUGEPAGE);
-    g->storage = std::unique_ptr<void, void (*)(void*)>(p, std::free);
-    g->nx = static_cast<float*>(p);
-    g->ny = g->nx + n;
-    g->nz = g->ny + n;
-    g->texel = reinterpret_cast<uint32_t*>(g->nz + n);
-  }
+  AllocateSamples(n, g.get());
   Frame frame{g->width, g->height, g->nx, g->ny, g->nz, g->texel};
-  const bool uv = scene.mapping == Mapping::kUv;
-
   if (scene.object == ObjectKind::kMesh) {
     if (mesh) {
       RasterizeMesh(*mesh, rot, cam, mapper, &frame);
@@ -497,124 +627,10 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
       std::fill_n(frame.texel, n, kNoHit);
     }
   } else {
-    // The plane point of each column and row (Camera::PlanePoint, the
-    // same arithmetic), and what does not change from sample to sample
-    // of an orthographic camera: the ray direction and, for the plane,
-    // the normal.
-    std::vector<double> qx(frame.w), qy(frame.h);
-    for (int px = 0; px < frame.w; ++px) {
-      qx[px] = cam.PlanePoint(px + 0.5, 0.5).x;
-    }
-    for (int py = 0; py < frame.h; ++py) {
-      qy[py] = cam.PlanePoint(0.5, py + 0.5).y;
-    }
-    const bool ortho = scene.camera == CameraKind::kOrthographic;
-    const dvec3 d_ortho(0, 0, -1);
-    const dvec3 d_ortho_object = inv * d_ortho;
-    const bool plane = scene.object == ObjectKind::kPlane;
-    bool plane_normal_known = false;
-    dvec3 plane_normal{0.0};
-    if (plane && ortho) {
-      Surface s;
-      const dvec3 o = inv * dvec3(qx[0], qy[0], 10.0);
-      if (IntersectPlane(o, d_ortho_object, &s, false)) {
-        plane_normal = FacingNormal(rot * s.n, d_ortho);
-        plane_normal_known = true;
-      }
-    }
-    ForRows(frame.h, [&](int py) {
-      const size_t row = size_t(py) * frame.w;
-      for (int px = 0; px < frame.w; ++px) {
-        dvec3 o{0.0}, d{0.0};
-        if (ortho) {
-          o = dvec3(qx[px], qy[py], 10.0);
-          d = d_ortho;
-        } else {
-          o = dvec3(0, 0, cam.distance);
-          d = glm::normalize(dvec3(qx[px], qy[py], -cam.distance));
-        }
-        Surface s;
-        if (!IntersectAnalytic(scene.object, inv * o,
-                               ortho ? d_ortho_object : inv * d, &s, uv)) {
-          frame.texel[row + px] = kNoHit;
-          continue;
-        }
-        frame.Set(
-            row + px,
-            plane_normal_known ? plane_normal : FacingNormal(rot * s.n, d),
-            mapper(s));
-      }
-    });
+    TraceAnalytic(scene, cam, mapper, rot, inv, &frame);
   }
-
-  // Spans: counted per row, placed by a prefix sum, written in parallel.
-  std::vector<size_t> first_span(size_t(frame.h) + 1, 0);
-  ForRows(frame.h, [&](int py) {
-    const uint32_t* t = frame.texel + size_t(py) * frame.w;
-    size_t count = 0;
-    for (int px = 0; px < frame.w; ++px) {
-      count += t[px] != kNoHit && (px == 0 || t[px - 1] == kNoHit);
-    }
-    first_span[size_t(py) + 1] = count;
-  });
-  for (int py = 0; py < frame.h; ++py) first_span[py + 1] += first_span[py];
-  g->spans.resize(first_span[frame.h]);
-  ForRows(frame.h, [&](int py) {
-    const size_t row = size_t(py) * frame.w;
-    const uint32_t* t = frame.texel + row;
-    Span* out = g->spans.data() + first_span[py];
-    int px = 0;
-    while (px < frame.w) {
-      if (t[px] == kNoHit) {
-        ++px;
-        continue;
-      }
-      Span span{py, px, 0, row + px};
-      while (px < frame.w && t[px] != kNoHit) {
-        ++span.count;
-        ++px;
-      }
-      *out++ = span;
-    }
-  });
-
-  // Coverage of the output pixels.
-  ReserveHuge(&cov->fraction, npix);
-  ReserveHuge(&cov->mask, npix);
-  cov->fraction.resize(npix);
-  cov->mask.resize(npix);
-  std::vector<int64_t> row_pixels(height, 0);
-  const int per_pixel = ss * ss;
-  ForRows(height, [&](int y) {
-    int64_t full = 0;
-    if (ss == 1) {  // one sample per pixel: coverage 0 or 1
-      const uint32_t* t = frame.texel + size_t(y) * width;
-      float* fraction = cov->fraction.data() + size_t(y) * width;
-      uint8_t* mask = cov->mask.data() + size_t(y) * width;
-      for (int x = 0; x < width; ++x) {
-        const bool hit = t[x] != kNoHit;
-        fraction[x] = hit ? 1.0f : 0.0f;
-        mask[x] = hit;
-        full += hit;
-      }
-      row_pixels[y] = full;
-      return;
-    }
-    for (int x = 0; x < width; ++x) {
-      int hits = 0;
-      for (int sy = 0; sy < ss; ++sy) {
-        const uint32_t* t =
-            frame.texel + (size_t(y) * ss + sy) * frame.w + size_t(x) * ss;
-        for (int sx = 0; sx < ss; ++sx) hits += t[sx] != kNoHit;
-      }
-      const size_t i = size_t(y) * width + x;
-      cov->fraction[i] = float(hits) / per_pixel;
-      cov->mask[i] = hits == per_pixel;
-      full += hits == per_pixel;
-    }
-    row_pixels[y] = full;
-  });
-  for (int64_t c : row_pixels) cov->object_pixels += c;
+  BuildSpans(frame, g.get());
+  ComputeCoverage(frame, width, height, ss, cov.get());
   return g;
 }
 
