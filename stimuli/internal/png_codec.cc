@@ -537,25 +537,15 @@ size_t IsalCompress(const uint8_t* data, size_t size, std::string* out) {
 bool AdaptiveFilter(int level) { return level >= 10; }
 Filter FixedFilter(int level) { return level == 0 ? kNone : kPaeth; }
 
-}  // namespace
-
-Status EncodePng(int width, int height, int channels, int bit_depth,
-                 const float* pixels, int level,
-                 const std::vector<uint8_t>* mask, std::string* out,
-                 std::string_view color_chunks) {
-  if (width <= 0 || height <= 0 || channels < 1 || channels > 4 ||
-      (bit_depth != 8 && bit_depth != 16) || level < kMinPngLevel ||
-      level > kMaxPngLevel) {
-    return Status::Internal("bad PNG encoding parameters");
-  }
-  const size_t w = size_t(width), h = size_t(height);
+// The quantized rows of the image, each behind its filter byte: PNG's
+// uncompressed image data.
+std::vector<uint8_t> FilteredRows(size_t w, size_t h, int channels,
+                                  int bit_depth, const float* pixels,
+                                  int level) {
   const size_t samples = w * channels;
   const size_t bpp = size_t(channels) * (bit_depth / 8);
   const size_t row_bytes = w * bpp;
-  const size_t filtered_size = (row_bytes + 1) * h;
-
-  // Quantize row by row and filter into one buffer.
-  std::vector<uint8_t> filtered(filtered_size);
+  std::vector<uint8_t> filtered((row_bytes + 1) * h);
   std::vector<uint8_t> cur(row_bytes), prev(row_bytes, 0);
   std::vector<uint16_t> words(bit_depth == 16 ? samples : 0);
   std::vector<uint8_t> trial(AdaptiveFilter(level) ? row_bytes : 0);
@@ -593,34 +583,37 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
     }
     cur.swap(prev);
   }
+  return filtered;
+}
 
-  std::unique_ptr<libdeflate_compressor, void (*)(libdeflate_compressor*)>
-      compressor(libdeflate_alloc_compressor(level),
-                 libdeflate_free_compressor);
-  if (!compressor) return Status::Internal("out of memory (PNG encoder)");
-
-  std::string mask_chunk;
-  if (mask != nullptr && mask->size() == w * h &&
-      std::find(mask->begin(), mask->end(), 0) != mask->end()) {
-    const size_t row = (w + 7) / 8;
-    std::vector<uint8_t> bits(row * h, 0);
-    for (size_t y = 0; y < h; ++y) {
-      for (size_t x = 0; x < w; ++x) {
-        if ((*mask)[y * w + x]) bits[y * row + x / 8] |= 0x80 >> (x % 8);
-      }
-    }
-    mask_chunk.resize(
-        1 + libdeflate_zlib_compress_bound(compressor.get(), bits.size()));
-    mask_chunk[0] = static_cast<char>(kMaskVersion);
-    const size_t size =
-        libdeflate_zlib_compress(compressor.get(), bits.data(), bits.size(),
-                                 mask_chunk.data() + 1, mask_chunk.size() - 1);
-    if (size == 0) return Status::Internal("PNG compression failed");
-    mask_chunk.resize(1 + size);
+// The mask chunk's data (docs/STIMULI.md, "Image files"): its version byte
+// and the bit-packed mask, compressed; empty where no pixel is masked out.
+Status MaskChunk(size_t w, size_t h, const std::vector<uint8_t>* mask,
+                 libdeflate_compressor* compressor, std::string* chunk) {
+  chunk->clear();
+  if (mask == nullptr || mask->size() != w * h ||
+      std::find(mask->begin(), mask->end(), 0) == mask->end()) {
+    return Status::Ok();
   }
+  const size_t row = (w + 7) / 8;
+  std::vector<uint8_t> bits(row * h, 0);
+  for (size_t y = 0; y < h; ++y) {
+    for (size_t x = 0; x < w; ++x) {
+      if ((*mask)[y * w + x]) bits[y * row + x / 8] |= 0x80 >> (x % 8);
+    }
+  }
+  chunk->resize(1 + libdeflate_zlib_compress_bound(compressor, bits.size()));
+  (*chunk)[0] = static_cast<char>(kMaskVersion);
+  const size_t size =
+      libdeflate_zlib_compress(compressor, bits.data(), bits.size(),
+                               chunk->data() + 1, chunk->size() - 1);
+  if (size == 0) return Status::Internal("PNG compression failed");
+  chunk->resize(1 + size);
+  return Status::Ok();
+}
 
-  out->clear();
-  out->append(reinterpret_cast<const char*>(kSignature), 8);
+void AppendHeader(int width, int height, int channels, int bit_depth,
+                  std::string* out) {
   uint8_t ihdr[13];
   const uint32_t wh[2] = {uint32_t(width), uint32_t(height)};
   for (int k = 0; k < 2; ++k) {
@@ -633,30 +626,31 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   ihdr[10] = ihdr[11] = ihdr[12] = 0;  // deflate, adaptive filtering, no
                                        // interlace
   AppendChunk(out, "IHDR", ihdr, sizeof(ihdr));
-  out->append(color_chunks);
-  if (!mask_chunk.empty()) {
-    AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
-  }
+}
 
-  // The image data compressed straight into its IDAT chunk (length and CRC
-  // filled in after).
+// The image data compressed straight into its IDAT chunk (length and CRC
+// filled in after), or into several where it passes PNG's chunk limit.
+// Frees `filtered` once compressed.
+Status AppendImageData(int level, libdeflate_compressor* compressor,
+                       std::vector<uint8_t>* filtered, std::string* out) {
+  const size_t filtered_size = filtered->size();
   const size_t idat_at = out->size();
   Put32(out, 0);
   out->append("IDAT", 4);
   const size_t data_at = out->size();
   size_t idat_size = 0;
   if (UseIsal(level, filtered_size)) {
-    idat_size = IsalCompress(filtered.data(), filtered_size, out);
+    idat_size = IsalCompress(filtered->data(), filtered_size, out);
   }
   if (idat_size == 0) {  // other levels, or ISA-L could not
-    out->resize(data_at + libdeflate_zlib_compress_bound(compressor.get(),
-                                                         filtered_size));
-    idat_size = libdeflate_zlib_compress(compressor.get(), filtered.data(),
-                                         filtered_size, out->data() + data_at,
-                                         out->size() - data_at);
+    out->resize(data_at +
+                libdeflate_zlib_compress_bound(compressor, filtered_size));
+    idat_size =
+        libdeflate_zlib_compress(compressor, filtered->data(), filtered_size,
+                                 out->data() + data_at, out->size() - data_at);
   }
   if (idat_size == 0) return Status::Internal("PNG compression failed");
-  filtered = {};
+  *filtered = {};
   out->resize(data_at + idat_size);
   constexpr size_t kMaxChunk = size_t{1} << 30;
   if (idat_size <= kMaxChunk) {
@@ -671,6 +665,43 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
       AppendChunk(out, "IDAT", idat.data() + at,
                   std::min(kMaxChunk, idat_size - at));
     }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status EncodePng(int width, int height, int channels, int bit_depth,
+                 const float* pixels, int level,
+                 const std::vector<uint8_t>* mask, std::string* out,
+                 std::string_view color_chunks) {
+  if (width <= 0 || height <= 0 || channels < 1 || channels > 4 ||
+      (bit_depth != 8 && bit_depth != 16) || level < kMinPngLevel ||
+      level > kMaxPngLevel) {
+    return Status::Internal("bad PNG encoding parameters");
+  }
+  const size_t w = size_t(width), h = size_t(height);
+  std::vector<uint8_t> filtered =
+      FilteredRows(w, h, channels, bit_depth, pixels, level);
+  std::unique_ptr<libdeflate_compressor, void (*)(libdeflate_compressor*)>
+      compressor(libdeflate_alloc_compressor(level),
+                 libdeflate_free_compressor);
+  if (!compressor) return Status::Internal("out of memory (PNG encoder)");
+  std::string mask_chunk;
+  if (Status s = MaskChunk(w, h, mask, compressor.get(), &mask_chunk);
+      !s.ok()) {
+    return s;
+  }
+  out->clear();
+  out->append(reinterpret_cast<const char*>(kSignature), 8);
+  AppendHeader(width, height, channels, bit_depth, out);
+  out->append(color_chunks);
+  if (!mask_chunk.empty()) {
+    AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
+  }
+  if (Status s = AppendImageData(level, compressor.get(), &filtered, out);
+      !s.ok()) {
+    return s;
   }
   AppendChunk(out, "IEND", nullptr, 0);
   return Status::Ok();
