@@ -152,6 +152,126 @@ void RunWithThreads(int threads, F&& f) {
   }
 }
 
+// The irradiance of sample (col, row): the light's (`direct`), the sky's
+// through the hemisphere rays that escape, and one bounce of the light from
+// where the others hit.
+double SampleIrradiance(const Prepared& p, const ReferenceOptions& options,
+                        const std::vector<double>& direct, int col, int row,
+                        double ray_top) {
+  const Prepared& s = p;
+  const int n = s.n;
+  const int k = options.hemisphere_rays;
+  const double lo = s.min_height;
+  const size_t i = size_t(row) * n + col;
+  const double gx = s.gx[i], gy = s.gy[i];
+  const double inv = 1.0 / std::sqrt(gx * gx + gy * gy + 1.0);
+  const double nx = -gx * inv, ny = -gy * inv, nz = inv;
+  // A frame (t, b, n): t = n x (1,0,0) or (0,1,0) x n.
+  double tx, ty, tz;
+  if (std::abs(nx) < 0.9) {
+    tx = 0, ty = nz, tz = -ny;
+  } else {
+    tx = nz, ty = 0, tz = -nx;
+  }
+  const double tl = 1.0 / std::sqrt(tx * tx + ty * ty + tz * tz);
+  tx *= tl, ty *= tl, tz *= tl;
+  const double bx = ny * tz - nz * ty, by = nz * tx - nx * tz,
+               bz = nx * ty - ny * tx;
+  // Stratified directions, rotated by a per-sample random offset.
+  SplitMix64 rng(uint64_t(i) * 0x9e3779b97f4a7c15ULL + 0x2545f491ULL);
+  const double rotation = rng.Uniform();
+  int escaped = 0;
+  double bounce = 0;
+  for (int q = 0; q < k; ++q) {
+    const double u1 = (q + 0.5) / k;
+    double u2 = rotation + q * 0.6180339887498949;
+    u2 -= std::floor(u2);
+    const double rad = std::sqrt(u1), ang = 2.0 * M_PI * u2;
+    const double ax = rad * std::cos(ang), ay = rad * std::sin(ang),
+                 az = std::sqrt(1.0 - u1);
+    const double wx = ax * tx + ay * bx + az * nx;
+    const double wy = ax * ty + ay * by + az * ny;
+    const double wz = ax * tz + ay * bz + az * nz;
+    const double hl = std::sqrt(wx * wx + wy * wy);
+    if (hl < 1e-12) {
+      escaped += wz > 0;
+      continue;
+    }
+    const MarchView rv =
+        internal::MakeView(s.h.data(), p.h_transposed.data(), n, s.spacing,
+                           wx / hl, wy / hl, wz / hl);
+    // Rising rays end above the field; falling ones hit it before they are
+    // below its lowest point; level ones are given four periods.
+    int64_t j_end;
+    if (rv.rise > 0) {
+      j_end = std::numeric_limits<int64_t>::max();
+    } else if (rv.rise < 0) {
+      j_end = int64_t(std::ceil((s.h[i] - lo + 1.0) / -rv.rise)) + 2;
+    } else {
+      j_end = 4 * int64_t(n);
+    }
+    int c0, r0;
+    internal::ToView(rv, col, row, &c0, &r0);
+    int64_t hit = 0, unused = 0;
+    const MarchOutcome o =
+        internal::March(rv, c0, r0, s.h[i], 1, j_end, ray_top, &hit, &unused);
+    if (o == MarchOutcome::kBlocked) {
+      bounce += DirectAt(rv, direct, c0, r0, hit);
+    } else {
+      ++escaped;
+    }
+  }
+  double e = direct[i] + options.ambient * double(escaped) / k;
+  if (options.interreflection) e += options.albedo * bounce / k;
+  return e;
+}
+
+// The irradiance of every sample (SampleIrradiance), rows in parallel.
+std::vector<double> Irradiance(const Prepared& p,
+                               const ReferenceOptions& options,
+                               const std::vector<double>& direct) {
+  const int n = p.n;
+  std::vector<double> total(size_t(n) * n);
+  const double lo = p.min_height, hi = p.max_height;
+  const double ray_top = hi + internal::BoundMargin(lo, hi, 4.0 * n);
+  RunWithThreads(options.threads, [&] {
+    tbb::parallel_for(0, n, [&](int row) {
+      for (int col = 0; col < n; ++col) {
+        total[size_t(row) * n + col] =
+            SampleIrradiance(p, options, direct, col, row, ray_top);
+      }
+    });
+  });
+  return total;
+}
+
+// The output pixels: each the mean of its ss x ss samples' irradiance times
+// exposure and albedo, clipped at 1 (counted in result->clipped).
+void Resolve(const std::vector<double>& irradiance, int n, int size, int ss,
+             const ReferenceOptions& options, ReferenceResult* result) {
+  result->pixels.assign(size_t(size) * size, 0.0f);
+  std::atomic<int64_t> clipped{0};
+  const double gain = options.exposure * options.albedo / (ss * ss);
+  tbb::parallel_for(0, size, [&](int py) {
+    int64_t cl = 0;
+    for (int px = 0; px < size; ++px) {
+      double sum = 0;
+      for (int sy = 0; sy < ss; ++sy) {
+        const double* line = &irradiance[size_t(py * ss + sy) * n + px * ss];
+        for (int sx = 0; sx < ss; ++sx) sum += line[sx];
+      }
+      double v = gain * sum;
+      if (v > 1.0) {
+        v = 1.0;
+        ++cl;
+      }
+      result->pixels[size_t(py) * size + px] = float(v);
+    }
+    clipped += cl;
+  });
+  result->clipped = clipped;
+}
+
 }  // namespace
 
 std::string_view ShadowMethodName(ShadowMethod method) {
@@ -393,115 +513,14 @@ bool ReferenceRenderer::Render(const ReferenceOptions& options,
   const Prepared* prepared = impl_->Get(options, error);
   if (!prepared) return false;
   const Prepared& p = *prepared;
-  const Prepared& s = p;
-  const int n = s.n;
-  const int size = impl_->field->size();
-  const int ss = s.supersample;
-  const size_t count = size_t(n) * n;
   std::vector<double> direct;
   impl_->ShadowPass(p, options, result, &direct);
-
   // Sky and one bounce through cosine-weighted hemisphere rays.
-  std::vector<double> total;
   const bool rays = options.ambient > 0 || options.interreflection;
-  if (rays) {
-    total.resize(count);
-    const int k = options.hemisphere_rays;
-    const double lo = s.min_height, hi = s.max_height;
-    const double ray_top = hi + internal::BoundMargin(lo, hi, 4.0 * n);
-    RunWithThreads(options.threads, [&] {
-      tbb::parallel_for(0, n, [&](int row) {
-        for (int col = 0; col < n; ++col) {
-          const size_t i = size_t(row) * n + col;
-          const double gx = s.gx[i], gy = s.gy[i];
-          const double inv = 1.0 / std::sqrt(gx * gx + gy * gy + 1.0);
-          const double nx = -gx * inv, ny = -gy * inv, nz = inv;
-          // A frame (t, b, n): t = n x (1,0,0) or (0,1,0) x n.
-          double tx, ty, tz;
-          if (std::abs(nx) < 0.9) {
-            tx = 0, ty = nz, tz = -ny;
-          } else {
-            tx = nz, ty = 0, tz = -nx;
-          }
-          const double tl = 1.0 / std::sqrt(tx * tx + ty * ty + tz * tz);
-          tx *= tl, ty *= tl, tz *= tl;
-          const double bx = ny * tz - nz * ty, by = nz * tx - nx * tz,
-                       bz = nx * ty - ny * tx;
-          // Stratified directions, rotated by a per-sample random offset.
-          SplitMix64 rng(uint64_t(i) * 0x9e3779b97f4a7c15ULL + 0x2545f491ULL);
-          const double rotation = rng.Uniform();
-          int escaped = 0;
-          double bounce = 0;
-          for (int q = 0; q < k; ++q) {
-            const double u1 = (q + 0.5) / k;
-            double u2 = rotation + q * 0.6180339887498949;
-            u2 -= std::floor(u2);
-            const double rad = std::sqrt(u1), ang = 2.0 * M_PI * u2;
-            const double ax = rad * std::cos(ang), ay = rad * std::sin(ang),
-                         az = std::sqrt(1.0 - u1);
-            const double wx = ax * tx + ay * bx + az * nx;
-            const double wy = ax * ty + ay * by + az * ny;
-            const double wz = ax * tz + ay * bz + az * nz;
-            const double hl = std::sqrt(wx * wx + wy * wy);
-            if (hl < 1e-12) {
-              escaped += wz > 0;
-              continue;
-            }
-            const MarchView rv =
-                internal::MakeView(s.h.data(), p.h_transposed.data(), n,
-                                   s.spacing, wx / hl, wy / hl, wz / hl);
-            // Rising rays end above the field; falling ones hit it before
-            // they are below its lowest point; level ones are given four
-            // periods.
-            int64_t j_end;
-            if (rv.rise > 0) {
-              j_end = std::numeric_limits<int64_t>::max();
-            } else if (rv.rise < 0) {
-              j_end = int64_t(std::ceil((s.h[i] - lo + 1.0) / -rv.rise)) + 2;
-            } else {
-              j_end = 4 * int64_t(n);
-            }
-            int c0, r0;
-            internal::ToView(rv, col, row, &c0, &r0);
-            int64_t hit = 0, unused = 0;
-            const MarchOutcome o = internal::March(rv, c0, r0, s.h[i], 1, j_end,
-                                                   ray_top, &hit, &unused);
-            if (o == MarchOutcome::kBlocked) {
-              bounce += DirectAt(rv, direct, c0, r0, hit);
-            } else {
-              ++escaped;
-            }
-          }
-          double e = direct[i] + options.ambient * double(escaped) / k;
-          if (options.interreflection) e += options.albedo * bounce / k;
-          total[i] = e;
-        }
-      });
-    });
-  }
-  const std::vector<double>& irradiance = rays ? total : direct;
-
-  result->pixels.assign(size_t(size) * size, 0.0f);
-  std::atomic<int64_t> clipped{0};
-  const double gain = options.exposure * options.albedo / (ss * ss);
-  tbb::parallel_for(0, size, [&](int py) {
-    int64_t cl = 0;
-    for (int px = 0; px < size; ++px) {
-      double sum = 0;
-      for (int sy = 0; sy < ss; ++sy) {
-        const double* line = &irradiance[size_t(py * ss + sy) * n + px * ss];
-        for (int sx = 0; sx < ss; ++sx) sum += line[sx];
-      }
-      double v = gain * sum;
-      if (v > 1.0) {
-        v = 1.0;
-        ++cl;
-      }
-      result->pixels[size_t(py) * size + px] = float(v);
-    }
-    clipped += cl;
-  });
-  result->clipped = clipped;
+  const std::vector<double> total =
+      rays ? Irradiance(p, options, direct) : std::vector<double>();
+  Resolve(rays ? total : direct, p.n, impl_->field->size(), p.supersample,
+          options, result);
   return true;
 }
 
