@@ -370,6 +370,127 @@ struct GlRenderer::Impl {
     return true;
   }
 
+  // The cache entry of `texture`, made (evicting the least recently used
+  // where the cache is full) if it has none.
+  TextureEntry& EntryFor(const TexturePtr& texture) {
+    auto it = textures.find(texture->id());
+    if (it == textures.end()) {
+      if (textures.size() >= kMaxTextures) {
+        auto oldest = std::min_element(
+            textures.begin(), textures.end(), [](const auto& a, const auto& b) {
+              return a.second.last_use < b.second.last_use;
+            });
+        textures.erase(oldest);
+      }
+      it = textures.emplace(texture->id(), TextureEntry{}).first;
+      it->second.width = texture->width();
+      it->second.height = texture->height();
+      it->second.color = texture->is_color();
+    }
+    it->second.last_use = ++clock;
+    return it->second;
+  }
+
+  // t and the colour gains (the same in every mode's tables), computed when
+  // first asked for.
+  struct BaseTables {
+    const TexturePtr& texture;
+    ShadingParams diffuse;
+    TableCache* cache;
+    std::shared_ptr<const ShadingTables> tables;
+    const ShadingTables& Get() {
+      if (!tables) tables = GetShadingTables(texture, diffuse, cache);
+      return *tables;
+    }
+  };
+
+  // t and the colour gains uploaded: once per texture, and once more with
+  // mip levels when first filtered.
+  void UploadBase(TextureEntry& e, const ShadingParams& shading, bool mipmap,
+                  BaseTables* base) {
+    const int w = e.width, h = e.height;
+    const bool color = e.color;
+    const bool want_t_mips = mipmap && (shading.mode == Mode::kWarp ||
+                                        shading.mode == Mode::kDiffuse);
+    if (e.t && !(want_t_mips && !e.t_mipmapped)) return;
+    const bool first = !e.t;
+    if (first) e.t = internal::MakeTexture();
+    UploadFloatTexture(e.t.get(), GL_R32F, GL_RED, 1, w, h,
+                       base->Get().t.data(), want_t_mips && !color);
+    if (color && first) {
+      e.gain = internal::MakeTexture();
+      UploadFloatTexture(e.gain.get(), GL_RGB32F, GL_RGB, 3, w, h,
+                         base->Get().color_gain.data(), false);
+    }
+    if (color && want_t_mips) {
+      const std::vector<float>& t = base->Get().t;
+      const std::vector<float>& gain = base->Get().color_gain;
+      std::vector<float> rgb(gain.size());
+      for (size_t i = 0; i < t.size(); ++i) {
+        for (int c = 0; c < 3; ++c) rgb[3 * i + c] = gain[3 * i + c] * t[i];
+      }
+      e.t_rgb = internal::MakeTexture();
+      UploadFloatTexture(e.t_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h, rgb.data(),
+                         true);
+    }
+    if (want_t_mips) {
+      e.t_mipmapped = true;
+      ++counters.mipmap_uploads;
+    }
+    if (first) ++counters.texture_uploads;
+  }
+
+  // The 2.5D tables (a, b) for `shading`, uploaded where the entry's are
+  // for other parameters or lack the mip levels asked for.
+  void UploadAb(const TexturePtr& texture, TextureEntry& e,
+                const ShadingParams& shading, bool mipmap, BaseTables* base) {
+    const int w = e.width, h = e.height;
+    const bool color = e.color;
+    const AbKey key{shading.s, shading.profile, shading.fiducial.kind,
+                    shading.fiducial.kind == Fiducial::Kind::kValue
+                        ? shading.fiducial.value
+                        : 0.0};
+    const bool fresh = !e.ab || !(e.ab_key == key);
+    if (!fresh && !(mipmap && !e.ab_mipmapped)) return;
+    if (fresh) e.ab_tables = GetShadingTables(texture, shading, &table_cache());
+    if (!e.ab) e.ab = internal::MakeTexture();
+    const std::vector<float> ab = e.ab_tables->AbFloat();
+    UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h, ab.data(),
+                       mipmap && !color);
+    e.ab_mipmapped = mipmap;
+    e.ab_key = key;
+    if (mipmap && color) {
+      const std::vector<float>& gain = base->Get().color_gain;
+      std::vector<float> a(gain.size()), b(gain.size());
+      for (size_t i = 0; i < ab.size() / 2; ++i) {
+        for (int c = 0; c < 3; ++c) {
+          a[3 * i + c] = gain[3 * i + c] * ab[2 * i];
+          b[3 * i + c] = gain[3 * i + c] * ab[2 * i + 1];
+        }
+      }
+      e.a_rgb = internal::MakeTexture();
+      e.b_rgb = internal::MakeTexture();
+      UploadFloatTexture(e.a_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h, a.data(),
+                         true);
+      UploadFloatTexture(e.b_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h, b.data(),
+                         true);
+    }
+    if (mipmap) ++counters.mipmap_uploads;
+    if (fresh) ++counters.table_uploads;
+  }
+
+  // The blackshot clipping cosines for `shading`'s roughness.
+  void UploadBlackshot(const TexturePtr& texture, TextureEntry& e,
+                       const ShadingParams& shading) {
+    if (e.black && e.black_roughness == shading.roughness) return;
+    e.black_tables = GetShadingTables(texture, shading, &table_cache());
+    if (!e.black) e.black = internal::MakeTexture();
+    UploadFloatTexture(e.black.get(), GL_R32F, GL_RED, 1, e.width, e.height,
+                       e.black_tables->black_cos.data(), false);
+    e.black_roughness = shading.roughness;
+    ++counters.table_uploads;
+  }
+
   // The texture's GL tables for `shading`, uploaded if needed; the mode's
   // skip cosine and warnings.
   bool PrepareTexture(const TexturePtr& texture, const ShadingParams& shading,
@@ -382,119 +503,25 @@ struct GlRenderer::Impl {
                std::to_string(max_texture_size);
       return false;
     }
-    auto it = textures.find(texture->id());
-    if (it == textures.end()) {
-      if (textures.size() >= kMaxTextures) {
-        auto oldest = std::min_element(
-            textures.begin(), textures.end(), [](const auto& a, const auto& b) {
-              return a.second.last_use < b.second.last_use;
-            });
-        textures.erase(oldest);
-      }
-      it = textures.emplace(texture->id(), TextureEntry{}).first;
-      it->second.width = w;
-      it->second.height = h;
-      it->second.color = texture->is_color();
-    }
-    TextureEntry& e = it->second;
-    e.last_use = ++clock;
-    const bool color = e.color;
-
-    // t and the colour gains (the same in every mode's tables): once per
-    // texture, and once more with mip levels when first filtered.
-    ShadingParams diffuse = shading;
-    diffuse.mode = Mode::kDiffuse;
-    std::shared_ptr<const ShadingTables> base;
-    auto base_tables = [&] {
-      if (!base) base = GetShadingTables(texture, diffuse, &table_cache());
-      return base;
-    };
-    const bool want_t_mips = mipmap && (shading.mode == Mode::kWarp ||
-                                        shading.mode == Mode::kDiffuse);
-    if (!e.t || (want_t_mips && !e.t_mipmapped)) {
-      const bool first = !e.t;
-      if (first) e.t = internal::MakeTexture();
-      UploadFloatTexture(e.t.get(), GL_R32F, GL_RED, 1, w, h,
-                         base_tables()->t.data(), want_t_mips && !color);
-      if (color && first) {
-        e.gain = internal::MakeTexture();
-        UploadFloatTexture(e.gain.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                           base_tables()->color_gain.data(), false);
-      }
-      if (color && want_t_mips) {
-        const std::vector<float>& t = base_tables()->t;
-        const std::vector<float>& gain = base_tables()->color_gain;
-        std::vector<float> rgb(gain.size());
-        for (size_t i = 0; i < t.size(); ++i) {
-          for (int c = 0; c < 3; ++c) rgb[3 * i + c] = gain[3 * i + c] * t[i];
-        }
-        e.t_rgb = internal::MakeTexture();
-        UploadFloatTexture(e.t_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                           rgb.data(), true);
-      }
-      if (want_t_mips) {
-        e.t_mipmapped = true;
-        ++counters.mipmap_uploads;
-      }
-      if (first) ++counters.texture_uploads;
-    }
-
+    TextureEntry& e = EntryFor(texture);
+    BaseTables base{texture, shading, &table_cache(), nullptr};
+    base.diffuse.mode = Mode::kDiffuse;
+    UploadBase(e, shading, mipmap, &base);
     warnings->clear();
     switch (shading.mode) {
       case Mode::kWarp:
         *skip_cos = -2.0f;  // never skipped
         break;
       case Mode::kDiffuse:
-        *skip_cos = base_tables()->skip_cos;
+        *skip_cos = base.Get().skip_cos;
         break;
-      case Mode::k25D: {
-        const AbKey key{shading.s, shading.profile, shading.fiducial.kind,
-                        shading.fiducial.kind == Fiducial::Kind::kValue
-                            ? shading.fiducial.value
-                            : 0.0};
-        const bool fresh = !e.ab || !(e.ab_key == key);
-        if (fresh || (mipmap && !e.ab_mipmapped)) {
-          if (fresh) {
-            e.ab_tables = GetShadingTables(texture, shading, &table_cache());
-          }
-          if (!e.ab) e.ab = internal::MakeTexture();
-          const std::vector<float> ab = e.ab_tables->AbFloat();
-          UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h, ab.data(),
-                             mipmap && !color);
-          e.ab_mipmapped = mipmap;
-          e.ab_key = key;
-          if (mipmap && color) {
-            const std::vector<float>& gain = base_tables()->color_gain;
-            std::vector<float> a(gain.size()), b(gain.size());
-            for (size_t i = 0; i < ab.size() / 2; ++i) {
-              for (int c = 0; c < 3; ++c) {
-                a[3 * i + c] = gain[3 * i + c] * ab[2 * i];
-                b[3 * i + c] = gain[3 * i + c] * ab[2 * i + 1];
-              }
-            }
-            e.a_rgb = internal::MakeTexture();
-            e.b_rgb = internal::MakeTexture();
-            UploadFloatTexture(e.a_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                               a.data(), true);
-            UploadFloatTexture(e.b_rgb.get(), GL_RGB32F, GL_RGB, 3, w, h,
-                               b.data(), true);
-          }
-          if (mipmap) ++counters.mipmap_uploads;
-          if (fresh) ++counters.table_uploads;
-        }
+      case Mode::k25D:
+        UploadAb(texture, e, shading, mipmap, &base);
         *skip_cos = e.ab_tables->skip_cos;
         *warnings = e.ab_tables->warnings;
         break;
-      }
       case Mode::kBlackshot:
-        if (!e.black || e.black_roughness != shading.roughness) {
-          e.black_tables = GetShadingTables(texture, shading, &table_cache());
-          if (!e.black) e.black = internal::MakeTexture();
-          UploadFloatTexture(e.black.get(), GL_R32F, GL_RED, 1, w, h,
-                             e.black_tables->black_cos.data(), false);
-          e.black_roughness = shading.roughness;
-          ++counters.table_uploads;
-        }
+        UploadBlackshot(texture, e, shading);
         *skip_cos = e.black_tables->skip_cos;
         *warnings = e.black_tables->warnings;
         break;
