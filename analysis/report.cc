@@ -476,9 +476,9 @@ class Writer {
            "threshold, slope, kappa and k)";
   }
 
-  Status FitsJson() {
-    const PsychometricFitOptions& fo = s_->fit_options;
-    json root;
+  // fits.json's "input": the files read (with their SHA-256), the
+  // observers and the columns.
+  json InputJson() const {
     json files = json::array();
     for (size_t i = 0; i < s_->input.files.size(); ++i) {
       const auto& [path, kind] = s_->input.files[i];
@@ -488,6 +488,19 @@ class Writer {
                        {"read_as", kind},
                        {"sha256", hash.empty() ? json(nullptr) : json(hash)}});
     }
+    return {{"kind", InputKindName(s_->input.kind)},
+            {"files", files},
+            {"observers", s_->input.observers},
+            {"condition_columns", s_->input.condition_columns},
+            {"x_column", s_->input.kind == InputKind::kTrialLog
+                             ? o_.input.x_column
+                             : std::string("x")}};
+  }
+
+  // fits.json's "options": the fit options, with the estimator, standard
+  // errors and intervals in words.
+  json OptionsJson() const {
+    const PsychometricFitOptions& fo = s_->fit_options;
     auto rate = [](const RateOption& r) {
       return r.free
                  ? json{{"free", true}, {"lower", r.lower}, {"upper", r.upper}}
@@ -495,17 +508,7 @@ class Writer {
     };
     json models = json::array();
     for (ThetaModel m : fo.models) models.push_back(ThetaModelName(m));
-    root["provenance"] = {{"software", o_.provenance.software},
-                          {"command_line", o_.provenance.command_line},
-                          {"started", o_.provenance.started}};
-    root["input"] = {{"kind", InputKindName(s_->input.kind)},
-                     {"files", files},
-                     {"observers", s_->input.observers},
-                     {"condition_columns", s_->input.condition_columns},
-                     {"x_column", s_->input.kind == InputKind::kTrialLog
-                                      ? o_.input.x_column
-                                      : std::string("x")}};
-    root["options"] = {
+    return {
         {"family", FamilyName(fo.family)},
         {"guess", rate(fo.guess)},
         {"lapse", rate(fo.lapse)},
@@ -526,57 +529,65 @@ class Writer {
              "where the information is near singular"},
         {"intervals", IntervalsInWords()},
         {"bootstrap_intervals", BootstrapInWords()}};
-    json fits = json::array();
-    for (const GroupFit& g : s_->fits) {
-      json cond = json::object();
-      for (size_t i = 0; i < g.data.condition.size(); ++i) {
-        cond[s_->input.condition_columns[i]] = g.data.condition[i];
-      }
-      json ms = json::array();
-      for (const ModelFit& m : g.fit.models) {
-        json mj = {{"model", ThetaModelName(m.model)},
-                   {"fitted", m.fitted},
-                   {"converged", m.fitted && m.converged},
-                   {"flags", m.flags},
-                   {"prior", m.prior},
-                   {"warnings", m.warnings}};
-        if (m.fitted) {
-          mj["loglik"] = J(m.loglik);
-          mj["deviance"] = J(m.deviance);
-          mj["deviance_df"] = m.deviance_df;
-          mj["deviance_p_chi2"] = J(m.deviance_p_chi2);
-          mj["deviance_p_mc"] = J(m.deviance_p_mc);
-          mj["aic"] = J(m.aic);
-          mj["ml_loglik"] = J(m.ml_loglik);
-          mj["n_free_parameters"] = m.num_free_parameters;
-          mj["n_observations"] = m.num_observations;
-          mj["bootstrap_ok"] = m.bootstrap_ok;
-          mj["bootstrap_cancelled"] = m.bootstrap_cancelled;
-          if (m.model == ThetaModel::kTanPower) {
-            mj["kappa"] = J(m.kappa);
-            mj["k"] = J(m.k);
-          }
-          json cs = json::array();
-          for (const CurveFit& c : m.curves) cs.push_back(CurveJson(c));
-          mj["curves"] = cs;
-        }
-        ms.push_back(mj);
-      }
-      json tests = json::array();
-      for (const ModelComparison& c : g.fit.comparisons) {
-        tests.push_back({{"reduced", ThetaModelName(c.reduced)},
-                         {"full", ThetaModelName(c.full)},
-                         {"lr_statistic", J(c.statistic)},
-                         {"df", c.df},
-                         {"p_value", J(c.p_value)}});
-      }
-      fits.push_back({{"observer", g.data.observer},
-                      {"condition", cond},
-                      {"models", ms},
-                      {"tests", tests},
-                      {"warnings", g.fit.warnings}});
+  }
+
+  // One model of a group in fits.json: its fit statistics and curves (only
+  // when it was fitted).
+  json ModelJson(const ModelFit& m) const {
+    json mj = {{"model", ThetaModelName(m.model)},
+               {"fitted", m.fitted},
+               {"converged", m.fitted && m.converged},
+               {"flags", m.flags},
+               {"prior", m.prior},
+               {"warnings", m.warnings}};
+    if (!m.fitted) return mj;
+    mj["loglik"] = J(m.loglik);
+    mj["deviance"] = J(m.deviance);
+    mj["deviance_df"] = m.deviance_df;
+    mj["deviance_p_chi2"] = J(m.deviance_p_chi2);
+    mj["deviance_p_mc"] = J(m.deviance_p_mc);
+    mj["aic"] = J(m.aic);
+    mj["ml_loglik"] = J(m.ml_loglik);
+    mj["n_free_parameters"] = m.num_free_parameters;
+    mj["n_observations"] = m.num_observations;
+    mj["bootstrap_ok"] = m.bootstrap_ok;
+    mj["bootstrap_cancelled"] = m.bootstrap_cancelled;
+    if (m.model == ThetaModel::kTanPower) {
+      mj["kappa"] = J(m.kappa);
+      mj["k"] = J(m.k);
     }
-    root["fits"] = fits;
+    json cs = json::array();
+    for (const CurveFit& c : m.curves) cs.push_back(CurveJson(c));
+    mj["curves"] = cs;
+    return mj;
+  }
+
+  // One group (observer and condition) in fits.json's "fits": its models
+  // and the likelihood-ratio tests between them.
+  json GroupFitJson(const GroupFit& g) const {
+    json cond = json::object();
+    for (size_t i = 0; i < g.data.condition.size(); ++i) {
+      cond[s_->input.condition_columns[i]] = g.data.condition[i];
+    }
+    json ms = json::array();
+    for (const ModelFit& m : g.fit.models) ms.push_back(ModelJson(m));
+    json tests = json::array();
+    for (const ModelComparison& c : g.fit.comparisons) {
+      tests.push_back({{"reduced", ThetaModelName(c.reduced)},
+                       {"full", ThetaModelName(c.full)},
+                       {"lr_statistic", J(c.statistic)},
+                       {"df", c.df},
+                       {"p_value", J(c.p_value)}});
+    }
+    return {{"observer", g.data.observer},
+            {"condition", cond},
+            {"models", ms},
+            {"tests", tests},
+            {"warnings", g.fit.warnings}};
+  }
+
+  // fits.json's "group": the statistics across observers.
+  json GroupStatisticsJson() const {
     json group = json::array();
     for (const GroupStatistic& g : s_->group) {
       group.push_back({{"model", ThetaModelName(g.model)},
@@ -590,7 +601,11 @@ class Writer {
                        {"sd", J(g.sd)},
                        {"sem", J(g.sem)}});
     }
-    root["group"] = group;
+    return group;
+  }
+
+  // fits.json's "scaling": one entry per paired-comparison scaling method.
+  json ScalingJson() const {
     json scaling = json::array();
     for (const ScalingResult& r : s_->scaling) {
       json items = json::array();
@@ -615,7 +630,21 @@ class Writer {
            {"bootstrap_ok", r.bootstrap_ok},
            {"warnings", r.warnings}});
     }
-    root["scaling"] = scaling;
+    return scaling;
+  }
+
+  Status FitsJson() {
+    json root;
+    root["provenance"] = {{"software", o_.provenance.software},
+                          {"command_line", o_.provenance.command_line},
+                          {"started", o_.provenance.started}};
+    root["input"] = InputJson();
+    root["options"] = OptionsJson();
+    json fits = json::array();
+    for (const GroupFit& g : s_->fits) fits.push_back(GroupFitJson(g));
+    root["fits"] = fits;
+    root["group"] = GroupStatisticsJson();
+    root["scaling"] = ScalingJson();
     root["cancelled"] =
         s_->cancelled.empty() ? json(nullptr) : json(s_->cancelled);
     if (!s_->population.empty()) {
