@@ -681,9 +681,9 @@ class Writer {
            "; dot area ~ trials";
   }
 
-  // Plots of one group; their stems (without extension).
-  std::vector<std::string> GroupPlots(const GroupFit& g, std::string* error) {
-    std::vector<std::string> stems;
+  // The model a group's curve plot shows: the independent model, else the
+  // first fitted one; null when no model was fitted.
+  static const ModelFit* ShownModel(const GroupFit& g) {
     const ModelFit* shown = g.fit.Find(ThetaModel::kIndependent);
     if (!shown || !shown->fitted) {
       for (const ModelFit& m : g.fit.models) {
@@ -693,92 +693,136 @@ class Writer {
         }
       }
     }
-    if (!shown || !shown->fitted) return stems;
+    if (!shown || !shown->fitted) return nullptr;
+    return shown;
+  }
+
+  // The title of a group's plots: its observer and condition.
+  std::string GroupTitle(const GroupFit& g) const {
     std::string title = "observer " + g.data.observer;
     for (size_t i = 0; i < g.data.condition.size(); ++i) {
       title +=
           ", " + s_->input.condition_columns[i] + " " + g.data.condition[i];
     }
+    return title;
+  }
+
+  // One angle of a curve plot: the observed proportions and the fitted
+  // curve with its band.
+  static CurveSeries CurveSeriesFor(const GroupFit& g, const CurveFit& c) {
+    CurveSeries s;
+    s.label = c.theta_deg ? "θ = " + Short(c.theta_deg, 6) + "°"
+                          : std::string("all trials");
+    for (const CurveData& d : g.data.curves) {
+      if (d.theta_deg != c.theta_deg) continue;
+      for (const BinomialPoint& p : d.points) {
+        if (p.n == 0) continue;
+        s.x.push_back(p.x);
+        s.proportion.push_back(static_cast<double>(p.k) / p.n);
+        s.n.push_back(static_cast<int>(std::min<int64_t>(p.n, 1 << 30)));
+      }
+    }
+    s.fit_x = c.band_x;
+    s.fit_y = c.band_psi;
+    s.band_lo = c.band_lo;
+    s.band_hi = c.band_hi;
+    return s;
+  }
+
+  // The psychometric curves of one group under the model `shown`.
+  CurvePlot GroupCurvePlot(const GroupFit& g, const ModelFit& shown,
+                           const std::string& title) const {
     // A curve plot stays readable up to a dozen angles.
     constexpr size_t kMaxCurvesPlotted = 12;
     CurvePlot cp;
     cp.title = title;
     cp.x_label = XLabel();
-    cp.note = BandNote(*shown);
-    if (shown->curves.size() > kMaxCurvesPlotted) {
+    cp.note = BandNote(shown);
+    if (shown.curves.size() > kMaxCurvesPlotted) {
       cp.note += "; the first " + std::to_string(kMaxCurvesPlotted) + " of " +
-                 std::to_string(shown->curves.size()) + " angles";
+                 std::to_string(shown.curves.size()) + " angles";
     }
-    for (const CurveFit& c : shown->curves) {
+    for (const CurveFit& c : shown.curves) {
       if (cp.series.size() >= kMaxCurvesPlotted) break;
-      CurveSeries s;
-      s.label = c.theta_deg ? "θ = " + Short(c.theta_deg, 6) + "°"
-                            : std::string("all trials");
-      for (const CurveData& d : g.data.curves) {
-        if (d.theta_deg != c.theta_deg) continue;
-        for (const BinomialPoint& p : d.points) {
-          if (p.n == 0) continue;
-          s.x.push_back(p.x);
-          s.proportion.push_back(static_cast<double>(p.k) / p.n);
-          s.n.push_back(static_cast<int>(std::min<int64_t>(p.n, 1 << 30)));
-        }
-      }
-      s.fit_x = c.band_x;
-      s.fit_y = c.band_psi;
-      s.band_lo = c.band_lo;
-      s.band_hi = c.band_hi;
-      cp.series.push_back(std::move(s));
+      cp.series.push_back(CurveSeriesFor(g, c));
     }
+    return cp;
+  }
+
+  // The words for the threshold bars of a threshold plot.
+  static const char* BarIntervalName(IntervalKind kind) {
+    return kind == IntervalKind::kProfile      ? "profile-likelihood"
+           : kind == IntervalKind::kPosterior  ? "posterior"
+           : kind == IntervalKind::kWald       ? "Wald"
+           : kind == IntervalKind::kPercentile ? "bootstrap percentile"
+                                               : "no";
+  }
+
+  // The fitted tan-power threshold across the plotted angles (5 degrees
+  // beyond them, within [2, 88]) on a threshold plot.
+  static void AddTanPowerCurve(const ModelFit& tan, ThresholdPlot* tp) {
+    double lo = 90, hi = 0;
+    for (double t : tp->theta_deg) {
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+    }
+    lo = std::max(lo - 5, 2.0);
+    hi = std::min(hi + 5, 88.0);
+    for (int i = 0; i <= 100; ++i) {
+      const double th = lo + (hi - lo) * i / 100;
+      tp->fit_theta_deg.push_back(th);
+      tp->fit_threshold.push_back(
+          TanPowerThreshold(*tan.kappa.value, *tan.k.value, th));
+    }
+    tp->fit_label = "tan-power: κ = " + Short(tan.kappa.value) +
+                    ", k = " + Short(tan.k.value, 3);
+  }
+
+  // Threshold against angle under the independent model `ind`, with the
+  // tan-power curve when that model was fitted.
+  ThresholdPlot GroupThresholdPlot(const GroupFit& g, const ModelFit& ind,
+                                   const std::string& title) const {
+    ThresholdPlot tp;
+    tp.title = title;
+    tp.y_label = "threshold " + XLabel() + " (F = 0.5)";
+    IntervalKind kind = IntervalKind::kNone;
+    for (const CurveFit& c : ind.curves) {
+      if (!c.theta_deg || !c.threshold.value) continue;
+      tp.theta_deg.push_back(*c.theta_deg);
+      tp.threshold.push_back(*c.threshold.value);
+      tp.lo.push_back(c.threshold.lo);
+      tp.hi.push_back(c.threshold.hi);
+      if (c.threshold.interval != IntervalKind::kNone) {
+        kind = c.threshold.interval;
+      }
+    }
+    tp.note = "bars: " + Percent(s_->fit_options.ci_level) + " " +
+              BarIntervalName(kind) +
+              " intervals; a bar cut at the frame runs beyond it";
+    const ModelFit* tan = g.fit.Find(ThetaModel::kTanPower);
+    if (tan && tan->fitted && tan->kappa.value && tan->k.value) {
+      AddTanPowerCurve(*tan, &tp);
+    }
+    return tp;
+  }
+
+  // Plots of one group; their stems (without extension).
+  std::vector<std::string> GroupPlots(const GroupFit& g, std::string* error) {
+    std::vector<std::string> stems;
+    const ModelFit* shown = ShownModel(g);
+    if (!shown) return stems;
+    const std::string title = GroupTitle(g);
     const std::string stem = "curves_" + Tag(g);
-    if (!WriteCurvePlot(cp, (fs::path(o_.out_dir) / stem).string(), error)) {
+    if (!WriteCurvePlot(GroupCurvePlot(g, *shown, title),
+                        (fs::path(o_.out_dir) / stem).string(), error)) {
       return {};
     }
     stems.push_back(stem);
-    // Threshold against angle.
     const ModelFit* ind = g.fit.Find(ThetaModel::kIndependent);
     if (s_->input.has_theta && ind && ind->fitted && ind->curves.size() >= 2) {
-      ThresholdPlot tp;
-      tp.title = title;
-      tp.y_label = "threshold " + XLabel() + " (F = 0.5)";
-      IntervalKind kind = IntervalKind::kNone;
-      for (const CurveFit& c : ind->curves) {
-        if (!c.theta_deg || !c.threshold.value) continue;
-        tp.theta_deg.push_back(*c.theta_deg);
-        tp.threshold.push_back(*c.threshold.value);
-        tp.lo.push_back(c.threshold.lo);
-        tp.hi.push_back(c.threshold.hi);
-        if (c.threshold.interval != IntervalKind::kNone) {
-          kind = c.threshold.interval;
-        }
-      }
-      tp.note = "bars: " + Percent(s_->fit_options.ci_level) + " " +
-                (kind == IntervalKind::kProfile      ? "profile-likelihood"
-                 : kind == IntervalKind::kPosterior  ? "posterior"
-                 : kind == IntervalKind::kWald       ? "Wald"
-                 : kind == IntervalKind::kPercentile ? "bootstrap percentile"
-                                                     : "no") +
-                " intervals; a bar cut at the frame runs beyond it";
-      const ModelFit* tan = g.fit.Find(ThetaModel::kTanPower);
-      if (tan && tan->fitted && tan->kappa.value && tan->k.value) {
-        double lo = 90, hi = 0;
-        for (double t : tp.theta_deg) {
-          lo = std::min(lo, t);
-          hi = std::max(hi, t);
-        }
-        lo = std::max(lo - 5, 2.0);
-        hi = std::min(hi + 5, 88.0);
-        for (int i = 0; i <= 100; ++i) {
-          const double th = lo + (hi - lo) * i / 100;
-          tp.fit_theta_deg.push_back(th);
-          tp.fit_threshold.push_back(
-              TanPowerThreshold(*tan->kappa.value, *tan->k.value, th));
-        }
-        tp.fit_label = "tan-power: κ = " + Short(tan->kappa.value) +
-                       ", k = " + Short(tan->k.value, 3);
-      }
       const std::string tstem = "thresholds_" + Tag(g);
-      if (!WriteThresholdPlot(tp, (fs::path(o_.out_dir) / tstem).string(),
-                              error)) {
+      if (!WriteThresholdPlot(GroupThresholdPlot(g, *ind, title),
+                              (fs::path(o_.out_dir) / tstem).string(), error)) {
         return stems;
       }
       stems.push_back(tstem);
