@@ -665,72 +665,58 @@ struct Built {
   std::vector<std::string> warnings;
 };
 
-Result<Built> Build(const PopulationOptions& o,
-                    const std::vector<ObserverCurves>& data) {
-  Built b;
-  b.pr.model.family = o.family;
-  b.pr.model.shared_beta = o.spread == PopulationSpread::kShared;
+// One observer's cells (the curves' levels with trials), the angles and
+// levels they cover, and its trials and 'yes' responses.
+struct ObserverCells {
+  std::vector<PopulationCell> cells;
   std::set<double> angles;
   std::set<double> levels;
-  long long all_n = 0, all_yes = 0;
-  for (const ObserverCurves& obs : data) {
-    std::vector<PopulationCell> cells;
-    std::set<double> mine;
-    long long n = 0, k = 0;
-    for (const CurveData& c : obs.curves) {
-      if (!c.theta_deg) {
-        return Status::InvalidInput(
-            "population model: observer " + obs.observer +
-            " has trials without theta_deg; the tan-power law needs the "
-            "angle of every curve");
-      }
-      const double theta = *c.theta_deg;
-      if (!(theta > 0 && theta < 90)) {
-        return Status::InvalidInput(
-            "population model: observer " + obs.observer + " has theta_deg " +
-            FormatNumber(theta) +
-            ", outside (0, 90) where the tan-power law is defined");
-      }
-      const double lt = std::log(std::tan(theta * M_PI / 180.0));
-      for (const BinomialPoint& pt : c.points) {
-        if (pt.n <= 0) continue;
-        if (!std::isfinite(pt.x)) {
-          return Status::InvalidInput("population model: observer " +
-                                      obs.observer +
-                                      " has a level that is "
-                                      "not a finite number");
-        }
-        cells.push_back(internal::MakeCell(pt.x, pt.n, pt.k, lt));
-        mine.insert(theta);
-        levels.insert(pt.x);
-        n += pt.n;
-        k += pt.k;
-      }
+  long long n = 0, k = 0;
+};
+
+// The cells of one observer; refused when a curve has no angle or one
+// outside (0, 90), or a level is not a finite number.
+Result<ObserverCells> CellsOf(const ObserverCurves& obs) {
+  ObserverCells out;
+  for (const CurveData& c : obs.curves) {
+    if (!c.theta_deg) {
+      return Status::InvalidInput(
+          "population model: observer " + obs.observer +
+          " has trials without theta_deg; the tan-power law needs the "
+          "angle of every curve");
     }
-    if (cells.empty()) {
-      b.warnings.push_back("observer " + obs.observer +
-                           " has no trials and is left out");
-      continue;
+    const double theta = *c.theta_deg;
+    if (!(theta > 0 && theta < 90)) {
+      return Status::InvalidInput(
+          "population model: observer " + obs.observer + " has theta_deg " +
+          FormatNumber(theta) +
+          ", outside (0, 90) where the tan-power law is defined");
     }
-    all_n += n;
-    all_yes += k;
-    if (k == 0 || k == n) {
-      // Its thresholds lie beyond every level: it bounds the population
-      // from one side only, and its integrand (a smoothed step) defeats
-      // Gauss-Hermite quadrature. Left out, and said so.
-      b.warnings.push_back("observer " + obs.observer +
-                           " is left out: every response is " +
-                           (k == 0 ? "'no'" : "'yes'") +
-                           ", so its thresholds lie outside the tested levels");
-      continue;
+    const double lt = std::log(std::tan(theta * M_PI / 180.0));
+    for (const BinomialPoint& pt : c.points) {
+      if (pt.n <= 0) continue;
+      if (!std::isfinite(pt.x)) {
+        return Status::InvalidInput("population model: observer " +
+                                    obs.observer +
+                                    " has a level that is "
+                                    "not a finite number");
+      }
+      out.cells.push_back(internal::MakeCell(pt.x, pt.n, pt.k, lt));
+      out.angles.insert(theta);
+      out.levels.insert(pt.x);
+      out.n += pt.n;
+      out.k += pt.k;
     }
-    b.pr.model.observers.push_back(std::move(cells));
-    b.names.push_back(obs.observer);
-    b.trials.push_back(n);
-    b.angles.push_back(mine);
-    angles.insert(mine.begin(), mine.end());
-    b.n_trials += n;
   }
+  return out;
+}
+
+// Refuses data the model cannot take: every response the same, fewer than
+// 2 observers kept, 2 angles or 2 levels. `all_n` and `all_yes` count the
+// trials and 'yes' responses of every observer with trials, kept or not.
+Status CheckCoverage(const Built& b, const std::set<double>& angles,
+                     const std::set<double>& levels, long long all_n,
+                     long long all_yes) {
   if (all_n > 0 && (all_yes == 0 || all_yes == all_n)) {
     return Status::InvalidInput(
         std::string("population model: every response is ") +
@@ -756,26 +742,19 @@ Result<Built> Build(const PopulationOptions& o,
         "population model: needs at least 2 distinct stimulus levels; the "
         "input has 1");
   }
-  b.all_angles.assign(angles.begin(), angles.end());
-  b.x_min = *levels.begin();
-  b.x_max = *levels.rbegin();
-  b.x_pos_min = kInf;
-  for (double x : levels) {
-    if (x > 0) b.x_pos_min = std::min(b.x_pos_min, x);
-  }
-  if (!std::isfinite(b.x_pos_min)) {
-    return Status::InvalidInput(
-        "population model: no positive stimulus level; the tan-power "
-        "threshold is positive");
-  }
-  // Bounds of the natural parameters.
-  Problem& pr = b.pr;
+  return Status::Ok();
+}
+
+// Bounds of the natural parameters, which of them are free, and the
+// quadrature, from the options and the range of the levels.
+void SetBounds(const PopulationOptions& o, Built* b) {
+  Problem& pr = b->pr;
   const int np = pr.n();
   pr.lo.assign(np, -kInf);
   pr.hi.assign(np, kInf);
   pr.free.assign(np, 1);
-  pr.lo[kMuLogKappa] = std::log(b.x_pos_min) - 10.0;
-  pr.hi[kMuLogKappa] = std::log(b.x_max) + 10.0;
+  pr.lo[kMuLogKappa] = std::log(b->x_pos_min) - 10.0;
+  pr.hi[kMuLogKappa] = std::log(b->x_max) + 10.0;
   pr.lo[kMuK] = -kMaxK;
   pr.hi[kMuK] = kMaxK;
   pr.lo[kSdLogKappa] = pr.lo[kSdK] = -kMaxSd;
@@ -788,7 +767,7 @@ Result<Built> Build(const PopulationOptions& o,
   pr.lo[kLapse] = o.lapse.lower;
   pr.hi[kLapse] = o.lapse.upper;
   pr.free[kLapse] = o.lapse.free && o.lapse.upper > o.lapse.lower;
-  const double span = b.x_max - b.x_min;
+  const double span = b->x_max - b->x_min;
   for (int j = kFirstLogBeta; j < np; ++j) {
     if (o.family == Family::kWeibull) {
       pr.lo[j] = std::log(0.05);
@@ -799,6 +778,58 @@ Result<Built> Build(const PopulationOptions& o,
     }
   }
   pr.q = o.quadrature_points;
+}
+
+Result<Built> Build(const PopulationOptions& o,
+                    const std::vector<ObserverCurves>& data) {
+  Built b;
+  b.pr.model.family = o.family;
+  b.pr.model.shared_beta = o.spread == PopulationSpread::kShared;
+  std::set<double> angles;
+  std::set<double> levels;
+  long long all_n = 0, all_yes = 0;
+  for (const ObserverCurves& obs : data) {
+    RELIEF_ASSIGN_OR_RETURN(ObserverCells mine, CellsOf(obs));
+    levels.insert(mine.levels.begin(), mine.levels.end());
+    if (mine.cells.empty()) {
+      b.warnings.push_back("observer " + obs.observer +
+                           " has no trials and is left out");
+      continue;
+    }
+    const long long n = mine.n, k = mine.k;
+    all_n += n;
+    all_yes += k;
+    if (k == 0 || k == n) {
+      // Its thresholds lie beyond every level: it bounds the population
+      // from one side only, and its integrand (a smoothed step) defeats
+      // Gauss-Hermite quadrature. Left out, and said so.
+      b.warnings.push_back("observer " + obs.observer +
+                           " is left out: every response is " +
+                           (k == 0 ? "'no'" : "'yes'") +
+                           ", so its thresholds lie outside the tested levels");
+      continue;
+    }
+    b.pr.model.observers.push_back(std::move(mine.cells));
+    b.names.push_back(obs.observer);
+    b.trials.push_back(n);
+    b.angles.push_back(mine.angles);
+    angles.insert(mine.angles.begin(), mine.angles.end());
+    b.n_trials += n;
+  }
+  RELIEF_RETURN_IF_ERROR(CheckCoverage(b, angles, levels, all_n, all_yes));
+  b.all_angles.assign(angles.begin(), angles.end());
+  b.x_min = *levels.begin();
+  b.x_max = *levels.rbegin();
+  b.x_pos_min = kInf;
+  for (double x : levels) {
+    if (x > 0) b.x_pos_min = std::min(b.x_pos_min, x);
+  }
+  if (!std::isfinite(b.x_pos_min)) {
+    return Status::InvalidInput(
+        "population model: no positive stimulus level; the tan-power "
+        "threshold is positive");
+  }
+  SetBounds(o, &b);
   return b;
 }
 
