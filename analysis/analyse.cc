@@ -168,6 +168,151 @@ std::vector<GroupStatistic> Summarise(const std::vector<GroupFit>& fits) {
   return out;
 }
 
+// Refuses options that do not apply to the kind of input read.
+Status CheckOptionsApply(const AnalysisOptions& options, const InputData& in) {
+  const bool paired = in.kind == InputKind::kPaired;
+  if (paired && options.psychometric_given) {
+    return Status::InvalidInput(
+        "the input is paired comparisons: --family, --model, --prior, "
+        "--guess, --lapse, --overdispersion and --criterion apply to "
+        "psychometric data only");
+  }
+  if (!paired && options.scaling_given) {
+    return Status::InvalidInput(
+        "--scaling applies to paired-comparison inputs only; the input is " +
+        std::string(InputKindName(in.kind)));
+  }
+  return Status::Ok();
+}
+
+// The fit options with the defaults that depend on the kind of input:
+// family, guess and lapse rates (docs/ANALYSIS.md "Models").
+PsychometricFitOptions FitOptionsFor(const AnalysisOptions& options,
+                                     InputKind kind) {
+  PsychometricFitOptions fo = options.fit;
+  const bool trials = kind == InputKind::kTrialLog;
+  fo.family =
+      options.family.value_or(trials ? Family::kWeibull : Family::kNormal);
+  fo.guess = options.guess.value_or(trials ? RateOption{false, 0.5, 0.0, 0.5}
+                                           : RateOption{false, 0.0, 0.0, 0.5});
+  fo.lapse = options.lapse.value_or(trials ? RateOption{true, 0.0, 0.0, 0.06}
+                                           : RateOption{false, 0.0, 0.0, 0.06});
+  fo.cancel = options.cancel;
+  return fo;
+}
+
+// Every scaling method on the paired comparisons; their warnings, named by
+// method, join the summary's.
+void FitScalings(const AnalysisOptions& options,
+                 const PsychometricFitOptions& fo, AnalysisSummary* summary) {
+  for (ScalingMethod method : options.scaling) {
+    ScalingOptions so;
+    so.method = method;
+    so.bootstrap = fo.bootstrap;
+    so.seed = fo.seed;
+    so.threads = fo.threads;
+    so.ci_level = fo.ci_level;
+    summary->scaling.push_back(FitScaling(so, summary->input.pairs));
+    for (const std::string& w : summary->scaling.back().warnings) {
+      summary->warnings.push_back(std::string(ScalingMethodName(method)) +
+                                  ": " + w);
+    }
+  }
+}
+
+// Point estimates of every group first, then the bootstraps: a cancelled
+// bootstrap keeps every estimate. The fitters made go to *fitters (fewer
+// than the groups when cancelled); the bootstraps run only when no point
+// estimate failed. Returns the latest failure, else Ok.
+Status FitGroups(const AnalysisOptions& options,
+                 const PsychometricFitOptions& fo, const InputData& in,
+                 std::vector<std::unique_ptr<PsychometricFitter>>* fitters) {
+  Status status;
+  for (size_t g = 0; g < in.groups.size(); ++g) {
+    if (Cancelled(options)) {
+      status = Status::Cancelled("cancelled");
+      break;
+    }
+    PsychometricFitOptions go = fo;
+    go.stream = g;
+    fitters->push_back(
+        std::make_unique<PsychometricFitter>(go, in.groups[g].curves));
+    const Status s = fitters->back()->Fit();
+    if (!s.ok()) status = s;
+  }
+  for (auto& f : *fitters) {
+    if (!status.ok()) break;
+    const Status s = f->Bootstrap();
+    if (!s.ok()) status = s;
+  }
+  return status;
+}
+
+// The group statistics across observers, with a warning for each that
+// left observers out.
+void SummariseGroups(AnalysisSummary* summary) {
+  summary->group = Summarise(summary->fits);
+  for (const GroupStatistic& g : summary->group) {
+    if (g.n_excluded > 0) {
+      summary->warnings.push_back(
+          "group " + std::string(ThetaModelName(g.model)) + " " + g.quantity +
+          (g.theta_deg ? " at " + FormatSignificant(*g.theta_deg, 4) + " deg"
+                       : std::string()) +
+          ": " + std::to_string(g.n_excluded) +
+          " observer(s) left out (estimate at a bound, not converged, "
+          "undefined or not bounded by the data)");
+    }
+  }
+}
+
+// The psychometric fits of every group, the group statistics and, when
+// the fits finished, the population model. *status is the fits' own
+// (cancelled or not; the outputs are written either way); the returned
+// status fails only when the population model cannot be fitted.
+Status AnalysePsychometric(const AnalysisOptions& options,
+                           PsychometricFitOptions fo, AnalysisSummary* summary,
+                           Status* status) {
+  const InputData& in = summary->input;
+  const int64_t total = static_cast<int64_t>(in.groups.size()) *
+                        static_cast<int64_t>(fo.models.size()) * fo.bootstrap;
+  std::atomic<int64_t> done{0};
+  std::mutex progress_mu;
+  fo.on_replicate = [&] {
+    const int64_t d = ++done;
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(progress_mu);
+      options.progress(d, total);
+    }
+  };
+  std::vector<std::unique_ptr<PsychometricFitter>> fitters;
+  *status = FitGroups(options, fo, in, &fitters);
+  if (options.progress && total > 0 && status->ok()) {
+    options.progress(total, total);
+  }
+  for (size_t g = 0; g < fitters.size(); ++g) {
+    GroupFit gf;
+    gf.data = in.groups[g];
+    gf.fit = fitters[g]->summary();
+    summary->fits.push_back(std::move(gf));
+  }
+  SummariseGroups(summary);
+  if (!status->ok()) {
+    const size_t fitted = fitters.size();
+    summary->cancelled =
+        "interrupted: point estimates of " + std::to_string(fitted) + " of " +
+        std::to_string(in.groups.size()) + " data set(s)" +
+        (fo.bootstrap > 0 ? "; the bootstrap did not finish" : "");
+    summary->warnings.push_back(summary->cancelled);
+    return Status::Ok();
+  }
+  // The population model across observers (population_report.cc).
+  std::string error;
+  if (!internal::FitPopulations(options, fo, summary, &error)) {
+    return Status::InvalidInput(error);
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 bool AnalysisOptions::IsValid(std::string* why) const {
@@ -249,111 +394,15 @@ Status RunAnalysis(const AnalysisOptions& options, AnalysisSummary* summary) {
   }
   const InputData& in = summary->input;
   summary->warnings = in.warnings;
-  const bool paired = in.kind == InputKind::kPaired;
-  if (paired && options.psychometric_given) {
-    return Status::InvalidInput(
-        "the input is paired comparisons: --family, --model, --prior, "
-        "--guess, --lapse, --overdispersion and --criterion apply to "
-        "psychometric data only");
-  }
-  if (!paired && options.scaling_given) {
-    return Status::InvalidInput(
-        "--scaling applies to paired-comparison inputs only; the input is " +
-        std::string(InputKindName(in.kind)));
-  }
-  PsychometricFitOptions fo = options.fit;
-  const bool trials = in.kind == InputKind::kTrialLog;
-  fo.family =
-      options.family.value_or(trials ? Family::kWeibull : Family::kNormal);
-  fo.guess = options.guess.value_or(trials ? RateOption{false, 0.5, 0.0, 0.5}
-                                           : RateOption{false, 0.0, 0.0, 0.5});
-  fo.lapse = options.lapse.value_or(trials ? RateOption{true, 0.0, 0.0, 0.06}
-                                           : RateOption{false, 0.0, 0.0, 0.06});
-  fo.cancel = options.cancel;
+  RELIEF_RETURN_IF_ERROR(CheckOptionsApply(options, in));
+  const PsychometricFitOptions fo = FitOptionsFor(options, in.kind);
   if (!fo.IsValid(&why)) return Status::InvalidInput(why);
   summary->fit_options = fo;
   Status status;
-  if (paired) {
-    for (ScalingMethod method : options.scaling) {
-      ScalingOptions so;
-      so.method = method;
-      so.bootstrap = fo.bootstrap;
-      so.seed = fo.seed;
-      so.threads = fo.threads;
-      so.ci_level = fo.ci_level;
-      summary->scaling.push_back(FitScaling(so, in.pairs));
-      for (const std::string& w : summary->scaling.back().warnings) {
-        summary->warnings.push_back(std::string(ScalingMethodName(method)) +
-                                    ": " + w);
-      }
-    }
+  if (in.kind == InputKind::kPaired) {
+    FitScalings(options, fo, summary);
   } else {
-    // Point estimates of every data set first, then the bootstraps: a
-    // cancelled bootstrap keeps every estimate.
-    const int64_t total = static_cast<int64_t>(in.groups.size()) *
-                          static_cast<int64_t>(fo.models.size()) * fo.bootstrap;
-    std::atomic<int64_t> done{0};
-    std::mutex progress_mu;
-    fo.on_replicate = [&] {
-      const int64_t d = ++done;
-      if (options.progress) {
-        std::lock_guard<std::mutex> lock(progress_mu);
-        options.progress(d, total);
-      }
-    };
-    std::vector<std::unique_ptr<PsychometricFitter>> fitters;
-    for (size_t g = 0; g < in.groups.size(); ++g) {
-      if (Cancelled(options)) {
-        status = Status::Cancelled("cancelled");
-        break;
-      }
-      PsychometricFitOptions go = fo;
-      go.stream = g;
-      fitters.push_back(
-          std::make_unique<PsychometricFitter>(go, in.groups[g].curves));
-      const Status s = fitters.back()->Fit();
-      if (!s.ok()) status = s;
-    }
-    for (auto& f : fitters) {
-      if (!status.ok()) break;
-      const Status s = f->Bootstrap();
-      if (!s.ok()) status = s;
-    }
-    if (options.progress && total > 0 && status.ok()) {
-      options.progress(total, total);
-    }
-    for (size_t g = 0; g < fitters.size(); ++g) {
-      GroupFit gf;
-      gf.data = in.groups[g];
-      gf.fit = fitters[g]->summary();
-      summary->fits.push_back(std::move(gf));
-    }
-    summary->group = Summarise(summary->fits);
-    for (const GroupStatistic& g : summary->group) {
-      if (g.n_excluded > 0) {
-        summary->warnings.push_back(
-            "group " + std::string(ThetaModelName(g.model)) + " " + g.quantity +
-            (g.theta_deg ? " at " + FormatSignificant(*g.theta_deg, 4) + " deg"
-                         : std::string()) +
-            ": " + std::to_string(g.n_excluded) +
-            " observer(s) left out (estimate at a bound, not converged, "
-            "undefined or not bounded by the data)");
-      }
-    }
-    if (!status.ok()) {
-      const size_t fitted = fitters.size();
-      summary->cancelled =
-          "interrupted: point estimates of " + std::to_string(fitted) + " of " +
-          std::to_string(in.groups.size()) + " data set(s)" +
-          (fo.bootstrap > 0 ? "; the bootstrap did not finish" : "");
-      summary->warnings.push_back(summary->cancelled);
-    }
-    // The population model across observers (population_report.cc).
-    if (status.ok()) {
-      if (!internal::FitPopulations(options, fo, summary, &error)) {
-        return Status::InvalidInput(error);
-      }
-    }
+    RELIEF_RETURN_IF_ERROR(AnalysePsychometric(options, fo, summary, &status));
   }
   const Status written = WriteAnalysisOutputs(options, summary);
   if (!written.ok()) return written;
