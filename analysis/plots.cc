@@ -348,14 +348,24 @@ bool WriteScalePlot(const ScalePlot& plot, const std::string& stem,
 
 // ---- The population model's plot (analysis/population.h). ----------------
 
-bool WritePopulationPlot(const PopulationPlot& plot, const std::string& stem,
-                         std::string* error) {
-  // log10 of the positive values; the frame spans them all.
-  auto logs = [](const std::vector<double>& v) {
-    std::vector<double> out;
-    for (double x : v) out.push_back(x > 0 ? std::log10(x) : NAN);
-    return out;
-  };
+namespace {
+
+// log10 of the positive values; NaN for the others.
+std::vector<double> Log10s(const std::vector<double>& v) {
+  std::vector<double> out;
+  for (double x : v) out.push_back(x > 0 ? std::log10(x) : NAN);
+  return out;
+}
+
+// The window of the population plot: angles in degrees, log10 thresholds.
+struct LogWindow {
+  double x0, x1, y0, y1;
+};
+
+// A window that spans every positive threshold and band end (padded, and
+// 5 degrees beyond the angles within [0, 90]); false when nothing is
+// positive.
+bool PopulationWindow(const PopulationPlot& plot, LogWindow* w) {
   double y0 = std::numeric_limits<double>::infinity(), y1 = -y0;
   double x0 = 90, x1 = 0;
   auto take = [&](const std::vector<double>& th, const std::vector<double>& y) {
@@ -374,84 +384,116 @@ bool WritePopulationPlot(const PopulationPlot& plot, const std::string& stem,
   take(plot.theta_deg, plot.threshold);
   take(plot.theta_deg, plot.band_lo);
   take(plot.theta_deg, plot.band_hi);
-  if (!std::isfinite(y0)) {
+  if (!std::isfinite(y0)) return false;
+  Pad(&y0, &y1, 0.05);
+  *w = {std::max(0.0, x0 - 5), std::min(90.0, x1 + 5), y0, y1};
+  return true;
+}
+
+// The axes (log y), labels and note of the population plot.
+void PopulationAxes(plstream& pls, const PopulationPlot& plot,
+                    const LogWindow& w) {
+  pls.vpor(0.11, 0.95, 0.19, 0.91);
+  pls.wind(w.x0, w.x1, w.y0, w.y1);
+  pls.col0(1);
+  pls.width(1.0);
+  pls.box("bcnst", 0, 0, "bcnstlv", 0, 0);
+  pls.lab("illumination angle θ (degrees)", Escape(plot.y_label).c_str(),
+          Escape(plot.title).c_str());
+  if (!plot.note.empty()) {
+    pls.schr(0, 0.75);
+    pls.mtex("b", 8.0, 0.0, 0.0, Escape(plot.note).c_str());
+    pls.schr(0, 1.1);
+  }
+}
+
+// The between-observer band, filled and clipped to the window, with its
+// legend entry.
+void PopulationBand(plstream& pls, const PopulationPlot& plot,
+                    const LogWindow& w, std::vector<std::string>* labels,
+                    std::vector<int>* colours) {
+  const size_t m = plot.theta_deg.size();
+  if (!(m >= 2 && plot.band_lo.size() == m && plot.band_hi.size() == m)) {
+    return;
+  }
+  std::vector<double> px, py;
+  const std::vector<double> lo = Log10s(plot.band_lo);
+  const std::vector<double> hi = Log10s(plot.band_hi);
+  for (size_t j = 0; j < m; ++j) {
+    if (!std::isfinite(lo[j])) continue;
+    px.push_back(plot.theta_deg[j]);
+    py.push_back(std::clamp(lo[j], w.y0, w.y1));
+  }
+  for (size_t j = m; j-- > 0;) {
+    if (!std::isfinite(hi[j])) continue;
+    px.push_back(plot.theta_deg[j]);
+    py.push_back(std::clamp(hi[j], w.y0, w.y1));
+  }
+  if (px.size() >= 3) {
+    pls.col0(kFirstBand + 6);
+    pls.fill(static_cast<PLINT>(px.size()), px.data(), py.data());
+    labels->push_back(plot.band_label);
+    colours->push_back(kFirstColor + 6);
+  }
+}
+
+// Each observer's curve and threshold dots; a legend entry each for up to
+// 7 observers, else one for them all.
+void PopulationObservers(plstream& pls, const PopulationPlot& plot,
+                         const LogWindow& w, std::vector<std::string>* labels,
+                         std::vector<int>* colours) {
+  // Colours cycle over the palette without its grey.
+  const int observer_colours[] = {0, 1, 2, 3, 4, 5, 7};
+  const bool each = plot.observers.size() <= 7;
+  for (size_t i = 0; i < plot.observers.size(); ++i) {
+    const PopulationPlotObserver& o = plot.observers[i];
+    const int c = kFirstColor + observer_colours[i % 7];
+    pls.col0(c);
+    pls.width(1.0);
+    const std::vector<double> cy = Log10s(o.curve_threshold);
+    if (o.curve_theta_deg.size() >= 2) {
+      pls.line(static_cast<PLINT>(o.curve_theta_deg.size()),
+               o.curve_theta_deg.data(), cy.data());
+    }
+    const std::vector<double> dy = Log10s(o.threshold);
+    for (size_t j = 0; j < o.theta_deg.size() && j < dy.size(); ++j) {
+      if (std::isfinite(dy[j]) && dy[j] >= w.y0 && dy[j] <= w.y1) {
+        Dot(pls, o.theta_deg[j], dy[j], 0.8);
+      }
+    }
+    if (each) {
+      labels->push_back(o.label);
+      colours->push_back(c);
+    }
+  }
+  if (!each) {
+    labels->push_back(std::to_string(plot.observers.size()) + " observers");
+    colours->push_back(kFirstColor);
+  }
+}
+
+}  // namespace
+
+bool WritePopulationPlot(const PopulationPlot& plot, const std::string& stem,
+                         std::string* error) {
+  LogWindow w;
+  if (!PopulationWindow(plot, &w)) {
     *error = stem + ": nothing positive to plot";
     return false;
   }
-  Pad(&y0, &y1, 0.05);
-  x0 = std::max(0.0, x0 - 5);
-  x1 = std::min(90.0, x1 + 5);
   return Render(
       stem,
       [&](plstream& pls) {
-        pls.vpor(0.11, 0.95, 0.19, 0.91);
-        pls.wind(x0, x1, y0, y1);
-        pls.col0(1);
-        pls.width(1.0);
-        pls.box("bcnst", 0, 0, "bcnstlv", 0, 0);
-        pls.lab("illumination angle θ (degrees)", Escape(plot.y_label).c_str(),
-                Escape(plot.title).c_str());
-        if (!plot.note.empty()) {
-          pls.schr(0, 0.75);
-          pls.mtex("b", 8.0, 0.0, 0.0, Escape(plot.note).c_str());
-          pls.schr(0, 1.1);
-        }
+        PopulationAxes(pls, plot, w);
         std::vector<std::string> labels;
         std::vector<int> colours;
-        // The between-observer band, then the population curve.
+        // The between-observer band, the observers, then the population
+        // curve over them.
+        PopulationBand(pls, plot, w, &labels, &colours);
+        PopulationObservers(pls, plot, w, &labels, &colours);
         const size_t m = plot.theta_deg.size();
-        if (m >= 2 && plot.band_lo.size() == m && plot.band_hi.size() == m) {
-          std::vector<double> px, py;
-          const std::vector<double> lo = logs(plot.band_lo);
-          const std::vector<double> hi = logs(plot.band_hi);
-          for (size_t j = 0; j < m; ++j) {
-            if (!std::isfinite(lo[j])) continue;
-            px.push_back(plot.theta_deg[j]);
-            py.push_back(std::clamp(lo[j], y0, y1));
-          }
-          for (size_t j = m; j-- > 0;) {
-            if (!std::isfinite(hi[j])) continue;
-            px.push_back(plot.theta_deg[j]);
-            py.push_back(std::clamp(hi[j], y0, y1));
-          }
-          if (px.size() >= 3) {
-            pls.col0(kFirstBand + 6);
-            pls.fill(static_cast<PLINT>(px.size()), px.data(), py.data());
-            labels.push_back(plot.band_label);
-            colours.push_back(kFirstColor + 6);
-          }
-        }
-        // Observers: colours cycle over the palette without its grey.
-        const int observer_colours[] = {0, 1, 2, 3, 4, 5, 7};
-        const bool each = plot.observers.size() <= 7;
-        for (size_t i = 0; i < plot.observers.size(); ++i) {
-          const PopulationPlotObserver& o = plot.observers[i];
-          const int c = kFirstColor + observer_colours[i % 7];
-          pls.col0(c);
-          pls.width(1.0);
-          const std::vector<double> cy = logs(o.curve_threshold);
-          if (o.curve_theta_deg.size() >= 2) {
-            pls.line(static_cast<PLINT>(o.curve_theta_deg.size()),
-                     o.curve_theta_deg.data(), cy.data());
-          }
-          const std::vector<double> dy = logs(o.threshold);
-          for (size_t j = 0; j < o.theta_deg.size() && j < dy.size(); ++j) {
-            if (std::isfinite(dy[j]) && dy[j] >= y0 && dy[j] <= y1) {
-              Dot(pls, o.theta_deg[j], dy[j], 0.8);
-            }
-          }
-          if (each) {
-            labels.push_back(o.label);
-            colours.push_back(c);
-          }
-        }
-        if (!each) {
-          labels.push_back(std::to_string(plot.observers.size()) +
-                           " observers");
-          colours.push_back(kFirstColor);
-        }
         if (m >= 2) {
-          const std::vector<double> py = logs(plot.threshold);
+          const std::vector<double> py = Log10s(plot.threshold);
           pls.col0(1);
           pls.width(3.0);
           pls.line(static_cast<PLINT>(m), plot.theta_deg.data(), py.data());
