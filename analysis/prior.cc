@@ -39,8 +39,41 @@ Result<std::pair<double, double>> Pair(const std::string& path,
   return std::pair{x, y};
 }
 
-Status ReadParameter(const std::string& path, const std::string& name,
-                     const toml::table& t, bool rate, ParameterPrior* out) {
+// The table [name] of a prior file once its shape is known: the keys the
+// shape needs and those it refuses.
+struct ShapeTable {
+  const std::string& path;
+  const std::string& name;
+  const toml::table& t;
+  const toml::node& shape;  // the value of 'shape'
+  const std::string& s;     // that value as a string
+
+  // "<path>:<line>: <name>.shape", where an error about the shape points.
+  std::string AtShape() const { return Where(path, shape, name + ".shape"); }
+
+  Result<const toml::node*> Need(const char* k) const {
+    const toml::node* n = t.get(k);
+    if (n == nullptr) {
+      return Status::InvalidInput(AtShape() + " = \"" + s + "\" needs '" + k +
+                                  "'");
+    }
+    return n;
+  }
+
+  Status Refuse(std::initializer_list<const char*> keys) const {
+    for (const char* k : keys) {
+      if (const toml::node* n = t.get(k)) {
+        return Status::InvalidInput(Where(path, *n, name + "." + k) +
+                                    ": not used by shape \"" + s + "\"");
+      }
+    }
+    return Status::Ok();
+  }
+};
+
+// Refuses a key a parameter's table does not know.
+Status CheckKeys(const std::string& path, const std::string& name,
+                 const toml::table& t) {
   static const std::set<std::string> kKeys = {
       "shape", "range", "falloff", "mean", "sd", "a", "b"};
   for (const auto& [key, node] : t) {
@@ -50,102 +83,115 @@ Status ReadParameter(const std::string& path, const std::string& name,
           ": unknown key");
     }
   }
+  return Status::Ok();
+}
+
+// shape = "window": range = [lo, hi], optional falloff = [below, above]
+// (half the range each by default).
+Status ReadWindow(const ShapeTable& st, bool rate, ParameterPrior* p) {
+  if (rate) {
+    return Status::InvalidInput(st.AtShape() +
+                                ": rates take \"beta\", \"flat\" or "
+                                "\"default\"");
+  }
+  const std::string& path = st.path;
+  const std::string& name = st.name;
+  p->shape = Shape::kWindow;
+  RELIEF_RETURN_IF_ERROR(st.Refuse({"mean", "sd", "a", "b"}));
+  RELIEF_ASSIGN_OR_RETURN(const toml::node* r, st.Need("range"));
+  RELIEF_ASSIGN_OR_RETURN(const auto range, Pair(path, *r, name + ".range"));
+  if (!(range.first < range.second)) {
+    return Status::InvalidInput(Where(path, *r, name + ".range") +
+                                ": needs lo < hi");
+  }
+  p->lo = range.first;
+  p->hi = range.second;
+  p->fall_lo = p->fall_hi = 0.5 * (p->hi - p->lo);
+  if (const toml::node* f = st.t.get("falloff")) {
+    RELIEF_ASSIGN_OR_RETURN(const auto fall, Pair(path, *f, name + ".falloff"));
+    if (!(fall.first > 0 && fall.second > 0)) {
+      return Status::InvalidInput(Where(path, *f, name + ".falloff") +
+                                  ": both must be > 0");
+    }
+    p->fall_lo = fall.first;
+    p->fall_hi = fall.second;
+  }
+  return Status::Ok();
+}
+
+// shape = "normal": mean and sd > 0.
+Status ReadNormal(const ShapeTable& st, bool rate, ParameterPrior* p) {
+  if (rate) {
+    return Status::InvalidInput(st.AtShape() +
+                                ": rates take \"beta\", \"flat\" or "
+                                "\"default\"");
+  }
+  const std::string& path = st.path;
+  const std::string& name = st.name;
+  p->shape = Shape::kNormal;
+  RELIEF_RETURN_IF_ERROR(st.Refuse({"range", "falloff", "a", "b"}));
+  RELIEF_ASSIGN_OR_RETURN(const toml::node* m, st.Need("mean"));
+  RELIEF_ASSIGN_OR_RETURN(const toml::node* d, st.Need("sd"));
+  RELIEF_ASSIGN_OR_RETURN(p->mean, Number(path, *m, name + ".mean"));
+  RELIEF_ASSIGN_OR_RETURN(p->sd, Number(path, *d, name + ".sd"));
+  if (!(p->sd > 0)) {
+    return Status::InvalidInput(Where(path, *d, name + ".sd") +
+                                ": must be > 0");
+  }
+  return Status::Ok();
+}
+
+// shape = "beta" (rates only): a and b, both >= 1.
+Status ReadBeta(const ShapeTable& st, bool rate, ParameterPrior* p) {
+  if (!rate) {
+    return Status::InvalidInput(st.AtShape() +
+                                ": \"beta\" is for the rates (lapse, "
+                                "guess)");
+  }
+  const std::string& path = st.path;
+  const std::string& name = st.name;
+  p->shape = Shape::kBeta;
+  RELIEF_RETURN_IF_ERROR(st.Refuse({"range", "falloff", "mean", "sd"}));
+  RELIEF_ASSIGN_OR_RETURN(const toml::node* a, st.Need("a"));
+  RELIEF_ASSIGN_OR_RETURN(const toml::node* b, st.Need("b"));
+  RELIEF_ASSIGN_OR_RETURN(p->a, Number(path, *a, name + ".a"));
+  RELIEF_ASSIGN_OR_RETURN(p->b, Number(path, *b, name + ".b"));
+  if (!(p->a >= 1 && p->b >= 1)) {
+    return Status::InvalidInput(
+        Where(path, *a, name + ".a") +
+        ": a and b must be >= 1 (a density that is infinite at 0 or 1 "
+        "has no maximum a posteriori)");
+  }
+  return Status::Ok();
+}
+
+Status ReadParameter(const std::string& path, const std::string& name,
+                     const toml::table& t, bool rate, ParameterPrior* out) {
+  RELIEF_RETURN_IF_ERROR(CheckKeys(path, name, t));
   const toml::node* shape = t.get("shape");
   if (shape == nullptr) {
     return Status::InvalidInput(path + ": [" + name + "]: 'shape' missing");
   }
   const std::optional<std::string> s = shape->value<std::string>();
-  const std::string key = name + ".shape";
-  auto need = [&](const char* k) -> Result<const toml::node*> {
-    const toml::node* n = t.get(k);
-    if (n == nullptr) {
-      return Status::InvalidInput(Where(path, *shape, key) + " = \"" + *s +
-                                  "\" needs '" + k + "'");
-    }
-    return n;
-  };
-  auto refuse = [&](std::initializer_list<const char*> keys) -> Status {
-    for (const char* k : keys) {
-      if (const toml::node* n = t.get(k)) {
-        return Status::InvalidInput(Where(path, *n, name + "." + k) +
-                                    ": not used by shape \"" + *s + "\"");
-      }
-    }
-    return Status::Ok();
-  };
   if (!s) {
-    return Status::InvalidInput(Where(path, *shape, key) +
+    return Status::InvalidInput(Where(path, *shape, name + ".shape") +
                                 ": expected a string");
   }
+  const ShapeTable st{path, name, t, *shape, *s};
   ParameterPrior p;
   if (*s == "default" || *s == "flat") {
     p.shape = *s == "default" ? Shape::kDefault : Shape::kFlat;
     RELIEF_RETURN_IF_ERROR(
-        refuse({"range", "falloff", "mean", "sd", "a", "b"}));
+        st.Refuse({"range", "falloff", "mean", "sd", "a", "b"}));
   } else if (*s == "window") {
-    if (rate) {
-      return Status::InvalidInput(Where(path, *shape, key) +
-                                  ": rates take \"beta\", \"flat\" or "
-                                  "\"default\"");
-    }
-    p.shape = Shape::kWindow;
-    RELIEF_RETURN_IF_ERROR(refuse({"mean", "sd", "a", "b"}));
-    RELIEF_ASSIGN_OR_RETURN(const toml::node* r, need("range"));
-    RELIEF_ASSIGN_OR_RETURN(const auto range, Pair(path, *r, name + ".range"));
-    if (!(range.first < range.second)) {
-      return Status::InvalidInput(Where(path, *r, name + ".range") +
-                                  ": needs lo < hi");
-    }
-    p.lo = range.first;
-    p.hi = range.second;
-    p.fall_lo = p.fall_hi = 0.5 * (p.hi - p.lo);
-    if (const toml::node* f = t.get("falloff")) {
-      RELIEF_ASSIGN_OR_RETURN(const auto fall,
-                              Pair(path, *f, name + ".falloff"));
-      if (!(fall.first > 0 && fall.second > 0)) {
-        return Status::InvalidInput(Where(path, *f, name + ".falloff") +
-                                    ": both must be > 0");
-      }
-      p.fall_lo = fall.first;
-      p.fall_hi = fall.second;
-    }
+    RELIEF_RETURN_IF_ERROR(ReadWindow(st, rate, &p));
   } else if (*s == "normal") {
-    if (rate) {
-      return Status::InvalidInput(Where(path, *shape, key) +
-                                  ": rates take \"beta\", \"flat\" or "
-                                  "\"default\"");
-    }
-    p.shape = Shape::kNormal;
-    RELIEF_RETURN_IF_ERROR(refuse({"range", "falloff", "a", "b"}));
-    RELIEF_ASSIGN_OR_RETURN(const toml::node* m, need("mean"));
-    RELIEF_ASSIGN_OR_RETURN(const toml::node* d, need("sd"));
-    RELIEF_ASSIGN_OR_RETURN(p.mean, Number(path, *m, name + ".mean"));
-    RELIEF_ASSIGN_OR_RETURN(p.sd, Number(path, *d, name + ".sd"));
-    if (!(p.sd > 0)) {
-      return Status::InvalidInput(Where(path, *d, name + ".sd") +
-                                  ": must be > 0");
-    }
+    RELIEF_RETURN_IF_ERROR(ReadNormal(st, rate, &p));
   } else if (*s == "beta") {
-    if (!rate) {
-      return Status::InvalidInput(Where(path, *shape, key) +
-                                  ": \"beta\" is for the rates (lapse, "
-                                  "guess)");
-    }
-    p.shape = Shape::kBeta;
-    RELIEF_RETURN_IF_ERROR(refuse({"range", "falloff", "mean", "sd"}));
-    RELIEF_ASSIGN_OR_RETURN(const toml::node* a, need("a"));
-    RELIEF_ASSIGN_OR_RETURN(const toml::node* b, need("b"));
-    RELIEF_ASSIGN_OR_RETURN(p.a, Number(path, *a, name + ".a"));
-    RELIEF_ASSIGN_OR_RETURN(p.b, Number(path, *b, name + ".b"));
-    if (!(p.a >= 1 && p.b >= 1)) {
-      return Status::InvalidInput(
-          Where(path, *a, name + ".a") +
-          ": a and b must be >= 1 (a density that is infinite at 0 or 1 "
-          "has no maximum a posteriori)");
-    }
+    RELIEF_RETURN_IF_ERROR(ReadBeta(st, rate, &p));
   } else {
-    return Status::InvalidInput(Where(path, *shape, key) + ": unknown shape '" +
-                                *s + "' (default, flat, window, normal, beta)");
+    return Status::InvalidInput(st.AtShape() + ": unknown shape '" + *s +
+                                "' (default, flat, window, normal, beta)");
   }
   *out = p;
   return Status::Ok();
