@@ -265,40 +265,46 @@ double ConditionalLogLik(const PopulationModel& model, int observer,
   return c.ll;
 }
 
-ObserverRule AdaptRule(const PopulationModel& model, int observer,
-                       const double* params, const ObserverRule& start,
-                       const ProductRule* refine) {
-  // g(z) = log L_i(z) - |z|^2 / 2, maximised by Fisher scoring with step
-  // halving.
-  auto objective = [&](const double z[2], CondOut* c, bool info) {
-    Conditional(model, observer, params, z, true, info, c);
-    return c->ll - 0.5 * (z[0] * z[0] + z[1] * z[1]);
-  };
-  double z[2] = {start.centre[0], start.centre[1]};
+namespace {
+
+// g(z) = log L_i(z) - |z|^2 / 2, the log of the integrand up to a constant;
+// *c gets the conditional log-likelihood, its gradients and (with `info`)
+// the expected information of z.
+double LogIntegrand(const PopulationModel& model, int observer,
+                    const double* params, const double z[2], CondOut* c,
+                    bool info) {
+  Conditional(model, observer, params, z, true, info, c);
+  return c->ll - 0.5 * (z[0] * z[0] + z[1] * z[1]);
+}
+
+// The mode of g from the start's centre (the origin if it is not finite)
+// by Fisher scoring with step halving; *c is g's evaluation there.
+void FindMode(const PopulationModel& model, int observer, const double* params,
+              const ObserverRule& start, double z[2], CondOut* c) {
+  z[0] = start.centre[0];
+  z[1] = start.centre[1];
   if (!std::isfinite(z[0]) || !std::isfinite(z[1])) z[0] = z[1] = 0.0;
-  CondOut c;
-  double f = objective(z, &c, true);
-  double h[2][2];
+  double f = LogIntegrand(model, observer, params, z, c, true);
   for (int it = 0; it < 100; ++it) {
-    const double g0 = c.gz[0] - z[0], g1 = c.gz[1] - z[1];
-    h[0][0] = c.info[0][0] + 1.0;
-    h[0][1] = c.info[0][1];
-    h[1][1] = c.info[1][1] + 1.0;
-    const double det = h[0][0] * h[1][1] - h[0][1] * h[0][1];
-    double d0 = (h[1][1] * g0 - h[0][1] * g1) / det;
-    double d1 = (h[0][0] * g1 - h[0][1] * g0) / det;
+    const double g0 = c->gz[0] - z[0], g1 = c->gz[1] - z[1];
+    const double h00 = c->info[0][0] + 1.0;
+    const double h01 = c->info[0][1];
+    const double h11 = c->info[1][1] + 1.0;
+    const double det = h00 * h11 - h01 * h01;
+    double d0 = (h11 * g0 - h01 * g1) / det;
+    double d1 = (h00 * g1 - h01 * g0) / det;
     if (!std::isfinite(d0) || !std::isfinite(d1)) break;
     bool moved = false;
     for (int half = 0; half < 40; ++half) {
       const double zn[2] = {z[0] + d0, z[1] + d1};
       CondOut cn;
-      const double fn = objective(zn, &cn, true);
+      const double fn = LogIntegrand(model, observer, params, zn, &cn, true);
       if (fn >= f - 1e-12 * std::fabs(f)) {
         moved = fn > f || (d0 == 0 && d1 == 0);
         z[0] = zn[0];
         z[1] = zn[1];
         f = fn;
-        c = cn;
+        *c = cn;
         break;
       }
       d0 *= 0.5;
@@ -306,8 +312,15 @@ ObserverRule AdaptRule(const PopulationModel& model, int observer,
     }
     if (!moved || std::fabs(d0) + std::fabs(d1) < 1e-10) break;
   }
-  // The negative Hessian of g at the mode by central differences of the
-  // analytic gradient.
+}
+
+// The negative Hessian of g at the mode z (h[0][0], h[0][1], h[1][1]): by
+// central differences of the analytic gradient, or the expected
+// information plus the prior's identity (from c, g's evaluation at z) where
+// that is not positive definite.
+void ModeCurvature(const PopulationModel& model, int observer,
+                   const double* params, const double z[2], const CondOut& c,
+                   double h[2][2]) {
   const double step = 1e-4;
   double hobs[2][2];
   for (int j = 0; j < 2; ++j) {
@@ -315,8 +328,8 @@ ObserverRule AdaptRule(const PopulationModel& model, int observer,
     zp[j] += step;
     zm[j] -= step;
     CondOut cp, cm;
-    objective(zp, &cp, false);
-    objective(zm, &cm, false);
+    LogIntegrand(model, observer, params, zp, &cp, false);
+    LogIntegrand(model, observer, params, zm, &cm, false);
     for (int i = 0; i < 2; ++i) {
       const double gp = cp.gz[i] - zp[i], gm = cm.gz[i] - zm[i];
       hobs[i][j] = -(gp - gm) / (2 * step);
@@ -333,7 +346,11 @@ ObserverRule AdaptRule(const PopulationModel& model, int observer,
     h[0][1] = c.info[0][1];
     h[1][1] = c.info[1][1] + 1.0;
   }
-  // H = R R^T (R lower triangular); B = R^-T.
+}
+
+// The rule centred at z and scaled by B = R^-T, where H = R R^T (R lower
+// triangular) is the negative Hessian h.
+ObserverRule LaplaceRule(const double z[2], const double h[2][2]) {
   const double r00 = std::sqrt(h[0][0]);
   const double r10 = h[0][1] / r00;
   const double r11 = std::sqrt(std::max(h[1][1] - r10 * r10, 1e-12));
@@ -344,10 +361,18 @@ ObserverRule AdaptRule(const PopulationModel& model, int observer,
   rule.scale[0][1] = -r10 / (r00 * r11);
   rule.scale[1][0] = 0.0;
   rule.scale[1][1] = 1.0 / r11;
-  if (!refine || refine->q < 3) return rule;
+  return rule;
+}
+
+// Two rounds of moving the rule to the conditional mean and scaling it by
+// a square root of the conditional covariance (both by `refine`); a round
+// whose moments are not usable stops there.
+void RefineRule(const PopulationModel& model, int observer,
+                const double* params, const ProductRule& refine,
+                ObserverRule* rule) {
   for (int it = 0; it < 2; ++it) {
     double mean[2], cov[2][2];
-    ConditionalMoments(model, observer, params, rule, *refine, mean, cov);
+    ConditionalMoments(model, observer, params, *rule, refine, mean, cov);
     // cov = L L^T (L lower); any square root of cov scales the rule.
     if (!(cov[0][0] > 1e-12) || !std::isfinite(mean[0]) ||
         !std::isfinite(mean[1])) {
@@ -357,13 +382,31 @@ ObserverRule AdaptRule(const PopulationModel& model, int observer,
     const double l10 = cov[1][0] / l00;
     const double rest = cov[1][1] - l10 * l10;
     if (!(rest > 1e-12) || !std::isfinite(rest)) break;
-    rule.centre[0] = mean[0];
-    rule.centre[1] = mean[1];
-    rule.scale[0][0] = l00;
-    rule.scale[0][1] = 0.0;
-    rule.scale[1][0] = l10;
-    rule.scale[1][1] = std::sqrt(rest);
+    rule->centre[0] = mean[0];
+    rule->centre[1] = mean[1];
+    rule->scale[0][0] = l00;
+    rule->scale[0][1] = 0.0;
+    rule->scale[1][0] = l10;
+    rule->scale[1][1] = std::sqrt(rest);
   }
+}
+
+}  // namespace
+
+ObserverRule AdaptRule(const PopulationModel& model, int observer,
+                       const double* params, const ObserverRule& start,
+                       const ProductRule* refine) {
+  // g(z) = log L_i(z) - |z|^2 / 2 is maximised by Fisher scoring; the rule
+  // is placed at its mode, scaled by the curvature there, then (with
+  // `refine`) moved to the conditional moments.
+  double z[2];
+  CondOut c;
+  FindMode(model, observer, params, start, z, &c);
+  double h[2][2];
+  ModeCurvature(model, observer, params, z, c, h);
+  ObserverRule rule = LaplaceRule(z, h);
+  if (!refine || refine->q < 3) return rule;
+  RefineRule(model, observer, params, *refine, &rule);
   return rule;
 }
 
