@@ -180,23 +180,13 @@ bool FitPopulations(const AnalysisOptions& options,
   return true;
 }
 
-bool WritePopulationTables(const AnalysisOptions& options,
-                           AnalysisSummary* summary, std::string* error) {
-  if (summary->population.empty()) return true;
-  const std::vector<std::string>& cond_cols = summary->input.condition_columns;
-  // Each table written whole through a checked atomic write.
-  auto emit = [&](const std::string& name, const std::ostringstream& f) {
-    const fs::path p = fs::path(options.out_dir) / name;
-    const Status written = WriteFileAtomic(p.string(), f.str());
-    if (!written.ok()) {
-      *error = written.message();
-      return false;
-    }
-    summary->files_written.push_back(name);
-    return true;
-  };
+namespace {
+
+// population.tsv: one row per condition, the population estimates and the
+// test of k.
+std::string PopulationTsv(const AnalysisSummary& summary) {
   std::ostringstream f;
-  std::vector<std::string> head = cond_cols;
+  std::vector<std::string> head = summary.input.condition_columns;
   for (const char* c : {"family", "random_effects", "spread",
                         "quadrature_points", "n_observers", "n_trials"}) {
     head.push_back(c);
@@ -215,7 +205,7 @@ bool WritePopulationTables(const AnalysisOptions& options,
     head.push_back(c);
   }
   f << Join(head, "\t") << "\n";
-  for (const PopulationResult& r : summary->population) {
+  for (const PopulationResult& r : summary.population) {
     const PopulationFit& p = r.fit;
     std::vector<std::string> row;
     for (const std::string& v : r.condition) row.push_back(Cell(v));
@@ -249,17 +239,23 @@ bool WritePopulationTables(const AnalysisOptions& options,
     }
     f << Join(row, "\t") << "\n";
   }
-  if (!emit("population.tsv", f)) return false;
+  return f.str();
+}
+
+// population_observers.tsv: one row per observer, condition and angle, the
+// observer's conditional estimates (docs/ANALYSIS.md "Population model
+// (hierarchical)").
+std::string PopulationObserversTsv(const AnalysisSummary& summary) {
   std::ostringstream o;
   std::vector<std::string> oh = {"observer"};
-  for (const std::string& c : cond_cols) oh.push_back(c);
+  for (const std::string& c : summary.input.condition_columns) oh.push_back(c);
   for (const char* c :
        {"theta_deg", "threshold", "kappa", "kappa_lo", "kappa_hi",
         "log_kappa_sd", "k", "k_lo", "k_hi", "k_sd", "beta", "n", "warnings"}) {
     oh.push_back(c);
   }
   o << Join(oh, "\t") << "\n";
-  for (const PopulationResult& r : summary->population) {
+  for (const PopulationResult& r : summary.population) {
     for (const PopulationObserver& ob : r.fit.observers) {
       for (size_t a = 0; a < ob.theta_deg.size(); ++a) {
         std::vector<std::string> row = {Cell(ob.observer)};
@@ -278,7 +274,27 @@ bool WritePopulationTables(const AnalysisOptions& options,
       }
     }
   }
-  return emit("population_observers.tsv", o);
+  return o.str();
+}
+
+}  // namespace
+
+bool WritePopulationTables(const AnalysisOptions& options,
+                           AnalysisSummary* summary, std::string* error) {
+  if (summary->population.empty()) return true;
+  // Each table written whole through a checked atomic write.
+  auto emit = [&](const std::string& name, const std::string& content) {
+    const fs::path p = fs::path(options.out_dir) / name;
+    const Status written = WriteFileAtomic(p.string(), content);
+    if (!written.ok()) {
+      *error = written.message();
+      return false;
+    }
+    summary->files_written.push_back(name);
+    return true;
+  };
+  if (!emit("population.tsv", PopulationTsv(*summary))) return false;
+  return emit("population_observers.tsv", PopulationObserversTsv(*summary));
 }
 
 void WritePopulationPlots(const AnalysisOptions& options,
