@@ -476,9 +476,9 @@ class Writer {
            "threshold, slope, kappa and k)";
   }
 
-  Status FitsJson() {
-    const PsychometricFitOptions& fo = s_->fit_options;
-    json root;
+  // fits.json's "input": the files read (with their SHA-256), the
+  // observers and the columns.
+  json InputJson() const {
     json files = json::array();
     for (size_t i = 0; i < s_->input.files.size(); ++i) {
       const auto& [path, kind] = s_->input.files[i];
@@ -488,6 +488,19 @@ class Writer {
                        {"read_as", kind},
                        {"sha256", hash.empty() ? json(nullptr) : json(hash)}});
     }
+    return {{"kind", InputKindName(s_->input.kind)},
+            {"files", files},
+            {"observers", s_->input.observers},
+            {"condition_columns", s_->input.condition_columns},
+            {"x_column", s_->input.kind == InputKind::kTrialLog
+                             ? o_.input.x_column
+                             : std::string("x")}};
+  }
+
+  // fits.json's "options": the fit options, with the estimator, standard
+  // errors and intervals in words.
+  json OptionsJson() const {
+    const PsychometricFitOptions& fo = s_->fit_options;
     auto rate = [](const RateOption& r) {
       return r.free
                  ? json{{"free", true}, {"lower", r.lower}, {"upper", r.upper}}
@@ -495,17 +508,7 @@ class Writer {
     };
     json models = json::array();
     for (ThetaModel m : fo.models) models.push_back(ThetaModelName(m));
-    root["provenance"] = {{"software", o_.provenance.software},
-                          {"command_line", o_.provenance.command_line},
-                          {"started", o_.provenance.started}};
-    root["input"] = {{"kind", InputKindName(s_->input.kind)},
-                     {"files", files},
-                     {"observers", s_->input.observers},
-                     {"condition_columns", s_->input.condition_columns},
-                     {"x_column", s_->input.kind == InputKind::kTrialLog
-                                      ? o_.input.x_column
-                                      : std::string("x")}};
-    root["options"] = {
+    return {
         {"family", FamilyName(fo.family)},
         {"guess", rate(fo.guess)},
         {"lapse", rate(fo.lapse)},
@@ -526,57 +529,65 @@ class Writer {
              "where the information is near singular"},
         {"intervals", IntervalsInWords()},
         {"bootstrap_intervals", BootstrapInWords()}};
-    json fits = json::array();
-    for (const GroupFit& g : s_->fits) {
-      json cond = json::object();
-      for (size_t i = 0; i < g.data.condition.size(); ++i) {
-        cond[s_->input.condition_columns[i]] = g.data.condition[i];
-      }
-      json ms = json::array();
-      for (const ModelFit& m : g.fit.models) {
-        json mj = {{"model", ThetaModelName(m.model)},
-                   {"fitted", m.fitted},
-                   {"converged", m.fitted && m.converged},
-                   {"flags", m.flags},
-                   {"prior", m.prior},
-                   {"warnings", m.warnings}};
-        if (m.fitted) {
-          mj["loglik"] = J(m.loglik);
-          mj["deviance"] = J(m.deviance);
-          mj["deviance_df"] = m.deviance_df;
-          mj["deviance_p_chi2"] = J(m.deviance_p_chi2);
-          mj["deviance_p_mc"] = J(m.deviance_p_mc);
-          mj["aic"] = J(m.aic);
-          mj["ml_loglik"] = J(m.ml_loglik);
-          mj["n_free_parameters"] = m.num_free_parameters;
-          mj["n_observations"] = m.num_observations;
-          mj["bootstrap_ok"] = m.bootstrap_ok;
-          mj["bootstrap_cancelled"] = m.bootstrap_cancelled;
-          if (m.model == ThetaModel::kTanPower) {
-            mj["kappa"] = J(m.kappa);
-            mj["k"] = J(m.k);
-          }
-          json cs = json::array();
-          for (const CurveFit& c : m.curves) cs.push_back(CurveJson(c));
-          mj["curves"] = cs;
-        }
-        ms.push_back(mj);
-      }
-      json tests = json::array();
-      for (const ModelComparison& c : g.fit.comparisons) {
-        tests.push_back({{"reduced", ThetaModelName(c.reduced)},
-                         {"full", ThetaModelName(c.full)},
-                         {"lr_statistic", J(c.statistic)},
-                         {"df", c.df},
-                         {"p_value", J(c.p_value)}});
-      }
-      fits.push_back({{"observer", g.data.observer},
-                      {"condition", cond},
-                      {"models", ms},
-                      {"tests", tests},
-                      {"warnings", g.fit.warnings}});
+  }
+
+  // One model of a group in fits.json: its fit statistics and curves (only
+  // when it was fitted).
+  json ModelJson(const ModelFit& m) const {
+    json mj = {{"model", ThetaModelName(m.model)},
+               {"fitted", m.fitted},
+               {"converged", m.fitted && m.converged},
+               {"flags", m.flags},
+               {"prior", m.prior},
+               {"warnings", m.warnings}};
+    if (!m.fitted) return mj;
+    mj["loglik"] = J(m.loglik);
+    mj["deviance"] = J(m.deviance);
+    mj["deviance_df"] = m.deviance_df;
+    mj["deviance_p_chi2"] = J(m.deviance_p_chi2);
+    mj["deviance_p_mc"] = J(m.deviance_p_mc);
+    mj["aic"] = J(m.aic);
+    mj["ml_loglik"] = J(m.ml_loglik);
+    mj["n_free_parameters"] = m.num_free_parameters;
+    mj["n_observations"] = m.num_observations;
+    mj["bootstrap_ok"] = m.bootstrap_ok;
+    mj["bootstrap_cancelled"] = m.bootstrap_cancelled;
+    if (m.model == ThetaModel::kTanPower) {
+      mj["kappa"] = J(m.kappa);
+      mj["k"] = J(m.k);
     }
-    root["fits"] = fits;
+    json cs = json::array();
+    for (const CurveFit& c : m.curves) cs.push_back(CurveJson(c));
+    mj["curves"] = cs;
+    return mj;
+  }
+
+  // One group (observer and condition) in fits.json's "fits": its models
+  // and the likelihood-ratio tests between them.
+  json GroupFitJson(const GroupFit& g) const {
+    json cond = json::object();
+    for (size_t i = 0; i < g.data.condition.size(); ++i) {
+      cond[s_->input.condition_columns[i]] = g.data.condition[i];
+    }
+    json ms = json::array();
+    for (const ModelFit& m : g.fit.models) ms.push_back(ModelJson(m));
+    json tests = json::array();
+    for (const ModelComparison& c : g.fit.comparisons) {
+      tests.push_back({{"reduced", ThetaModelName(c.reduced)},
+                       {"full", ThetaModelName(c.full)},
+                       {"lr_statistic", J(c.statistic)},
+                       {"df", c.df},
+                       {"p_value", J(c.p_value)}});
+    }
+    return {{"observer", g.data.observer},
+            {"condition", cond},
+            {"models", ms},
+            {"tests", tests},
+            {"warnings", g.fit.warnings}};
+  }
+
+  // fits.json's "group": the statistics across observers.
+  json GroupStatisticsJson() const {
     json group = json::array();
     for (const GroupStatistic& g : s_->group) {
       group.push_back({{"model", ThetaModelName(g.model)},
@@ -590,7 +601,11 @@ class Writer {
                        {"sd", J(g.sd)},
                        {"sem", J(g.sem)}});
     }
-    root["group"] = group;
+    return group;
+  }
+
+  // fits.json's "scaling": one entry per paired-comparison scaling method.
+  json ScalingJson() const {
     json scaling = json::array();
     for (const ScalingResult& r : s_->scaling) {
       json items = json::array();
@@ -615,7 +630,21 @@ class Writer {
            {"bootstrap_ok", r.bootstrap_ok},
            {"warnings", r.warnings}});
     }
-    root["scaling"] = scaling;
+    return scaling;
+  }
+
+  Status FitsJson() {
+    json root;
+    root["provenance"] = {{"software", o_.provenance.software},
+                          {"command_line", o_.provenance.command_line},
+                          {"started", o_.provenance.started}};
+    root["input"] = InputJson();
+    root["options"] = OptionsJson();
+    json fits = json::array();
+    for (const GroupFit& g : s_->fits) fits.push_back(GroupFitJson(g));
+    root["fits"] = fits;
+    root["group"] = GroupStatisticsJson();
+    root["scaling"] = ScalingJson();
     root["cancelled"] =
         s_->cancelled.empty() ? json(nullptr) : json(s_->cancelled);
     if (!s_->population.empty()) {
@@ -652,9 +681,9 @@ class Writer {
            "; dot area ~ trials";
   }
 
-  // Plots of one group; their stems (without extension).
-  std::vector<std::string> GroupPlots(const GroupFit& g, std::string* error) {
-    std::vector<std::string> stems;
+  // The model a group's curve plot shows: the independent model, else the
+  // first fitted one; null when no model was fitted.
+  static const ModelFit* ShownModel(const GroupFit& g) {
     const ModelFit* shown = g.fit.Find(ThetaModel::kIndependent);
     if (!shown || !shown->fitted) {
       for (const ModelFit& m : g.fit.models) {
@@ -664,92 +693,136 @@ class Writer {
         }
       }
     }
-    if (!shown || !shown->fitted) return stems;
+    if (!shown || !shown->fitted) return nullptr;
+    return shown;
+  }
+
+  // The title of a group's plots: its observer and condition.
+  std::string GroupTitle(const GroupFit& g) const {
     std::string title = "observer " + g.data.observer;
     for (size_t i = 0; i < g.data.condition.size(); ++i) {
       title +=
           ", " + s_->input.condition_columns[i] + " " + g.data.condition[i];
     }
+    return title;
+  }
+
+  // One angle of a curve plot: the observed proportions and the fitted
+  // curve with its band.
+  static CurveSeries CurveSeriesFor(const GroupFit& g, const CurveFit& c) {
+    CurveSeries s;
+    s.label = c.theta_deg ? "θ = " + Short(c.theta_deg, 6) + "°"
+                          : std::string("all trials");
+    for (const CurveData& d : g.data.curves) {
+      if (d.theta_deg != c.theta_deg) continue;
+      for (const BinomialPoint& p : d.points) {
+        if (p.n == 0) continue;
+        s.x.push_back(p.x);
+        s.proportion.push_back(static_cast<double>(p.k) / p.n);
+        s.n.push_back(static_cast<int>(std::min<int64_t>(p.n, 1 << 30)));
+      }
+    }
+    s.fit_x = c.band_x;
+    s.fit_y = c.band_psi;
+    s.band_lo = c.band_lo;
+    s.band_hi = c.band_hi;
+    return s;
+  }
+
+  // The psychometric curves of one group under the model `shown`.
+  CurvePlot GroupCurvePlot(const GroupFit& g, const ModelFit& shown,
+                           const std::string& title) const {
     // A curve plot stays readable up to a dozen angles.
     constexpr size_t kMaxCurvesPlotted = 12;
     CurvePlot cp;
     cp.title = title;
     cp.x_label = XLabel();
-    cp.note = BandNote(*shown);
-    if (shown->curves.size() > kMaxCurvesPlotted) {
+    cp.note = BandNote(shown);
+    if (shown.curves.size() > kMaxCurvesPlotted) {
       cp.note += "; the first " + std::to_string(kMaxCurvesPlotted) + " of " +
-                 std::to_string(shown->curves.size()) + " angles";
+                 std::to_string(shown.curves.size()) + " angles";
     }
-    for (const CurveFit& c : shown->curves) {
+    for (const CurveFit& c : shown.curves) {
       if (cp.series.size() >= kMaxCurvesPlotted) break;
-      CurveSeries s;
-      s.label = c.theta_deg ? "θ = " + Short(c.theta_deg, 6) + "°"
-                            : std::string("all trials");
-      for (const CurveData& d : g.data.curves) {
-        if (d.theta_deg != c.theta_deg) continue;
-        for (const BinomialPoint& p : d.points) {
-          if (p.n == 0) continue;
-          s.x.push_back(p.x);
-          s.proportion.push_back(static_cast<double>(p.k) / p.n);
-          s.n.push_back(static_cast<int>(std::min<int64_t>(p.n, 1 << 30)));
-        }
-      }
-      s.fit_x = c.band_x;
-      s.fit_y = c.band_psi;
-      s.band_lo = c.band_lo;
-      s.band_hi = c.band_hi;
-      cp.series.push_back(std::move(s));
+      cp.series.push_back(CurveSeriesFor(g, c));
     }
+    return cp;
+  }
+
+  // The words for the threshold bars of a threshold plot.
+  static const char* BarIntervalName(IntervalKind kind) {
+    return kind == IntervalKind::kProfile      ? "profile-likelihood"
+           : kind == IntervalKind::kPosterior  ? "posterior"
+           : kind == IntervalKind::kWald       ? "Wald"
+           : kind == IntervalKind::kPercentile ? "bootstrap percentile"
+                                               : "no";
+  }
+
+  // The fitted tan-power threshold across the plotted angles (5 degrees
+  // beyond them, within [2, 88]) on a threshold plot.
+  static void AddTanPowerCurve(const ModelFit& tan, ThresholdPlot* tp) {
+    double lo = 90, hi = 0;
+    for (double t : tp->theta_deg) {
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+    }
+    lo = std::max(lo - 5, 2.0);
+    hi = std::min(hi + 5, 88.0);
+    for (int i = 0; i <= 100; ++i) {
+      const double th = lo + (hi - lo) * i / 100;
+      tp->fit_theta_deg.push_back(th);
+      tp->fit_threshold.push_back(
+          TanPowerThreshold(*tan.kappa.value, *tan.k.value, th));
+    }
+    tp->fit_label = "tan-power: κ = " + Short(tan.kappa.value) +
+                    ", k = " + Short(tan.k.value, 3);
+  }
+
+  // Threshold against angle under the independent model `ind`, with the
+  // tan-power curve when that model was fitted.
+  ThresholdPlot GroupThresholdPlot(const GroupFit& g, const ModelFit& ind,
+                                   const std::string& title) const {
+    ThresholdPlot tp;
+    tp.title = title;
+    tp.y_label = "threshold " + XLabel() + " (F = 0.5)";
+    IntervalKind kind = IntervalKind::kNone;
+    for (const CurveFit& c : ind.curves) {
+      if (!c.theta_deg || !c.threshold.value) continue;
+      tp.theta_deg.push_back(*c.theta_deg);
+      tp.threshold.push_back(*c.threshold.value);
+      tp.lo.push_back(c.threshold.lo);
+      tp.hi.push_back(c.threshold.hi);
+      if (c.threshold.interval != IntervalKind::kNone) {
+        kind = c.threshold.interval;
+      }
+    }
+    tp.note = "bars: " + Percent(s_->fit_options.ci_level) + " " +
+              BarIntervalName(kind) +
+              " intervals; a bar cut at the frame runs beyond it";
+    const ModelFit* tan = g.fit.Find(ThetaModel::kTanPower);
+    if (tan && tan->fitted && tan->kappa.value && tan->k.value) {
+      AddTanPowerCurve(*tan, &tp);
+    }
+    return tp;
+  }
+
+  // Plots of one group; their stems (without extension).
+  std::vector<std::string> GroupPlots(const GroupFit& g, std::string* error) {
+    std::vector<std::string> stems;
+    const ModelFit* shown = ShownModel(g);
+    if (!shown) return stems;
+    const std::string title = GroupTitle(g);
     const std::string stem = "curves_" + Tag(g);
-    if (!WriteCurvePlot(cp, (fs::path(o_.out_dir) / stem).string(), error)) {
+    if (!WriteCurvePlot(GroupCurvePlot(g, *shown, title),
+                        (fs::path(o_.out_dir) / stem).string(), error)) {
       return {};
     }
     stems.push_back(stem);
-    // Threshold against angle.
     const ModelFit* ind = g.fit.Find(ThetaModel::kIndependent);
     if (s_->input.has_theta && ind && ind->fitted && ind->curves.size() >= 2) {
-      ThresholdPlot tp;
-      tp.title = title;
-      tp.y_label = "threshold " + XLabel() + " (F = 0.5)";
-      IntervalKind kind = IntervalKind::kNone;
-      for (const CurveFit& c : ind->curves) {
-        if (!c.theta_deg || !c.threshold.value) continue;
-        tp.theta_deg.push_back(*c.theta_deg);
-        tp.threshold.push_back(*c.threshold.value);
-        tp.lo.push_back(c.threshold.lo);
-        tp.hi.push_back(c.threshold.hi);
-        if (c.threshold.interval != IntervalKind::kNone) {
-          kind = c.threshold.interval;
-        }
-      }
-      tp.note = "bars: " + Percent(s_->fit_options.ci_level) + " " +
-                (kind == IntervalKind::kProfile      ? "profile-likelihood"
-                 : kind == IntervalKind::kPosterior  ? "posterior"
-                 : kind == IntervalKind::kWald       ? "Wald"
-                 : kind == IntervalKind::kPercentile ? "bootstrap percentile"
-                                                     : "no") +
-                " intervals; a bar cut at the frame runs beyond it";
-      const ModelFit* tan = g.fit.Find(ThetaModel::kTanPower);
-      if (tan && tan->fitted && tan->kappa.value && tan->k.value) {
-        double lo = 90, hi = 0;
-        for (double t : tp.theta_deg) {
-          lo = std::min(lo, t);
-          hi = std::max(hi, t);
-        }
-        lo = std::max(lo - 5, 2.0);
-        hi = std::min(hi + 5, 88.0);
-        for (int i = 0; i <= 100; ++i) {
-          const double th = lo + (hi - lo) * i / 100;
-          tp.fit_theta_deg.push_back(th);
-          tp.fit_threshold.push_back(
-              TanPowerThreshold(*tan->kappa.value, *tan->k.value, th));
-        }
-        tp.fit_label = "tan-power: κ = " + Short(tan->kappa.value) +
-                       ", k = " + Short(tan->k.value, 3);
-      }
       const std::string tstem = "thresholds_" + Tag(g);
-      if (!WriteThresholdPlot(tp, (fs::path(o_.out_dir) / tstem).string(),
-                              error)) {
+      if (!WriteThresholdPlot(GroupThresholdPlot(g, *ind, title),
+                              (fs::path(o_.out_dir) / tstem).string(), error)) {
         return stems;
       }
       stems.push_back(tstem);
