@@ -161,6 +161,9 @@ class ObjReader {
   bool Face(std::string_view rest);
   bool Triangulate(const std::vector<Corner>& face);
   bool Materials(std::string_view rest);
+  bool Line(std::string_view line, std::vector<std::string_view>* tokens);
+  bool Parse(const std::string& text);
+  std::shared_ptr<Mesh> Corners(bool* have_normals, bool* have_uvs);
 
   std::string path_;
   size_t max_triangles_;
@@ -380,14 +383,41 @@ bool ObjReader::Materials(std::string_view rest) {
   return true;
 }
 
-std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
-  Result<std::string> read =
-      ::relief::ReadFile(path_, kMaxObjFileBytes, "mesh");
-  if (!read.ok()) {
-    *error = read.status().message();
-    return nullptr;
+// One line of the file, without its comment and surrounding blanks.
+bool ObjReader::Line(std::string_view line,
+                     std::vector<std::string_view>* tokens) {
+  if (line.substr(0, 7) == "mtllib " || line.substr(0, 7) == "mtllib\t") {
+    return Materials(line.substr(7));
   }
-  const std::string& text = *read;
+  if (line.size() > 1 && line[0] == 'f' &&
+      (line[1] == ' ' || line[1] == '\t')) {
+    return Face(line.substr(2));
+  }
+  Tokens(line, tokens);
+  const std::string_view key = (*tokens)[0];
+  double x[3] = {0, 0, 0};
+  bool ok = true;
+  if (key == "v") {
+    // x y z, then an optional w or r g b (ignored).
+    ok = Numbers(*tokens, 3, 6, x);
+    if (ok) v_.emplace_back(float(x[0]), float(x[1]), float(x[2]));
+  } else if (key == "vt") {
+    ok = Numbers(*tokens, 1, 3, x);
+    if (ok) vt_.emplace_back(float(x[0]), float(x[1]));
+  } else if (key == "vn") {
+    ok = Numbers(*tokens, 3, 3, x);
+    if (ok) vn_.emplace_back(float(x[0]), float(x[1]), float(x[2]));
+  }
+  // Anything else (o, g, s, usemtl, l, p, curves) shapes no triangle.
+  if (ok && (v_.size() > kMaxObjVertices || vt_.size() > kMaxObjVertices ||
+             vn_.size() > kMaxObjVertices)) {
+    ok = Fail("more than " + std::to_string(kMaxObjVertices) +
+              " vertices, texture coordinates or normals");
+  }
+  return ok;
+}
+
+bool ObjReader::Parse(const std::string& text) {
   std::vector<std::string_view> tokens;
   size_t pos = 0;
   bool ok = true;
@@ -401,64 +431,39 @@ std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
     if (hash != std::string_view::npos) line = line.substr(0, hash);
     line = Trim(line);
     if (line.empty()) continue;
-    if (line.substr(0, 7) == "mtllib " || line.substr(0, 7) == "mtllib\t") {
-      ok = Materials(line.substr(7));
-      continue;
-    }
-    if (line.size() > 1 && line[0] == 'f' &&
-        (line[1] == ' ' || line[1] == '\t')) {
-      ok = Face(line.substr(2));
-      continue;
-    }
-    Tokens(line, &tokens);
-    const std::string_view key = tokens[0];
-    double x[3] = {0, 0, 0};
-    if (key == "v") {
-      // x y z, then an optional w or r g b (ignored).
-      ok = Numbers(tokens, 3, 6, x);
-      if (ok) v_.emplace_back(float(x[0]), float(x[1]), float(x[2]));
-    } else if (key == "vt") {
-      ok = Numbers(tokens, 1, 3, x);
-      if (ok) vt_.emplace_back(float(x[0]), float(x[1]));
-    } else if (key == "vn") {
-      ok = Numbers(tokens, 3, 3, x);
-      if (ok) vn_.emplace_back(float(x[0]), float(x[1]), float(x[2]));
-    }
-    // Anything else (o, g, s, usemtl, l, p, curves) shapes no triangle.
-    if (ok && (v_.size() > kMaxObjVertices || vt_.size() > kMaxObjVertices ||
-               vn_.size() > kMaxObjVertices)) {
-      ok = Fail("more than " + std::to_string(kMaxObjVertices) +
-                " vertices, texture coordinates or normals");
-    }
+    ok = Line(line, &tokens);
   }
-  if (!ok) {
-    *error = error_;
-    return nullptr;
-  }
-  if (corners_.empty()) {
-    *error = path_ + ": the OBJ file has no faces";
-    return nullptr;
-  }
-  bool have_normals = !vn_.empty();
-  bool have_uvs = !vt_.empty();
+  return ok;
+}
+
+// One output vertex per face corner (which keeps per-corner normals and
+// UVs); normals and UVs where every corner has one.
+std::shared_ptr<Mesh> ObjReader::Corners(bool* have_normals, bool* have_uvs) {
+  *have_normals = !vn_.empty();
+  *have_uvs = !vt_.empty();
   for (const Corner& c : corners_) {
-    if (c.vn < 0) have_normals = false;
-    if (c.vt < 0) have_uvs = false;
+    if (c.vn < 0) *have_normals = false;
+    if (c.vt < 0) *have_uvs = false;
   }
   auto mesh = std::make_shared<Mesh>();
   mesh->positions.reserve(corners_.size());
   mesh->normals.reserve(corners_.size());
   mesh->uvs.reserve(corners_.size());
   mesh->indices.reserve(corners_.size());
-  // One output vertex per face corner keeps per-corner normals and UVs.
   for (const Corner& c : corners_) {
     mesh->indices.push_back(uint32_t(mesh->positions.size()));
     mesh->positions.push_back(v_[size_t(c.v)]);
-    mesh->normals.push_back(have_normals ? vn_[size_t(c.vn)] : glm::vec3(0.0f));
-    mesh->uvs.push_back(have_uvs ? vt_[size_t(c.vt)] : glm::vec2(0.0f));
+    mesh->normals.push_back(*have_normals ? vn_[size_t(c.vn)]
+                                          : glm::vec3(0.0f));
+    mesh->uvs.push_back(*have_uvs ? vt_[size_t(c.vt)] : glm::vec2(0.0f));
   }
   std::vector<Corner>().swap(corners_);
-  // Centre and scale to radius 0.9.
+  return mesh;
+}
+
+// Centres the mesh and scales it to radius 0.9; false where it has no
+// finite extent.
+bool Normalize(Mesh* mesh) {
   glm::vec3 lo(INFINITY), hi(-INFINITY);
   for (const glm::vec3& p : mesh->positions) {
     lo = glm::min(lo, p);
@@ -469,49 +474,73 @@ std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
   for (const glm::vec3& p : mesh->positions) {
     radius = std::max(radius, glm::length(p - centre));
   }
-  if (!(radius > 0) || !std::isfinite(radius)) {
+  if (!(radius > 0) || !std::isfinite(radius)) return false;
+  const float scale = 0.9f / radius;
+  for (glm::vec3& p : mesh->positions) p = (p - centre) * scale;
+  return true;
+}
+
+// `v` made unit length, in double: a float's square underflows into the
+// denormals (and loses its precision) below about 1e-19, and the result
+// would not be unit length (found by tests/fuzz/obj_fuzzer).
+bool Unit(const glm::vec3& v, glm::vec3* out) {
+  const glm::dvec3 d(v);
+  const double len = glm::length(d);
+  if (!(len > 1e-35) || !std::isfinite(len)) return false;
+  *out = glm::vec3(d / len);
+  return true;
+}
+
+// Normals: the file's, made unit, or area-weighted smooth normals over
+// vertices that share a position.
+void SetNormals(bool have_normals, Mesh* mesh) {
+  bool need_normals = !have_normals;
+  for (glm::vec3& n : mesh->normals) {
+    if (!Unit(n, &n)) need_normals = true;
+  }
+  if (!need_normals) return;
+  std::map<std::tuple<float, float, float>, glm::vec3> accum;
+  std::vector<glm::vec3> face(mesh->indices.size() / 3);
+  for (size_t f = 0; f < face.size(); ++f) {
+    const glm::vec3& a = mesh->positions[mesh->indices[3 * f]];
+    const glm::vec3& b = mesh->positions[mesh->indices[3 * f + 1]];
+    const glm::vec3& c = mesh->positions[mesh->indices[3 * f + 2]];
+    face[f] = glm::cross(b - a, c - a);
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3& p = mesh->positions[mesh->indices[3 * f + k]];
+      accum[{p.x, p.y, p.z}] += face[f];
+    }
+  }
+  for (size_t i = 0; i < mesh->positions.size(); ++i) {
+    glm::vec3& n = mesh->normals[i];
+    if (have_normals && Unit(n, &n)) continue;
+    const glm::vec3& p = mesh->positions[i];
+    if (!Unit(accum[{p.x, p.y, p.z}], &n)) n = glm::vec3(0, 0, 1);
+  }
+}
+
+std::shared_ptr<Mesh> ObjReader::Read(std::string* error) {
+  Result<std::string> read =
+      ::relief::ReadFile(path_, kMaxObjFileBytes, "mesh");
+  if (!read.ok()) {
+    *error = read.status().message();
+    return nullptr;
+  }
+  if (!Parse(*read)) {
+    *error = error_;
+    return nullptr;
+  }
+  if (corners_.empty()) {
+    *error = path_ + ": the OBJ file has no faces";
+    return nullptr;
+  }
+  bool have_normals = false, have_uvs = false;
+  std::shared_ptr<Mesh> mesh = Corners(&have_normals, &have_uvs);
+  if (!Normalize(mesh.get())) {
     *error = path_ + ": the mesh has no extent";
     return nullptr;
   }
-  const float scale = 0.9f / radius;
-  for (glm::vec3& p : mesh->positions) p = (p - centre) * scale;
-
-  // Normals: the file's, made unit, or area-weighted smooth normals over
-  // vertices that share a position.
-  // Lengths in double: a float's square underflows into the denormals (and
-  // loses its precision) below about 1e-19, and the result would not be
-  // unit length (found by tests/fuzz/obj_fuzzer).
-  auto unit = [](const glm::vec3& v, glm::vec3* out) {
-    const glm::dvec3 d(v);
-    const double len = glm::length(d);
-    if (!(len > 1e-35) || !std::isfinite(len)) return false;
-    *out = glm::vec3(d / len);
-    return true;
-  };
-  bool need_normals = !have_normals;
-  for (glm::vec3& n : mesh->normals) {
-    if (!unit(n, &n)) need_normals = true;
-  }
-  if (need_normals) {
-    std::map<std::tuple<float, float, float>, glm::vec3> accum;
-    std::vector<glm::vec3> face(mesh->indices.size() / 3);
-    for (size_t f = 0; f < face.size(); ++f) {
-      const glm::vec3& a = mesh->positions[mesh->indices[3 * f]];
-      const glm::vec3& b = mesh->positions[mesh->indices[3 * f + 1]];
-      const glm::vec3& c = mesh->positions[mesh->indices[3 * f + 2]];
-      face[f] = glm::cross(b - a, c - a);
-      for (int k = 0; k < 3; ++k) {
-        const glm::vec3& p = mesh->positions[mesh->indices[3 * f + k]];
-        accum[{p.x, p.y, p.z}] += face[f];
-      }
-    }
-    for (size_t i = 0; i < mesh->positions.size(); ++i) {
-      glm::vec3& n = mesh->normals[i];
-      if (have_normals && unit(n, &n)) continue;
-      const glm::vec3& p = mesh->positions[i];
-      if (!unit(accum[{p.x, p.y, p.z}], &n)) n = glm::vec3(0, 0, 1);
-    }
-  }
+  SetNormals(have_normals, mesh.get());
   if (!have_uvs) {
     for (size_t i = 0; i < mesh->positions.size(); ++i) {
       mesh->uvs[i] = glm::vec2(0.5f * (mesh->positions[i].x + 1.0f),

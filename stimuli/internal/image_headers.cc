@@ -234,6 +234,139 @@ int64_t ChunkCount(const ExrPart& p) {
   return -1;
 }
 
+// One attribute of an OpenEXR header, `size` bytes at `value` of `head`,
+// into `part` where it is one the checks need.
+void ReadExrAttribute(const std::vector<char>& head, size_t max_name,
+                      const std::string& name, const std::string& type,
+                      int32_t size, size_t value, ExrPart* part) {
+  Cursor v(head, value);
+  if (name == "dataWindow" && type == "box2i" && size == 16) {
+    part->xmin = v.I32();
+    part->ymin = v.I32();
+    part->xmax = v.I32();
+    part->ymax = v.I32();
+    part->has_window = true;
+  } else if (name == "channels" && type == "chlist") {
+    while (v.at() < value + size_t(size)) {
+      const std::string channel = v.Name(max_name);
+      if (!v.ok()) break;
+      if (channel.empty()) break;
+      v.Skip(16);  // type, pLinear + reserved, x and y sampling
+      ++part->channels;
+    }
+  } else if (name == "compression" && size >= 1) {
+    part->compression = v.U8();
+  } else if (name == "tiles" && type == "tiledesc" && size >= 9) {
+    part->tile_x = v.U32();
+    part->tile_y = v.U32();
+    const uint8_t mode = v.U8();
+    part->level_mode = mode & 0x0f;
+    part->rounding = (mode >> 4) & 0x0f;
+  } else if (name == "type" && type == "string") {
+    const std::string t(head.data() + value, size_t(size));
+    part->tiled = t == "tiledimage";
+    part->deep = t == "deepscanline" || t == "deeptile";
+  } else if (name == "chunkCount" && type == "int" && size == 4) {
+    part->chunk_count = v.I32();
+  }
+}
+
+// The headers of an OpenEXR file (one, or a multi-part file's list), read
+// with `c` from `head`, to *parts; false with *why where they are corrupt.
+bool ReadExrHeaders(const std::vector<char>& head, uint32_t version, Cursor* c,
+                    std::vector<ExrPart>* parts, std::string* why) {
+  const bool single_tiled = version & 0x200;
+  const size_t max_name = (version & 0x400) ? 255 : 31;
+  const bool multipart = version & 0x1000;
+  while (true) {
+    ExrPart part;
+    part.tiled = single_tiled;
+    bool any = false;
+    while (true) {
+      const std::string name = c->Name(max_name);
+      if (!c->ok()) {
+        *why = "has a truncated or corrupt header";
+        return false;
+      }
+      if (name.empty()) break;
+      any = true;
+      const std::string type = c->Name(max_name);
+      const int32_t size = c->I32();
+      if (!c->ok() || size < 0 || size_t(size) > head.size() - c->at()) {
+        *why = "has a truncated or corrupt header";
+        return false;
+      }
+      ReadExrAttribute(head, max_name, name, type, size, c->at(), &part);
+      c->Skip(size_t(size));
+    }
+    if (!any) {
+      if (parts->empty()) {
+        *why = "has no header";
+        return false;
+      }
+      break;  // the empty header that ends a multi-part file's list
+    }
+    parts->push_back(part);
+    if (!multipart) break;
+  }
+  if (!c->ok()) {
+    *why = "has a truncated or corrupt header";
+    return false;
+  }
+  return true;
+}
+
+// The offset tables, one per part from `table` on; every chunk of the first
+// part must lie inside the file with the data size its own header declares.
+bool CheckExrChunks(int fd, int64_t file_size, int64_t table,
+                    const std::vector<ExrPart>& parts, bool multipart,
+                    std::string* why) {
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const ExrPart& p = parts[k];
+    const int64_t count = p.chunk_count >= 0 ? p.chunk_count : ChunkCount(p);
+    if (count < 0 || count > (file_size - table) / 8) {
+      *why = "is truncated or corrupt (its chunk table does not fit)";
+      return false;
+    }
+    if (k == 0) {
+      std::vector<unsigned char> offsets(static_cast<size_t>(count) * 8);
+      if (!ReadAt(fd, table, offsets.data(), offsets.size())) {
+        *why = "cannot be read";
+        return false;
+      }
+      const int64_t data_start = table + 8 * count;
+      const size_t chunk_header = (multipart ? 4 : 0) + (p.tiled ? 16 : 4) + 4;
+      for (int64_t i = 0; i < count; ++i) {
+        const uint64_t offset = LittleEndian64(&offsets[size_t(i) * 8]);
+        if (offset < uint64_t(data_start) ||
+            offset > uint64_t(file_size) - chunk_header) {
+          *why = "is truncated or corrupt (chunk " + std::to_string(i) +
+                 " lies outside the file)";
+          return false;
+        }
+        unsigned char header[28];
+        if (!ReadAt(fd, int64_t(offset), header, chunk_header)) {
+          *why = "cannot be read";
+          return false;
+        }
+        const unsigned char* s = header + chunk_header - 4;
+        const int32_t size =
+            int32_t(uint32_t(s[0]) | uint32_t(s[1]) << 8 |
+                    uint32_t(s[2]) << 16 | uint32_t(s[3]) << 24);
+        if (size < 0 ||
+            int64_t(offset) + int64_t(chunk_header) + size > file_size) {
+          *why = "is truncated or corrupt (chunk " + std::to_string(i) +
+                 " declares " + std::to_string(size) +
+                 " bytes past the end of the file)";
+          return false;
+        }
+      }
+    }
+    table += 8 * count;
+  }
+  return true;
+}
+
 bool PrecheckExr(int fd, int64_t file_size, DeclaredSize* d) {
   auto refuse = [d](const std::string& why) {
     d->error = "OpenEXR file " + why;
@@ -247,67 +380,12 @@ bool PrecheckExr(int fd, int64_t file_size, DeclaredSize* d) {
   Cursor c(head, 4);
   const uint32_t version = c.U32();
   if ((version & 0xff) != 2) return refuse("of an unknown version");
-  const bool single_tiled = version & 0x200;
-  const size_t max_name = (version & 0x400) ? 255 : 31;
   const bool deep = version & 0x800;
   const bool multipart = version & 0x1000;
   if (deep && !multipart) return refuse("holds deep data, not supported");
   std::vector<ExrPart> parts;
-  while (true) {
-    ExrPart part;
-    part.tiled = single_tiled;
-    bool any = false;
-    while (true) {
-      const std::string name = c.Name(max_name);
-      if (!c.ok()) return refuse("has a truncated or corrupt header");
-      if (name.empty()) break;
-      any = true;
-      const std::string type = c.Name(max_name);
-      const int32_t size = c.I32();
-      if (!c.ok() || size < 0 || size_t(size) > head.size() - c.at()) {
-        return refuse("has a truncated or corrupt header");
-      }
-      const size_t value = c.at();
-      Cursor v(head, value);
-      if (name == "dataWindow" && type == "box2i" && size == 16) {
-        part.xmin = v.I32();
-        part.ymin = v.I32();
-        part.xmax = v.I32();
-        part.ymax = v.I32();
-        part.has_window = true;
-      } else if (name == "channels" && type == "chlist") {
-        while (v.at() < value + size_t(size)) {
-          const std::string channel = v.Name(max_name);
-          if (!v.ok()) break;
-          if (channel.empty()) break;
-          v.Skip(16);  // type, pLinear + reserved, x and y sampling
-          ++part.channels;
-        }
-      } else if (name == "compression" && size >= 1) {
-        part.compression = v.U8();
-      } else if (name == "tiles" && type == "tiledesc" && size >= 9) {
-        part.tile_x = v.U32();
-        part.tile_y = v.U32();
-        const uint8_t mode = v.U8();
-        part.level_mode = mode & 0x0f;
-        part.rounding = (mode >> 4) & 0x0f;
-      } else if (name == "type" && type == "string") {
-        const std::string t(head.data() + value, size_t(size));
-        part.tiled = t == "tiledimage";
-        part.deep = t == "deepscanline" || t == "deeptile";
-      } else if (name == "chunkCount" && type == "int" && size == 4) {
-        part.chunk_count = v.I32();
-      }
-      c.Skip(size_t(size));
-    }
-    if (!any) {
-      if (parts.empty()) return refuse("has no header");
-      break;  // the empty header that ends a multi-part file's list
-    }
-    parts.push_back(part);
-    if (!multipart) break;
-  }
-  if (!c.ok()) return refuse("has a truncated or corrupt header");
+  std::string why;
+  if (!ReadExrHeaders(head, version, &c, &parts, &why)) return refuse(why);
   const ExrPart& first = parts.front();
   if (!first.has_window) return refuse("has no data window");
   if (first.deep) return refuse("holds deep data, not supported");
@@ -320,47 +398,9 @@ bool PrecheckExr(int fd, int64_t file_size, DeclaredSize* d) {
   d->channels = first.channels;
   d->bytes_per_sample = 4;
   if (w <= 0 || h <= 0 || w > INT32_MAX || h > INT32_MAX) return true;
-
-  // The offset tables, one per part; every chunk of the first part must
-  // lie inside the file with the data size its own header declares.
-  int64_t table = static_cast<int64_t>(c.at());
-  for (size_t k = 0; k < parts.size(); ++k) {
-    const ExrPart& p = parts[k];
-    const int64_t count = p.chunk_count >= 0 ? p.chunk_count : ChunkCount(p);
-    if (count < 0 || count > (file_size - table) / 8) {
-      return refuse("is truncated or corrupt (its chunk table does not fit)");
-    }
-    if (k == 0) {
-      std::vector<unsigned char> offsets(static_cast<size_t>(count) * 8);
-      if (!ReadAt(fd, table, offsets.data(), offsets.size())) {
-        return refuse("cannot be read");
-      }
-      const int64_t data_start = table + 8 * count;
-      const size_t chunk_header = (multipart ? 4 : 0) + (p.tiled ? 16 : 4) + 4;
-      for (int64_t i = 0; i < count; ++i) {
-        const uint64_t offset = LittleEndian64(&offsets[size_t(i) * 8]);
-        if (offset < uint64_t(data_start) ||
-            offset > uint64_t(file_size) - chunk_header) {
-          return refuse("is truncated or corrupt (chunk " + std::to_string(i) +
-                        " lies outside the file)");
-        }
-        unsigned char header[28];
-        if (!ReadAt(fd, int64_t(offset), header, chunk_header)) {
-          return refuse("cannot be read");
-        }
-        const unsigned char* s = header + chunk_header - 4;
-        const int32_t size =
-            int32_t(uint32_t(s[0]) | uint32_t(s[1]) << 8 |
-                    uint32_t(s[2]) << 16 | uint32_t(s[3]) << 24);
-        if (size < 0 ||
-            int64_t(offset) + int64_t(chunk_header) + size > file_size) {
-          return refuse("is truncated or corrupt (chunk " + std::to_string(i) +
-                        " declares " + std::to_string(size) +
-                        " bytes past the end of the file)");
-        }
-      }
-    }
-    table += 8 * count;
+  if (!CheckExrChunks(fd, file_size, static_cast<int64_t>(c.at()), parts,
+                      multipart, &why)) {
+    return refuse(why);
   }
   return true;
 }
@@ -512,6 +552,114 @@ bool CheckTiffStrips(int fd, int64_t file_size, std::string* why) {
   return false;
 }
 
+// WebP: its reader decodes the whole image on open; the size from the
+// VP8L, VP8X or key-frame header.
+bool PrecheckWebp(int fd, int64_t file_size, DeclaredSize* declared) {
+  unsigned char h[32] = {0};
+  if (!ReadAt(fd, 0, h, size_t(std::min<int64_t>(file_size, 32)))) {
+    declared->error = "WebP file cannot be read";
+    return false;
+  }
+  declared->known = true;
+  declared->codec = "webp";
+  declared->channels = 4;
+  declared->bytes_per_sample = 1;
+  if (std::memcmp(h + 12, "VP8L", 4) == 0) {
+    const uint32_t bits = uint32_t(h[21]) | uint32_t(h[22]) << 8 |
+                          uint32_t(h[23]) << 16 | uint32_t(h[24]) << 24;
+    declared->width = int(bits & 0x3fff) + 1;
+    declared->height = int((bits >> 14) & 0x3fff) + 1;
+  } else if (std::memcmp(h + 12, "VP8X", 4) == 0) {
+    declared->width = int(h[24] | (h[25] << 8) | (h[26] << 16)) + 1;
+    declared->height = int(h[27] | (h[28] << 8) | (h[29] << 16)) + 1;
+  } else {  // "VP8 ": the key frame's 14-bit sizes
+    declared->width = (h[26] | (h[27] << 8)) & 0x3fff;
+    declared->height = (h[28] | (h[29] << 8)) & 0x3fff;
+  }
+  return true;
+}
+
+// JPEG 2000 (a codestream, `j2k`, or a JP2 file): its reader decodes the
+// whole image on open. The SIZ marker or the ihdr box, in the first KiB.
+bool PrecheckJpeg2000(int fd, int64_t file_size, bool j2k, bool jp2,
+                      DeclaredSize* declared) {
+  std::vector<char> head(size_t(std::min<int64_t>(file_size, 1024)));
+  if (!ReadAt(fd, 0, head.data(), head.size())) {
+    declared->error = "JPEG 2000 file cannot be read";
+    return false;
+  }
+  auto be32 = [&](size_t at) {
+    return uint32_t(uint8_t(head[at])) << 24 |
+           uint32_t(uint8_t(head[at + 1])) << 16 |
+           uint32_t(uint8_t(head[at + 2])) << 8 |
+           uint32_t(uint8_t(head[at + 3]));
+  };
+  auto be16 = [&](size_t at) {
+    return int(uint8_t(head[at])) << 8 | int(uint8_t(head[at + 1]));
+  };
+  declared->codec = "jpeg2000";
+  declared->bytes_per_sample = 2;
+  if (j2k && head.size() >= 42) {
+    // SOC, SIZ: Lsiz Rsiz Xsiz Ysiz XOsiz YOsiz XTsiz YTsiz XTOsiz YTOsiz
+    // Csiz.
+    declared->known = true;
+    const int64_t w = int64_t(be32(8)) - int64_t(be32(16));
+    const int64_t h = int64_t(be32(12)) - int64_t(be32(20));
+    declared->width = int(std::clamp<int64_t>(w, 0, INT32_MAX));
+    declared->height = int(std::clamp<int64_t>(h, 0, INT32_MAX));
+    declared->channels = be16(40);
+    return true;
+  }
+  const std::string_view text(head.data(), head.size());
+  const size_t at = text.find("ihdr");
+  if (jp2 && at != std::string_view::npos && at + 14 <= head.size()) {
+    declared->known = true;
+    declared->height = int(std::min<uint32_t>(be32(at + 4), INT32_MAX));
+    declared->width = int(std::min<uint32_t>(be32(at + 8), INT32_MAX));
+    declared->channels = be16(at + 12);
+  }
+  return true;
+}
+
+// DPX: OpenImageIO's reader allocates from the headers on open (found by
+// tests/fuzz/image_fuzzer): a line of the declared width (5.6 GB for a
+// 2.8 KB file) and a buffer of the user data size the file header
+// declares (2.2 GB for a 2.1 KB file). The size, with up to 4 channels of
+// 16 bits, is checked against the budget first, and user data must fit in
+// the file. User data size at 32, pixels per line at 772, lines per
+// element at 776, in the file's byte order ("SDPX" big-endian, "XPDS"
+// little-endian); 0 and 0xffffffff mean none.
+bool PrecheckDpx(int fd, int64_t file_size, const unsigned char* u,
+                 DeclaredSize* declared) {
+  unsigned char user[4];
+  unsigned char h[8];
+  declared->known = true;
+  declared->codec = "dpx";
+  declared->channels = 4;
+  declared->bytes_per_sample = 2;
+  if (file_size < 780 || !ReadAt(fd, 32, user, 4) || !ReadAt(fd, 772, h, 8)) {
+    declared->error = "DPX file is too short for its header";
+    return false;
+  }
+  const bool be = u[0] == 'S';
+  auto u32 = [be](const unsigned char* b) {
+    return be ? uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 |
+                    uint32_t(b[2]) << 8 | uint32_t(b[3])
+              : uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 |
+                    uint32_t(b[1]) << 8 | uint32_t(b[0]);
+  };
+  const uint32_t user_size = u32(user);
+  if (user_size != 0 && user_size != 0xffffffffu && user_size > file_size) {
+    declared->error = "DPX file declares " + std::to_string(user_size) +
+                      " bytes of user data in a file of " +
+                      std::to_string(file_size);
+    return false;
+  }
+  declared->width = int(std::min<uint32_t>(u32(h), INT32_MAX));
+  declared->height = int(std::min<uint32_t>(u32(h + 4), INT32_MAX));
+  return true;
+}
+
 }  // namespace
 
 bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
@@ -529,76 +677,16 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
     declared->bytes_per_sample = 1;
     return true;
   }
-  // WebP and JPEG 2000: their readers decode the whole image on open.
   if (magic.size() >= 16 && magic.substr(0, 4) == "RIFF" &&
       magic.substr(8, 4) == "WEBP") {
-    unsigned char h[32] = {0};
-    if (!ReadAt(fd, 0, h, size_t(std::min<int64_t>(file_size, 32)))) {
-      declared->error = "WebP file cannot be read";
-      return false;
-    }
-    declared->known = true;
-    declared->codec = "webp";
-    declared->channels = 4;
-    declared->bytes_per_sample = 1;
-    if (std::memcmp(h + 12, "VP8L", 4) == 0) {
-      const uint32_t bits = uint32_t(h[21]) | uint32_t(h[22]) << 8 |
-                            uint32_t(h[23]) << 16 | uint32_t(h[24]) << 24;
-      declared->width = int(bits & 0x3fff) + 1;
-      declared->height = int((bits >> 14) & 0x3fff) + 1;
-    } else if (std::memcmp(h + 12, "VP8X", 4) == 0) {
-      declared->width = int(h[24] | (h[25] << 8) | (h[26] << 16)) + 1;
-      declared->height = int(h[27] | (h[28] << 8) | (h[29] << 16)) + 1;
-    } else {  // "VP8 ": the key frame's 14-bit sizes
-      declared->width = (h[26] | (h[27] << 8)) & 0x3fff;
-      declared->height = (h[28] | (h[29] << 8)) & 0x3fff;
-    }
-    return true;
+    return PrecheckWebp(fd, file_size, declared);
   }
   static constexpr unsigned char kJp2[12] = {0,   0,   0,    0x0c, 'j',  'P',
                                              ' ', ' ', '\r', '\n', 0x87, '\n'};
   const bool j2k = magic.size() >= 4 && u[0] == 0xff && u[1] == 0x4f &&
                    u[2] == 0xff && u[3] == 0x51;
   const bool jp2 = magic.size() >= 12 && std::memcmp(u, kJp2, 12) == 0;
-  if (j2k || jp2) {
-    // The SIZ marker (a codestream) or the ihdr box (JP2), in the first KiB.
-    std::vector<char> head(size_t(std::min<int64_t>(file_size, 1024)));
-    if (!ReadAt(fd, 0, head.data(), head.size())) {
-      declared->error = "JPEG 2000 file cannot be read";
-      return false;
-    }
-    auto be32 = [&](size_t at) {
-      return uint32_t(uint8_t(head[at])) << 24 |
-             uint32_t(uint8_t(head[at + 1])) << 16 |
-             uint32_t(uint8_t(head[at + 2])) << 8 |
-             uint32_t(uint8_t(head[at + 3]));
-    };
-    auto be16 = [&](size_t at) {
-      return int(uint8_t(head[at])) << 8 | int(uint8_t(head[at + 1]));
-    };
-    declared->codec = "jpeg2000";
-    declared->bytes_per_sample = 2;
-    if (j2k && head.size() >= 42) {
-      // SOC, SIZ: Lsiz Rsiz Xsiz Ysiz XOsiz YOsiz XTsiz YTsiz XTOsiz YTOsiz
-      // Csiz.
-      declared->known = true;
-      const int64_t w = int64_t(be32(8)) - int64_t(be32(16));
-      const int64_t h = int64_t(be32(12)) - int64_t(be32(20));
-      declared->width = int(std::clamp<int64_t>(w, 0, INT32_MAX));
-      declared->height = int(std::clamp<int64_t>(h, 0, INT32_MAX));
-      declared->channels = be16(40);
-      return true;
-    }
-    const std::string_view text(head.data(), head.size());
-    const size_t at = text.find("ihdr");
-    if (jp2 && at != std::string_view::npos && at + 14 <= head.size()) {
-      declared->known = true;
-      declared->height = int(std::min<uint32_t>(be32(at + 4), INT32_MAX));
-      declared->width = int(std::min<uint32_t>(be32(at + 8), INT32_MAX));
-      declared->channels = be16(at + 12);
-    }
-    return true;
-  }
+  if (j2k || jp2) return PrecheckJpeg2000(fd, file_size, j2k, jp2, declared);
   if (magic.size() >= 4 &&
       ((u[0] == 'I' && u[1] == 'I' && u[2] == 42 && u[3] == 0) ||
        (u[0] == 'M' && u[1] == 'M' && u[2] == 0 && u[3] == 42))) {
@@ -609,43 +697,9 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
     }
     return true;
   }
-  // DPX: OpenImageIO's reader allocates from the headers on open (found by
-  // tests/fuzz/image_fuzzer): a line of the declared width (5.6 GB for a
-  // 2.8 KB file) and a buffer of the user data size the file header
-  // declares (2.2 GB for a 2.1 KB file). The size, with up to 4 channels of
-  // 16 bits, is checked against the budget first, and user data must fit in
-  // the file. User data size at 32, pixels per line at 772, lines per
-  // element at 776, in the file's byte order ("SDPX" big-endian, "XPDS"
-  // little-endian); 0 and 0xffffffff mean none.
   if (magic.size() >= 4 &&
       (std::memcmp(u, "SDPX", 4) == 0 || std::memcmp(u, "XPDS", 4) == 0)) {
-    unsigned char user[4];
-    unsigned char h[8];
-    declared->known = true;
-    declared->codec = "dpx";
-    declared->channels = 4;
-    declared->bytes_per_sample = 2;
-    if (file_size < 780 || !ReadAt(fd, 32, user, 4) || !ReadAt(fd, 772, h, 8)) {
-      declared->error = "DPX file is too short for its header";
-      return false;
-    }
-    const bool be = u[0] == 'S';
-    auto u32 = [be](const unsigned char* b) {
-      return be ? uint32_t(b[0]) << 24 | uint32_t(b[1]) << 16 |
-                      uint32_t(b[2]) << 8 | uint32_t(b[3])
-                : uint32_t(b[3]) << 24 | uint32_t(b[2]) << 16 |
-                      uint32_t(b[1]) << 8 | uint32_t(b[0]);
-    };
-    const uint32_t user_size = u32(user);
-    if (user_size != 0 && user_size != 0xffffffffu && user_size > file_size) {
-      declared->error = "DPX file declares " + std::to_string(user_size) +
-                        " bytes of user data in a file of " +
-                        std::to_string(file_size);
-      return false;
-    }
-    declared->width = int(std::min<uint32_t>(u32(h), INT32_MAX));
-    declared->height = int(std::min<uint32_t>(u32(h + 4), INT32_MAX));
-    return true;
+    return PrecheckDpx(fd, file_size, u, declared);
   }
   if (magic.size() >= 3 && u[0] == 0xff && u[1] == 0xd8 && u[2] == 0xff) {
     std::string why;
