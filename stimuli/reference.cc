@@ -362,6 +362,97 @@ const Prepared* ReferenceRenderer::Impl::Get(const ReferenceOptions& options,
   return prepared.get();
 }
 
+namespace {
+
+// What the shadow test of every row shares: the prepared field, the light,
+// the march view along it and the choice of bound.
+struct ShadowRows {
+  const Prepared& s;
+  int n;
+  double lx, ly, lz;
+  bool cast_possible, fused, fast;
+  MarchView view;
+  double margin, top;
+  int64_t t_top;
+  const internal::SweepResult* sweep;
+  ReferenceResult* result;
+  std::vector<double>* direct;
+};
+
+// The counts the rows add up (ReferenceResult's attached, cast,
+// march_steps, bound_cleared and fully_marched).
+struct ShadowCounts {
+  int64_t attached = 0, cast = 0, steps = 0, cleared = 0, full = 0;
+};
+
+// The light's test of each sample of `row`: attached shadow (facing away),
+// cast shadow (the march meets the field) or lit, with the direct
+// irradiance of the lit where asked for.
+void ShadowRow(const ShadowRows& w, int row, ShadowCounts* k) {
+  const Prepared& s = w.s;
+  const int n = w.n;
+  // The light's test of a sample facing the light.
+  auto decide = [&](size_t i, double facing, bool blocked) {
+    if (blocked) {
+      w.result->shadow[i] = 2;
+      ++k->cast;
+    } else if (w.direct) {
+      const double gx = s.gx[i], gy = s.gy[i];
+      (*w.direct)[i] = facing / std::sqrt(gx * gx + gy * gy + 1.0);
+    }
+  };
+  // n.l times |(-gx, -gy, 1)|: its sign decides attached shadow.
+  auto facing_of = [&](size_t i) {
+    return -double(s.gx[i]) * w.lx - double(s.gy[i]) * w.ly + w.lz;
+  };
+  if (w.fused) {
+    internal::SweepAxisLine(
+        w.view, w.t_top, w.margin, row, [&](int col, bool clear, int64_t hint) {
+          const size_t i = size_t(row) * n + col;
+          const double facing = facing_of(i);
+          if (!(facing > 0.0)) {
+            w.result->shadow[i] = 1;
+            ++k->attached;
+            return;
+          }
+          bool blocked = false;
+          if (clear) {
+            ++k->cleared;
+          } else {
+            blocked =
+                AxisBlocked(w.view, col, row, s.h[i], w.top, hint, &k->steps);
+            if (!blocked) ++k->full;
+          }
+          decide(i, facing, blocked);
+        });
+    return;
+  }
+  for (int col = 0; col < n; ++col) {
+    const size_t i = size_t(row) * n + col;
+    const double facing = facing_of(i);
+    if (!(facing > 0.0)) {
+      w.result->shadow[i] = 1;
+      ++k->attached;
+      continue;
+    }
+    bool blocked = false;
+    if (w.cast_possible) {
+      bool was_cleared = false;
+      blocked =
+          LightBlocked(w.view, col, row, s.h[i], w.top,
+                       w.fast ? w.sweep : nullptr, i, &k->steps, &was_cleared);
+      if (was_cleared) {
+        ++k->cleared;
+      } else if (!blocked) {
+        ++k->full;
+      }
+    }
+    decide(i, facing, blocked);
+  }
+}
+
+}  // namespace
+
 void ReferenceRenderer::Impl::ShadowPass(const Prepared& p,
                                          const ReferenceOptions& options,
                                          ReferenceResult* result,
@@ -373,19 +464,16 @@ void ReferenceRenderer::Impl::ShadowPass(const Prepared& p,
   CosSinDegrees(options.phi_deg, &cos_phi, &sin_phi);
   double cos_theta, sin_theta;
   CosSinDegrees(options.theta_deg, &cos_theta, &sin_theta);
-  const double lx = sin_theta * cos_phi, ly = sin_theta * sin_phi;
-  const double lz = cos_theta;
   const double lo = s.min_height, hi = s.max_height;
-  // No cast shadow from a light straight above.
-  const bool cast_possible = sin_theta > 0.0;
-  MarchView view;
-  double margin = 0, top = 0;
-  internal::SweepResult& sweep = this->sweep;
-  if (cast_possible) {
-    view = internal::MakeView(s.h.data(), p.h_transposed.data(), n, s.spacing,
-                              cos_phi, sin_phi, cos_theta / sin_theta);
-    margin = internal::BoundMargin(lo, hi, (hi - lo) / view.rise + 2);
-    top = hi + margin;
+  ShadowRows w{s, n, sin_theta * cos_phi, sin_theta * sin_phi, cos_theta,
+               // No cast shadow from a light straight above.
+               sin_theta > 0.0, false, false, MarchView{}, 0, 0, 0, &sweep,
+               result, direct};
+  if (w.cast_possible) {
+    w.view = internal::MakeView(s.h.data(), p.h_transposed.data(), n, s.spacing,
+                                cos_phi, sin_phi, cos_theta / sin_theta);
+    w.margin = internal::BoundMargin(lo, hi, (hi - lo) / w.view.rise + 2);
+    w.top = hi + w.margin;
   }
   result->width = field->size();
   result->height = field->size();
@@ -393,94 +481,33 @@ void ReferenceRenderer::Impl::ShadowPass(const Prepared& p,
   result->samples = int64_t(count);
   result->shadow.assign(count, 0);
   if (direct) direct->assign(count, 0.0);
-  std::atomic<int64_t> attached{0}, cast{0}, steps{0}, cleared{0}, full{0};
   // The bound: exact and cheap for axis-aligned rays (fused with the
   // decisions along the file's rows); for other azimuths a banded bound
   // that costs about as much as six march steps per band and sample, used
   // where the march from mean height (0) to the top is longer than that.
   // Either way every decision is the march's.
-  bool bound = cast_possible && options.shadows == ShadowMethod::kFast;
-  if (bound && view.m != 0.0) {
-    bound = hi / view.rise > 6.0 * (1.0 + std::abs(view.m));
+  bool bound = w.cast_possible && options.shadows == ShadowMethod::kFast;
+  if (bound && w.view.m != 0.0) {
+    bound = hi / w.view.rise > 6.0 * (1.0 + std::abs(w.view.m));
   }
-  const bool fused = bound && view.m == 0.0 && !view.transposed;
-  const bool fast = bound && !fused;
+  w.fused = bound && w.view.m == 0.0 && !w.view.transposed;
+  w.fast = bound && !w.fused;
+  std::atomic<int64_t> attached{0}, cast{0}, steps{0}, cleared{0}, full{0};
   RunWithThreads(options.threads, [&] {
-    if (fast) internal::SweepBounds(view, lo, hi, margin, &sweep);
-    const int64_t t_top = fused ? internal::SweepTop(view, lo, hi, margin) : 0;
-    tbb::parallel_for(
-        tbb::blocked_range<int>(0, n, 4),
-        [&](const tbb::blocked_range<int>& r) {
-          int64_t a = 0, c = 0, st = 0, cl = 0, fm = 0;
-          // The light's test of a sample facing the light.
-          auto decide = [&](size_t i, int col, int row, double facing,
-                            bool blocked) {
-            if (blocked) {
-              result->shadow[i] = 2;
-              ++c;
-            } else if (direct) {
-              const double gx = s.gx[i], gy = s.gy[i];
-              (*direct)[i] = facing / std::sqrt(gx * gx + gy * gy + 1.0);
-            }
-            (void)col, (void)row;
-          };
-          // n.l times |(-gx, -gy, 1)|: its sign decides attached shadow.
-          auto facing_of = [&](size_t i) {
-            return -double(s.gx[i]) * lx - double(s.gy[i]) * ly + lz;
-          };
-          for (int row = r.begin(); row < r.end(); ++row) {
-            if (fused) {
-              internal::SweepAxisLine(
-                  view, t_top, margin, row,
-                  [&](int col, bool clear, int64_t hint) {
-                    const size_t i = size_t(row) * n + col;
-                    const double facing = facing_of(i);
-                    if (!(facing > 0.0)) {
-                      result->shadow[i] = 1;
-                      ++a;
-                      return;
-                    }
-                    bool blocked = false;
-                    if (clear) {
-                      ++cl;
-                    } else {
-                      blocked =
-                          AxisBlocked(view, col, row, s.h[i], top, hint, &st);
-                      if (!blocked) ++fm;
-                    }
-                    decide(i, col, row, facing, blocked);
-                  });
-              continue;
-            }
-            for (int col = 0; col < n; ++col) {
-              const size_t i = size_t(row) * n + col;
-              const double facing = facing_of(i);
-              if (!(facing > 0.0)) {
-                result->shadow[i] = 1;
-                ++a;
-                continue;
-              }
-              bool blocked = false;
-              if (cast_possible) {
-                bool was_cleared = false;
-                blocked =
-                    LightBlocked(view, col, row, s.h[i], top,
-                                 fast ? &sweep : nullptr, i, &st, &was_cleared);
-                if (was_cleared) {
-                  ++cl;
-                } else if (!blocked) {
-                  ++fm;
-                }
-              }
-              decide(i, col, row, facing, blocked);
-            }
-          }
-          attached += a;
-          cast += c;
-          steps += st;
-          cleared += cl;
-          full += fm;
-        });
+    if (w.fast) internal::SweepBounds(w.view, lo, hi, w.margin, &sweep);
+    w.t_top = w.fused ? internal::SweepTop(w.view, lo, hi, w.margin) : 0;
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 4),
+                      [&](const tbb::blocked_range<int>& r) {
+                        ShadowCounts k;
+                        for (int row = r.begin(); row < r.end(); ++row) {
+                          ShadowRow(w, row, &k);
+                        }
+                        attached += k.attached;
+                        cast += k.cast;
+                        steps += k.steps;
+                        cleared += k.cleared;
+                        full += k.full;
+                      });
   });
   result->attached = attached;
   result->cast = cast;

@@ -73,6 +73,11 @@ void SweepAxis(const MarchView& v, int64_t t_top, double margin,
 // t is the largest height of those rows, and one bound per level (the
 // first steps of a march are the least well bounded) is swept backward
 // along t for all bands of a block at once.
+//
+// Kept as one function of about 110 lines on purpose: a block's state (the
+// ring of column bounds, the per-level maxima and their arguments) lives
+// through the whole backward sweep, and the steps of one column share it;
+// split apart, every column of every block would pass it through a call.
 void SweepBands(const MarchView& v, int64_t t_top, double margin,
                 SweepResult* result) {
   constexpr int kRing = 32;  // > the largest J, a power of two
