@@ -25,6 +25,7 @@ relief_add_library(relief_stimuli relief::stimuli
     texture.cc
     internal/fft.cc
     internal/geometry.cc
+    internal/geometry_avx512.cc
     internal/image_headers.cc
     internal/image_module.cc
     internal/kernels.cc
@@ -58,6 +59,11 @@ set_source_files_properties(internal/kernels_avx512.cc PROPERTIES
   "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx2;-mfma;-mf16c;-fno-math-errno;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 set_source_files_properties(internal/quantize_avx512.cc PROPERTIES
   COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
+# The analytic trace of spheres and cylinders: the same bits as the scalar
+# code (geometry.cc), so no fused multiply-add either.
+set_source_files_properties(internal/geometry_avx512.cc PROPERTIES
+  COMPILE_OPTIONS
+  "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-ffp-contract=off;-fno-math-errno;$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
 # The statistics passes: the same bits as the scalar ones, so no fused
 # multiply-add (AVX-512F has it; -ffp-contract=off keeps a * b + c two
 # roundings).

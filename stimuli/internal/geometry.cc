@@ -1,6 +1,8 @@
 #include "geometry.h"
 
+#include "geometry_simd.h"
 #include "huge_pages.h"
+#include "kernels.h"
 
 #include <sys/mman.h>
 #include <tbb/blocked_range.h>
@@ -450,6 +452,50 @@ void AllocateSamples(size_t n, GBuffer* g) {
   g->texel = reinterpret_cast<uint32_t*>(g->nz + n);
 }
 
+// Spheres and cylinders mapped by their hit point, eight samples at a time
+// where the CPU has AVX-512 (geometry_simd.h: the same bits as the scalar
+// trace below); false where the scene is not one of those.
+bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
+                       const TexelMapper& mapper, const glm::dmat3& rot,
+                       const glm::dmat3& inv, const std::vector<double>& qx,
+                       const std::vector<double>& qy, Frame* frame) {
+  if (ActiveIsa() != Isa::kAvx512 || scene.mapping == Mapping::kUv ||
+      (scene.object != ObjectKind::kSphere &&
+       scene.object != ObjectKind::kCylinder)) {
+    return false;
+  }
+  AnalyticRow base;
+  base.cylinder = scene.object == ObjectKind::kCylinder;
+  base.ortho = scene.camera == CameraKind::kOrthographic;
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) {
+      base.inv[3 * c + r] = inv[c][r];
+      base.rot[3 * c + r] = rot[c][r];
+    }
+  }
+  base.qx = qx.data();
+  base.distance = cam.distance;
+  const dvec3 d_object = inv * dvec3(0, 0, -1);
+  base.d_object[0] = d_object.x;
+  base.d_object[1] = d_object.y;
+  base.d_object[2] = d_object.z;
+  base.w = frame->w;
+  base.aspect = mapper.aspect;
+  base.per_unit = mapper.per_unit;
+  base.ox = mapper.ox;
+  base.oy = mapper.oy;
+  base.tw = mapper.tw;
+  base.th = mapper.th;
+  ForRows(frame->h, [&](int py) {
+    AnalyticRow row = base;
+    row.qy = qy[py];
+    const size_t at = size_t(py) * size_t(frame->w);
+    TraceAnalyticRowAvx512(row, frame->texel + at, frame->nx + at,
+                           frame->ny + at, frame->nz + at);
+  });
+  return true;
+}
+
 // Ray-traces an analytic object (plane, sphere, cylinder) into `frame`.
 void TraceAnalytic(const SceneOptions& scene, const Camera& cam,
                    const TexelMapper& mapper, const glm::dmat3& rot,
@@ -465,6 +511,9 @@ void TraceAnalytic(const SceneOptions& scene, const Camera& cam,
   }
   for (int py = 0; py < frame.h; ++py) {
     qy[py] = cam.PlanePoint(0.5, py + 0.5).y;
+  }
+  if (TraceAnalyticSimd(scene, cam, mapper, rot, inv, qx, qy, frame_out)) {
+    return;
   }
   const bool ortho = scene.camera == CameraKind::kOrthographic;
   const dvec3 d_ortho(0, 0, -1);

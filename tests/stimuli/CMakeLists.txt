@@ -9,6 +9,7 @@ relief_set_warnings(relief_test_util)
 relief_add_test(stimuli_test
   SOURCES
     caches_test.cc
+    geometry_test.cc
     mesh_test.cc
     renderer_test.cc
     shading_test.cc

@@ -1,0 +1,209 @@
+// The analytic trace of one row (geometry_simd.h) for AVX-512 (F, DQ),
+// eight samples in the lanes of a double vector. Compiled with the AVX-512
+// flags and -ffp-contract=off (a * b + c stays two roundings, as in the
+// scalar code), only called after a runtime CPU check; it includes nothing
+// whose inline functions other files share.
+#include <immintrin.h>
+
+#include <cstddef>
+#include <cstdint>
+
+#include "geometry_simd.h"
+
+namespace relief::stimuli::internal {
+
+namespace {
+
+// The constants of geometry.cc: radii, half height, and the thresholds.
+constexpr double kSphereRadius = 0.9;
+constexpr double kCylinderRadius = 0.8;
+constexpr double kCylinderHalfHeight = 0.9;
+constexpr double kInf = __builtin_inf();
+
+struct V3 {
+  __m512d x, y, z;
+};
+
+inline __m512d Set(double v) { return _mm512_set1_pd(v); }
+inline __m512d Add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
+inline __m512d Sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
+inline __m512d Mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
+inline __m512d Div(__m512d a, __m512d b) { return _mm512_div_pd(a, b); }
+inline __m512d Neg(__m512d a) { return _mm512_xor_pd(a, Set(-0.0)); }
+inline __m512d Abs(__m512d a) { return _mm512_andnot_pd(Set(-0.0), a); }
+inline __m512d Blend(__mmask8 k, __m512d a, __m512d b) {  // k ? b : a
+  return _mm512_mask_blend_pd(k, a, b);
+}
+inline __mmask8 Gt(__m512d a, __m512d b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_GT_OQ);
+}
+inline __mmask8 Lt(__m512d a, __m512d b) {
+  return _mm512_cmp_pd_mask(a, b, _CMP_LT_OQ);
+}
+
+// glm::dot: (a.x b.x + a.y b.y) + a.z b.z.
+inline __m512d Dot(const V3& a, const V3& b) {
+  return Add(Add(Mul(a.x, b.x), Mul(a.y, b.y)), Mul(a.z, b.z));
+}
+
+// glm's mat3 * vec3, m column-major: m[0] v.x + m[3] v.y + m[6] v.z, ...
+inline V3 MatVec(const double* m, const V3& v) {
+  return {
+      Add(Add(Mul(Set(m[0]), v.x), Mul(Set(m[3]), v.y)), Mul(Set(m[6]), v.z)),
+      Add(Add(Mul(Set(m[1]), v.x), Mul(Set(m[4]), v.y)), Mul(Set(m[7]), v.z)),
+      Add(Add(Mul(Set(m[2]), v.x), Mul(Set(m[5]), v.y)), Mul(Set(m[8]), v.z))};
+}
+
+// glm::normalize: v times 1 / sqrt(dot(v, v)).
+inline V3 Normalize(const V3& v) {
+  const __m512d inv = Div(Set(1.0), _mm512_sqrt_pd(Dot(v, v)));
+  return {Mul(v.x, inv), Mul(v.y, inv), Mul(v.z, inv)};
+}
+
+// o + t d.
+inline V3 Along(const V3& o, __m512d t, const V3& d) {
+  return {Add(o.x, Mul(t, d.x)), Add(o.y, Mul(t, d.y)), Add(o.z, Mul(t, d.z))};
+}
+
+inline V3 Blend(__mmask8 k, const V3& a, const V3& b) {
+  return {Blend(k, a.x, b.x), Blend(k, a.y, b.y), Blend(k, a.z, b.z)};
+}
+
+// IntersectSphere and NearestRoot: the hit point and normal where *hit.
+void Sphere(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
+  const double r = kSphereRadius;
+  const __m512d a = Dot(d, d), b = Dot(o, d), c = Sub(Dot(o, o), Set(r * r));
+  const __m512d disc = Sub(Mul(b, b), Mul(a, c));
+  const __mmask8 valid =
+      __mmask8(~(_mm512_cmp_pd_mask(disc, Set(0.0), _CMP_LT_OQ) |
+                 _mm512_cmp_pd_mask(a, Set(0.0), _CMP_EQ_OQ)));
+  const __m512d sq = _mm512_sqrt_pd(disc);
+  const __m512d q = Blend(Gt(b, Set(0.0)), Neg(Sub(b, sq)), Neg(Add(b, sq)));
+  const __m512d t0 = Div(q, a);
+  const __m512d t1 =
+      Blend(_mm512_cmp_pd_mask(q, Set(0.0), _CMP_NEQ_UQ), t0, Div(c, q));
+  const __mmask8 swap = Gt(t0, t1);
+  const __m512d lo = Blend(swap, t0, t1), hi = Blend(swap, t1, t0);
+  const __mmask8 lo_ok = Gt(lo, Set(1e-12)), hi_ok = Gt(hi, Set(1e-12));
+  const __m512d t = Blend(lo_ok, hi, lo);
+  *hit = valid & (lo_ok | hi_ok);
+  *p = Along(o, t, d);
+  *n = Normalize(*p);
+}
+
+// IntersectCylinder: the side's nearer root within the height, then the
+// caps where nearer; the hit point and normal where *hit.
+void Cylinder(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
+  const double r = kCylinderRadius, h = kCylinderHalfHeight;
+  __m512d best = Set(kInf);
+  const __m512d zero = Set(0.0);
+  *p = {zero, zero, zero};
+  *n = {zero, zero, zero};
+  // Side.
+  const __m512d a = Add(Mul(d.x, d.x), Mul(d.z, d.z));
+  const __m512d b = Add(Mul(o.x, d.x), Mul(o.z, d.z));
+  const __m512d c = Sub(Add(Mul(o.x, o.x), Mul(o.z, o.z)), Set(r * r));
+  const __m512d disc = Sub(Mul(b, b), Mul(a, c));
+  const __mmask8 side =
+      Gt(a, zero) & _mm512_cmp_pd_mask(disc, zero, _CMP_GE_OQ);
+  const __m512d sq = _mm512_sqrt_pd(disc);
+  const __m512d nb = Neg(b);
+  const __m512d roots[2] = {Div(Sub(nb, sq), a), Div(Add(nb, sq), a)};
+  for (const __m512d t : roots) {
+    const V3 q = Along(o, t, d);
+    const __mmask8 take = side & Gt(t, Set(1e-12)) & Lt(t, best) &
+                          _mm512_cmp_pd_mask(Abs(q.y), Set(h), _CMP_LE_OQ);
+    best = Blend(take, best, t);
+    *p = Blend(take, *p, q);
+    *n = Blend(take, *n, Normalize({q.x, zero, q.z}));
+  }
+  // Caps.
+  const __mmask8 caps = Gt(Abs(d.y), Set(1e-15));
+  const double signs[2] = {1.0, -1.0};
+  for (const double sign : signs) {
+    const __m512d t = Div(Sub(Set(sign * h), o.y), d.y);
+    const V3 q = Along(o, t, d);
+    const __mmask8 take = caps & Gt(t, Set(1e-12)) & Lt(t, best) &
+                          _mm512_cmp_pd_mask(Add(Mul(q.x, q.x), Mul(q.z, q.z)),
+                                             Set(r * r), _CMP_NGT_UQ);
+    best = Blend(take, best, t);
+    *p = Blend(take, *p, q);
+    *n = Blend(take, *n, V3{zero, Set(sign), zero});
+  }
+  *hit = Lt(best, Set(kInf));
+}
+
+// FacingNormal(rot n, d): unit, facing the viewer; -d where degenerate.
+V3 Facing(const double* rot, const V3& n_object, const V3& d) {
+  V3 n = MatVec(rot, n_object);
+  const __m512d len = _mm512_sqrt_pd(Dot(n, n));
+  const __mmask8 ok = Gt(len, Set(1e-20)) & Lt(len, Set(kInf));
+  n = {Div(n.x, len), Div(n.y, len), Div(n.z, len)};
+  const __mmask8 flip = Gt(Dot(n, d), Set(0.0));
+  n = Blend(flip, n, V3{Neg(n.x), Neg(n.y), Neg(n.z)});
+  return Blend(ok, V3{Neg(d.x), Neg(d.y), Neg(d.z)}, n);
+}
+
+// TexelMapper::WrapIndex: floor(coord) wrapped into [0, n) (clamped where
+// the remainder rounds to n; a NaN's index converts to INT64_MIN, as the
+// scalar conversion does, and clamps to 0).
+inline __m512i WrapIndex(__m512d coord, int n) {
+  const __m512d f = _mm512_roundscale_pd(coord, _MM_FROUND_TO_NEG_INF);
+  const __m512d nd = Set(double(n));
+  const __mmask8 inside =
+      _mm512_cmp_pd_mask(f, Set(0.0), _CMP_GE_OQ) & Lt(f, nd);
+  const __m512d m =
+      Sub(f, Mul(nd, _mm512_roundscale_pd(Div(f, nd), _MM_FROUND_TO_NEG_INF)));
+  const __m512i wrapped = _mm512_min_epi64(
+      _mm512_max_epi64(_mm512_cvttpd_epi64(m), _mm512_setzero_si512()),
+      _mm512_set1_epi64(n - 1));
+  return _mm512_mask_blend_epi64(inside, wrapped, _mm512_cvttpd_epi64(f));
+}
+
+}  // namespace
+
+void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
+                            float* ny, float* nz) {
+  for (int x = 0; x < row.w; x += 8) {
+    const int left = row.w - x;
+    const __mmask8 k = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
+    const __m512d qx = _mm512_maskz_loadu_pd(k, row.qx + x);
+    const __m512d qy = Set(row.qy);
+    V3 o, d, d_world;
+    if (row.ortho) {
+      o = MatVec(row.inv, V3{qx, qy, Set(10.0)});
+      d = {Set(row.d_object[0]), Set(row.d_object[1]), Set(row.d_object[2])};
+      d_world = {Set(0.0), Set(0.0), Set(-1.0)};
+    } else {
+      const __m512d zero = Set(0.0);
+      o = MatVec(row.inv, V3{zero, zero, Set(row.distance)});
+      d_world = Normalize({qx, qy, Set(-row.distance)});
+      d = MatVec(row.inv, d_world);
+    }
+    __mmask8 h = 0;
+    V3 p, n;
+    if (row.cylinder) {
+      Cylinder(o, d, &h, &p, &n);
+    } else {
+      Sphere(o, d, &h, &p, &n);
+    }
+    const V3 f = Facing(row.rot, n, d_world);
+    // TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
+    // y = (1 - p.y) per_unit + oy.
+    const __m512d tx =
+        Add(Mul(Add(p.x, Set(row.aspect)), Set(row.per_unit)), Set(row.ox));
+    const __m512d ty =
+        Add(Mul(Sub(Set(1.0), p.y), Set(row.per_unit)), Set(row.oy));
+    const __m512i index = _mm512_add_epi64(
+        _mm512_mullo_epi64(WrapIndex(ty, row.th), _mm512_set1_epi64(row.tw)),
+        WrapIndex(tx, row.tw));
+    const __m256i t = _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
+                                              _mm512_cvtepi64_epi32(index));
+    _mm256_mask_storeu_epi32(texel + x, k, t);
+    _mm256_mask_storeu_ps(nx + x, k, _mm512_cvtpd_ps(f.x));
+    _mm256_mask_storeu_ps(ny + x, k, _mm512_cvtpd_ps(f.y));
+    _mm256_mask_storeu_ps(nz + x, k, _mm512_cvtpd_ps(f.z));
+  }
+}
+
+}  // namespace relief::stimuli::internal

@@ -1,0 +1,38 @@
+// One row of the analytic ray trace of a sphere or a cylinder, eight
+// samples at a time (internal/geometry_avx512.cc), for the scenes whose
+// texture mapping needs only the hit point (not the uv mapping). It does the
+// same IEEE operations in the same order as the scalar code of
+// internal/geometry.cc (IntersectSphere, IntersectCylinder, FacingNormal,
+// TexelMapper, glm's dot, normalize and matrix product), so that every
+// sample gets the same bits (docs/PERFORMANCE.md "Geometry at kernel speed").
+#ifndef RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
+#define RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
+
+#include <cstdint>
+
+namespace relief::stimuli::internal {
+
+struct AnalyticRow {
+  bool cylinder = false;       // else a sphere
+  bool ortho = true;           // orthographic camera, else perspective
+  double inv[9] = {};          // world to object, column-major (glm's layout)
+  double rot[9] = {};          // object to world, column-major
+  const double* qx = nullptr;  // the plane point's x of each column
+  double qy = 0;               // the plane point's y of this row
+  double distance = 0;         // the perspective camera's distance
+  double d_object[3] = {};     // orthographic: the ray direction, object space
+  int w = 0;                   // samples in the row
+  // The orthographic texture mapping (geometry.cc's TexelMapper).
+  double aspect = 1, per_unit = 1, ox = 0, oy = 0;
+  int tw = 1, th = 1;
+};
+
+// Sample i of the row: texel[i] the wrapped texel index of the hit point, or
+// ~0 where the ray misses the object (and then the normal unspecified), and
+// the unit world normal facing the viewer, as floats.
+void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
+                            float* ny, float* nz);
+
+}  // namespace relief::stimuli::internal
+
+#endif  // RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
