@@ -72,6 +72,180 @@ class Profiler {
   int fits_ = 0;
 };
 
+// The search of ProfileInterval: the optimum's level, the level the profile
+// must fall to, and the walk outward from u(p_hat) on one side at a time.
+// Each stage returns false when the search must stop (cancelled, or a
+// point better than the optimum found), with `out` already filled in.
+class ProfileSearch {
+ public:
+  ProfileSearch(const MleProblem& problem, const std::vector<double>& p_hat,
+                const Functional& f, double drop2,
+                const std::atomic<bool>* cancel)
+      : p_hat_(p_hat),
+        drop2_(drop2),
+        cancel_(cancel),
+        prof_(problem, f),
+        u_hat_(f.At(p_hat)),
+        obj_hat_(Objective(problem, p_hat)),
+        target_(obj_hat_ - 0.5 * drop2),
+        better_tol_(1e-6 * (1.0 + std::fabs(obj_hat_))),
+        root_target_(std::sqrt(drop2)) {}
+
+  int fits() const { return prof_.fits(); }
+
+  // Walks the side `dir` (-1 below u_hat, +1 above) toward `limit` and
+  // records the interval's end there, if the profile falls to the level.
+  bool Side(int dir, double limit, double step, ProfileOutcome* out) {
+    const double room = std::fabs(limit - u_hat_);
+    double h = FirstStep(step, room);
+    if (!(h > 0)) {
+      // The estimate sits on the edge of the box on this side.
+      return true;
+    }
+    Point prev{u_hat_, obj_hat_, p_hat_};
+    std::optional<double> end;
+    bool unbounded = false;
+    for (int it = 0; it < 40; ++it) {
+      if (Cancelled(cancel_)) {
+        out->cancelled = true;
+        return false;
+      }
+      double u = prev.u + dir * h;
+      bool at_limit = false;
+      if (dir * (u - limit) >= 0) {
+        u = limit;
+        at_limit = true;
+      }
+      Point cur = prof_.At(u, prev.p, p_hat_);
+      if (Better(cur, out)) return false;
+      if (cur.objective <= target_) {
+        if (!Refine(prev, cur, &end, &unbounded, out)) return false;
+        break;
+      }
+      if (at_limit || !std::isfinite(cur.objective)) {
+        unbounded = true;
+        break;
+      }
+      h = NextStep(cur, h);
+      prev = cur;
+    }
+    if (!unbounded && end) {
+      (dir < 0 ? out->lo : out->hi) = *end;
+    }
+    return true;
+  }
+
+ private:
+  // The signed root of the drop from the optimum, 0 at the level.
+  double Root(double obj) const {
+    return std::sqrt(2.0 * std::max(0.0, obj_hat_ - obj)) - root_target_;
+  }
+
+  // A point above the optimum: the outcome says so, to refit from there.
+  bool Better(const Point& p, ProfileOutcome* out) const {
+    if (p.objective > obj_hat_ + better_tol_) {
+      out->better = true;
+      out->better_p = p.p;
+      out->fits = prof_.fits();
+      return true;
+    }
+    return false;
+  }
+
+  // The first step: `step` where it is usable, else a tenth of the room
+  // (or of |u_hat|), never more than half the room.
+  double FirstStep(double step, double room) const {
+    double h = step;
+    if (!(h > 0) || !std::isfinite(h)) {
+      h = std::isfinite(room) ? 0.1 * room
+                              : 0.1 * std::max(std::fabs(u_hat_), 1.0);
+    }
+    if (std::isfinite(room)) h = std::min(h, 0.5 * room);
+    return h;
+  }
+
+  // Next step from a quadratic model of the drop at `cur`, after step `h`.
+  double NextStep(const Point& cur, double h) const {
+    const double drop = obj_hat_ - cur.objective;
+    const double d = std::fabs(cur.u - u_hat_);
+    double next = 2.0 * h;
+    if (drop > 1e-12) {
+      // Never shorter than the last step: where the profile flattens
+      // before a jump, shrinking steps would never cross it.
+      const double predicted = d * std::sqrt(0.5 * drop2_ / drop) - d;
+      next = std::clamp(1.5 * predicted, h, 4.0 * h);
+    }
+    return next;
+  }
+
+  // The next point tried inside the bracket [a, b]: secant on the signed
+  // root where both ends are finite, else bisection.
+  double InBracket(const Point& a, const Point& b) const {
+    double um;
+    if (std::isfinite(b.objective)) {
+      const double ra = Root(a.objective), rb = Root(b.objective);
+      um = rb != ra ? a.u - ra * (b.u - a.u) / (rb - ra) : 0.5 * (a.u + b.u);
+      // Keep inside the bracket, away from its ends.
+      const double lo = std::min(a.u, b.u), hi = std::max(a.u, b.u);
+      const double margin = 0.02 * (hi - lo);
+      um = std::clamp(um, lo + margin, hi - margin);
+    } else {
+      um = 0.5 * (a.u + b.u);
+    }
+    return um;
+  }
+
+  // Bracketed between a (above the level) and b (below or infeasible):
+  // narrows the bracket, then sets the end (or `unbounded` at the edge of
+  // the box).
+  bool Refine(Point a, Point b, std::optional<double>* end, bool* unbounded,
+              ProfileOutcome* out) {
+    for (int r = 0; r < 30; ++r) {
+      if (Cancelled(cancel_)) {
+        out->cancelled = true;
+        return false;
+      }
+      const double um = InBracket(a, b);
+      const Point m = prof_.At(um, a.p, p_hat_);
+      if (Better(m, out)) return false;
+      if (m.objective > target_) {
+        a = m;
+      } else {
+        b = m;
+      }
+      const bool close =
+          std::isfinite(m.objective) &&
+          std::fabs(m.objective - target_) < 1e-3 * std::max(1.0, drop2_);
+      if (close ||
+          std::fabs(b.u - a.u) <= 1e-10 * std::max(1.0, std::fabs(a.u))) {
+        break;
+      }
+    }
+    if (!std::isfinite(b.objective) &&
+        std::fabs(b.u - a.u) <= 1e-8 * std::max(1.0, std::fabs(a.u))) {
+      // The feasible side never fell to the level: the edge of the box.
+      *unbounded = true;
+    } else if (std::isfinite(b.objective)) {
+      // Interpolate between the bracket's ends on the signed root.
+      const double ra = Root(a.objective), rb = Root(b.objective);
+      *end = rb != ra ? a.u - ra * (b.u - a.u) / (rb - ra) : a.u;
+    } else {
+      *end = a.u;
+    }
+    return true;
+  }
+
+  const std::vector<double>& p_hat_;
+  const double drop2_;
+  const std::atomic<bool>* cancel_;
+  Profiler prof_;
+  const double u_hat_;
+  const double obj_hat_;
+  const double target_;
+  const double better_tol_;
+  const double root_target_;
+};
+
 }  // namespace
 
 ProfileOutcome ProfileInterval(const MleProblem& problem,
@@ -80,125 +254,11 @@ ProfileOutcome ProfileInterval(const MleProblem& problem,
                                double u_lo, double u_hi,
                                const std::atomic<bool>* cancel) {
   ProfileOutcome out;
-  Profiler prof(problem, f);
-  const double u_hat = f.At(p_hat);
-  const double obj_hat = Objective(problem, p_hat);
-  const double target = obj_hat - 0.5 * drop2;
-  const double better_tol = 1e-6 * (1.0 + std::fabs(obj_hat));
-  const double root_target = std::sqrt(drop2);
-  auto root = [&](double obj) {
-    return std::sqrt(2.0 * std::max(0.0, obj_hat - obj)) - root_target;
-  };
+  ProfileSearch search(problem, p_hat, f, drop2, cancel);
   for (int dir : {-1, 1}) {
-    const double limit = dir < 0 ? u_lo : u_hi;
-    const double room = std::fabs(limit - u_hat);
-    double h = step;
-    if (!(h > 0) || !std::isfinite(h)) {
-      h = std::isfinite(room) ? 0.1 * room
-                              : 0.1 * std::max(std::fabs(u_hat), 1.0);
-    }
-    if (std::isfinite(room)) h = std::min(h, 0.5 * room);
-    if (!(h > 0)) {
-      // The estimate sits on the edge of the box on this side.
-      continue;
-    }
-    Point prev{u_hat, obj_hat, p_hat};
-    std::optional<double> end;
-    bool unbounded = false;
-    for (int it = 0; it < 40; ++it) {
-      if (Cancelled(cancel)) {
-        out.cancelled = true;
-        return out;
-      }
-      double u = prev.u + dir * h;
-      bool at_limit = false;
-      if (dir * (u - limit) >= 0) {
-        u = limit;
-        at_limit = true;
-      }
-      Point cur = prof.At(u, prev.p, p_hat);
-      if (cur.objective > obj_hat + better_tol) {
-        out.better = true;
-        out.better_p = cur.p;
-        out.fits = prof.fits();
-        return out;
-      }
-      if (cur.objective <= target) {
-        // Bracketed between prev (above) and cur (below or infeasible):
-        // secant on the signed root where both are finite, else bisection.
-        Point a = prev, b = cur;
-        for (int r = 0; r < 30; ++r) {
-          if (Cancelled(cancel)) {
-            out.cancelled = true;
-            return out;
-          }
-          double um;
-          if (std::isfinite(b.objective)) {
-            const double ra = root(a.objective), rb = root(b.objective);
-            um = rb != ra ? a.u - ra * (b.u - a.u) / (rb - ra)
-                          : 0.5 * (a.u + b.u);
-            // Keep inside the bracket, away from its ends.
-            const double lo = std::min(a.u, b.u), hi = std::max(a.u, b.u);
-            const double margin = 0.02 * (hi - lo);
-            um = std::clamp(um, lo + margin, hi - margin);
-          } else {
-            um = 0.5 * (a.u + b.u);
-          }
-          const Point m = prof.At(um, a.p, p_hat);
-          if (m.objective > obj_hat + better_tol) {
-            out.better = true;
-            out.better_p = m.p;
-            out.fits = prof.fits();
-            return out;
-          }
-          if (m.objective > target) {
-            a = m;
-          } else {
-            b = m;
-          }
-          const bool close =
-              std::isfinite(m.objective) &&
-              std::fabs(m.objective - target) < 1e-3 * std::max(1.0, drop2);
-          if (close ||
-              std::fabs(b.u - a.u) <= 1e-10 * std::max(1.0, std::fabs(a.u))) {
-            break;
-          }
-        }
-        if (!std::isfinite(b.objective) &&
-            std::fabs(b.u - a.u) <= 1e-8 * std::max(1.0, std::fabs(a.u))) {
-          // The feasible side never fell to the level: the edge of the box.
-          unbounded = true;
-        } else if (std::isfinite(b.objective)) {
-          // Interpolate between the bracket's ends on the signed root.
-          const double ra = root(a.objective), rb = root(b.objective);
-          end = rb != ra ? a.u - ra * (b.u - a.u) / (rb - ra) : a.u;
-        } else {
-          end = a.u;
-        }
-        break;
-      }
-      if (at_limit || !std::isfinite(cur.objective)) {
-        unbounded = true;
-        break;
-      }
-      // Next step from a quadratic model of the drop.
-      const double drop = obj_hat - cur.objective;
-      const double d = std::fabs(cur.u - u_hat);
-      double next = 2.0 * h;
-      if (drop > 1e-12) {
-        // Never shorter than the last step: where the profile flattens
-        // before a jump, shrinking steps would never cross it.
-        const double predicted = d * std::sqrt(0.5 * drop2 / drop) - d;
-        next = std::clamp(1.5 * predicted, h, 4.0 * h);
-      }
-      h = next;
-      prev = cur;
-    }
-    if (!unbounded && end) {
-      (dir < 0 ? out.lo : out.hi) = *end;
-    }
+    if (!search.Side(dir, dir < 0 ? u_lo : u_hi, step, &out)) return out;
   }
-  out.fits = prof.fits();
+  out.fits = search.fits();
   return out;
 }
 
