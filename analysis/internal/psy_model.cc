@@ -222,18 +222,17 @@ PriorTerm::Kind KindOf(const ParameterPrior& p) {
                                : PriorTerm::Kind::kNormal;
 }
 
-// Adds the prior terms of a part and narrows its box.
-void AddPriors(const PsychometricFitOptions& o,
-               const std::vector<CurveData>& curves, Part* part,
-               const Bounds& b) {
+// Adds the threshold prior terms of a part, one per curve, and narrows its
+// box.
+void AddThresholdPriors(const PsychometricFitOptions& o,
+                        const std::vector<CurveData>& curves, Part* part,
+                        const Bounds& b) {
   using S = ParameterPrior::Shape;
   const PsyModel& m = *part->model;
   MleProblem& pr = part->problem;
   const PriorOptions& po = o.prior;
   const bool weibull = o.family == Family::kWeibull;
   const bool tan = m.layout() == ThetaModel::kTanPower;
-  part->log_jacobian.assign(m.num_parameters(), 0.0);
-  // Thresholds, one term per curve.
   const double all_lo = weibull ? std::log(b.pmin) : b.xmin;
   const double all_hi = weibull ? std::log(b.pmax) : b.xmax;
   std::vector<std::string> threshold_notes;
@@ -280,50 +279,66 @@ void AddPriors(const PsychometricFitOptions& o,
         "fall-offs of half their range" +
         std::string(weibull ? " (natural log of the threshold)" : ""));
   }
-  // Width, one term on the shared (or the curve's) spread.
-  {
-    ParameterPrior spec = po.width;
-    bool have = spec.shape != S::kFlat;
-    if (spec.shape == S::kDefault) {
-      double wmin = kInf, wmax = 0.0;
-      for (int ci : part->curves) {
-        const std::vector<double> lv = ScaleLevels(o.family, curves[ci]);
-        for (size_t i = 1; i < lv.size(); ++i) {
-          wmin = std::min(wmin, lv[i] - lv[i - 1]);
-        }
-        if (lv.size() >= 2) wmax = std::max(wmax, lv.back() - lv.front());
+}
+
+// Adds the width prior term of a part, one on the shared (or the curve's)
+// spread, and narrows its box.
+void AddWidthPrior(const PsychometricFitOptions& o,
+                   const std::vector<CurveData>& curves, Part* part) {
+  using S = ParameterPrior::Shape;
+  const PsyModel& m = *part->model;
+  MleProblem& pr = part->problem;
+  const bool weibull = o.family == Family::kWeibull;
+  ParameterPrior spec = o.prior.width;
+  bool have = spec.shape != S::kFlat;
+  if (spec.shape == S::kDefault) {
+    double wmin = kInf, wmax = 0.0;
+    for (int ci : part->curves) {
+      const std::vector<double> lv = ScaleLevels(o.family, curves[ci]);
+      for (size_t i = 1; i < lv.size(); ++i) {
+        wmin = std::min(wmin, lv[i] - lv[i - 1]);
       }
-      have = wmax > 0 && std::isfinite(wmin) && wmin > 0;
-      if (have) {
-        spec.shape = S::kWindow;
-        // psignifit's: rising from 0 at G to 1 at 2G (or, when 2G > R,
-        // from R/2 to R).
-        if (2.0 * wmin <= wmax) {
-          spec.lo = 2.0 * wmin;
-          spec.fall_lo = wmin;
-        } else {
-          spec.lo = wmax;
-          spec.fall_lo = 0.5 * wmax;
-        }
-        spec.hi = wmax;
-        spec.fall_hi = 2.0 * wmax;
-      }
+      if (lv.size() >= 2) wmax = std::max(wmax, lv.back() - lv.front());
     }
+    have = wmax > 0 && std::isfinite(wmin) && wmin > 0;
     if (have) {
-      // w = C beta (C / beta for weibull in log x): u = log w.
-      const double lc = std::log(WidthConstant(o.family));
-      const double sign = weibull ? -1.0 : 1.0;
-      AddWindowTerm(KindOf(spec), spec, {{m.spread(), sign}}, lc, true,
-                    &pr.priors);
-      NarrowBounds(pr.priors.back(), &pr);
-      part->log_jacobian[m.spread()] = sign;
-      part->prior_notes.push_back(
-          Describe(spec, "width") +
-          (weibull ? " (F = 0.05 to 0.95 in natural-log units of x)"
-                   : " (x from F = 0.05 to F = 0.95)"));
+      spec.shape = S::kWindow;
+      // psignifit's: rising from 0 at G to 1 at 2G (or, when 2G > R,
+      // from R/2 to R).
+      if (2.0 * wmin <= wmax) {
+        spec.lo = 2.0 * wmin;
+        spec.fall_lo = wmin;
+      } else {
+        spec.lo = wmax;
+        spec.fall_lo = 0.5 * wmax;
+      }
+      spec.hi = wmax;
+      spec.fall_hi = 2.0 * wmax;
     }
   }
-  // Rates.
+  if (have) {
+    // w = C beta (C / beta for weibull in log x): u = log w.
+    const double lc = std::log(WidthConstant(o.family));
+    const double sign = weibull ? -1.0 : 1.0;
+    AddWindowTerm(KindOf(spec), spec, {{m.spread(), sign}}, lc, true,
+                  &pr.priors);
+    NarrowBounds(pr.priors.back(), &pr);
+    part->log_jacobian[m.spread()] = sign;
+    part->prior_notes.push_back(
+        Describe(spec, "width") +
+        (weibull ? " (F = 0.05 to 0.95 in natural-log units of x)"
+                 : " (x from F = 0.05 to F = 0.95)"));
+  }
+}
+
+// Adds the prior terms of a part's free guess and lapse rates and of
+// tanpower's k, and narrows its box.
+void AddRateAndKPriors(const PsychometricFitOptions& o, Part* part) {
+  using S = ParameterPrior::Shape;
+  const PsyModel& m = *part->model;
+  MleProblem& pr = part->problem;
+  const PriorOptions& po = o.prior;
+  const bool tan = m.layout() == ThetaModel::kTanPower;
   const std::pair<const RateOption*, const ParameterPrior*> rates[] = {
       {&o.guess, &po.guess}, {&o.lapse, &po.lapse}};
   for (int r = 0; r < 2; ++r) {
@@ -347,6 +362,17 @@ void AddPriors(const PsychometricFitOptions& o,
   } else if (tan) {
     part->prior_notes.push_back("k: flat within its bounds");
   }
+}
+
+// Adds the prior terms of a part and narrows its box: thresholds, width,
+// rates and k, in that order.
+void AddPriors(const PsychometricFitOptions& o,
+               const std::vector<CurveData>& curves, Part* part,
+               const Bounds& b) {
+  part->log_jacobian.assign(part->model->num_parameters(), 0.0);
+  AddThresholdPriors(o, curves, part, b);
+  AddWidthPrior(o, curves, part);
+  AddRateAndKPriors(o, part);
 }
 
 }  // namespace
