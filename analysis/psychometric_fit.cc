@@ -39,6 +39,11 @@ std::optional<double> Finite(double v) {
   return std::nullopt;
 }
 
+// A quantity's value at u: exp(u) where u is its log.
+double QuantityValue(const internal::QuantityFunctional& q, double u) {
+  return q.exp ? std::exp(u) : u;
+}
+
 std::string Sig(double v, int digits = 4) {
   return FormatSignificant(v, digits);
 }
@@ -334,112 +339,7 @@ class ModelBuilder {
     if (!o_.profile) return Status::Ok();
     const double drop2 = internal::ChiSquaredQuantile(o_.ci_level, 1);
     for (size_t pi = 0; pi < parts_.size(); ++pi) {
-      Part& part = *parts_[pi];
-      for (int attempt = 0; attempt < 4; ++attempt) {
-        PartIntervals out;
-        bool restart = false;
-        auto one = [&](int c, int quantity, QuantityInterval* qi) -> Status {
-          if (restart || !std::isfinite(part.result.objective)) {
-            return Status::Ok();
-          }
-          const internal::QuantityFunctional qf =
-              internal::MakeFunctional(part, c, quantity);
-          if (part.problem.fixed[qf.f.pivot]) return Status::Ok();
-          if (quantity >= 0 && model_ != ThetaModel::kTanPower) {
-            // A curve with one level has neither threshold nor slope to
-            // bound (its data warnings say so).
-            int64_t n_trials = 0;
-            int n_levels = 0;
-            internal::DataWarnings(curves_[part.curves[c]], &n_trials,
-                                   &n_levels);
-            if (n_levels < 2) return Status::Ok();
-          }
-          double step = 0.0;
-          if (part.cov_ok) {
-            const int np = static_cast<int>(qf.f.a.size());
-            double v = 0.0;
-            for (int a = 0; a < np; ++a) {
-              for (int b = 0; b < np; ++b) {
-                v += qf.f.a[a] * part.cov[a * np + b] * qf.f.a[b];
-              }
-            }
-            if (v > 0 && std::isfinite(v)) step = std::sqrt(v);
-          }
-          auto value = [&](double u) { return qf.exp ? std::exp(u) : u; };
-          if (o_.prior.enabled) {
-            const internal::PosteriorOutcome r = internal::LaplacePosterior(
-                part.problem, part.result.p, qf.f, o_.ci_level, step, qf.u_lo,
-                qf.u_hi, o_.cancel);
-            if (r.cancelled) return Status::Cancelled("cancelled");
-            qi->computed = true;
-            qi->kind = IntervalKind::kPosterior;
-            qi->method = r.method;
-            if (r.lo) qi->lo = Finite(value(*r.lo));
-            if (r.hi) qi->hi = Finite(value(*r.hi));
-            qi->truncated = r.truncated;
-            return Status::Ok();
-          }
-          const internal::ProfileOutcome r = internal::ProfileInterval(
-              part.problem, part.result.p, qf.f, drop2, step, qf.u_lo, qf.u_hi,
-              o_.cancel);
-          if (r.cancelled) return Status::Cancelled("cancelled");
-          if (r.better) {
-            Improve(o_, &part, {r.better_p});
-            restart = true;
-            return Status::Ok();
-          }
-          qi->computed = true;
-          qi->kind = IntervalKind::kProfile;
-          if (r.lo) qi->lo = Finite(value(*r.lo));
-          if (r.hi) qi->hi = Finite(value(*r.hi));
-          qi->lo_unbounded = !qi->lo;
-          qi->hi_unbounded = !qi->hi;
-          return Status::Ok();
-        };
-        const int nc = static_cast<int>(part.curves.size());
-        out.threshold.resize(nc);
-        out.slope.resize(nc);
-        if (o_.prior.enabled && model_ == ThetaModel::kIndependent) {
-          // One curve: the posterior integrated on a grid.
-          const internal::QuantityFunctional qt =
-              internal::MakeFunctional(part, 0, kQThreshold);
-          const internal::QuantityFunctional qs =
-              internal::MakeFunctional(part, 0, kQSlope);
-          const std::vector<internal::PosteriorOutcome> r =
-              internal::GridPosterior(part.problem, part.result.p, {qt.f, qs.f},
-                                      o_.ci_level, part.log_jacobian,
-                                      o_.cancel);
-          if (!r.empty() && r[0].cancelled)
-            return Status::Cancelled("cancelled");
-          if (!r.empty() && r[0].ok) {
-            const internal::QuantityFunctional* q[] = {&qt, &qs};
-            QuantityInterval* dst[] = {&out.threshold[0], &out.slope[0]};
-            for (int k = 0; k < 2; ++k) {
-              auto value = [&](double u) {
-                return q[k]->exp ? std::exp(u) : u;
-              };
-              dst[k]->computed = true;
-              dst[k]->kind = IntervalKind::kPosterior;
-              dst[k]->method = r[k].method;
-              dst[k]->lo = Finite(value(*r[k].lo));
-              dst[k]->hi = Finite(value(*r[k].hi));
-              dst[k]->truncated = r[k].truncated;
-            }
-            intervals_[pi] = std::move(out);
-            break;
-          }
-        }
-        for (int c = 0; c < nc; ++c) {
-          RELIEF_RETURN_IF_ERROR(one(c, kQThreshold, &out.threshold[c]));
-          RELIEF_RETURN_IF_ERROR(one(c, kQSlope, &out.slope[c]));
-        }
-        if (model_ == ThetaModel::kTanPower) {
-          RELIEF_RETURN_IF_ERROR(one(0, -1, &out.kappa));
-          RELIEF_RETURN_IF_ERROR(one(0, -2, &out.k));
-        }
-        intervals_[pi] = std::move(out);
-        if (!restart) break;
-      }
+      RELIEF_RETURN_IF_ERROR(ComputePartIntervals(pi, drop2));
     }
     return Status::Ok();
   }
@@ -525,6 +425,156 @@ class ModelBuilder {
   }
 
  private:
+  // ---- intervals
+
+  // The intervals of part pi, begun again (at most four attempts) while a
+  // profile point above the optimum refits the part. `drop2`: the chi^2_1
+  // quantile of the level.
+  Status ComputePartIntervals(size_t pi, double drop2) {
+    Part& part = *parts_[pi];
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      PartIntervals out;
+      bool restart = false;
+      const int nc = static_cast<int>(part.curves.size());
+      out.threshold.resize(nc);
+      out.slope.resize(nc);
+      if (o_.prior.enabled && model_ == ThetaModel::kIndependent) {
+        bool done = false;
+        RELIEF_RETURN_IF_ERROR(GridIntervals(part, &out, &done));
+        if (done) {
+          intervals_[pi] = std::move(out);
+          break;
+        }
+      }
+      for (int c = 0; c < nc; ++c) {
+        RELIEF_RETURN_IF_ERROR(IntervalOf(&part, c, kQThreshold, drop2,
+                                          &restart, &out.threshold[c]));
+        RELIEF_RETURN_IF_ERROR(
+            IntervalOf(&part, c, kQSlope, drop2, &restart, &out.slope[c]));
+      }
+      if (model_ == ThetaModel::kTanPower) {
+        RELIEF_RETURN_IF_ERROR(
+            IntervalOf(&part, 0, -1, drop2, &restart, &out.kappa));
+        RELIEF_RETURN_IF_ERROR(
+            IntervalOf(&part, 0, -2, drop2, &restart, &out.k));
+      }
+      intervals_[pi] = std::move(out);
+      if (!restart) break;
+    }
+    return Status::Ok();
+  }
+
+  // With a prior, an independent part (one curve): the posterior of its
+  // threshold and slope integrated on a grid. `done`: both intervals set;
+  // false when the grid did not work out (each is then computed alone).
+  Status GridIntervals(const Part& part, PartIntervals* out, bool* done) const {
+    const internal::QuantityFunctional qt =
+        internal::MakeFunctional(part, 0, kQThreshold);
+    const internal::QuantityFunctional qs =
+        internal::MakeFunctional(part, 0, kQSlope);
+    const std::vector<internal::PosteriorOutcome> r =
+        internal::GridPosterior(part.problem, part.result.p, {qt.f, qs.f},
+                                o_.ci_level, part.log_jacobian, o_.cancel);
+    if (!r.empty() && r[0].cancelled) return Status::Cancelled("cancelled");
+    if (!r.empty() && r[0].ok) {
+      const internal::QuantityFunctional* q[] = {&qt, &qs};
+      QuantityInterval* dst[] = {&out->threshold[0], &out->slope[0]};
+      for (int k = 0; k < 2; ++k) {
+        dst[k]->computed = true;
+        dst[k]->kind = IntervalKind::kPosterior;
+        dst[k]->method = r[k].method;
+        dst[k]->lo = Finite(QuantityValue(*q[k], *r[k].lo));
+        dst[k]->hi = Finite(QuantityValue(*q[k], *r[k].hi));
+        dst[k]->truncated = r[k].truncated;
+      }
+      *done = true;
+    }
+    return Status::Ok();
+  }
+
+  // The interval of one quantity of local curve c of `part` (kQThreshold,
+  // kQSlope; -1 kappa and -2 k for tanpower) into `qi`: a posterior one
+  // with a prior, else a profile one. Nothing once `restart` is set, which
+  // a profile point above the optimum sets after refitting the part.
+  Status IntervalOf(Part* part, int c, int quantity, double drop2,
+                    bool* restart, QuantityInterval* qi) {
+    if (*restart || !std::isfinite(part->result.objective)) {
+      return Status::Ok();
+    }
+    const internal::QuantityFunctional qf =
+        internal::MakeFunctional(*part, c, quantity);
+    if (part->problem.fixed[qf.f.pivot]) return Status::Ok();
+    if (quantity >= 0 && model_ != ThetaModel::kTanPower) {
+      // A curve with one level has neither threshold nor slope to
+      // bound (its data warnings say so).
+      int64_t n_trials = 0;
+      int n_levels = 0;
+      internal::DataWarnings(curves_[part->curves[c]], &n_trials, &n_levels);
+      if (n_levels < 2) return Status::Ok();
+    }
+    const double step = WaldStep(*part, qf);
+    if (o_.prior.enabled) return PosteriorIntervalOf(*part, qf, step, qi);
+    return ProfileIntervalOf(part, qf, drop2, step, restart, qi);
+  }
+
+  // The Wald standard error of u where the covariance is valid, the first
+  // step of the searches; 0 otherwise.
+  static double WaldStep(const Part& part,
+                         const internal::QuantityFunctional& qf) {
+    double step = 0.0;
+    if (part.cov_ok) {
+      const int np = static_cast<int>(qf.f.a.size());
+      double v = 0.0;
+      for (int a = 0; a < np; ++a) {
+        for (int b = 0; b < np; ++b) {
+          v += qf.f.a[a] * part.cov[a * np + b] * qf.f.a[b];
+        }
+      }
+      if (v > 0 && std::isfinite(v)) step = std::sqrt(v);
+    }
+    return step;
+  }
+
+  // The posterior interval of the quantity `qf` (Laplace, checked).
+  Status PosteriorIntervalOf(const Part& part,
+                             const internal::QuantityFunctional& qf,
+                             double step, QuantityInterval* qi) const {
+    const internal::PosteriorOutcome r = internal::LaplacePosterior(
+        part.problem, part.result.p, qf.f, o_.ci_level, step, qf.u_lo, qf.u_hi,
+        o_.cancel);
+    if (r.cancelled) return Status::Cancelled("cancelled");
+    qi->computed = true;
+    qi->kind = IntervalKind::kPosterior;
+    qi->method = r.method;
+    if (r.lo) qi->lo = Finite(QuantityValue(qf, *r.lo));
+    if (r.hi) qi->hi = Finite(QuantityValue(qf, *r.hi));
+    qi->truncated = r.truncated;
+    return Status::Ok();
+  }
+
+  // The profile interval of the quantity `qf`; a point above the optimum
+  // refits the part from there and sets `restart` instead.
+  Status ProfileIntervalOf(Part* part, const internal::QuantityFunctional& qf,
+                           double drop2, double step, bool* restart,
+                           QuantityInterval* qi) const {
+    const internal::ProfileOutcome r =
+        internal::ProfileInterval(part->problem, part->result.p, qf.f, drop2,
+                                  step, qf.u_lo, qf.u_hi, o_.cancel);
+    if (r.cancelled) return Status::Cancelled("cancelled");
+    if (r.better) {
+      Improve(o_, part, {r.better_p});
+      *restart = true;
+      return Status::Ok();
+    }
+    qi->computed = true;
+    qi->kind = IntervalKind::kProfile;
+    if (r.lo) qi->lo = Finite(QuantityValue(qf, *r.lo));
+    if (r.hi) qi->hi = Finite(QuantityValue(qf, *r.hi));
+    qi->lo_unbounded = !qi->lo;
+    qi->hi_unbounded = !qi->hi;
+    return Status::Ok();
+  }
+
   // A start for `part` from the optimum of the nested part `np`, at the
   // nested part's local curve c (independent) or whole (across angle).
   std::vector<double> FromNested(const Part& part, const Part& np,
@@ -1270,6 +1320,155 @@ struct PsychometricFitter::Impl {
   PsychometricSummary summary;
   bool fitted = false;
 
+  // Fit()'s stages, in order.
+
+  // The beta-binomial takes at most kMaxBetaBinomialTrials trials at a
+  // level: beyond, the fit is binomial (with a warning).
+  void CheckBetaBinomial() {
+    if (!o.beta_binomial) return;
+    for (const CurveData& c : curves) {
+      for (const BinomialPoint& p : c.points) {
+        if (p.n > kMaxBetaBinomialTrials && o.beta_binomial) {
+          o.beta_binomial = false;
+          warnings.push_back(
+              "beta-binomial overdispersion needs at most 10^6 trials at a "
+              "level; fitted binomial");
+        }
+      }
+    }
+  }
+
+  // The bounds, each curve's data warnings and the usable curves (with
+  // trials); `all_theta`: every curve has an angle, `tan_ok`: none is
+  // outside (0, 90) degrees.
+  void ReadCurves(bool* all_theta, bool* tan_ok) {
+    bounds = internal::MakeBounds(o, curves);
+    data_warnings.assign(curves.size(), {});
+    *all_theta = !curves.empty();
+    *tan_ok = true;
+    for (size_t c = 0; c < curves.size(); ++c) {
+      int64_t n = 0;
+      int levels = 0;
+      data_warnings[c] = internal::DataWarnings(curves[c], &n, &levels);
+      if (n > 0) usable.push_back(static_cast<int>(c));
+      if (!curves[c].theta_deg) {
+        *all_theta = false;
+      } else if (!(*curves[c].theta_deg > 0 && *curves[c].theta_deg < 90)) {
+        *tan_ok = false;
+      }
+      if (o.family == Family::kWeibull) {
+        for (const BinomialPoint& p : curves[c].points) {
+          if (p.n > 0 && p.x <= 0 && p.x != 0.0) {
+            data_warnings[c].push_back(
+                "levels below 0: the weibull's F is 0 there");
+            break;
+          }
+        }
+      }
+    }
+    if (usable.empty()) warnings.push_back("no trials in any curve");
+  }
+
+  bool Wants(ThetaModel m) const {
+    return std::find(o.models.begin(), o.models.end(), m) != o.models.end();
+  }
+
+  // Why the models across angle cannot be fitted; "" when they can.
+  std::string AcrossReason(bool all_theta) const {
+    std::string across_reason;
+    if (!all_theta || usable.size() < 2) {
+      across_reason = "needs at least two illumination angles";
+    } else if (static_cast<int>(usable.size()) > kMaxAnglesAcross) {
+      across_reason = "not fitted: " + std::to_string(usable.size()) +
+                      " angles, more than the " +
+                      std::to_string(kMaxAnglesAcross) +
+                      " the models across angle take";
+    }
+    return across_reason;
+  }
+
+  // The models' point estimates and then their intervals.
+  Status FitModels(bool all_theta, bool tan_ok) {
+    if (usable.empty()) return Status::Ok();
+    FitEstimates(all_theta, tan_ok);
+    return FitIntervals();
+  }
+
+  // Independent, then tanpower and shared from it, then independent again
+  // from the nested optima; the wanted ones kept in `builders`.
+  void FitEstimates(bool all_theta, bool tan_ok) {
+    auto ind = std::make_unique<ModelBuilder>(o, curves, bounds,
+                                              ThetaModel::kIndependent);
+    ind->FitIndependent(usable);
+    const std::string across_reason = AcrossReason(all_theta);
+    std::unique_ptr<ModelBuilder> tan, shared;
+    if (Wants(ThetaModel::kTanPower)) {
+      if (!across_reason.empty()) {
+        not_fitted[ThetaModel::kTanPower] = "tanpower " + across_reason;
+      } else if (!tan_ok || !bounds.positive_x) {
+        not_fitted[ThetaModel::kTanPower] =
+            "tanpower needs every angle in (0, 90) degrees and positive "
+            "stimulus levels";
+      } else {
+        tan = std::make_unique<ModelBuilder>(o, curves, bounds,
+                                             ThetaModel::kTanPower);
+        tan->FitAcross(usable, *ind, nullptr);
+      }
+    }
+    if (Wants(ThetaModel::kShared)) {
+      if (!across_reason.empty()) {
+        not_fitted[ThetaModel::kShared] = "shared " + across_reason;
+      } else {
+        shared = std::make_unique<ModelBuilder>(o, curves, bounds,
+                                                ThetaModel::kShared);
+        shared->FitAcross(usable, *ind, tan.get());
+      }
+    }
+    // The bigger models from the smaller ones' optima: independent from
+    // shared (or tanpower), so that the nested likelihoods are ordered.
+    if (shared) {
+      ind->RefitFrom(*shared);
+    } else if (tan) {
+      ind->RefitFrom(*tan);
+    }
+    if (Wants(ThetaModel::kIndependent)) {
+      builders[ThetaModel::kIndependent] = std::move(ind);
+    }
+    if (shared) builders[ThetaModel::kShared] = std::move(shared);
+    if (tan) builders[ThetaModel::kTanPower] = std::move(tan);
+  }
+
+  // Every kept model's intervals.
+  Status FitIntervals() {
+    for (auto& [model, b] : builders) {
+      RELIEF_RETURN_IF_ERROR(b->ComputeIntervals());
+    }
+    // Intervals may have moved an optimum: keep the nesting.
+    auto find = [&](ThetaModel m) -> ModelBuilder* {
+      auto it = builders.find(m);
+      return it == builders.end() ? nullptr : it->second.get();
+    };
+    if (ModelBuilder* sh = find(ThetaModel::kShared)) {
+      if (ModelBuilder* tp = find(ThetaModel::kTanPower)) sh->RefitFrom(*tp);
+    }
+    return Status::Ok();
+  }
+
+  // With a prior: the maximum-likelihood fits, whose log-likelihoods the
+  // model comparisons use.
+  void FitMaximumLikelihood() {
+    PsychometricFitOptions ml = o;
+    ml.prior = PriorOptions();
+    ml.profile = false;
+    ml.bootstrap = 0;
+    PsychometricFitter inner(ml, curves);
+    if (inner.Fit().ok()) {
+      for (const ModelFit& m : inner.summary().models) {
+        if (m.fitted) ml_loglik[m.model] = m.loglik;
+      }
+    }
+  }
+
   void Summarise() {
     summary = PsychometricSummary();
     summary.estimator =
@@ -1332,123 +1531,13 @@ const PsychometricSummary& PsychometricFitter::summary() const {
 
 Status PsychometricFitter::Fit() {
   Impl& s = *impl_;
-  PsychometricFitOptions& o = s.o;
-  RELIEF_CHECK(o.IsValid(nullptr), "PsychometricFitter needs valid options");
-  if (o.beta_binomial) {
-    for (const CurveData& c : s.curves) {
-      for (const BinomialPoint& p : c.points) {
-        if (p.n > kMaxBetaBinomialTrials && o.beta_binomial) {
-          o.beta_binomial = false;
-          s.warnings.push_back(
-              "beta-binomial overdispersion needs at most 10^6 trials at a "
-              "level; fitted binomial");
-        }
-      }
-    }
-  }
-  s.bounds = internal::MakeBounds(o, s.curves);
-  s.data_warnings.assign(s.curves.size(), {});
-  bool all_theta = !s.curves.empty();
-  bool tan_ok = true;
-  for (size_t c = 0; c < s.curves.size(); ++c) {
-    int64_t n = 0;
-    int levels = 0;
-    s.data_warnings[c] = internal::DataWarnings(s.curves[c], &n, &levels);
-    if (n > 0) s.usable.push_back(static_cast<int>(c));
-    if (!s.curves[c].theta_deg) {
-      all_theta = false;
-    } else if (!(*s.curves[c].theta_deg > 0 && *s.curves[c].theta_deg < 90)) {
-      tan_ok = false;
-    }
-    if (o.family == Family::kWeibull) {
-      for (const BinomialPoint& p : s.curves[c].points) {
-        if (p.n > 0 && p.x <= 0 && p.x != 0.0) {
-          s.data_warnings[c].push_back(
-              "levels below 0: the weibull's F is 0 there");
-          break;
-        }
-      }
-    }
-  }
-  if (s.usable.empty()) s.warnings.push_back("no trials in any curve");
-  auto wants = [&](ThetaModel m) {
-    return std::find(o.models.begin(), o.models.end(), m) != o.models.end();
-  };
-  const Status done = [&]() -> Status {
-    if (s.usable.empty()) return Status::Ok();
-    auto ind = std::make_unique<ModelBuilder>(o, s.curves, s.bounds,
-                                              ThetaModel::kIndependent);
-    ind->FitIndependent(s.usable);
-    std::string across_reason;
-    if (!all_theta || s.usable.size() < 2) {
-      across_reason = "needs at least two illumination angles";
-    } else if (static_cast<int>(s.usable.size()) > kMaxAnglesAcross) {
-      across_reason = "not fitted: " + std::to_string(s.usable.size()) +
-                      " angles, more than the " +
-                      std::to_string(kMaxAnglesAcross) +
-                      " the models across angle take";
-    }
-    std::unique_ptr<ModelBuilder> tan, shared;
-    if (wants(ThetaModel::kTanPower)) {
-      if (!across_reason.empty()) {
-        s.not_fitted[ThetaModel::kTanPower] = "tanpower " + across_reason;
-      } else if (!tan_ok || !s.bounds.positive_x) {
-        s.not_fitted[ThetaModel::kTanPower] =
-            "tanpower needs every angle in (0, 90) degrees and positive "
-            "stimulus levels";
-      } else {
-        tan = std::make_unique<ModelBuilder>(o, s.curves, s.bounds,
-                                             ThetaModel::kTanPower);
-        tan->FitAcross(s.usable, *ind, nullptr);
-      }
-    }
-    if (wants(ThetaModel::kShared)) {
-      if (!across_reason.empty()) {
-        s.not_fitted[ThetaModel::kShared] = "shared " + across_reason;
-      } else {
-        shared = std::make_unique<ModelBuilder>(o, s.curves, s.bounds,
-                                                ThetaModel::kShared);
-        shared->FitAcross(s.usable, *ind, tan.get());
-      }
-    }
-    // The bigger models from the smaller ones' optima: independent from
-    // shared (or tanpower), so that the nested likelihoods are ordered.
-    if (shared) {
-      ind->RefitFrom(*shared);
-    } else if (tan) {
-      ind->RefitFrom(*tan);
-    }
-    if (wants(ThetaModel::kIndependent)) {
-      s.builders[ThetaModel::kIndependent] = std::move(ind);
-    }
-    if (shared) s.builders[ThetaModel::kShared] = std::move(shared);
-    if (tan) s.builders[ThetaModel::kTanPower] = std::move(tan);
-    for (auto& [model, b] : s.builders) {
-      RELIEF_RETURN_IF_ERROR(b->ComputeIntervals());
-    }
-    // Intervals may have moved an optimum: keep the nesting.
-    auto find = [&](ThetaModel m) -> ModelBuilder* {
-      auto it = s.builders.find(m);
-      return it == s.builders.end() ? nullptr : it->second.get();
-    };
-    if (ModelBuilder* sh = find(ThetaModel::kShared)) {
-      if (ModelBuilder* tp = find(ThetaModel::kTanPower)) sh->RefitFrom(*tp);
-    }
-    return Status::Ok();
-  }();
-  if (done.ok() && o.prior.enabled) {
-    // The model comparisons are between maximum-likelihood fits.
-    PsychometricFitOptions ml = o;
-    ml.prior = PriorOptions();
-    ml.profile = false;
-    ml.bootstrap = 0;
-    PsychometricFitter inner(ml, s.curves);
-    if (inner.Fit().ok()) {
-      for (const ModelFit& m : inner.summary().models) {
-        if (m.fitted) s.ml_loglik[m.model] = m.loglik;
-      }
-    }
-  }
+  RELIEF_CHECK(s.o.IsValid(nullptr), "PsychometricFitter needs valid options");
+  s.CheckBetaBinomial();
+  bool all_theta = false;
+  bool tan_ok = false;
+  s.ReadCurves(&all_theta, &tan_ok);
+  const Status done = s.FitModels(all_theta, tan_ok);
+  if (done.ok() && s.o.prior.enabled) s.FitMaximumLikelihood();
   s.fitted = true;
   s.Summarise();
   return done;
