@@ -959,7 +959,34 @@ class InputReader {
 
   // ---- the header
 
+  // A file's header: its columns, and its kind where the header settles it.
   Status OnHeader(const Schema& s) {
+    ResetForFile(s);
+    RELIEF_RETURN_IF_ERROR(FindCommonColumns());
+    const bool mapped =
+        !o_.response_column.empty() || !o_.correct_column.empty();
+    // An aggregated table's level column: x, or the --x column when it is
+    // named explicitly or the table has no x.
+    const bool x_named =
+        HasColumn(o_.x_column) &&
+        (o_.x_column != InputOptions().x_column || !HasColumn("x"));
+    header_kind_ = o_.kind;
+    if (header_kind_ == InputKind::kAuto) {
+      RELIEF_RETURN_IF_ERROR(DetectKind(mapped, x_named));
+    }
+    if (header_kind_ == InputKind::kAggregated) {
+      RELIEF_RETURN_IF_ERROR(AggregatedColumns(x_named));
+      return Decide(nullptr);
+    }
+    if (header_kind_ == InputKind::kPaired && HasColumn("a_wins")) {
+      RELIEF_RETURN_IF_ERROR(PairedTableColumns());
+      return Decide(nullptr);
+    }
+    return TrialLogColumns();
+  }
+
+  // Forgets the previous file's columns and answers.
+  void ResetForFile(const Schema& s) {
     schema_ = s;
     tool_ = ToolOf(s);
     kind_decided_ = false;
@@ -974,7 +1001,10 @@ class InputReader {
             test_col_ = reference_col_ = keys_col_ = -1;
     by_cols_.clear();
     factor_cols_.clear();
+  }
 
+  // The columns of every kind: observer, angle, design and practice.
+  Status FindCommonColumns() {
     if (!o_.observer_column.empty()) {
       RELIEF_ASSIGN_OR_RETURN(observer_col_,
                               Need(o_.observer_column, "named by --observer"));
@@ -990,52 +1020,47 @@ class InputReader {
     }
     RELIEF_ASSIGN_OR_RETURN(design_col_, Find("design"));
     RELIEF_ASSIGN_OR_RETURN(practice_col_, Find("practice"));
+    return Status::Ok();
+  }
 
-    const bool mapped =
-        !o_.response_column.empty() || !o_.correct_column.empty();
-    // Detection looks at names only; the columns used are checked for
-    // duplicates when they are taken.
-    auto has = [&](std::string_view name) {
-      return std::find(s.header.begin(), s.header.end(), name) !=
-             s.header.end();
-    };
-    // An aggregated table's level column: x, or the --x column when it is
-    // named explicitly or the table has no x.
-    const bool x_named = has(o_.x_column) &&
-                         (o_.x_column != InputOptions().x_column || !has("x"));
-    header_kind_ = o_.kind;
-    if (header_kind_ == InputKind::kAuto) {
-      if (mapped) {
-        header_kind_ = InputKind::kTrialLog;
-      } else if (has("a") && has("b") && has("a_wins") && has("b_wins")) {
-        header_kind_ = InputKind::kPaired;
-      } else if (has("n") && has("k") && (has("x") || x_named)) {
-        header_kind_ = InputKind::kAggregated;
-      } else if (has("chose_test")) {
-        header_kind_ = InputKind::kTrialLog;
-      } else {
-        std::string hint;
-        if (!tool_.empty()) {
-          hint = "; this looks like a " + tool_ + " " + schema_.format +
-                 ": name the answer column with --correct COL (accuracy) or "
-                 "--response COL[=VALUE] (chose the test)";
-        }
-        return Status::InvalidInput(
-            HeaderAt() +
-            ": cannot tell the input kind from the header (expected x, n, k; "
-            "a, b, a_wins, b_wins; or a trial log with chose_test)" +
-            hint);
+  // Whether the header names a column `name`. Detection looks at names
+  // only; the columns used are checked for duplicates when they are taken.
+  bool HasColumn(std::string_view name) const {
+    return std::find(schema_.header.begin(), schema_.header.end(), name) !=
+           schema_.header.end();
+  }
+
+  // The input kind from the header's names (`mapped`: --response or
+  // --correct names the answer column).
+  Status DetectKind(bool mapped, bool x_named) {
+    if (mapped) {
+      header_kind_ = InputKind::kTrialLog;
+    } else if (HasColumn("a") && HasColumn("b") && HasColumn("a_wins") &&
+               HasColumn("b_wins")) {
+      header_kind_ = InputKind::kPaired;
+    } else if (HasColumn("n") && HasColumn("k") &&
+               (HasColumn("x") || x_named)) {
+      header_kind_ = InputKind::kAggregated;
+    } else if (HasColumn("chose_test")) {
+      header_kind_ = InputKind::kTrialLog;
+    } else {
+      std::string hint;
+      if (!tool_.empty()) {
+        hint = "; this looks like a " + tool_ + " " + schema_.format +
+               ": name the answer column with --correct COL (accuracy) or "
+               "--response COL[=VALUE] (chose the test)";
       }
+      return Status::InvalidInput(
+          HeaderAt() +
+          ": cannot tell the input kind from the header (expected x, n, k; "
+          "a, b, a_wins, b_wins; or a trial log with chose_test)" +
+          hint);
     }
-    if (header_kind_ == InputKind::kAggregated) {
-      RELIEF_RETURN_IF_ERROR(AggregatedColumns(x_named));
-      return Decide(nullptr);
-    }
-    if (header_kind_ == InputKind::kPaired && has("a_wins")) {
-      RELIEF_RETURN_IF_ERROR(PairedTableColumns());
-      return Decide(nullptr);
-    }
-    // A trial log: psychometric or paired, as its design column says.
+    return Status::Ok();
+  }
+
+  // A trial log: psychometric or paired, as its design column says.
+  Status TrialLogColumns() {
     const std::string yes = !o_.correct_column.empty()    ? o_.correct_column
                             : !o_.response_column.empty() ? o_.response_column
                                                           : "chose_test";
