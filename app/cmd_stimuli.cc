@@ -385,17 +385,15 @@ std::vector<protocols::StimulusItem> ProtocolItems(
     }
     options.staircase_levels = ParseNumberList(flags.levels, "--levels");
   }
-  std::vector<protocols::StimulusItem> items;
-  std::string why;
-  if (!protocols::ProtocolStimuli(protocol, options, &items, &why)) {
-    throw UsageError(why);
-  }
-  for (const protocols::StimulusItem& item : items) {
+  Result<std::vector<protocols::StimulusItem>> items =
+      protocols::ProtocolStimuli(protocol, options);
+  if (!items.ok()) throw UsageError(items.status().message());
+  for (const protocols::StimulusItem& item : *items) {
     if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
       throw UsageError(flags.protocol + ": " + s.message());
     }
   }
-  return items;
+  return std::move(items).value();
 }
 
 int RunMerge(const StimuliFlags& flags) {

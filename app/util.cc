@@ -136,13 +136,12 @@ void WarnOnce(const std::string& message) {
 
 void RequireRenderable(const protocols::Protocol& protocol,
                        const std::string& context) {
-  std::vector<protocols::StimulusItem> items;
+  const Result<std::vector<protocols::StimulusItem>> items =
+      protocols::ProtocolStimuli(protocol, {});
+  if (!items.ok()) throw UsageError(context + items.status().message());
   std::string why;
-  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
-    throw UsageError(context + why);
-  }
   std::vector<std::string> textures;
-  for (const protocols::StimulusItem& item : items) {
+  for (const protocols::StimulusItem& item : *items) {
     if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
       throw UsageError(context + s.message());
     }

@@ -33,7 +33,13 @@ bool ProtocolItems(const std::string& protocol, int size,
   protocols::StimulusSetOptions o;
   o.observer = observer;
   items->clear();
-  if (!protocols::ProtocolStimuli(p, o, items, error)) return false;
+  Result<std::vector<protocols::StimulusItem>> set =
+      protocols::ProtocolStimuli(p, o);
+  if (!set.ok()) {
+    *error = set.status().message();
+    return false;
+  }
+  *items = std::move(set).value();
   std::set<std::string> builtins;
   for (const protocols::StimulusItem& item : *items) {
     if (item.spec.texture.rfind("builtin:", 0) == 0) {

@@ -199,10 +199,11 @@ std::vector<StimulusItem> StimulusCollector::Take() {
   return out;
 }
 
-bool ProtocolStimuli(const Protocol& p, const StimulusSetOptions& options,
-                     std::vector<StimulusItem>* items, std::string* error) {
-  items->clear();
-  if (!options.IsValid(error)) return false;
+Result<std::vector<StimulusItem>> ProtocolStimuli(
+    const Protocol& p, const StimulusSetOptions& options) {
+  if (std::string why; !options.IsValid(&why)) {
+    return Status::InvalidInput(why);
+  }
   const std::vector<Condition> conditions = Conditions(p);
   const std::vector<double> candidates =
       StaircaseCandidateLevels(p, options.staircase_levels);
@@ -250,8 +251,7 @@ bool ProtocolStimuli(const Protocol& p, const StimulusSetOptions& options,
                   &out);
     }
   }
-  *items = out.Take();
-  return true;
+  return out.Take();
 }
 
 bool Shard::IsValid(std::string* why) const {

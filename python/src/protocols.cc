@@ -481,9 +481,10 @@ py::dict Generate(const py::object& specs, const ProtocolPtr& protocol,
           std::string(pr::DesignName(protocol->design)) + " design");
     }
     set_options.staircase_levels = levels;
-    if (!pr::ProtocolStimuli(*protocol, set_options, &items, &why)) {
-      throw InputError(why);
-    }
+    Result<std::vector<pr::StimulusItem>> set =
+        pr::ProtocolStimuli(*protocol, set_options);
+    if (!set.ok()) throw InputError(set.status().message());
+    items = std::move(set).value();
     for (const pr::StimulusItem& item : items) {
       if (const Status s = pr::CheckRenderable(item.spec); !s.ok()) {
         throw InputError(protocol->file + ": " + s.message());

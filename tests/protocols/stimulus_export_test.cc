@@ -34,10 +34,9 @@ std::vector<StimulusItem> Items(const Protocol& p,
                                 const std::string& observer = "") {
   StimulusSetOptions options;
   options.observer = observer;
-  std::vector<StimulusItem> items;
-  std::string error;
-  EXPECT_TRUE(ProtocolStimuli(p, options, &items, &error)) << error;
-  return items;
+  Result<std::vector<StimulusItem>> items = ProtocolStimuli(p, options);
+  EXPECT_TRUE(items.ok()) << items.status().message();
+  return items.ok() ? std::move(items).value() : std::vector<StimulusItem>{};
 }
 
 std::vector<std::string> Export(const Protocol& p,

@@ -34,10 +34,9 @@ Protocol Small(const std::string& s_levels = "[0.0, 0.05, 0.1]") {
 }
 
 std::vector<StimulusItem> Items(const Protocol& p) {
-  std::vector<StimulusItem> items;
-  std::string error;
-  EXPECT_TRUE(ProtocolStimuli(p, {}, &items, &error)) << error;
-  return items;
+  Result<std::vector<StimulusItem>> items = ProtocolStimuli(p, {});
+  EXPECT_TRUE(items.ok()) << items.status().message();
+  return items.ok() ? std::move(items).value() : std::vector<StimulusItem>{};
 }
 
 GenerateOptions Options(const std::string& out, Shard shard = {}) {

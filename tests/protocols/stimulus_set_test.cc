@@ -25,10 +25,9 @@ Protocol Load(const std::string& text,
 
 std::vector<StimulusItem> Items(const Protocol& p,
                                 const StimulusSetOptions& o = {}) {
-  std::vector<StimulusItem> items;
-  std::string error;
-  EXPECT_TRUE(ProtocolStimuli(p, o, &items, &error)) << error;
-  return items;
+  Result<std::vector<StimulusItem>> items = ProtocolStimuli(p, o);
+  EXPECT_TRUE(items.ok()) << items.status().message();
+  return items.ok() ? std::move(items).value() : std::vector<StimulusItem>{};
 }
 
 TEST(StimulusSetTest, ConstantDesignConditionsAtOffsetZero) {
@@ -212,19 +211,23 @@ TEST(StimulusSetTest, ParsesShardsAndRejectsTheRest) {
 
 TEST(StimulusSetTest, OptionsAreChecked) {
   const Protocol p = Load(testing::SmallConstantProtocol());
-  std::vector<StimulusItem> items;
-  std::string error;
   StimulusSetOptions o;
   o.observer = "no-dashes";
-  EXPECT_FALSE(ProtocolStimuli(p, o, &items, &error));
-  EXPECT_NE(error.find("--observer"), std::string::npos);
+  Result<std::vector<StimulusItem>> items = ProtocolStimuli(p, o);
+  ASSERT_FALSE(items.ok());
+  EXPECT_EQ(items.status().code(), StatusCode::kInvalidInput);
+  EXPECT_NE(items.status().message().find("--observer"), std::string::npos);
   o.observer = "sim01";
   o.session = 0;
-  EXPECT_FALSE(ProtocolStimuli(p, o, &items, &error));
+  items = ProtocolStimuli(p, o);
+  ASSERT_FALSE(items.ok());
+  EXPECT_EQ(items.status().code(), StatusCode::kInvalidInput);
   o.session = 1;
   o.staircase_levels = {1.5};
-  EXPECT_FALSE(ProtocolStimuli(p, o, &items, &error));
-  EXPECT_NE(error.find("--levels"), std::string::npos);
+  items = ProtocolStimuli(p, o);
+  ASSERT_FALSE(items.ok());
+  EXPECT_EQ(items.status().code(), StatusCode::kInvalidInput);
+  EXPECT_NE(items.status().message().find("--levels"), std::string::npos);
 }
 
 }  // namespace

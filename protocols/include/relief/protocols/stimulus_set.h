@@ -108,11 +108,10 @@ class StimulusCollector {
 /// protocol has practice trials, each condition's practice test and
 /// reference at each practice level. Session policy: the trial list's slots
 /// in order, each slot's test (at each candidate level for staircase slots)
-/// then its reference, at the slot's offsets. Returns false and a one-line
-/// `error` for invalid options.
-bool ProtocolStimuli(const Protocol& protocol,
-                     const StimulusSetOptions& options,
-                     std::vector<StimulusItem>* items, std::string* error);
+/// then its reference, at the slot's offsets. kInvalidInput with a one-line
+/// message (StimulusSetOptions::IsValid's) for invalid options.
+Result<std::vector<StimulusItem>> ProtocolStimuli(
+    const Protocol& protocol, const StimulusSetOptions& options);
 
 /// A part of a stimulus set: shard `index` of `count` (1-based).
 struct Shard {
