@@ -251,8 +251,9 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
   // Everything else the renderer checks (naming the value).
   protocols::StimulusSpec sized = spec;
   if (sized.width_px == 0) sized.width_px = sized.height_px = 1;
-  protocols::MappedStimulus mapped;
-  if (!protocols::MapStimulus(sized, &mapped, &why)) throw UsageError(why);
+  if (const Status s = protocols::MapStimulus(sized).status(); !s.ok()) {
+    throw UsageError(s.message());
+  }
   return spec;
 }
 
@@ -324,11 +325,12 @@ void ResolveSize(protocols::StimulusSpec* spec) {
   if (spec->width_px > 0) return;
   protocols::StimulusSpec sized = *spec;
   sized.width_px = sized.height_px = 1;
-  protocols::MappedStimulus mapped;
-  std::string why;
-  if (!protocols::MapStimulus(sized, &mapped, &why)) throw UsageError(why);
+  Result<protocols::MappedStimulus> result = protocols::MapStimulus(sized);
+  if (!result.ok()) throw UsageError(result.status().message());
+  protocols::MappedStimulus& mapped = *result;
   mapped.options.scene.width = mapped.options.scene.height = 0;
   if (mapped.options.scene.object == stimuli::ObjectKind::kPlane) {
+    std::string why;
     const stimuli::TexturePtr texture =
         stimuli::LoadTexture(mapped.texture_source, {}, &why);
     if (!texture) throw UsageError(why);

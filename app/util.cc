@@ -139,19 +139,20 @@ void RequireRenderable(const protocols::Protocol& protocol,
   const Result<std::vector<protocols::StimulusItem>> items =
       protocols::ProtocolStimuli(protocol, {});
   if (!items.ok()) throw UsageError(context + items.status().message());
-  std::string why;
   std::vector<std::string> textures;
   for (const protocols::StimulusItem& item : *items) {
     if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
       throw UsageError(context + s.message());
     }
-    protocols::MappedStimulus mapped;
-    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
-        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
-            textures.end()) {
-      textures.push_back(mapped.texture_source);
+    // Physical stimuli have no texture.
+    const Result<protocols::MappedStimulus> mapped =
+        protocols::MapStimulus(item.spec);
+    if (mapped.ok() && std::find(textures.begin(), textures.end(),
+                                 mapped->texture_source) == textures.end()) {
+      textures.push_back(mapped->texture_source);
     }
   }
+  std::string why;
   for (const std::string& texture : textures) {
     if (!stimuli::LoadTexture(texture, {}, &why)) {
       throw UsageError(context + why);

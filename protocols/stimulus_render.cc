@@ -46,15 +46,14 @@ class CpuBackend : public ImageBackend {
 // references are few and reused across trials.
 constexpr double kMaxPhysicalTheta = 89.5;
 
-bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
+Status CheckPhysical(const StimulusSpec& spec) {
   if (spec.object != "plane") {
-    *error = "physical stimuli are planes only (object '" + spec.object + "')";
-    return false;
+    return Status::InvalidInput("physical stimuli are planes only (object '" +
+                                spec.object + "')");
   }
   if (!stimuli::ParsePreset(spec.surface_preset)) {
-    *error = "physical stimulus: surface preset '" + spec.surface_preset +
-             "' is not low or high";
-    return false;
+    return Status::InvalidInput("physical stimulus: surface preset '" +
+                                spec.surface_preset + "' is not low or high");
   }
   if (!(spec.theta_deg >= 0 && spec.theta_deg <= kMaxPhysicalTheta) ||
       !std::isfinite(spec.phi_deg)) {
@@ -62,16 +61,15 @@ bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
     os << "physical stimulus: theta " << spec.theta_deg
        << " degrees is outside [0, " << kMaxPhysicalTheta
        << "] (the reference's march grows as cot theta shrinks)";
-    *error = os.str();
-    return false;
+    return Status::InvalidInput(os.str());
   }
   if (spec.width_px < 1 || spec.height_px < 1 || spec.width_px > 16384 ||
       spec.height_px > 16384) {
-    *error = "physical stimulus: size " + std::to_string(spec.width_px) + "x" +
-             std::to_string(spec.height_px) + " is outside [1, 16384]";
-    return false;
+    return Status::InvalidInput(
+        "physical stimulus: size " + std::to_string(spec.width_px) + "x" +
+        std::to_string(spec.height_px) + " is outside [1, 16384]");
   }
-  return true;
+  return Status::Ok();
 }
 
 std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
@@ -105,7 +103,10 @@ std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
 
 bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
                     RenderedStimulus* out, std::string* error) {
-  if (!CheckPhysical(spec, error)) return false;
+  if (const Status checked = CheckPhysical(spec); !checked.ok()) {
+    *error = checked.message();
+    return false;
+  }
   const stimuli::SurfacePreset preset =
       *stimuli::ParsePreset(spec.surface_preset);
   const std::shared_ptr<const stimuli::ReferenceResult> ref = PhysicalRender(
@@ -138,11 +139,9 @@ bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
 
 }  // namespace
 
-bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
-                 std::string* error) {
+Result<MappedStimulus> MapStimulus(const StimulusSpec& spec) {
   if (!stimuli::IsShadingModel(spec.mode)) {
-    *error = std::string(kPhysicalNotTextured);
-    return false;
+    return Status::InvalidInput(std::string(kPhysicalNotTextured));
   }
   MappedStimulus m;
   m.texture_source =
@@ -151,9 +150,9 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   const std::optional<stimuli::ObjectKind> object =
       stimuli::ParseObject(spec.object);
   if (!object) {
-    *error = "object '" + spec.object +
-             "' is not plane, cylinder, sphere, torus or an .obj file";
-    return false;
+    return Status::InvalidInput(
+        "object '" + spec.object +
+        "' is not plane, cylinder, sphere, torus or an .obj file");
   }
   sc.object = *object;
   if (sc.object == stimuli::ObjectKind::kMesh) {
@@ -174,18 +173,15 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   sh.fiducial = spec.fiducial;
   sh.roughness = spec.roughness;
   m.options.threads = 0;
-  if (!m.options.IsValid(error)) return false;
-  *mapped = std::move(m);
-  return true;
+  if (std::string why; !m.options.IsValid(&why)) {
+    return Status::InvalidInput(why);
+  }
+  return m;
 }
 
 Status CheckRenderable(const StimulusSpec& spec) {
-  std::string why;
-  MappedStimulus mapped;
-  const bool ok = spec.mode == Mode::kPhysical
-                      ? CheckPhysical(spec, &why)
-                      : MapStimulus(spec, &mapped, &why);
-  return ok ? Status::Ok() : Status::InvalidInput(why);
+  if (spec.mode == Mode::kPhysical) return CheckPhysical(spec);
+  return MapStimulus(spec).status();
 }
 
 std::unique_ptr<ImageBackend> MakeCpuBackend() {
@@ -230,8 +226,12 @@ bool StimulusRenderer::Render(const StimulusSpec& spec, RenderedStimulus* out,
       return false;
     }
   } else {
-    MappedStimulus mapped;
-    if (!MapStimulus(spec, &mapped, error)) return false;
+    Result<MappedStimulus> result = MapStimulus(spec);
+    if (!result.ok()) {
+      *error = result.status().message();
+      return false;
+    }
+    MappedStimulus& mapped = *result;
     mapped.options.threads = options_.threads_per_render;
     stimuli::TextureLoadOptions load;
     load.caches = options_.caches;

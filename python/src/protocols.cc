@@ -388,13 +388,14 @@ void SetTextureAndObject(const app::RenderFlags& f, pr::StimulusSpec* spec) {
 // Checks `spec` as the renderer maps it and gives it its size when it has
 // none: the texture's for the plane (the plane contract), else 512².
 void MapAndSize(pr::StimulusSpec* spec) {
-  std::string why;
   pr::StimulusSpec sized = *spec;
   if (sized.width_px == 0) sized.width_px = sized.height_px = 1;
-  pr::MappedStimulus mapped;
-  if (!pr::MapStimulus(sized, &mapped, &why)) throw InputError(why);
+  Result<pr::MappedStimulus> result = pr::MapStimulus(sized);
+  if (!result.ok()) throw InputError(result.status().message());
+  pr::MappedStimulus& mapped = *result;
   if (spec->width_px == 0) {
     if (mapped.options.scene.object == stimuli::ObjectKind::kPlane) {
+      std::string why;
       const stimuli::TexturePtr texture =
           stimuli::LoadTexture(mapped.texture_source, {}, &why);
       if (!texture) throw InputError(why);

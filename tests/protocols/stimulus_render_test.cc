@@ -48,9 +48,9 @@ TEST(StimulusRenderTest, MapsEveryField) {
   s.profile = Profile::kSmooth;
   s.roughness = 0.7;
   s.background = 0.25;
-  MappedStimulus m;
-  std::string error;
-  ASSERT_TRUE(MapStimulus(s, &m, &error)) << error;
+  Result<MappedStimulus> mapped = MapStimulus(s);
+  ASSERT_TRUE(mapped.ok()) << mapped.status().message();
+  MappedStimulus m = *mapped;
   EXPECT_EQ(m.texture_source, "/abs/textures/t.png");
   const stimuli::SceneOptions& sc = m.options.scene;
   EXPECT_EQ(sc.object, stimuli::ObjectKind::kMesh);
@@ -81,7 +81,9 @@ TEST(StimulusRenderTest, MapsEveryField) {
   // Built-ins: the texture name itself; built-in objects.
   StimulusSpec b = Spec(Mode::kBlackshot);
   b.object = "torus";
-  ASSERT_TRUE(MapStimulus(b, &m, &error)) << error;
+  mapped = MapStimulus(b);
+  ASSERT_TRUE(mapped.ok()) << mapped.status().message();
+  m = *mapped;
   EXPECT_EQ(m.texture_source, "builtin:plaster");
   EXPECT_EQ(m.options.scene.object, stimuli::ObjectKind::kTorus);
   EXPECT_EQ(m.options.scene.mesh_path, "");
@@ -95,17 +97,16 @@ TEST(StimulusRenderTest, SpecsUseTheRenderersVocabulary) {
     StimulusSpec s = Spec(mode);
     s.profile = Profile::kSmooth;
     s.fiducial = Fiducial{Fiducial::Kind::kValue, 0.3};
-    MappedStimulus m;
-    std::string error;
-    ASSERT_TRUE(MapStimulus(s, &m, &error)) << error;
-    EXPECT_EQ(m.options.shading.mode, mode);
-    EXPECT_EQ(m.options.shading.profile, Profile::kSmooth);
-    EXPECT_EQ(m.options.shading.fiducial, s.fiducial);
+    const Result<MappedStimulus> m = MapStimulus(s);
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    EXPECT_EQ(m->options.shading.mode, mode);
+    EXPECT_EQ(m->options.shading.profile, Profile::kSmooth);
+    EXPECT_EQ(m->options.shading.fiducial, s.fiducial);
   }
-  MappedStimulus m;
-  std::string error;
-  EXPECT_FALSE(MapStimulus(Spec(Mode::kPhysical), &m, &error));
-  EXPECT_EQ(error, kPhysicalNotTextured);
+  const Result<MappedStimulus> m = MapStimulus(Spec(Mode::kPhysical));
+  EXPECT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kInvalidInput);
+  EXPECT_EQ(m.status().message(), kPhysicalNotTextured);
 }
 
 TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
@@ -120,9 +121,9 @@ TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
   std::string error;
   const Status renderable = CheckRenderable(p);
   ASSERT_TRUE(renderable.ok()) << renderable.message();
-  MappedStimulus m;
-  EXPECT_FALSE(MapStimulus(p, &m, &error));  // not a texture mapping
-  EXPECT_EQ(error, kPhysicalNotTextured);
+  const Result<MappedStimulus> m = MapStimulus(p);  // not a texture mapping
+  EXPECT_FALSE(m.ok());
+  EXPECT_EQ(m.status().message(), kPhysicalNotTextured);
   StimulusRenderer renderer;
   RenderedStimulus out;
   ASSERT_TRUE(renderer.Render(p, &out, &error)) << error;
@@ -154,7 +155,6 @@ TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
 }
 
 TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
-  MappedStimulus m;
   std::string error;
   StimulusSpec p = Spec(Mode::kPhysical);
   p.surface_preset = "high";
@@ -182,13 +182,19 @@ TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
 
   StimulusSpec bad = Spec(Mode::k25D);
   bad.s = 1.5;
-  EXPECT_FALSE(MapStimulus(bad, &m, &error));
-  EXPECT_NE(error.find("s = 1.5"), std::string::npos) << error;
+  Result<MappedStimulus> m = MapStimulus(bad);
+  EXPECT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kInvalidInput);
+  EXPECT_NE(m.status().message().find("s = 1.5"), std::string::npos)
+      << m.status().message();
   EXPECT_FALSE(CheckRenderable(bad).ok());
   bad = Spec(Mode::kDiffuse);
   bad.object = "cube";
-  EXPECT_FALSE(MapStimulus(bad, &m, &error));
-  EXPECT_NE(error.find("cube"), std::string::npos) << error;
+  m = MapStimulus(bad);
+  EXPECT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kInvalidInput);
+  EXPECT_NE(m.status().message().find("cube"), std::string::npos)
+      << m.status().message();
   bad = Spec(Mode::kDiffuse);
   bad.texture = "builtin:nothing";
   EXPECT_FALSE(renderer.Render(bad, &out, &error));
@@ -200,13 +206,13 @@ TEST(StimulusRenderTest, RendersWhatTheRendererRendersWithStatistics) {
   s.object = "cylinder";
   s.offset_x = 5;
   s.offset_y = 700;  // beyond the texture: it repeats
-  MappedStimulus m;
-  std::string error;
-  ASSERT_TRUE(MapStimulus(s, &m, &error)) << error;
+  const Result<MappedStimulus> m = MapStimulus(s);
+  ASSERT_TRUE(m.ok()) << m.status().message();
   stimuli::Renderer direct;
   stimuli::RenderResult expected;
+  std::string error;
   ASSERT_TRUE(direct.Render(stimuli::LoadTexture("builtin:plaster", {}, &error),
-                            m.options, &expected, &error))
+                            m->options, &expected, &error))
       << error;
   StimulusRenderer renderer;
   RenderedStimulus out;

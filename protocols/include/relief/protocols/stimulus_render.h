@@ -60,11 +60,10 @@ struct MappedStimulus {
   stimuli::RenderOptions options;
 };
 
-/// Maps `spec` (reads no file). Returns false and a one-line `error` for
-/// `physical` (kPhysicalNotTextured), an unknown object, or values the
-/// renderer rejects (naming the value). `options.threads` is 0.
-bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
-                 std::string* error);
+/// Maps `spec` (reads no file); `options.threads` is 0. kInvalidInput with
+/// a one-line message for `physical` (kPhysicalNotTextured), an unknown
+/// object, or values the renderer rejects (naming the value).
+Result<MappedStimulus> MapStimulus(const StimulusSpec& spec);
 
 /// Whether `spec` can be rendered (reads no file): the checks of MapStimulus
 /// for texture-mapped modes; for `physical`, a plane, a known surface preset
