@@ -614,17 +614,18 @@ const Shown& Runner::Prepare(const protocols::StimulusSpec& spec) {
   const std::string hash = spec.ContentHash();
   auto it = cache_.find(hash);
   if (it != cache_.end()) return it->second;
-  protocols::RenderedStimulus rendered;
-  std::string why;
-  if (!stimulus_renderer_->Render(spec, &rendered, &why)) {
-    throw std::runtime_error("cannot render stimulus " + hash + ": " + why);
+  const Result<protocols::RenderedStimulus> rendered =
+      stimulus_renderer_->Render(spec);
+  if (!rendered.ok()) {
+    throw std::runtime_error("cannot render stimulus " + hash + ": " +
+                             rendered.status().message());
   }
-  const stimuli::RenderResult& image = rendered.image;
+  const stimuli::RenderResult& image = rendered->image;
   Shown shown;
   shown.width = image.width;
   shown.height = image.height;
   shown.gray = image.channels == 1;
-  shown.contrast = rendered.statistics.contrast;
+  shown.contrast = rendered->statistics.contrast;
   shown.texture = gl::MakeTexture();
   glBindTexture(GL_TEXTURE_2D, shown.texture.get());
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -635,7 +636,7 @@ const Shown& Runner::Prepare(const protocols::StimulusSpec& spec) {
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
   glBindTexture(GL_TEXTURE_2D, 0);
-  if (!gl::CheckGlError("uploading a stimulus", &why)) {
+  if (std::string why; !gl::CheckGlError("uploading a stimulus", &why)) {
     throw std::runtime_error(why);
   }
   return cache_.emplace(hash, std::move(shown)).first->second;

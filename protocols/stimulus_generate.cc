@@ -487,15 +487,16 @@ void Generation::RenderAll() {
 void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
   Planned& p = plan_[to_render_[k]];
   const StimulusItem& item = items_[p.item];
-  RenderedStimulus rendered_stimulus;
-  std::string error;
+  const Result<RenderedStimulus> rendered = renderer.Render(item.spec);
+  bool ok = rendered.ok();
+  std::string error = ok ? std::string() : rendered.status().message();
+  // A render failure, whatever its code, counts as the input's.
   bool input = true;
-  bool ok = renderer.Render(item.spec, &rendered_stimulus, &error);
   WrittenFile written;
   if (ok) {
     // Written to the staging folder, checked, renamed into place, then read
     // back: its size and SHA-256 go into its row.
-    const stimuli::RenderResult& image = rendered_stimulus.image;
+    const stimuli::RenderResult& image = rendered->image;
     const std::string target = (out_ / p.file).string();
     stimuli::ImageWriteOptions write;
     write.png_level = options_.png_level;
@@ -539,9 +540,9 @@ void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
     RecordError(error, input);
   } else {
     p.row = MakeManifestRow(static_cast<int>(p.item) + 1, p.file,
-                            input_hashes_[p.item], item,
-                            rendered_stimulus.statistics, written);
-    for (const std::string& w : rendered_stimulus.image.warnings) {
+                            input_hashes_[p.item], item, rendered->statistics,
+                            written);
+    for (const std::string& w : rendered->image.warnings) {
       warnings_.insert(w);
     }
     ++rendered_;

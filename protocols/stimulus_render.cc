@@ -101,19 +101,20 @@ std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
   return caches.references().Insert(key, std::move(result));
 }
 
-bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
-                    RenderedStimulus* out, std::string* error) {
-  if (const Status checked = CheckPhysical(spec); !checked.ok()) {
-    *error = checked.message();
-    return false;
-  }
+// The spec's checks fail as kInvalidInput; the preset's field or its
+// render (which should not fail once the spec is checked) as kInternal.
+Result<RenderedStimulus> RenderPhysical(stimuli::Caches& caches,
+                                        const StimulusSpec& spec) {
+  RELIEF_RETURN_IF_ERROR(CheckPhysical(spec));
   const stimuli::SurfacePreset preset =
       *stimuli::ParsePreset(spec.surface_preset);
+  std::string error;
   const std::shared_ptr<const stimuli::ReferenceResult> ref = PhysicalRender(
-      caches, preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, error);
-  if (!ref) return false;
+      caches, preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, &error);
+  if (!ref) return Status::Internal(error);
+  RenderedStimulus out;
   const int w = spec.width_px, h = spec.height_px, n = ref->width;
-  stimuli::RenderResult& image = out->image;
+  stimuli::RenderResult& image = out.image;
   image.width = w;
   image.height = h;
   image.channels = 1;
@@ -134,7 +135,7 @@ bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
   coverage->mask.assign(image.pixels.size(), 1);
   coverage->object_pixels = int64_t(image.pixels.size());
   image.coverage = coverage;
-  return true;
+  return out;
 }
 
 }  // namespace
@@ -218,39 +219,32 @@ void StimulusRenderer::Release(std::unique_ptr<ImageBackend> backend) {
   idle_.push_back(std::move(backend));
 }
 
-bool StimulusRenderer::Render(const StimulusSpec& spec, RenderedStimulus* out,
-                              std::string* error) {
+Result<RenderedStimulus> StimulusRenderer::Render(const StimulusSpec& spec) {
+  RenderedStimulus out;
   if (spec.mode == Mode::kPhysical) {
-    if (!RenderPhysical(stimuli::Caches::Or(options_.caches), spec, out,
-                        error)) {
-      return false;
-    }
+    RELIEF_ASSIGN_OR_RETURN(
+        out, RenderPhysical(stimuli::Caches::Or(options_.caches), spec));
   } else {
-    Result<MappedStimulus> result = MapStimulus(spec);
-    if (!result.ok()) {
-      *error = result.status().message();
-      return false;
-    }
-    MappedStimulus& mapped = *result;
+    RELIEF_ASSIGN_OR_RETURN(MappedStimulus mapped, MapStimulus(spec));
     mapped.options.threads = options_.threads_per_render;
     stimuli::TextureLoadOptions load;
     load.caches = options_.caches;
+    std::string error;
     const stimuli::TexturePtr texture =
-        stimuli::LoadTexture(mapped.texture_source, load, error);
-    if (!texture) return false;
+        stimuli::LoadTexture(mapped.texture_source, load, &error);
+    if (!texture) return Status::InvalidInput(error);
     std::unique_ptr<ImageBackend> backend = Acquire();
     if (!backend) {
-      *error = "the renderer backend could not be created";
-      return false;
+      return Status::Internal("the renderer backend could not be created");
     }
     const bool ok =
-        backend->Render(texture, mapped.options, &out->image, error);
+        backend->Render(texture, mapped.options, &out.image, &error);
     Release(std::move(backend));
-    if (!ok) return false;
+    if (!ok) return Status::InvalidInput(error);
   }
-  out->statistics =
-      stimuli::GrayStatistics(out->image, stimuli::StatisticsOptions{});
-  return true;
+  out.statistics =
+      stimuli::GrayStatistics(out.image, stimuli::StatisticsOptions{});
+  return out;
 }
 
 RenderedContrast::RenderedContrast(StimulusRenderer* renderer)
@@ -263,14 +257,14 @@ std::optional<double> RenderedContrast::Contrast(const StimulusSpec& spec) {
     const auto it = cache_.find(hash);
     if (it != cache_.end()) return it->second;
   }
-  RenderedStimulus rendered;
-  std::string error;
+  const Result<RenderedStimulus> rendered = renderer_->Render(spec);
   std::optional<double> contrast;
-  const bool ok = renderer_->Render(spec, &rendered, &error);
-  if (ok) contrast = rendered.statistics.contrast;
+  if (rendered.ok()) contrast = rendered->statistics.contrast;
   std::lock_guard<std::mutex> lock(mutex_);
-  if (cache_.emplace(hash, contrast).second && ok) ++renders_;
-  if (!ok && first_error_.empty()) first_error_ = error;
+  if (cache_.emplace(hash, contrast).second && rendered.ok()) ++renders_;
+  if (!rendered.ok() && first_error_.empty()) {
+    first_error_ = rendered.status().message();
+  }
   return contrast;
 }
 

@@ -118,18 +118,19 @@ TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
   p.theta_deg = 40;
   p.offset_x = 500;  // wraps around the 512-texel field
   p.offset_y = 7;
-  std::string error;
   const Status renderable = CheckRenderable(p);
   ASSERT_TRUE(renderable.ok()) << renderable.message();
   const Result<MappedStimulus> m = MapStimulus(p);  // not a texture mapping
   EXPECT_FALSE(m.ok());
   EXPECT_EQ(m.status().message(), kPhysicalNotTextured);
   StimulusRenderer renderer;
-  RenderedStimulus out;
-  ASSERT_TRUE(renderer.Render(p, &out, &error)) << error;
+  const Result<RenderedStimulus> rendered = renderer.Render(p);
+  ASSERT_TRUE(rendered.ok()) << rendered.status().message();
+  const RenderedStimulus& out = *rendered;
   ASSERT_EQ(out.image.width, 48);
   ASSERT_EQ(out.image.height, 32);
   EXPECT_EQ(out.image.coverage->object_pixels, 48 * 32);
+  std::string error;
   const stimuli::TexturePtr low =
       stimuli::LoadTexture("builtin:gaussian-low", {}, &error);
   ASSERT_TRUE(low) << error;
@@ -144,18 +145,17 @@ TEST(StimulusRenderTest, PhysicalIsAPatchOfThePresetReference) {
   EXPECT_TRUE(out.statistics.contrast.has_value());
   // Another angle is another image; the same spec again comes from the
   // cache and is identical.
-  RenderedStimulus again;
-  ASSERT_TRUE(renderer.Render(p, &again, &error)) << error;
-  EXPECT_EQ(again.image.pixels, out.image.pixels);
+  const Result<RenderedStimulus> again = renderer.Render(p);
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  EXPECT_EQ(again->image.pixels, out.image.pixels);
   p.theta_deg = 70;
-  RenderedStimulus grazing;
-  ASSERT_TRUE(renderer.Render(p, &grazing, &error)) << error;
-  EXPECT_NE(grazing.image.pixels, out.image.pixels);
-  EXPECT_GT(*grazing.statistics.contrast, *out.statistics.contrast);
+  const Result<RenderedStimulus> grazing = renderer.Render(p);
+  ASSERT_TRUE(grazing.ok()) << grazing.status().message();
+  EXPECT_NE(grazing->image.pixels, out.image.pixels);
+  EXPECT_GT(*grazing->statistics.contrast, *out.statistics.contrast);
 }
 
 TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
-  std::string error;
   StimulusSpec p = Spec(Mode::kPhysical);
   p.surface_preset = "high";
   p.object = "cylinder";
@@ -175,9 +175,10 @@ TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
   EXPECT_FALSE(check.ok());
   EXPECT_NE(check.message().find("89.9"), std::string::npos) << check.message();
   StimulusRenderer renderer;
-  RenderedStimulus out;
-  EXPECT_FALSE(renderer.Render(p, &out, &error));
-  EXPECT_TRUE(out.image.pixels.empty());
+  Result<RenderedStimulus> out = renderer.Render(p);
+  EXPECT_FALSE(out.ok());
+  EXPECT_EQ(out.status().code(), StatusCode::kInvalidInput);
+  EXPECT_EQ(out.status().message(), check.message());
   EXPECT_TRUE(CheckRenderable(Spec(Mode::kWarp)).ok());
 
   StimulusSpec bad = Spec(Mode::k25D);
@@ -197,8 +198,11 @@ TEST(StimulusRenderTest, BadPhysicalAndBadValuesAreErrorsNotImages) {
       << m.status().message();
   bad = Spec(Mode::kDiffuse);
   bad.texture = "builtin:nothing";
-  EXPECT_FALSE(renderer.Render(bad, &out, &error));
-  EXPECT_NE(error.find("builtin:nothing"), std::string::npos) << error;
+  out = renderer.Render(bad);
+  EXPECT_FALSE(out.ok());
+  EXPECT_EQ(out.status().code(), StatusCode::kInvalidInput);
+  EXPECT_NE(out.status().message().find("builtin:nothing"), std::string::npos)
+      << out.status().message();
 }
 
 TEST(StimulusRenderTest, RendersWhatTheRendererRendersWithStatistics) {
@@ -215,8 +219,9 @@ TEST(StimulusRenderTest, RendersWhatTheRendererRendersWithStatistics) {
                             m->options, &expected, &error))
       << error;
   StimulusRenderer renderer;
-  RenderedStimulus out;
-  ASSERT_TRUE(renderer.Render(s, &out, &error)) << error;
+  const Result<RenderedStimulus> rendered = renderer.Render(s);
+  ASSERT_TRUE(rendered.ok()) << rendered.status().message();
+  const RenderedStimulus& out = *rendered;
   EXPECT_EQ(out.image.pixels, expected.pixels);
   const stimuli::ImageStatistics st =
       stimuli::ComputeStatistics(expected.Gray(), expected.mask(), {});
@@ -240,11 +245,10 @@ TEST(StimulusRenderTest, ConcurrentRendersEqualSerialOnes) {
   }
   StimulusRenderer serial;
   std::vector<std::vector<float>> expected;
-  std::string error;
   for (const StimulusSpec& s : specs) {
-    RenderedStimulus out;
-    ASSERT_TRUE(serial.Render(s, &out, &error)) << error;
-    expected.push_back(out.image.pixels);
+    const Result<RenderedStimulus> out = serial.Render(s);
+    ASSERT_TRUE(out.ok()) << out.status().message();
+    expected.push_back(out->image.pixels);
   }
   StimulusRenderer shared;
   std::vector<std::thread> threads;
@@ -254,10 +258,8 @@ TEST(StimulusRenderTest, ConcurrentRendersEqualSerialOnes) {
       for (int round = 0; round < 3; ++round) {
         for (size_t i = 0; i < specs.size(); ++i) {
           const size_t k = (i + static_cast<size_t>(t)) % specs.size();
-          RenderedStimulus out;
-          std::string e;
-          if (!shared.Render(specs[k], &out, &e) ||
-              out.image.pixels != expected[k]) {
+          const Result<RenderedStimulus> out = shared.Render(specs[k]);
+          if (!out.ok() || out->image.pixels != expected[k]) {
             ++mismatches[static_cast<size_t>(t)];
           }
         }
@@ -273,12 +275,11 @@ TEST(StimulusRenderTest, ContrastIsMeasuredOncePerDistinctStimulus) {
   RenderedContrast measure(&renderer);
   StimulusSpec a = Spec(Mode::k25D);
   StimulusSpec b = Spec(Mode::kDiffuse);
-  RenderedStimulus out;
-  std::string error;
-  ASSERT_TRUE(renderer.Render(a, &out, &error)) << error;
+  const Result<RenderedStimulus> out = renderer.Render(a);
+  ASSERT_TRUE(out.ok()) << out.status().message();
   const std::optional<double> ca = measure.Contrast(a);
   ASSERT_TRUE(ca.has_value());
-  EXPECT_EQ(*ca, *out.statistics.contrast);
+  EXPECT_EQ(*ca, *out->statistics.contrast);
   EXPECT_EQ(measure.Contrast(a), ca);
   StimulusSpec a_again = a;
   a_again.texture_file = "";  // not part of the hash

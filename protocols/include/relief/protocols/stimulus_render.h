@@ -125,10 +125,12 @@ class StimulusRenderer {
   StimulusRenderer(const StimulusRenderer&) = delete;
   StimulusRenderer& operator=(const StimulusRenderer&) = delete;
 
-  /// Renders `spec` and computes its statistics. False and a one-line
-  /// `error` (the texture or mesh that cannot be read, invalid values).
-  bool Render(const StimulusSpec& spec, RenderedStimulus* out,
-              std::string* error);
+  /// Renders `spec` and computes its statistics. kInvalidInput with a
+  /// one-line message for the texture or mesh that cannot be read, invalid
+  /// values, or any other failure of the backend's Render (which does not
+  /// say its kind); kInternal when the backend cannot be created or a
+  /// checked physical stimulus's surface or reference render fails.
+  Result<RenderedStimulus> Render(const StimulusSpec& spec);
 
  private:
   std::unique_ptr<ImageBackend> Acquire();
