@@ -251,8 +251,9 @@ protocols::StimulusSpec SpecOfFlags(const RenderFlags& f,
   // Everything else the renderer checks (naming the value).
   protocols::StimulusSpec sized = spec;
   if (sized.width_px == 0) sized.width_px = sized.height_px = 1;
-  protocols::MappedStimulus mapped;
-  if (!protocols::MapStimulus(sized, &mapped, &why)) throw UsageError(why);
+  if (const Status s = protocols::MapStimulus(sized).status(); !s.ok()) {
+    throw UsageError(s.message());
+  }
   return spec;
 }
 
@@ -324,11 +325,12 @@ void ResolveSize(protocols::StimulusSpec* spec) {
   if (spec->width_px > 0) return;
   protocols::StimulusSpec sized = *spec;
   sized.width_px = sized.height_px = 1;
-  protocols::MappedStimulus mapped;
-  std::string why;
-  if (!protocols::MapStimulus(sized, &mapped, &why)) throw UsageError(why);
+  Result<protocols::MappedStimulus> result = protocols::MapStimulus(sized);
+  if (!result.ok()) throw UsageError(result.status().message());
+  protocols::MappedStimulus& mapped = *result;
   mapped.options.scene.width = mapped.options.scene.height = 0;
   if (mapped.options.scene.object == stimuli::ObjectKind::kPlane) {
+    std::string why;
     const stimuli::TexturePtr texture =
         stimuli::LoadTexture(mapped.texture_source, {}, &why);
     if (!texture) throw UsageError(why);
@@ -385,17 +387,15 @@ std::vector<protocols::StimulusItem> ProtocolItems(
     }
     options.staircase_levels = ParseNumberList(flags.levels, "--levels");
   }
-  std::vector<protocols::StimulusItem> items;
-  std::string why;
-  if (!protocols::ProtocolStimuli(protocol, options, &items, &why)) {
-    throw UsageError(why);
-  }
-  for (const protocols::StimulusItem& item : items) {
+  Result<std::vector<protocols::StimulusItem>> items =
+      protocols::ProtocolStimuli(protocol, options);
+  if (!items.ok()) throw UsageError(items.status().message());
+  for (const protocols::StimulusItem& item : *items) {
     if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
       throw UsageError(flags.protocol + ": " + s.message());
     }
   }
-  return items;
+  return std::move(items).value();
 }
 
 int RunMerge(const StimuliFlags& flags) {

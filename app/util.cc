@@ -136,23 +136,23 @@ void WarnOnce(const std::string& message) {
 
 void RequireRenderable(const protocols::Protocol& protocol,
                        const std::string& context) {
-  std::vector<protocols::StimulusItem> items;
-  std::string why;
-  if (!protocols::ProtocolStimuli(protocol, {}, &items, &why)) {
-    throw UsageError(context + why);
-  }
+  const Result<std::vector<protocols::StimulusItem>> items =
+      protocols::ProtocolStimuli(protocol, {});
+  if (!items.ok()) throw UsageError(context + items.status().message());
   std::vector<std::string> textures;
-  for (const protocols::StimulusItem& item : items) {
+  for (const protocols::StimulusItem& item : *items) {
     if (const Status s = protocols::CheckRenderable(item.spec); !s.ok()) {
       throw UsageError(context + s.message());
     }
-    protocols::MappedStimulus mapped;
-    if (protocols::MapStimulus(item.spec, &mapped, &why) &&
-        std::find(textures.begin(), textures.end(), mapped.texture_source) ==
-            textures.end()) {
-      textures.push_back(mapped.texture_source);
+    // Physical stimuli have no texture.
+    const Result<protocols::MappedStimulus> mapped =
+        protocols::MapStimulus(item.spec);
+    if (mapped.ok() && std::find(textures.begin(), textures.end(),
+                                 mapped->texture_source) == textures.end()) {
+      textures.push_back(mapped->texture_source);
     }
   }
+  std::string why;
   for (const std::string& texture : textures) {
     if (!stimuli::LoadTexture(texture, {}, &why)) {
       throw UsageError(context + why);

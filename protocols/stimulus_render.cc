@@ -46,15 +46,14 @@ class CpuBackend : public ImageBackend {
 // references are few and reused across trials.
 constexpr double kMaxPhysicalTheta = 89.5;
 
-bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
+Status CheckPhysical(const StimulusSpec& spec) {
   if (spec.object != "plane") {
-    *error = "physical stimuli are planes only (object '" + spec.object + "')";
-    return false;
+    return Status::InvalidInput("physical stimuli are planes only (object '" +
+                                spec.object + "')");
   }
   if (!stimuli::ParsePreset(spec.surface_preset)) {
-    *error = "physical stimulus: surface preset '" + spec.surface_preset +
-             "' is not low or high";
-    return false;
+    return Status::InvalidInput("physical stimulus: surface preset '" +
+                                spec.surface_preset + "' is not low or high");
   }
   if (!(spec.theta_deg >= 0 && spec.theta_deg <= kMaxPhysicalTheta) ||
       !std::isfinite(spec.phi_deg)) {
@@ -62,16 +61,15 @@ bool CheckPhysical(const StimulusSpec& spec, std::string* error) {
     os << "physical stimulus: theta " << spec.theta_deg
        << " degrees is outside [0, " << kMaxPhysicalTheta
        << "] (the reference's march grows as cot theta shrinks)";
-    *error = os.str();
-    return false;
+    return Status::InvalidInput(os.str());
   }
   if (spec.width_px < 1 || spec.height_px < 1 || spec.width_px > 16384 ||
       spec.height_px > 16384) {
-    *error = "physical stimulus: size " + std::to_string(spec.width_px) + "x" +
-             std::to_string(spec.height_px) + " is outside [1, 16384]";
-    return false;
+    return Status::InvalidInput(
+        "physical stimulus: size " + std::to_string(spec.width_px) + "x" +
+        std::to_string(spec.height_px) + " is outside [1, 16384]");
   }
-  return true;
+  return Status::Ok();
 }
 
 std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
@@ -103,16 +101,20 @@ std::shared_ptr<const stimuli::ReferenceResult> PhysicalRender(
   return caches.references().Insert(key, std::move(result));
 }
 
-bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
-                    RenderedStimulus* out, std::string* error) {
-  if (!CheckPhysical(spec, error)) return false;
+// The spec's checks fail as kInvalidInput; the preset's field or its
+// render (which should not fail once the spec is checked) as kInternal.
+Result<RenderedStimulus> RenderPhysical(stimuli::Caches& caches,
+                                        const StimulusSpec& spec) {
+  RELIEF_RETURN_IF_ERROR(CheckPhysical(spec));
   const stimuli::SurfacePreset preset =
       *stimuli::ParsePreset(spec.surface_preset);
+  std::string error;
   const std::shared_ptr<const stimuli::ReferenceResult> ref = PhysicalRender(
-      caches, preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, error);
-  if (!ref) return false;
+      caches, preset, spec.surface_seed, spec.theta_deg, spec.phi_deg, &error);
+  if (!ref) return Status::Internal(error);
+  RenderedStimulus out;
   const int w = spec.width_px, h = spec.height_px, n = ref->width;
-  stimuli::RenderResult& image = out->image;
+  stimuli::RenderResult& image = out.image;
   image.width = w;
   image.height = h;
   image.channels = 1;
@@ -133,16 +135,14 @@ bool RenderPhysical(stimuli::Caches& caches, const StimulusSpec& spec,
   coverage->mask.assign(image.pixels.size(), 1);
   coverage->object_pixels = int64_t(image.pixels.size());
   image.coverage = coverage;
-  return true;
+  return out;
 }
 
 }  // namespace
 
-bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
-                 std::string* error) {
+Result<MappedStimulus> MapStimulus(const StimulusSpec& spec) {
   if (!stimuli::IsShadingModel(spec.mode)) {
-    *error = std::string(kPhysicalNotTextured);
-    return false;
+    return Status::InvalidInput(std::string(kPhysicalNotTextured));
   }
   MappedStimulus m;
   m.texture_source =
@@ -151,9 +151,9 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   const std::optional<stimuli::ObjectKind> object =
       stimuli::ParseObject(spec.object);
   if (!object) {
-    *error = "object '" + spec.object +
-             "' is not plane, cylinder, sphere, torus or an .obj file";
-    return false;
+    return Status::InvalidInput(
+        "object '" + spec.object +
+        "' is not plane, cylinder, sphere, torus or an .obj file");
   }
   sc.object = *object;
   if (sc.object == stimuli::ObjectKind::kMesh) {
@@ -174,18 +174,15 @@ bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
   sh.fiducial = spec.fiducial;
   sh.roughness = spec.roughness;
   m.options.threads = 0;
-  if (!m.options.IsValid(error)) return false;
-  *mapped = std::move(m);
-  return true;
+  if (std::string why; !m.options.IsValid(&why)) {
+    return Status::InvalidInput(why);
+  }
+  return m;
 }
 
 Status CheckRenderable(const StimulusSpec& spec) {
-  std::string why;
-  MappedStimulus mapped;
-  const bool ok = spec.mode == Mode::kPhysical
-                      ? CheckPhysical(spec, &why)
-                      : MapStimulus(spec, &mapped, &why);
-  return ok ? Status::Ok() : Status::InvalidInput(why);
+  if (spec.mode == Mode::kPhysical) return CheckPhysical(spec);
+  return MapStimulus(spec).status();
 }
 
 std::unique_ptr<ImageBackend> MakeCpuBackend() {
@@ -222,35 +219,32 @@ void StimulusRenderer::Release(std::unique_ptr<ImageBackend> backend) {
   idle_.push_back(std::move(backend));
 }
 
-bool StimulusRenderer::Render(const StimulusSpec& spec, RenderedStimulus* out,
-                              std::string* error) {
+Result<RenderedStimulus> StimulusRenderer::Render(const StimulusSpec& spec) {
+  RenderedStimulus out;
   if (spec.mode == Mode::kPhysical) {
-    if (!RenderPhysical(stimuli::Caches::Or(options_.caches), spec, out,
-                        error)) {
-      return false;
-    }
+    RELIEF_ASSIGN_OR_RETURN(
+        out, RenderPhysical(stimuli::Caches::Or(options_.caches), spec));
   } else {
-    MappedStimulus mapped;
-    if (!MapStimulus(spec, &mapped, error)) return false;
+    RELIEF_ASSIGN_OR_RETURN(MappedStimulus mapped, MapStimulus(spec));
     mapped.options.threads = options_.threads_per_render;
     stimuli::TextureLoadOptions load;
     load.caches = options_.caches;
+    std::string error;
     const stimuli::TexturePtr texture =
-        stimuli::LoadTexture(mapped.texture_source, load, error);
-    if (!texture) return false;
+        stimuli::LoadTexture(mapped.texture_source, load, &error);
+    if (!texture) return Status::InvalidInput(error);
     std::unique_ptr<ImageBackend> backend = Acquire();
     if (!backend) {
-      *error = "the renderer backend could not be created";
-      return false;
+      return Status::Internal("the renderer backend could not be created");
     }
     const bool ok =
-        backend->Render(texture, mapped.options, &out->image, error);
+        backend->Render(texture, mapped.options, &out.image, &error);
     Release(std::move(backend));
-    if (!ok) return false;
+    if (!ok) return Status::InvalidInput(error);
   }
-  out->statistics =
-      stimuli::GrayStatistics(out->image, stimuli::StatisticsOptions{});
-  return true;
+  out.statistics =
+      stimuli::GrayStatistics(out.image, stimuli::StatisticsOptions{});
+  return out;
 }
 
 RenderedContrast::RenderedContrast(StimulusRenderer* renderer)
@@ -263,14 +257,14 @@ std::optional<double> RenderedContrast::Contrast(const StimulusSpec& spec) {
     const auto it = cache_.find(hash);
     if (it != cache_.end()) return it->second;
   }
-  RenderedStimulus rendered;
-  std::string error;
+  const Result<RenderedStimulus> rendered = renderer_->Render(spec);
   std::optional<double> contrast;
-  const bool ok = renderer_->Render(spec, &rendered, &error);
-  if (ok) contrast = rendered.statistics.contrast;
+  if (rendered.ok()) contrast = rendered->statistics.contrast;
   std::lock_guard<std::mutex> lock(mutex_);
-  if (cache_.emplace(hash, contrast).second && ok) ++renders_;
-  if (!ok && first_error_.empty()) first_error_ = error;
+  if (cache_.emplace(hash, contrast).second && rendered.ok()) ++renders_;
+  if (!rendered.ok() && first_error_.empty()) {
+    first_error_ = rendered.status().message();
+  }
   return contrast;
 }
 

@@ -60,11 +60,10 @@ struct MappedStimulus {
   stimuli::RenderOptions options;
 };
 
-/// Maps `spec` (reads no file). Returns false and a one-line `error` for
-/// `physical` (kPhysicalNotTextured), an unknown object, or values the
-/// renderer rejects (naming the value). `options.threads` is 0.
-bool MapStimulus(const StimulusSpec& spec, MappedStimulus* mapped,
-                 std::string* error);
+/// Maps `spec` (reads no file); `options.threads` is 0. kInvalidInput with
+/// a one-line message for `physical` (kPhysicalNotTextured), an unknown
+/// object, or values the renderer rejects (naming the value).
+Result<MappedStimulus> MapStimulus(const StimulusSpec& spec);
 
 /// Whether `spec` can be rendered (reads no file): the checks of MapStimulus
 /// for texture-mapped modes; for `physical`, a plane, a known surface preset
@@ -126,10 +125,12 @@ class StimulusRenderer {
   StimulusRenderer(const StimulusRenderer&) = delete;
   StimulusRenderer& operator=(const StimulusRenderer&) = delete;
 
-  /// Renders `spec` and computes its statistics. False and a one-line
-  /// `error` (the texture or mesh that cannot be read, invalid values).
-  bool Render(const StimulusSpec& spec, RenderedStimulus* out,
-              std::string* error);
+  /// Renders `spec` and computes its statistics. kInvalidInput with a
+  /// one-line message for the texture or mesh that cannot be read, invalid
+  /// values, or any other failure of the backend's Render (which does not
+  /// say its kind); kInternal when the backend cannot be created or a
+  /// checked physical stimulus's surface or reference render fails.
+  Result<RenderedStimulus> Render(const StimulusSpec& spec);
 
  private:
   std::unique_ptr<ImageBackend> Acquire();
