@@ -701,7 +701,9 @@ bool PrecheckHeader(int fd, int64_t file_size, std::string_view magic,
       (std::memcmp(u, "SDPX", 4) == 0 || std::memcmp(u, "XPDS", 4) == 0)) {
     return PrecheckDpx(fd, file_size, u, declared);
   }
-  if (magic.size() >= 3 && u[0] == 0xff && u[1] == 0xd8 && u[2] == 0xff) {
+  // JPEG: the start-of-image marker alone (the decoder skips any bytes
+  // after it until the next marker; found by tests/fuzz/image_fuzzer).
+  if (magic.size() >= 2 && u[0] == 0xff && u[1] == 0xd8) {
     std::string why;
     if (!CheckJpegMetadata(fd, file_size, &why)) {
       declared->error = "JPEG file: " + why;

@@ -684,6 +684,15 @@ TEST(ImageReadTest, JpegIptcPastItsSegmentIsRefused) {
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("runs past its segment"), std::string::npos)
       << s.message();
+  // Bytes that are no marker right after the start of image: the decoder
+  // skips them, and the check still sees the segment.
+  std::string junk = with_iptc(7, 4000);
+  junk.insert(2, std::string("\xbf\xe0\x00\x10", 4));
+  WriteBytes(dir.File("junk.jpg"), junk);
+  s = ReadImageFile(dir.File("junk.jpg"), {}, &image);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("runs past its segment"), std::string::npos)
+      << s.message();
 }
 
 // A TIFF whose RowsPerStrip is far beyond its rows is refused before the
