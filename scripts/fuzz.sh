@@ -74,11 +74,12 @@ if [ -n "$(git status --porcelain 2>/dev/null)" ]; then commit="$commit+"; fi
 run() {
   if [ -x /usr/bin/time ]; then /usr/bin/time -f '%U %S' -o "$cpu" "$@"; else "$@"; fi
 }
-# watch_cpu PID LIMIT MARK: interrupts the fuzzer (the last of PID's line of
-# descendants: PID runs /usr/bin/time, which runs the fuzzer) once it has
-# used LIMIT CPU seconds, after creating the file MARK; libFuzzer then prints
-# its final stats and exits with status 72, which only with MARK there
-# counts as a run that ended well.
+# watch_cpu PID LIMIT MARK: interrupts the fuzzer (PID is the shell that
+# runs /usr/bin/time, which runs the fuzzer; the fuzzer's own children, such
+# as the sanitizers' llvm-symbolizer, are not it) once it has used LIMIT CPU
+# seconds, after creating the file MARK; libFuzzer then prints its final
+# stats and exits with status 72, which only with MARK there counts as a run
+# that ended well.
 watch_cpu() {
   local pid=$1 limit=$2 mark=$3 fuzzer child used ticks
   ticks=$(getconf CLK_TCK)
@@ -87,6 +88,10 @@ watch_cpu() {
     fuzzer=$pid
     while child=$(pgrep -P "$fuzzer" | head -1) && [ -n "$child" ]; do
       fuzzer=$child
+      case "$(cat "/proc/$fuzzer/comm" 2>/dev/null)" in
+        bash | time) ;;
+        *) break ;;
+      esac
     done
     used=$(awk -v t="$ticks" '{print int(($14 + $15) / t)}' \
       "/proc/$fuzzer/stat" 2>/dev/null || true)
