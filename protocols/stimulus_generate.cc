@@ -206,6 +206,15 @@ class Generation {
   bool ProbeFormat();
   void RenderAll();
   void RenderOne(StimulusRenderer& renderer, size_t k);
+  // A worker's buffers (the render, the encoded file), reused from stimulus
+  // to stimulus: fresh ones cost each a 1024^2 stimulus about as much CPU in
+  // page faults as its render (docs/PERFORMANCE.md "Whole jobs").
+  struct WorkBuffers {
+    RenderedStimulus rendered;
+    stimuli::ImageWriteBuffers write;
+  };
+  std::unique_ptr<WorkBuffers> AcquireBuffers();
+  void ReleaseBuffers(std::unique_ptr<WorkBuffers> buffers);
   void WatchProgress(const bool& finished);
   // Keeps the first error of the renders and checkpoints; stops the others.
   void RecordError(const std::string& error, bool input);
@@ -229,7 +238,23 @@ class Generation {
   std::set<std::string> warnings_;
   int rendered_ = 0;
   std::atomic<bool> stop_{false};
+  std::mutex buffers_mutex_;
+  std::vector<std::unique_ptr<WorkBuffers>> idle_buffers_;
 };
+
+std::unique_ptr<Generation::WorkBuffers> Generation::AcquireBuffers() {
+  std::lock_guard<std::mutex> lock(buffers_mutex_);
+  if (idle_buffers_.empty()) return std::make_unique<WorkBuffers>();
+  std::unique_ptr<WorkBuffers> buffers = std::move(idle_buffers_.back());
+  idle_buffers_.pop_back();
+  return buffers;
+}
+
+void Generation::ReleaseBuffers(std::unique_ptr<WorkBuffers> buffers) {
+  buffers->rendered.image.coverage.reset();  // the geometry's, not ours
+  std::lock_guard<std::mutex> lock(buffers_mutex_);
+  idle_buffers_.push_back(std::move(buffers));
+}
 
 GenerateSummary Generation::Run() {
   const Clock::time_point start = Clock::now();
@@ -487,9 +512,12 @@ void Generation::RenderAll() {
 void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
   Planned& p = plan_[to_render_[k]];
   const StimulusItem& item = items_[p.item];
-  const Result<RenderedStimulus> rendered = renderer.Render(item.spec);
-  bool ok = rendered.ok();
-  std::string error = ok ? std::string() : rendered.status().message();
+  std::unique_ptr<WorkBuffers> buffers = AcquireBuffers();
+  const RenderedStimulus* rendered = &buffers->rendered;
+  const Status render_status =
+      renderer.RenderInto(item.spec, &buffers->rendered);
+  bool ok = render_status.ok();
+  std::string error = ok ? std::string() : render_status.message();
   // A render failure, whatever its code, counts as the input's.
   bool input = true;
   WrittenFile written;
@@ -504,6 +532,7 @@ void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
     write.temporary_path = (staging_.path() / p.file).string();
     write.sync_folder = false;  // once, before the manifest lists it
     write.encoding = &options_.encoding;
+    write.buffers = &buffers->write;
     stimuli::ImageWriteResult result;
     Status status;
     {
@@ -548,6 +577,7 @@ void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
     ++rendered_;
   }
   done_cv_.notify_all();
+  ReleaseBuffers(std::move(buffers));
 }
 
 // Until the worker has `finished`: progress every 100 ms, a checkpoint of

@@ -221,9 +221,15 @@ void StimulusRenderer::Release(std::unique_ptr<ImageBackend> backend) {
 
 Result<RenderedStimulus> StimulusRenderer::Render(const StimulusSpec& spec) {
   RenderedStimulus out;
+  RELIEF_RETURN_IF_ERROR(RenderInto(spec, &out));
+  return out;
+}
+
+Status StimulusRenderer::RenderInto(const StimulusSpec& spec,
+                                    RenderedStimulus* out) {
   if (spec.mode == Mode::kPhysical) {
     RELIEF_ASSIGN_OR_RETURN(
-        out, RenderPhysical(stimuli::Caches::Or(options_.caches), spec));
+        *out, RenderPhysical(stimuli::Caches::Or(options_.caches), spec));
   } else {
     RELIEF_ASSIGN_OR_RETURN(MappedStimulus mapped, MapStimulus(spec));
     mapped.options.threads = options_.threads_per_render;
@@ -238,13 +244,13 @@ Result<RenderedStimulus> StimulusRenderer::Render(const StimulusSpec& spec) {
       return Status::Internal("the renderer backend could not be created");
     }
     const bool ok =
-        backend->Render(texture, mapped.options, &out.image, &error);
+        backend->Render(texture, mapped.options, &out->image, &error);
     Release(std::move(backend));
     if (!ok) return Status::InvalidInput(error);
   }
-  out.statistics =
-      stimuli::GrayStatistics(out.image, stimuli::StatisticsOptions{});
-  return out;
+  out->statistics =
+      stimuli::GrayStatistics(out->image, stimuli::StatisticsOptions{});
+  return Status::Ok();
 }
 
 RenderedContrast::RenderedContrast(StimulusRenderer* renderer)

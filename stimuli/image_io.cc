@@ -784,9 +784,16 @@ Status WriteImageFile(const std::string& path, int width, int height,
                                 "declare the encoding");
   }
   if (ext == "png" || ext == "pgm" || ext == "ppm" || ext == "pnm") {
-    std::string bytes;
+    std::string own_bytes;
+    std::string& bytes =
+        options.buffers != nullptr ? options.buffers->file : own_bytes;
     if (ext == "png") {
       const int bits = format == SampleFormat::kUInt8 ? 8 : 16;
+      in::PngWorkBuffers png_buffers;
+      if (options.buffers != nullptr) {
+        png_buffers.rows = &options.buffers->rows;
+        png_buffers.compressor = &options.buffers->compressor;
+      }
       std::vector<float> encoded;
       if (encoding != nullptr) {
         const size_t n = size_t(width) * size_t(height) * size_t(channels);
@@ -805,7 +812,8 @@ Status WriteImageFile(const std::string& path, int width, int height,
           width, height, channels, bits,
           encoding != nullptr ? encoded.data() : pixels, options.png_level,
           options.object_mask, &bytes,
-          encoding != nullptr ? encoding->PngChunks(channels) : std::string());
+          encoding != nullptr ? encoding->PngChunks(channels) : std::string(),
+          options.buffers != nullptr ? &png_buffers : nullptr);
       if (!s.ok()) return Status::Internal(path + ": " + s.message());
     } else {
       if (channels != 1 && channels != 3) {

@@ -313,6 +313,8 @@ Status PngReader::Decode(std::vector<uint8_t>* u8, std::vector<uint16_t>* u16,
 // product is formed in double, where it is exact.
 size_t QuantizeTo8Avx512(const float* in, size_t n, uint8_t* out);
 size_t QuantizeTo16Avx512(const float* in, size_t n, uint16_t* out);
+size_t PaethFilterAvx512(const uint8_t* cur, const uint8_t* prev, size_t from,
+                         size_t len, size_t bpp, uint8_t* out);
 
 void QuantizeTo8(const float* in, size_t n, uint8_t* out) {
   size_t i = 0;
@@ -442,6 +444,9 @@ void ApplyFilter(Filter f, const uint8_t* __restrict cur,
       // known when encoding): with p = a + b - c, |p - a| = |b - c|,
       // |p - b| = |a - c| and |p - c| = |a + b - 2c|.
       size_t i = bpp;
+      if (ActiveIsa() == Isa::kAvx512) {
+        i += PaethFilterAvx512(cur, prev, i, len, bpp, out);
+      }
 #if defined(__SSE2__)
       for (; i + 8 <= len; i += 8) {
         const __m128i zero = _mm_setzero_si128();
@@ -503,17 +508,20 @@ bool UseIsal(int level, size_t size) {
 }
 
 // Appends the zlib stream of `data` to `out`; its size, or 0 where ISA-L
-// failed (out restored).
-size_t IsalCompress(const uint8_t* data, size_t size, std::string* out) {
+// failed (out restored). `level_buf` holds the compressor's state.
+size_t IsalCompress(const uint8_t* data, size_t size,
+                    std::vector<uint8_t>* level_buf, std::string* out) {
   const size_t at = out->size();
   // Room for stored blocks should the data not compress.
   const size_t room = size + size / 16 + 4096;
   out->resize(at + room);
-  std::unique_ptr<uint8_t[]> level_buf(new uint8_t[ISAL_DEF_LVL1_DEFAULT]);
+  if (level_buf->size() < ISAL_DEF_LVL1_DEFAULT) {
+    level_buf->resize(ISAL_DEF_LVL1_DEFAULT);
+  }
   isal_zstream z;
   isal_deflate_stateless_init(&z);
   z.level = 1;
-  z.level_buf = level_buf.get();
+  z.level_buf = level_buf->data();
   z.level_buf_size = ISAL_DEF_LVL1_DEFAULT;
   z.gzip_flag = IGZIP_ZLIB;
   z.end_of_stream = 1;
@@ -538,14 +546,18 @@ bool AdaptiveFilter(int level) { return level >= 10; }
 Filter FixedFilter(int level) { return level == 0 ? kNone : kPaeth; }
 
 // The quantized rows of the image, each behind its filter byte: PNG's
-// uncompressed image data.
-std::vector<uint8_t> FilteredRows(size_t w, size_t h, int channels,
-                                  int bit_depth, const float* pixels,
-                                  int level) {
+// uncompressed image data, into `filtered` (every byte written).
+void FilteredRows(size_t w, size_t h, int channels, int bit_depth,
+                  const float* pixels, int level,
+                  std::vector<uint8_t>* filtered_rows) {
   const size_t samples = w * channels;
   const size_t bpp = size_t(channels) * (bit_depth / 8);
   const size_t row_bytes = w * bpp;
-  std::vector<uint8_t> filtered((row_bytes + 1) * h);
+  std::vector<uint8_t>& filtered = *filtered_rows;
+  // Kept at its size where it is reused: no byte need be cleared.
+  if (filtered.size() != (row_bytes + 1) * h) {
+    filtered.resize((row_bytes + 1) * h);
+  }
   std::vector<uint8_t> cur(row_bytes), prev(row_bytes, 0);
   std::vector<uint16_t> words(bit_depth == 16 ? samples : 0);
   std::vector<uint8_t> trial(AdaptiveFilter(level) ? row_bytes : 0);
@@ -583,7 +595,6 @@ std::vector<uint8_t> FilteredRows(size_t w, size_t h, int channels,
     }
     cur.swap(prev);
   }
-  return filtered;
 }
 
 // The mask chunk's data (docs/STIMULI.md, "Image files"): its version byte
@@ -630,9 +641,11 @@ void AppendHeader(int width, int height, int channels, int bit_depth,
 
 // The image data compressed straight into its IDAT chunk (length and CRC
 // filled in after), or into several where it passes PNG's chunk limit.
-// Frees `filtered` once compressed.
+// Frees `filtered` once compressed unless `keep` (a reused buffer).
 Status AppendImageData(int level, libdeflate_compressor* compressor,
-                       std::vector<uint8_t>* filtered, std::string* out) {
+                       std::vector<uint8_t>* level_buf,
+                       std::vector<uint8_t>* filtered, bool keep,
+                       std::string* out) {
   const size_t filtered_size = filtered->size();
   const size_t idat_at = out->size();
   Put32(out, 0);
@@ -640,7 +653,7 @@ Status AppendImageData(int level, libdeflate_compressor* compressor,
   const size_t data_at = out->size();
   size_t idat_size = 0;
   if (UseIsal(level, filtered_size)) {
-    idat_size = IsalCompress(filtered->data(), filtered_size, out);
+    idat_size = IsalCompress(filtered->data(), filtered_size, level_buf, out);
   }
   if (idat_size == 0) {  // other levels, or ISA-L could not
     out->resize(data_at +
@@ -650,7 +663,7 @@ Status AppendImageData(int level, libdeflate_compressor* compressor,
                                  out->data() + data_at, out->size() - data_at);
   }
   if (idat_size == 0) return Status::Internal("PNG compression failed");
-  *filtered = {};
+  if (!keep) *filtered = {};
   out->resize(data_at + idat_size);
   constexpr size_t kMaxChunk = size_t{1} << 30;
   if (idat_size <= kMaxChunk) {
@@ -674,15 +687,20 @@ Status AppendImageData(int level, libdeflate_compressor* compressor,
 Status EncodePng(int width, int height, int channels, int bit_depth,
                  const float* pixels, int level,
                  const std::vector<uint8_t>* mask, std::string* out,
-                 std::string_view color_chunks) {
+                 std::string_view color_chunks, PngWorkBuffers* buffers) {
   if (width <= 0 || height <= 0 || channels < 1 || channels > 4 ||
       (bit_depth != 8 && bit_depth != 16) || level < kMinPngLevel ||
       level > kMaxPngLevel) {
     return Status::Internal("bad PNG encoding parameters");
   }
   const size_t w = size_t(width), h = size_t(height);
-  std::vector<uint8_t> filtered =
-      FilteredRows(w, h, channels, bit_depth, pixels, level);
+  std::vector<uint8_t> own_rows, own_level_buf;
+  const bool reuse = buffers != nullptr && buffers->rows != nullptr &&
+                     buffers->compressor != nullptr;
+  std::vector<uint8_t>& filtered = reuse ? *buffers->rows : own_rows;
+  std::vector<uint8_t>& level_buf =
+      reuse ? *buffers->compressor : own_level_buf;
+  FilteredRows(w, h, channels, bit_depth, pixels, level, &filtered);
   std::unique_ptr<libdeflate_compressor, void (*)(libdeflate_compressor*)>
       compressor(libdeflate_alloc_compressor(level),
                  libdeflate_free_compressor);
@@ -699,7 +717,8 @@ Status EncodePng(int width, int height, int channels, int bit_depth,
   if (!mask_chunk.empty()) {
     AppendChunk(out, kMaskChunk, mask_chunk.data(), mask_chunk.size());
   }
-  if (Status s = AppendImageData(level, compressor.get(), &filtered, out);
+  if (Status s = AppendImageData(level, compressor.get(), &level_buf, &filtered,
+                                 reuse, out);
       !s.ok()) {
     return s;
   }

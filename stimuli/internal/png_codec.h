@@ -81,6 +81,13 @@ Status DecodeMaskChunk(const uint8_t* data, size_t length, size_t w, size_t h,
 /// editor that changes the pixels drops it).
 inline constexpr char kPngMaskChunk[4] = {'r', 'l', 'M', 'K'};
 
+/// Buffers EncodePng may reuse from call to call (null: its own, freed on
+/// return): the filtered rows and ISA-L's level buffer.
+struct PngWorkBuffers {
+  std::vector<uint8_t>* rows = nullptr;
+  std::vector<uint8_t>* compressor = nullptr;
+};
+
 /// Encodes `pixels` (width x height x channels floats, interleaved, rows
 /// top to bottom; clamped to [0, 1], NaN as 0) as a PNG of `bit_depth` 8
 /// (round(255 v)) or 16 (round(65535 v)) into `out`. With `mask` (width x
@@ -90,7 +97,8 @@ inline constexpr char kPngMaskChunk[4] = {'r', 'l', 'M', 'K'};
 Status EncodePng(int width, int height, int channels, int bit_depth,
                  const float* pixels, int level,
                  const std::vector<uint8_t>* mask, std::string* out,
-                 std::string_view color_chunks = {});
+                 std::string_view color_chunks = {},
+                 PngWorkBuffers* buffers = nullptr);
 // `level`: 0 (stored, no compression) to 12 (smallest, slowest), as
 // ImageWriteOptions::png_level.
 

@@ -1,8 +1,9 @@
 // QuantizeTo8 and QuantizeTo16 (png_codec.h) for AVX-512 (F, BW): the same
 // operations as the SSE2 code, sixteen floats at a time (clamped with
 // max/min, so NaN becomes 0; the product formed in double, where it is
-// exact; plus one half, truncated). Compiled with the AVX-512 flags, only
-// called after a runtime CPU check.
+// exact; plus one half, truncated); and the encoder's Paeth filter, 32
+// bytes at a time. Compiled with the AVX-512 flags, only called after a
+// runtime CPU check.
 #include <immintrin.h>
 
 #include <cstddef>
@@ -50,6 +51,37 @@ size_t QuantizeTo16Avx512(const float* in, size_t n, uint16_t* out) {
                         _mm512_cvtepi32_epi16(Round16(in + i, scale)));
   }
   return i;
+}
+
+// PNG's Paeth filter of bytes [from, len) of a row (png_codec.cc
+// ApplyFilter: the same predictor, every input known when encoding); the
+// bytes done, a multiple of 32 from `from`.
+size_t PaethFilterAvx512(const uint8_t* cur, const uint8_t* prev, size_t from,
+                         size_t len, size_t bpp, uint8_t* out) {
+  size_t i = from;
+  for (; i + 32 <= len; i += 32) {
+    auto load = [](const uint8_t* p) {
+      return _mm512_cvtepu8_epi16(
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)));
+    };
+    const __m512i a = load(cur + i - bpp), b = load(prev + i),
+                  c = load(prev + i - bpp), x = load(cur + i);
+    // With p = a + b - c: |p - a| = |b - c|, |p - b| = |a - c|,
+    // |p - c| = |a + b - 2c|.
+    const __m512i pa = _mm512_abs_epi16(_mm512_sub_epi16(b, c));
+    const __m512i pb = _mm512_abs_epi16(_mm512_sub_epi16(a, c));
+    const __m512i pc = _mm512_abs_epi16(
+        _mm512_sub_epi16(_mm512_add_epi16(a, b), _mm512_add_epi16(c, c)));
+    // a where pa <= pb and pa <= pc; else b where pb <= pc; else c.
+    const __mmask32 use_a =
+        _mm512_cmple_epi16_mask(pa, pb) & _mm512_cmple_epi16_mask(pa, pc);
+    const __mmask32 use_b = _mm512_cmple_epi16_mask(pb, pc);
+    const __m512i pred =
+        _mm512_mask_mov_epi16(_mm512_mask_mov_epi16(c, use_b, b), use_a, a);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + i),
+                        _mm512_cvtepi16_epi8(_mm512_sub_epi16(x, pred)));
+  }
+  return i - from;
 }
 
 }  // namespace relief::stimuli::internal

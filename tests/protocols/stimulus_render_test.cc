@@ -270,6 +270,34 @@ TEST(StimulusRenderTest, ConcurrentRendersEqualSerialOnes) {
   EXPECT_EQ(mismatches, std::vector<int>(4, 0));
 }
 
+// RenderInto reuses what `out` holds (relief stimuli keeps one per
+// worker): each render equals a fresh one, whatever came before it.
+TEST(StimulusRenderTest, RenderIntoAReusedStimulusEqualsAFreshRender) {
+  StimulusSpec sphere = Spec(Mode::k25D);
+  sphere.object = "sphere";
+  sphere.width_px = 40;
+  sphere.height_px = 36;
+  StimulusSpec plane = Spec(Mode::kDiffuse);
+  StimulusSpec physical = Spec(Mode::kPhysical);
+  physical.surface_preset = "low";
+  physical.surface_seed =
+      stimuli::PresetSurface(stimuli::SurfacePreset::kLow).seed;
+  StimulusRenderer renderer;
+  RenderedStimulus reused;
+  for (const StimulusSpec* spec :
+       {&sphere, &plane, &physical, &sphere, &plane}) {
+    const Status status = renderer.RenderInto(*spec, &reused);
+    ASSERT_TRUE(status.ok()) << status.message();
+    const Result<RenderedStimulus> fresh = renderer.Render(*spec);
+    ASSERT_TRUE(fresh.ok()) << fresh.status().message();
+    EXPECT_EQ(reused.image.width, fresh->image.width);
+    EXPECT_EQ(reused.image.pixels, fresh->image.pixels);
+    EXPECT_EQ(reused.image.mask(), fresh->image.mask());
+    EXPECT_EQ(reused.statistics.mean, fresh->statistics.mean);
+    EXPECT_EQ(reused.statistics.p50, fresh->statistics.p50);
+  }
+}
+
 TEST(StimulusRenderTest, ContrastIsMeasuredOncePerDistinctStimulus) {
   StimulusRenderer renderer;
   RenderedContrast measure(&renderer);

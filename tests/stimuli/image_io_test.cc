@@ -877,6 +877,50 @@ TEST(ImageWriteTest, PngEveryLevelSamePixelsReadableByOpenImageIO) {
   EXPECT_EQ(files, 1);
 }
 
+// Buffers kept from image to image (relief stimuli keeps one set per
+// worker) write the bytes fresh ones write, whatever the images before
+// them were: sizes, channels, bit depths, levels, masks.
+TEST(ImageWriteTest, ReusedBuffersWriteTheSameFiles) {
+  TempDir dir;
+  struct Case {
+    int w, h, channels, level;
+    SampleFormat format;
+    bool mask;
+  };
+  const Case cases[] = {{96, 40, 1, 1, SampleFormat::kUInt8, true},
+                        {33, 17, 1, 1, SampleFormat::kUInt8, false},
+                        {96, 40, 3, 6, SampleFormat::kUInt16, false},
+                        {120, 64, 1, 1, SampleFormat::kUInt16, true},
+                        {33, 17, 2, 0, SampleFormat::kUInt8, false},
+                        {96, 40, 1, 1, SampleFormat::kUInt8, true}};
+  ImageWriteBuffers buffers;
+  int k = 0;
+  for (const Case& c : cases) {
+    std::vector<float> pixels(size_t(c.w) * c.h * c.channels);
+    for (size_t i = 0; i < pixels.size(); ++i) {
+      pixels[i] = float(0.5 + 0.45 * std::sin(double(i) * 0.37 + k));
+    }
+    std::vector<uint8_t> mask(size_t(c.w) * c.h, 1);
+    for (size_t i = 0; i < mask.size(); i += 7) mask[i] = 0;
+    ImageWriteOptions fresh;
+    fresh.png_level = c.level;
+    fresh.durability = Durability::kNoSync;
+    if (c.mask) fresh.object_mask = &mask;
+    ImageWriteOptions reused = fresh;
+    reused.buffers = &buffers;
+    const std::string a = dir.File("fresh" + std::to_string(k) + ".png");
+    const std::string b = dir.File("reused" + std::to_string(k) + ".png");
+    ASSERT_TRUE(
+        WriteImageFile(a, c.w, c.h, c.channels, pixels.data(), c.format, fresh)
+            .ok());
+    ASSERT_TRUE(
+        WriteImageFile(b, c.w, c.h, c.channels, pixels.data(), c.format, reused)
+            .ok());
+    EXPECT_EQ(ReadBytes(a), ReadBytes(b)) << "case " << k;
+    ++k;
+  }
+}
+
 TEST(ImageWriteTest, HigherLevelsMakeSmallerFiles) {
   TempDir dir;
   const int w = 256, h = 64;

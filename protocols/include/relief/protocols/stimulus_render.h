@@ -131,6 +131,11 @@ class StimulusRenderer {
   /// say its kind); kInternal when the backend cannot be created or a
   /// checked physical stimulus's surface or reference render fails.
   Result<RenderedStimulus> Render(const StimulusSpec& spec);
+  /// The same into `out`, whose buffers (the pixels) are reused where they
+  /// are large enough: a caller rendering many stimuli of one size keeps
+  /// one RenderedStimulus per thread and faults in no fresh memory per
+  /// stimulus. On failure `out` holds nothing of use.
+  Status RenderInto(const StimulusSpec& spec, RenderedStimulus* out);
 
  private:
   std::unique_ptr<ImageBackend> Acquire();

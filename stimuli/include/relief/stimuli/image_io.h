@@ -144,6 +144,15 @@ inline constexpr int kMinPngLevel = 0;
 inline constexpr int kMaxPngLevel = 12;
 inline constexpr int kDefaultPngLevel = 1;
 
+/// What WriteImageFile may keep between the images a thread writes: the
+/// encoded file, the filtered rows and the compressor's state of a PNG
+/// (their contents are WriteImageFile's). Not for concurrent calls.
+struct ImageWriteBuffers {
+  std::string file;
+  std::vector<uint8_t> rows;
+  std::vector<uint8_t> compressor;
+};
+
 struct ImageWriteOptions {
   int png_level = kDefaultPngLevel;
   /// kSync: the file (and its folder) are fsynced before WriteImageFile
@@ -158,13 +167,17 @@ struct ImageWriteOptions {
   const std::vector<uint8_t>* object_mask = nullptr;
   /// Where the file is written before it is renamed onto its path (same
   /// file system); empty = TemporaryPathFor(path).
-  std::string temporary_path;  /// The values' encoding for a display
-                               /// (relief/stimuli/image_encoding.h):
+  std::string temporary_path;
+  /// The values' encoding for a display (relief/stimuli/image_encoding.h):
   /// null or kNone writes the values as given, untagged. Otherwise each
   /// value t is written as encoding->Encode(t) and the PNG tagged
   /// (encoding->PngChunks); only PNG files can be encoded (InvalidInput
   /// for other formats).
   const ImageEncoding* encoding = nullptr;
+  /// Work buffers to reuse (not owned; null: fresh ones per call). A
+  /// caller writing many images keeps one per thread, so that each image
+  /// does not fault in fresh memory for its encoding.
+  ImageWriteBuffers* buffers = nullptr;
 };
 
 /// What was written.
