@@ -124,6 +124,21 @@ bool CachedGeometry(const SceneOptions& scene, int width, int height,
   return true;
 }
 
+// Where the 2.5d tables are per level (ShadingTables::ab_level), the
+// kernels get each sample's level in place of its texel index.
+struct LevelMap {
+  const uint8_t* levels8 = nullptr;
+  const uint16_t* levels16 = nullptr;
+  bool active() const { return levels8 != nullptr || levels16 != nullptr; }
+  void Apply(const uint32_t* texel, size_t n, uint32_t* out) const {
+    if (levels8 != nullptr) {
+      for (size_t i = 0; i < n; ++i) out[i] = levels8[texel[i]];
+    } else {
+      for (size_t i = 0; i < n; ++i) out[i] = levels16[texel[i]];
+    }
+  }
+};
+
 // The plane contract: rows of constant normal and consecutive texels
 // (wrapped at the texture's edge), in runs of kRun samples. kRun is a
 // multiple of every kernel width, so that the same samples go to the
@@ -131,7 +146,8 @@ bool CachedGeometry(const SceneOptions& scene, int width, int height,
 template <typename Parallel, typename ShadeRunFn>
 void ShadePlaneContract(const internal::GBuffer& g, const Texture& texture,
                         int width, int height, int nch,
-                        const internal::KernelInput& light, float* grid,
+                        const internal::KernelInput& light,
+                        const LevelMap& level_map, float* grid,
                         const Parallel& parallel, const ShadeRunFn& shade_run) {
   constexpr int kRun = 1024;
   const std::vector<float> nx(kRun, g.normal[0]), ny(kRun, g.normal[1]),
@@ -151,6 +167,7 @@ void ShadePlaneContract(const internal::GBuffer& g, const Texture& texture,
           texel[i] = row + tx;
           tx = tx + 1 == uint32_t(tw) ? 0 : tx + 1;
         }
+        if (level_map.active()) level_map.Apply(texel, size_t(count), texel);
         internal::KernelInput in = light;
         in.nx = nx.data();
         in.ny = ny.data();
@@ -167,11 +184,13 @@ void ShadePlaneContract(const internal::GBuffer& g, const Texture& texture,
 // background.
 template <typename Parallel, typename ShadeRunFn>
 void ShadeSpans(const internal::GBuffer& g, int nch, float bg,
-                const internal::KernelInput& light, float* grid,
-                const Parallel& parallel, const ShadeRunFn& shade_run) {
+                const internal::KernelInput& light, const LevelMap& level_map,
+                float* grid, const Parallel& parallel,
+                const ShadeRunFn& shade_run) {
   FillBackground(g, nch, bg, grid);
   parallel(g.spans.size(), 16, [&](size_t begin, size_t end) {
     std::vector<float> gray;
+    std::vector<uint32_t> levels;
     for (size_t s = begin; s < end; ++s) {
       const internal::Span& span = g.spans[s];
       internal::KernelInput in = light;
@@ -180,6 +199,11 @@ void ShadeSpans(const internal::GBuffer& g, int nch, float bg,
       in.nz = g.nz + span.first;
       in.texel = g.texel + span.first;
       in.count = size_t(span.count);
+      if (level_map.active()) {
+        levels.resize(in.count);
+        level_map.Apply(in.texel, in.count, levels.data());
+        in.texel = levels.data();
+      }
       shade_run(in, grid + (size_t(span.row) * g.width + span.x0) * nch, &gray);
     }
   });
@@ -257,7 +281,18 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   }
   internal::KernelTables kt;
   kt.t = tables->t.data();
-  kt.ab_half = tables->ab_half.data();
+  // Per-level 2.5d tables: the kernels index them by level.
+  LevelMap level_map;
+  if (!tables->ab_level.empty()) {
+    kt.ab_half = tables->ab_level.data();
+    if (!texture->levels8().empty()) {
+      level_map.levels8 = texture->levels8().data();
+    } else {
+      level_map.levels16 = texture->levels16().data();
+    }
+  } else {
+    kt.ab_half = tables->ab_half.data();
+  }
   kt.black_cos = tables->black_cos.data();
   kt.skip_cos = tables->skip_cos;
 
@@ -309,10 +344,10 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
 
   ::relief::ScopedStage stage("render");
   if (g->identity) {
-    ShadePlaneContract(*g, *texture, width, height, nch, light, grid, parallel,
-                       shade_run);
+    ShadePlaneContract(*g, *texture, width, height, nch, light, level_map, grid,
+                       parallel, shade_run);
   } else {
-    ShadeSpans(*g, nch, bg, light, grid, parallel, shade_run);
+    ShadeSpans(*g, nch, bg, light, level_map, grid, parallel, shade_run);
   }
   if (ss > 1) BoxFilter(grid, *g, width, height, ss, nch, result);
   return true;

@@ -43,10 +43,10 @@ std::vector<char> UsedLevels(const Texture& texture) {
   return used;
 }
 
-// Evaluates `per_value` once per level of a texture built from levels and
-// looks the results up per texel (stride 1).
+// `per_value` of every level a texture built from levels uses (T{} for the
+// others): 256 or 65536 values.
 template <typename T, typename Fn>
-void ForEachLevel(const Texture& texture, Fn&& per_value, std::vector<T>* out) {
+std::vector<T> PerLevel(const Texture& texture, Fn&& per_value) {
   const bool eight = !texture.levels8().empty();
   const int levels = eight ? 256 : 65536;
   const double scale = levels - 1;
@@ -56,6 +56,15 @@ void ForEachLevel(const Texture& texture, Fn&& per_value, std::vector<T>* out) {
     // k / scale: the texel's t, as gray() has it.
     if (used[k]) per_value(k / scale, &table[k]);
   }
+  return table;
+}
+
+// Evaluates `per_value` once per level of a texture built from levels and
+// looks the results up per texel (stride 1).
+template <typename T, typename Fn>
+void ForEachLevel(const Texture& texture, Fn&& per_value, std::vector<T>* out) {
+  const bool eight = !texture.levels8().empty();
+  const std::vector<T> table = PerLevel<T>(texture, per_value);
   if (eight) {
     LookUpLevels(texture.levels8(), table, out);
   } else {
@@ -105,11 +114,23 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
 
 }  // namespace
 
-std::vector<float> ShadingTables::AbFloat() const {
-  std::vector<float> ab(2 * ab_half.size());
-  for (size_t i = 0; i < ab_half.size(); ++i) {
-    ab[2 * i] = internal::HalfToFloat(uint16_t(ab_half[i] & 0xffff));
-    ab[2 * i + 1] = internal::HalfToFloat(uint16_t(ab_half[i] >> 16));
+std::vector<uint32_t> ShadingTables::AbHalf(const Texture& texture) const {
+  if (ab_level.empty()) return ab_half;
+  std::vector<uint32_t> words;
+  if (!texture.levels8().empty()) {
+    LookUpLevels(texture.levels8(), ab_level, &words);
+  } else {
+    LookUpLevels(texture.levels16(), ab_level, &words);
+  }
+  return words;
+}
+
+std::vector<float> ShadingTables::AbFloat(const Texture& texture) const {
+  const std::vector<uint32_t> words = AbHalf(texture);
+  std::vector<float> ab(2 * words.size());
+  for (size_t i = 0; i < words.size(); ++i) {
+    ab[2 * i] = internal::HalfToFloat(uint16_t(words[i] & 0xffff));
+    ab[2 * i + 1] = internal::HalfToFloat(uint16_t(words[i] >> 16));
   }
   return ab;
 }
@@ -172,14 +193,18 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       // A and B rounded once, from the double values, to binary16; GL
       // widens the same words to float (AbFloat): every renderer reads
       // the same numbers.
-      ForEachTexelValue(
-          texture,
-          [&](double t, uint32_t* out) {
-            const double d = Delta(t, m, params.s, params.profile);
-            *out = uint32_t(internal::DoubleToHalf(t * std::cos(d))) |
-                   uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
-          },
-          &tables->ab_half, 1);
+      const auto ab = [&](double t, uint32_t* out) {
+        const double d = Delta(t, m, params.s, params.profile);
+        *out = uint32_t(internal::DoubleToHalf(t * std::cos(d))) |
+               uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
+      };
+      if (texture.has_levels()) {
+        // One word per level, none per texel: a new s costs 256 (or the
+        // used of 65536) evaluations, no frame-sized table.
+        tables->ab_level = PerLevel<uint32_t>(texture, ab);
+      } else {
+        ForEachTexelValue(texture, ab, &tables->ab_half, 1);
+      }
       break;
     }
     case Mode::kPhysical:

@@ -454,7 +454,7 @@ struct GlRenderer::Impl {
     if (!fresh && !(mipmap && !e.ab_mipmapped)) return;
     if (fresh) e.ab_tables = GetShadingTables(texture, shading, &table_cache());
     if (!e.ab) e.ab = internal::MakeTexture();
-    const std::vector<float> ab = e.ab_tables->AbFloat();
+    const std::vector<float> ab = e.ab_tables->AbFloat(*texture);
     UploadFloatTexture(e.ab.get(), GL_RG32F, GL_RG, 2, w, h, ab.data(),
                        mipmap && !color);
     e.ab_mipmapped = mipmap;

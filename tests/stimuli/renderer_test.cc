@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 
@@ -300,6 +301,101 @@ TEST(ColorTest, SaturatedColoursStayAtMostOne) {
   }
 }
 
+// A texture read from an 8- or 16-bit file keeps its levels, and 2.5d's
+// tables for it are per level (the kernels get levels in place of texel
+// indices): every pixel must be the one per-texel tables give, for the
+// plane contract, planes off it (the spans), curved objects and
+// supersampling.
+TEST(LevelTablesTest, PerLevelTablesGiveThePixelsOfPerTexelOnes) {
+  for (int bits : {8, 16}) {
+    const int w = 97, h = 61;
+    const double scale = bits == 8 ? 255.0 : 65535.0;
+    std::vector<uint8_t> l8(size_t(w) * h);
+    std::vector<uint16_t> l16(size_t(w) * h);
+    std::vector<double> gray(size_t(w) * h);
+    uint32_t x = 12345;
+    for (size_t i = 0; i < gray.size(); ++i) {
+      x = x * 1664525u + 1013904223u;
+      const uint32_t k = bits == 8 ? (x >> 24) : (x >> 16);
+      l8[i] = uint8_t(k);
+      l16[i] = uint16_t(k);
+      gray[i] = double(k) / scale;
+    }
+    std::string error;
+    const TexturePtr levels =
+        bits == 8 ? Texture::FromLevels("levels", w, h, l8, &error)
+                  : Texture::FromLevels("levels", w, h, l16, &error);
+    ASSERT_TRUE(levels) << error;
+    ASSERT_TRUE(levels->has_levels());
+    const TexturePtr values = Texture::FromGray(
+        "values", w, h, gray,
+        bits == 8 ? SampleFormat::kUInt8 : SampleFormat::kUInt16, &error);
+    ASSERT_TRUE(values) << error;
+    ASSERT_FALSE(values->has_levels());
+
+    ShadingParams p;
+    p.mode = Mode::k25D;
+    p.s = 0.3;
+    const auto by_level = BuildShadingTables(*levels, p);
+    const auto by_texel = BuildShadingTables(*values, p);
+    EXPECT_TRUE(by_level->ab_half.empty());
+    EXPECT_EQ(by_level->ab_level.size(), bits == 8 ? 256u : 65536u);
+    EXPECT_TRUE(by_texel->ab_level.empty());
+    EXPECT_EQ(by_level->AbHalf(*levels), by_texel->ab_half);
+    EXPECT_EQ(by_level->AbFloat(*levels), by_texel->AbFloat(*values));
+
+    for (ObjectKind object :
+         {ObjectKind::kPlane, ObjectKind::kSphere, ObjectKind::kCylinder}) {
+      for (double offset : {0.0, 0.5}) {
+        for (int ss : {1, 2}) {
+          for (double theta : {20.0, 70.0, 100.0}) {
+            RenderOptions o;
+            o.scene.object = object;
+            o.scene.offset_x = offset;
+            o.scene.supersample = ss;
+            o.scene.theta_deg = theta;
+            o.shading = p;
+            if (object != ObjectKind::kPlane) {
+              o.scene.width = 75;
+              o.scene.height = 53;
+            }
+            const RenderResult a = RenderOk(levels, o);
+            const RenderResult b = RenderOk(values, o);
+            ASSERT_EQ(a.pixels.size(), b.pixels.size());
+            EXPECT_EQ(0, std::memcmp(a.pixels.data(), b.pixels.data(),
+                                     a.pixels.size() * sizeof(float)))
+                << bits << " bits, object " << int(object) << ", offset "
+                << offset << ", ss " << ss << ", theta " << theta;
+          }
+        }
+      }
+    }
+  }
+}
+
+// A Renderer reusing a result's buffers (relief stimuli keeps one per
+// worker) gives the pixels a fresh result gets, whatever it held before.
+TEST(LevelTablesTest, ReusedResultEqualsFreshOne) {
+  const TexturePtr texture = Plaster();
+  RenderOptions sphere;
+  sphere.scene.object = ObjectKind::kSphere;
+  sphere.scene.width = 64;
+  sphere.scene.height = 48;
+  sphere.shading.mode = Mode::k25D;
+  RenderOptions plane;
+  plane.shading.mode = Mode::kDiffuse;
+  plane.scene.theta_deg = 60;
+  Renderer renderer;
+  RenderResult reused;
+  std::string error;
+  for (const RenderOptions* o : {&sphere, &plane, &sphere, &plane}) {
+    ASSERT_TRUE(renderer.Render(texture, *o, &reused, &error)) << error;
+    const RenderResult fresh = RenderOk(texture, *o);
+    EXPECT_EQ(reused.pixels, fresh.pixels);
+    EXPECT_EQ(reused.mask(), fresh.mask());
+  }
+}
+
 TEST(ThreadsTest, OneThreadEqualsAll) {
   auto texture = Plaster();
   RenderOptions o;
@@ -335,7 +431,9 @@ TEST(KernelTest, EveryInstructionSetAgrees) {
     ShadingParams p;
     p.mode = mode;
     auto tables = GetShadingTables(texture, p);
-    internal::KernelTables kt{tables->t.data(), tables->ab_half.data(),
+    // Per texel: the kernels get texel indices here.
+    const std::vector<uint32_t> ab = tables->AbHalf(*texture);
+    internal::KernelTables kt{tables->t.data(), ab.data(),
                               tables->black_cos.data(), tables->skip_cos};
     std::vector<float> scalar(n);
     internal::ShadeRunIsa(internal::Isa::kScalar, mode, kt, in, scalar.data());
@@ -386,7 +484,8 @@ TEST(KernelTest, DegenerateNormalsStayInRange) {
       p.mode = mode;
       p.s = 1.0;
       auto tables = GetShadingTables(texture, p);
-      internal::KernelTables kt{tables->t.data(), tables->ab_half.data(),
+      const std::vector<uint32_t> ab = tables->AbHalf(*texture);
+      internal::KernelTables kt{tables->t.data(), ab.data(),
                                 tables->black_cos.data(), tables->skip_cos};
       for (int isa = 0; isa <= int(best); ++isa) {
         std::vector<float> out(n, -1.0f);

@@ -148,7 +148,8 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
           params.profile = profile;
           params.roughness = roughness;
           auto tables = BuildShadingTables(*texture, params);
-          const std::vector<float> ab = tables->AbFloat();
+          const std::vector<float> ab = tables->AbFloat(*texture);
+          const std::vector<uint32_t> ab_half = tables->AbHalf(*texture);
           for (double theta : EdgeThetas()) {
             const float c = static_cast<float>(std::cos(theta));
             for (int v = 0; v < 256; ++v) {
@@ -169,11 +170,10 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
                 case Mode::k25D:
                   got = formula::Relief25D(ab[2 * v], ab[2 * v + 1], c);
                   // The binary16 copy the CPU kernels read.
-                  ASSERT_NEAR(
-                      formula::Relief25D(
-                          internal::HalfToFloat(tables->ab_half[v] & 0xffff),
-                          internal::HalfToFloat(tables->ab_half[v] >> 16), c),
-                      ref, 0.1 / 255);
+                  ASSERT_NEAR(formula::Relief25D(
+                                  internal::HalfToFloat(ab_half[v] & 0xffff),
+                                  internal::HalfToFloat(ab_half[v] >> 16), c),
+                              ref, 0.1 / 255);
                   break;
                 case Mode::kPhysical:  // not a shading model
                   FAIL();

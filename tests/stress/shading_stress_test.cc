@@ -203,8 +203,9 @@ TEST(ShadingStressTest, KernelsAtEveryThreshold) {
   Checker checker;
   for (const ShadingParams& params : StressParams()) {
     const auto tables = stimuli::BuildShadingTables(*texture, params);
-    si::KernelTables kt{tables->t.data(), tables->ab_half.data(),
-                        tables->black_cos.data(), tables->skip_cos};
+    const std::vector<uint32_t> ab = tables->AbHalf(*texture);
+    si::KernelTables kt{tables->t.data(), ab.data(), tables->black_cos.data(),
+                        tables->skip_cos};
     std::vector<float> cosines = {-1.0f,
                                   std::nextafter(-1.0f, 0.0f),
                                   -0.5f,
@@ -297,8 +298,9 @@ TEST(ShadingStressTest, DegenerateAndDenormalNormals) {
     const glm::dvec3 l = stimuli::LightDirection(theta, 30);
     for (const ShadingParams& params : StressParams()) {
       const auto tables = stimuli::BuildShadingTables(*texture, params);
-      si::KernelTables kt{tables->t.data(), tables->ab_half.data(),
-                          tables->black_cos.data(), tables->skip_cos};
+      const std::vector<uint32_t> ab = tables->AbHalf(*texture);
+      si::KernelTables kt{tables->t.data(), ab.data(), tables->black_cos.data(),
+                          tables->skip_cos};
       const size_t n = normals.size() * 3 + 7;
       std::vector<float> nx(n), ny(n), nz(n);
       std::vector<uint32_t> texel(n);

@@ -43,11 +43,20 @@ struct ShadingTables {
   /// (A, B) per texel as binary16, one word per texel: A in the low 16
   /// bits, B in the high, rounded once from the double values (what the
   /// CPU kernels read: one 32-bit gather per pixel, as diffuse's t; within
-  /// 0.09/255 of the double formula).
+  /// 0.09/255 of the double formula). Empty for a texture built from
+  /// levels (Texture::has_levels): then ab_level holds the word of each
+  /// level (256 or 65536 words, 0 for a 16-bit level no texel has), a
+  /// texel's word is ab_level[its level], and the CPU renderer hands the
+  /// kernels levels in place of texel indices (docs/STIMULI.md "The CPU
+  /// renderer and what it skips").
   std::vector<uint32_t> ab_half;
+  std::vector<uint32_t> ab_level;
+  /// The word of every texel of `texture` (the texture these tables were
+  /// built for): ab_half, or ab_level looked up per texel.
+  std::vector<uint32_t> AbHalf(const Texture& texture) const;
   /// The same values widened to float, interleaved A, B per texel (for GL
-  /// textures): made from ab_half on each call, not kept (8 bytes a texel).
-  std::vector<float> AbFloat() const;
+  /// textures): made on each call, not kept (8 bytes a texel).
+  std::vector<float> AbFloat(const Texture& texture) const;
   /// Threshold cosine per texel (blackshot).
   std::vector<float> black_cos;
   /// Interleaved channel gains c/t (colour textures only).
