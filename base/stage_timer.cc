@@ -40,7 +40,7 @@ class Registry {
     if (!enabled_) return;
     const int64_t wall = Nanoseconds(CLOCK_MONOTONIC) - origin_wall_ns_;
     const int64_t cpu = Nanoseconds(CLOCK_PROCESS_CPUTIME_ID) - startup_cpu_ns_;
-    std::fprintf(stderr, "relief-timing\tstartup\t1\tnan\t%.3f\n",
+    std::fprintf(stderr, "relief-timing\tstartup\t1\t-\t%.3f\n",
                  startup_cpu_ns_ * 1e-6);
     for (const Stage& s : stages_) {
       const char* name = s.name.load();

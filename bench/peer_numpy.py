@@ -52,7 +52,7 @@ def report():
     process took beyond `total`, which counts from there to here)."""
     if not _TIMING:
         return
-    lines = ["relief-timing\tstartup\t1\tnan\t%.3f" % (1e3 * _C_IMPORTED)]
+    lines = ["relief-timing\tstartup\t1\t-\t%.3f" % (1e3 * _C_IMPORTED)]
     for name, (calls, wall, cpu) in _STAGES.items():
         lines.append("relief-timing\t%s\t%d\t%.3f\t%.3f" %
                      (name, calls, 1e3 * wall, 1e3 * cpu))

@@ -112,7 +112,8 @@ def run(cmd, env):
     for line in text.splitlines():
         f = line.split("\t")
         if len(f) == 5 and f[0] == "relief-timing":
-            stages[f[1]] = (float(f[3]), float(f[4]))
+            # "-": not measured (the start-up's wall time).
+            stages[f[1]] = (float(f[3]) if f[3] != "-" else 0.0, float(f[4]))
     if "total" in stages:  # start-up wall: what came before the origin
         stages["startup"] = (1e3 * wall - stages["total"][0],
                              stages.get("startup", (0, 0))[1])

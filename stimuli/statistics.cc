@@ -358,8 +358,9 @@ void Computer<T>::Pass1() {
     });
     for (const internal::StatPass1& l : locals) {
       for (int k = 0; k < 256; ++k) {
-        histogram_[k] +=
-            int64_t{l.hist[0][k]} + l.hist[1][k] + l.hist[2][k] + l.hist[3][k];
+        for (int h = 0; h < internal::kStatHistograms; ++h) {
+          histogram_[k] += l.hist[h][k];
+        }
       }
       count_ += l.count;
       black_ += l.black;

@@ -182,15 +182,10 @@ void Pass1(const T* v, const uint8_t* mask, size_t n, B black_b,
     black += nb;
     _mm512_store_si512(level, lv[0]);
     _mm512_store_si512(level + 16, lv[1]);
-    uint32_t* h0 = out->hist[0];
-    uint32_t* h1 = out->hist[1];
-    uint32_t* h2 = out->hist[2];
-    uint32_t* h3 = out->hist[3];
-    for (int j = 0; j < 32; j += 4) {
-      ++h0[level[j]];
-      ++h1[level[j + 1]];
-      ++h2[level[j + 2]];
-      ++h3[level[j + 3]];
+    // Eight histograms: neighbouring values, often of one level, go to
+    // different counters.
+    for (int j = 0; j < 32; j += kStatHistograms) {
+      for (int k = 0; k < kStatHistograms; ++k) ++out->hist[k][level[j + k]];
     }
   }
   StoreLanes(sum, &out->sum);

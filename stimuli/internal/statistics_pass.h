@@ -24,13 +24,16 @@ struct StatLanes {
 /// `sum` (the included values), `count`, `black` (included values <=
 /// black_level), `in_mask` (values with a non-zero mask byte, finite or
 /// not) and hist[i % 4][level] for every included value i, level =
-/// lround(255 clamp(v, 0, 1)).
+/// lround(255 clamp(v, 0, 1)) (the scalar pass; the AVX-512 one spreads
+/// the values over all kStatHistograms: only the sum over them counts).
+inline constexpr int kStatHistograms = 8;
 struct StatPass1 {
   StatLanes sum;
   int64_t count = 0;
   int64_t black = 0;
   int64_t in_mask = 0;
-  uint32_t hist[4][257] = {};  // bin 256: excluded values (not counted)
+  // Bin 256: excluded values (not counted).
+  uint32_t hist[kStatHistograms][257] = {};
 };
 void StatsPass1Scalar(const float* v, const uint8_t* mask, size_t n,
                       double black_level, StatPass1* out);

@@ -11,8 +11,8 @@
 // process's CPU time (every thread) over the same intervals, meaningful
 // where a stage runs alone. Two more lines: `startup` (CPU_MS: the CPU time
 // the process used before its static initialisation, mostly the dynamic
-// loader; WALL_MS "nan") and `total` (from then to the report). Without
-// the variable a stage costs one branch.
+// loader; WALL_MS "-", not measured) and `total` (from then to the report).
+// Without the variable a stage costs one branch.
 #ifndef RELIEF_BASE_STAGE_TIMER_H_
 #define RELIEF_BASE_STAGE_TIMER_H_
 
