@@ -130,6 +130,16 @@ struct LevelMap {
   const uint8_t* levels8 = nullptr;
   const uint16_t* levels16 = nullptr;
   bool active() const { return levels8 != nullptr || levels16 != nullptr; }
+  // The levels of texels [first, first + n).
+  void Widen(size_t first, size_t n, uint32_t* out) const {
+    if (levels8 != nullptr) {
+      const uint8_t* in = levels8 + first;
+      for (size_t i = 0; i < n; ++i) out[i] = in[i];
+    } else {
+      const uint16_t* in = levels16 + first;
+      for (size_t i = 0; i < n; ++i) out[i] = in[i];
+    }
+  }
   void Apply(const uint32_t* texel, size_t n, uint32_t* out) const {
     if (levels8 != nullptr) {
       for (size_t i = 0; i < n; ++i) out[i] = levels8[texel[i]];
@@ -163,11 +173,20 @@ void ShadePlaneContract(const internal::GBuffer& g, const Texture& texture,
       for (int x0 = 0; x0 < width; x0 += kRun) {
         const int count = std::min(kRun, width - x0);
         uint32_t tx = uint32_t((x0 + g.shift_x) % tw);
-        for (int i = 0; i < count; ++i) {
-          texel[i] = row + tx;
-          tx = tx + 1 == uint32_t(tw) ? 0 : tx + 1;
+        if (level_map.active()) {
+          // The run's levels, a contiguous piece of the row at a time.
+          for (int i = 0; i < count;) {
+            const int piece = std::min(count - i, tw - int(tx));
+            level_map.Widen(row + tx, size_t(piece), texel + i);
+            i += piece;
+            tx = 0;
+          }
+        } else {
+          for (int i = 0; i < count; ++i) {
+            texel[i] = row + tx;
+            tx = tx + 1 == uint32_t(tw) ? 0 : tx + 1;
+          }
         }
-        if (level_map.active()) level_map.Apply(texel, size_t(count), texel);
         internal::KernelInput in = light;
         in.nx = nx.data();
         in.ny = ny.data();
