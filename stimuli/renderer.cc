@@ -124,8 +124,8 @@ bool CachedGeometry(const SceneOptions& scene, int width, int height,
   return true;
 }
 
-// Where the 2.5d tables are per level (ShadingTables::ab_level), the
-// kernels get each sample's level in place of its texel index.
+// Where the tables are per level (ShadingTables::by_level), the kernels get
+// each sample's level in place of its texel index.
 struct LevelMap {
   const uint8_t* levels8 = nullptr;
   const uint16_t* levels16 = nullptr;
@@ -298,21 +298,23 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
     tables = GetShadingTables(texture, options.shading,
                               &Caches::Or(impl_->caches).tables());
   }
+  // Tables per level: the kernels index them by level.
   internal::KernelTables kt;
-  kt.t = tables->t.data();
-  // Per-level 2.5d tables: the kernels index them by level.
   LevelMap level_map;
-  if (!tables->ab_level.empty()) {
+  if (tables->by_level) {
+    kt.t = tables->t_level.data();
     kt.ab_half = tables->ab_level.data();
+    kt.black_cos = tables->black_cos_level.data();
     if (!texture->levels8().empty()) {
       level_map.levels8 = texture->levels8().data();
     } else {
       level_map.levels16 = texture->levels16().data();
     }
   } else {
+    kt.t = tables->t.data();
     kt.ab_half = tables->ab_half.data();
+    kt.black_cos = tables->black_cos.data();
   }
-  kt.black_cos = tables->black_cos.data();
   kt.skip_cos = tables->skip_cos;
 
   const glm::dvec3 l = LightDirection(scene.theta_deg, scene.phi_deg);

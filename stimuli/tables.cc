@@ -19,9 +19,8 @@ namespace relief::stimuli {
 
 namespace {
 
-// Evaluates `per_value` once per distinct stored level of an integer gray
-// texture (a lookup table over t), or once per texel otherwise.
-// out[i] = table[levels[i]] for a texture built from levels.
+// out[i] = table[levels[i]]: per-level values spread over the texels of a
+// texture built from levels.
 template <typename T, typename Level>
 void LookUpLevels(const std::vector<Level>& levels, const std::vector<T>& table,
                   std::vector<T>* out) {
@@ -59,26 +58,12 @@ std::vector<T> PerLevel(const Texture& texture, Fn&& per_value) {
   return table;
 }
 
-// Evaluates `per_value` once per level of a texture built from levels and
-// looks the results up per texel (stride 1).
-template <typename T, typename Fn>
-void ForEachLevel(const Texture& texture, Fn&& per_value, std::vector<T>* out) {
-  const bool eight = !texture.levels8().empty();
-  const std::vector<T> table = PerLevel<T>(texture, per_value);
-  if (eight) {
-    LookUpLevels(texture.levels8(), table, out);
-  } else {
-    LookUpLevels(texture.levels16(), table, out);
-  }
-}
-
+// `per_value` of every texel of a texture not built from levels, evaluated
+// once per distinct value where the values are those of 8- or 16-bit
+// levels (a lookup table over t), else once per texel.
 template <typename T, typename Fn>
 void ForEachTexelValue(const Texture& texture, Fn&& per_value,
                        std::vector<T>* out, int stride) {
-  if (texture.has_levels() && stride == 1) {
-    ForEachLevel(texture, per_value, out);
-    return;
-  }
   const std::vector<double>& gray = texture.gray();
   const size_t n = gray.size();
   out->resize(n * stride);
@@ -114,19 +99,43 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
 
 }  // namespace
 
-std::vector<uint32_t> ShadingTables::AbHalf(const Texture& texture) const {
-  if (ab_level.empty()) return ab_half;
-  std::vector<uint32_t> words;
+namespace {
+
+// `per_texel` where the tables are per texel, else `per_level` looked up
+// through the texture's levels.
+template <typename T>
+std::vector<T> PerTexel(const Texture& texture, bool by_level,
+                        const std::vector<T>& per_texel,
+                        const std::vector<T>& per_level) {
+  if (!by_level) return per_texel;
+  std::vector<T> values;
+  if (per_level.empty()) return values;
   if (!texture.levels8().empty()) {
-    LookUpLevels(texture.levels8(), ab_level, &words);
+    LookUpLevels(texture.levels8(), per_level, &values);
   } else {
-    LookUpLevels(texture.levels16(), ab_level, &words);
+    LookUpLevels(texture.levels16(), per_level, &values);
   }
-  return words;
+  return values;
+}
+
+}  // namespace
+
+std::vector<float> ShadingTables::PerTexelT(const Texture& texture) const {
+  return PerTexel(texture, by_level, t, t_level);
+}
+
+std::vector<float> ShadingTables::PerTexelBlackCos(
+    const Texture& texture) const {
+  return PerTexel(texture, by_level, black_cos, black_cos_level);
+}
+
+std::vector<uint32_t> ShadingTables::PerTexelAbHalf(
+    const Texture& texture) const {
+  return PerTexel(texture, by_level, ab_half, ab_level);
 }
 
 std::vector<float> ShadingTables::AbFloat(const Texture& texture) const {
-  const std::vector<uint32_t> words = AbHalf(texture);
+  const std::vector<uint32_t> words = PerTexelAbHalf(texture);
   std::vector<float> ab(2 * words.size());
   for (size_t i = 0; i < words.size(); ++i) {
     ab[2 * i] = internal::HalfToFloat(uint16_t(words[i] & 0xffff));
@@ -141,12 +150,15 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
   tables->mode = params.mode;
   tables->width = texture.width();
   tables->height = texture.height();
+  // One value per level, none per texel, for a texture built from levels:
+  // a new s or roughness costs 256 (or the used of 65536) evaluations, no
+  // frame-sized table.
+  tables->by_level = texture.has_levels() && !texture.is_color();
   // t of every texel as float (warp, diffuse, blackshot).
   auto assign_t = [&] {
-    if (texture.has_levels()) {
-      ForEachLevel(
-          texture, [](double t, float* out) { *out = static_cast<float>(t); },
-          &tables->t);
+    if (tables->by_level) {
+      tables->t_level = PerLevel<float>(
+          texture, [](double t, float* out) { *out = static_cast<float>(t); });
     } else {
       tables->t.assign(texture.gray().begin(), texture.gray().end());
     }
@@ -162,17 +174,18 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
       tables->skip_cos = 0.0f;
       assign_t();
       const double alpha = params.roughness;
-      ForEachTexelValue(
-          texture,
-          [&](double t, float* out) {
-            const double rank = texture.RankAtOrBelow(t);
-            // Clipped where f(theta) > rank, i.e. theta > SmithInverse(rank).
-            *out =
-                rank >= 1.0
-                    ? -2.0f
-                    : static_cast<float>(std::cos(SmithInverse(rank, alpha)));
-          },
-          &tables->black_cos, 1);
+      const auto black = [&](double t, float* out) {
+        const double rank = texture.RankAtOrBelow(t);
+        // Clipped where f(theta) > rank, i.e. theta > SmithInverse(rank).
+        *out = rank >= 1.0
+                   ? -2.0f
+                   : static_cast<float>(std::cos(SmithInverse(rank, alpha)));
+      };
+      if (tables->by_level) {
+        tables->black_cos_level = PerLevel<float>(texture, black);
+      } else {
+        ForEachTexelValue(texture, black, &tables->black_cos, 1);
+      }
       break;
     }
     case Mode::k25D: {
@@ -198,9 +211,7 @@ std::shared_ptr<const ShadingTables> BuildShadingTables(
         *out = uint32_t(internal::DoubleToHalf(t * std::cos(d))) |
                uint32_t(internal::DoubleToHalf(t * std::sin(d))) << 16;
       };
-      if (texture.has_levels()) {
-        // One word per level, none per texel: a new s costs 256 (or the
-        // used of 65536) evaluations, no frame-sized table.
+      if (tables->by_level) {
         tables->ab_level = PerLevel<uint32_t>(texture, ab);
       } else {
         ForEachTexelValue(texture, ab, &tables->ab_half, 1);

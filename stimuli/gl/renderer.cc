@@ -415,15 +415,15 @@ struct GlRenderer::Impl {
     if (e.t && !(want_t_mips && !e.t_mipmapped)) return;
     const bool first = !e.t;
     if (first) e.t = internal::MakeTexture();
-    UploadFloatTexture(e.t.get(), GL_R32F, GL_RED, 1, w, h,
-                       base->Get().t.data(), want_t_mips && !color);
+    const std::vector<float> t = base->Get().PerTexelT(*base->texture);
+    UploadFloatTexture(e.t.get(), GL_R32F, GL_RED, 1, w, h, t.data(),
+                       want_t_mips && !color);
     if (color && first) {
       e.gain = internal::MakeTexture();
       UploadFloatTexture(e.gain.get(), GL_RGB32F, GL_RGB, 3, w, h,
                          base->Get().color_gain.data(), false);
     }
     if (color && want_t_mips) {
-      const std::vector<float>& t = base->Get().t;
       const std::vector<float>& gain = base->Get().color_gain;
       std::vector<float> rgb(gain.size());
       for (size_t i = 0; i < t.size(); ++i) {
@@ -485,8 +485,10 @@ struct GlRenderer::Impl {
     if (e.black && e.black_roughness == shading.roughness) return;
     e.black_tables = GetShadingTables(texture, shading, &table_cache());
     if (!e.black) e.black = internal::MakeTexture();
+    const std::vector<float> black_cos =
+        e.black_tables->PerTexelBlackCos(*texture);
     UploadFloatTexture(e.black.get(), GL_R32F, GL_RED, 1, e.width, e.height,
-                       e.black_tables->black_cos.data(), false);
+                       black_cos.data(), false);
     e.black_roughness = shading.roughness;
     ++counters.table_uploads;
   }

@@ -603,7 +603,7 @@ Status MaskChunk(size_t w, size_t h, const std::vector<uint8_t>* mask,
                  libdeflate_compressor* compressor, std::string* chunk) {
   chunk->clear();
   if (mask == nullptr || mask->size() != w * h ||
-      std::find(mask->begin(), mask->end(), 0) == mask->end()) {
+      std::memchr(mask->data(), 0, mask->size()) == nullptr) {
     return Status::Ok();
   }
   const size_t row = (w + 7) / 8;

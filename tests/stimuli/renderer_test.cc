@@ -301,9 +301,9 @@ TEST(ColorTest, SaturatedColoursStayAtMostOne) {
   }
 }
 
-// A texture read from an 8- or 16-bit file keeps its levels, and 2.5d's
-// tables for it are per level (the kernels get levels in place of texel
-// indices): every pixel must be the one per-texel tables give, for the
+// A texture read from an 8- or 16-bit file keeps its levels, and its
+// tables are per level (the kernels get levels in place of texel indices):
+// in every mode, every pixel must be the one per-texel tables give, for the
 // plane contract, planes off it (the spans), curved objects and
 // supersampling.
 TEST(LevelTablesTest, PerLevelTablesGiveThePixelsOfPerTexelOnes) {
@@ -333,39 +333,46 @@ TEST(LevelTablesTest, PerLevelTablesGiveThePixelsOfPerTexelOnes) {
     ASSERT_TRUE(values) << error;
     ASSERT_FALSE(values->has_levels());
 
-    ShadingParams p;
-    p.mode = Mode::k25D;
-    p.s = 0.3;
-    const auto by_level = BuildShadingTables(*levels, p);
-    const auto by_texel = BuildShadingTables(*values, p);
-    EXPECT_TRUE(by_level->ab_half.empty());
-    EXPECT_EQ(by_level->ab_level.size(), bits == 8 ? 256u : 65536u);
-    EXPECT_TRUE(by_texel->ab_level.empty());
-    EXPECT_EQ(by_level->AbHalf(*levels), by_texel->ab_half);
-    EXPECT_EQ(by_level->AbFloat(*levels), by_texel->AbFloat(*values));
-
-    for (ObjectKind object :
-         {ObjectKind::kPlane, ObjectKind::kSphere, ObjectKind::kCylinder}) {
-      for (double offset : {0.0, 0.5}) {
-        for (int ss : {1, 2}) {
-          for (double theta : {20.0, 70.0, 100.0}) {
-            RenderOptions o;
-            o.scene.object = object;
-            o.scene.offset_x = offset;
-            o.scene.supersample = ss;
-            o.scene.theta_deg = theta;
-            o.shading = p;
-            if (object != ObjectKind::kPlane) {
-              o.scene.width = 75;
-              o.scene.height = 53;
+    for (Mode mode :
+         {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+      ShadingParams p;
+      p.mode = mode;
+      p.s = 0.3;
+      p.roughness = 0.4;
+      const auto by_level = BuildShadingTables(*levels, p);
+      const auto by_texel = BuildShadingTables(*values, p);
+      EXPECT_TRUE(by_level->by_level);
+      EXPECT_FALSE(by_texel->by_level);
+      EXPECT_TRUE(by_level->t.empty() && by_level->ab_half.empty() &&
+                  by_level->black_cos.empty());
+      EXPECT_EQ(by_level->PerTexelT(*levels), by_texel->t);
+      EXPECT_EQ(by_level->PerTexelBlackCos(*levels), by_texel->black_cos);
+      EXPECT_EQ(by_level->PerTexelAbHalf(*levels), by_texel->ab_half);
+      EXPECT_EQ(by_level->AbFloat(*levels), by_texel->AbFloat(*values));
+      for (ObjectKind object :
+           {ObjectKind::kPlane, ObjectKind::kSphere, ObjectKind::kCylinder}) {
+        for (double offset : {0.0, 0.5}) {
+          for (int ss : {1, 2}) {
+            for (double theta : {20.0, 70.0, 100.0}) {
+              RenderOptions o;
+              o.scene.object = object;
+              o.scene.offset_x = offset;
+              o.scene.supersample = ss;
+              o.scene.theta_deg = theta;
+              o.shading = p;
+              if (object != ObjectKind::kPlane) {
+                o.scene.width = 75;
+                o.scene.height = 53;
+              }
+              const RenderResult a = RenderOk(levels, o);
+              const RenderResult b = RenderOk(values, o);
+              ASSERT_EQ(a.pixels.size(), b.pixels.size());
+              EXPECT_EQ(0, std::memcmp(a.pixels.data(), b.pixels.data(),
+                                       a.pixels.size() * sizeof(float)))
+                  << bits << " bits, " << ModeName(mode) << ", object "
+                  << int(object) << ", offset " << offset << ", ss " << ss
+                  << ", theta " << theta;
             }
-            const RenderResult a = RenderOk(levels, o);
-            const RenderResult b = RenderOk(values, o);
-            ASSERT_EQ(a.pixels.size(), b.pixels.size());
-            EXPECT_EQ(0, std::memcmp(a.pixels.data(), b.pixels.data(),
-                                     a.pixels.size() * sizeof(float)))
-                << bits << " bits, object " << int(object) << ", offset "
-                << offset << ", ss " << ss << ", theta " << theta;
           }
         }
       }
@@ -432,7 +439,7 @@ TEST(KernelTest, EveryInstructionSetAgrees) {
     p.mode = mode;
     auto tables = GetShadingTables(texture, p);
     // Per texel: the kernels get texel indices here.
-    const std::vector<uint32_t> ab = tables->AbHalf(*texture);
+    const std::vector<uint32_t> ab = tables->PerTexelAbHalf(*texture);
     internal::KernelTables kt{tables->t.data(), ab.data(),
                               tables->black_cos.data(), tables->skip_cos};
     std::vector<float> scalar(n);
@@ -484,7 +491,7 @@ TEST(KernelTest, DegenerateNormalsStayInRange) {
       p.mode = mode;
       p.s = 1.0;
       auto tables = GetShadingTables(texture, p);
-      const std::vector<uint32_t> ab = tables->AbHalf(*texture);
+      const std::vector<uint32_t> ab = tables->PerTexelAbHalf(*texture);
       internal::KernelTables kt{tables->t.data(), ab.data(),
                                 tables->black_cos.data(), tables->skip_cos};
       for (int isa = 0; isa <= int(best); ++isa) {

@@ -149,7 +149,8 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
           params.roughness = roughness;
           auto tables = BuildShadingTables(*texture, params);
           const std::vector<float> ab = tables->AbFloat(*texture);
-          const std::vector<uint32_t> ab_half = tables->AbHalf(*texture);
+          const std::vector<uint32_t> ab_half =
+              tables->PerTexelAbHalf(*texture);
           for (double theta : EdgeThetas()) {
             const float c = static_cast<float>(std::cos(theta));
             for (int v = 0; v < 256; ++v) {

@@ -38,27 +38,36 @@ struct ShadingTables {
   /// evaluated: 0 for diffuse and blackshot, -sin(max Delta) for 2.5d (theta
   /// >= 90 deg + max Delta), below -1 for warp (never skipped).
   float skip_cos = -2.0f;
+  /// A texture built from levels (Texture::has_levels: read from an 8- or
+  /// 16-bit gray file) gets its tables per level, not per texel: t_level,
+  /// black_cos_level and ab_level hold the value of each level (256 or
+  /// 65536 entries, 0 for a 16-bit level no texel has), the per-texel
+  /// vectors t, black_cos and ab_half stay empty, and the CPU renderer
+  /// hands the kernels each sample's level in place of its texel index
+  /// (docs/STIMULI.md "The CPU renderer and what it skips"). Every pixel
+  /// reads the values it would read per texel. Other textures get the
+  /// per-texel vectors and no per-level ones.
+  bool by_level = false;
   /// t per texel (warp, diffuse, blackshot).
   std::vector<float> t;
+  std::vector<float> t_level;
   /// (A, B) per texel as binary16, one word per texel: A in the low 16
   /// bits, B in the high, rounded once from the double values (what the
   /// CPU kernels read: one 32-bit gather per pixel, as diffuse's t; within
-  /// 0.09/255 of the double formula). Empty for a texture built from
-  /// levels (Texture::has_levels): then ab_level holds the word of each
-  /// level (256 or 65536 words, 0 for a 16-bit level no texel has), a
-  /// texel's word is ab_level[its level], and the CPU renderer hands the
-  /// kernels levels in place of texel indices (docs/STIMULI.md "The CPU
-  /// renderer and what it skips").
+  /// 0.09/255 of the double formula).
   std::vector<uint32_t> ab_half;
   std::vector<uint32_t> ab_level;
-  /// The word of every texel of `texture` (the texture these tables were
-  /// built for): ab_half, or ab_level looked up per texel.
-  std::vector<uint32_t> AbHalf(const Texture& texture) const;
-  /// The same values widened to float, interleaved A, B per texel (for GL
-  /// textures): made on each call, not kept (8 bytes a texel).
-  std::vector<float> AbFloat(const Texture& texture) const;
   /// Threshold cosine per texel (blackshot).
   std::vector<float> black_cos;
+  std::vector<float> black_cos_level;
+  /// The values of every texel of `texture` (the texture these tables were
+  /// built for), whichever way they are kept: for GL uploads and tests.
+  std::vector<float> PerTexelT(const Texture& texture) const;
+  std::vector<float> PerTexelBlackCos(const Texture& texture) const;
+  std::vector<uint32_t> PerTexelAbHalf(const Texture& texture) const;
+  /// PerTexelAbHalf widened to float, interleaved A, B per texel (for GL
+  /// textures): made on each call, not kept (8 bytes a texel).
+  std::vector<float> AbFloat(const Texture& texture) const;
   /// Interleaved channel gains c/t (colour textures only).
   std::vector<float> color_gain;
   /// Warnings for the user (e.g. an unusable fiducial), each one line.
