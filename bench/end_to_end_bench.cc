@@ -1,9 +1,11 @@
 // The work around the shading kernels (docs/PERFORMANCE.md, "Whole jobs"):
 //
-//   BM_StatisticsVsRender/size:N/threads:T  statistics of a render against
-//       the render itself (the plane contract, 2.5d, theta 40, an 8-bit
-//       photograph-like N x N texture; geometry and tables cached), the two
-//       alternately in every iteration, the order swapped each time; also
+//   BM_StatisticsVsRender/size:N/threads:T/levels:L  statistics of a render
+//       against the render itself (the plane contract, 2.5d, theta 40, an
+//       8-bit photograph-like N x N texture, L = 1 built from its levels as
+//       a file's is, 0 from the same values as doubles; geometry and
+//       tables cached), the two alternately in every iteration, the order
+//       swapped each time; also
 //       the sorting statistics of before (tests/stimuli/
 //       statistics_reference.h) on the same image. Counters (medians of the
 //       iterations, CPU time: of the thread with one thread, of the process
@@ -25,6 +27,7 @@
 #include <cmath>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "relief/stimuli/random_field.h"
@@ -64,10 +67,12 @@ double Median(std::vector<double> v) {
 
 // An 8-bit n x n texture with a photograph's character: correlated
 // structure at several scales, fine grain, a skewed tone curve (texels
-// above twice the median included). Cached per size.
-TexturePtr PhotoLike(int n) {
-  static std::map<int, TexturePtr> cache;
-  auto it = cache.find(n);
+// above twice the median included). Cached per size. `levels`: built from
+// its 8-bit levels, as a texture read from a file is (its shading tables
+// per level), else from the same values as doubles (tables per texel).
+TexturePtr PhotoLike(int n, bool levels = false) {
+  static std::map<std::pair<int, bool>, TexturePtr> cache;
+  auto it = cache.find({n, levels});
   if (it != cache.end()) return it->second;
   const std::vector<double> coarse =
       relief::stimuli::PeriodicGaussianField(n, n, n / 64.0, 11);
@@ -81,10 +86,18 @@ TexturePtr PhotoLike(int n) {
     gray[i] = std::round(255.0 * v) / 255.0;
   }
   std::string error;
-  TexturePtr t = relief::stimuli::Texture::FromGray(
-      "photo-like", n, n, std::move(gray),
-      relief::stimuli::SampleFormat::kUInt8, &error);
-  cache[n] = t;
+  TexturePtr t;
+  if (levels) {
+    std::vector<uint8_t> k(gray.size());
+    for (size_t i = 0; i < k.size(); ++i) k[i] = uint8_t(255.0 * gray[i] + 0.5);
+    t = relief::stimuli::Texture::FromLevels("photo-like", n, n, std::move(k),
+                                             &error);
+  } else {
+    t = relief::stimuli::Texture::FromGray(
+        "photo-like", n, n, std::move(gray),
+        relief::stimuli::SampleFormat::kUInt8, &error);
+  }
+  cache[{n, levels}] = t;
   return t;
 }
 
@@ -101,7 +114,7 @@ RenderOptions PlaneContract(int threads) {
 void BM_StatisticsVsRender(benchmark::State& state) {
   const int n = int(state.range(0));
   const int threads = int(state.range(1));
-  const TexturePtr texture = PhotoLike(n);
+  const TexturePtr texture = PhotoLike(n, state.range(2) != 0);
   const RenderOptions options = PlaneContract(threads);
   Renderer renderer;
   RenderResult result;
@@ -157,8 +170,8 @@ void BM_StatisticsVsRender(benchmark::State& state) {
   state.counters["sorting_ratio"] = Median(sorting);
 }
 BENCHMARK(BM_StatisticsVsRender)
-    ->ArgNames({"size", "threads"})
-    ->ArgsProduct({{256, 1024, 4096}, {1, 0}})
+    ->ArgNames({"size", "threads", "levels"})
+    ->ArgsProduct({{256, 1024, 4096}, {1, 0}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(9);
 
