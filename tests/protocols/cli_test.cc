@@ -367,9 +367,10 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
                             .count());
   ASSERT_EQ(full.status, 0) << full.err;
   // Most of a short simulate is the executable's start-up: half the kills
-  // land after it (`protocol check` takes about as long), half anywhere.
+  // land after it (`relief --version` takes about as long; `protocol check`
+  // now takes longer than the whole simulate), half anywhere.
   const auto check_start = std::chrono::steady_clock::now();
-  ASSERT_EQ(Relief({"protocol", "check", protocol}, dir).status, 0);
+  ASSERT_EQ(Relief({"--version"}, dir).status, 0);
   const long startup_us = std::min(
       duration_us,
       static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(
@@ -452,8 +453,13 @@ TEST(SimulateCliTest, SigkillAtManyMomentsThenResumeStaircase) {
 }
 
 TEST(SimulateCliTest, ResumeRegeneratesRowsACrashLost) {
-  KillAndResume(Lengthen(testing::SmallConstantProtocol(), "repetitions = 4",
-                         "repetitions = 8"),
+  // Rows are lost only by a kill while a session is unfinished: sessions of
+  // 20 blocks make that a good part of a run's time (with 2 blocks it was a
+  // few milliseconds of a run that is mostly start-up, and some runs of
+  // this test saw no such kill).
+  KillAndResume(Lengthen(Lengthen(testing::SmallConstantProtocol(),
+                                  "repetitions = 4", "repetitions = 40"),
+                         "blocks = 2", "blocks = 20"),
                 "small", 8, 3, /*lose_unsynced_rows=*/true);
 }
 
