@@ -64,7 +64,7 @@ int RunRender(const RenderCommandFlags& f) {
   nlohmann::json stats_json;
   if (!f.stats.empty()) {
     const stimuli::ImageStatistics stats =
-        stimuli::ComputeStatistics(result.Gray(), result.mask(), stats_options);
+        stimuli::GrayStatistics(result, stats_options);
     stats_json = StatisticsJson(stats);
     stats_json["image"] = f.out;
     stats_json["texture"] = f.render.texture;
@@ -95,7 +95,7 @@ int RunRender(const RenderCommandFlags& f) {
   // counts the pixels counted here (docs/STIMULI.md).
   stimuli::ImageWriteOptions write;
   write.png_level = f.image.png_level;
-  write.object_mask = &result.mask();
+  write.object_mask = result.StoredMask();
   write.encoding = &encoding;
   const stimuli::SampleFormat format =
       f.encode.bit_depth == 8    ? stimuli::SampleFormat::kUInt8
@@ -109,7 +109,7 @@ int RunRender(const RenderCommandFlags& f) {
     write.object_mask = nullptr;
     write.encoding = nullptr;  // coverage, not luminance
     status = stimuli::WriteImageFile(f.mask, result.width, result.height, 1,
-                                     result.coverage->fraction.data(),
+                                     result.coverage->fraction().data(),
                                      stimuli::SampleFormat::kUInt8, write);
     if (!status.ok()) return WriteFailure("render", status);
   }

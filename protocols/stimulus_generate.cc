@@ -528,7 +528,7 @@ void Generation::RenderOne(StimulusRenderer& renderer, size_t k) {
     const std::string target = (out_ / p.file).string();
     stimuli::ImageWriteOptions write;
     write.png_level = options_.png_level;
-    write.object_mask = &image.mask();
+    write.object_mask = image.StoredMask();
     write.temporary_path = (staging_.path() / p.file).string();
     write.sync_folder = false;  // once, before the manifest lists it
     write.encoding = &options_.encoding;

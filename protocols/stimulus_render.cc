@@ -130,11 +130,7 @@ Result<RenderedStimulus> RenderPhysical(stimuli::Caches& caches,
     }
   }
   // The surface fills the image.
-  auto coverage = std::make_shared<stimuli::PixelCoverage>();
-  coverage->fraction.assign(image.pixels.size(), 1.0f);
-  coverage->mask.assign(image.pixels.size(), 1);
-  coverage->object_pixels = int64_t(image.pixels.size());
-  image.coverage = coverage;
+  image.coverage = stimuli::PixelCoverage::AllObject(image.pixels.size());
   return out;
 }
 

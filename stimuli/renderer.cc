@@ -37,14 +37,35 @@ std::vector<float> RenderResult::Gray() const {
   return gray;
 }
 
+std::shared_ptr<const PixelCoverage> PixelCoverage::AllObject(size_t pixels) {
+  auto cov = std::make_shared<PixelCoverage>();
+  cov->all_object_ = true;
+  cov->pixels_ = pixels;
+  cov->object_pixels = int64_t(pixels);
+  return cov;
+}
+
+const std::vector<float>& PixelCoverage::fraction() const {
+  if (all_object_) {
+    std::call_once(fraction_made_, [&] { fraction_.assign(pixels_, 1.0f); });
+  }
+  return fraction_;
+}
+
+const std::vector<uint8_t>& PixelCoverage::mask() const {
+  if (all_object_) {
+    std::call_once(mask_made_, [&] { mask_.assign(pixels_, 1); });
+  }
+  return mask_;
+}
+
 ImageStatistics GrayStatistics(const RenderResult& result,
                                const StatisticsOptions& options) {
   // Every pixel in the object (the plane contract): no mask to read.
   const PixelCoverage& cov = *result.coverage;
   const std::span<const uint8_t> mask =
-      cov.object_pixels == int64_t(cov.mask.size())
-          ? std::span<const uint8_t>()
-          : std::span<const uint8_t>(cov.mask);
+      cov.all_object() ? std::span<const uint8_t>()
+                       : std::span<const uint8_t>(cov.mask());
   if (result.channels == 1) {
     return ComputeStatistics(std::span<const float>(result.pixels), mask,
                              options);

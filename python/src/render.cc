@@ -343,9 +343,9 @@ py::tuple Render(const stimuli::TexturePtr& texture, const py::dict& options) {
       new std::shared_ptr<const stimuli::PixelCoverage>(result->coverage);
   py::capsule coverage_owner = Own(coverage);
   // uint8 0/1 viewed as bool: numpy's bool is one byte, 0 or 1.
-  py::array mask = ReadOnlyView((*coverage)->mask.data(), {h, w},
+  py::array mask = ReadOnlyView((*coverage)->mask().data(), {h, w},
                                 coverage_owner, py::dtype("bool"));
-  py::array fraction = ReadOnlyView((*coverage)->fraction.data(), {h, w},
+  py::array fraction = ReadOnlyView((*coverage)->fraction().data(), {h, w},
                                     coverage_owner, py::dtype("float32"));
   return py::make_tuple(image, mask, fraction, FormatName(result->format),
                         StringList(result->warnings));

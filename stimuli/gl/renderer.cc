@@ -970,8 +970,10 @@ bool GlRenderer::Render(const TexturePtr& texture, const RenderOptions& options,
   result->format = texture->format();
   result->pixels.assign(size_t(width) * height * nch, 0.0f);
   auto coverage = std::make_shared<PixelCoverage>();
-  coverage->fraction.assign(size_t(width) * height, 0.0f);
-  coverage->mask.assign(size_t(width) * height, 0);
+  std::vector<float>& fraction = coverage->mutable_fraction();
+  std::vector<uint8_t>& mask = coverage->mutable_mask();
+  fraction.assign(size_t(width) * height, 0.0f);
+  mask.assign(size_t(width) * height, 0);
   std::vector<float> rgba;
   const float inv = 1.0f / float(per_pixel);
   for (int y0 = 0; y0 < grid_h; y0 += tile_h) {
@@ -1005,9 +1007,9 @@ bool GlRenderer::Render(const TexturePtr& texture, const RenderOptions& options,
             result->pixels[i * nch + c] =
                 ss == 1 ? float(sum[c]) : float(sum[c]) * inv;
           }
-          coverage->fraction[i] = float(hits) / per_pixel;
-          coverage->mask[i] = hits == per_pixel;
-          coverage->object_pixels += coverage->mask[i];
+          fraction[i] = float(hits) / per_pixel;
+          mask[i] = hits == per_pixel;
+          coverage->object_pixels += mask[i];
         }
       }
     }

@@ -591,18 +591,20 @@ void BuildSpans(const Frame& frame, GBuffer* g) {
 void ComputeCoverage(const Frame& frame, int width, int height, int ss,
                      PixelCoverage* cov) {
   const size_t npix = size_t(width) * height;
-  ReserveHuge(&cov->fraction, npix);
-  ReserveHuge(&cov->mask, npix);
-  cov->fraction.resize(npix);
-  cov->mask.resize(npix);
+  std::vector<float>& fraction_of = cov->mutable_fraction();
+  std::vector<uint8_t>& mask_of = cov->mutable_mask();
+  ReserveHuge(&fraction_of, npix);
+  ReserveHuge(&mask_of, npix);
+  fraction_of.resize(npix);
+  mask_of.resize(npix);
   std::vector<int64_t> row_pixels(height, 0);
   const int per_pixel = ss * ss;
   ForRows(height, [&](int y) {
     int64_t full = 0;
     if (ss == 1) {  // one sample per pixel: coverage 0 or 1
       const uint32_t* t = frame.texel + size_t(y) * width;
-      float* fraction = cov->fraction.data() + size_t(y) * width;
-      uint8_t* mask = cov->mask.data() + size_t(y) * width;
+      float* fraction = fraction_of.data() + size_t(y) * width;
+      uint8_t* mask = mask_of.data() + size_t(y) * width;
       for (int x = 0; x < width; ++x) {
         const bool hit = t[x] != kNoHit;
         fraction[x] = hit ? 1.0f : 0.0f;
@@ -620,8 +622,8 @@ void ComputeCoverage(const Frame& frame, int width, int height, int ss,
         for (int sx = 0; sx < ss; ++sx) hits += t[sx] != kNoHit;
       }
       const size_t i = size_t(y) * width + x;
-      cov->fraction[i] = float(hits) / per_pixel;
-      cov->mask[i] = hits == per_pixel;
+      fraction_of[i] = float(hits) / per_pixel;
+      mask_of[i] = hits == per_pixel;
       full += hits == per_pixel;
     }
     row_pixels[y] = full;
@@ -653,18 +655,15 @@ std::shared_ptr<const GBuffer> BuildGBuffer(const SceneOptions& scene,
   const glm::dmat3 rot = Rotation(scene);
   const glm::dmat3 inv = glm::transpose(rot);
   const size_t npix = size_t(width) * height;
-  auto cov = std::make_shared<PixelCoverage>();
-  g->coverage = cov;
 
   if (PlaneContract(scene, width, height, texture_width, texture_height, cam,
                     mapper, rot, inv, g.get())) {
-    ReserveHuge(&cov->fraction, npix);
-    ReserveHuge(&cov->mask, npix);
-    cov->fraction.assign(npix, 1.0f);
-    cov->mask.assign(npix, 1);
-    cov->object_pixels = int64_t(npix);
+    // Every pixel is the object: no per-pixel arrays unless asked for.
+    g->coverage = PixelCoverage::AllObject(npix);
     return g;
   }
+  auto cov = std::make_shared<PixelCoverage>();
+  g->coverage = cov;
 
   const size_t n = size_t(g->width) * g->height;
   AllocateSamples(n, g.get());

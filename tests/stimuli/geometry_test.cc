@@ -43,8 +43,8 @@ void ExpectSame(const GBuffer& a, const GBuffer& b, const std::string& what) {
       ASSERT_EQ(std::memcmp(&a.nz[i], &b.nz[i], 4), 0) << what << ": " << i;
     }
   }
-  ASSERT_EQ(a.coverage->fraction, b.coverage->fraction) << what;
-  ASSERT_EQ(a.coverage->mask, b.coverage->mask) << what;
+  ASSERT_EQ(a.coverage->fraction(), b.coverage->fraction()) << what;
+  ASSERT_EQ(a.coverage->mask(), b.coverage->mask()) << what;
   ASSERT_EQ(a.coverage->object_pixels, b.coverage->object_pixels) << what;
 }
 

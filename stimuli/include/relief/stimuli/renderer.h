@@ -9,7 +9,10 @@
 #ifndef RELIEF_STIMULI_RENDERER_H_
 #define RELIEF_STIMULI_RENDERER_H_
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -36,15 +39,44 @@ struct RenderOptions {
   bool IsValid(std::string* why) const;
 };
 
-/// Which output pixels see the object.
-struct PixelCoverage {
+/// Which output pixels see the object. Where every pixel wholly does (the
+/// plane contract: AllObject), the per-pixel arrays are made only when
+/// first asked for, so that a render that needs no mask keeps none.
+class PixelCoverage {
+ public:
+  PixelCoverage() = default;
+  PixelCoverage(const PixelCoverage&) = delete;
+  PixelCoverage& operator=(const PixelCoverage&) = delete;
+
+  /// `pixels` pixels, every one wholly the object.
+  static std::shared_ptr<const PixelCoverage> AllObject(size_t pixels);
+
   /// Fraction of each pixel's samples that see the object (0 or 1 without
   /// supersampling).
-  std::vector<float> fraction;
+  const std::vector<float>& fraction() const;
   /// 1 for pixels whose every sample sees the object: the mask of
   /// statistics.
-  std::vector<uint8_t> mask;
+  const std::vector<uint8_t>& mask() const;
+  /// How many pixels there are (the arrays' size, made or not).
+  size_t pixels() const { return all_object_ ? pixels_ : mask_.size(); }
+  /// Every pixel wholly the object (mask() all ones).
+  bool all_object() const {
+    return all_object_ || object_pixels == int64_t(mask_.size());
+  }
+
+  /// For the code that builds a coverage (not one made by AllObject).
+  std::vector<float>& mutable_fraction() { return fraction_; }
+  std::vector<uint8_t>& mutable_mask() { return mask_; }
+
+  /// Pixels whose every sample sees the object.
   int64_t object_pixels = 0;
+
+ private:
+  bool all_object_ = false;
+  size_t pixels_ = 0;
+  mutable std::once_flag fraction_made_, mask_made_;
+  mutable std::vector<float> fraction_;
+  mutable std::vector<uint8_t> mask_;
 };
 
 struct RenderResult {
@@ -63,7 +95,12 @@ struct RenderResult {
   /// the app).
   std::vector<std::string> warnings;
 
-  const std::vector<uint8_t>& mask() const { return coverage->mask; }
+  const std::vector<uint8_t>& mask() const { return coverage->mask(); }
+  /// What WriteImageFile's object_mask takes: null where every pixel is the
+  /// object (no mask is stored then), so that no mask need be made.
+  const std::vector<uint8_t>* StoredMask() const {
+    return coverage->all_object() ? nullptr : &coverage->mask();
+  }
 
   /// Gray value of every pixel (the pixels themselves, or Rec. 709 luma of
   /// RGB).
