@@ -403,6 +403,37 @@ TEST(LevelTablesTest, ReusedResultEqualsFreshOne) {
   }
 }
 
+// The plane contract's coverage is every pixel: it keeps no arrays until
+// asked for, then gives the arrays a built coverage would hold.
+TEST(CoverageTest, PlaneContractMakesItsArraysOnlyWhenAsked) {
+  const TexturePtr texture = Plaster();
+  RenderOptions plane;
+  const RenderResult p = RenderOk(texture, plane);
+  ASSERT_TRUE(p.coverage->all_object());
+  EXPECT_EQ(p.StoredMask(), nullptr);
+  const size_t n = size_t(p.width) * p.height;
+  EXPECT_EQ(p.coverage->pixels(), n);
+  EXPECT_EQ(p.coverage->object_pixels, int64_t(n));
+  EXPECT_EQ(p.mask(), std::vector<uint8_t>(n, 1));
+  EXPECT_EQ(p.coverage->fraction(), std::vector<float>(n, 1.0f));
+  // A plane off the contract covers every pixel too, through the general
+  // code: the same arrays.
+  RenderOptions off = plane;
+  off.scene.offset_x = 0.5;
+  const RenderResult q = RenderOk(texture, off);
+  EXPECT_TRUE(q.coverage->all_object());
+  EXPECT_EQ(q.mask(), p.mask());
+  EXPECT_EQ(q.coverage->fraction(), p.coverage->fraction());
+  RenderOptions sphere;
+  sphere.scene.object = ObjectKind::kSphere;
+  sphere.scene.width = 40;
+  sphere.scene.height = 30;
+  const RenderResult s = RenderOk(texture, sphere);
+  EXPECT_FALSE(s.coverage->all_object());
+  ASSERT_NE(s.StoredMask(), nullptr);
+  EXPECT_EQ(s.StoredMask()->size(), size_t(40 * 30));
+}
+
 TEST(ThreadsTest, OneThreadEqualsAll) {
   auto texture = Plaster();
   RenderOptions o;
