@@ -97,45 +97,44 @@ void ForEachTexelValue(const Texture& texture, Fn&& per_value,
   for (size_t i = 0; i < n; ++i) per_value(gray[i], out->data() + i * stride);
 }
 
-}  // namespace
-
-namespace {
-
 // `per_texel` where the tables are per texel, else `per_level` looked up
-// through the texture's levels.
+// through the texture's levels into `*expanded`.
 template <typename T>
-std::vector<T> PerTexel(const Texture& texture, bool by_level,
-                        const std::vector<T>& per_texel,
-                        const std::vector<T>& per_level) {
+const std::vector<T>& PerTexel(const Texture& texture, bool by_level,
+                               const std::vector<T>& per_texel,
+                               const std::vector<T>& per_level,
+                               std::vector<T>* expanded) {
   if (!by_level) return per_texel;
-  std::vector<T> values;
-  if (per_level.empty()) return values;
+  expanded->clear();
+  if (per_level.empty()) return *expanded;
   if (!texture.levels8().empty()) {
-    LookUpLevels(texture.levels8(), per_level, &values);
+    LookUpLevels(texture.levels8(), per_level, expanded);
   } else {
-    LookUpLevels(texture.levels16(), per_level, &values);
+    LookUpLevels(texture.levels16(), per_level, expanded);
   }
-  return values;
+  return *expanded;
 }
 
 }  // namespace
 
-std::vector<float> ShadingTables::PerTexelT(const Texture& texture) const {
-  return PerTexel(texture, by_level, t, t_level);
+const std::vector<float>& ShadingTables::PerTexelT(
+    const Texture& texture, std::vector<float>* expanded) const {
+  return PerTexel(texture, by_level, t, t_level, expanded);
 }
 
-std::vector<float> ShadingTables::PerTexelBlackCos(
-    const Texture& texture) const {
-  return PerTexel(texture, by_level, black_cos, black_cos_level);
+const std::vector<float>& ShadingTables::PerTexelBlackCos(
+    const Texture& texture, std::vector<float>* expanded) const {
+  return PerTexel(texture, by_level, black_cos, black_cos_level, expanded);
 }
 
-std::vector<uint32_t> ShadingTables::PerTexelAbHalf(
-    const Texture& texture) const {
-  return PerTexel(texture, by_level, ab_half, ab_level);
+const std::vector<uint32_t>& ShadingTables::PerTexelAbHalf(
+    const Texture& texture, std::vector<uint32_t>* expanded) const {
+  return PerTexel(texture, by_level, ab_half, ab_level, expanded);
 }
 
 std::vector<float> ShadingTables::AbFloat(const Texture& texture) const {
-  const std::vector<uint32_t> words = PerTexelAbHalf(texture);
+  std::vector<uint32_t> expanded;
+  const std::vector<uint32_t>& words = PerTexelAbHalf(texture, &expanded);
   std::vector<float> ab(2 * words.size());
   for (size_t i = 0; i < words.size(); ++i) {
     ab[2 * i] = internal::HalfToFloat(uint16_t(words[i] & 0xffff));

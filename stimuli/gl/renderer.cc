@@ -415,7 +415,9 @@ struct GlRenderer::Impl {
     if (e.t && !(want_t_mips && !e.t_mipmapped)) return;
     const bool first = !e.t;
     if (first) e.t = internal::MakeTexture();
-    const std::vector<float> t = base->Get().PerTexelT(*base->texture);
+    std::vector<float> expanded;
+    const std::vector<float>& t =
+        base->Get().PerTexelT(*base->texture, &expanded);
     UploadFloatTexture(e.t.get(), GL_R32F, GL_RED, 1, w, h, t.data(),
                        want_t_mips && !color);
     if (color && first) {
@@ -485,8 +487,9 @@ struct GlRenderer::Impl {
     if (e.black && e.black_roughness == shading.roughness) return;
     e.black_tables = GetShadingTables(texture, shading, &table_cache());
     if (!e.black) e.black = internal::MakeTexture();
-    const std::vector<float> black_cos =
-        e.black_tables->PerTexelBlackCos(*texture);
+    std::vector<float> expanded;
+    const std::vector<float>& black_cos =
+        e.black_tables->PerTexelBlackCos(*texture, &expanded);
     UploadFloatTexture(e.black.get(), GL_R32F, GL_RED, 1, e.width, e.height,
                        black_cos.data(), false);
     e.black_roughness = shading.roughness;

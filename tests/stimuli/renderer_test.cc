@@ -345,9 +345,12 @@ TEST(LevelTablesTest, PerLevelTablesGiveThePixelsOfPerTexelOnes) {
       EXPECT_FALSE(by_texel->by_level);
       EXPECT_TRUE(by_level->t.empty() && by_level->ab_half.empty() &&
                   by_level->black_cos.empty());
-      EXPECT_EQ(by_level->PerTexelT(*levels), by_texel->t);
-      EXPECT_EQ(by_level->PerTexelBlackCos(*levels), by_texel->black_cos);
-      EXPECT_EQ(by_level->PerTexelAbHalf(*levels), by_texel->ab_half);
+      std::vector<float> t, black_cos;
+      std::vector<uint32_t> ab_half;
+      EXPECT_EQ(by_level->PerTexelT(*levels, &t), by_texel->t);
+      EXPECT_EQ(by_level->PerTexelBlackCos(*levels, &black_cos),
+                by_texel->black_cos);
+      EXPECT_EQ(by_level->PerTexelAbHalf(*levels, &ab_half), by_texel->ab_half);
       EXPECT_EQ(by_level->AbFloat(*levels), by_texel->AbFloat(*values));
       for (ObjectKind object :
            {ObjectKind::kPlane, ObjectKind::kSphere, ObjectKind::kCylinder}) {
@@ -470,7 +473,9 @@ TEST(KernelTest, EveryInstructionSetAgrees) {
     p.mode = mode;
     auto tables = GetShadingTables(texture, p);
     // Per texel: the kernels get texel indices here.
-    const std::vector<uint32_t> ab = tables->PerTexelAbHalf(*texture);
+    std::vector<uint32_t> expanded;
+    const std::vector<uint32_t>& ab =
+        tables->PerTexelAbHalf(*texture, &expanded);
     internal::KernelTables kt{tables->t.data(), ab.data(),
                               tables->black_cos.data(), tables->skip_cos};
     std::vector<float> scalar(n);
@@ -522,7 +527,9 @@ TEST(KernelTest, DegenerateNormalsStayInRange) {
       p.mode = mode;
       p.s = 1.0;
       auto tables = GetShadingTables(texture, p);
-      const std::vector<uint32_t> ab = tables->PerTexelAbHalf(*texture);
+      std::vector<uint32_t> expanded;
+      const std::vector<uint32_t>& ab =
+          tables->PerTexelAbHalf(*texture, &expanded);
       internal::KernelTables kt{tables->t.data(), ab.data(),
                                 tables->black_cos.data(), tables->skip_cos};
       for (int isa = 0; isa <= int(best); ++isa) {

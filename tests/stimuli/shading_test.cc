@@ -149,8 +149,9 @@ TEST(SweepTest, FloatTablesAgainstDouble) {
           params.roughness = roughness;
           auto tables = BuildShadingTables(*texture, params);
           const std::vector<float> ab = tables->AbFloat(*texture);
-          const std::vector<uint32_t> ab_half =
-              tables->PerTexelAbHalf(*texture);
+          std::vector<uint32_t> expanded;
+          const std::vector<uint32_t>& ab_half =
+              tables->PerTexelAbHalf(*texture, &expanded);
           for (double theta : EdgeThetas()) {
             const float c = static_cast<float>(std::cos(theta));
             for (int v = 0; v < 256; ++v) {

@@ -203,7 +203,9 @@ TEST(ShadingStressTest, KernelsAtEveryThreshold) {
   Checker checker;
   for (const ShadingParams& params : StressParams()) {
     const auto tables = stimuli::BuildShadingTables(*texture, params);
-    const std::vector<uint32_t> ab = tables->PerTexelAbHalf(*texture);
+    std::vector<uint32_t> expanded;
+    const std::vector<uint32_t>& ab =
+        tables->PerTexelAbHalf(*texture, &expanded);
     si::KernelTables kt{tables->t.data(), ab.data(), tables->black_cos.data(),
                         tables->skip_cos};
     std::vector<float> cosines = {-1.0f,
@@ -298,7 +300,9 @@ TEST(ShadingStressTest, DegenerateAndDenormalNormals) {
     const glm::dvec3 l = stimuli::LightDirection(theta, 30);
     for (const ShadingParams& params : StressParams()) {
       const auto tables = stimuli::BuildShadingTables(*texture, params);
-      const std::vector<uint32_t> ab = tables->PerTexelAbHalf(*texture);
+      std::vector<uint32_t> expanded;
+      const std::vector<uint32_t>& ab =
+          tables->PerTexelAbHalf(*texture, &expanded);
       si::KernelTables kt{tables->t.data(), ab.data(), tables->black_cos.data(),
                           tables->skip_cos};
       const size_t n = normals.size() * 3 + 7;

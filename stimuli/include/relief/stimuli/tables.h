@@ -61,10 +61,15 @@ struct ShadingTables {
   std::vector<float> black_cos;
   std::vector<float> black_cos_level;
   /// The values of every texel of `texture` (the texture these tables were
-  /// built for), whichever way they are kept: for GL uploads and tests.
-  std::vector<float> PerTexelT(const Texture& texture) const;
-  std::vector<float> PerTexelBlackCos(const Texture& texture) const;
-  std::vector<uint32_t> PerTexelAbHalf(const Texture& texture) const;
+  /// built for), whichever way they are kept, for GL uploads and tests: the
+  /// per-texel vector itself, or (by_level) the per-level one looked up per
+  /// texel into `*expanded`.
+  const std::vector<float>& PerTexelT(const Texture& texture,
+                                      std::vector<float>* expanded) const;
+  const std::vector<float>& PerTexelBlackCos(
+      const Texture& texture, std::vector<float>* expanded) const;
+  const std::vector<uint32_t>& PerTexelAbHalf(
+      const Texture& texture, std::vector<uint32_t>* expanded) const;
   /// PerTexelAbHalf widened to float, interleaved A, B per texel (for GL
   /// textures): made on each call, not kept (8 bytes a texel).
   std::vector<float> AbFloat(const Texture& texture) const;
