@@ -357,15 +357,25 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   WriteFile(protocol, protocol_text);
   const std::vector<std::string> observers = {"sim01", "sim02"};
   const std::string reference = dir / "reference";
-  const auto start = std::chrono::steady_clock::now();
-  const RunResult full = Relief({"simulate", protocol, "--model", kModel,
-                                 "--observers", "2", "--data", reference},
-                                dir);
-  const long duration_us =
-      static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(
-                            std::chrono::steady_clock::now() - start)
-                            .count());
-  ASSERT_EQ(full.status, 0) << full.err;
+  // The delays span an uninterrupted run: the shortest of three, since one
+  // run slowed by the machine's load (a parallel test, a cold cache) made
+  // most delays outlast the runs that followed, and few kills landed.
+  long duration_us = 0;
+  for (int run = 0; run < 3; ++run) {
+    const std::string out =
+        run == 0 ? reference : dir / ("timing" + std::to_string(run));
+    const auto start = std::chrono::steady_clock::now();
+    const RunResult full = Relief({"simulate", protocol, "--model", kModel,
+                                   "--observers", "2", "--data", out},
+                                  dir);
+    const long us =
+        static_cast<long>(std::chrono::duration_cast<std::chrono::microseconds>(
+                              std::chrono::steady_clock::now() - start)
+                              .count());
+    ASSERT_EQ(full.status, 0) << full.err;
+    duration_us = run == 0 ? us : std::min(duration_us, us);
+    if (run > 0) fs::remove_all(out);
+  }
   // Most of a short simulate is the executable's start-up: half the kills
   // land after it (`relief --version` takes about as long; `protocol check`
   // now takes longer than the whole simulate), half anywhere.
@@ -385,10 +395,14 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
   int kills_mid_session = 0;  // left a log with some but not all trials
   int rows_lost = 0;          // logs cut back after a kill
   // Losing rows needs a kill while a session is unfinished, which the random
-  // delays do not always give (start-up takes milliseconds): up to five
-  // times the rounds until one has.
-  for (int round = 0; round < rounds || (lose_unsynced_rows && rows_lost == 0 &&
-                                         round < 5 * rounds);
+  // delays do not always give (start-up takes milliseconds), and a load
+  // spike can make many runs finish before their kill: up to five times the
+  // rounds until both have happened.
+  const auto need_more = [&] {
+    return kills_that_landed <= rounds / 4 ||
+           (lose_unsynced_rows && rows_lost == 0);
+  };
+  for (int round = 0; round < rounds || (need_more() && round < 5 * rounds);
        ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
     const std::string data = dir / ("data" + std::to_string(round));
