@@ -10,6 +10,8 @@
 #include "internal/geometry.h"
 #include "internal/huge_pages.h"
 #include "internal/kernels.h"
+#include "internal/level_statistics.h"
+#include "internal/level_values.h"
 #include "relief/base/check.h"
 #include "relief/base/stage_timer.h"
 #include "relief/stimuli/mesh.h"
@@ -59,8 +61,89 @@ const std::vector<uint8_t>& PixelCoverage::mask() const {
   return mask_;
 }
 
+namespace internal {
+
+const std::vector<int64_t>& LevelHistogram::counts() const {
+  std::call_once(once_, [&] {
+    const Texture& t = *texture_;
+    counts_.assign(t.levels8().empty() ? size_t{65536} : size_t{256}, 0);
+    // Four counters per level: neighbouring texels, often of one level,
+    // go to different ones.
+    std::vector<int64_t> four(4 * counts_.size(), 0);
+    const size_t levels = counts_.size();
+    auto count = [&](const auto& in) {
+      size_t i = 0;
+      for (; i + 4 <= in.size(); i += 4) {
+        ++four[in[i]];
+        ++four[levels + in[i + 1]];
+        ++four[2 * levels + in[i + 2]];
+        ++four[3 * levels + in[i + 3]];
+      }
+      for (; i < in.size(); ++i) ++four[in[i]];
+    };
+    if (!t.levels8().empty()) {
+      count(t.levels8());
+    } else {
+      count(t.levels16());
+    }
+    for (size_t k = 0; k < levels; ++k) {
+      counts_[k] = four[k] + four[levels + k] + four[2 * levels + k] +
+                   four[3 * levels + k];
+    }
+  });
+  return counts_;
+}
+
+LevelValues::LevelValues(std::shared_ptr<const LevelHistogram> histogram,
+                         std::shared_ptr<const ShadingTables> tables, Isa isa,
+                         const float light[3], const float normal[3])
+    : histogram_(std::move(histogram)),
+      tables_(std::move(tables)),
+      isa_(isa),
+      light_{light[0], light[1], light[2]},
+      normal_{normal[0], normal[1], normal[2]} {}
+
+const std::vector<float>& LevelValues::values() const {
+  std::call_once(once_, [&] {
+    const size_t levels =
+        histogram_->texture()->levels8().empty() ? 65536 : 256;
+    std::vector<uint32_t> level(levels);
+    for (size_t k = 0; k < levels; ++k) level[k] = uint32_t(k);
+    const std::vector<float> nx(levels, normal_[0]), ny(levels, normal_[1]),
+        nz(levels, normal_[2]);
+    KernelTables kt;
+    kt.t = tables_->t_level.data();
+    kt.ab_half = tables_->ab_level.data();
+    kt.black_cos = tables_->black_cos_level.data();
+    kt.skip_cos = tables_->skip_cos;
+    const KernelInput in{nx.data(), ny.data(), nz.data(), level.data(),
+                         levels,    light_[0], light_[1], light_[2]};
+    values_.resize(levels);
+    ShadeRunIsa(isa_, tables_->mode, kt, in, values_.data());
+  });
+  return values_;
+}
+
+}  // namespace internal
+
 ImageStatistics GrayStatistics(const RenderResult& result,
                                const StatisticsOptions& options) {
+  // A render from levels: counted from the texture's levels, summed from
+  // the pixels (internal/level_statistics.h).
+  if (result.level_values && result.channels == 1 && result.coverage &&
+      result.coverage->all_object()) {
+    const internal::LevelValues& lv = *result.level_values;
+    const Texture& t = lv.texture();
+    if (t.width() == result.width && t.height() == result.height) {
+      internal::LevelFrame frame;
+      frame.values = result.pixels;
+      frame.level_value = lv.values();
+      frame.level_count = lv.counts();
+      std::optional<ImageStatistics> st =
+          internal::LevelStatistics(frame, options);
+      if (st) return *std::move(st);
+    }
+  }
   // Every pixel in the object (the plane contract): no mask to read.
   const PixelCoverage& cov = *result.coverage;
   const std::span<const uint8_t> mask =
@@ -79,6 +162,8 @@ struct Renderer::Impl {
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;
   std::vector<float> grid;  // supersampled shading buffer, reused
+  // The level counts of the last texture rendered from levels.
+  std::shared_ptr<const internal::LevelHistogram> level_histogram;
 };
 
 namespace {
@@ -295,6 +380,7 @@ void Renderer::ResolveSize(const SceneOptions& scene, const Texture& texture,
 
 bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
                       RenderResult* result, std::string* error) {
+  result->level_values.reset();
   if (!options.IsValid(error)) return false;
   const SceneOptions& scene = options.scene;
   int width, height;
@@ -388,6 +474,21 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   if (g->identity) {
     ShadePlaneContract(*g, *texture, width, height, nch, light, level_map, grid,
                        parallel, shade_run);
+    const internal::Isa isa = internal::ActiveIsa();
+    if (level_map.active() && !color &&
+        size_t(width) % internal::KernelWidth(isa) == 0) {
+      // Every pixel is the value of its texel's level: each run of a row
+      // went to the vector kernels whole, as the levels' values do
+      // (LevelValues::values).
+      if (!impl_->level_histogram ||
+          impl_->level_histogram->texture() != texture) {
+        impl_->level_histogram =
+            std::make_shared<internal::LevelHistogram>(texture);
+      }
+      const float lf[3] = {float(l.x), float(l.y), float(l.z)};
+      result->level_values = std::make_shared<internal::LevelValues>(
+          impl_->level_histogram, tables, isa, lf, g->normal);
+    }
   } else {
     ShadeSpans(*g, nch, bg, light, level_map, grid, parallel, shade_run);
   }

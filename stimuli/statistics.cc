@@ -9,8 +9,10 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <type_traits>
 
 #include "internal/kernels.h"
+#include "internal/level_statistics.h"
 #include "internal/statistics_pass.h"
 #include "relief/base/check.h"
 #include "relief/base/format.h"
@@ -172,6 +174,21 @@ void Pass2Scalar(const T* v, const uint8_t* mask, size_t n, double mean,
 
 namespace internal {
 
+void StatsSumScalar(const float* v, size_t n, StatLanes* sum) {
+  for (size_t i = 0; i < n; i += 32) {
+    double row[4][8];
+    for (int r = 0; r < 4; ++r) {
+      for (int j = 0; j < 8; ++j) {
+        const size_t k = i + 8 * r + j;
+        row[r][j] = k < n ? double(v[k]) : 0.0;
+      }
+    }
+    for (int j = 0; j < 8; ++j) {
+      LaneAdd(sum, j, ((row[0][j] + row[1][j]) + row[2][j]) + row[3][j]);
+    }
+  }
+}
+
 void StatsPass1Scalar(const float* v, const uint8_t* mask, size_t n,
                       double black_level, StatPass1* out) {
   Pass1Scalar(v, mask, n, black_level, out);
@@ -299,6 +316,11 @@ class Computer {
     chunks_ = (n_ + kChunk - 1) / kChunk;
   }
 
+  // Pass 1 from the levels of `frame` (LevelStatistics) in place of the
+  // values' own; levels_failed() after Run: some value was not its level's.
+  void SetFrame(const internal::LevelFrame* frame) { frame_ = frame; }
+  bool levels_failed() const { return levels_failed_; }
+
   ImageStatistics Run();
 
  private:
@@ -324,7 +346,12 @@ class Computer {
   }
 
   void Pass1();
+  bool Pass1Levels();
+  bool MomentsAgreeWithLevels(double mean) const;
   void Pass2(double mean, const internal::StatTargets& targets);
+  // The values of the selection bins from the level counts.
+  void LevelBins(const internal::StatTargets& targets);
+  double SelectLevel(int slot, int64_t r);
 
   const T* v_;
   const uint8_t* mask_;
@@ -336,7 +363,119 @@ class Computer {
   std::array<int64_t, 256> histogram_{};
   std::vector<Compensated> sum_, m2_, m3_, m4_;  // per chunk
   std::array<BinValues, 8> bins_;                // per selection level
+  const internal::LevelFrame* frame_ = nullptr;
+  bool levels_failed_ = false;
+  // With frame_: the distinct values of each selection bin, with counts.
+  std::array<std::vector<std::pair<double, int64_t>>, 8> level_bins_;
 };
+
+// A double-double sum of c_k x_k over the levels in use (x = f(value)),
+// each product exact (an FMA gives its rounding error): the exact sum to
+// about 2^-100 relative.
+template <typename F>
+Compensated LevelSum(const internal::LevelFrame& frame, const F& f) {
+  Compensated sum;
+  for (size_t k = 0; k < frame.level_value.size(); ++k) {
+    const double c = double(frame.level_count[k]);
+    if (c == 0) continue;
+    const double x = f(double(frame.level_value[k]));
+    const double p = c * x;
+    sum.Add(p);
+    sum.c += std::fma(c, x, -p);
+  }
+  return sum;
+}
+
+// Whether the double-double sums a and b (of non-negative terms) agree to
+// 2^-50 relative: far more than their rounding, far less than one pixel
+// changed by a gray level (docs/PERFORMANCE.md).
+bool Agree(const Compensated& a, const Compensated& b) {
+  const double diff = (a.s - b.s) + (a.c - b.c);
+  return std::abs(diff) <= 0x1p-50 * std::abs(b.s);
+}
+
+template <typename T>
+bool Computer<T>::Pass1Levels() {
+  if constexpr (!std::is_same_v<T, float>) {
+    return false;  // renders are float
+  } else {
+    const internal::LevelFrame& f = *frame_;
+    const size_t levels = f.level_value.size();
+    int64_t total = 0;
+    for (size_t k = 0; k < levels; ++k) {
+      if (f.level_count[k] == 0) continue;
+      const float x = f.level_value[k];
+      if (!(x >= 0.0f && x <= 1.0f)) return false;  // also NaN
+      total += f.level_count[k];
+    }
+    if (total != int64_t(n_)) return false;
+    sum_.assign(chunks_, {});
+    ForChunks(0, chunks_, [&](size_t c) {
+      internal::StatLanes lanes;
+      if (avx512_) {
+        internal::StatsSumAvx512(v_ + Begin(c), Size(c), &lanes);
+      } else {
+        internal::StatsSumScalar(v_ + Begin(c), Size(c), &lanes);
+      }
+      sum_[c] = Fold(lanes);
+    });
+    Compensated sum;
+    for (const Compensated& c : sum_) sum.Add(c);
+    // Values that are not those of the levels (a NaN among them too).
+    if (!Agree(sum, LevelSum(f, [](double x) { return x; }))) return false;
+    // What pass 1 counts, per level.
+    for (size_t k = 0; k < levels; ++k) {
+      const int64_t c = f.level_count[k];
+      if (c == 0) continue;
+      const double x = double(f.level_value[k]);
+      histogram_[size_t(Level(x))] += c;
+      if (x <= black_level_) black_ += c;
+    }
+    count_ = total;
+    in_mask_ = total;
+    return true;
+  }
+}
+
+// The second moment of pass 2 against the levels': the same terms
+// (d = v - mean, d^2), summed in another order.
+template <typename T>
+bool Computer<T>::MomentsAgreeWithLevels(double mean) const {
+  Compensated m2;
+  for (const Compensated& c : m2_) m2.Add(c);
+  return Agree(m2, LevelSum(*frame_, [mean](double x) {
+                 const double d = x - mean;
+                 return d * d;
+               }));
+}
+
+template <typename T>
+void Computer<T>::LevelBins(const internal::StatTargets& targets) {
+  const internal::LevelFrame& f = *frame_;
+  for (size_t k = 0; k < f.level_value.size(); ++k) {
+    if (f.level_count[k] == 0) continue;
+    const double x = double(f.level_value[k]) + 0.0;  // +0 for -0
+    const int level = Level(x);
+    for (int t = 0; t < 8; ++t) {
+      if (targets.levels[t] == level) {
+        level_bins_[size_t(t)].emplace_back(x, f.level_count[k]);
+        break;
+      }
+    }
+  }
+}
+
+// The r-th smallest value of selection bin `slot` (r < its count).
+template <typename T>
+double Computer<T>::SelectLevel(int slot, int64_t r) {
+  auto& bin = level_bins_[size_t(slot)];
+  std::sort(bin.begin(), bin.end());
+  for (const auto& [value, c] : bin) {
+    if (r < c) return value;
+    r -= c;
+  }
+  return bin.back().first;  // not reached for a valid r
+}
 
 template <typename T>
 void Computer<T>::Pass1() {
@@ -414,7 +553,12 @@ void Computer<T>::Pass2(double mean, const internal::StatTargets& targets) {
 template <typename T>
 ImageStatistics Computer<T>::Run() {
   ImageStatistics st;
-  Pass1();
+  if (frame_ == nullptr) {
+    Pass1();
+  } else if (!Pass1Levels()) {
+    levels_failed_ = true;
+    return st;
+  }
   const int64_t n = count_;
   const int64_t non_finite = in_mask_ - n;
   if (non_finite > 0) {
@@ -462,11 +606,22 @@ ImageStatistics Computer<T>::Run() {
   }
 
   SetIntervals(&targets);
-  Pass2(mean, targets);
+  if (frame_ == nullptr) {
+    Pass2(mean, targets);
+  } else {
+    // The moments only: the bins' values come from the levels.
+    Pass2(mean, internal::StatTargets{});
+    if (!MomentsAgreeWithLevels(mean)) {
+      levels_failed_ = true;
+      return st;
+    }
+    LevelBins(targets);
+  }
 
   std::vector<double> order(ranks.size());
   for (size_t r = 0; r < ranks.size(); ++r) {
-    order[r] = bins_[slot[r]].Select(inner[r]);
+    order[r] = frame_ ? SelectLevel(slot[r], inner[r])
+                      : bins_[slot[r]].Select(inner[r]);
   }
   auto at = [&](int64_t rank) {
     return order[std::find(ranks.begin(), ranks.end(), rank) - ranks.begin()];
@@ -552,6 +707,24 @@ ImageStatistics ComputeStatistics(const std::vector<float>& values,
   return Compute(std::span<const float>(values), std::span<const uint8_t>(mask),
                  options);
 }
+
+namespace internal {
+
+std::optional<ImageStatistics> LevelStatistics(
+    const LevelFrame& frame, const StatisticsOptions& options) {
+  const size_t n = frame.values.size();
+  const size_t levels = frame.level_value.size();
+  if (n == 0 || frame.level_count.size() != levels) return std::nullopt;
+  ::relief::ScopedStage stage("statistics");
+  Computer<float> computer(frame.values.data(), n, nullptr, 0, options);
+  computer.SetFrame(&frame);
+  ImageStatistics st = computer.Run();
+  if (computer.levels_failed()) return std::nullopt;
+  st.black_level = options.black_level;
+  return st;
+}
+
+}  // namespace internal
 
 std::string FormatStatistic(const std::optional<double>& value) {
   if (!value || !std::isfinite(*value)) return "n/a";

@@ -967,6 +967,7 @@ bool GlRenderer::Render(const TexturePtr& texture, const RenderOptions& options,
     if (!impl_->tile_target) return false;
   }
 
+  result->level_values.reset();  // the CPU renderer's only
   result->width = width;
   result->height = height;
   result->channels = nch;

@@ -120,6 +120,10 @@ void Shade25DScalar(const KernelTables& tb, const KernelInput& in, size_t begin,
 
 }  // namespace
 
+size_t KernelWidth(Isa isa) {
+  return isa == Isa::kAvx512 ? 16 : isa == Isa::kAvx2 ? 8 : 1;
+}
+
 void ShadeRunIsa(Isa isa, Mode mode, const KernelTables& tables,
                  const KernelInput& in, float* out) {
   size_t done = 0;

@@ -34,6 +34,10 @@ Isa ActiveIsa();
 /// renderer in one run. Not to be called while a render is running.
 void SetActiveIsa(Isa isa);
 
+/// The samples the vector kernels of `isa` take at a time (16, 8; 1 for
+/// scalar): a run whose length is a multiple of it has no scalar tail.
+size_t KernelWidth(Isa isa);
+
 /// "scalar", "avx2", "avx512".
 const char* IsaName(Isa isa);
 

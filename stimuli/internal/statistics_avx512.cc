@@ -279,6 +279,23 @@ void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
 
 }  // namespace
 
+void StatsSumAvx512(const float* v, size_t n, StatLanes* out) {
+  Lanes sum = LoadLanes(*out);
+  for (size_t i = 0; i < n; i += 32) {
+    __m512d x[4];
+    for (int h = 0; h < 2; ++h) {
+      // As pass 1 without a mask, every value finite: the tail 0.
+      const __m512 xs =
+          _mm512_maskz_loadu_ps(Tail16(i + 16 * h, n), v + i + 16 * h);
+      x[2 * h] = _mm512_cvtps_pd(_mm512_castps512_ps256(xs));
+      x[2 * h + 1] = _mm512_cvtps_pd(
+          _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(xs), 1)));
+    }
+    TwoSum(sum, RowSum(x));
+  }
+  StoreLanes(sum, out);
+}
+
 void StatsPass1Avx512(const float* v, const uint8_t* mask, size_t n,
                       double black_level, StatPass1* out) {
   Pass1(v, mask, n, FloatAtOrBelow(black_level), out);

@@ -75,6 +75,11 @@ void StatsPass2Avx512(const double* v, const uint8_t* mask, size_t n,
                       double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits);
 
+/// Pass 1's sum alone over v[0, n), without a mask, for finite values:
+/// adds to `sum` what StatsPass1 would (level_statistics.h).
+void StatsSumScalar(const float* v, size_t n, StatLanes* sum);
+void StatsSumAvx512(const float* v, size_t n, StatLanes* sum);
+
 }  // namespace relief::stimuli::internal
 
 #endif  // RELIEF_STIMULI_INTERNAL_STATISTICS_PASS_H_

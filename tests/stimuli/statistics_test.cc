@@ -3,7 +3,8 @@
 // scripts/setup.sh does), against the sorting implementation they replaced
 // (tests/stimuli/statistics_reference.h) bit for bit on renders and
 // awkward data, against a 113-bit reference, and across instruction sets
-// and thread counts.
+// and thread counts; the statistics of renders from levels against those
+// of their values, bit for bit.
 #include "relief/stimuli/statistics.h"
 
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -20,6 +22,8 @@
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/texture.h"
 #include "stimuli/internal/kernels.h"
+#include "stimuli/internal/level_statistics.h"
+#include "stimuli/internal/level_values.h"
 #include "tests/stimuli/statistics_reference.h"
 #include "tests/stimuli/test_util.h"
 
@@ -368,6 +372,229 @@ TEST(StatisticsSelectionTest, SameBitsAcrossIsasAndThreads) {
         << internal::IsaName(isa);
   }
   internal::SetActiveIsa(internal::Isa::kAvx512);
+}
+
+// Every field, bit for bit (histogram and notes too).
+void ExpectSameBits(const ImageStatistics& got, const ImageStatistics& want,
+                    const std::string& what) {
+  auto bits = [](const ImageStatistics& s) {
+    std::vector<double> out;
+    for (const auto& x : {s.mean, s.sd, s.p5, s.p50, s.p95, s.contrast,
+                          s.blackshot, s.skewness, s.kurtosis, s.bimodality}) {
+      out.push_back(x.has_value() ? *x : -1e300);
+    }
+    return out;
+  };
+  const std::vector<double> a = bits(got), b = bits(want);
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0)
+      << what;
+  EXPECT_EQ(got.pixels, want.pixels) << what;
+  EXPECT_EQ(got.histogram, want.histogram) << what;
+  EXPECT_EQ(got.notes, want.notes) << what;
+  EXPECT_EQ(got.black_level, want.black_level) << what;
+}
+
+// A w x h texture of 8- or 16-bit levels: smooth structure plus grain, or
+// (few = true) three levels only, for ties in every percentile's bin.
+TexturePtr LevelTexture(int w, int h, int bits, bool few) {
+  const double top = bits == 8 ? 255.0 : 65535.0;
+  const std::vector<double> field = PeriodicGaussianField(w, h, 4.0, 21);
+  SplitMix64 rng(22);
+  std::vector<uint8_t> l8(size_t(w) * h);
+  std::vector<uint16_t> l16(size_t(w) * h);
+  for (size_t i = 0; i < l8.size(); ++i) {
+    const double z = field[i] + 0.3 * rng.Normal();
+    double v = 1.0 / (1.0 + std::exp(-z));
+    if (few) v = v < 0.4 ? 0.1 : v < 0.6 ? 0.5 : 0.9;
+    const uint32_t k = uint32_t(std::lround(top * v));
+    l8[i] = uint8_t(std::min<uint32_t>(k, 255));
+    l16[i] = uint16_t(k);
+  }
+  std::string error;
+  TexturePtr t = bits == 8 ? Texture::FromLevels("levels", w, h, l8, &error)
+                           : Texture::FromLevels("levels", w, h, l16, &error);
+  EXPECT_TRUE(t) << error;
+  return t;
+}
+
+// A render of the plane contract from a texture with levels brings the
+// levels' values and counts (RenderResult::level_values) where every pixel
+// went through the vector kernels whole; its statistics, counted from the
+// levels, are those of its pixels bit for bit: every mode, 8 and 16 bits,
+// ties, texels shifted by an offset, dark renders, three black levels, every
+// instruction set, widths with and without a scalar tail.
+TEST(LevelStatisticsTest, RendersFromLevelsGiveTheStatisticsOfTheirPixels) {
+  int counted_from_levels = 0, cases = 0;
+  for (internal::Isa isa :
+       {internal::Isa::kScalar, internal::Isa::kAvx2, internal::Isa::kAvx512}) {
+    internal::SetActiveIsa(isa);
+    const internal::Isa active = internal::ActiveIsa();
+    for (int bits : {8, 16}) {
+      for (bool few : {false, true}) {
+        for (const auto& [w, h] : {std::pair{96, 64}, std::pair{97, 61}}) {
+          const TexturePtr texture = LevelTexture(w, h, bits, few);
+          for (Mode mode :
+               {Mode::kWarp, Mode::kDiffuse, Mode::kBlackshot, Mode::k25D}) {
+            for (double theta : {40.0, 75.0, 100.0}) {
+              for (double offset : {0.0, 13.0}) {
+                RenderOptions o;
+                o.shading.mode = mode;
+                o.shading.s = 0.2;
+                o.shading.roughness = 0.4;
+                o.scene.theta_deg = theta;
+                o.scene.offset_x = offset;
+                o.scene.offset_y = offset;
+                Renderer renderer;
+                RenderResult r;
+                std::string error;
+                ASSERT_TRUE(renderer.Render(texture, o, &r, &error)) << error;
+                const std::string what =
+                    std::string(internal::IsaName(active)) + ", " +
+                    std::to_string(bits) + " bits, " + (few ? "few, " : "") +
+                    std::to_string(w) + " wide, " +
+                    std::string(ModeName(mode)) + ", theta " +
+                    std::to_string(theta) + ", offset " +
+                    std::to_string(offset);
+                const bool whole = w % int(internal::KernelWidth(active)) == 0;
+                EXPECT_EQ(r.level_values != nullptr, whole) << what;
+                if (whole) {
+                  // The promise itself: each pixel its level's value (the
+                  // texels shifted by the offset, one way or the other).
+                  const std::vector<float>& value = r.level_values->values();
+                  int64_t wrong[2] = {0, 0};
+                  for (int sign : {0, 1}) {
+                    const int dx = sign ? w - int(offset) : int(offset);
+                    const int dy = sign ? h - int(offset) : int(offset);
+                    for (int y = 0; y < h; ++y) {
+                      for (int x = 0; x < w; ++x) {
+                        const size_t t =
+                            size_t((y + dy) % h) * w + size_t((x + dx) % w);
+                        const uint32_t k = bits == 8 ? texture->levels8()[t]
+                                                     : texture->levels16()[t];
+                        wrong[sign] +=
+                            std::memcmp(&value[k], &r.pixels[size_t(y) * w + x],
+                                        sizeof(float)) != 0;
+                      }
+                    }
+                  }
+                  EXPECT_EQ(std::min(wrong[0], wrong[1]), 0) << what;
+                }
+                // The last: a pixel's own value, which it is at or below.
+                for (double black : {2.0 / 255.0, 0.5, double(r.pixels[7])}) {
+                  StatisticsOptions so;
+                  so.black_level = black;
+                  const ImageStatistics want = ComputeStatistics(
+                      std::span<const float>(r.pixels), {}, so);
+                  ExpectSameBits(GrayStatistics(r, so), want,
+                                 what + ", black " + std::to_string(black));
+                  if (whole) {
+                    internal::LevelFrame frame{r.pixels,
+                                               r.level_values->values(),
+                                               r.level_values->counts()};
+                    const auto got = internal::LevelStatistics(frame, so);
+                    ASSERT_TRUE(got.has_value()) << what;
+                    ExpectSameBits(*got, want, what + " (from levels)");
+                    ++counted_from_levels;
+                  }
+                  ++cases;
+                }
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  internal::SetActiveIsa(internal::Isa::kAvx512);
+  std::printf("%d of %d statistics counted from levels\n", counted_from_levels,
+              cases);
+  EXPECT_GT(counted_from_levels, 0);
+}
+
+// Pixels changed after the render are found (their sum or second moment
+// disagrees with the levels'), and the statistics are those of the pixels
+// as they are: a pixel one gray level up, a dark pixel a little up, a NaN,
+// an infinity, a pixel set to another level's value. Pixels moved (the same
+// values elsewhere) change no statistic and may be counted from the levels.
+TEST(LevelStatisticsTest, ChangedPixelsAreFoundAndCountedFromThemselves) {
+  const TexturePtr texture = LevelTexture(128, 96, 8, false);
+  RenderOptions o;
+  o.scene.theta_deg = 40;
+  Renderer renderer;
+  RenderResult base;
+  std::string error;
+  ASSERT_TRUE(renderer.Render(texture, o, &base, &error)) << error;
+  ASSERT_TRUE(base.level_values);
+  const std::vector<float>& value = base.level_values->values();
+  size_t dark = 0, other = 0;
+  for (size_t i = 0; i < base.pixels.size(); ++i) {
+    if (base.pixels[i] < base.pixels[dark]) dark = i;
+    if (base.pixels[i] != base.pixels[0]) other = i;
+  }
+  struct Change {
+    const char* what;
+    std::function<void(std::vector<float>*)> apply;
+    bool found;
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::vector<Change> changes = {
+      {"one gray level up",
+       [](std::vector<float>* p) { (*p)[777] += 1.0f / 255.0f; }, true},
+      {"the darkest pixel 1e-4 up",
+       [&](std::vector<float>* p) { (*p)[dark] += 1e-4f; }, true},
+      {"a NaN", [&](std::vector<float>* p) { (*p)[5] = nan; }, true},
+      {"an infinity", [&](std::vector<float>* p) { (*p)[6] = inf; }, true},
+      {"another level's value",
+       [&](std::vector<float>* p) { (*p)[7] = value[200]; }, true},
+      {"two pixels swapped",
+       [&](std::vector<float>* p) { std::swap((*p)[0], (*p)[other]); }, false},
+  };
+  for (const Change& c : changes) {
+    RenderResult r = base;
+    c.apply(&r.pixels);
+    const ImageStatistics want =
+        ComputeStatistics(std::span<const float>(r.pixels), {}, {});
+    ExpectSameBits(GrayStatistics(r, {}), want, c.what);
+    internal::LevelFrame frame{r.pixels, r.level_values->values(),
+                               r.level_values->counts()};
+    EXPECT_EQ(!internal::LevelStatistics(frame, {}).has_value(), c.found)
+        << c.what;
+  }
+}
+
+// No level values where a pixel is not one texel's level: a sphere, a
+// supersampled plane, a texture without levels, a colour texture; and a
+// result rendered again by a render without them loses the old ones.
+TEST(LevelStatisticsTest, OnlyRendersOfOneTexelPerPixelBringLevelValues) {
+  const TexturePtr levels = LevelTexture(64, 64, 8, false);
+  std::string error;
+  const TexturePtr gray =
+      Texture::FromGray("gray", 64, 64, std::vector<double>(64 * 64, 0.5),
+                        SampleFormat::kUInt8, &error);
+  ASSERT_TRUE(gray) << error;
+  std::vector<double> rgb(64 * 64 * 3);
+  for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = double(i % 7) / 7.0;
+  const TexturePtr color =
+      Texture::FromRgb("rgb", 64, 64, rgb, SampleFormat::kUInt8, &error);
+  ASSERT_TRUE(color) << error;
+  Renderer renderer;
+  RenderResult r;
+  RenderOptions plane;
+  ASSERT_TRUE(renderer.Render(levels, plane, &r, &error)) << error;
+  EXPECT_TRUE(r.level_values);
+  RenderOptions sphere;
+  sphere.scene.object = ObjectKind::kSphere;
+  RenderOptions supersampled;
+  supersampled.scene.supersample = 2;
+  for (const auto& [texture, o] :
+       {std::pair{levels, sphere}, std::pair{levels, supersampled},
+        std::pair{gray, plane}, std::pair{color, plane}}) {
+    ASSERT_TRUE(renderer.Render(levels, plane, &r, &error)) << error;
+    ASSERT_TRUE(r.level_values);
+    ASSERT_TRUE(renderer.Render(texture, o, &r, &error)) << error;
+    EXPECT_FALSE(r.level_values) << texture->name();
+  }
 }
 
 }  // namespace

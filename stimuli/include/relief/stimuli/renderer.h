@@ -24,6 +24,10 @@
 
 namespace relief::stimuli {
 
+namespace internal {
+class LevelValues;
+}  // namespace internal
+
 /// The version of what this renderer draws: bump it whenever a change makes
 /// some render differ (by a single bit of a pixel) from before, so that
 /// stimulus sets that cache renders by their inputs (`relief stimuli`)
@@ -101,6 +105,13 @@ struct RenderResult {
   const std::vector<uint8_t>* StoredMask() const {
     return coverage->all_object() ? nullptr : &coverage->mask();
   }
+
+  /// Set by the CPU renderer where every pixel is a function of its
+  /// texel's level (the plane contract of a gray texture read from an 8- or
+  /// 16-bit file): what GrayStatistics counts from the texture's levels in
+  /// place of the pixels', after checking every pixel against it. Null
+  /// otherwise; a stale one (pixels changed since) is found by that check.
+  std::shared_ptr<const internal::LevelValues> level_values;
 
   /// Gray value of every pixel (the pixels themselves, or Rec. 709 luma of
   /// RGB).
