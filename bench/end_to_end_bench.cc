@@ -4,13 +4,16 @@
 //       against the render itself (the plane contract, 2.5d, theta 40, an
 //       8-bit photograph-like N x N texture, L = 1 built from its levels as
 //       a file's is, 0 from the same values as doubles; geometry and
-//       tables cached), the two alternately in every iteration, the order
-//       swapped each time; also
+//       tables cached). Each iteration renders, takes the statistics of
+//       that render (as relief stimuli and relief render --stats do), then
 //       the sorting statistics of before (tests/stimuli/
-//       statistics_reference.h) on the same image. Counters (medians of the
-//       iterations, CPU time: of the thread with one thread, of the process
-//       with all): render_ns_per_pixel, stats_ns_per_pixel, ratio
-//       (stats / render), sorting_ratio (the sorting statistics / render).
+//       statistics_reference.h) on the same image, then the statistics
+//       again: the image then no longer in the caches, which the sort
+//       filled with other data. Counters (medians of the iterations, CPU
+//       time: of the thread with one thread, of the process with all):
+//       render_ns_per_pixel, stats_ns_per_pixel, ratio (stats / render),
+//       cold_ratio (the statistics after the sort / render),
+//       sorting_ratio (the sorting statistics / render).
 //   BM_Geometry/scene/size:N  the geometry pass alone (internal::
 //       BuildGBuffer, or nothing for the plane contract), one thread;
 //       counter geometry_ns_per_pixel.
@@ -126,8 +129,7 @@ void BM_StatisticsVsRender(benchmark::State& state) {
   // One thread: the statistics in an arena of one, as the render.
   tbb::task_arena arena(threads > 0 ? threads
                                     : tbb::this_task_arena::max_concurrency());
-  std::vector<double> render_t, stats_t, sort_t;
-  bool swap = false;
+  std::vector<double> render_t, stats_t, cold_t, sort_t;
   for (auto _ : state) {
     auto render = [&] {
       const double c0 = Cpu(threads);
@@ -135,38 +137,35 @@ void BM_StatisticsVsRender(benchmark::State& state) {
       benchmark::DoNotOptimize(result.pixels.data());
       render_t.push_back(Cpu(threads) - c0);
     };
-    auto stats = [&] {
+    auto stats = [&](std::vector<double>* times) {
       const double c0 = Cpu(threads);
       arena.execute([&] {
         const auto st = relief::stimuli::GrayStatistics(result, {});
         benchmark::DoNotOptimize(st.p50);
       });
-      stats_t.push_back(Cpu(threads) - c0);
+      times->push_back(Cpu(threads) - c0);
     };
-    if (swap) {
-      stats();
-      render();
-    } else {
-      render();
-      stats();
-    }
-    swap = !swap;
+    render();
+    stats(&stats_t);
     const double c0 = Cpu(threads);
     const auto st =
         relief::testing::SortingStatistics(result.pixels, result.mask(), {});
     benchmark::DoNotOptimize(st.p50);
     sort_t.push_back(Cpu(threads) - c0);
+    stats(&cold_t);
   }
   const double px = double(n) * n;
-  std::vector<double> ratio, sorting;
+  std::vector<double> ratio, cold, sorting;
   for (size_t i = 0; i < render_t.size(); ++i) {
     ratio.push_back(stats_t[i] / render_t[i]);
+    cold.push_back(cold_t[i] / render_t[i]);
     sorting.push_back(sort_t[i] / render_t[i]);
   }
   state.counters["render_ns_per_pixel"] = 1e9 * Median(render_t) / px;
   state.counters["stats_ns_per_pixel"] = 1e9 * Median(stats_t) / px;
   state.counters["sorting_ns_per_pixel"] = 1e9 * Median(sort_t) / px;
   state.counters["ratio"] = Median(ratio);
+  state.counters["cold_ratio"] = Median(cold);
   state.counters["sorting_ratio"] = Median(sorting);
 }
 BENCHMARK(BM_StatisticsVsRender)

@@ -174,17 +174,23 @@ void Pass2Scalar(const T* v, const uint8_t* mask, size_t n, double mean,
 
 namespace internal {
 
-void StatsSumScalar(const float* v, size_t n, StatLanes* sum) {
+void StatsSumAndMomentsScalar(const float* v, size_t n, double mean,
+                              StatLanes* sum, StatPass2* out) {
   for (size_t i = 0; i < n; i += 32) {
-    double row[4][8];
+    double row[4][8], d2[4][8];
     for (int r = 0; r < 4; ++r) {
       for (int j = 0; j < 8; ++j) {
         const size_t k = i + 8 * r + j;
         row[r][j] = k < n ? double(v[k]) : 0.0;
+        const double d = k < n ? row[r][j] - mean : 0.0;
+        d2[r][j] = d * d;
+        out->m3.s[j] += d2[r][j] * d;
+        out->m4.s[j] += d2[r][j] * d2[r][j];
       }
     }
     for (int j = 0; j < 8; ++j) {
       LaneAdd(sum, j, ((row[0][j] + row[1][j]) + row[2][j]) + row[3][j]);
+      LaneAdd(&out->m2, j, ((d2[0][j] + d2[1][j]) + d2[2][j]) + d2[3][j]);
     }
   }
 }
@@ -365,9 +371,17 @@ class Computer {
   std::array<BinValues, 8> bins_;                // per selection level
   const internal::LevelFrame* frame_ = nullptr;
   bool levels_failed_ = false;
+  double levels_mean_ = 0;  // the moments of Pass1Levels are about it
   // With frame_: the distinct values of each selection bin, with counts.
   std::array<std::vector<std::pair<double, int64_t>>, 8> level_bins_;
 };
+
+// sum / n to double-double precision, rounded once.
+double MeanOf(const Compensated& sum, int64_t n) {
+  const double nd = double(n);
+  const double q = sum.s / nd;
+  return q + (std::fma(-q, nd, sum.s) + sum.c) / nd;
+}
 
 // A double-double sum of c_k x_k over the levels in use (x = f(value)),
 // each product exact (an FMA gives its rounding error): the exact sum to
@@ -409,20 +423,34 @@ bool Computer<T>::Pass1Levels() {
       total += f.level_count[k];
     }
     if (total != int64_t(n_)) return false;
+    // The mean the levels give: almost always the mean of the sum in pass
+    // 1's order (the same to about 2^-100 relative), so that pass 2's
+    // moments about it come in the same pass, to be kept if it is (Run).
+    const Compensated exact = LevelSum(f, [](double x) { return x; });
+    levels_mean_ = MeanOf(exact, total);
     sum_.assign(chunks_, {});
+    m2_.assign(chunks_, {});
+    m3_.assign(chunks_, {});
+    m4_.assign(chunks_, {});
     ForChunks(0, chunks_, [&](size_t c) {
       internal::StatLanes lanes;
+      internal::StatPass2 p;
       if (avx512_) {
-        internal::StatsSumAvx512(v_ + Begin(c), Size(c), &lanes);
+        internal::StatsSumAndMomentsAvx512(v_ + Begin(c), Size(c), levels_mean_,
+                                           &lanes, &p);
       } else {
-        internal::StatsSumScalar(v_ + Begin(c), Size(c), &lanes);
+        internal::StatsSumAndMomentsScalar(v_ + Begin(c), Size(c), levels_mean_,
+                                           &lanes, &p);
       }
       sum_[c] = Fold(lanes);
+      m2_[c] = Fold(p.m2);
+      m3_[c] = Fold(p.m3);
+      m4_[c] = Fold(p.m4);
     });
     Compensated sum;
     for (const Compensated& c : sum_) sum.Add(c);
     // Values that are not those of the levels (a NaN among them too).
-    if (!Agree(sum, LevelSum(f, [](double x) { return x; }))) return false;
+    if (!Agree(sum, exact)) return false;
     // What pass 1 counts, per level.
     for (size_t k = 0; k < levels; ++k) {
       const int64_t c = f.level_count[k];
@@ -573,10 +601,8 @@ ImageStatistics Computer<T>::Run() {
   st.histogram = histogram_;
   Compensated sum;
   for (const Compensated& c : sum_) sum.Add(c);
-  // sum / n to double-double precision, rounded once.
   const double nd = double(n);
-  const double q = sum.s / nd;
-  const double mean = q + (std::fma(-q, nd, sum.s) + sum.c) / nd;
+  const double mean = MeanOf(sum, n);
 
   // The order statistics of the three percentiles (as PercentileOfSorted):
   // ranks floor(h) and floor(h) + 1, their bins and ranks inside them.
@@ -609,8 +635,12 @@ ImageStatistics Computer<T>::Run() {
   if (frame_ == nullptr) {
     Pass2(mean, targets);
   } else {
-    // The moments only: the bins' values come from the levels.
-    Pass2(mean, internal::StatTargets{});
+    // The moments only, if pass 1 did not give them about this mean: the
+    // bins' values come from the levels.
+    if (std::bit_cast<uint64_t>(mean) !=
+        std::bit_cast<uint64_t>(levels_mean_)) {
+      Pass2(mean, internal::StatTargets{});
+    }
     if (!MomentsAgreeWithLevels(mean)) {
       levels_failed_ = true;
       return st;

@@ -102,6 +102,19 @@ inline float FloatAtOrBelow(double b) {
   return f;
 }
 
+// The cache lines of the block of 32 values 4 KiB ahead of `v`: the long
+// chains of sums in these loops keep the out-of-order window from reaching
+// that far on its own, and an image larger than the caches was read at a
+// quarter of the memory's bandwidth (docs/PERFORMANCE.md, "Statistics of a
+// render from levels"). A prefetch past the end is harmless.
+template <typename T>
+inline void PrefetchBlock(const T* v) {
+  const char* p = reinterpret_cast<const char*>(v) + 4096;
+  for (size_t line = 0; line < 32 * sizeof(T); line += 64) {
+    _mm_prefetch(p + line, _MM_HINT_T0);
+  }
+}
+
 // One block of 32 values: four rows of eight, row r = values [8r, 8r + 8).
 // Each row's values as doubles (0 where excluded), its inclusion mask, and
 // (for pass 1) its black count and levels (256 where excluded).
@@ -170,6 +183,7 @@ void Pass1(const T* v, const uint8_t* mask, size_t n, B black_b,
   int64_t count = 0, black = 0, in_mask = 0;
   alignas(64) int32_t level[32];
   for (size_t i = 0; i < n; i += 32) {
+    PrefetchBlock(v + i);
     Block b;
     __m512i lv[2];
     int nb = 0, nm = 0;
@@ -256,6 +270,7 @@ void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
   const __m512d mu = _mm512_set1_pd(mean);
   size_t nh = *n_hits;
   for (size_t i = 0; i < n; i += 32) {
+    PrefetchBlock(v + i);
     Block b;
     LoadBlock(v + i, mask ? mask + i : nullptr, i, n, &b, nullptr, nullptr,
               T(0), nullptr);
@@ -279,21 +294,41 @@ void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
 
 }  // namespace
 
-void StatsSumAvx512(const float* v, size_t n, StatLanes* out) {
-  Lanes sum = LoadLanes(*out);
+void StatsSumAndMomentsAvx512(const float* v, size_t n, double mean,
+                              StatLanes* sum_out, StatPass2* out) {
+  Lanes sum = LoadLanes(*sum_out);
+  Lanes m2 = LoadLanes(out->m2);
+  __m512d m3 = _mm512_loadu_pd(out->m3.s), m4 = _mm512_loadu_pd(out->m4.s);
+  const __m512d mu = _mm512_set1_pd(mean);
   for (size_t i = 0; i < n; i += 32) {
+    PrefetchBlock(v + i);
+    // As pass 1 and pass 2 without a mask, every value finite: the tail 0
+    // in the sum, d = 0 there.
     __m512d x[4];
+    __mmask8 ok[4];
     for (int h = 0; h < 2; ++h) {
-      // As pass 1 without a mask, every value finite: the tail 0.
-      const __m512 xs =
-          _mm512_maskz_loadu_ps(Tail16(i + 16 * h, n), v + i + 16 * h);
+      const __mmask16 k = Tail16(i + 16 * h, n);
+      const __m512 xs = _mm512_maskz_loadu_ps(k, v + i + 16 * h);
       x[2 * h] = _mm512_cvtps_pd(_mm512_castps512_ps256(xs));
       x[2 * h + 1] = _mm512_cvtps_pd(
           _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(xs), 1)));
+      ok[2 * h] = __mmask8(k);
+      ok[2 * h + 1] = __mmask8(k >> 8);
     }
     TwoSum(sum, RowSum(x));
+    __m512d d2[4];
+    for (int r = 0; r < 4; ++r) {
+      const __m512d d = _mm512_maskz_sub_pd(ok[r], x[r], mu);
+      d2[r] = _mm512_mul_pd(d, d);
+      m3 = _mm512_add_pd(m3, _mm512_mul_pd(d2[r], d));
+      m4 = _mm512_add_pd(m4, _mm512_mul_pd(d2[r], d2[r]));
+    }
+    TwoSum(m2, RowSum(d2));
   }
-  StoreLanes(sum, out);
+  StoreLanes(sum, sum_out);
+  StoreLanes(m2, &out->m2);
+  _mm512_storeu_pd(out->m3.s, m3);
+  _mm512_storeu_pd(out->m4.s, m4);
 }
 
 void StatsPass1Avx512(const float* v, const uint8_t* mask, size_t n,

@@ -75,10 +75,14 @@ void StatsPass2Avx512(const double* v, const uint8_t* mask, size_t n,
                       double mean, const StatTargets& targets, StatPass2* out,
                       double* hits, int32_t* hit_levels, size_t* n_hits);
 
-/// Pass 1's sum alone over v[0, n), without a mask, for finite values:
-/// adds to `sum` what StatsPass1 would (level_statistics.h).
-void StatsSumScalar(const float* v, size_t n, StatLanes* sum);
-void StatsSumAvx512(const float* v, size_t n, StatLanes* sum);
+/// Pass 1's sum and pass 2's moments about `mean` in one pass over
+/// v[0, n), without a mask, for finite values: adds to `sum` what
+/// StatsPass1 would and to `out` what StatsPass2 would (no targets). For
+/// a mean known before the sum (level_statistics.h).
+void StatsSumAndMomentsScalar(const float* v, size_t n, double mean,
+                              StatLanes* sum, StatPass2* out);
+void StatsSumAndMomentsAvx512(const float* v, size_t n, double mean,
+                              StatLanes* sum, StatPass2* out);
 
 }  // namespace relief::stimuli::internal
 
