@@ -563,6 +563,36 @@ TEST(LevelStatisticsTest, ChangedPixelsAreFoundAndCountedFromThemselves) {
   }
 }
 
+// The moments of the one pass are about the levels' exact mean; where the
+// mean of the sum in pass 1's order is another double, they are taken
+// again about that one. Here each row sum of pass 1 ((1 + t) + 1) + t,
+// t = 3 2^-54, rounds to 2: the sum loses every t, and its mean is 0.5
+// where the exact mean rounds to 0.5 + 2^-53.
+TEST(LevelStatisticsTest, WhereTheSumsMeanIsAnotherTheMomentsAreTakenAgain) {
+  const float t = std::ldexp(3.0f, -54);
+  std::vector<float> v(4096);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = (i / 8) % 2 == 0 ? 1.0f : t;
+  std::vector<float> level_value(256, 0.0f);
+  std::vector<int64_t> level_count(256, 0);
+  level_value[0] = 1.0f;
+  level_value[1] = t;
+  level_count[0] = level_count[1] = int64_t(v.size() / 2);
+  const ImageStatistics want =
+      ComputeStatistics(std::span<const float>(v), {}, {});
+  ASSERT_EQ(*want.mean, 0.5);
+  // The exact mean, 0.5 + 1.5 2^-54 (exact in long double), is nearer
+  // 0.5 + 2^-53.
+  ASSERT_EQ(double(0.5L + 0.5L * t), 0.5 + std::ldexp(1.0, -53));
+  for (internal::Isa isa : {internal::Isa::kScalar, internal::Isa::kAvx512}) {
+    internal::SetActiveIsa(isa);
+    const auto got = internal::LevelStatistics(
+        internal::LevelFrame{v, level_value, level_count}, {});
+    ASSERT_TRUE(got.has_value()) << internal::IsaName(isa);
+    ExpectSameBits(*got, want, internal::IsaName(isa));
+  }
+  internal::SetActiveIsa(internal::Isa::kAvx512);
+}
+
 // No level values where a pixel is not one texel's level: a sphere, a
 // supersampled plane, a texture without levels, a colour texture; and a
 // result rendered again by a render without them loses the old ones.
