@@ -162,7 +162,8 @@ struct Renderer::Impl {
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;
   std::vector<float> grid;  // supersampled shading buffer, reused
-  // The level counts of the last texture rendered from levels.
+  // The level counts of the last texture rendered from levels (which it
+  // keeps alive until another replaces it).
   std::shared_ptr<const internal::LevelHistogram> level_histogram;
 };
 
