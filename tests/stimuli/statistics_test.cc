@@ -593,6 +593,61 @@ TEST(LevelStatisticsTest, WhereTheSumsMeanIsAnotherTheMomentsAreTakenAgain) {
   internal::SetActiveIsa(internal::Isa::kAvx512);
 }
 
+// Random frames of random level values, including 0, -0, 1, subnormals
+// and values on the histogram's bin edges, each level's pixels in random
+// places: the same bits as the statistics of the values, on every
+// instruction set, where the sums agree (the rest falls back, as it may).
+TEST(LevelStatisticsTest, RandomFramesAsTheirValues) {
+  SplitMix64 rng(31);
+  int from_levels = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const size_t levels = trial % 4 == 0 ? 65536 : 256;
+    std::vector<float> level_value(levels);
+    for (size_t k = 0; k < levels; ++k) {
+      const uint64_t kind = rng.Next() % 8;
+      const double u = double(rng.Next() >> 11) * 0x1p-53;
+      level_value[k] = kind == 0   ? 0.0f
+                       : kind == 1 ? -0.0f
+                       : kind == 2 ? 1.0f
+                       : kind == 3 ? std::ldexp(float(u), -130)  // subnormal
+                       : kind == 4 ? float((std::floor(255 * u) + 0.5) / 255)
+                                   : float(u);
+    }
+    const size_t n = 1 + rng.Next() % 40000;
+    // A few levels in use, or many.
+    const size_t used = 1 + rng.Next() % (trial % 2 ? 6 : 300);
+    std::vector<uint32_t> pick(used);
+    for (uint32_t& p : pick) p = uint32_t(rng.Next() % levels);
+    std::vector<float> v(n);
+    std::vector<int64_t> level_count(levels, 0);
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t k = pick[rng.Next() % used];
+      v[i] = level_value[k];
+      ++level_count[k];
+    }
+    for (const float black : {2.0f / 255.0f, level_value[pick[0]]}) {
+      StatisticsOptions so;
+      so.black_level = std::clamp(double(black), 0.0, 1.0);
+      const ImageStatistics want =
+          ComputeStatistics(std::span<const float>(v), {}, so);
+      for (internal::Isa isa :
+           {internal::Isa::kScalar, internal::Isa::kAvx512}) {
+        internal::SetActiveIsa(isa);
+        const auto got = internal::LevelStatistics(
+            internal::LevelFrame{v, level_value, level_count}, so);
+        if (!got) continue;
+        ++from_levels;
+        ExpectSameBits(
+            *got, want,
+            "trial " + std::to_string(trial) + ", " + internal::IsaName(isa));
+      }
+    }
+  }
+  internal::SetActiveIsa(internal::Isa::kAvx512);
+  std::printf("%d of 800 counted from levels\n", from_levels);
+  EXPECT_GT(from_levels, 700);
+}
+
 // No level values where a pixel is not one texel's level: a sphere, a
 // supersampled plane, a texture without levels, a colour texture; and a
 // result rendered again by a render without them loses the old ones.
