@@ -64,6 +64,10 @@ namespace {
 // (skewness, kurtosis) are plain sums of 2,048 terms per lane and chunk:
 // within 2048 ulps (2.3e-13) relative of the terms' magnitude.
 constexpr size_t kChunk = size_t{1} << 14;
+// Fewer chunks than this are summed on the calling thread: for a 256 x 256
+// image (4 chunks) handing them to threads cost more CPU time than the
+// sums (docs/PERFORMANCE.md, "Statistics of a render from levels").
+constexpr size_t kMinParallelChunks = 8;
 // Values per batch: 32-bit counts cannot overflow within one.
 constexpr size_t kBatch = size_t{1} << 30;
 // Distinct values a selection bin keeps with counts before it keeps values.
@@ -331,10 +335,11 @@ class Computer {
 
  private:
   // Runs body(chunk) for chunks [first, last), in parallel when there are
-  // several.
+  // enough to pay for the threads (kMinParallelChunks; the chunks are the
+  // same either way, and so are the bits).
   template <typename Body>
   void ForChunks(size_t first, size_t last, const Body& body) const {
-    if (last - first <= 1) {
+    if (last - first < kMinParallelChunks) {
       for (size_t c = first; c < last; ++c) body(c);
       return;
     }

@@ -344,7 +344,8 @@ TEST(StatisticsSelectionTest, MeanAndSdAgainstQuadPrecision) {
 // The same bits whatever the instruction set and the number of threads.
 TEST(StatisticsSelectionTest, SameBitsAcrossIsasAndThreads) {
   SplitMix64 rng(8);
-  std::vector<float> v(100003);
+  // 19 chunks of 16,384: enough for the passes to go parallel.
+  std::vector<float> v(300007);
   std::vector<uint8_t> mask(v.size());
   for (size_t i = 0; i < v.size(); ++i) {
     v[i] = float(std::clamp(0.4 + 0.25 * rng.Normal(), -0.1, 1.1));
@@ -613,7 +614,8 @@ TEST(LevelStatisticsTest, RandomFramesAsTheirValues) {
                        : kind == 4 ? float((std::floor(255 * u) + 0.5) / 255)
                                    : float(u);
     }
-    const size_t n = 1 + rng.Next() % 40000;
+    // Some past 8 chunks of 16,384, which the passes take in parallel.
+    const size_t n = 1 + rng.Next() % (trial % 5 == 0 ? 200000 : 40000);
     // A few levels in use, or many.
     const size_t used = 1 + rng.Next() % (trial % 2 ? 6 : 300);
     std::vector<uint32_t> pick(used);
