@@ -152,8 +152,18 @@ void RequireRenderable(const protocols::Protocol& protocol,
       textures.push_back(mapped->texture_source);
     }
   }
+  // A known built-in texture needs no file and cannot fail to generate:
+  // its name is checked, not the texture made (plaster's generation was
+  // 0.15 s of CPU, nine tenths of `relief protocol check`).
+  const std::vector<std::string> builtins = stimuli::BuiltinTextureNames();
   std::string why;
   for (const std::string& texture : textures) {
+    const std::string_view prefix = "builtin:";
+    if (texture.rfind(prefix, 0) == 0 &&
+        std::find(builtins.begin(), builtins.end(),
+                  texture.substr(prefix.size())) != builtins.end()) {
+      continue;
+    }
     if (!stimuli::LoadTexture(texture, {}, &why)) {
       throw UsageError(context + why);
     }

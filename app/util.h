@@ -37,7 +37,8 @@ nlohmann::json StatisticsJson(const stimuli::ImageStatistics& stats);
 
 /// Refuses (UsageError: `context` + why) a protocol whose stimuli cannot be
 /// rendered, before any window opens or session is written: every stimulus
-/// of its conditions (and practice levels) and every texture they use.
+/// of its conditions (and practice levels) and every texture they use (a
+/// file is read; a built-in texture's name is checked).
 void RequireRenderable(const protocols::Protocol& protocol,
                        const std::string& context);
 
