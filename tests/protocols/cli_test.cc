@@ -377,8 +377,7 @@ void KillAndResume(const std::string& protocol_text, const std::string& task,
     if (run > 0) fs::remove_all(out);
   }
   // Most of a short simulate is the executable's start-up: half the kills
-  // land after it (`relief --version` takes about as long; `protocol check`
-  // now takes longer than the whole simulate), half anywhere.
+  // land after it (`relief --version` takes about as long), half anywhere.
   const auto check_start = std::chrono::steady_clock::now();
   ASSERT_EQ(Relief({"--version"}, dir).status, 0);
   const long startup_us = std::min(
