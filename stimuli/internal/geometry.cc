@@ -461,11 +461,13 @@ bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
                        const std::vector<double>& qy, Frame* frame) {
   if (ActiveIsa() != Isa::kAvx512 || scene.mapping == Mapping::kUv ||
       (scene.object != ObjectKind::kSphere &&
-       scene.object != ObjectKind::kCylinder)) {
+       scene.object != ObjectKind::kCylinder &&
+       scene.object != ObjectKind::kPlane)) {
     return false;
   }
   AnalyticRow base;
   base.cylinder = scene.object == ObjectKind::kCylinder;
+  base.plane = scene.object == ObjectKind::kPlane;
   base.ortho = scene.camera == CameraKind::kOrthographic;
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) {

@@ -133,6 +133,18 @@ void Cylinder(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
   *hit = Lt(best, Set(kInf));
 }
 
+// IntersectPlane: z = 0 where the ray is not parallel to it (|d.z| not
+// below 1e-15) and t = -o.z / d.z > 0; the normal +z against the ray.
+void Plane(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
+  const __m512d zero = Set(0.0);
+  const __mmask8 crosses =
+      _mm512_cmp_pd_mask(Abs(d.z), Set(1e-15), _CMP_NLT_UQ);
+  const __m512d t = Div(Neg(o.z), d.z);
+  *hit = crosses & Gt(t, zero);
+  *p = Along(o, t, d);
+  *n = {zero, zero, Blend(Lt(d.z, zero), Set(-1.0), Set(1.0))};
+}
+
 // FacingNormal(rot n, d): unit, facing the viewer; -d where degenerate.
 V3 Facing(const double* rot, const V3& n_object, const V3& d) {
   V3 n = MatVec(rot, n_object);
@@ -182,7 +194,9 @@ void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
     }
     __mmask8 h = 0;
     V3 p, n;
-    if (row.cylinder) {
+    if (row.plane) {
+      Plane(o, d, &h, &p, &n);
+    } else if (row.cylinder) {
       Cylinder(o, d, &h, &p, &n);
     } else {
       Sphere(o, d, &h, &p, &n);

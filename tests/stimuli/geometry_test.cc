@@ -1,4 +1,5 @@
-// The geometry pass's AVX-512 trace of spheres and cylinders against its
+// The geometry pass's AVX-512 trace of spheres, cylinders and planes (off
+// the plane contract) against its
 // scalar trace (docs/PERFORMANCE.md "Geometry at kernel speed"): the same
 // samples hit, with the same texel and the same normal bits, and the same
 // spans and coverage, over cameras, rotations, sizes, supersampling, texture
@@ -53,7 +54,8 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
     GTEST_SKIP() << "no AVX-512 on this CPU: only the scalar trace runs";
   }
   int scenes = 0;
-  for (ObjectKind object : {ObjectKind::kSphere, ObjectKind::kCylinder}) {
+  for (ObjectKind object :
+       {ObjectKind::kSphere, ObjectKind::kCylinder, ObjectKind::kPlane}) {
     for (CameraKind camera :
          {CameraKind::kOrthographic, CameraKind::kPerspective}) {
       for (const double rx : {0.0, 25.0, 90.0, -130.0}) {
@@ -79,7 +81,12 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
                 " ry " + std::to_string(ry) + " ss " + std::to_string(ss);
             const auto vector = Build(scene, Isa::kAvx512);
             const auto scalar = Build(scene, Isa::kScalar);
-            ASSERT_FALSE(vector->spans.empty()) << what;
+            // A plane turned by 90 degrees is seen edge on by the
+            // orthographic camera: no sample hits it (|d.z| < 1e-15 in both
+            // traces).
+            const bool edge_on = object == ObjectKind::kPlane && rx == 90.0 &&
+                                 camera == CameraKind::kOrthographic;
+            ASSERT_EQ(vector->spans.empty(), edge_on) << what;
             ExpectSame(*vector, *scalar, what);
             ++scenes;
           }
@@ -87,7 +94,7 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
       }
     }
   }
-  EXPECT_EQ(scenes, 96);
+  EXPECT_EQ(scenes, 144);
 }
 
 }  // namespace
