@@ -326,8 +326,10 @@ class Computer {
     chunks_ = (n_ + kChunk - 1) / kChunk;
   }
 
-  // Pass 1 from the levels of `frame` (LevelStatistics) in place of the
-  // values' own; levels_failed() after Run: some value was not its level's.
+  // The counts, histogram and selection bins from the levels of `frame`
+  // (LevelStatistics), the sums from the values in one pass;
+  // levels_failed() after Run: the values were found not to be the
+  // levels' (the statistics are then to be taken without a frame).
   void SetFrame(const internal::LevelFrame* frame) { frame_ = frame; }
   bool levels_failed() const { return levels_failed_; }
 
