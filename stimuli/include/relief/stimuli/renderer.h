@@ -106,11 +106,12 @@ struct RenderResult {
     return coverage->all_object() ? nullptr : &coverage->mask();
   }
 
-  /// Set by the CPU renderer where every pixel is a function of its
-  /// texel's level (the plane contract of a gray texture read from an 8- or
-  /// 16-bit file): what GrayStatistics counts from the texture's levels in
-  /// place of the pixels', after checking every pixel against it. Null
-  /// otherwise; a stale one (pixels changed since) is found by that check.
+  /// Set by the CPU renderer where every pixel is the value of its texel's
+  /// level (the plane contract of a gray texture read from an 8- or 16-bit
+  /// file; reset by every render): GrayStatistics then counts the
+  /// histogram and percentiles from the texture's levels and sums only the
+  /// pixels, whose sum and second moment must agree with the levels' (a
+  /// stale one, pixels changed since, is found so). Null otherwise.
   std::shared_ptr<const internal::LevelValues> level_values;
 
   /// Gray value of every pixel (the pixels themselves, or Rec. 709 luma of
