@@ -1,15 +1,16 @@
-// What the CPU renderer leaves with a render whose every pixel is a
-// function of its texel's level (the plane contract of a gray texture with
+// What the CPU renderer leaves with a render whose every pixel is the
+// value of its texel's level (the plane contract of a gray texture with
 // levels, per-level tables): the value of each level and the texture's
 // level counts, both made when first asked for, so that the statistics
 // need not derive them from the pixels (level_statistics.h). The
-// statistics check every pixel against them all the same.
+// statistics check the pixels' sum and second moment against them.
 #ifndef RELIEF_STIMULI_INTERNAL_LEVEL_VALUES_H_
 #define RELIEF_STIMULI_INTERNAL_LEVEL_VALUES_H_
 
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include "kernel_types.h"
