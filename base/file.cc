@@ -78,13 +78,15 @@ Result<int64_t> RegularFileSize(const std::string& path,
   return static_cast<int64_t>(st.st_size);
 }
 
-Result<std::string> ReadFile(const std::string& path, int64_t max_bytes,
-                             std::string_view what) {
-  RELIEF_ASSIGN_OR_RETURN(const int64_t size, RegularFileSize(path, what));
+Result<int64_t> ReadFilePieces(
+    const std::string& path, int64_t max_bytes, std::string_view what,
+    const std::function<void(std::string_view)>& piece, int64_t* size) {
+  RELIEF_ASSIGN_OR_RETURN(const int64_t stat_size, RegularFileSize(path, what));
   const std::string too_large = Role(what, path) +
                                 ": larger than the limit of " +
                                 std::to_string(max_bytes) + " bytes";
-  if (size > max_bytes) return Status::InvalidInput(too_large);
+  if (stat_size > max_bytes) return Status::InvalidInput(too_large);
+  if (size != nullptr) *size = stat_size;
   // O_NONBLOCK: if the path was swapped for a FIFO since the check, open
   // must not wait for a writer.
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
@@ -98,8 +100,7 @@ Result<std::string> ReadFile(const std::string& path, int64_t max_bytes,
                                 ": not a regular file (a FIFO, device or "
                                 "socket)");
   }
-  std::string content;
-  content.reserve(static_cast<size_t>(size));
+  int64_t total = 0;
   char buffer[1 << 16];
   while (true) {
     const ssize_t n = ::read(fd, buffer, sizeof(buffer));
@@ -111,13 +112,31 @@ Result<std::string> ReadFile(const std::string& path, int64_t max_bytes,
       return error;
     }
     if (n == 0) break;
-    if (static_cast<int64_t>(content.size()) + n > max_bytes) {
+    if (total + n > max_bytes) {
       ::close(fd);
       return Status::InvalidInput(too_large);
     }
-    content.append(buffer, static_cast<size_t>(n));
+    piece(std::string_view(buffer, static_cast<size_t>(n)));
+    total += n;
   }
   ::close(fd);
+  return total;
+}
+
+Result<std::string> ReadFile(const std::string& path, int64_t max_bytes,
+                             std::string_view what) {
+  std::string content;
+  int64_t size = 0;
+  RELIEF_RETURN_IF_ERROR(ReadFilePieces(
+                             path, max_bytes, what,
+                             [&](std::string_view piece) {
+                               if (content.empty()) {
+                                 content.reserve(static_cast<size_t>(size));
+                               }
+                               content.append(piece);
+                             },
+                             &size)
+                             .status());
   return content;
 }
 

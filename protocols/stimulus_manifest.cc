@@ -1,7 +1,5 @@
 #include "relief/protocols/stimulus_manifest.h"
 
-#include <fcntl.h>
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -185,29 +183,13 @@ Result<WrittenFile> DescribeWrittenFile(const std::string& path) {
   // Read a piece at a time into the digest: no copy of the file (a fresh
   // megabyte per stimulus was page faults and clearing, docs/PERFORMANCE.md
   // "Statistics of a render from levels").
-  RELIEF_RETURN_IF_ERROR(CheckRegularFile(path));
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0) {
-    return Status::InvalidInput(path +
-                                ": cannot read: " + std::strerror(errno));
-  }
   internal::Sha256 digest;
   WrittenFile file;
-  char buffer[1 << 16];
-  while (true) {
-    const ssize_t n = ::read(fd, buffer, sizeof(buffer));
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const Status error =
-          Status::InvalidInput(path + ": cannot read: " + std::strerror(errno));
-      ::close(fd);
-      return error;
-    }
-    if (n == 0) break;
-    digest.Update(buffer, static_cast<size_t>(n));
-    file.bytes += n;
-  }
-  ::close(fd);
+  RELIEF_ASSIGN_OR_RETURN(
+      file.bytes,
+      ReadFilePieces(path, int64_t{1} << 40, "", [&](std::string_view piece) {
+        digest.Update(piece.data(), piece.size());
+      }));
   file.sha256 = digest.Hex();
   return file;
 }

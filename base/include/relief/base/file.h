@@ -14,6 +14,7 @@
 #define RELIEF_BASE_FILE_H_
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -43,6 +44,15 @@ Result<int64_t> RegularFileSize(const std::string& path,
 Result<std::string> ReadFile(const std::string& path,
                              int64_t max_bytes = kMaxTextFileBytes,
                              std::string_view what = "");
+
+/// ReadFile's checks and errors, but the file handed to `piece` a part of
+/// at most 64 KiB at a time instead of kept whole (for a digest of a large
+/// file). `size` (if not null) gets the file's size before the first part.
+/// Returns the number of bytes read.
+Result<int64_t> ReadFilePieces(
+    const std::string& path, int64_t max_bytes, std::string_view what,
+    const std::function<void(std::string_view)>& piece,
+    int64_t* size = nullptr);
 
 enum class Durability {
   /// Written, flushed, closed and renamed; the kernel decides when the
