@@ -63,50 +63,29 @@ const std::vector<uint8_t>& PixelCoverage::mask() const {
 
 namespace internal {
 
-const std::vector<int64_t>& LevelHistogram::counts() const {
-  std::call_once(once_, [&] {
-    const Texture& t = *texture_;
-    counts_.assign(t.levels8().empty() ? size_t{65536} : size_t{256}, 0);
-    // Four counters per level: neighbouring texels, often of one level,
-    // go to different ones.
-    std::vector<int64_t> four(4 * counts_.size(), 0);
-    const size_t levels = counts_.size();
-    auto count = [&](const auto& in) {
-      size_t i = 0;
-      for (; i + 4 <= in.size(); i += 4) {
-        ++four[in[i]];
-        ++four[levels + in[i + 1]];
-        ++four[2 * levels + in[i + 2]];
-        ++four[3 * levels + in[i + 3]];
-      }
-      for (; i < in.size(); ++i) ++four[in[i]];
-    };
-    if (!t.levels8().empty()) {
-      count(t.levels8());
-    } else {
-      count(t.levels16());
-    }
-    for (size_t k = 0; k < levels; ++k) {
-      counts_[k] = four[k] + four[levels + k] + four[2 * levels + k] +
-                   four[3 * levels + k];
-    }
-  });
-  return counts_;
-}
-
-LevelValues::LevelValues(std::shared_ptr<const LevelHistogram> histogram,
+LevelValues::LevelValues(TexturePtr texture,
                          std::shared_ptr<const ShadingTables> tables, Isa isa,
                          const float light[3], const float normal[3])
-    : histogram_(std::move(histogram)),
+    : texture_(std::move(texture)),
       tables_(std::move(tables)),
       isa_(isa),
       light_{light[0], light[1], light[2]},
       normal_{normal[0], normal[1], normal[2]} {}
 
+const std::vector<int64_t>& LevelValues::counts() const {
+  std::call_once(counts_once_, [&] {
+    const std::vector<int64_t>& at_or_below = texture_->CountsAtOrBelowLevels();
+    counts_.resize(at_or_below.size());
+    for (size_t k = 0; k < counts_.size(); ++k) {
+      counts_[k] = at_or_below[k] - (k > 0 ? at_or_below[k - 1] : 0);
+    }
+  });
+  return counts_;
+}
+
 const std::vector<float>& LevelValues::values() const {
-  std::call_once(once_, [&] {
-    const size_t levels =
-        histogram_->texture()->levels8().empty() ? 65536 : 256;
+  std::call_once(values_once_, [&] {
+    const size_t levels = texture_->levels8().empty() ? 65536 : 256;
     std::vector<uint32_t> level(levels);
     for (size_t k = 0; k < levels; ++k) level[k] = uint32_t(k);
     const std::vector<float> nx(levels, normal_[0]), ny(levels, normal_[1]),
@@ -162,9 +141,6 @@ struct Renderer::Impl {
   std::string geometry_key;
   std::shared_ptr<const internal::GBuffer> gbuffer;
   std::vector<float> grid;  // supersampled shading buffer, reused
-  // The level counts of the last texture rendered from levels (which it
-  // keeps alive until another replaces it).
-  std::shared_ptr<const internal::LevelHistogram> level_histogram;
 };
 
 namespace {
@@ -481,14 +457,9 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
       // Every pixel is the value of its texel's level: each run of a row
       // went to the vector kernels whole, as the levels' values do
       // (LevelValues::values).
-      if (!impl_->level_histogram ||
-          impl_->level_histogram->texture() != texture) {
-        impl_->level_histogram =
-            std::make_shared<internal::LevelHistogram>(texture);
-      }
       const float lf[3] = {float(l.x), float(l.y), float(l.z)};
       result->level_values = std::make_shared<internal::LevelValues>(
-          impl_->level_histogram, tables, isa, lf, g->normal);
+          texture, tables, isa, lf, g->normal);
     }
   } else {
     ShadeSpans(*g, nch, bg, light, level_map, grid, parallel, shade_run);

@@ -308,6 +308,10 @@ const Texture::Cache& Texture::cache() const {
   return *cache_;
 }
 
+const std::vector<int64_t>& Texture::CountsAtOrBelowLevels() const {
+  return cache().cumulative;
+}
+
 double Texture::Median() const { return Quantile(0.5); }
 
 double Texture::Mean() const {

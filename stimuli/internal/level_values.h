@@ -19,40 +19,27 @@
 
 namespace relief::stimuli::internal {
 
-/// The number of texels of each level of a texture with levels (256 or
-/// 65536 counts), counted once, when first asked for; shared by the
-/// renders of one texture.
-class LevelHistogram {
- public:
-  explicit LevelHistogram(TexturePtr texture) : texture_(std::move(texture)) {}
-  const TexturePtr& texture() const { return texture_; }
-  const std::vector<int64_t>& counts() const;
-
- private:
-  TexturePtr texture_;
-  mutable std::once_flag once_;
-  mutable std::vector<int64_t> counts_;
-};
-
-/// One render's levels: each texel of `histogram->texture()` shown by one
-/// pixel, through kernels of `isa` under constant light and normal.
+/// One render's levels: each texel of `texture` shown by one pixel,
+/// through kernels of `isa` under constant light and normal.
 class LevelValues {
  public:
-  LevelValues(std::shared_ptr<const LevelHistogram> histogram,
-              std::shared_ptr<const ShadingTables> tables, Isa isa,
-              const float light[3], const float normal[3]);
-  const Texture& texture() const { return *histogram_->texture(); }
-  const std::vector<int64_t>& counts() const { return histogram_->counts(); }
+  LevelValues(TexturePtr texture, std::shared_ptr<const ShadingTables> tables,
+              Isa isa, const float light[3], const float normal[3]);
+  const Texture& texture() const { return *texture_; }
+  /// The texels of each level: the differences of the texture's own counts
+  /// (Texture::CountsAtOrBelowLevels), made when first asked for.
+  const std::vector<int64_t>& counts() const;
   /// The value the kernels give a sample of each level (all levels in one
   /// run a multiple of every kernel width long: the vector code's values).
   const std::vector<float>& values() const;
 
  private:
-  std::shared_ptr<const LevelHistogram> histogram_;
+  TexturePtr texture_;
   std::shared_ptr<const ShadingTables> tables_;
   Isa isa_;
   float light_[3], normal_[3];
-  mutable std::once_flag once_;
+  mutable std::once_flag counts_once_, values_once_;
+  mutable std::vector<int64_t> counts_;
   mutable std::vector<float> values_;
 };
 

@@ -124,6 +124,10 @@ class Texture {
   /// / (N - 1); so t < Q(p) exactly when p > RankAtOrBelow(t). Returns -1
   /// for t below every texel. For N = 1 returns 0.
   double RankAtOrBelow(double t) const;
+  /// For a texture with levels (has_levels()): the number of texels at or
+  /// below each level (256 or 65536 entries), counted once, with the
+  /// median and quantiles. Empty where the texels are not all levels.
+  const std::vector<int64_t>& CountsAtOrBelowLevels() const;
 
  private:
   struct Cache;
