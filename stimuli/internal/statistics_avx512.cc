@@ -176,6 +176,20 @@ inline __m512d RowSum(const __m512d* r) {
   return _mm512_add_pd(_mm512_add_pd(_mm512_add_pd(r[0], r[1]), r[2]), r[3]);
 }
 
+// Pass 2's moments of a block: d = x - mean (0 where not ok), d^2 into the
+// compensated m2 (row sums first), d^3 and d^4 into the plain m3, m4.
+inline void AddMoments(const Block& b, __m512d mu, Lanes* m2, __m512d* m3,
+                       __m512d* m4) {
+  __m512d d2[4];
+  for (int r = 0; r < 4; ++r) {
+    const __m512d d = _mm512_maskz_sub_pd(b.ok[r], b.x[r], mu);
+    d2[r] = _mm512_mul_pd(d, d);
+    *m3 = _mm512_add_pd(*m3, _mm512_mul_pd(d2[r], d));
+    *m4 = _mm512_add_pd(*m4, _mm512_mul_pd(d2[r], d2[r]));
+  }
+  TwoSum(*m2, RowSum(d2));
+}
+
 template <typename T, typename B>
 void Pass1(const T* v, const uint8_t* mask, size_t n, B black_b,
            StatPass1* out) {
@@ -274,14 +288,7 @@ void Pass2(const T* v, const uint8_t* mask, size_t n, double mean,
     Block b;
     LoadBlock(v + i, mask ? mask + i : nullptr, i, n, &b, nullptr, nullptr,
               T(0), nullptr);
-    __m512d d2[4];
-    for (int r = 0; r < 4; ++r) {
-      const __m512d d = _mm512_maskz_sub_pd(b.ok[r], b.x[r], mu);
-      d2[r] = _mm512_mul_pd(d, d);
-      m3 = _mm512_add_pd(m3, _mm512_mul_pd(d2[r], d));
-      m4 = _mm512_add_pd(m4, _mm512_mul_pd(d2[r], d2[r]));
-    }
-    TwoSum(m2, RowSum(d2));
+    AddMoments(b, mu, &m2, &m3, &m4);
     if (targets.intervals > 0) {
       CollectHits(v + i, i, n, b, targets, hits, hit_levels, &nh);
     }
@@ -304,26 +311,18 @@ void StatsSumAndMomentsAvx512(const float* v, size_t n, double mean,
     PrefetchBlock(v + i);
     // As pass 1 and pass 2 without a mask, every value finite: the tail 0
     // in the sum, d = 0 there.
-    __m512d x[4];
-    __mmask8 ok[4];
+    Block b;
     for (int h = 0; h < 2; ++h) {
       const __mmask16 k = Tail16(i + 16 * h, n);
       const __m512 xs = _mm512_maskz_loadu_ps(k, v + i + 16 * h);
-      x[2 * h] = _mm512_cvtps_pd(_mm512_castps512_ps256(xs));
-      x[2 * h + 1] = _mm512_cvtps_pd(
+      b.x[2 * h] = _mm512_cvtps_pd(_mm512_castps512_ps256(xs));
+      b.x[2 * h + 1] = _mm512_cvtps_pd(
           _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(xs), 1)));
-      ok[2 * h] = __mmask8(k);
-      ok[2 * h + 1] = __mmask8(k >> 8);
+      b.ok[2 * h] = __mmask8(k);
+      b.ok[2 * h + 1] = __mmask8(k >> 8);
     }
-    TwoSum(sum, RowSum(x));
-    __m512d d2[4];
-    for (int r = 0; r < 4; ++r) {
-      const __m512d d = _mm512_maskz_sub_pd(ok[r], x[r], mu);
-      d2[r] = _mm512_mul_pd(d, d);
-      m3 = _mm512_add_pd(m3, _mm512_mul_pd(d2[r], d));
-      m4 = _mm512_add_pd(m4, _mm512_mul_pd(d2[r], d2[r]));
-    }
-    TwoSum(m2, RowSum(d2));
+    TwoSum(sum, RowSum(b.x));
+    AddMoments(b, mu, &m2, &m3, &m4);
   }
   StoreLanes(sum, sum_out);
   StoreLanes(m2, &out->m2);
