@@ -362,9 +362,9 @@ class Computer {
   bool Pass1Levels();
   bool MomentsAgreeWithLevels(double mean) const;
   void Pass2(double mean, const internal::StatTargets& targets);
-  // The values of the selection bins from the level counts.
+  // The values of the selection bins from the level counts, sorted.
   void LevelBins(const internal::StatTargets& targets);
-  double SelectLevel(int slot, int64_t r);
+  double SelectLevel(int slot, int64_t r) const;
 
   const T* v_;
   const uint8_t* mask_;
@@ -498,13 +498,14 @@ void Computer<T>::LevelBins(const internal::StatTargets& targets) {
       }
     }
   }
+  for (auto& bin : level_bins_) std::sort(bin.begin(), bin.end());
 }
 
-// The r-th smallest value of selection bin `slot` (r < its count).
+// The r-th smallest value of selection bin `slot` (r < its count; the
+// bins sorted by LevelBins).
 template <typename T>
-double Computer<T>::SelectLevel(int slot, int64_t r) {
-  auto& bin = level_bins_[size_t(slot)];
-  std::sort(bin.begin(), bin.end());
+double Computer<T>::SelectLevel(int slot, int64_t r) const {
+  const auto& bin = level_bins_[size_t(slot)];
   for (const auto& [value, c] : bin) {
     if (r < c) return value;
     r -= c;
