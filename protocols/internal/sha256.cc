@@ -9,28 +9,10 @@ namespace relief::protocols::internal {
 // OpenSSL's SHA-256 (it uses the CPU's SHA instructions where there are
 // any; a hand-written one cost a quarter of `relief stimuli`'s CPU time in
 // re-reading the files it wrote, docs/PERFORMANCE.md).
-namespace {
-
-std::string ToHex(const unsigned char* digest, unsigned int len) {
-  static const char kDigits[] = "0123456789abcdef";
-  std::string hex(2 * len, '0');
-  for (unsigned int i = 0; i < len; ++i) {
-    hex[2 * i] = kDigits[digest[i] >> 4];
-    hex[2 * i + 1] = kDigits[digest[i] & 0xf];
-  }
-  return hex;
-}
-
-}  // namespace
-
 std::string Sha256Hex(std::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  RELIEF_CHECK(EVP_Digest(bytes.data(), bytes.size(), digest, &len,
-                          EVP_sha256(), nullptr) == 1 &&
-                   len == 32,
-               "OpenSSL's SHA-256 failed");
-  return ToHex(digest, len);
+  Sha256 digest;
+  digest.Update(bytes.data(), bytes.size());
+  return digest.Hex();
 }
 
 struct Sha256::Context {
@@ -57,7 +39,13 @@ std::string Sha256::Hex() {
   RELIEF_CHECK(
       EVP_DigestFinal_ex(context_->ctx, digest, &len) == 1 && len == 32,
       "OpenSSL's SHA-256 failed");
-  return ToHex(digest, len);
+  static const char kDigits[] = "0123456789abcdef";
+  std::string hex(2 * len, '0');
+  for (unsigned int i = 0; i < len; ++i) {
+    hex[2 * i] = kDigits[digest[i] >> 4];
+    hex[2 * i + 1] = kDigits[digest[i] & 0xf];
+  }
+  return hex;
 }
 
 }  // namespace relief::protocols::internal
