@@ -16,7 +16,9 @@
 //       sorting_ratio (the sorting statistics / render).
 //   BM_Geometry/scene/size:N  the geometry pass alone (internal::
 //       BuildGBuffer, or nothing for the plane contract), one thread;
-//       counter geometry_ns_per_pixel.
+//       counter geometry_ns_per_pixel. Scenes: the plane contract, a plane
+//       half a texel off it, cylinder, sphere, torus, and the built-in
+//       knot mesh (BM_Geometry only).
 //   BM_FirstRender/scene/size:N/threads:T  a render by a new Renderer (its
 //       geometry built) against a render that reuses it, alternately;
 //       counters first_ns_per_pixel, cached_ns_per_pixel and
@@ -33,6 +35,7 @@
 #include <utility>
 #include <vector>
 
+#include "relief/stimuli/builtin_meshes.h"
 #include "relief/stimuli/random_field.h"
 #include "relief/stimuli/renderer.h"
 #include "relief/stimuli/statistics.h"
@@ -175,9 +178,7 @@ BENCHMARK(BM_StatisticsVsRender)
     ->Iterations(9);
 
 // Scenes of the geometry benchmarks.
-enum Scene { kPlaneContract, kPlaneSized, kCylinder, kSphere };
-const char* const kSceneNames[] = {"plane_contract", "plane_sized", "cylinder",
-                                   "sphere"};
+enum Scene { kPlaneContract, kPlaneSized, kCylinder, kSphere, kTorus, kKnot };
 
 RenderOptions SceneOptions(Scene scene, int n, int threads) {
   RenderOptions o = PlaneContract(threads);
@@ -189,6 +190,10 @@ RenderOptions SceneOptions(Scene scene, int n, int threads) {
   if (scene == kPlaneSized) o.scene.offset_x = 0.5;
   if (scene == kCylinder) o.scene.object = ObjectKind::kCylinder;
   if (scene == kSphere) o.scene.object = ObjectKind::kSphere;
+  if (scene == kTorus) o.scene.object = ObjectKind::kTorus;
+  // The built-in trefoil knot (46,080 triangles), handed to the geometry
+  // pass as a mesh (BM_Geometry only: a Renderer reads meshes from files).
+  if (scene == kKnot) o.scene.object = ObjectKind::kMesh;
   return o;
 }
 
@@ -196,13 +201,16 @@ void BM_Geometry(benchmark::State& state, Scene scene) {
   const int n = int(state.range(0));
   const TexturePtr texture = PhotoLike(n);
   const RenderOptions o = SceneOptions(scene, n, 1);
+  std::string error;
+  const auto mesh =
+      scene == kKnot ? relief::stimuli::BuiltinMesh("knot", &error) : nullptr;
   tbb::task_arena one(1);
   std::vector<double> t;
   for (auto _ : state) {
     const double c0 = Cpu(1);
     one.execute([&] {
       auto g = relief::stimuli::internal::BuildGBuffer(
-          o.scene, n, n, texture->width(), texture->height(), nullptr);
+          o.scene, n, n, texture->width(), texture->height(), mesh.get());
       benchmark::DoNotOptimize(g.get());
     });
     t.push_back(Cpu(1) - c0);
@@ -261,6 +269,13 @@ RELIEF_GEOMETRY_BENCH(kPlaneContract);
 RELIEF_GEOMETRY_BENCH(kPlaneSized);
 RELIEF_GEOMETRY_BENCH(kCylinder);
 RELIEF_GEOMETRY_BENCH(kSphere);
+RELIEF_GEOMETRY_BENCH(kTorus);
+BENCHMARK_CAPTURE(BM_Geometry, kKnot, kKnot)
+    ->ArgNames({"size"})
+    ->Arg(256)
+    ->Arg(1024)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(7);
 
 }  // namespace
 

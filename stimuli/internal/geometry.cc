@@ -452,7 +452,7 @@ void AllocateSamples(size_t n, GBuffer* g) {
   g->texel = reinterpret_cast<uint32_t*>(g->nz + n);
 }
 
-// Spheres and cylinders mapped by their hit point, eight samples at a time
+// Analytic objects mapped by their hit point, eight samples at a time
 // where the CPU has AVX-512 (geometry_simd.h: the same bits as the scalar
 // trace below); false where the scene is not one of those.
 bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
@@ -462,12 +462,14 @@ bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
   if (ActiveIsa() != Isa::kAvx512 || scene.mapping == Mapping::kUv ||
       (scene.object != ObjectKind::kSphere &&
        scene.object != ObjectKind::kCylinder &&
-       scene.object != ObjectKind::kPlane)) {
+       scene.object != ObjectKind::kPlane &&
+       scene.object != ObjectKind::kTorus)) {
     return false;
   }
   AnalyticRow base;
   base.cylinder = scene.object == ObjectKind::kCylinder;
   base.plane = scene.object == ObjectKind::kPlane;
+  base.torus = scene.object == ObjectKind::kTorus;
   base.ortho = scene.camera == CameraKind::kOrthographic;
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) {

@@ -18,6 +18,8 @@ namespace {
 constexpr double kSphereRadius = 0.9;
 constexpr double kCylinderRadius = 0.8;
 constexpr double kCylinderHalfHeight = 0.9;
+constexpr double kTorusMajor = 0.6;
+constexpr double kTorusMinor = 0.3;
 constexpr double kInf = __builtin_inf();
 
 struct V3 {
@@ -145,6 +147,55 @@ void Plane(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
   *n = {zero, zero, Blend(Lt(d.z, zero), Set(-1.0), Set(1.0))};
 }
 
+// TorusDistance: sqrt(q^2 + p.z^2) - r with q = sqrt(p.x^2 + p.y^2) - R.
+inline __m512d TorusDistance(const V3& p) {
+  const __m512d q =
+      Sub(_mm512_sqrt_pd(Add(Mul(p.x, p.x), Mul(p.y, p.y))), Set(kTorusMajor));
+  return Sub(_mm512_sqrt_pd(Add(Mul(q, q), Mul(p.z, p.z))), Set(kTorusMinor));
+}
+
+// IntersectTorus: into the bounding sphere, then the sphere trace of each
+// lane, step for step as the scalar loop takes it (at most 1000 steps,
+// while t <= t_end, a hit where the distance falls below 1e-10); a lane
+// that stops waits, masked, for the others. The hit point and the normal
+// away from the ring where *hit.
+void Torus(const V3& o, const V3& d_in, __mmask8 lanes, __mmask8* hit, V3* p,
+           V3* n) {
+  const V3 d = Normalize(d_in);
+  constexpr double kBound = kTorusMajor + kTorusMinor + 1e-6;
+  const __m512d zero = Set(0.0);
+  const __m512d b = Dot(o, d);
+  const __m512d c = Sub(Dot(o, o), Set(kBound * kBound));
+  const __m512d disc = Sub(Mul(b, b), c);
+  // A NaN disc enters, as in the scalar code, and stops at t <= t_end.
+  __mmask8 active = lanes & __mmask8(~Lt(disc, zero));
+  const __m512d sq = _mm512_sqrt_pd(disc);
+  const __m512d nb = Neg(b);
+  const __m512d first = Sub(nb, sq);
+  // std::max(first, 0.0): 0 where first < 0, else first.
+  __m512d t = Blend(Lt(first, zero), first, zero);
+  const __m512d t_end = Add(nb, sq);
+  __mmask8 h = 0;
+  for (int i = 0; i < 1000; ++i) {
+    active &= _mm512_cmp_pd_mask(t, t_end, _CMP_LE_OQ);
+    if (active == 0) break;
+    const __m512d dist = TorusDistance(Along(o, t, d));
+    const __mmask8 done = active & Lt(dist, Set(1e-10));
+    h |= done;
+    active &= __mmask8(~done);
+    t = _mm512_mask_add_pd(t, active, t, dist);
+  }
+  *hit = h;
+  *p = Along(o, t, d);
+  const __m512d rho = _mm512_sqrt_pd(Add(Mul(p->x, p->x), Mul(p->y, p->y)));
+  const __mmask8 round = Gt(rho, zero);
+  const V3 ring = {Blend(round, Set(1.0), Div(p->x, rho)),
+                   Blend(round, zero, Div(p->y, rho)), zero};
+  const __m512d major = Set(kTorusMajor);
+  *n = Normalize({Sub(p->x, Mul(major, ring.x)), Sub(p->y, Mul(major, ring.y)),
+                  Sub(p->z, Mul(major, ring.z))});
+}
+
 // FacingNormal(rot n, d): unit, facing the viewer; -d where degenerate.
 V3 Facing(const double* rot, const V3& n_object, const V3& d) {
   V3 n = MatVec(rot, n_object);
@@ -194,7 +245,9 @@ void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
     }
     __mmask8 h = 0;
     V3 p, n;
-    if (row.plane) {
+    if (row.torus) {
+      Torus(o, d, k, &h, &p, &n);
+    } else if (row.plane) {
       Plane(o, d, &h, &p, &n);
     } else if (row.cylinder) {
       Cylinder(o, d, &h, &p, &n);

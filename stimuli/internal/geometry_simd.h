@@ -1,11 +1,11 @@
-// One row of the analytic ray trace of a sphere, a cylinder or a plane,
-// eight samples at a time (internal/geometry_avx512.cc), for the scenes
-// whose texture mapping needs only the hit point (not the uv mapping). It
-// does the same IEEE operations in the same order as the scalar code of
-// internal/geometry.cc (IntersectSphere, IntersectCylinder, IntersectPlane,
-// FacingNormal, TexelMapper, glm's dot, normalize and matrix product), so
-// that every sample gets the same bits (docs/PERFORMANCE.md "Geometry at
-// kernel speed").
+// One row of the analytic ray trace of a sphere, a cylinder, a plane or a
+// torus, eight samples at a time (internal/geometry_avx512.cc), for the
+// scenes whose texture mapping needs only the hit point (not the uv
+// mapping). It does the same IEEE operations in the same order as the
+// scalar code of internal/geometry.cc (IntersectSphere, IntersectCylinder,
+// IntersectPlane, IntersectTorus, FacingNormal, TexelMapper, glm's dot,
+// normalize and matrix product), so that every sample gets the same bits
+// (docs/PERFORMANCE.md "Geometry at kernel speed").
 #ifndef RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
 #define RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
 
@@ -15,7 +15,8 @@ namespace relief::stimuli::internal {
 
 struct AnalyticRow {
   bool cylinder = false;       // else a sphere, or
-  bool plane = false;          // a plane
+  bool plane = false;          // a plane, or
+  bool torus = false;          // a torus
   bool ortho = true;           // orthographic camera, else perspective
   double inv[9] = {};          // world to object, column-major (glm's layout)
   double rot[9] = {};          // object to world, column-major

@@ -54,8 +54,8 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
     GTEST_SKIP() << "no AVX-512 on this CPU: only the scalar trace runs";
   }
   int scenes = 0;
-  for (ObjectKind object :
-       {ObjectKind::kSphere, ObjectKind::kCylinder, ObjectKind::kPlane}) {
+  for (ObjectKind object : {ObjectKind::kSphere, ObjectKind::kCylinder,
+                            ObjectKind::kPlane, ObjectKind::kTorus}) {
     for (CameraKind camera :
          {CameraKind::kOrthographic, CameraKind::kPerspective}) {
       for (const double rx : {0.0, 25.0, 90.0, -130.0}) {
@@ -94,7 +94,7 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
       }
     }
   }
-  EXPECT_EQ(scenes, 144);
+  EXPECT_EQ(scenes, 192);
 }
 
 }  // namespace
