@@ -31,6 +31,9 @@ inline __m512d Add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
 inline __m512d Sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
 inline __m512d Mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
 inline __m512d Div(__m512d a, __m512d b) { return _mm512_div_pd(a, b); }
+// The square root (the masked form: GCC 12 warns of the plain one's
+// undefined pass-through operand once it is inlined into some callers).
+inline __m512d Sqrt(__m512d a) { return _mm512_mask_sqrt_pd(a, 0xff, a); }
 inline __m512d Neg(__m512d a) { return _mm512_xor_pd(a, Set(-0.0)); }
 inline __m512d Abs(__m512d a) { return _mm512_andnot_pd(Set(-0.0), a); }
 inline __m512d Blend(__mmask8 k, __m512d a, __m512d b) {  // k ? b : a
@@ -58,7 +61,7 @@ inline V3 MatVec(const double* m, const V3& v) {
 
 // glm::normalize: v times 1 / sqrt(dot(v, v)).
 inline V3 Normalize(const V3& v) {
-  const __m512d inv = Div(Set(1.0), _mm512_sqrt_pd(Dot(v, v)));
+  const __m512d inv = Div(Set(1.0), Sqrt(Dot(v, v)));
   return {Mul(v.x, inv), Mul(v.y, inv), Mul(v.z, inv)};
 }
 
@@ -79,7 +82,7 @@ void Sphere(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
   const __mmask8 valid =
       __mmask8(~(_mm512_cmp_pd_mask(disc, Set(0.0), _CMP_LT_OQ) |
                  _mm512_cmp_pd_mask(a, Set(0.0), _CMP_EQ_OQ)));
-  const __m512d sq = _mm512_sqrt_pd(disc);
+  const __m512d sq = Sqrt(disc);
   const __m512d q = Blend(Gt(b, Set(0.0)), Neg(Sub(b, sq)), Neg(Add(b, sq)));
   const __m512d t0 = Div(q, a);
   const __m512d t1 =
@@ -108,7 +111,7 @@ void Cylinder(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
   const __m512d disc = Sub(Mul(b, b), Mul(a, c));
   const __mmask8 side =
       Gt(a, zero) & _mm512_cmp_pd_mask(disc, zero, _CMP_GE_OQ);
-  const __m512d sq = _mm512_sqrt_pd(disc);
+  const __m512d sq = Sqrt(disc);
   const __m512d nb = Neg(b);
   const __m512d roots[2] = {Div(Sub(nb, sq), a), Div(Add(nb, sq), a)};
   for (const __m512d t : roots) {
@@ -150,44 +153,43 @@ void Plane(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
 // TorusDistance: sqrt(q^2 + p.z^2) - r with q = sqrt(p.x^2 + p.y^2) - R.
 inline __m512d TorusDistance(const V3& p) {
   const __m512d q =
-      Sub(_mm512_sqrt_pd(Add(Mul(p.x, p.x), Mul(p.y, p.y))), Set(kTorusMajor));
-  return Sub(_mm512_sqrt_pd(Add(Mul(q, q), Mul(p.z, p.z))), Set(kTorusMinor));
+      Sub(Sqrt(Add(Mul(p.x, p.x), Mul(p.y, p.y))), Set(kTorusMajor));
+  return Sub(Sqrt(Add(Mul(q, q), Mul(p.z, p.z))), Set(kTorusMinor));
 }
 
-// IntersectTorus: into the bounding sphere, then the sphere trace of each
-// lane, step for step as the scalar loop takes it (at most 1000 steps,
-// while t <= t_end, a hit where the distance falls below 1e-10); a lane
-// that stops waits, masked, for the others. The hit point and the normal
-// away from the ring where *hit.
-void Torus(const V3& o, const V3& d_in, __mmask8 lanes, __mmask8* hit, V3* p,
-           V3* n) {
-  const V3 d = Normalize(d_in);
+// IntersectTorus, before its loop: the normalised direction, and the lanes
+// that enter the bounding sphere with t <= t_end, at t, until t_end. A NaN
+// disc enters, as in the scalar code, and fails t <= t_end.
+struct TorusStart {
+  V3 d;
+  __m512d t, t_end;
+  __mmask8 enter;
+};
+TorusStart StartTorus(const V3& o, const V3& d_in, __mmask8 lanes) {
+  TorusStart s;
+  s.d = Normalize(d_in);
   constexpr double kBound = kTorusMajor + kTorusMinor + 1e-6;
   const __m512d zero = Set(0.0);
-  const __m512d b = Dot(o, d);
+  const __m512d b = Dot(o, s.d);
   const __m512d c = Sub(Dot(o, o), Set(kBound * kBound));
   const __m512d disc = Sub(Mul(b, b), c);
-  // A NaN disc enters, as in the scalar code, and stops at t <= t_end.
-  __mmask8 active = lanes & __mmask8(~Lt(disc, zero));
-  const __m512d sq = _mm512_sqrt_pd(disc);
+  const __m512d sq = Sqrt(disc);
   const __m512d nb = Neg(b);
   const __m512d first = Sub(nb, sq);
   // std::max(first, 0.0): 0 where first < 0, else first.
-  __m512d t = Blend(Lt(first, zero), first, zero);
-  const __m512d t_end = Add(nb, sq);
-  __mmask8 h = 0;
-  for (int i = 0; i < 1000; ++i) {
-    active &= _mm512_cmp_pd_mask(t, t_end, _CMP_LE_OQ);
-    if (active == 0) break;
-    const __m512d dist = TorusDistance(Along(o, t, d));
-    const __mmask8 done = active & Lt(dist, Set(1e-10));
-    h |= done;
-    active &= __mmask8(~done);
-    t = _mm512_mask_add_pd(t, active, t, dist);
-  }
-  *hit = h;
+  s.t = Blend(Lt(first, zero), first, zero);
+  s.t_end = Add(nb, sq);
+  s.enter = lanes & __mmask8(~Lt(disc, zero)) &
+            _mm512_cmp_pd_mask(s.t, s.t_end, _CMP_LE_OQ);
+  return s;
+}
+
+// IntersectTorus after its loop: the hit point at t and its normal, away
+// from the ring.
+void FinishTorus(const V3& o, const V3& d, __m512d t, V3* p, V3* n) {
+  const __m512d zero = Set(0.0);
   *p = Along(o, t, d);
-  const __m512d rho = _mm512_sqrt_pd(Add(Mul(p->x, p->x), Mul(p->y, p->y)));
+  const __m512d rho = Sqrt(Add(Mul(p->x, p->x), Mul(p->y, p->y)));
   const __mmask8 round = Gt(rho, zero);
   const V3 ring = {Blend(round, Set(1.0), Div(p->x, rho)),
                    Blend(round, zero, Div(p->y, rho)), zero};
@@ -199,7 +201,7 @@ void Torus(const V3& o, const V3& d_in, __mmask8 lanes, __mmask8* hit, V3* p,
 // FacingNormal(rot n, d): unit, facing the viewer; -d where degenerate.
 V3 Facing(const double* rot, const V3& n_object, const V3& d) {
   V3 n = MatVec(rot, n_object);
-  const __m512d len = _mm512_sqrt_pd(Dot(n, n));
+  const __m512d len = Sqrt(Dot(n, n));
   const __mmask8 ok = Gt(len, Set(1e-20)) & Lt(len, Set(kInf));
   n = {Div(n.x, len), Div(n.y, len), Div(n.z, len)};
   const __mmask8 flip = Gt(Dot(n, d), Set(0.0));
@@ -223,53 +225,122 @@ inline __m512i WrapIndex(__m512d coord, int n) {
   return _mm512_mask_blend_epi64(inside, wrapped, _mm512_cvttpd_epi64(f));
 }
 
+// The ray of the samples [x, x + 8) of the row (lanes k): its origin and
+// direction in object space, and its world direction.
+__attribute__((always_inline)) inline void RowRays(const AnalyticRow& row,
+                                                   int x, __mmask8 k, V3* o,
+                                                   V3* d, V3* d_world) {
+  const __m512d qx = _mm512_maskz_loadu_pd(k, row.qx + x);
+  const __m512d qy = Set(row.qy);
+  if (row.ortho) {
+    *o = MatVec(row.inv, V3{qx, qy, Set(10.0)});
+    *d = {Set(row.d_object[0]), Set(row.d_object[1]), Set(row.d_object[2])};
+    *d_world = {Set(0.0), Set(0.0), Set(-1.0)};
+  } else {
+    const __m512d zero = Set(0.0);
+    *o = MatVec(row.inv, V3{zero, zero, Set(row.distance)});
+    *d_world = Normalize({qx, qy, Set(-row.distance)});
+    *d = MatVec(row.inv, *d_world);
+  }
+}
+
+// Samples [x, x + 8) of the row (lanes k) out: where h, the texel of the hit
+// point p and the facing normal of n; elsewhere ~0.
+__attribute__((always_inline)) inline void StoreSamples(
+    const AnalyticRow& row, int x, __mmask8 k, __mmask8 h, const V3& p,
+    const V3& n, const V3& d_world, uint32_t* texel, float* nx, float* ny,
+    float* nz) {
+  const V3 f = Facing(row.rot, n, d_world);
+  // TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
+  // y = (1 - p.y) per_unit + oy.
+  const __m512d tx =
+      Add(Mul(Add(p.x, Set(row.aspect)), Set(row.per_unit)), Set(row.ox));
+  const __m512d ty =
+      Add(Mul(Sub(Set(1.0), p.y), Set(row.per_unit)), Set(row.oy));
+  const __m512i index = _mm512_add_epi64(
+      _mm512_mullo_epi64(WrapIndex(ty, row.th), _mm512_set1_epi64(row.tw)),
+      WrapIndex(tx, row.tw));
+  const __m256i t = _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
+                                            _mm512_cvtepi64_epi32(index));
+  _mm256_mask_storeu_epi32(texel + x, k, t);
+  _mm256_mask_storeu_ps(nx + x, k, _mm512_cvtpd_ps(f.x));
+  _mm256_mask_storeu_ps(ny + x, k, _mm512_cvtpd_ps(f.y));
+  _mm256_mask_storeu_ps(nz + x, k, _mm512_cvtpd_ps(f.z));
+}
+
+inline __mmask8 RowLanes(int w, int x) {
+  const int left = w - x;
+  return left >= 8 ? 0xff : __mmask8((1u << left) - 1);
+}
+
+// The torus row, 32 samples at a time: four vectors of eight traced
+// together, so that four chains of square roots are in flight (one chain
+// waits on its square roots' latency; four were the fastest of 1 to 8 on
+// the benchmark, docs/PERFORMANCE.md "Geometry at kernel speed"). Each lane
+// takes the scalar loop's steps (at most 1000, while t <= t_end, a hit
+// where the distance falls below 1e-10); a lane that stops waits, masked,
+// for the others.
+void TorusRow(const AnalyticRow& row, uint32_t* texel, float* nx, float* ny,
+              float* nz) {
+  constexpr int kSets = 4;
+  for (int x0 = 0; x0 < row.w; x0 += 8 * kSets) {
+    __mmask8 k[kSets], live[kSets], hit[kSets] = {};
+    V3 o[kSets], d_world[kSets];
+    TorusStart s[kSets];
+    for (int j = 0; j < kSets; ++j) {
+      const int x = x0 + 8 * j;
+      k[j] = x < row.w ? RowLanes(row.w, x) : 0;
+      V3 d_in;
+      RowRays(row, x < row.w ? x : x0, k[j], &o[j], &d_in, &d_world[j]);
+      s[j] = StartTorus(o[j], d_in, k[j]);
+      live[j] = s[j].enter;
+    }
+    for (int i = 0; i < 1000; ++i) {
+      __mmask8 any = 0;
+      for (int j = 0; j < kSets; ++j) {
+        live[j] &= _mm512_cmp_pd_mask(s[j].t, s[j].t_end, _CMP_LE_OQ);
+        any |= live[j];
+      }
+      if (any == 0) break;
+      for (int j = 0; j < kSets; ++j) {
+        const __m512d dist = TorusDistance(Along(o[j], s[j].t, s[j].d));
+        const __mmask8 done = live[j] & Lt(dist, Set(1e-10));
+        hit[j] |= done;
+        live[j] &= __mmask8(~done);
+        s[j].t = _mm512_mask_add_pd(s[j].t, live[j], s[j].t, dist);
+      }
+    }
+    for (int j = 0; j < kSets && k[j] != 0; ++j) {
+      V3 p, n;
+      FinishTorus(o[j], s[j].d, s[j].t, &p, &n);
+      StoreSamples(row, x0 + 8 * j, k[j], hit[j], p, n, d_world[j], texel, nx,
+                   ny, nz);
+    }
+  }
+}
+
 }  // namespace
 
 void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
                             float* ny, float* nz) {
+  if (row.torus) {
+    TorusRow(row, texel, nx, ny, nz);
+    return;
+  }
   for (int x = 0; x < row.w; x += 8) {
-    const int left = row.w - x;
-    const __mmask8 k = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
-    const __m512d qx = _mm512_maskz_loadu_pd(k, row.qx + x);
-    const __m512d qy = Set(row.qy);
+    const __mmask8 k = RowLanes(row.w, x);
     V3 o, d, d_world;
-    if (row.ortho) {
-      o = MatVec(row.inv, V3{qx, qy, Set(10.0)});
-      d = {Set(row.d_object[0]), Set(row.d_object[1]), Set(row.d_object[2])};
-      d_world = {Set(0.0), Set(0.0), Set(-1.0)};
-    } else {
-      const __m512d zero = Set(0.0);
-      o = MatVec(row.inv, V3{zero, zero, Set(row.distance)});
-      d_world = Normalize({qx, qy, Set(-row.distance)});
-      d = MatVec(row.inv, d_world);
-    }
+    RowRays(row, x, k, &o, &d, &d_world);
     __mmask8 h = 0;
     V3 p, n;
-    if (row.torus) {
-      Torus(o, d, k, &h, &p, &n);
-    } else if (row.plane) {
+    if (row.plane) {
       Plane(o, d, &h, &p, &n);
     } else if (row.cylinder) {
       Cylinder(o, d, &h, &p, &n);
     } else {
       Sphere(o, d, &h, &p, &n);
     }
-    const V3 f = Facing(row.rot, n, d_world);
-    // TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
-    // y = (1 - p.y) per_unit + oy.
-    const __m512d tx =
-        Add(Mul(Add(p.x, Set(row.aspect)), Set(row.per_unit)), Set(row.ox));
-    const __m512d ty =
-        Add(Mul(Sub(Set(1.0), p.y), Set(row.per_unit)), Set(row.oy));
-    const __m512i index = _mm512_add_epi64(
-        _mm512_mullo_epi64(WrapIndex(ty, row.th), _mm512_set1_epi64(row.tw)),
-        WrapIndex(tx, row.tw));
-    const __m256i t = _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
-                                              _mm512_cvtepi64_epi32(index));
-    _mm256_mask_storeu_epi32(texel + x, k, t);
-    _mm256_mask_storeu_ps(nx + x, k, _mm512_cvtpd_ps(f.x));
-    _mm256_mask_storeu_ps(ny + x, k, _mm512_cvtpd_ps(f.y));
-    _mm256_mask_storeu_ps(nz + x, k, _mm512_cvtpd_ps(f.z));
+    StoreSamples(row, x, k, h, p, n, d_world, texel, nx, ny, nz);
   }
 }
 
