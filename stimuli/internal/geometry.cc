@@ -6,6 +6,7 @@
 
 #include <sys/mman.h>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -272,14 +273,26 @@ dvec3 FacingNormal(dvec3 n, const dvec3& ray_dir) {
   return n;
 }
 
+// Rows of the sample grid a mesh is rasterized in at a time: each band
+// keeps its own depth buffer and winning triangles (12 bytes a sample, in
+// the caches) and is rasterized by one task.
+constexpr int kMeshBandRows = 16;
+
+// The mesh rasterized: per sample, the nearest triangle whose barycentric
+// weights at the sample's centre are all non-negative (the first of equal
+// depths, in the mesh's order), and its interpolated normal and texel.
+// The bands of kMeshBandRows rows are rasterized in parallel, each over
+// the triangles that reach it in the mesh's order, so that each sample
+// sees the triangles in the same order as a whole-frame pass would. The
+// attributes are computed once per sample, for its final triangle, from
+// the same weights as the depth test's (docs/PERFORMANCE.md "Geometry at
+// kernel speed").
 void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
                    const TexelMapper& mapper, Frame* frame) {
   const size_t nv = mesh.positions.size();
-  std::vector<dvec3> world(nv);
   std::vector<double> sx(nv), sy(nv), w(nv);
   for (size_t i = 0; i < nv; ++i) {
-    world[i] = rot * dvec3(mesh.positions[i]);
-    const dvec3& p = world[i];
+    const dvec3 p = rot * dvec3(mesh.positions[i]);
     double x = p.x, y = p.y;
     if (cam.kind == CameraKind::kPerspective) {
       w[i] = cam.distance - p.z;  // distance along the view axis
@@ -291,10 +304,16 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
     sx[i] = (x / cam.aspect + 1.0) * 0.5 * cam.w;
     sy[i] = (1.0 - y) * 0.5 * cam.h;
   }
-  std::vector<double> depth(size_t(frame->w) * frame->h,
-                            std::numeric_limits<double>::infinity());
-  std::fill_n(frame->texel, depth.size(), kNoHit);
   const bool persp = cam.kind == CameraKind::kPerspective;
+  // The triangles that can cover a sample, in the mesh's order, with their
+  // sample bounding boxes.
+  struct Triangle {
+    MeshTriangle at;  // corners, depths, area
+    uint32_t i0, i1, i2;
+    int x0, x1, y0, y1;
+  };
+  std::vector<Triangle> tris;
+  tris.reserve(mesh.indices.size() / 3);
   for (size_t f = 0; f + 2 < mesh.indices.size(); f += 3) {
     const uint32_t i0 = mesh.indices[f], i1 = mesh.indices[f + 1],
                    i2 = mesh.indices[f + 2];
@@ -310,43 +329,143 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
         std::max(0, int(std::floor(std::min({sy[i0], sy[i1], sy[i2]}))));
     const int y1 = std::min(frame->h - 1,
                             int(std::ceil(std::max({sy[i0], sy[i1], sy[i2]}))));
-    for (int py = y0; py <= y1; ++py) {
-      for (int px = x0; px <= x1; ++px) {
-        const double cx = px + 0.5, cy = py + 0.5;
-        double b0 =
-            ((sx[i1] - cx) * (sy[i2] - cy) - (sx[i2] - cx) * (sy[i1] - cy)) /
-            area;
-        double b1 =
-            ((sx[i2] - cx) * (sy[i0] - cy) - (sx[i0] - cx) * (sy[i2] - cy)) /
-            area;
-        double b2 = 1.0 - b0 - b1;
-        if (b0 < 0 || b1 < 0 || b2 < 0) continue;
-        if (persp) {  // perspective-correct weights
-          b0 /= w[i0];
-          b1 /= w[i1];
-          b2 /= w[i2];
-          const double sum = b0 + b1 + b2;
-          b0 /= sum;
-          b1 /= sum;
-          b2 /= sum;
-        }
-        const double z = b0 * w[i0] + b1 * w[i1] + b2 * w[i2];
-        const size_t idx = size_t(py) * frame->w + px;
-        if (!(z < depth[idx])) continue;
-        depth[idx] = z;
-        Surface s;
-        s.p = b0 * dvec3(mesh.positions[i0]) + b1 * dvec3(mesh.positions[i1]) +
-              b2 * dvec3(mesh.positions[i2]);
-        s.n = b0 * dvec3(mesh.normals[i0]) + b1 * dvec3(mesh.normals[i1]) +
-              b2 * dvec3(mesh.normals[i2]);
-        s.uv = b0 * dvec2(mesh.uvs[i0]) + b1 * dvec2(mesh.uvs[i1]) +
-               b2 * dvec2(mesh.uvs[i2]);
-        dvec3 o{0.0}, d{0.0};
-        cam.Ray(cx, cy, &o, &d);
-        frame->Set(idx, FacingNormal(rot * s.n, d), mapper(s));
+    if (x0 > x1 || y0 > y1) continue;
+    tris.push_back({{{sx[i0], sx[i1], sx[i2]},
+                     {sy[i0], sy[i1], sy[i2]},
+                     {w[i0], w[i1], w[i2]},
+                     area},
+                    i0,
+                    i1,
+                    i2,
+                    x0,
+                    x1,
+                    y0,
+                    y1});
+  }
+  // Each band's triangles, in order (a counting sort by band). Where the
+  // triangles are large enough that these lists would hold more than 8
+  // entries a triangle (a hostile mesh of screen-sized triangles), every
+  // band goes through the whole list instead and skips the triangles that
+  // miss its rows: the same order, in memory proportional to the mesh.
+  const int bands = (frame->h + kMeshBandRows - 1) / kMeshBandRows;
+  size_t pairs = 0;
+  for (const Triangle& t : tris) {
+    pairs += size_t(t.y1 / kMeshBandRows - t.y0 / kMeshBandRows + 1);
+  }
+  const bool listed = pairs <= 8 * tris.size();
+  std::vector<size_t> first(size_t(bands) + 1, 0);
+  std::vector<uint32_t> band_tris;
+  if (listed) {
+    for (const Triangle& t : tris) {
+      for (int b = t.y0 / kMeshBandRows; b <= t.y1 / kMeshBandRows; ++b) {
+        ++first[size_t(b) + 1];
+      }
+    }
+    for (int b = 0; b < bands; ++b) first[size_t(b) + 1] += first[size_t(b)];
+    band_tris.resize(pairs);
+    std::vector<size_t> at(first.begin(), first.end() - 1);
+    for (uint32_t k = 0; k < tris.size(); ++k) {
+      const Triangle& t = tris[k];
+      for (int b = t.y0 / kMeshBandRows; b <= t.y1 / kMeshBandRows; ++b) {
+        band_tris[at[size_t(b)]++] = k;
       }
     }
   }
+  // The barycentric weights of sample (px, py) in triangle t, perspective
+  // corrected; false where the sample is outside. The depth test and the
+  // attributes use this one computation.
+  auto weights = [&](const MeshTriangle& t, int px, int py, double* b) {
+    const double cx = px + 0.5, cy = py + 0.5;
+    double b0 =
+        ((t.sx[1] - cx) * (t.sy[2] - cy) - (t.sx[2] - cx) * (t.sy[1] - cy)) /
+        t.area;
+    double b1 =
+        ((t.sx[2] - cx) * (t.sy[0] - cy) - (t.sx[0] - cx) * (t.sy[2] - cy)) /
+        t.area;
+    double b2 = 1.0 - b0 - b1;
+    if (b0 < 0 || b1 < 0 || b2 < 0) return false;
+    if (persp) {  // perspective-correct weights
+      b0 /= t.w[0];
+      b1 /= t.w[1];
+      b2 /= t.w[2];
+      const double sum = b0 + b1 + b2;
+      b0 /= sum;
+      b1 /= sum;
+      b2 /= sum;
+    }
+    b[0] = b0;
+    b[1] = b1;
+    b[2] = b2;
+    return true;
+  };
+  // Eight samples at a time where the CPU has AVX-512 (geometry_simd.h:
+  // the same weights, depths and winners).
+  const bool simd = ActiveIsa() == Isa::kAvx512;
+  constexpr uint32_t kNone = ~uint32_t{0};
+  struct Band {
+    std::vector<double> depth;
+    std::vector<uint32_t> tri;
+  };
+  tbb::enumerable_thread_specific<Band> scratch;
+  tbb::parallel_for(0, bands, [&](int band) {
+    const int r0 = band * kMeshBandRows;
+    const int r1 = std::min(frame->h, r0 + kMeshBandRows);
+    const size_t fw = size_t(frame->w);
+    const size_t n = size_t(r1 - r0) * fw;
+    Band& mine = scratch.local();
+    mine.depth.assign(n, std::numeric_limits<double>::infinity());
+    mine.tri.assign(n, kNone);
+    const size_t j0 = listed ? first[size_t(band)] : 0;
+    const size_t j1 = listed ? first[size_t(band) + 1] : tris.size();
+    for (size_t j = j0; j < j1; ++j) {
+      const uint32_t k = listed ? band_tris[j] : uint32_t(j);
+      const Triangle& t = tris[k];
+      if (t.y1 < r0 || t.y0 >= r1) continue;
+      for (int py = std::max(t.y0, r0); py <= std::min(t.y1, r1 - 1); ++py) {
+        const size_t row = size_t(py - r0) * fw;
+        if (simd) {
+          DepthTestRowAvx512(t.at, persp, py, t.x0, t.x1, k,
+                             mine.depth.data() + row, mine.tri.data() + row);
+          continue;
+        }
+        for (int px = t.x0; px <= t.x1; ++px) {
+          double b[3] = {0.0, 0.0, 0.0};
+          if (!weights(t.at, px, py, b)) continue;
+          const double z =
+              b[0] * t.at.w[0] + b[1] * t.at.w[1] + b[2] * t.at.w[2];
+          if (!(z < mine.depth[row + px])) continue;
+          mine.depth[row + px] = z;
+          mine.tri[row + px] = k;
+        }
+      }
+    }
+    for (int py = r0; py < r1; ++py) {
+      const size_t row = size_t(py - r0) * fw;
+      for (int px = 0; px < frame->w; ++px) {
+        const size_t idx = size_t(py) * fw + px;
+        const uint32_t k = mine.tri[row + px];
+        if (k == kNone) {
+          frame->texel[idx] = kNoHit;
+          continue;
+        }
+        const Triangle& t = tris[k];
+        double b[3] = {0.0, 0.0, 0.0};
+        weights(t.at, px, py, b);  // true: it passed the same test
+        const uint32_t i0 = t.i0, i1 = t.i1, i2 = t.i2;
+        Surface s;
+        s.p = b[0] * dvec3(mesh.positions[i0]) +
+              b[1] * dvec3(mesh.positions[i1]) +
+              b[2] * dvec3(mesh.positions[i2]);
+        s.n = b[0] * dvec3(mesh.normals[i0]) + b[1] * dvec3(mesh.normals[i1]) +
+              b[2] * dvec3(mesh.normals[i2]);
+        s.uv = b[0] * dvec2(mesh.uvs[i0]) + b[1] * dvec2(mesh.uvs[i1]) +
+               b[2] * dvec2(mesh.uvs[i2]);
+        dvec3 o{0.0}, d{0.0};
+        cam.Ray(px + 0.5, py + 0.5, &o, &d);
+        frame->Set(idx, FacingNormal(rot * s.n, d), mapper(s));
+      }
+    }
+  });
 }
 
 }  // namespace

@@ -5,7 +5,8 @@
 // scalar code of internal/geometry.cc (IntersectSphere, IntersectCylinder,
 // IntersectPlane, IntersectTorus, FacingNormal, TexelMapper, glm's dot,
 // normalize and matrix product), so that every sample gets the same bits
-// (docs/PERFORMANCE.md "Geometry at kernel speed").
+// (docs/PERFORMANCE.md "Geometry at kernel speed"). The same for the depth
+// test of a mesh's triangles.
 #ifndef RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
 #define RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
 
@@ -35,6 +36,21 @@ struct AnalyticRow {
 // the unit world normal facing the viewer, as floats.
 void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
                             float* ny, float* nz);
+
+// A mesh triangle in sample coordinates (geometry.cc RasterizeMesh): its
+// corners, their distances along the view axis, twice its signed area.
+struct MeshTriangle {
+  double sx[3], sy[3], w[3];
+  double area;
+};
+
+// The depth test of `t` over samples [x0, x1] of sample row py, eight at a
+// time, with the scalar code's weights and depth in the same IEEE
+// operations: where a sample is inside (every weight non-negative) and
+// nearer than depth[x], depth[x] becomes its depth and winner[x] becomes k.
+// `perspective`: the weights perspective corrected.
+void DepthTestRowAvx512(const MeshTriangle& t, bool perspective, int py, int x0,
+                        int x1, uint32_t k, double* depth, uint32_t* winner);
 
 }  // namespace relief::stimuli::internal
 

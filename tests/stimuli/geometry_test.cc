@@ -1,15 +1,18 @@
-// The geometry pass's AVX-512 trace of spheres, cylinders and planes (off
-// the plane contract) against its
-// scalar trace (docs/PERFORMANCE.md "Geometry at kernel speed"): the same
-// samples hit, with the same texel and the same normal bits, and the same
-// spans and coverage, over cameras, rotations, sizes, supersampling, texture
-// scales and offsets.
+// The geometry pass's AVX-512 trace of spheres, cylinders, planes (off the
+// plane contract) and tori, and its AVX-512 depth test of meshes, against
+// the scalar code (docs/PERFORMANCE.md "Geometry at kernel speed"): the
+// same samples hit, with the same texel and the same normal bits, and the
+// same spans and coverage, over cameras, rotations, sizes, supersampling,
+// texture scales and offsets. And the mesh rasterizer's order: the first of
+// equal depths wins, in the mesh's order, across its bands of rows.
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <string>
 #include <vector>
 
+#include "relief/stimuli/builtin_meshes.h"
+#include "relief/stimuli/mesh.h"
 #include "relief/stimuli/scene.h"
 #include "stimuli/internal/geometry.h"
 #include "stimuli/internal/kernels.h"
@@ -20,10 +23,11 @@ namespace {
 using internal::GBuffer;
 using internal::Isa;
 
-std::shared_ptr<const GBuffer> Build(const SceneOptions& scene, Isa isa) {
+std::shared_ptr<const GBuffer> Build(const SceneOptions& scene, Isa isa,
+                                     const Mesh* mesh = nullptr) {
   internal::SetActiveIsa(isa);
-  auto g = internal::BuildGBuffer(scene, scene.width, scene.height, 256, 128,
-                                  nullptr);
+  auto g =
+      internal::BuildGBuffer(scene, scene.width, scene.height, 256, 128, mesh);
   internal::SetActiveIsa(Isa::kAvx512);
   return g;
 }
@@ -95,6 +99,117 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
     }
   }
   EXPECT_EQ(scenes, 192);
+}
+
+TEST(GeometryTest, VectorDepthTestEqualsScalarDepthTest) {
+  if (internal::BestIsa() != Isa::kAvx512) {
+    GTEST_SKIP() << "no AVX-512 on this CPU: only the scalar test runs";
+  }
+  std::string error;
+  const auto knot = BuiltinMesh("knot", &error);
+  ASSERT_TRUE(knot) << error;
+  int scenes = 0;
+  for (CameraKind camera :
+       {CameraKind::kOrthographic, CameraKind::kPerspective}) {
+    for (const double rx : {0.0, 25.0, -130.0}) {
+      for (const double ry : {0.0, 40.0}) {
+        for (const int ss : {1, 3}) {
+          for (Mapping mapping : {Mapping::kOrthographic, Mapping::kUv}) {
+            SceneOptions scene;
+            scene.object = ObjectKind::kMesh;
+            scene.mesh_path = "knot";
+            scene.camera = camera;
+            scene.fov_deg = rx == 25.0 ? 70.0 : 30.0;
+            scene.rotate_x_deg = rx;
+            scene.rotate_y_deg = ry;
+            scene.supersample = ss;
+            scene.mapping = mapping;
+            scene.width = 61 + int(rx == 25.0) * 40;
+            scene.height = 47 + int(ry == 40.0) * 13;
+            const std::string what =
+                std::to_string(int(camera)) + " rx " + std::to_string(rx) +
+                " ry " + std::to_string(ry) + " ss " + std::to_string(ss) +
+                " mapping " + std::to_string(int(mapping));
+            const auto vector = Build(scene, Isa::kAvx512, knot.get());
+            const auto scalar = Build(scene, Isa::kScalar, knot.get());
+            ASSERT_FALSE(vector->spans.empty()) << what;
+            ExpectSame(*vector, *scalar, what);
+            ++scenes;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(scenes, 48);
+}
+
+// A square facing the camera drawn twice, as the same two triangles with
+// a uv of each copy's own, and a smaller square nearer the camera drawn
+// last. Each sample shows the nearest triangle and, of equal depths, the
+// first in the mesh's order (the copies' weights and depths are the same
+// bits), in every band of rows, on every ISA, with and without the bands'
+// lists of triangles.
+TEST(GeometryTest, MeshNearestThenFirstOfEqualDepthsWins) {
+  // Texel columns 40, 200 and 120 of the 256 x 128 texture Build uses, at
+  // their centres, all in row 63.
+  constexpr float kV = (64 + 0.5f) / 128;
+  auto u_of = [](int column) { return (column + 0.5f) / 256; };
+  auto texel = [](int column) { return uint32_t(63 * 256 + column); };
+  auto square = [&](Mesh* m, float half, float z, int column) {
+    const uint32_t base = uint32_t(m->positions.size());
+    for (const auto& [x, y] : {std::pair{-half, -half},
+                               {half, -half},
+                               {half, half},
+                               {-half, half}}) {
+      m->positions.push_back({x, y, z});
+      m->normals.push_back({0.0f, 0.0f, 1.0f});
+      m->uvs.push_back({u_of(column), kV});
+    }
+    for (uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) m->indices.push_back(base + k);
+  };
+  SceneOptions scene;
+  scene.object = ObjectKind::kMesh;
+  scene.mesh_path = "squares";
+  scene.mapping = Mapping::kUv;
+  // 64 x 64: four bands of rows, each with its list of triangles; 512 x
+  // 512: 32 bands, where the lists would be longer than the mesh, so that
+  // each band goes through every triangle.
+  for (const int n : {64, 512}) {
+    scene.width = n;
+    scene.height = n;
+    for (Isa isa : {Isa::kScalar, Isa::kAvx512}) {
+      if (isa == Isa::kAvx512 && internal::BestIsa() != Isa::kAvx512) continue;
+      for (const int first : {40, 200}) {
+        Mesh m;
+        square(&m, 0.8f, 0.0f, first);
+        square(&m, 0.8f, 0.0f, first == 40 ? 200 : 40);
+        square(&m, 0.3f, 0.1f, 120);
+        const auto g = Build(scene, isa, &m);
+        size_t near = 0, far = 0;
+        for (const internal::Span& span : g->spans) {
+          for (int i = 0; i < span.count; ++i) {
+            // The sample's point on the z = 0 plane, in object units.
+            const double x = (span.x0 + i + 0.5) / n * 2 - 1;
+            const double y = 1 - (span.row + 0.5) / n * 2;
+            const uint32_t t = g->texel[span.first + size_t(i)];
+            const std::string at = std::to_string(n) + " isa " +
+                                   std::to_string(int(isa)) + " sample " +
+                                   std::to_string(span.x0 + i) + "," +
+                                   std::to_string(span.row);
+            if (std::abs(x) < 0.25 && std::abs(y) < 0.25) {
+              ASSERT_EQ(t, texel(120)) << at;
+              ++near;
+            } else if (std::abs(x) > 0.35 || std::abs(y) > 0.35) {
+              ASSERT_EQ(t, texel(first)) << at;
+              ++far;
+            }
+          }
+        }
+        EXPECT_GT(near, size_t(n) * n / 20);
+        EXPECT_GT(far, size_t(n) * n / 3);
+      }
+    }
+  }
 }
 
 }  // namespace
