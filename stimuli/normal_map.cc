@@ -2,7 +2,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -10,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "internal/threads.h"
 #include "relief/base/check.h"
 #include "relief/base/format.h"
 
@@ -19,16 +19,6 @@ namespace {
 
 // Six significant digits (printf's %g), for names and messages.
 std::string Num(double v) { return FormatSignificant(v, 6); }
-
-template <typename F>
-void RunWithThreads(int threads, F&& f) {
-  if (threads > 0) {
-    tbb::task_arena arena(threads);
-    arena.execute(f);
-  } else {
-    f();
-  }
-}
 
 // Bilinear height of the periodic field at column x, row r (file order;
 // both in texels, any real value).
@@ -205,7 +195,7 @@ bool NormalMapRenderer::Render(const NormalMapOptions& options,
   // Blocked where H > cot theta, tested as H sin theta > cos theta.
   const float st = float(sin_theta), ct = float(cos_theta);
   std::atomic<int64_t> attached{0}, cast{0};
-  RunWithThreads(options.threads == 1 ? 0 : options.threads, [&] {
+  internal::RunWithThreads(options.threads == 1 ? 0 : options.threads, [&] {
     auto rows = [&](int begin, int end) {
       int64_t a = 0, c = 0;
       for (size_t i = size_t(begin) * n; i < size_t(end) * n; ++i) {

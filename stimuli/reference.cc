@@ -2,7 +2,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
@@ -11,6 +10,7 @@
 #include <mutex>
 
 #include "internal/shadow.h"
+#include "internal/threads.h"
 #include "relief/base/check.h"
 #include "relief/base/format.h"
 #include "relief/stimuli/random_field.h"
@@ -142,16 +142,6 @@ double DirectAt(const MarchView& v, const std::vector<double>& direct, int c0,
   return a + f * (b - a);
 }
 
-template <typename F>
-void RunWithThreads(int threads, F&& f) {
-  if (threads > 0) {
-    tbb::task_arena arena(threads);
-    arena.execute(f);
-  } else {
-    f();
-  }
-}
-
 // The irradiance of sample (col, row): the light's (`direct`), the sky's
 // through the hemisphere rays that escape, and one bounce of the light from
 // where the others hit.
@@ -234,7 +224,7 @@ std::vector<double> Irradiance(const Prepared& p,
   std::vector<double> total(size_t(n) * n);
   const double lo = p.min_height, hi = p.max_height;
   const double ray_top = hi + internal::BoundMargin(lo, hi, 4.0 * n);
-  RunWithThreads(options.threads, [&] {
+  internal::RunWithThreads(options.threads, [&] {
     tbb::parallel_for(0, n, [&](int row) {
       for (int col = 0; col < n; ++col) {
         total[size_t(row) * n + col] =
@@ -493,7 +483,7 @@ void ReferenceRenderer::Impl::ShadowPass(const Prepared& p,
   w.fused = bound && w.view.m == 0.0 && !w.view.transposed;
   w.fast = bound && !w.fused;
   std::atomic<int64_t> attached{0}, cast{0}, steps{0}, cleared{0}, full{0};
-  RunWithThreads(options.threads, [&] {
+  internal::RunWithThreads(options.threads, [&] {
     if (w.fast) internal::SweepBounds(w.view, lo, hi, w.margin, &sweep);
     w.t_top = w.fused ? internal::SweepTop(w.view, lo, hi, w.margin) : 0;
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 4),

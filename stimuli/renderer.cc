@@ -12,6 +12,7 @@
 #include "internal/kernels.h"
 #include "internal/level_statistics.h"
 #include "internal/level_values.h"
+#include "internal/threads.h"
 #include "relief/base/check.h"
 #include "relief/base/stage_timer.h"
 #include "relief/stimuli/mesh.h"
@@ -183,7 +184,8 @@ void ParallelRanges(int threads, size_t count, size_t grain, const Body& body) {
 // The geometry of `scene`: the cached one when only light, mode or
 // background changed since the last render (key in *cached_key).
 bool CachedGeometry(const SceneOptions& scene, int width, int height,
-                    const Texture& texture, std::string* cached_key,
+                    int threads, const Texture& texture,
+                    std::string* cached_key,
                     std::shared_ptr<const internal::GBuffer>* cached,
                     std::shared_ptr<const internal::GBuffer>* g, Caches* caches,
                     std::string* error) {
@@ -200,8 +202,11 @@ bool CachedGeometry(const SceneOptions& scene, int width, int height,
     if (!mesh) return false;
   }
   ::relief::ScopedStage stage("geometry");
-  *g = internal::BuildGBuffer(scene, width, height, texture.width(),
-                              texture.height(), mesh.get());
+  // On the render's threads, as the shading pass.
+  internal::RunWithThreads(threads, [&] {
+    *g = internal::BuildGBuffer(scene, width, height, texture.width(),
+                                texture.height(), mesh.get());
+  });
   *cached = *g;
   *cached_key = key;
   return true;
@@ -371,8 +376,9 @@ bool Renderer::Render(const TexturePtr& texture, const RenderOptions& options,
   }
 
   std::shared_ptr<const internal::GBuffer> g;
-  if (!CachedGeometry(scene, width, height, *texture, &impl_->geometry_key,
-                      &impl_->gbuffer, &g, impl_->caches, error)) {
+  if (!CachedGeometry(scene, width, height, options.threads, *texture,
+                      &impl_->geometry_key, &impl_->gbuffer, &g, impl_->caches,
+                      error)) {
     return false;
   }
 
