@@ -307,13 +307,13 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
   const bool persp = cam.kind == CameraKind::kPerspective;
   // The triangles that can cover a sample, in the mesh's order, with their
   // sample bounding boxes.
-  struct Triangle {
-    MeshTriangle at;  // corners, depths, area
-    uint32_t i0, i1, i2;
+  struct Box {
     int x0, x1, y0, y1;
   };
-  std::vector<Triangle> tris;
+  std::vector<MeshTriangle> tris;  // corners, depths, area, vertices
+  std::vector<Box> boxes;
   tris.reserve(mesh.indices.size() / 3);
+  boxes.reserve(mesh.indices.size() / 3);
   for (size_t f = 0; f + 2 < mesh.indices.size(); f += 3) {
     const uint32_t i0 = mesh.indices[f], i1 = mesh.indices[f + 1],
                    i2 = mesh.indices[f + 2];
@@ -330,17 +330,12 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
     const int y1 = std::min(frame->h - 1,
                             int(std::ceil(std::max({sy[i0], sy[i1], sy[i2]}))));
     if (x0 > x1 || y0 > y1) continue;
-    tris.push_back({{{sx[i0], sx[i1], sx[i2]},
-                     {sy[i0], sy[i1], sy[i2]},
-                     {w[i0], w[i1], w[i2]},
-                     area},
-                    i0,
-                    i1,
-                    i2,
-                    x0,
-                    x1,
-                    y0,
-                    y1});
+    tris.push_back({{sx[i0], sx[i1], sx[i2]},
+                    {sy[i0], sy[i1], sy[i2]},
+                    {w[i0], w[i1], w[i2]},
+                    area,
+                    {i0, i1, i2}});
+    boxes.push_back({x0, x1, y0, y1});
   }
   // Each band's triangles, in order (a counting sort by band). Where the
   // triangles are large enough that these lists would hold more than 8
@@ -349,14 +344,14 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
   // miss its rows: the same order, in memory proportional to the mesh.
   const int bands = (frame->h + kMeshBandRows - 1) / kMeshBandRows;
   size_t pairs = 0;
-  for (const Triangle& t : tris) {
+  for (const Box& t : boxes) {
     pairs += size_t(t.y1 / kMeshBandRows - t.y0 / kMeshBandRows + 1);
   }
   const bool listed = pairs <= 8 * tris.size();
   std::vector<size_t> first(size_t(bands) + 1, 0);
   std::vector<uint32_t> band_tris;
   if (listed) {
-    for (const Triangle& t : tris) {
+    for (const Box& t : boxes) {
       for (int b = t.y0 / kMeshBandRows; b <= t.y1 / kMeshBandRows; ++b) {
         ++first[size_t(b) + 1];
       }
@@ -364,8 +359,8 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
     for (int b = 0; b < bands; ++b) first[size_t(b) + 1] += first[size_t(b)];
     band_tris.resize(pairs);
     std::vector<size_t> at(first.begin(), first.end() - 1);
-    for (uint32_t k = 0; k < tris.size(); ++k) {
-      const Triangle& t = tris[k];
+    for (uint32_t k = 0; k < boxes.size(); ++k) {
+      const Box& t = boxes[k];
       for (int b = t.y0 / kMeshBandRows; b <= t.y1 / kMeshBandRows; ++b) {
         band_tris[at[size_t(b)]++] = k;
       }
@@ -401,6 +396,33 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
   // Eight samples at a time where the CPU has AVX-512 (geometry_simd.h:
   // the same weights, depths and winners).
   const bool simd = ActiveIsa() == Isa::kAvx512;
+  // The attribute pass eight samples at a time too, where the gathers'
+  // 32-bit indices reach every triangle and vertex.
+  static_assert(sizeof(glm::vec3) == 12 && sizeof(glm::vec2) == 8);
+  const bool simd_attributes =
+      simd && tris.size() < (size_t{1} << 26) && nv < (size_t{1} << 28) &&
+      mesh.normals.size() == nv && mesh.uvs.size() == nv;
+  MeshAttributes attributes;
+  attributes.triangles = tris.data();
+  attributes.positions = reinterpret_cast<const float*>(mesh.positions.data());
+  attributes.normals = reinterpret_cast<const float*>(mesh.normals.data());
+  attributes.uvs = reinterpret_cast<const float*>(mesh.uvs.data());
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) attributes.rot[3 * c + r] = rot[c][r];
+  }
+  attributes.perspective = persp;
+  attributes.w = cam.w;
+  attributes.h = cam.h;
+  attributes.aspect = cam.aspect;
+  attributes.distance = cam.distance;
+  attributes.uv_mapping = mapper.mapping == Mapping::kUv;
+  attributes.map_aspect = mapper.aspect;
+  attributes.per_unit = mapper.per_unit;
+  attributes.scale = mapper.scale;
+  attributes.ox = mapper.ox;
+  attributes.oy = mapper.oy;
+  attributes.tw = mapper.tw;
+  attributes.th = mapper.th;
   constexpr uint32_t kNone = ~uint32_t{0};
   struct Band {
     std::vector<double> depth;
@@ -419,20 +441,21 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
     const size_t j1 = listed ? first[size_t(band) + 1] : tris.size();
     for (size_t j = j0; j < j1; ++j) {
       const uint32_t k = listed ? band_tris[j] : uint32_t(j);
-      const Triangle& t = tris[k];
-      if (t.y1 < r0 || t.y0 >= r1) continue;
-      for (int py = std::max(t.y0, r0); py <= std::min(t.y1, r1 - 1); ++py) {
+      const Box& box = boxes[k];
+      const MeshTriangle& t = tris[k];
+      if (box.y1 < r0 || box.y0 >= r1) continue;
+      for (int py = std::max(box.y0, r0); py <= std::min(box.y1, r1 - 1);
+           ++py) {
         const size_t row = size_t(py - r0) * fw;
         if (simd) {
-          DepthTestRowAvx512(t.at, persp, py, t.x0, t.x1, k,
+          DepthTestRowAvx512(t, persp, py, box.x0, box.x1, k,
                              mine.depth.data() + row, mine.tri.data() + row);
           continue;
         }
-        for (int px = t.x0; px <= t.x1; ++px) {
+        for (int px = box.x0; px <= box.x1; ++px) {
           double b[3] = {0.0, 0.0, 0.0};
-          if (!weights(t.at, px, py, b)) continue;
-          const double z =
-              b[0] * t.at.w[0] + b[1] * t.at.w[1] + b[2] * t.at.w[2];
+          if (!weights(t, px, py, b)) continue;
+          const double z = b[0] * t.w[0] + b[1] * t.w[1] + b[2] * t.w[2];
           if (!(z < mine.depth[row + px])) continue;
           mine.depth[row + px] = z;
           mine.tri[row + px] = k;
@@ -441,17 +464,24 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
     }
     for (int py = r0; py < r1; ++py) {
       const size_t row = size_t(py - r0) * fw;
+      const size_t at = size_t(py) * fw;
+      if (simd_attributes) {
+        MeshAttributesRowAvx512(attributes, py, mine.tri.data() + row,
+                                frame->texel + at, frame->nx + at,
+                                frame->ny + at, frame->nz + at);
+        continue;
+      }
       for (int px = 0; px < frame->w; ++px) {
-        const size_t idx = size_t(py) * fw + px;
+        const size_t idx = at + px;
         const uint32_t k = mine.tri[row + px];
         if (k == kNone) {
           frame->texel[idx] = kNoHit;
           continue;
         }
-        const Triangle& t = tris[k];
+        const MeshTriangle& t = tris[k];
         double b[3] = {0.0, 0.0, 0.0};
-        weights(t.at, px, py, b);  // true: it passed the same test
-        const uint32_t i0 = t.i0, i1 = t.i1, i2 = t.i2;
+        weights(t, px, py, b);  // true: it passed the same test
+        const uint32_t i0 = t.v[0], i1 = t.v[1], i2 = t.v[2];
         Surface s;
         s.p = b[0] * dvec3(mesh.positions[i0]) +
               b[1] * dvec3(mesh.positions[i1]) +

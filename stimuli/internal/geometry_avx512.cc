@@ -385,4 +385,111 @@ void DepthTestRowAvx512(const MeshTriangle& t, bool perspective, int py, int x0,
   }
 }
 
+void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
+                             const uint32_t* winner, uint32_t* texel, float* nx,
+                             float* ny, float* nz) {
+  const __m512d cy = Set(double(py) + 0.5);
+  const __m256i lane = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+  const __m256i none = _mm256_set1_epi32(-1);
+  const double* tri = reinterpret_cast<const double*>(m.triangles);
+  const int* tri_v = reinterpret_cast<const int*>(m.triangles);
+  constexpr int kDoubles = sizeof(MeshTriangle) / 8;  // 12
+  for (int x = 0; x < m.w; x += 8) {
+    const int left = m.w - x;
+    const __mmask8 k = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
+    const __m256i id = _mm256_maskz_loadu_epi32(k, winner + x);
+    const __mmask8 h = k & _mm256_cmpneq_epi32_mask(id, none);
+    if (h == 0) {
+      _mm256_mask_storeu_epi32(texel + x, k, none);
+      continue;
+    }
+    // The triangle's fields (MeshTriangle: sx 0-2, sy 3-5, w 6-8, area 9).
+    const __m256i at = _mm256_mullo_epi32(id, _mm256_set1_epi32(kDoubles));
+    auto field = [&](int f) {
+      return _mm512_mask_i32gather_pd(
+          Set(0.0), h, _mm256_add_epi32(at, _mm256_set1_epi32(f)), tri, 8);
+    };
+    const __m512d sx0 = field(0), sx1 = field(1), sx2 = field(2);
+    const __m512d sy0 = field(3), sy1 = field(4), sy2 = field(5);
+    const __m512d cx =
+        Add(_mm512_cvtepi32_pd(_mm256_add_epi32(_mm256_set1_epi32(x), lane)),
+            Set(0.5));
+    // RasterizeMesh's weights: inside (the depth test found it so).
+    const __m512d area = field(9);
+    const __m512d dy0 = Sub(sy0, cy), dy1 = Sub(sy1, cy), dy2 = Sub(sy2, cy);
+    __m512d b0 = Div(Sub(Mul(Sub(sx1, cx), dy2), Mul(Sub(sx2, cx), dy1)), area);
+    __m512d b1 = Div(Sub(Mul(Sub(sx2, cx), dy0), Mul(Sub(sx0, cx), dy2)), area);
+    __m512d b2 = Sub(Sub(Set(1.0), b0), b1);
+    if (m.perspective) {
+      b0 = Div(b0, field(6));
+      b1 = Div(b1, field(7));
+      b2 = Div(b2, field(8));
+      const __m512d sum = Add(Add(b0, b1), b2);
+      b0 = Div(b0, sum);
+      b1 = Div(b1, sum);
+      b2 = Div(b2, sum);
+    }
+    // The vertices, and b0 a0 + b1 a1 + b2 a2 of their attributes.
+    const __m256i at_v =
+        _mm256_mullo_epi32(id, _mm256_set1_epi32(2 * kDoubles));
+    __m256i v[3];
+    for (int j = 0; j < 3; ++j) {
+      v[j] = _mm256_mmask_i32gather_epi32(
+          _mm256_setzero_si256(), h,
+          _mm256_add_epi32(at_v, _mm256_set1_epi32(20 + j)), tri_v, 4);
+    }
+    auto blend = [&](const float* attr, int per_vertex, int c) {
+      __m512d a[3];
+      for (int j = 0; j < 3; ++j) {
+        const __m256i index = _mm256_add_epi32(
+            _mm256_mullo_epi32(v[j], _mm256_set1_epi32(per_vertex)),
+            _mm256_set1_epi32(c));
+        a[j] = _mm512_cvtps_pd(
+            _mm256_mmask_i32gather_ps(_mm256_setzero_ps(), h, index, attr, 4));
+      }
+      return Add(Add(Mul(b0, a[0]), Mul(b1, a[1])), Mul(b2, a[2]));
+    };
+    const V3 n = {blend(m.normals, 3, 0), blend(m.normals, 3, 1),
+                  blend(m.normals, 3, 2)};
+    __m512d tx, ty;
+    if (m.uv_mapping) {
+      // x = u tw / scale + ox, y = (1 - v) th / scale + oy.
+      tx = Add(Div(Mul(blend(m.uvs, 2, 0), Set(double(m.tw))), Set(m.scale)),
+               Set(m.ox));
+      ty = Add(Div(Mul(Sub(Set(1.0), blend(m.uvs, 2, 1)), Set(double(m.th))),
+                   Set(m.scale)),
+               Set(m.oy));
+    } else {
+      // x = (p.x + aspect) per_unit + ox, y = (1 - p.y) per_unit + oy.
+      tx = Add(Mul(Add(blend(m.positions, 3, 0), Set(m.map_aspect)),
+                   Set(m.per_unit)),
+               Set(m.ox));
+      ty = Add(Mul(Sub(Set(1.0), blend(m.positions, 3, 1)), Set(m.per_unit)),
+               Set(m.oy));
+    }
+    // Camera::Ray's direction at the sample.
+    V3 d;
+    if (m.perspective) {
+      const __m512d qx =
+          Mul(Sub(Mul(Div(cx, Set(double(m.w))), Set(2.0)), Set(1.0)),
+              Set(m.aspect));
+      const __m512d qy =
+          Sub(Set(1.0), Mul(Div(cy, Set(double(m.h))), Set(2.0)));
+      d = Normalize({qx, qy, Set(-m.distance)});
+    } else {
+      d = {Set(0.0), Set(0.0), Set(-1.0)};
+    }
+    const V3 f = Facing(m.rot, n, d);
+    const __m512i index = _mm512_add_epi64(
+        _mm512_mullo_epi64(WrapIndex(ty, m.th), _mm512_set1_epi64(m.tw)),
+        WrapIndex(tx, m.tw));
+    const __m256i t =
+        _mm256_mask_blend_epi32(h, none, _mm512_cvtepi64_epi32(index));
+    _mm256_mask_storeu_epi32(texel + x, k, t);
+    _mm256_mask_storeu_ps(nx + x, h, _mm512_cvtpd_ps(f.x));
+    _mm256_mask_storeu_ps(ny + x, h, _mm512_cvtpd_ps(f.y));
+    _mm256_mask_storeu_ps(nz + x, h, _mm512_cvtpd_ps(f.z));
+  }
+}
+
 }  // namespace relief::stimuli::internal

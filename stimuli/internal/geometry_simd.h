@@ -38,11 +38,15 @@ void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
                             float* ny, float* nz);
 
 // A mesh triangle in sample coordinates (geometry.cc RasterizeMesh): its
-// corners, their distances along the view axis, twice its signed area.
+// corners, their distances along the view axis, twice its signed area, and
+// its vertices' indices in the mesh.
 struct MeshTriangle {
   double sx[3], sy[3], w[3];
   double area;
+  uint32_t v[3];
+  uint32_t unused = 0;
 };
+static_assert(sizeof(MeshTriangle) == 96);
 
 // The depth test of `t` over samples [x0, x1] of sample row py, eight at a
 // time, with the scalar code's weights and depth in the same IEEE
@@ -51,6 +55,32 @@ struct MeshTriangle {
 // `perspective`: the weights perspective corrected.
 void DepthTestRowAvx512(const MeshTriangle& t, bool perspective, int py, int x0,
                         int x1, uint32_t k, double* depth, uint32_t* winner);
+
+// What the attributes of a mesh's samples are computed from: its triangles
+// (indexed by a sample's winner), the mesh's vertex arrays (3, 3 and 2
+// floats a vertex), the object-to-world rotation (column-major), the
+// camera (geometry.cc Camera) and the texture mapping (TexelMapper).
+struct MeshAttributes {
+  const MeshTriangle* triangles = nullptr;
+  const float* positions = nullptr;
+  const float* normals = nullptr;
+  const float* uvs = nullptr;
+  double rot[9] = {};
+  bool perspective = false;
+  int w = 0, h = 0;  // the sample grid
+  double aspect = 1, distance = 0;
+  bool uv_mapping = false;
+  double map_aspect = 1, per_unit = 1, scale = 1, ox = 0, oy = 0;
+  int tw = 1, th = 1;
+};
+
+// Sample row py of the frame: where winner[x] is not ~0, the facing world
+// normal and the texel of that triangle's surface at the sample, with the
+// scalar code's IEEE operations (RasterizeMesh's attribute pass); elsewhere
+// texel ~0.
+void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
+                             const uint32_t* winner, uint32_t* texel, float* nx,
+                             float* ny, float* nz);
 
 }  // namespace relief::stimuli::internal
 

@@ -1,10 +1,11 @@
 // The geometry pass's AVX-512 trace of spheres, cylinders, planes (off the
-// plane contract) and tori, and its AVX-512 depth test of meshes, against
-// the scalar code (docs/PERFORMANCE.md "Geometry at kernel speed"): the
-// same samples hit, with the same texel and the same normal bits, and the
-// same spans and coverage, over cameras, rotations, sizes, supersampling,
-// texture scales and offsets. And the mesh rasterizer's order: the first of
-// equal depths wins, in the mesh's order, across its bands of rows.
+// plane contract) and tori, and its AVX-512 depth test and attributes of
+// meshes, against the scalar code (docs/PERFORMANCE.md "Geometry at kernel
+// speed"): the same samples hit, with the same texel and the same normal
+// bits, and the same spans and coverage, over cameras, rotations, sizes,
+// supersampling, texture scales and offsets. And the mesh rasterizer's
+// order: the first of equal depths wins, in the mesh's order, across its
+// bands of rows.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -101,7 +102,7 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
   EXPECT_EQ(scenes, 192);
 }
 
-TEST(GeometryTest, VectorDepthTestEqualsScalarDepthTest) {
+TEST(GeometryTest, VectorRasterEqualsScalarRaster) {
   if (internal::BestIsa() != Isa::kAvx512) {
     GTEST_SKIP() << "no AVX-512 on this CPU: only the scalar test runs";
   }
@@ -124,6 +125,9 @@ TEST(GeometryTest, VectorDepthTestEqualsScalarDepthTest) {
             scene.rotate_y_deg = ry;
             scene.supersample = ss;
             scene.mapping = mapping;
+            scene.texture_scale = ry == 40.0 ? 0.3 : rx == -130.0 ? 2.5 : 1.0;
+            scene.offset_x = rx == 25.0 ? 17.25 : 0.0;
+            scene.offset_y = ss == 3 ? -3.5 : 0.0;
             scene.width = 61 + int(rx == 25.0) * 40;
             scene.height = 47 + int(ry == 40.0) * 13;
             const std::string what =
