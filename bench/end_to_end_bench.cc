@@ -17,8 +17,9 @@
 //   BM_Geometry/scene/size:N  the geometry pass alone (internal::
 //       BuildGBuffer, or nothing for the plane contract), one thread;
 //       counter geometry_ns_per_pixel. Scenes: the plane contract, a plane
-//       half a texel off it, cylinder, sphere, torus, and the built-in
-//       knot mesh (BM_Geometry only).
+//       half a texel off it, cylinder, sphere, torus, the sphere and the
+//       torus with the uv mapping, and the built-in knot mesh
+//       (BM_Geometry only).
 //   BM_FirstRender/scene/size:N/threads:T  a render by a new Renderer (its
 //       geometry built) against a render that reuses it, alternately;
 //       counters first_ns_per_pixel, cached_ns_per_pixel and
@@ -178,7 +179,16 @@ BENCHMARK(BM_StatisticsVsRender)
     ->Iterations(9);
 
 // Scenes of the geometry benchmarks.
-enum Scene { kPlaneContract, kPlaneSized, kCylinder, kSphere, kTorus, kKnot };
+enum Scene {
+  kPlaneContract,
+  kPlaneSized,
+  kCylinder,
+  kSphere,
+  kTorus,
+  kSphereUv,
+  kTorusUv,
+  kKnot
+};
 
 RenderOptions SceneOptions(Scene scene, int n, int threads) {
   RenderOptions o = PlaneContract(threads);
@@ -190,7 +200,13 @@ RenderOptions SceneOptions(Scene scene, int n, int threads) {
   if (scene == kPlaneSized) o.scene.offset_x = 0.5;
   if (scene == kCylinder) o.scene.object = ObjectKind::kCylinder;
   if (scene == kSphere) o.scene.object = ObjectKind::kSphere;
-  if (scene == kTorus) o.scene.object = ObjectKind::kTorus;
+  if (scene == kTorus || scene == kTorusUv) {
+    o.scene.object = ObjectKind::kTorus;
+  }
+  if (scene == kSphereUv) o.scene.object = ObjectKind::kSphere;
+  if (scene == kSphereUv || scene == kTorusUv) {
+    o.scene.mapping = relief::stimuli::Mapping::kUv;
+  }
   // The built-in trefoil knot (46,080 triangles), handed to the geometry
   // pass as a mesh (BM_Geometry only: a Renderer reads meshes from files).
   if (scene == kKnot) o.scene.object = ObjectKind::kMesh;
@@ -270,6 +286,8 @@ RELIEF_GEOMETRY_BENCH(kPlaneSized);
 RELIEF_GEOMETRY_BENCH(kCylinder);
 RELIEF_GEOMETRY_BENCH(kSphere);
 RELIEF_GEOMETRY_BENCH(kTorus);
+RELIEF_GEOMETRY_BENCH(kSphereUv);
+RELIEF_GEOMETRY_BENCH(kTorusUv);
 BENCHMARK_CAPTURE(BM_Geometry, kKnot, kKnot)
     ->ArgNames({"size"})
     ->Arg(256)

@@ -41,6 +41,30 @@ struct Surface {
 
 double Wrap01(double a) { return a / (2 * M_PI) + 0.5; }
 
+// The uv of each object's surface point (object space; for the sphere its
+// unit normal), shared by the scalar intersections and the vector trace's
+// uv mapping (TraceAnalyticSimd).
+dvec2 PlaneUv(const dvec3& p) {
+  return dvec2((p.x + 2.0) / 4.0, (p.y + 1.0) / 2.0);
+}
+dvec2 SphereUv(const dvec3& n) {
+  return dvec2(Wrap01(std::atan2(n.x, n.z)),
+               std::asin(std::clamp(n.y, -1.0, 1.0)) / M_PI + 0.5);
+}
+dvec2 CylinderSideUv(const dvec3& p) {
+  return dvec2(Wrap01(std::atan2(p.x, p.z)),
+               (p.y / kCylinderHalfHeight + 1.0) / 2.0);
+}
+dvec2 CylinderCapUv(const dvec3& p) {
+  return dvec2(0.5 + 0.5 * p.x / kCylinderRadius,
+               0.5 + 0.5 * p.z / kCylinderRadius);
+}
+// rho: the distance of p from the torus's axis, sqrt(p.x^2 + p.y^2).
+dvec2 TorusUv(const dvec3& p, double rho) {
+  return dvec2(Wrap01(std::atan2(p.y, p.x)),
+               Wrap01(std::atan2(p.z, rho - kTorusMajor)));
+}
+
 // The intersections compute uv only when `uv` is set (the uv mapping): the
 // angles of the curved objects cost more than the rest of a sample.
 bool IntersectPlane(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
@@ -49,7 +73,7 @@ bool IntersectPlane(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
   if (!(t > 0)) return false;
   s->p = o + t * d;
   s->n = dvec3(0, 0, d.z < 0 ? 1.0 : -1.0);
-  if (uv) s->uv = dvec2((s->p.x + 2.0) / 4.0, (s->p.y + 1.0) / 2.0);
+  if (uv) s->uv = PlaneUv(s->p);
   return true;
 }
 
@@ -74,10 +98,7 @@ bool IntersectSphere(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
   if (t < 0) return false;
   s->p = o + t * d;
   s->n = glm::normalize(s->p);
-  if (uv) {
-    s->uv = dvec2(Wrap01(std::atan2(s->n.x, s->n.z)),
-                  std::asin(std::clamp(s->n.y, -1.0, 1.0)) / M_PI + 0.5);
-  }
+  if (uv) s->uv = SphereUv(s->n);
   return true;
 }
 
@@ -97,10 +118,7 @@ bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
           best = t;
           s->p = o + t * d;
           s->n = glm::normalize(dvec3(s->p.x, 0, s->p.z));
-          if (uv) {
-            s->uv = dvec2(Wrap01(std::atan2(s->p.x, s->p.z)),
-                          (s->p.y / h + 1.0) / 2.0);
-          }
+          if (uv) s->uv = CylinderSideUv(s->p);
         }
       }
     }
@@ -115,7 +133,7 @@ bool IntersectCylinder(const dvec3& o, const dvec3& d, Surface* s, bool uv) {
       best = t;
       s->p = p;
       s->n = dvec3(0, side, 0);
-      if (uv) s->uv = dvec2(0.5 + 0.5 * p.x / r, 0.5 + 0.5 * p.z / r);
+      if (uv) s->uv = CylinderCapUv(p);
     }
   }
   return std::isfinite(best);
@@ -152,10 +170,7 @@ bool IntersectTorus(const dvec3& o, const dvec3& d_in, Surface* s, bool uv) {
   const double rho = std::sqrt(p.x * p.x + p.y * p.y);
   const dvec3 ring = rho > 0 ? dvec3(p.x / rho, p.y / rho, 0) : dvec3(1, 0, 0);
   s->n = glm::normalize(p - kTorusMajor * ring);
-  if (uv) {
-    s->uv = dvec2(Wrap01(std::atan2(p.y, p.x)),
-                  Wrap01(std::atan2(p.z, rho - kTorusMajor)));
-  }
+  if (uv) s->uv = TorusUv(p, rho);
   return true;
 }
 
@@ -601,18 +616,17 @@ void AllocateSamples(size_t n, GBuffer* g) {
   g->texel = reinterpret_cast<uint32_t*>(g->nz + n);
 }
 
-// Analytic objects mapped by their hit point, eight samples at a time
-// where the CPU has AVX-512 (geometry_simd.h: the same bits as the scalar
-// trace below); false where the scene is not one of those.
+// Analytic objects, eight samples at a time where the CPU has AVX-512
+// (geometry_simd.h: the same bits as the scalar trace below; the uv angles
+// taken here, per hit); false where the scene is not one of those.
 bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
                        const TexelMapper& mapper, const glm::dmat3& rot,
                        const glm::dmat3& inv, const std::vector<double>& qx,
                        const std::vector<double>& qy, Frame* frame) {
-  if (ActiveIsa() != Isa::kAvx512 || scene.mapping == Mapping::kUv ||
-      (scene.object != ObjectKind::kSphere &&
-       scene.object != ObjectKind::kCylinder &&
-       scene.object != ObjectKind::kPlane &&
-       scene.object != ObjectKind::kTorus)) {
+  if (ActiveIsa() != Isa::kAvx512 || (scene.object != ObjectKind::kSphere &&
+                                      scene.object != ObjectKind::kCylinder &&
+                                      scene.object != ObjectKind::kPlane &&
+                                      scene.object != ObjectKind::kTorus)) {
     return false;
   }
   AnalyticRow base;
@@ -639,12 +653,51 @@ bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
   base.oy = mapper.oy;
   base.tw = mapper.tw;
   base.th = mapper.th;
+  // The uv mapping: each row's hit points come back, and their uv angles
+  // are taken here (the scalar intersections' own functions).
+  const bool uv = scene.mapping == Mapping::kUv;
+  struct HitPoints {
+    std::vector<double> x, y, z;
+    std::vector<uint8_t> cap;
+  };
+  tbb::enumerable_thread_specific<HitPoints> points;
   ForRows(frame->h, [&](int py) {
     AnalyticRow row = base;
     row.qy = qy[py];
     const size_t at = size_t(py) * size_t(frame->w);
+    HitPoints* mine = nullptr;
+    if (uv) {
+      mine = &points.local();
+      for (auto* v : {&mine->x, &mine->y, &mine->z}) v->resize(frame->w);
+      mine->cap.resize(frame->w);
+      row.hit_x = mine->x.data();
+      row.hit_y = mine->y.data();
+      row.hit_z = mine->z.data();
+      row.cap = mine->cap.data();
+    }
     TraceAnalyticRowAvx512(row, frame->texel + at, frame->nx + at,
                            frame->ny + at, frame->nz + at);
+    if (!uv) return;
+    for (int px = 0; px < frame->w; ++px) {
+      if (frame->texel[at + px] == kNoHit) continue;
+      Surface s;
+      s.p = dvec3(mine->x[px], mine->y[px], mine->z[px]);
+      switch (scene.object) {
+        case ObjectKind::kPlane:
+          s.uv = PlaneUv(s.p);
+          break;
+        case ObjectKind::kSphere:
+          s.uv = SphereUv(glm::normalize(s.p));  // IntersectSphere's normal
+          break;
+        case ObjectKind::kCylinder:
+          s.uv = mine->cap[px] ? CylinderCapUv(s.p) : CylinderSideUv(s.p);
+          break;
+        default:  // the torus
+          s.uv = TorusUv(s.p, std::sqrt(s.p.x * s.p.x + s.p.y * s.p.y));
+          break;
+      }
+      frame->texel[at + px] = mapper(s);
+    }
   });
   return true;
 }

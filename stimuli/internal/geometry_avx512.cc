@@ -97,8 +97,10 @@ void Sphere(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
 }
 
 // IntersectCylinder: the side's nearer root within the height, then the
-// caps where nearer; the hit point and normal where *hit.
-void Cylinder(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
+// caps where nearer; the hit point and normal where *hit, *cap where a cap
+// is the nearer.
+void Cylinder(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n,
+              __mmask8* cap) {
   const double r = kCylinderRadius, h = kCylinderHalfHeight;
   __m512d best = Set(kInf);
   const __m512d zero = Set(0.0);
@@ -134,6 +136,7 @@ void Cylinder(const V3& o, const V3& d, __mmask8* hit, V3* p, V3* n) {
     best = Blend(take, best, t);
     *p = Blend(take, *p, q);
     *n = Blend(take, *n, V3{zero, Set(sign), zero});
+    *cap |= take;
   }
   *hit = Lt(best, Set(kInf));
 }
@@ -245,24 +248,37 @@ __attribute__((always_inline)) inline void RowRays(const AnalyticRow& row,
 }
 
 // Samples [x, x + 8) of the row (lanes k) out: where h, the texel of the hit
-// point p and the facing normal of n; elsewhere ~0.
+// point p (with the uv mapping: the point itself, and `cap`) and the facing
+// normal of n; elsewhere texel ~0.
 __attribute__((always_inline)) inline void StoreSamples(
-    const AnalyticRow& row, int x, __mmask8 k, __mmask8 h, const V3& p,
-    const V3& n, const V3& d_world, uint32_t* texel, float* nx, float* ny,
-    float* nz) {
+    const AnalyticRow& row, int x, __mmask8 k, __mmask8 h, __mmask8 cap,
+    const V3& p, const V3& n, const V3& d_world, uint32_t* texel, float* nx,
+    float* ny, float* nz) {
   const V3 f = Facing(row.rot, n, d_world);
-  // TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
-  // y = (1 - p.y) per_unit + oy.
-  const __m512d tx =
-      Add(Mul(Add(p.x, Set(row.aspect)), Set(row.per_unit)), Set(row.ox));
-  const __m512d ty =
-      Add(Mul(Sub(Set(1.0), p.y), Set(row.per_unit)), Set(row.oy));
-  const __m512i index = _mm512_add_epi64(
-      _mm512_mullo_epi64(WrapIndex(ty, row.th), _mm512_set1_epi64(row.tw)),
-      WrapIndex(tx, row.tw));
-  const __m256i t = _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
-                                            _mm512_cvtepi64_epi32(index));
-  _mm256_mask_storeu_epi32(texel + x, k, t);
+  if (row.hit_x != nullptr) {  // the uv mapping: the caller's
+    // (h may have lanes past the row's end: those of qx = 0.)
+    _mm512_mask_storeu_pd(row.hit_x + x, h & k, p.x);
+    _mm512_mask_storeu_pd(row.hit_y + x, h & k, p.y);
+    _mm512_mask_storeu_pd(row.hit_z + x, h & k, p.z);
+    _mm_mask_storeu_epi8(row.cap + x, k,
+                         _mm_and_si128(_mm_movm_epi8(cap), _mm_set1_epi8(1)));
+    _mm256_mask_storeu_epi32(texel + x, k,
+                             _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
+                                                     _mm256_setzero_si256()));
+  } else {
+    // TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
+    // y = (1 - p.y) per_unit + oy.
+    const __m512d tx =
+        Add(Mul(Add(p.x, Set(row.aspect)), Set(row.per_unit)), Set(row.ox));
+    const __m512d ty =
+        Add(Mul(Sub(Set(1.0), p.y), Set(row.per_unit)), Set(row.oy));
+    const __m512i index = _mm512_add_epi64(
+        _mm512_mullo_epi64(WrapIndex(ty, row.th), _mm512_set1_epi64(row.tw)),
+        WrapIndex(tx, row.tw));
+    const __m256i t = _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
+                                              _mm512_cvtepi64_epi32(index));
+    _mm256_mask_storeu_epi32(texel + x, k, t);
+  }
   _mm256_mask_storeu_ps(nx + x, k, _mm512_cvtpd_ps(f.x));
   _mm256_mask_storeu_ps(ny + x, k, _mm512_cvtpd_ps(f.y));
   _mm256_mask_storeu_ps(nz + x, k, _mm512_cvtpd_ps(f.z));
@@ -313,8 +329,8 @@ void TorusRow(const AnalyticRow& row, uint32_t* texel, float* nx, float* ny,
     for (int j = 0; j < kSets && k[j] != 0; ++j) {
       V3 p, n;
       FinishTorus(o[j], s[j].d, s[j].t, &p, &n);
-      StoreSamples(row, x0 + 8 * j, k[j], hit[j], p, n, d_world[j], texel, nx,
-                   ny, nz);
+      StoreSamples(row, x0 + 8 * j, k[j], hit[j], 0, p, n, d_world[j], texel,
+                   nx, ny, nz);
     }
   }
 }
@@ -331,16 +347,16 @@ void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
     const __mmask8 k = RowLanes(row.w, x);
     V3 o, d, d_world;
     RowRays(row, x, k, &o, &d, &d_world);
-    __mmask8 h = 0;
+    __mmask8 h = 0, cap = 0;
     V3 p, n;
     if (row.plane) {
       Plane(o, d, &h, &p, &n);
     } else if (row.cylinder) {
-      Cylinder(o, d, &h, &p, &n);
+      Cylinder(o, d, &h, &p, &n, &cap);
     } else {
       Sphere(o, d, &h, &p, &n);
     }
-    StoreSamples(row, x, k, h, p, n, d_world, texel, nx, ny, nz);
+    StoreSamples(row, x, k, h, cap, p, n, d_world, texel, nx, ny, nz);
   }
 }
 

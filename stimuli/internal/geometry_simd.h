@@ -1,12 +1,12 @@
 // One row of the analytic ray trace of a sphere, a cylinder, a plane or a
-// torus, eight samples at a time (internal/geometry_avx512.cc), for the
-// scenes whose texture mapping needs only the hit point (not the uv
-// mapping). It does the same IEEE operations in the same order as the
-// scalar code of internal/geometry.cc (IntersectSphere, IntersectCylinder,
-// IntersectPlane, IntersectTorus, FacingNormal, TexelMapper, glm's dot,
-// normalize and matrix product), so that every sample gets the same bits
-// (docs/PERFORMANCE.md "Geometry at kernel speed"). The same for the depth
-// test of a mesh's triangles.
+// torus, eight samples at a time (internal/geometry_avx512.cc); with the
+// uv mapping, the caller computes the uv angles of the hit points. It does the
+// same IEEE operations in the same order as the scalar code of
+// internal/geometry.cc (IntersectSphere, IntersectCylinder, IntersectPlane,
+// IntersectTorus, FacingNormal, TexelMapper, glm's dot, normalize and matrix
+// product), so that every sample gets the same bits (docs/PERFORMANCE.md
+// "Geometry at kernel speed"). The same for the depth test of a mesh's
+// triangles.
 #ifndef RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
 #define RELIEF_STIMULI_INTERNAL_GEOMETRY_SIMD_H_
 
@@ -29,6 +29,13 @@ struct AnalyticRow {
   // The orthographic texture mapping (geometry.cc's TexelMapper).
   double aspect = 1, per_unit = 1, ox = 0, oy = 0;
   int tw = 1, th = 1;
+  // The uv mapping, where hit_x is set: texel[i] is 0 where the ray hits
+  // (the caller maps the uv), and the hit point in object space goes to
+  // hit_x/y/z[i], with cap[i] 1 where a cylinder's cap was hit, else 0.
+  double* hit_x = nullptr;
+  double* hit_y = nullptr;
+  double* hit_z = nullptr;
+  uint8_t* cap = nullptr;
 };
 
 // Sample i of the row: texel[i] the wrapped texel index of the hit point, or

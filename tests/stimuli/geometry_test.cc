@@ -1,11 +1,11 @@
 // The geometry pass's AVX-512 trace of spheres, cylinders, planes (off the
-// plane contract) and tori, and its AVX-512 depth test and attributes of
-// meshes, against the scalar code (docs/PERFORMANCE.md "Geometry at kernel
-// speed"): the same samples hit, with the same texel and the same normal
-// bits, and the same spans and coverage, over cameras, rotations, sizes,
-// supersampling, texture scales and offsets. And the mesh rasterizer's
-// order: the first of equal depths wins, in the mesh's order, across its
-// bands of rows.
+// plane contract) and tori, in both texture mappings, and its AVX-512 depth
+// test and attributes of meshes, against the scalar code (docs/PERFORMANCE.md
+// "Geometry at kernel speed"): the same samples hit, with the same texel and
+// the same normal bits, and the same spans and coverage, over cameras,
+// rotations, sizes, supersampling, texture scales and offsets. And the mesh
+// rasterizer's order: the first of equal depths wins, in the mesh's order,
+// across its bands of rows.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -66,40 +66,44 @@ TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
       for (const double rx : {0.0, 25.0, 90.0, -130.0}) {
         for (const double ry : {0.0, 40.0, 180.0}) {
           for (const int ss : {1, 3}) {
-            SceneOptions scene;
-            scene.object = object;
-            scene.camera = camera;
-            scene.rotate_x_deg = rx;
-            scene.rotate_y_deg = ry;
-            scene.supersample = ss;
-            // Odd sizes: rows that end inside a vector.
-            scene.width = 61 + int(rx == 25.0) * 40;
-            scene.height = 47 + int(ry == 40.0) * 13;
-            scene.texture_scale = ry == 180.0 ? 2.5 : ry == 40.0 ? 0.3 : 1.0;
-            scene.offset_x = rx == 90.0 ? 17.25 : 0.0;
-            scene.offset_y = rx == -130.0 ? -3.5 : 0.0;
-            std::string why;
-            ASSERT_TRUE(scene.IsValid(&why)) << why;
-            const std::string what =
-                std::to_string(int(object)) + "/" +
-                std::to_string(int(camera)) + " rx " + std::to_string(rx) +
-                " ry " + std::to_string(ry) + " ss " + std::to_string(ss);
-            const auto vector = Build(scene, Isa::kAvx512);
-            const auto scalar = Build(scene, Isa::kScalar);
-            // A plane turned by 90 degrees is seen edge on by the
-            // orthographic camera: no sample hits it (|d.z| < 1e-15 in both
-            // traces).
-            const bool edge_on = object == ObjectKind::kPlane && rx == 90.0 &&
-                                 camera == CameraKind::kOrthographic;
-            ASSERT_EQ(vector->spans.empty(), edge_on) << what;
-            ExpectSame(*vector, *scalar, what);
-            ++scenes;
+            for (Mapping mapping : {Mapping::kOrthographic, Mapping::kUv}) {
+              SceneOptions scene;
+              scene.object = object;
+              scene.mapping = mapping;
+              scene.camera = camera;
+              scene.rotate_x_deg = rx;
+              scene.rotate_y_deg = ry;
+              scene.supersample = ss;
+              // Odd sizes: rows that end inside a vector.
+              scene.width = 61 + int(rx == 25.0) * 40;
+              scene.height = 47 + int(ry == 40.0) * 13;
+              scene.texture_scale = ry == 180.0 ? 2.5 : ry == 40.0 ? 0.3 : 1.0;
+              scene.offset_x = rx == 90.0 ? 17.25 : 0.0;
+              scene.offset_y = rx == -130.0 ? -3.5 : 0.0;
+              std::string why;
+              ASSERT_TRUE(scene.IsValid(&why)) << why;
+              const std::string what =
+                  std::to_string(int(object)) + "/" +
+                  std::to_string(int(camera)) + " rx " + std::to_string(rx) +
+                  " ry " + std::to_string(ry) + " ss " + std::to_string(ss) +
+                  " mapping " + std::to_string(int(mapping));
+              const auto vector = Build(scene, Isa::kAvx512);
+              const auto scalar = Build(scene, Isa::kScalar);
+              // A plane turned by 90 degrees is seen edge on by the
+              // orthographic camera: no sample hits it (|d.z| < 1e-15 in both
+              // traces).
+              const bool edge_on = object == ObjectKind::kPlane && rx == 90.0 &&
+                                   camera == CameraKind::kOrthographic;
+              ASSERT_EQ(vector->spans.empty(), edge_on) << what;
+              ExpectSame(*vector, *scalar, what);
+              ++scenes;
+            }
           }
         }
       }
     }
   }
-  EXPECT_EQ(scenes, 192);
+  EXPECT_EQ(scenes, 384);
 }
 
 TEST(GeometryTest, VectorRasterEqualsScalarRaster) {
