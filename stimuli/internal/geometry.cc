@@ -459,14 +459,15 @@ void RasterizeMesh(const Mesh& mesh, const glm::dmat3& rot, const Camera& cam,
       const Box& box = boxes[k];
       const MeshTriangle& t = tris[k];
       if (box.y1 < r0 || box.y0 >= r1) continue;
-      for (int py = std::max(box.y0, r0); py <= std::min(box.y1, r1 - 1);
-           ++py) {
+      const int ya = std::max(box.y0, r0), yb = std::min(box.y1, r1 - 1);
+      if (simd) {
+        const size_t row = size_t(ya - r0) * fw;
+        DepthTestAvx512(t, persp, ya, yb, box.x0, box.x1, k,
+                        mine.depth.data() + row, mine.tri.data() + row, fw);
+        continue;
+      }
+      for (int py = ya; py <= yb; ++py) {
         const size_t row = size_t(py - r0) * fw;
-        if (simd) {
-          DepthTestRowAvx512(t, persp, py, box.x0, box.x1, k,
-                             mine.depth.data() + row, mine.tri.data() + row);
-          continue;
-        }
         for (int px = box.x0; px <= box.x1; ++px) {
           double b[3] = {0.0, 0.0, 0.0};
           if (!weights(t, px, py, b)) continue;

@@ -360,44 +360,51 @@ void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
   }
 }
 
-void DepthTestRowAvx512(const MeshTriangle& t, bool perspective, int py, int x0,
-                        int x1, uint32_t k, double* depth, uint32_t* winner) {
-  const __m512d cy = Set(double(py) + 0.5);
+void DepthTestAvx512(const MeshTriangle& t, bool perspective, int y0, int y1,
+                     int x0, int x1, uint32_t k, double* depth_rows,
+                     uint32_t* winner_rows, size_t stride) {
   const __m512d sx0 = Set(t.sx[0]), sx1 = Set(t.sx[1]), sx2 = Set(t.sx[2]);
-  const __m512d dy0 = Sub(Set(t.sy[0]), cy), dy1 = Sub(Set(t.sy[1]), cy),
-                dy2 = Sub(Set(t.sy[2]), cy);
   const __m512d area = Set(t.area), zero = Set(0.0);
   const __m512d w0 = Set(t.w[0]), w1 = Set(t.w[1]), w2 = Set(t.w[2]);
   const __m256i lane = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
   const __m256i tri = _mm256_set1_epi32(int(k));
-  for (int x = x0; x <= x1; x += 8) {
-    const int left = x1 - x + 1;
-    const __mmask8 lanes = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
-    const __m512d cx =
-        Add(_mm512_cvtepi32_pd(_mm256_add_epi32(_mm256_set1_epi32(x), lane)),
-            Set(0.5));
-    __m512d b0 = Div(Sub(Mul(Sub(sx1, cx), dy2), Mul(Sub(sx2, cx), dy1)), area);
-    __m512d b1 = Div(Sub(Mul(Sub(sx2, cx), dy0), Mul(Sub(sx0, cx), dy2)), area);
-    __m512d b2 = Sub(Sub(Set(1.0), b0), b1);
-    // Outside where a weight is below 0 (a NaN weight is not: its depth
-    // then fails the test below, as in the scalar code).
-    const __mmask8 inside =
-        lanes & __mmask8(~(Lt(b0, zero) | Lt(b1, zero) | Lt(b2, zero)));
-    if (inside == 0) continue;
-    if (perspective) {
-      b0 = Div(b0, w0);
-      b1 = Div(b1, w1);
-      b2 = Div(b2, w2);
-      const __m512d sum = Add(Add(b0, b1), b2);
-      b0 = Div(b0, sum);
-      b1 = Div(b1, sum);
-      b2 = Div(b2, sum);
+  for (int py = y0; py <= y1; ++py) {
+    double* depth = depth_rows + size_t(py - y0) * stride;
+    uint32_t* winner = winner_rows + size_t(py - y0) * stride;
+    const __m512d cy = Set(double(py) + 0.5);
+    const __m512d dy0 = Sub(Set(t.sy[0]), cy), dy1 = Sub(Set(t.sy[1]), cy),
+                  dy2 = Sub(Set(t.sy[2]), cy);
+    for (int x = x0; x <= x1; x += 8) {
+      const int left = x1 - x + 1;
+      const __mmask8 lanes = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
+      const __m512d cx =
+          Add(_mm512_cvtepi32_pd(_mm256_add_epi32(_mm256_set1_epi32(x), lane)),
+              Set(0.5));
+      __m512d b0 =
+          Div(Sub(Mul(Sub(sx1, cx), dy2), Mul(Sub(sx2, cx), dy1)), area);
+      __m512d b1 =
+          Div(Sub(Mul(Sub(sx2, cx), dy0), Mul(Sub(sx0, cx), dy2)), area);
+      __m512d b2 = Sub(Sub(Set(1.0), b0), b1);
+      // Outside where a weight is below 0 (a NaN weight is not: its depth
+      // then fails the test below, as in the scalar code).
+      const __mmask8 inside =
+          lanes & __mmask8(~(Lt(b0, zero) | Lt(b1, zero) | Lt(b2, zero)));
+      if (inside == 0) continue;
+      if (perspective) {
+        b0 = Div(b0, w0);
+        b1 = Div(b1, w1);
+        b2 = Div(b2, w2);
+        const __m512d sum = Add(Add(b0, b1), b2);
+        b0 = Div(b0, sum);
+        b1 = Div(b1, sum);
+        b2 = Div(b2, sum);
+      }
+      const __m512d z = Add(Add(Mul(b0, w0), Mul(b1, w1)), Mul(b2, w2));
+      const __mmask8 nearer =
+          inside & Lt(z, _mm512_maskz_loadu_pd(inside, depth + x));
+      _mm512_mask_storeu_pd(depth + x, nearer, z);
+      _mm256_mask_storeu_epi32(winner + x, nearer, tri);
     }
-    const __m512d z = Add(Add(Mul(b0, w0), Mul(b1, w1)), Mul(b2, w2));
-    const __mmask8 nearer =
-        inside & Lt(z, _mm512_maskz_loadu_pd(inside, depth + x));
-    _mm512_mask_storeu_pd(depth + x, nearer, z);
-    _mm256_mask_storeu_epi32(winner + x, nearer, tri);
   }
 }
 

@@ -55,13 +55,15 @@ struct MeshTriangle {
 };
 static_assert(sizeof(MeshTriangle) == 96);
 
-// The depth test of `t` over samples [x0, x1] of sample row py, eight at a
-// time, with the scalar code's weights and depth in the same IEEE
-// operations: where a sample is inside (every weight non-negative) and
-// nearer than depth[x], depth[x] becomes its depth and winner[x] becomes k.
-// `perspective`: the weights perspective corrected.
-void DepthTestRowAvx512(const MeshTriangle& t, bool perspective, int py, int x0,
-                        int x1, uint32_t k, double* depth, uint32_t* winner);
+// The depth test of `t` over samples [x0, x1] of sample rows [y0, y1],
+// eight at a time, with the scalar code's weights and depth in the same
+// IEEE operations: where sample (x, y) is inside (every weight
+// non-negative) and nearer than depth[(y - y0) stride + x], that becomes
+// its depth and winner[(y - y0) stride + x] becomes k. `perspective`: the
+// weights perspective corrected.
+void DepthTestAvx512(const MeshTriangle& t, bool perspective, int y0, int y1,
+                     int x0, int x1, uint32_t k, double* depth,
+                     uint32_t* winner, size_t stride);
 
 // What the attributes of a mesh's samples are computed from: its triangles
 // (indexed by a sample's winner), the mesh's vertex arrays (3, 3 and 2
