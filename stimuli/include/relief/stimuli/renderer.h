@@ -37,7 +37,8 @@ inline constexpr int kRendererVersion = 1;
 struct RenderOptions {
   SceneOptions scene;
   ShadingParams shading;
-  /// Worker threads for the shading pass; 0 uses every core.
+  /// Worker threads for the geometry and shading passes; 0 uses every
+  /// core.
   int threads = 0;
 
   bool IsValid(std::string* why) const;
