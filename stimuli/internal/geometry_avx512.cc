@@ -228,6 +228,59 @@ inline __m512i WrapIndex(__m512d coord, int n) {
   return _mm512_mask_blend_epi64(inside, wrapped, _mm512_cvttpd_epi64(f));
 }
 
+// The lanes of samples [x, x + 8) that lie before w.
+inline __mmask8 RowLanes(int w, int x) {
+  const int left = w - x;
+  return left >= 8 ? 0xff : __mmask8((1u << left) - 1);
+}
+
+// TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
+// y = (1 - p.y) per_unit + oy.
+inline void OrthographicTexelCoords(__m512d px, __m512d py, double aspect,
+                                    double per_unit, double ox, double oy,
+                                    __m512d* tx, __m512d* ty) {
+  *tx = Add(Mul(Add(px, Set(aspect)), Set(per_unit)), Set(ox));
+  *ty = Add(Mul(Sub(Set(1.0), py), Set(per_unit)), Set(oy));
+}
+
+// TexelMapper's texel: the wrapped row times tw plus the wrapped column;
+// ~0 outside h.
+inline __m256i TexelIndex(__m512d tx, __m512d ty, int tw, int th, __mmask8 h) {
+  const __m512i index = _mm512_add_epi64(
+      _mm512_mullo_epi64(WrapIndex(ty, th), _mm512_set1_epi64(tw)),
+      WrapIndex(tx, tw));
+  return _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
+                                 _mm512_cvtepi64_epi32(index));
+}
+
+// The sample centres x + 0.5 of columns [x, x + 8).
+inline __m512d SampleCentres(int x) {
+  const __m256i lane = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
+  return Add(_mm512_cvtepi32_pd(_mm256_add_epi32(_mm256_set1_epi32(x), lane)),
+             Set(0.5));
+}
+
+// RasterizeMesh's barycentric weights at the sample centres (cx, cy) of
+// the triangle with corners (sx_j, sy_j), dy_j = sy_j - cy, before the
+// perspective correction.
+inline void EdgeWeights(__m512d sx0, __m512d sx1, __m512d sx2, __m512d dy0,
+                        __m512d dy1, __m512d dy2, __m512d cx, __m512d area,
+                        __m512d* b) {
+  b[0] = Div(Sub(Mul(Sub(sx1, cx), dy2), Mul(Sub(sx2, cx), dy1)), area);
+  b[1] = Div(Sub(Mul(Sub(sx2, cx), dy0), Mul(Sub(sx0, cx), dy2)), area);
+  b[2] = Sub(Sub(Set(1.0), b[0]), b[1]);
+}
+
+// RasterizeMesh's perspective correction of the weights: each over its
+// corner's depth, then over their sum.
+inline void PerspectiveWeights(__m512d w0, __m512d w1, __m512d w2, __m512d* b) {
+  b[0] = Div(b[0], w0);
+  b[1] = Div(b[1], w1);
+  b[2] = Div(b[2], w2);
+  const __m512d sum = Add(Add(b[0], b[1]), b[2]);
+  for (int j = 0; j < 3; ++j) b[j] = Div(b[j], sum);
+}
+
 // The ray of the samples [x, x + 8) of the row (lanes k): its origin and
 // direction in object space, and its world direction.
 __attribute__((always_inline)) inline void RowRays(const AnalyticRow& row,
@@ -266,27 +319,15 @@ __attribute__((always_inline)) inline void StoreSamples(
                              _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
                                                      _mm256_setzero_si256()));
   } else {
-    // TexelMapper, orthographic: x = (p.x + aspect) per_unit + ox,
-    // y = (1 - p.y) per_unit + oy.
-    const __m512d tx =
-        Add(Mul(Add(p.x, Set(row.aspect)), Set(row.per_unit)), Set(row.ox));
-    const __m512d ty =
-        Add(Mul(Sub(Set(1.0), p.y), Set(row.per_unit)), Set(row.oy));
-    const __m512i index = _mm512_add_epi64(
-        _mm512_mullo_epi64(WrapIndex(ty, row.th), _mm512_set1_epi64(row.tw)),
-        WrapIndex(tx, row.tw));
-    const __m256i t = _mm256_mask_blend_epi32(h, _mm256_set1_epi32(-1),
-                                              _mm512_cvtepi64_epi32(index));
-    _mm256_mask_storeu_epi32(texel + x, k, t);
+    __m512d tx, ty;
+    OrthographicTexelCoords(p.x, p.y, row.aspect, row.per_unit, row.ox, row.oy,
+                            &tx, &ty);
+    _mm256_mask_storeu_epi32(texel + x, k,
+                             TexelIndex(tx, ty, row.tw, row.th, h));
   }
   _mm256_mask_storeu_ps(nx + x, k, _mm512_cvtpd_ps(f.x));
   _mm256_mask_storeu_ps(ny + x, k, _mm512_cvtpd_ps(f.y));
   _mm256_mask_storeu_ps(nz + x, k, _mm512_cvtpd_ps(f.z));
-}
-
-inline __mmask8 RowLanes(int w, int x) {
-  const int left = w - x;
-  return left >= 8 ? 0xff : __mmask8((1u << left) - 1);
 }
 
 // The torus row, 32 samples at a time: four vectors of eight traced
@@ -366,7 +407,6 @@ void DepthTestAvx512(const MeshTriangle& t, bool perspective, int y0, int y1,
   const __m512d sx0 = Set(t.sx[0]), sx1 = Set(t.sx[1]), sx2 = Set(t.sx[2]);
   const __m512d area = Set(t.area), zero = Set(0.0);
   const __m512d w0 = Set(t.w[0]), w1 = Set(t.w[1]), w2 = Set(t.w[2]);
-  const __m256i lane = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
   const __m256i tri = _mm256_set1_epi32(int(k));
   for (int py = y0; py <= y1; ++py) {
     double* depth = depth_rows + size_t(py - y0) * stride;
@@ -375,31 +415,16 @@ void DepthTestAvx512(const MeshTriangle& t, bool perspective, int y0, int y1,
     const __m512d dy0 = Sub(Set(t.sy[0]), cy), dy1 = Sub(Set(t.sy[1]), cy),
                   dy2 = Sub(Set(t.sy[2]), cy);
     for (int x = x0; x <= x1; x += 8) {
-      const int left = x1 - x + 1;
-      const __mmask8 lanes = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
-      const __m512d cx =
-          Add(_mm512_cvtepi32_pd(_mm256_add_epi32(_mm256_set1_epi32(x), lane)),
-              Set(0.5));
-      __m512d b0 =
-          Div(Sub(Mul(Sub(sx1, cx), dy2), Mul(Sub(sx2, cx), dy1)), area);
-      __m512d b1 =
-          Div(Sub(Mul(Sub(sx2, cx), dy0), Mul(Sub(sx0, cx), dy2)), area);
-      __m512d b2 = Sub(Sub(Set(1.0), b0), b1);
+      const __mmask8 lanes = RowLanes(x1 + 1, x);
+      __m512d b[3];
+      EdgeWeights(sx0, sx1, sx2, dy0, dy1, dy2, SampleCentres(x), area, b);
       // Outside where a weight is below 0 (a NaN weight is not: its depth
       // then fails the test below, as in the scalar code).
       const __mmask8 inside =
-          lanes & __mmask8(~(Lt(b0, zero) | Lt(b1, zero) | Lt(b2, zero)));
+          lanes & __mmask8(~(Lt(b[0], zero) | Lt(b[1], zero) | Lt(b[2], zero)));
       if (inside == 0) continue;
-      if (perspective) {
-        b0 = Div(b0, w0);
-        b1 = Div(b1, w1);
-        b2 = Div(b2, w2);
-        const __m512d sum = Add(Add(b0, b1), b2);
-        b0 = Div(b0, sum);
-        b1 = Div(b1, sum);
-        b2 = Div(b2, sum);
-      }
-      const __m512d z = Add(Add(Mul(b0, w0), Mul(b1, w1)), Mul(b2, w2));
+      if (perspective) PerspectiveWeights(w0, w1, w2, b);
+      const __m512d z = Add(Add(Mul(b[0], w0), Mul(b[1], w1)), Mul(b[2], w2));
       const __mmask8 nearer =
           inside & Lt(z, _mm512_maskz_loadu_pd(inside, depth + x));
       _mm512_mask_storeu_pd(depth + x, nearer, z);
@@ -412,14 +437,12 @@ void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
                              const uint32_t* winner, uint32_t* texel, float* nx,
                              float* ny, float* nz) {
   const __m512d cy = Set(double(py) + 0.5);
-  const __m256i lane = _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0);
   const __m256i none = _mm256_set1_epi32(-1);
   const double* tri = reinterpret_cast<const double*>(m.triangles);
   const int* tri_v = reinterpret_cast<const int*>(m.triangles);
   constexpr int kDoubles = sizeof(MeshTriangle) / 8;  // 12
   for (int x = 0; x < m.w; x += 8) {
-    const int left = m.w - x;
-    const __mmask8 k = left >= 8 ? 0xff : __mmask8((1u << left) - 1);
+    const __mmask8 k = RowLanes(m.w, x);
     const __m256i id = _mm256_maskz_loadu_epi32(k, winner + x);
     const __mmask8 h = k & _mm256_cmpneq_epi32_mask(id, none);
     if (h == 0) {
@@ -434,24 +457,12 @@ void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
     };
     const __m512d sx0 = field(0), sx1 = field(1), sx2 = field(2);
     const __m512d sy0 = field(3), sy1 = field(4), sy2 = field(5);
-    const __m512d cx =
-        Add(_mm512_cvtepi32_pd(_mm256_add_epi32(_mm256_set1_epi32(x), lane)),
-            Set(0.5));
+    const __m512d cx = SampleCentres(x);
     // RasterizeMesh's weights: inside (the depth test found it so).
-    const __m512d area = field(9);
-    const __m512d dy0 = Sub(sy0, cy), dy1 = Sub(sy1, cy), dy2 = Sub(sy2, cy);
-    __m512d b0 = Div(Sub(Mul(Sub(sx1, cx), dy2), Mul(Sub(sx2, cx), dy1)), area);
-    __m512d b1 = Div(Sub(Mul(Sub(sx2, cx), dy0), Mul(Sub(sx0, cx), dy2)), area);
-    __m512d b2 = Sub(Sub(Set(1.0), b0), b1);
-    if (m.perspective) {
-      b0 = Div(b0, field(6));
-      b1 = Div(b1, field(7));
-      b2 = Div(b2, field(8));
-      const __m512d sum = Add(Add(b0, b1), b2);
-      b0 = Div(b0, sum);
-      b1 = Div(b1, sum);
-      b2 = Div(b2, sum);
-    }
+    __m512d b[3];
+    EdgeWeights(sx0, sx1, sx2, Sub(sy0, cy), Sub(sy1, cy), Sub(sy2, cy), cx,
+                field(9), b);
+    if (m.perspective) PerspectiveWeights(field(6), field(7), field(8), b);
     // The vertices, and b0 a0 + b1 a1 + b2 a2 of their attributes.
     const __m256i at_v =
         _mm256_mullo_epi32(id, _mm256_set1_epi32(2 * kDoubles));
@@ -470,7 +481,7 @@ void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
         a[j] = _mm512_cvtps_pd(
             _mm256_mmask_i32gather_ps(_mm256_setzero_ps(), h, index, attr, 4));
       }
-      return Add(Add(Mul(b0, a[0]), Mul(b1, a[1])), Mul(b2, a[2]));
+      return Add(Add(Mul(b[0], a[0]), Mul(b[1], a[1])), Mul(b[2], a[2]));
     };
     const V3 n = {blend(m.normals, 3, 0), blend(m.normals, 3, 1),
                   blend(m.normals, 3, 2)};
@@ -483,12 +494,9 @@ void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
                    Set(m.scale)),
                Set(m.oy));
     } else {
-      // x = (p.x + aspect) per_unit + ox, y = (1 - p.y) per_unit + oy.
-      tx = Add(Mul(Add(blend(m.positions, 3, 0), Set(m.map_aspect)),
-                   Set(m.per_unit)),
-               Set(m.ox));
-      ty = Add(Mul(Sub(Set(1.0), blend(m.positions, 3, 1)), Set(m.per_unit)),
-               Set(m.oy));
+      OrthographicTexelCoords(blend(m.positions, 3, 0),
+                              blend(m.positions, 3, 1), m.map_aspect,
+                              m.per_unit, m.ox, m.oy, &tx, &ty);
     }
     // Camera::Ray's direction at the sample.
     V3 d;
@@ -503,12 +511,7 @@ void MeshAttributesRowAvx512(const MeshAttributes& m, int py,
       d = {Set(0.0), Set(0.0), Set(-1.0)};
     }
     const V3 f = Facing(m.rot, n, d);
-    const __m512i index = _mm512_add_epi64(
-        _mm512_mullo_epi64(WrapIndex(ty, m.th), _mm512_set1_epi64(m.tw)),
-        WrapIndex(tx, m.tw));
-    const __m256i t =
-        _mm256_mask_blend_epi32(h, none, _mm512_cvtepi64_epi32(index));
-    _mm256_mask_storeu_epi32(texel + x, k, t);
+    _mm256_mask_storeu_epi32(texel + x, k, TexelIndex(tx, ty, m.tw, m.th, h));
     _mm256_mask_storeu_ps(nx + x, h, _mm512_cvtpd_ps(f.x));
     _mm256_mask_storeu_ps(ny + x, h, _mm512_cvtpd_ps(f.y));
     _mm256_mask_storeu_ps(nz + x, h, _mm512_cvtpd_ps(f.z));
