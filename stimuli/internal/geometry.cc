@@ -624,16 +624,24 @@ bool TraceAnalyticSimd(const SceneOptions& scene, const Camera& cam,
                        const TexelMapper& mapper, const glm::dmat3& rot,
                        const glm::dmat3& inv, const std::vector<double>& qx,
                        const std::vector<double>& qy, Frame* frame) {
-  if (ActiveIsa() != Isa::kAvx512 || (scene.object != ObjectKind::kSphere &&
-                                      scene.object != ObjectKind::kCylinder &&
-                                      scene.object != ObjectKind::kPlane &&
-                                      scene.object != ObjectKind::kTorus)) {
-    return false;
-  }
+  if (ActiveIsa() != Isa::kAvx512) return false;
   AnalyticRow base;
-  base.cylinder = scene.object == ObjectKind::kCylinder;
-  base.plane = scene.object == ObjectKind::kPlane;
-  base.torus = scene.object == ObjectKind::kTorus;
+  switch (scene.object) {
+    case ObjectKind::kSphere:
+      base.object = AnalyticObject::kSphere;
+      break;
+    case ObjectKind::kCylinder:
+      base.object = AnalyticObject::kCylinder;
+      break;
+    case ObjectKind::kPlane:
+      base.object = AnalyticObject::kPlane;
+      break;
+    case ObjectKind::kTorus:
+      base.object = AnalyticObject::kTorus;
+      break;
+    case ObjectKind::kMesh:
+      return false;
+  }
   base.ortho = scene.camera == CameraKind::kOrthographic;
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) {

@@ -380,7 +380,7 @@ void TorusRow(const AnalyticRow& row, uint32_t* texel, float* nx, float* ny,
 
 void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
                             float* ny, float* nz) {
-  if (row.torus) {
+  if (row.object == AnalyticObject::kTorus) {
     TorusRow(row, texel, nx, ny, nz);
     return;
   }
@@ -390,9 +390,9 @@ void TraceAnalyticRowAvx512(const AnalyticRow& row, uint32_t* texel, float* nx,
     RowRays(row, x, k, &o, &d, &d_world);
     __mmask8 h = 0, cap = 0;
     V3 p, n;
-    if (row.plane) {
+    if (row.object == AnalyticObject::kPlane) {
       Plane(o, d, &h, &p, &n);
-    } else if (row.cylinder) {
+    } else if (row.object == AnalyticObject::kCylinder) {
       Cylinder(o, d, &h, &p, &n, &cap);
     } else {
       Sphere(o, d, &h, &p, &n);

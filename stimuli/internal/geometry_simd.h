@@ -14,10 +14,12 @@
 
 namespace relief::stimuli::internal {
 
+// The object of an analytic row (scene.h's ObjectKind, which this header
+// does not include: see geometry_avx512.cc).
+enum class AnalyticObject { kSphere, kCylinder, kPlane, kTorus };
+
 struct AnalyticRow {
-  bool cylinder = false;       // else a sphere, or
-  bool plane = false;          // a plane, or
-  bool torus = false;          // a torus
+  AnalyticObject object = AnalyticObject::kSphere;
   bool ortho = true;           // orthographic camera, else perspective
   double inv[9] = {};          // world to object, column-major (glm's layout)
   double rot[9] = {};          // object to world, column-major
