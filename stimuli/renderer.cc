@@ -2,7 +2,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -173,11 +172,8 @@ void ParallelRanges(int threads, size_t count, size_t grain, const Body& body) {
   };
   if (threads == 1) {
     body(size_t{0}, count);
-  } else if (threads > 1) {
-    tbb::task_arena arena(threads);
-    arena.execute(run);
   } else {
-    run();
+    internal::RunWithThreads(threads, run);
   }
 }
 
