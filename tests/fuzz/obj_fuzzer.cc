@@ -3,34 +3,22 @@
 // positions within the radius it is scaled to, unit normals and finite UVs;
 // a refusal is one line that names the file. Where the CPU has AVX-512, the
 // mesh is then rasterized at a small size by the vector and by the scalar
-// geometry code, which must give the same samples, texels and normal bits
-// (docs/PERFORMANCE.md "Geometry at kernel speed").
+// geometry code, which must give the same spans, texels, normal bits and
+// coverage (docs/PERFORMANCE.md "Geometry at kernel speed").
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <string>
 
 #include "relief/stimuli/mesh.h"
 #include "relief/stimuli/scene.h"
-#include "stimuli/internal/geometry.h"
 #include "stimuli/internal/kernels.h"
 #include "tests/fuzz/fuzz_util.h"
+#include "tests/stimuli/gbuffer_compare.h"
 
 namespace {
 
 using relief::stimuli::internal::Isa;
-
-// The mesh's sample grid on `isa`, then the best ISA again.
-std::shared_ptr<const relief::stimuli::internal::GBuffer> Raster(
-    const relief::stimuli::SceneOptions& scene,
-    const relief::stimuli::Mesh& mesh, Isa isa) {
-  relief::stimuli::internal::SetActiveIsa(isa);
-  auto g = relief::stimuli::internal::BuildGBuffer(scene, scene.width,
-                                                   scene.height, 64, 32, &mesh);
-  relief::stimuli::internal::SetActiveIsa(relief::stimuli::internal::BestIsa());
-  return g;
-}
 
 void RasterizeBothWays(const relief::stimuli::Mesh& mesh, size_t seed) {
   using relief::fuzz::Fail;
@@ -47,24 +35,11 @@ void RasterizeBothWays(const relief::stimuli::Mesh& mesh, size_t seed) {
   scene.mapping = seed % 3 ? Mapping::kOrthographic : Mapping::kUv;
   scene.rotate_x_deg = 35;
   scene.rotate_y_deg = -20;
-  const auto a = Raster(scene, mesh, Isa::kAvx512);
-  const auto b = Raster(scene, mesh, Isa::kScalar);
-  if (a->spans.size() != b->spans.size()) Fail("vector and scalar spans");
-  for (size_t k = 0; k < a->spans.size(); ++k) {
-    const auto& s = a->spans[k];
-    const auto& t = b->spans[k];
-    if (s.row != t.row || s.x0 != t.x0 || s.count != t.count ||
-        s.first != t.first) {
-      Fail("vector and scalar spans");
-    }
-    for (size_t i = s.first; i < s.first + size_t(s.count); ++i) {
-      if (a->texel[i] != b->texel[i] ||
-          std::memcmp(&a->nx[i], &b->nx[i], 4) != 0 ||
-          std::memcmp(&a->ny[i], &b->ny[i], 4) != 0 ||
-          std::memcmp(&a->nz[i], &b->nz[i], 4) != 0) {
-        Fail("vector and scalar samples differ");
-      }
-    }
+  const auto a = relief::testing::BuildOn(Isa::kAvx512, scene, 64, 32, &mesh);
+  const auto b = relief::testing::BuildOn(Isa::kScalar, scene, 64, 32, &mesh);
+  const std::string difference = relief::testing::GBufferDifference(*a, *b);
+  if (!difference.empty()) {
+    Fail("vector and scalar geometry differ: " + difference);
   }
 }
 

@@ -8,7 +8,6 @@
 // across its bands of rows.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <string>
 #include <vector>
 
@@ -17,6 +16,7 @@
 #include "relief/stimuli/scene.h"
 #include "stimuli/internal/geometry.h"
 #include "stimuli/internal/kernels.h"
+#include "tests/stimuli/gbuffer_compare.h"
 
 namespace relief::stimuli {
 namespace {
@@ -26,32 +26,13 @@ using internal::Isa;
 
 std::shared_ptr<const GBuffer> Build(const SceneOptions& scene, Isa isa,
                                      const Mesh* mesh = nullptr) {
-  internal::SetActiveIsa(isa);
-  auto g =
-      internal::BuildGBuffer(scene, scene.width, scene.height, 256, 128, mesh);
-  internal::SetActiveIsa(Isa::kAvx512);
-  return g;
+  return testing::BuildOn(isa, scene, 256, 128, mesh);
 }
 
-// Every hit sample (in a span) equal, bit for bit.
+// Every hit sample (in a span) equal, bit for bit, and the coverage.
 void ExpectSame(const GBuffer& a, const GBuffer& b, const std::string& what) {
-  ASSERT_EQ(a.spans.size(), b.spans.size()) << what;
-  for (size_t k = 0; k < a.spans.size(); ++k) {
-    const internal::Span& s = a.spans[k];
-    const internal::Span& t = b.spans[k];
-    ASSERT_TRUE(s.row == t.row && s.x0 == t.x0 && s.count == t.count &&
-                s.first == t.first)
-        << what << ": span " << k;
-    for (size_t i = s.first; i < s.first + size_t(s.count); ++i) {
-      ASSERT_EQ(a.texel[i], b.texel[i]) << what << ": sample " << i;
-      ASSERT_EQ(std::memcmp(&a.nx[i], &b.nx[i], 4), 0) << what << ": " << i;
-      ASSERT_EQ(std::memcmp(&a.ny[i], &b.ny[i], 4), 0) << what << ": " << i;
-      ASSERT_EQ(std::memcmp(&a.nz[i], &b.nz[i], 4), 0) << what << ": " << i;
-    }
-  }
-  ASSERT_EQ(a.coverage->fraction(), b.coverage->fraction()) << what;
-  ASSERT_EQ(a.coverage->mask(), b.coverage->mask()) << what;
-  ASSERT_EQ(a.coverage->object_pixels, b.coverage->object_pixels) << what;
+  const std::string difference = testing::GBufferDifference(a, b);
+  ASSERT_TRUE(difference.empty()) << what << ": " << difference;
 }
 
 TEST(GeometryTest, VectorTraceEqualsScalarTrace) {
